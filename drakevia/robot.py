@@ -1,0 +1,329 @@
+"""HumanoidModel: kinematics, inverse dynamics, ground wrench, ZMP and CoM in Drake.
+
+The support sole is attached to the world by an RPY floating joint named
+``ground`` that is held at q = v = vdot = 0, so the sole lies flat with its
+origin at the world origin (x forward, z up). One ``CalcInverseDynamics`` call
+then returns the controlled joints' torques and, in the ground joint's six
+entries, the wrench [moment; force] that the floor must apply to the support
+sole about its origin: the ZMP comes from that whole-body wrench. Joints that
+are not controlled are welded at their held angles.
+
+Every method takes the controlled joints' values, one sample of shape (n,) or
+a batch of shape (K, n), as floats or as ``AutoDiffXd`` object arrays, and
+returns arrays with the matching leading shape. Units: m, rad, s, N, N m.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError, ModelError
+from .robot_config import RobotConfig
+
+__all__ = ["GRAVITY_M_S2", "HumanoidModel", "InverseDynamics"]
+
+GRAVITY_M_S2 = 9.81
+
+
+@dataclass(frozen=True)
+class InverseDynamics:
+    """Inverse dynamics of a batch: joint torques and the floor's wrench on the support sole.
+
+    Attributes:
+        tau_nm: (K, n) controlled joint torques, gravity included.
+        wrench: (K, 6) [moment (N m); force (N)] applied by the floor to the
+            support sole, about the sole origin, world axes.
+    """
+
+    tau_nm: np.ndarray
+    wrench: np.ndarray
+
+    @property
+    def force_n(self) -> np.ndarray:
+        return self.wrench[:, 3:]
+
+    @property
+    def zmp_m(self) -> np.ndarray:
+        """(K, 2) ZMP on the floor: (-n_y / f_z, n_x / f_z)."""
+        n, f = self.wrench[:, :3], self.wrench[:, 3:]
+        return np.stack([-n[:, 1] / f[:, 2], n[:, 0] / f[:, 2]], axis=1)
+
+
+class HumanoidModel:
+    """A humanoid rooted at its support sole, reduced to its controlled joints."""
+
+    def __init__(self, config: RobotConfig) -> None:
+        from pydrake.multibody.parsing import Parser
+        from pydrake.multibody.plant import MultibodyPlant
+        from pydrake.multibody.tree import RpyFloatingJoint
+
+        self.config = config
+        plant = MultibodyPlant(0.0)
+        plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, -GRAVITY_M_S2])
+        try:
+            Parser(plant).AddModels(str(config.urdf))
+        except Exception as exc:  # Drake raises RuntimeError with its parser message
+            raise ModelError(f"cannot load URDF {str(config.urdf)!r}: {exc}") from None
+        self._weld_held_joints(plant)
+        for frame in (config.support_sole_frame, config.kicking_sole_frame, config.kicking_toe_frame):
+            if not plant.HasFrameNamed(frame):
+                raise ModelError(f"frame {frame!r} named by the robot config is not in {config.urdf.name}")
+        self._ground = plant.AddJoint(RpyFloatingJoint(
+            "ground", plant.world_frame(), plant.GetFrameByName(config.support_sole_frame)))
+        plant.Finalize()
+        self.plant = plant
+        self.plant_ad = plant.ToAutoDiffXd()
+        self._ctx = plant.CreateDefaultContext()
+        self._ctx_ad = self.plant_ad.CreateDefaultContext()
+        self.joint_names: tuple[str, ...] = config.controlled_joints
+        joints = [plant.GetJointByName(j) for j in self.joint_names]
+        self._qi = np.array([j.position_start() for j in joints])
+        self._vi = np.array([j.velocity_start() for j in joints])
+        self._gv = np.arange(self._ground.velocity_start(), self._ground.velocity_start() + 6)
+        self.nq, self.nv = plant.num_positions(), plant.num_velocities()
+        self.position_limits_rad = np.array([[j.position_lower_limits()[0], j.position_upper_limits()[0]]
+                                             for j in joints])
+        self.effort_limits_nm = np.array([self._effort_limit(plant, j) for j in joints])
+        self.total_mass_kg = float(plant.CalcTotalMass(self._ctx))
+
+    # ---------------------------------------------------------------- building
+    def _weld_held_joints(self, plant) -> None:
+        from pydrake.math import RigidTransform, RotationMatrix
+        from pydrake.common.eigen_geometry import AngleAxis
+
+        names = {plant.get_joint(i).name() for i in plant.GetJointIndices()}
+        for name in self.config.controlled_joints:
+            if name not in names:
+                raise ModelError(f"controlled joint {name!r} is not in {self.config.urdf.name}")
+        for index in list(plant.GetJointIndices()):
+            joint = plant.get_joint(index)
+            if joint.num_positions() != 1 or joint.name() in self.config.controlled_joints:
+                continue
+            angle = self.config.held_joint_positions_rad.get(joint.name(), 0.0)
+            axis = np.asarray(joint.revolute_axis(), dtype=float)
+            parent, child = joint.frame_on_parent(), joint.frame_on_child()
+            for actuator_index in plant.GetJointActuatorIndices():
+                if plant.get_joint_actuator(actuator_index).joint().index() == index:
+                    plant.RemoveJointActuator(plant.get_joint_actuator(actuator_index))
+            plant.RemoveJoint(joint)
+            plant.WeldFrames(parent, child, RigidTransform(RotationMatrix(AngleAxis(angle, axis))))
+
+    @staticmethod
+    def _effort_limit(plant, joint) -> float:
+        # The URDF effort is the maximum torque; Drake keeps it on the actuator.
+        for index in plant.GetJointActuatorIndices():
+            actuator = plant.get_joint_actuator(index)
+            if actuator.joint().index() == joint.index():
+                return float(actuator.effort_limit())
+        raise ModelError(f"joint {joint.name()!r} has no actuator (URDF transmission or effort)")
+
+    @classmethod
+    def load(cls, config: str | Path | RobotConfig | None = None) -> "HumanoidModel":
+        """Build from a config path (default: the shipped HOAP-3) or a RobotConfig."""
+        if not isinstance(config, RobotConfig):
+            config = RobotConfig.from_yaml(config)
+        return cls(config)
+
+    @property
+    def n(self) -> int:
+        return len(self.joint_names)
+
+    # ------------------------------------------------------------------ states
+    def _batch(self, name: str, value) -> tuple[np.ndarray, bool]:
+        arr = np.asarray(value)
+        single = arr.ndim == 1
+        arr = np.atleast_2d(arr)
+        if arr.ndim != 2 or arr.shape[1] != self.n:
+            raise InputError(name, f"array of shape {np.shape(value)}", f"shape (n,) or (K, n) with n = {self.n}")
+        if arr.dtype != object and not np.all(np.isfinite(arr)):
+            raise InputError(name, "non-finite entries", "finite joint values")
+        return arr, single
+
+    def _full(self, values: np.ndarray, index: np.ndarray, size: int) -> np.ndarray:
+        if values.dtype == object:
+            from pydrake.autodiffutils import AutoDiffXd
+            out = np.array([AutoDiffXd(0.0) for _ in range(size)], dtype=object)
+        else:
+            out = np.zeros(size)
+        out[index] = values
+        return out
+
+    def _context(self, q: np.ndarray, v: np.ndarray | None = None):
+        ad = q.dtype == object or (v is not None and v.dtype == object)
+        plant, ctx = (self.plant_ad, self._ctx_ad) if ad else (self.plant, self._ctx)
+        if ad and q.dtype != object:
+            q = q.astype(object)
+        plant.SetPositions(ctx, self._full(q, self._qi, self.nq))
+        if v is not None:
+            if ad and v.dtype != object:
+                v = v.astype(object)
+            plant.SetVelocities(ctx, self._full(v, self._vi, self.nv))
+        return plant, ctx
+
+    @staticmethod
+    def _out(rows: list, single: bool) -> np.ndarray:
+        arr = np.array(rows)
+        return arr[0] if single else arr
+
+    # -------------------------------------------------------------- kinematics
+    def frame_pose(self, frame: str, q) -> tuple[np.ndarray, np.ndarray]:
+        """Position (.., 3) m and rotation matrix (.., 3, 3) of ``frame`` in the support-sole world."""
+        qb, single = self._batch("q_rad", q)
+        ps, rs = [], []
+        for qk in qb:
+            plant, ctx = self._context(qk)
+            pose = plant.GetFrameByName(frame).CalcPoseInWorld(ctx)
+            ps.append(pose.translation())
+            rs.append(pose.rotation().matrix())
+        return self._out(ps, single), self._out(rs, single)
+
+    def frame_velocity(self, frame: str, q, v) -> tuple[np.ndarray, np.ndarray]:
+        """Angular (.., 3) rad/s and translational (.., 3) m/s velocity of ``frame``'s origin, world axes."""
+        qb, single = self._batch("q_rad", q)
+        vb, _ = self._batch("v_rad_s", v)
+        ws, vs = [], []
+        for qk, vk in zip(qb, vb):
+            plant, ctx = self._context(qk, vk)
+            spatial = plant.GetFrameByName(frame).CalcSpatialVelocityInWorld(ctx)
+            ws.append(spatial.rotational())
+            vs.append(spatial.translational())
+        return self._out(ws, single), self._out(vs, single)
+
+    def points_in_world(self, frame: str, points_m, q) -> np.ndarray:
+        """World positions (.., P, 3) of points given (P, 3) in ``frame``."""
+        qb, single = self._batch("q_rad", q)
+        pts = np.asarray(points_m, dtype=float).reshape(-1, 3).T
+        out = []
+        for qk in qb:
+            plant, ctx = self._context(qk)
+            out.append(plant.CalcPointsPositions(ctx, plant.GetFrameByName(frame), pts,
+                                                 plant.world_frame()).T)
+        return self._out(out, single)
+
+    def com(self, q) -> np.ndarray:
+        """Whole-body centre of mass (.., 3) in m."""
+        qb, single = self._batch("q_rad", q)
+        out = []
+        for qk in qb:
+            plant, ctx = self._context(qk)
+            out.append(plant.CalcCenterOfMassPositionInWorld(ctx))
+        return self._out(out, single)
+
+    # ---------------------------------------------------------------- dynamics
+    def inverse_dynamics(self, q, v, vd) -> InverseDynamics:
+        """Torques and floor wrench for a batch (always returned with a leading K axis)."""
+        from pydrake.autodiffutils import AutoDiffXd
+        from pydrake.multibody.tree import MultibodyForces_
+
+        qb, _ = self._batch("q_rad", q)
+        vb, _ = self._batch("v_rad_s", v)
+        ab, _ = self._batch("vd_rad_s2", vd)
+        if not (len(qb) == len(vb) == len(ab)):
+            raise InputError("q, v, vd", (len(qb), len(vb), len(ab)), "the same number of samples")
+        taus, wrenches = [], []
+        for qk, vk, ak in zip(qb, vb, ab):
+            plant, ctx = self._context(qk, vk)
+            if ak.dtype != object and plant is self.plant_ad:
+                ak = ak.astype(object)
+            forces = MultibodyForces_[AutoDiffXd if plant is self.plant_ad else float](plant)
+            plant.CalcForceElementsContribution(ctx, forces)
+            tau = plant.CalcInverseDynamics(ctx, self._full(ak, self._vi, self.nv), forces)
+            taus.append(tau[self._vi])
+            wrenches.append(tau[self._gv])
+        return InverseDynamics(np.array(taus), np.array(wrenches))
+
+    def zmp(self, q, v, vd) -> np.ndarray:
+        """ZMP (K, 2) in m from the floor's whole-body reaction wrench."""
+        return self.inverse_dynamics(q, v, vd).zmp_m
+
+    def ground_force(self, q, v, vd) -> np.ndarray:
+        """Floor reaction force (K, 3) in N on the support sole."""
+        return self.inverse_dynamics(q, v, vd).force_n
+
+    # ------------------------------------------------- batch with derivatives
+    def evaluate_grid(self, q: np.ndarray, v: np.ndarray, vd: np.ndarray,
+                      points: list[tuple[str, np.ndarray]] = (),
+                      gradient: bool = True) -> "GridEvaluation":
+        """Torques, floor wrench and world point positions on K samples, with exact derivatives.
+
+        Derivatives are taken with respect to the stacked per-sample state
+        s = [q, v, vd] (3n columns) by one AutoDiffXd pass per sample, so the
+        cost does not grow with the planner's number of decision variables;
+        the caller chains them with its own linear maps ds/dX.
+
+        Args:
+            q, v, vd: (K, n) controlled joint positions (rad), rates (rad/s), accelerations (rad/s^2).
+            points: (frame name, (P_i, 3) points in that frame in m) groups.
+            gradient: False skips the AutoDiff pass (values only, about 50x cheaper).
+        """
+        from pydrake.autodiffutils import AutoDiffXd, ExtractGradient, ExtractValue, InitializeAutoDiff
+        from pydrake.multibody.tree import MultibodyForces_
+
+        qb, _ = self._batch("q_rad", q)
+        vb, _ = self._batch("v_rad_s", v)
+        ab, _ = self._batch("vd_rad_s2", vd)
+        n, k_count = self.n, len(qb)
+        plant, ctx = (self.plant_ad, self._ctx_ad) if gradient else (self.plant, self._ctx)
+        forces = MultibodyForces_[AutoDiffXd if gradient else float](plant)
+        frames = [(plant.GetFrameByName(f), np.asarray(p, float).reshape(-1, 3).T) for f, p in points]
+        n_pts = sum(p.shape[1] for _, p in frames)
+        out = np.zeros((k_count, n + 6 + 3 * n_pts))
+        jac = np.zeros((k_count, n + 6 + 3 * n_pts, 3 * n)) if gradient else None
+        x = np.zeros(self.nq + self.nv)
+        seed = np.zeros((self.nq + self.nv, 3 * n))
+        seed[self._qi, np.arange(n)] = 1.0
+        seed[self.nq + self._vi, n + np.arange(n)] = 1.0
+        vd_full = np.zeros(self.nv)
+        vd_seed = np.zeros((self.nv, 3 * n))
+        vd_seed[self._vi, 2 * n + np.arange(n)] = 1.0
+        world = plant.world_frame()
+        for k in range(k_count):
+            x[self._qi], x[self.nq + self._vi], vd_full[self._vi] = qb[k], vb[k], ab[k]
+            if gradient:
+                plant.SetPositionsAndVelocities(ctx, InitializeAutoDiff(x, seed))
+                accel = InitializeAutoDiff(vd_full, vd_seed)
+            else:
+                plant.SetPositionsAndVelocities(ctx, x)
+                accel = vd_full
+            forces.SetZero()
+            plant.CalcForceElementsContribution(ctx, forces)
+            tau = plant.CalcInverseDynamics(ctx, accel, forces)
+            parts = [tau[self._vi], tau[self._gv]]
+            parts += [plant.CalcPointsPositions(ctx, frame, pts, world).T.reshape(-1)
+                      for frame, pts in frames]
+            row = np.concatenate(parts)
+            if gradient:
+                out[k] = ExtractValue(row).reshape(-1)
+                jac[k] = ExtractGradient(row)
+            else:
+                out[k] = row
+        return GridEvaluation(out, jac, n, n_pts)
+
+
+@dataclass(frozen=True)
+class GridEvaluation:
+    """Values (K, r) and, if requested, Jacobians (K, r, 3n) w.r.t. [q, v, vd].
+
+    Rows: n torques (N m), the floor wrench (6: moment N m, force N) and the
+    requested points' world coordinates (3 per point, m).
+    """
+
+    values: np.ndarray
+    jacobians: np.ndarray | None
+    n: int
+    n_points: int
+
+    @property
+    def tau_nm(self) -> np.ndarray:
+        return self.values[:, : self.n]
+
+    @property
+    def wrench(self) -> np.ndarray:
+        return self.values[:, self.n: self.n + 6]
+
+    @property
+    def points_m(self) -> np.ndarray:
+        return self.values[:, self.n + 6:].reshape(len(self.values), self.n_points, 3)
