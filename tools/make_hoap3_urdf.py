@@ -145,7 +145,7 @@ def build_urdf(params: dict) -> str:
                 f'    <parent link="{parent}"/>', f'    <child link="{child}"/>',
                 f'    <origin xyz="{_fmt(xyz)}" rpy="0 0 0"/>',
                 f'    <axis xyz="{_fmt(joint["axis"])}"/>',
-                f'    <limit lower="{lo:.12g}" upper="{hi:.12g}" effort="{effort:.9g}" velocity="10"/>',
+                f'    <limit lower="{lo:.17g}" upper="{hi:.17g}" effort="{effort:.9g}" velocity="10"/>',
                 "  </joint>",
                 f'  <transmission name="{jname}_transmission" type="SimpleTransmission">',
                 f'    <actuator name="{jname}_motor"/>', f'    <joint name="{jname}"/>',

@@ -324,7 +324,7 @@
     <child link="body"/>
     <origin xyz="0.035 0 0.055" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-0.0174532925199" upper="1.57079632679" effort="4.5" velocity="10"/>
+    <limit lower="-0.017453292519943295" upper="1.5707963267948966" effort="4.5" velocity="10"/>
   </joint>
   <transmission name="waist_pitch_transmission" type="SimpleTransmission">
     <actuator name="waist_pitch_motor"/>
@@ -336,7 +336,7 @@
     <child link="right_hip_yaw_link"/>
     <origin xyz="0 -0.039 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-1.58824961931" upper="0.541052068118" effort="3" velocity="10"/>
+    <limit lower="-1.5882496193148399" upper="0.54105206811824214" effort="3" velocity="10"/>
   </joint>
   <transmission name="right_hip_yaw_transmission" type="SimpleTransmission">
     <actuator name="right_hip_yaw_motor"/>
@@ -348,7 +348,7 @@
     <child link="right_hip_roll_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-0.541052068118" upper="0.366519142919" effort="4.5" velocity="10"/>
+    <limit lower="-0.54105206811824214" upper="0.36651914291880922" effort="4.5" velocity="10"/>
   </joint>
   <transmission name="right_hip_roll_transmission" type="SimpleTransmission">
     <actuator name="right_hip_roll_motor"/>
@@ -360,7 +360,7 @@
     <child link="right_thigh"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-1.43116998664" upper="1.23918376892" effort="3" velocity="10"/>
+    <limit lower="-1.4311699866353502" upper="1.2391837689159739" effort="3" velocity="10"/>
   </joint>
   <transmission name="right_hip_pitch_transmission" type="SimpleTransmission">
     <actuator name="right_hip_pitch_motor"/>
@@ -372,7 +372,7 @@
     <child link="right_shank"/>
     <origin xyz="0 0 -0.105" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-0.0174532925199" upper="2.26892802759" effort="4.5" velocity="10"/>
+    <limit lower="-0.017453292519943295" upper="2.2689280275926285" effort="4.5" velocity="10"/>
   </joint>
   <transmission name="right_knee_pitch_transmission" type="SimpleTransmission">
     <actuator name="right_knee_pitch_motor"/>
@@ -384,7 +384,7 @@
     <child link="right_ankle_link"/>
     <origin xyz="0 0 -0.105" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-1.06465084372" upper="1.06465084372" effort="4.5" velocity="10"/>
+    <limit lower="-1.064650843716541" upper="1.064650843716541" effort="4.5" velocity="10"/>
   </joint>
   <transmission name="right_ankle_pitch_transmission" type="SimpleTransmission">
     <actuator name="right_ankle_pitch_motor"/>
@@ -396,7 +396,7 @@
     <child link="right_foot"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-0.436332312999" upper="0.436332312999" effort="3" velocity="10"/>
+    <limit lower="-0.43633231299858238" upper="0.43633231299858238" effort="3" velocity="10"/>
   </joint>
   <transmission name="right_ankle_roll_transmission" type="SimpleTransmission">
     <actuator name="right_ankle_roll_motor"/>
@@ -408,7 +408,7 @@
     <child link="left_hip_yaw_link"/>
     <origin xyz="0 0.039 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-0.541052068118" upper="1.58824961931" effort="3" velocity="10"/>
+    <limit lower="-0.54105206811824214" upper="1.5882496193148399" effort="3" velocity="10"/>
   </joint>
   <transmission name="left_hip_yaw_transmission" type="SimpleTransmission">
     <actuator name="left_hip_yaw_motor"/>
@@ -420,7 +420,7 @@
     <child link="left_hip_roll_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-0.366519142919" upper="0.541052068118" effort="4.5" velocity="10"/>
+    <limit lower="-0.36651914291880922" upper="0.54105206811824214" effort="4.5" velocity="10"/>
   </joint>
   <transmission name="left_hip_roll_transmission" type="SimpleTransmission">
     <actuator name="left_hip_roll_motor"/>
@@ -432,7 +432,7 @@
     <child link="left_thigh"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-1.43116998664" upper="1.23918376892" effort="3" velocity="10"/>
+    <limit lower="-1.4311699866353502" upper="1.2391837689159739" effort="3" velocity="10"/>
   </joint>
   <transmission name="left_hip_pitch_transmission" type="SimpleTransmission">
     <actuator name="left_hip_pitch_motor"/>
@@ -444,7 +444,7 @@
     <child link="left_shank"/>
     <origin xyz="0 0 -0.105" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-0.0174532925199" upper="2.26892802759" effort="4.5" velocity="10"/>
+    <limit lower="-0.017453292519943295" upper="2.2689280275926285" effort="4.5" velocity="10"/>
   </joint>
   <transmission name="left_knee_pitch_transmission" type="SimpleTransmission">
     <actuator name="left_knee_pitch_motor"/>
@@ -456,7 +456,7 @@
     <child link="left_ankle_link"/>
     <origin xyz="0 0 -0.105" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-1.06465084372" upper="1.06465084372" effort="4.5" velocity="10"/>
+    <limit lower="-1.064650843716541" upper="1.064650843716541" effort="4.5" velocity="10"/>
   </joint>
   <transmission name="left_ankle_pitch_transmission" type="SimpleTransmission">
     <actuator name="left_ankle_pitch_motor"/>
@@ -468,7 +468,7 @@
     <child link="left_foot"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-0.436332312999" upper="0.436332312999" effort="3" velocity="10"/>
+    <limit lower="-0.43633231299858238" upper="0.43633231299858238" effort="3" velocity="10"/>
   </joint>
   <transmission name="left_ankle_roll_transmission" type="SimpleTransmission">
     <actuator name="left_ankle_roll_motor"/>
@@ -480,7 +480,7 @@
     <child link="right_shoulder_link"/>
     <origin xyz="-0.035 -0.111 0.125" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-1.58824961931" upper="2.63544717051" effort="3" velocity="10"/>
+    <limit lower="-1.5882496193148399" upper="2.6354471705114375" effort="3" velocity="10"/>
   </joint>
   <transmission name="right_shoulder_pitch_transmission" type="SimpleTransmission">
     <actuator name="right_shoulder_pitch_motor"/>
@@ -492,7 +492,7 @@
     <child link="right_upper_arm_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-1.67551608191" upper="0.0174532925199" effort="3" velocity="10"/>
+    <limit lower="-1.6755160819145565" upper="0.017453292519943295" effort="3" velocity="10"/>
   </joint>
   <transmission name="right_shoulder_roll_transmission" type="SimpleTransmission">
     <actuator name="right_shoulder_roll_motor"/>
@@ -504,7 +504,7 @@
     <child link="right_upper_arm"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-1.58824961931" upper="1.58824961931" effort="3" velocity="10"/>
+    <limit lower="-1.5882496193148399" upper="1.5882496193148399" effort="3" velocity="10"/>
   </joint>
   <transmission name="right_shoulder_yaw_transmission" type="SimpleTransmission">
     <actuator name="right_shoulder_yaw_motor"/>
@@ -516,7 +516,7 @@
     <child link="right_forearm"/>
     <origin xyz="0 0 -0.111" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-2.00712863979" upper="0.0174532925199" effort="3" velocity="10"/>
+    <limit lower="-2.0071286397934789" upper="0.017453292519943295" effort="3" velocity="10"/>
   </joint>
   <transmission name="right_elbow_pitch_transmission" type="SimpleTransmission">
     <actuator name="right_elbow_pitch_motor"/>
@@ -528,7 +528,7 @@
     <child link="left_shoulder_link"/>
     <origin xyz="-0.035 0.111 0.125" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-1.58824961931" upper="2.63544717051" effort="3" velocity="10"/>
+    <limit lower="-1.5882496193148399" upper="2.6354471705114375" effort="3" velocity="10"/>
   </joint>
   <transmission name="left_shoulder_pitch_transmission" type="SimpleTransmission">
     <actuator name="left_shoulder_pitch_motor"/>
@@ -540,7 +540,7 @@
     <child link="left_upper_arm_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-0.0174532925199" upper="1.67551608191" effort="3" velocity="10"/>
+    <limit lower="-0.017453292519943295" upper="1.6755160819145565" effort="3" velocity="10"/>
   </joint>
   <transmission name="left_shoulder_roll_transmission" type="SimpleTransmission">
     <actuator name="left_shoulder_roll_motor"/>
@@ -552,7 +552,7 @@
     <child link="left_upper_arm"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-1.58824961931" upper="1.58824961931" effort="3" velocity="10"/>
+    <limit lower="-1.5882496193148399" upper="1.5882496193148399" effort="3" velocity="10"/>
   </joint>
   <transmission name="left_shoulder_yaw_transmission" type="SimpleTransmission">
     <actuator name="left_shoulder_yaw_motor"/>
@@ -564,7 +564,7 @@
     <child link="left_forearm"/>
     <origin xyz="0 0 -0.111" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-2.00712863979" upper="0.0174532925199" effort="3" velocity="10"/>
+    <limit lower="-2.0071286397934789" upper="0.017453292519943295" effort="3" velocity="10"/>
   </joint>
   <transmission name="left_elbow_pitch_transmission" type="SimpleTransmission">
     <actuator name="left_elbow_pitch_motor"/>
@@ -576,7 +576,7 @@
     <child link="neck_link"/>
     <origin xyz="-0.035 0 0.228" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-1.57079632679" upper="1.57079632679" effort="3" velocity="10"/>
+    <limit lower="-1.5707963267948966" upper="1.5707963267948966" effort="3" velocity="10"/>
   </joint>
   <transmission name="neck_yaw_transmission" type="SimpleTransmission">
     <actuator name="neck_yaw_motor"/>
@@ -588,7 +588,7 @@
     <child link="head"/>
     <origin xyz="0.015 0 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-0.523598775598" upper="0.523598775598" effort="3" velocity="10"/>
+    <limit lower="-0.52359877559829882" upper="0.52359877559829882" effort="3" velocity="10"/>
   </joint>
   <transmission name="neck_pitch_transmission" type="SimpleTransmission">
     <actuator name="neck_pitch_motor"/>
