@@ -1,0 +1,170 @@
+"""plan() and replan(): the paper's SIP (Eq. 9) and partial re-planning (Eq. 10).
+
+Semi-infinite handling:
+- ``fixed``: every constraint on one uniform grid (the paper's 5 ms).
+- ``adaptive``: solve on a coarse grid, evaluate every constraint on the
+  verification grid, add the local maxima of the violation (and the exact
+  extrema times of violated joint trajectories), re-solve warm-started; stop
+  when the largest violation on the verification grid is within tolerance.
+"""
+
+from __future__ import annotations
+
+import time
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from .constraints import GridConstraints
+from .errors import InputError, PlanningError
+from .guess import initial_guess
+from .program import ViaPointProgram
+from .results import KickPlan, build_plan
+from .robot import HumanoidModel
+from .spec import KickSpec, SipSpec, SolverSpec
+from .standing import standing_posture
+from .task import KickTask
+from .trajectory import MinJerkBasis
+
+__all__ = ["load_model", "plan", "replan"]
+
+
+@lru_cache(maxsize=4)
+def _cached_model(path: str) -> HumanoidModel:
+    return HumanoidModel.load(path)
+
+
+def load_model(robot: str | Path | None = None) -> HumanoidModel:
+    """The HumanoidModel of a robot config path (None: HOAP-3), cached per path."""
+    from .robot_config import default_robot_config_path
+
+    return _cached_model(str(Path(robot).resolve() if robot else default_robot_config_path()))
+
+
+def _uniform(tf: float, step: float, interior: bool) -> np.ndarray:
+    count = max(int(round(tf / step)), 1)
+    t = np.linspace(0.0, tf, count + 1)
+    return t[1:-1] if interior else t
+
+
+class _Sip:
+    """Runs the semi-infinite loop for one program and keeps the accounting."""
+
+    def __init__(self, prog: ViaPointProgram, cons: GridConstraints, sip: SipSpec, solver: SolverSpec) -> None:
+        self.prog, self.cons, self.sip, self.solver = prog, cons, sip, solver
+        tf = cons.basis.tf
+        self.verify_t = _uniform(tf, sip.verify_step_s, interior=False)
+        step = sip.fixed_step_s if sip.mode == "fixed" else sip.coarse_step_s
+        self.grid = _uniform(tf, step, interior=True)
+        self.joint_t = self.grid.copy()
+
+    def violations(self, x: np.ndarray) -> tuple[dict[str, float], np.ndarray, list[np.ndarray]]:
+        """Per-family max violation on the verification grid, exact for joints; new candidate times."""
+        gv = self.cons.evaluate(x, self.verify_t, gradient=False)
+        viol = self.cons.violation(gv.values)
+        report = self.cons.family_max(gv.values)
+        ext = [self.cons.trajectory(x).extrema(0)]
+        lo, hi = self.cons.model.position_limits_rad.T
+        joint_viol = np.maximum(np.maximum(lo - ext[0].min, ext[0].max - hi), 0.0)
+        report = {"joint_rad": float(joint_viol.max()), **report}
+        new_joint = np.concatenate([ext[0].t_min_s[lo - ext[0].min > 0], ext[0].t_max_s[ext[0].max - hi > 0]])
+        peaks = []
+        for col in range(viol.shape[1]):
+            v = viol[:, col]
+            inner = (v[1:-1] > 0) & (v[1:-1] >= v[:-2]) & (v[1:-1] >= v[2:])
+            idx = np.nonzero(inner)[0] + 1
+            if len(idx):
+                peaks.append(self.verify_t[idx[np.argsort(v[idx])[::-1][:4]]])
+        return report, viol, [np.concatenate(peaks) if peaks else np.zeros(0), new_joint]
+
+    @staticmethod
+    def _merge(grid: np.ndarray, new: np.ndarray, tf: float) -> np.ndarray:
+        new = new[(new > 0) & (new < tf)]
+        merged = np.unique(np.concatenate([grid, new]))
+        keep = np.concatenate([[True], np.diff(merged) > 1e-9])
+        return merged[keep]
+
+    def run(self, x0: np.ndarray):
+        x, rounds, outcomes = x0, 0, []
+        while True:
+            out = self.prog.solve(self.grid, self.joint_t, x, self.solver)
+            outcomes.append(out)
+            rounds += 1
+            x = out.x
+            report, viol, (peaks, joint_times) = self.violations(x)
+            worst = max(report.values())
+            if self.sip.mode == "fixed" or worst <= self.sip.tolerance or rounds >= self.sip.max_rounds:
+                return x, rounds, outcomes, report, viol
+            tf = self.cons.basis.tf
+            self.grid = self._merge(self.grid, peaks, tf)
+            self.joint_t = self._merge(self.joint_t, joint_times, tf)
+
+
+def _prepare(spec: KickSpec, model: HumanoidModel | None):
+    model = model or load_model(spec.robot)
+    if spec.start_q_rad is None or spec.end_q_rad is None:
+        stand = standing_posture(model, spec.pelvis_drop_m).q_rad
+    start = np.array(spec.start_q_rad) if spec.start_q_rad is not None else stand
+    end = np.array(spec.end_q_rad) if spec.end_q_rad is not None else stand
+    for name, q in (("start_q_rad", start), ("end_q_rad", end)):
+        if q.shape != (model.n,):
+            raise InputError(name, list(q), f"{model.n} joint angles in rad, in the order {list(model.joint_names)}")
+    basis = MinJerkBasis(spec.tf_s, spec.via_times_s)
+    cons = GridConstraints(model, basis, start, end, spec.limits)
+    task = KickTask.from_spec(spec, model, start)
+    return model, cons, task
+
+
+def plan(spec: KickSpec, model: HumanoidModel | None = None, raise_on_failure: bool = True) -> KickPlan:
+    """Plan a kick (Eq. 9): optimise X = {theta_via, thetadot_via} of every controlled joint."""
+    wall = time.perf_counter()
+    model, cons, task = _prepare(spec, model)
+    x0 = initial_guess(model, cons, task, spec)
+    prog = ViaPointProgram(cons, task, x0, np.ones(cons.n_x, bool), spec.impact_index)
+    sip = _Sip(prog, cons, spec.sip, spec.solver)
+    x, rounds, outcomes, report, viol = sip.run(x0)
+    result = build_plan(spec, model, cons, task, x, outcomes, rounds, len(sip.grid), report,
+                        time.perf_counter() - wall)
+    if raise_on_failure and not result.success:
+        raise result.failure_error(cons, viol)
+    return result
+
+
+def replan(original: KickPlan, scale: float = 0.5, sip: SipSpec | None = None,
+           solver: SolverSpec | None = None, model: HumanoidModel | None = None,
+           raise_on_failure: bool = True, name: str | None = None) -> KickPlan:
+    """Partial re-planning (Eq. 10): keep theta_via, re-optimise thetadot_via only.
+
+    The impact velocity becomes ``scale`` times the original's (all three
+    components); among the motions that do this under every constraint, the
+    smoothest (least total jerk, Eq. A1) is chosen. Warm-started from the
+    original via-point velocities scaled by ``scale``.
+    """
+    if not (np.isfinite(scale) and 0.0 < scale <= 2.0):
+        raise InputError("scale", scale, "a factor in (0, 2] of the original impact velocity")
+    spec = original.spec
+    spec = spec.replace(sip=sip or spec.sip, solver=solver or spec.solver,
+                        start_q_rad=tuple(original.start_positions_rad),
+                        end_q_rad=tuple(original.end_positions_rad),
+                        experiment=name or (f"{spec.experiment}'" if spec.experiment else None))
+    wall = time.perf_counter()
+    model, cons, task = _prepare(spec, model)
+    x_orig = original.x()
+    free = np.zeros(cons.n_x, bool)
+    n = cons.n
+    for i in range(cons.m):
+        free[2 * n * i + n: 2 * n * (i + 1)] = True
+    target = scale * np.asarray(original.impact["velocity_m_s"])
+    x_init = x_orig.copy()
+    x_init[free] *= scale
+    prog = ViaPointProgram(cons, task, x_orig, free, spec.impact_index, target_velocity_m_s=target,
+                           jerk_quadratic=cons.jerk_quadratic())
+    sip_run = _Sip(prog, cons, spec.sip, spec.solver)
+    x, rounds, outcomes, report, viol = sip_run.run(x_init)
+    result = build_plan(spec, model, cons, task, x, outcomes, rounds, len(sip_run.grid), report,
+                        time.perf_counter() - wall,
+                        replan_of=original, scale=scale, target_velocity=target)
+    if raise_on_failure and not result.success:
+        raise result.failure_error(cons, viol)
+    return result

@@ -1,0 +1,156 @@
+"""The via-point MathematicalProgram: decision variables X (or a part of it), one solve.
+
+Decision variables are the free entries of X = {theta_via, thetadot_via}; a
+re-plan fixes the via-point angles and frees only the velocities (Eq. 10).
+Constraints: joint limits as linear constraints at given times; every other
+family as one vector constraint over the grid whose exact Jacobian comes from
+``GridConstraints``; the impact equalities; and the cost.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .constraints import GridConstraints
+from .spec import SolverSpec
+from .task import KickTask
+
+__all__ = ["ProgramOutcome", "ViaPointProgram"]
+
+
+@dataclass(frozen=True)
+class ProgramOutcome:
+    """One solver run: the full X, the solver's word, and the effort it took."""
+
+    x: np.ndarray
+    success: bool
+    status: str
+    solve_time_s: float
+    iterations: int
+    constraint_evaluations: int
+    gradient_evaluations: int
+
+
+class ViaPointProgram:
+    """Eq. 9 (``target_velocity_m_s`` None) or Eq. 10 (velocities only, a target impact velocity).
+
+    Args:
+        cons: the grid constraint evaluator.
+        task: the kick task (impact equalities and objective).
+        x_ref: full X; entries not in ``free`` stay at these values.
+        free: boolean mask over X of the decision variables.
+        impact_index: the via-point of the impact.
+        target_velocity_m_s: for a re-plan, the toe velocity to hit exactly; the
+            cost is then the total jerk (Eq. A1) of the motion.
+    """
+
+    def __init__(self, cons: GridConstraints, task: KickTask, x_ref: np.ndarray, free: np.ndarray,
+                 impact_index: int = 0, target_velocity_m_s: np.ndarray | None = None,
+                 jerk_quadratic: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+        self.cons, self.task = cons, task
+        self.x_ref = np.asarray(x_ref, dtype=float).copy()
+        self.free = np.asarray(free, dtype=bool)
+        self.n_free = int(self.free.sum())
+        n = cons.n
+        self._q_slice = slice(2 * n * impact_index, 2 * n * impact_index + n)
+        self._v_slice = slice(2 * n * impact_index + n, 2 * n * (impact_index + 1))
+        self.target_velocity = None if target_velocity_m_s is None else np.asarray(target_velocity_m_s, float)
+        self.jerk_quadratic = jerk_quadratic
+        self.counts = {"constraint": 0, "gradient": 0}
+
+    # ---------------------------------------------------------------- helpers
+    def full_x(self, x_free: np.ndarray) -> np.ndarray:
+        x = self.x_ref.copy()
+        x[self.free] = x_free
+        return x
+
+    def _embed_ad(self, x_free):
+        """Full X as AutoDiffXd with derivatives w.r.t. the free variables."""
+        from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
+
+        value = self.full_x(ExtractValue(x_free).ravel())
+        grad = np.zeros((len(value), self.n_free))
+        grad[self.free] = ExtractGradient(x_free)
+        return InitializeAutoDiff(value, grad).ravel()
+
+    def _grid_function(self, t: np.ndarray):
+        from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
+
+        def grid(x_free):
+            if x_free.dtype == object:
+                self.counts["gradient"] += 1
+                xf = ExtractValue(x_free).ravel()
+                gv = self.cons.evaluate(self.full_x(xf), t, gradient=True)
+                jac = gv.jacobians.reshape(-1, self.cons.n_x)[:, self.free]
+                return InitializeAutoDiff(gv.values.ravel(), jac @ ExtractGradient(x_free)).ravel()
+            self.counts["constraint"] += 1
+            return self.cons.evaluate(self.full_x(x_free), t, gradient=False).values.ravel()
+        return grid
+
+    def _impact_state(self, x_free):
+        x = self._embed_ad(x_free) if x_free.dtype == object else self.full_x(x_free)
+        return x[self._q_slice], x[self._v_slice]
+
+    # ------------------------------------------------------------------ solve
+    def solve(self, grid_t: np.ndarray, joint_t: np.ndarray, x_init: np.ndarray,
+              solver: SolverSpec) -> ProgramOutcome:
+        """Solve with the nonlinear families on ``grid_t`` and joint limits on ``joint_t``."""
+        from pydrake.solvers import IpoptSolver, MathematicalProgram, SnoptSolver, SolverOptions
+
+        prog = MathematicalProgram()
+        xv = prog.NewContinuousVariables(self.n_free, "X")
+        cons, model = self.cons, self.cons.model
+        # Joint limits: exact linear constraints in X.
+        a, c = cons.joint_rows(np.asarray(joint_t, dtype=float))
+        lo = np.tile(model.position_limits_rad[:, 0], len(joint_t))
+        hi = np.tile(model.position_limits_rad[:, 1], len(joint_t))
+        shift = c + a[:, ~self.free] @ self.x_ref[~self.free]
+        prog.AddLinearConstraint(a[:, self.free], lo - shift, hi - shift, xv).evaluator().set_description(
+            "joint limits")
+        k = len(grid_t)
+        prog.AddConstraint(self._grid_function(np.asarray(grid_t, float)), np.tile(cons.lb, k),
+                           np.tile(cons.ub, k), xv, description="grid: torque, ZMP, force, height, clearance")
+        if self.target_velocity is None:
+            size = 6 + len(self.task.fixed_velocity_axes)
+            prog.AddConstraint(lambda z: self.task.residual(model, *self._impact_state(z)),
+                               np.zeros(size), np.zeros(size), xv, description="impact pose and velocity")
+            prog.AddCost(lambda z: self.task.cost(model, *self._impact_state(z)), xv,
+                         description="impact objective")
+        else:
+            target = self.target_velocity
+            prog.AddConstraint(
+                lambda z: model.frame_velocity(self.task.toe_frame, *self._impact_state(z))[1] - target,
+                np.zeros(3), np.zeros(3), xv, description="impact velocity")
+            hess, lin = self.jerk_quadratic
+            h = hess[np.ix_(self.free, self.free)]
+            g = hess[np.ix_(self.free, ~self.free)] @ self.x_ref[~self.free] + lin[self.free]
+            prog.AddQuadraticCost(h, g, xv, description="total jerk")
+        options = SolverOptions()
+        if solver.name == "snopt":
+            engine = SnoptSolver()
+            settings = {"Major feasibility tolerance": 1e-9, "Major optimality tolerance": 1e-7,
+                        "Minor feasibility tolerance": 1e-9,
+                        "Major iterations limit": solver.max_iterations, "Iterations limit": 100000}
+            if solver.time_limit_s is not None:
+                settings["Time limit"] = float(solver.time_limit_s)
+        else:
+            engine = IpoptSolver()
+            settings = {"tol": 1e-8, "constr_viol_tol": 1e-9, "max_iter": solver.max_iterations,
+                        "print_level": 0}
+            if solver.time_limit_s is not None:
+                settings["max_wall_time"] = float(solver.time_limit_s)
+        settings.update(solver.options)
+        for key, value in settings.items():
+            options.SetOption(engine.id(), key, value)
+        self.counts = {"constraint": 0, "gradient": 0}
+        start = time.perf_counter()
+        result = engine.Solve(prog, np.asarray(x_init, float)[self.free], options)
+        elapsed = time.perf_counter() - start
+        details = result.get_solver_details()
+        iterations = int(getattr(details, "iterations", 0) or 0)
+        return ProgramOutcome(self.full_x(result.GetSolution(xv)), bool(result.is_success()),
+                              f"{result.get_solution_result().name} (info {getattr(details, 'info', getattr(details, 'status', ''))})",
+                              elapsed, iterations, self.counts["constraint"], self.counts["gradient"])
