@@ -78,6 +78,9 @@ class GridConstraints:
                           + [f"sole corner {i} height" for i in range(len(corners))] + ["toe height"]
                           + [f"clearance {p.name}" for p in self.pairs])
         self.r = len(self.lb)
+        # A row counts as nearly active within 1% of its scale (limit span, or 1 cm / 1 N).
+        span = np.where(np.isfinite(self.ub), self.ub - self.lb, np.maximum(np.abs(self.lb), 1e-2))
+        self.active_band = 1e-2 * span
 
     # ------------------------------------------------------------ trajectory
     def conditions(self, x: np.ndarray) -> np.ndarray:
@@ -164,6 +167,10 @@ class GridConstraints:
         hess = np.kron(via, np.eye(self.n))  # X ordered (i, c, j): (2m x 2m) blocks of n x n
         lin = (bnd @ self.boundary.T).reshape(-1)  # rows (i, c), columns j -> X order
         return hess, lin
+
+    def slack(self, values: np.ndarray) -> np.ndarray:
+        """(K, r) signed distance outside [lb, ub] in each row's unit: > 0 violated, < 0 inside."""
+        return np.maximum(self.lb - values, values - self.ub)
 
     def violation(self, values: np.ndarray) -> np.ndarray:
         """(K, r) amount by which each row is outside [lb, ub], in its unit (0 inside)."""

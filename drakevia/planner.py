@@ -64,26 +64,40 @@ class _Sip:
         gv = self.cons.evaluate(x, self.verify_t, gradient=False)
         viol = self.cons.violation(gv.values)
         report = self.cons.family_max(gv.values)
-        ext = [self.cons.trajectory(x).extrema(0)]
+        ext = self.cons.trajectory(x).extrema(0)
         lo, hi = self.cons.model.position_limits_rad.T
-        joint_viol = np.maximum(np.maximum(lo - ext[0].min, ext[0].max - hi), 0.0)
+        joint_viol = np.maximum(np.maximum(lo - ext.min, ext.max - hi), 0.0)
         report = {"joint_rad": float(joint_viol.max()), **report}
-        new_joint = np.concatenate([ext[0].t_min_s[lo - ext[0].min > 0], ext[0].t_max_s[ext[0].max - hi > 0]])
+        # Joint limits are cheap linear rows: around every nearly active exact
+        # extremum add a +-10 step window, so the extremum cannot slip past.
+        band = 1e-2 * (hi - lo)
+        centres = np.concatenate([ext.t_min_s[lo - ext.min > -band], ext.t_max_s[ext.max - hi > -band]])
+        new_joint = (centres[:, None] + self.sip.verify_step_s * np.arange(-10, 11)[None, :]).ravel()
+        # Candidate times: local maxima of every nearly active row (not only the
+        # violated ones), so that one round catches the peaks between grid points.
+        slack = self.cons.slack(gv.values)
         peaks = []
-        for col in range(viol.shape[1]):
-            v = viol[:, col]
-            inner = (v[1:-1] > 0) & (v[1:-1] >= v[:-2]) & (v[1:-1] >= v[2:])
+        for col in range(slack.shape[1]):
+            v = slack[:, col]
+            inner = (v[1:-1] > -self.cons.active_band[col]) & (v[1:-1] >= v[:-2]) & (v[1:-1] >= v[2:])
             idx = np.nonzero(inner)[0] + 1
             if len(idx):
-                peaks.append(self.verify_t[idx[np.argsort(v[idx])[::-1][:4]]])
+                top = idx[np.argsort(v[idx])[::-1][:6]]
+                # A violated peak also brings its neighbours, so the optimiser cannot
+                # squeeze a narrow spike between two grid points.
+                bad = self.verify_t[top[v[top] > 0]]
+                step = self.sip.verify_step_s
+                peaks.append(np.concatenate([self.verify_t[top], bad - step, bad + step]))
         return report, viol, [np.concatenate(peaks) if peaks else np.zeros(0), new_joint]
 
-    @staticmethod
-    def _merge(grid: np.ndarray, new: np.ndarray, tf: float) -> np.ndarray:
-        new = new[(new > 0) & (new < tf)]
-        merged = np.unique(np.concatenate([grid, new]))
-        keep = np.concatenate([[True], np.diff(merged) > 1e-9])
-        return merged[keep]
+    def _merge(self, grid: np.ndarray, new: np.ndarray, tf: float) -> np.ndarray:
+        """Add the new times that are not within a fifth of a verification step of the grid."""
+        spacing = 0.2 * self.sip.verify_step_s
+        new = np.unique(new[(new > 0) & (new < tf)])
+        if len(grid):
+            near = np.min(np.abs(new[:, None] - grid[None, :]), axis=1) < spacing if len(new) else []
+            new = new[~np.asarray(near, bool)]
+        return np.sort(np.concatenate([grid, new]))
 
     def run(self, x0: np.ndarray):
         x, rounds, outcomes = x0, 0, []
