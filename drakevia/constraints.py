@@ -25,7 +25,7 @@ from .robot_config import SoleRectangle
 from .spec import LimitsSpec
 from .trajectory import MinJerkBasis, ViaPointTrajectory
 
-__all__ = ["FAMILIES", "GridConstraints", "GridValues"]
+__all__ = ["FAMILIES", "GridConstraints", "GridValues", "Verification"]
 
 FAMILIES = ("joint_rad", "torque_nm", "zmp_m", "normal_force_n", "foot_height_m", "leg_clearance_m")
 
@@ -42,6 +42,19 @@ class GridValues:
     qdd_rad_s2: np.ndarray
     wrench: np.ndarray
     points_m: np.ndarray
+
+
+@dataclass(frozen=True)
+class Verification:
+    """Result of ``GridConstraints.verify``: per-family max violation (continuous time),
+    the grid violations (K, r), the refined local maxima (time, row, slack) and the joint extrema."""
+
+    report: dict[str, float]
+    grid_violation: np.ndarray
+    peak_t_s: np.ndarray
+    peak_rows: np.ndarray
+    peak_slack: np.ndarray
+    joint_extrema: object
 
 
 class GridConstraints:
@@ -103,14 +116,23 @@ class GridConstraints:
         via = np.asarray(x, dtype=float).reshape(self.m, 2, self.n)
         return fixed + np.einsum("kic,icj->kj", w, via)
 
-    def joint_rows(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Joint angles on t as A @ X + c: A (K*n, len(X)), c (K*n,), rows ordered (k, j)."""
-        fixed, w = self.joint_maps(t, 0)
-        k_count = len(t)
-        a = np.zeros((k_count, self.n, self.m, 2, self.n))
-        idx = np.arange(self.n)
-        a[:, idx, :, :, idx] = w[None]  # a[k, j, i, c, j] = w[k, i, c]
-        return a.reshape(k_count * self.n, self.n_x), fixed.reshape(-1)
+    def joint_rows(self, t: np.ndarray, joints: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Joint angles as A @ X + c (rows of A, entries of c).
+
+        With ``joints`` None: every joint at every time, rows ordered (k, j),
+        A (K*n, len(X)). Otherwise one row per pair (t[k], joints[k]).
+        """
+        fixed, w = self.joint_maps(np.asarray(t, float), 0)
+        k_count = len(fixed)
+        if joints is None:
+            a = np.zeros((k_count, self.n, self.m, 2, self.n))
+            idx = np.arange(self.n)
+            a[:, idx, :, :, idx] = w[None]  # a[k, j, i, c, j] = w[k, i, c]
+            return a.reshape(k_count * self.n, self.n_x), fixed.reshape(-1)
+        joints = np.asarray(joints, dtype=int)
+        a = np.zeros((k_count, self.m, 2, self.n))
+        a[np.arange(k_count), :, :, joints] = w
+        return a.reshape(k_count, self.n_x), fixed[np.arange(k_count), joints]
 
     # ------------------------------------------------------------- evaluate
     def evaluate(self, x: np.ndarray, t: np.ndarray, gradient: bool = True) -> GridValues:
@@ -171,6 +193,51 @@ class GridConstraints:
     def slack(self, values: np.ndarray) -> np.ndarray:
         """(K, r) signed distance outside [lb, ub] in each row's unit: > 0 violated, < 0 inside."""
         return np.maximum(self.lb - values, values - self.ub)
+
+    def verify(self, x: np.ndarray, t: np.ndarray, refine_steps: int = 6) -> "Verification":
+        """Check every family between grid points, not just on them.
+
+        Evaluates the rows on the grid ``t``, takes every local maximum of a
+        nearly active row's slack, and refines it to the continuous-time
+        maximiser by successive parabolic steps (the bracket shrinks 4x per
+        step, so 6 steps locate it to about step / 8000). Joint limits use the
+        exact extrema of the polynomials. Returns the largest violation per
+        family over the grid and the refined maxima.
+        """
+        values = self.evaluate(x, t, gradient=False).values
+        slack = self.slack(values)
+        inner = ((slack[1:-1] > -self.active_band) & (slack[1:-1] >= slack[:-2])
+                 & (slack[1:-1] >= slack[2:]))
+        ks, cols = np.nonzero(inner)
+        ks = ks + 1
+        peak_t = t[ks].astype(float)
+        peak_s = slack[ks, cols]
+        h = np.full(len(ks), 0.5 * (t[1] - t[0]) if len(t) > 1 else 0.0)
+        for _ in range(refine_steps if len(ks) else 0):
+            probe = np.clip(np.stack([peak_t - h, peak_t, peak_t + h], 1), 0.0, self.basis.tf)
+            uniq, inv = np.unique(probe.ravel(), return_inverse=True)
+            sl = self.slack(self.evaluate(x, uniq, gradient=False).values)[inv.reshape(-1, 3), cols[:, None]]
+            curv = sl[:, 0] - 2 * sl[:, 1] + sl[:, 2]
+            shift = np.where(curv < 0, 0.5 * (sl[:, 0] - sl[:, 2]) / np.where(curv < 0, curv, -1.0), 0.0)
+            best = np.argmax(sl, axis=1)
+            candidate = np.where(curv < 0, peak_t + np.clip(shift, -1, 1) * h, probe[np.arange(len(ks)), best])
+            keep = sl.max(axis=1) >= peak_s
+            peak_s = np.maximum(peak_s, sl.max(axis=1))
+            peak_t = np.where(keep, candidate, peak_t)
+            h = h / 4
+        if len(ks):
+            final = self.slack(self.evaluate(x, np.clip(peak_t, 0, self.basis.tf), gradient=False).values)
+            peak_s = np.maximum(peak_s, final[np.arange(len(ks)), cols])
+        report = self.family_max(values)
+        fam = np.array(self.row_family)
+        for name in report:
+            sel = fam[cols] == name
+            if sel.any():
+                report[name] = max(report[name], float(np.maximum(peak_s[sel], 0).max()))
+        ext = self.trajectory(x).extrema(0)
+        lo, hi = self.model.position_limits_rad.T
+        joint = float(np.maximum(np.maximum(lo - ext.min, ext.max - hi), 0.0).max())
+        return Verification({"joint_rad": joint, **report}, self.violation(values), peak_t, cols, peak_s, ext)
 
     def violation(self, values: np.ndarray) -> np.ndarray:
         """(K, r) amount by which each row is outside [lb, ub], in its unit (0 inside)."""

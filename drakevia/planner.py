@@ -57,42 +57,32 @@ class _Sip:
         self.verify_t = _uniform(tf, sip.verify_step_s, interior=False)
         step = sip.fixed_step_s if sip.mode == "fixed" else sip.coarse_step_s
         self.grid = _uniform(tf, step, interior=True)
-        self.joint_t = self.grid.copy()
+        self.joint_pairs = (np.zeros(0), np.zeros(0, dtype=int))
 
-    def violations(self, x: np.ndarray) -> tuple[dict[str, float], np.ndarray, list[np.ndarray]]:
-        """Per-family max violation on the verification grid, exact for joints; new candidate times."""
-        gv = self.cons.evaluate(x, self.verify_t, gradient=False)
-        viol = self.cons.violation(gv.values)
-        report = self.cons.family_max(gv.values)
-        ext = self.cons.trajectory(x).extrema(0)
+    def violations(self, x: np.ndarray):
+        """Continuous-time check (grid + refined maxima) and the candidate times to add."""
+        ver = self.cons.verify(x, self.verify_t)
+        ext = ver.joint_extrema
         lo, hi = self.cons.model.position_limits_rad.T
-        joint_viol = np.maximum(np.maximum(lo - ext.min, ext.max - hi), 0.0)
-        report = {"joint_rad": float(joint_viol.max()), **report}
         # Joint limits are cheap linear rows: around every nearly active exact
         # extremum add a +-10 step window, so the extremum cannot slip past.
         band = 1e-2 * (hi - lo)
-        centres = np.concatenate([ext.t_min_s[lo - ext.min > -band], ext.t_max_s[ext.max - hi > -band]])
-        new_joint = (centres[:, None] + self.sip.verify_step_s * np.arange(-10, 11)[None, :]).ravel()
-        # Candidate times: local maxima of every nearly active row (not only the
-        # violated ones), so that one round catches the peaks between grid points.
-        slack = self.cons.slack(gv.values)
+        near_lo, near_hi = np.nonzero(lo - ext.min > -band)[0], np.nonzero(ext.max - hi > -band)[0]
+        centres = np.concatenate([ext.t_min_s[near_lo], ext.t_max_s[near_hi]])
+        offsets = self.sip.verify_step_s * np.arange(-10, 11)
+        new_joint = ((centres[:, None] + offsets[None, :]).ravel(),
+                     np.repeat(np.concatenate([near_lo, near_hi]), len(offsets)))
+        # The refined local maxima of every nearly active row (up to 6 per row,
+        # worst first), violated or not: one round then catches most peaks.
         peaks = []
-        for col in range(slack.shape[1]):
-            v = slack[:, col]
-            inner = (v[1:-1] > -self.cons.active_band[col]) & (v[1:-1] >= v[:-2]) & (v[1:-1] >= v[2:])
-            idx = np.nonzero(inner)[0] + 1
-            if len(idx):
-                top = idx[np.argsort(v[idx])[::-1][:6]]
-                # A violated peak also brings its neighbours, so the optimiser cannot
-                # squeeze a narrow spike between two grid points.
-                bad = self.verify_t[top[v[top] > 0]]
-                step = self.sip.verify_step_s
-                peaks.append(np.concatenate([self.verify_t[top], bad - step, bad + step]))
-        return report, viol, [np.concatenate(peaks) if peaks else np.zeros(0), new_joint]
+        for col in np.unique(ver.peak_rows):
+            sel = np.nonzero(ver.peak_rows == col)[0]
+            peaks.append(ver.peak_t_s[sel[np.argsort(ver.peak_slack[sel])[::-1][:6]]])
+        return ver, [np.concatenate(peaks) if peaks else np.zeros(0), new_joint]
 
     def _merge(self, grid: np.ndarray, new: np.ndarray, tf: float) -> np.ndarray:
-        """Add the new times that are not within a fifth of a verification step of the grid."""
-        spacing = 0.2 * self.sip.verify_step_s
+        """Add the new times that are not within 10 us of the grid."""
+        spacing = 1e-5
         new = np.unique(new[(new > 0) & (new < tf)])
         if len(grid):
             near = np.min(np.abs(new[:, None] - grid[None, :]), axis=1) < spacing if len(new) else []
@@ -102,17 +92,22 @@ class _Sip:
     def run(self, x0: np.ndarray):
         x, rounds, outcomes = x0, 0, []
         while True:
-            out = self.prog.solve(self.grid, self.joint_t, x, self.solver)
+            out = self.prog.solve(self.grid, self.joint_pairs, x, self.solver, self.sip.grid_margin)
             outcomes.append(out)
             rounds += 1
             x = out.x
-            report, viol, (peaks, joint_times) = self.violations(x)
-            worst = max(report.values())
+            ver, (peaks, joint_times) = self.violations(x)
+            worst = max(ver.report.values())
             if self.sip.mode == "fixed" or worst <= self.sip.tolerance or rounds >= self.sip.max_rounds:
-                return x, rounds, outcomes, report, viol
+                return x, rounds, outcomes, ver.report, ver.grid_violation
             tf = self.cons.basis.tf
             self.grid = self._merge(self.grid, peaks, tf)
-            self.joint_t = self._merge(self.joint_t, joint_times, tf)
+            t_new, j_new = joint_times
+            inside = (t_new > 0) & (t_new < tf)
+            pairs = np.unique(np.round(np.column_stack([
+                np.concatenate([self.joint_pairs[0], t_new[inside]]),
+                np.concatenate([self.joint_pairs[1], j_new[inside]])]), 9), axis=0)
+            self.joint_pairs = (pairs[:, 0], pairs[:, 1].astype(int))
 
 
 def _prepare(spec: KickSpec, model: HumanoidModel | None):
@@ -157,8 +152,7 @@ def replan(original: KickPlan, scale: float = 0.5, sip: SipSpec | None = None,
     """
     if not (np.isfinite(scale) and 0.0 < scale <= 2.0):
         raise InputError("scale", scale, "a factor in (0, 2] of the original impact velocity")
-    spec = original.spec
-    spec = spec.replace(sip=sip or spec.sip, solver=solver or spec.solver,
+    spec = original.kick_spec().replace(sip=sip or spec.sip, solver=solver or spec.solver,
                         start_q_rad=tuple(original.start_positions_rad),
                         end_q_rad=tuple(original.end_positions_rad),
                         experiment=name or (f"{spec.experiment}'" if spec.experiment else None))

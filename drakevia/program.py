@@ -95,24 +95,35 @@ class ViaPointProgram:
         return x[self._q_slice], x[self._v_slice]
 
     # ------------------------------------------------------------------ solve
-    def solve(self, grid_t: np.ndarray, joint_t: np.ndarray, x_init: np.ndarray,
-              solver: SolverSpec) -> ProgramOutcome:
-        """Solve with the nonlinear families on ``grid_t`` and joint limits on ``joint_t``."""
+    def solve(self, grid_t: np.ndarray, joint_pairs: tuple[np.ndarray, np.ndarray], x_init: np.ndarray,
+              solver: SolverSpec, margin: float = 0.0) -> ProgramOutcome:
+        """Solve with the nonlinear families on ``grid_t``, every joint limit on ``grid_t``
+        and single joints at the (time, joint) ``joint_pairs``,
+        every limit but the foot height tightened by ``margin`` (each family's unit)."""
         from pydrake.solvers import IpoptSolver, MathematicalProgram, SnoptSolver, SolverOptions
 
         prog = MathematicalProgram()
         xv = prog.NewContinuousVariables(self.n_free, "X")
         cons, model = self.cons, self.cons.model
         # Joint limits: exact linear constraints in X.
-        a, c = cons.joint_rows(np.asarray(joint_t, dtype=float))
-        lo = np.tile(model.position_limits_rad[:, 0], len(joint_t))
-        hi = np.tile(model.position_limits_rad[:, 1], len(joint_t))
+        a, c = cons.joint_rows(np.asarray(grid_t, dtype=float))
+        lo = np.tile(model.position_limits_rad[:, 0], len(grid_t))
+        hi = np.tile(model.position_limits_rad[:, 1], len(grid_t))
+        if len(joint_pairs[0]):
+            a2, c2 = cons.joint_rows(joint_pairs[0], joint_pairs[1])
+            a, c = np.vstack([a, a2]), np.concatenate([c, c2])
+            lo = np.concatenate([lo, model.position_limits_rad[joint_pairs[1], 0]])
+            hi = np.concatenate([hi, model.position_limits_rad[joint_pairs[1], 1]])
+        lo, hi = lo + margin, hi - margin
         shift = c + a[:, ~self.free] @ self.x_ref[~self.free]
         prog.AddLinearConstraint(a[:, self.free], lo - shift, hi - shift, xv).evaluator().set_description(
             "joint limits")
         k = len(grid_t)
-        prog.AddConstraint(self._grid_function(np.asarray(grid_t, float)), np.tile(cons.lb, k),
-                           np.tile(cons.ub, k), xv, description="grid: torque, ZMP, force, height, clearance")
+        # The flying sole touches the floor at t = 0 and tf by construction, so its
+        # height rows keep their true bound; every other row is tightened.
+        row_margin = margin * (np.array(cons.row_family) != "foot_height_m")
+        prog.AddConstraint(self._grid_function(np.asarray(grid_t, float)), np.tile(cons.lb + row_margin, k),
+                           np.tile(cons.ub - row_margin, k), xv, description="grid: torque, ZMP, force, height, clearance")
         if self.target_velocity is None:
             size = 6 + len(self.task.fixed_velocity_axes)
             prog.AddConstraint(lambda z: self.task.residual(model, *self._impact_state(z)),

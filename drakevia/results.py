@@ -139,15 +139,10 @@ class KickPlan:
 
         spec = self.kick_spec()
         model = model or load_model(spec.robot)
-        traj = self.trajectory()
-        cons = GridConstraints(model, traj.basis, np.array(self.start_positions_rad),
+        cons = GridConstraints(model, self.trajectory().basis, np.array(self.start_positions_rad),
                                np.array(self.end_positions_rad), spec.limits)
         t = np.linspace(0.0, self.tf, int(round(self.tf / verify_step_s)) + 1)
-        values = cons.evaluate(self.x(), t, gradient=False).values
-        ext = traj.extrema(0)
-        lo, hi = model.position_limits_rad.T
-        joint = float(np.maximum(np.maximum(lo - ext.min, ext.max - hi), 0).max())
-        return {"joint_rad": joint, **cons.family_max(values)}
+        return cons.verify(self.x(), t).report
 
     def failure_error(self, cons, viol: np.ndarray) -> PlanningError:
         """A PlanningError naming what is violated, by how much and when (verification grid)."""

@@ -124,6 +124,10 @@ class SipSpec:
 
     mode: "adaptive" (coarse grid, then add the verification grid's worst
         points until the violation is within tolerance) or "fixed" (one grid).
+    grid_margin: on the optimiser's grid every limit is tightened by this much
+        (in each family's unit: N m, m, N, rad), so that the small moves of a
+        maximum between rounds stay inside the true limit, which is what the
+        verification checks.
     """
 
     mode: str = "adaptive"
@@ -132,6 +136,7 @@ class SipSpec:
     verify_step_s: float = 0.001
     tolerance: float = 1e-6
     max_rounds: int = 12
+    grid_margin: float = 1e-5
 
     def __post_init__(self) -> None:
         _choice("sip.mode", self.mode, SIP_MODES)
@@ -139,6 +144,7 @@ class SipSpec:
         _finite("sip.fixed_step_s", self.fixed_step_s, 0.0, 10.0, open_lo=True)
         _finite("sip.verify_step_s", self.verify_step_s, 1e-5, 1.0)
         _finite("sip.tolerance", self.tolerance, 0.0, 1.0, open_lo=True)
+        _finite("sip.grid_margin", self.grid_margin, 0.0, 1.0)
         if not isinstance(self.max_rounds, int) or self.max_rounds < 1:
             raise InputError("sip.max_rounds", self.max_rounds, "a whole number >= 1")
 

@@ -1,0 +1,164 @@
+"""The drakevia command line: ``drakevia <command> ...`` or ``python -m drakevia``.
+
+Every failure the user can fix (bad input, unreachable ball, failed solve)
+prints one clear message on stderr and exits with status 2, with no traceback
+and no output file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .errors import DrakeviaError, InputError
+
+__all__ = ["main"]
+
+
+def _spec_from_args(args: argparse.Namespace):
+    from .experiments import experiment_spec, is_replan
+    from .spec import KickSpec
+
+    if args.config:
+        spec = KickSpec.load(args.config)
+    elif args.experiment:
+        if is_replan(args.experiment):
+            raise InputError("experiment", args.experiment, "a Table 1 case (use 'drakevia replan' for re-plans)")
+        spec = experiment_spec(args.experiment)
+    else:
+        raise InputError("experiment", None, "a Table 1 case such as 1-a, or --config FILE")
+    if args.solver:
+        spec = spec.replace(solver=spec.solver.__class__(**{**spec.solver.__dict__, "name": args.solver}))
+    if args.sip:
+        spec = spec.replace(sip=spec.sip.__class__(**{**spec.sip.__dict__, "mode": args.sip}))
+    return spec
+
+
+def _summary(plan) -> str:
+    v = plan.impact_velocity_m_s
+    worst = max(plan.max_violation.values())
+    return (f"{plan.experiment or 'kick'}: V = ({v[0]:.3f}, {v[1]:.3f}, {v[2]:.3f}) m/s, "
+            f"{plan.solve_time_s:.2f} s, {plan.sip_rounds} SIP rounds, {plan.grid_points} grid points, "
+            f"{plan.evaluations['gradient']} gradient evaluations, max violation {worst:.1e}, "
+            f"solver {plan.solver}: {plan.status}")
+
+
+def _cmd_info(args: argparse.Namespace) -> int:
+    from .planner import load_model
+    from .standing import standing_posture
+
+    model = load_model(args.robot)
+    cfg = model.config
+    stand = standing_posture(model)
+    print(f"robot {cfg.name}: {cfg.urdf}")
+    print(f"  total mass {model.total_mass_kg:.4f} kg, {model.n} controlled joints, "
+          f"{len(cfg.held_joint_positions_rad)} held")
+    print(f"  support sole {cfg.support_sole_frame!r}, kicking toe {cfg.kicking_toe_frame!r}")
+    print(f"  standing CoM {stand.com_m.round(4).tolist()} m, pelvis {stand.pelvis_height_m:.4f} m")
+    for name, (lo, hi), eff, q in zip(model.joint_names, model.position_limits_rad, model.effort_limits_nm,
+                                      stand.q_rad):
+        print(f"  {name:22s} [{lo:+.3f}, {hi:+.3f}] rad  |tau| <= {eff:.2f} N m  standing {q:+.4f} rad")
+    return 0
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    from .planner import plan
+
+    spec = _spec_from_args(args)
+    result = plan(spec)
+    out = Path(args.out) / f"{spec.experiment or Path(args.config).stem}.json"
+    result.save(out)
+    print(_summary(result))
+    print(f"wrote {out}")
+    return 0
+
+
+def _cmd_replan(args: argparse.Namespace) -> int:
+    from .experiments import experiment_spec, is_replan, replan_case
+    from .planner import plan, replan
+    from .results import KickPlan
+
+    name, scale = args.experiment, args.scale
+    if is_replan(name):
+        case = replan_case(name)
+        name, scale = case.source, scale if scale is not None else case.scale
+    scale = 0.5 if scale is None else scale
+    original = KickPlan.load(args.original) if args.original else plan(experiment_spec(name))
+    result = replan(original, scale=scale)
+    out = Path(args.out) / f"{original.experiment or 'kick'}'.json"
+    result.save(out)
+    print(_summary(result))
+    print(f"wrote {out}")
+    return 0
+
+
+def _cmd_table1(args: argparse.Namespace) -> int:
+    from .table import run_table
+
+    table, ok = run_table(Path(args.out), solver=args.solver, sip=args.sip)
+    print(table)
+    print(f"wrote {Path(args.out) / 'table1.md'} and one JSON per case")
+    return 0 if ok else 1
+
+
+def _cmd_check(args: argparse.Namespace) -> int:
+    from .results import KickPlan
+
+    plan = KickPlan.load(args.plan)
+    report = plan.check(verify_step_s=args.step)
+    for family, value in report.items():
+        print(f"{family:16s} {value:.3e}")
+    worst = max(report.values())
+    tol = plan.kick_spec().sip.tolerance
+    print(f"largest violation {worst:.3e} on a {args.step * 1000:g} ms grid: "
+          f"{'within' if worst <= tol else 'OUTSIDE'} tolerance {tol:g}")
+    return 0 if worst <= tol else 1
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="drakevia", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("info", help="summarise the robot model and its standing posture")
+    p.add_argument("--robot", help="robot config YAML (default: HOAP-3)")
+    p.set_defaults(func=_cmd_info)
+    for name, helptext in (("plan", "plan a kick (Table 1 case or --config)"),):
+        p = sub.add_parser(name, help=helptext)
+        p.add_argument("experiment", nargs="?", help="Table 1 case: 1-a ... 2-c")
+        p.add_argument("--config", help="KickSpec YAML or JSON file")
+        p.add_argument("--out", default="out", help="output directory (default: out)")
+        p.add_argument("--solver", choices=("snopt", "ipopt"))
+        p.add_argument("--sip", choices=("adaptive", "fixed"))
+        p.set_defaults(func=_cmd_plan)
+    p = sub.add_parser("replan", help="re-plan the impact velocity only (Eq. 10)")
+    p.add_argument("experiment", help="Table 1 case (1-a) or Table 2 case (1-a')")
+    p.add_argument("--scale", type=float, help="impact velocity factor (default 0.5; the paper's for 1-a' ...)")
+    p.add_argument("--from", dest="original", help="a saved plan JSON to re-plan instead of planning anew")
+    p.add_argument("--out", default="out")
+    p.set_defaults(func=_cmd_replan)
+    p = sub.add_parser("table1", help="run all 12 experiments of Tables 1 and 2 and print the comparison")
+    p.add_argument("--out", default="out")
+    p.add_argument("--solver", choices=("snopt", "ipopt"), default="snopt")
+    p.add_argument("--sip", choices=("adaptive", "fixed"), default="adaptive")
+    p.set_defaults(func=_cmd_table1)
+    p = sub.add_parser("check", help="re-verify a saved plan's constraints on a fine grid")
+    p.add_argument("plan")
+    p.add_argument("--step", type=float, default=1e-4, help="check grid step in s (default 0.1 ms)")
+    p.set_defaults(func=_cmd_check)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except DrakeviaError as exc:
+        print(f"drakevia: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("drakevia: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
