@@ -69,9 +69,15 @@ class _Sip:
         band = 1e-2 * (hi - lo)
         near_lo, near_hi = np.nonzero(lo - ext.min > -band)[0], np.nonzero(ext.max - hi > -band)[0]
         centres = np.concatenate([ext.t_min_s[near_lo], ext.t_max_s[near_hi]])
+        joints = np.concatenate([near_lo, near_hi])
+        # A window is needed only where none covers the extremum yet (or it is violated).
+        violated = np.concatenate([(lo - ext.min)[near_lo], (ext.max - hi)[near_hi]]) > 0
+        covered = np.array([np.any((self.joint_pairs[1] == j) & (np.abs(self.joint_pairs[0] - c)
+                                                                < 5 * self.sip.verify_step_s))
+                            for c, j in zip(centres, joints)], dtype=bool)
+        centres, joints = centres[~covered | violated], joints[~covered | violated]
         offsets = self.sip.verify_step_s * np.arange(-10, 11)
-        new_joint = ((centres[:, None] + offsets[None, :]).ravel(),
-                     np.repeat(np.concatenate([near_lo, near_hi]), len(offsets)))
+        new_joint = ((centres[:, None] + offsets[None, :]).ravel(), np.repeat(joints, len(offsets)))
         # The refined local maxima of every nearly active row (up to 6 per row,
         # worst first), violated or not: one round then catches most peaks.
         peaks = []

@@ -162,6 +162,10 @@ class ViaPointProgram:
         elapsed = time.perf_counter() - start
         details = result.get_solver_details()
         iterations = int(getattr(details, "iterations", 0) or 0)
-        return ProgramOutcome(self.full_x(result.GetSolution(xv)), bool(result.is_success()),
+        # SNOPT info 41 ("current point cannot be improved") at a point that the
+        # caller then verifies is feasible is a converged answer within rounding.
+        info = getattr(details, "info", None)
+        converged = bool(result.is_success()) or (solver.name == "snopt" and info == 41)
+        return ProgramOutcome(self.full_x(result.GetSolution(xv)), converged,
                               f"{result.get_solution_result().name} (info {getattr(details, 'info', getattr(details, 'status', ''))})",
                               elapsed, iterations, self.counts["constraint"], self.counts["gradient"])

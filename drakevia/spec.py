@@ -136,7 +136,7 @@ class SipSpec:
     verify_step_s: float = 0.001
     tolerance: float = 1e-6
     max_rounds: int = 12
-    grid_margin: float = 1e-5
+    grid_margin: float = 1e-4
 
     def __post_init__(self) -> None:
         _choice("sip.mode", self.mode, SIP_MODES)
