@@ -61,8 +61,13 @@ class GridConstraints:
     """Evaluates every per-sample constraint family of one kick problem."""
 
     def __init__(self, model: HumanoidModel, basis: MinJerkBasis, start_q: np.ndarray,
-                 end_q: np.ndarray, limits: LimitsSpec) -> None:
+                 end_q: np.ndarray, limits: LimitsSpec, dynamics: str = "fast") -> None:
         cfg, n = model.config, model.n
+        if dynamics == "fast":
+            from .fast_dynamics import BatchDynamics
+            self._evaluate_grid = BatchDynamics(model).evaluate
+        else:
+            self._evaluate_grid = model.evaluate_grid
         self.model, self.basis, self.limits = model, basis, limits
         self.n, self.m = n, basis.m
         self.n_x = 2 * n * basis.m
@@ -139,7 +144,7 @@ class GridConstraints:
         """All per-sample constraint values on ``t``, with d/dX when ``gradient``."""
         t = np.asarray(t, dtype=float)
         q, qd, qdd = (self.joint_values(x, t, d) for d in (0, 1, 2))
-        ev = self.model.evaluate_grid(q, qd, qdd, self._points, gradient=gradient)
+        ev = self._evaluate_grid(q, qd, qdd, self._points, gradient=gradient)
         n, k_count = self.n, len(t)
         wrench, pts = ev.wrench, ev.points_m
         fz = wrench[:, 5]

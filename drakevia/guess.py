@@ -84,9 +84,9 @@ def initial_guess(model: HumanoidModel, cons: GridConstraints, task: KickTask, s
         reach = reach_distance_m(model, cons, task, start)
         reach_text = f"reach about {reach * 100:.1f} cm" if np.isfinite(reach) else "no balanced pose reaches it"
         raise UnreachableError(
-            f"ball at d = {d * 100:.1f} cm (height {spec.ball.height_m * 100:.1f} cm, foot angle "
-            f"{spec.impact.foot_angle_deg:g} deg) is out of reach of the kicking toe ({reach_text}; "
-            f"best pose misses by {miss * 1000:.1f} mm)")
+            f"ball at d = {d * 100:.1f} cm is out of reach of the kicking toe ({reach_text} for a ball "
+            f"{spec.ball.height_m * 100:.1f} cm high and a foot angle of {spec.impact.foot_angle_deg:g} deg; "
+            f"the best balanced pose misses by {miss * 1000:.1f} mm)")
     direction = np.array([1.0, 0.0, 0.0 if task.kind == "ground" else 0.25])
     jac = model.translational_jacobian(task.toe_frame, q_imp)
     qd_imp = np.linalg.pinv(jac) @ (GUESS_TOE_SPEED_M_S * direction / np.linalg.norm(direction))

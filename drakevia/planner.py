@@ -42,6 +42,14 @@ def load_model(robot: str | Path | None = None) -> HumanoidModel:
     return _cached_model(str(Path(robot).resolve() if robot else default_robot_config_path()))
 
 
+def _local_maxima(slack: np.ndarray, floor: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(sample, column) indices of the interior local maxima of each column above ``floor``."""
+    mid = slack[1:-1]
+    hit = (mid > floor) & (mid >= slack[:-2]) & (mid >= slack[2:])
+    k, col = np.nonzero(hit)
+    return k + 1, col
+
+
 def _uniform(tf: float, step: float, interior: bool) -> np.ndarray:
     count = max(int(round(tf / step)), 1)
     t = np.linspace(0.0, tf, count + 1)
@@ -55,9 +63,37 @@ class _Sip:
         self.prog, self.cons, self.sip, self.solver = prog, cons, sip, solver
         tf = cons.basis.tf
         self.verify_t = _uniform(tf, sip.verify_step_s, interior=False)
-        step = sip.fixed_step_s if sip.mode == "fixed" else sip.coarse_step_s
-        self.grid = _uniform(tf, step, interior=True)
+        self.fixed = sip.mode == "fixed"
+        self.grid = _uniform(tf, sip.coarse_step_s, interior=True)
+        if self.fixed:
+            # The paper's problem: every constraint at every point of one grid. It is
+            # solved by exchange over that grid's points (start from a subset, add the
+            # nearly active points until all of them hold), which gives the same
+            # optimum as putting all points in at once, at a fraction of the cost.
+            self.fixed_t = _uniform(tf, sip.fixed_step_s, interior=True)
+            stride = max(int(round(sip.coarse_step_s / sip.fixed_step_s)), 1)
+            self.grid = self.fixed_t[stride - 1::stride]
         self.joint_pairs = (np.zeros(0), np.zeros(0, dtype=int))
+        self.joint_grid = self.grid.copy()
+
+    def _rows(self, x: np.ndarray) -> np.ndarray:
+        """After the first round only rows within 25% of their scale of a limit stay in the
+        program (an exchange / active-set step); verification covers the rest."""
+        slack = self.cons.slack(self.cons.evaluate(x, self.grid, gradient=False).values)
+        return slack > -25.0 * self.cons.active_band
+
+    def fixed_grid_check(self, x: np.ndarray):
+        """Fixed mode: worst violation on the fixed grid, its nearly active times and joint pairs."""
+        slack = self.cons.slack(self.cons.evaluate(x, self.fixed_t, gradient=False).values)
+        q = self.cons.joint_values(x, self.fixed_t)
+        lo, hi = self.cons.model.position_limits_rad.T
+        joint_slack = np.maximum(lo - q, q - hi)
+        worst = max(float(slack.max()), float(joint_slack.max()))
+        # Add the local maxima of the nearly active rows only: whole runs of
+        # neighbouring points would give SNOPT near-parallel, degenerate rows.
+        times = self.fixed_t[_local_maxima(slack, -self.cons.active_band)[0]]
+        k, j = _local_maxima(joint_slack, -1e-2 * (hi - lo))
+        return worst, times, (self.fixed_t[k], j)
 
     def violations(self, x: np.ndarray):
         """Continuous-time check (grid + refined maxima) and the candidate times to add."""
@@ -98,14 +134,23 @@ class _Sip:
     def run(self, x0: np.ndarray):
         x, rounds, outcomes = x0, 0, []
         while True:
-            out = self.prog.solve(self.grid, self.joint_pairs, x, self.solver, self.sip.grid_margin)
+            # The paper's fixed grid takes the limits as they are; the adaptive
+            # exchange tightens them by grid_margin (see SipSpec).
+            margin = self.sip.grid_margin if self.sip.mode == "adaptive" else 0.0
+            out = self.prog.solve(self.grid, self.joint_pairs, x, self.solver, margin,
+                                  rows=self._rows(x) if rounds else None, joint_grid_t=self.joint_grid)
             outcomes.append(out)
             rounds += 1
             x = out.x
-            ver, (peaks, joint_times) = self.violations(x)
-            worst = max(ver.report.values())
-            if self.sip.mode == "fixed" or worst <= self.sip.tolerance or rounds >= self.sip.max_rounds:
-                return x, rounds, outcomes, ver.report, ver.grid_violation
+            if self.fixed:
+                worst, peaks, joint_times = self.fixed_grid_check(x)
+            else:
+                ver, (peaks, joint_times) = self.violations(x)
+                worst = max(ver.report.values())
+            if worst <= self.sip.tolerance or rounds >= self.sip.max_rounds:
+                if self.fixed:  # report what happens between the fixed grid's points
+                    ver = self.cons.verify(x, self.verify_t)
+                return x, rounds, outcomes, ver, worst
             tf = self.cons.basis.tf
             self.grid = self._merge(self.grid, peaks, tf)
             t_new, j_new = joint_times
@@ -126,7 +171,7 @@ def _prepare(spec: KickSpec, model: HumanoidModel | None):
         if q.shape != (model.n,):
             raise InputError(name, list(q), f"{model.n} joint angles in rad, in the order {list(model.joint_names)}")
     basis = MinJerkBasis(spec.tf_s, spec.via_times_s)
-    cons = GridConstraints(model, basis, start, end, spec.limits)
+    cons = GridConstraints(model, basis, start, end, spec.limits, spec.solver.dynamics)
     task = KickTask.from_spec(spec, model, start)
     return model, cons, task
 
@@ -138,11 +183,11 @@ def plan(spec: KickSpec, model: HumanoidModel | None = None, raise_on_failure: b
     x0 = initial_guess(model, cons, task, spec)
     prog = ViaPointProgram(cons, task, x0, np.ones(cons.n_x, bool), spec.impact_index)
     sip = _Sip(prog, cons, spec.sip, spec.solver)
-    x, rounds, outcomes, report, viol = sip.run(x0)
-    result = build_plan(spec, model, cons, task, x, outcomes, rounds, len(sip.grid), report,
-                        time.perf_counter() - wall)
+    x, rounds, outcomes, ver, worst = sip.run(x0)
+    result = build_plan(spec, model, cons, task, x, outcomes, rounds, len(sip.grid), ver.report,
+                        time.perf_counter() - wall, criterion=worst)
     if raise_on_failure and not result.success:
-        raise result.failure_error(cons, viol)
+        raise result.failure_error(cons, ver.grid_violation)
     return result
 
 
@@ -158,7 +203,8 @@ def replan(original: KickPlan, scale: float = 0.5, sip: SipSpec | None = None,
     """
     if not (np.isfinite(scale) and 0.0 < scale <= 2.0):
         raise InputError("scale", scale, "a factor in (0, 2] of the original impact velocity")
-    spec = original.kick_spec().replace(sip=sip or spec.sip, solver=solver or spec.solver,
+    spec = original.kick_spec()
+    spec = spec.replace(sip=sip or spec.sip, solver=solver or spec.solver,
                         start_q_rad=tuple(original.start_positions_rad),
                         end_q_rad=tuple(original.end_positions_rad),
                         experiment=name or (f"{spec.experiment}'" if spec.experiment else None))
@@ -175,10 +221,10 @@ def replan(original: KickPlan, scale: float = 0.5, sip: SipSpec | None = None,
     prog = ViaPointProgram(cons, task, x_orig, free, spec.impact_index, target_velocity_m_s=target,
                            jerk_quadratic=cons.jerk_quadratic())
     sip_run = _Sip(prog, cons, spec.sip, spec.solver)
-    x, rounds, outcomes, report, viol = sip_run.run(x_init)
-    result = build_plan(spec, model, cons, task, x, outcomes, rounds, len(sip_run.grid), report,
-                        time.perf_counter() - wall,
+    x, rounds, outcomes, ver, worst = sip_run.run(x_init)
+    result = build_plan(spec, model, cons, task, x, outcomes, rounds, len(sip_run.grid), ver.report,
+                        time.perf_counter() - wall, criterion=worst,
                         replan_of=original, scale=scale, target_velocity=target)
     if raise_on_failure and not result.success:
-        raise result.failure_error(cons, viol)
+        raise result.failure_error(cons, ver.grid_violation)
     return result

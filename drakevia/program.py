@@ -76,18 +76,20 @@ class ViaPointProgram:
         grad[self.free] = ExtractGradient(x_free)
         return InitializeAutoDiff(value, grad).ravel()
 
-    def _grid_function(self, t: np.ndarray):
+    def _grid_function(self, t: np.ndarray, rows: np.ndarray):
         from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
+
+        keep = rows.ravel()
 
         def grid(x_free):
             if x_free.dtype == object:
                 self.counts["gradient"] += 1
                 xf = ExtractValue(x_free).ravel()
                 gv = self.cons.evaluate(self.full_x(xf), t, gradient=True)
-                jac = gv.jacobians.reshape(-1, self.cons.n_x)[:, self.free]
-                return InitializeAutoDiff(gv.values.ravel(), jac @ ExtractGradient(x_free)).ravel()
+                jac = gv.jacobians.reshape(-1, self.cons.n_x)[keep][:, self.free]
+                return InitializeAutoDiff(gv.values.ravel()[keep], jac @ ExtractGradient(x_free)).ravel()
             self.counts["constraint"] += 1
-            return self.cons.evaluate(self.full_x(x_free), t, gradient=False).values.ravel()
+            return self.cons.evaluate(self.full_x(x_free), t, gradient=False).values.ravel()[keep]
         return grid
 
     def _impact_state(self, x_free):
@@ -96,9 +98,11 @@ class ViaPointProgram:
 
     # ------------------------------------------------------------------ solve
     def solve(self, grid_t: np.ndarray, joint_pairs: tuple[np.ndarray, np.ndarray], x_init: np.ndarray,
-              solver: SolverSpec, margin: float = 0.0) -> ProgramOutcome:
-        """Solve with the nonlinear families on ``grid_t``, every joint limit on ``grid_t``
-        and single joints at the (time, joint) ``joint_pairs``,
+              solver: SolverSpec, margin: float = 0.0, rows: np.ndarray | None = None,
+              joint_grid_t: np.ndarray | None = None) -> ProgramOutcome:
+        """Solve with the nonlinear families on ``grid_t`` (only the rows selected by the
+        (K, r) mask ``rows``, default all), every joint limit on ``joint_grid_t``
+        (default ``grid_t``) and single joints at the (time, joint) ``joint_pairs``,
         every limit but the foot height tightened by ``margin`` (each family's unit)."""
         from pydrake.solvers import IpoptSolver, MathematicalProgram, SnoptSolver, SolverOptions
 
@@ -106,9 +110,10 @@ class ViaPointProgram:
         xv = prog.NewContinuousVariables(self.n_free, "X")
         cons, model = self.cons, self.cons.model
         # Joint limits: exact linear constraints in X.
-        a, c = cons.joint_rows(np.asarray(grid_t, dtype=float))
-        lo = np.tile(model.position_limits_rad[:, 0], len(grid_t))
-        hi = np.tile(model.position_limits_rad[:, 1], len(grid_t))
+        joint_grid_t = np.asarray(grid_t if joint_grid_t is None else joint_grid_t, dtype=float)
+        a, c = cons.joint_rows(joint_grid_t)
+        lo = np.tile(model.position_limits_rad[:, 0], len(joint_grid_t))
+        hi = np.tile(model.position_limits_rad[:, 1], len(joint_grid_t))
         if len(joint_pairs[0]):
             a2, c2 = cons.joint_rows(joint_pairs[0], joint_pairs[1])
             a, c = np.vstack([a, a2]), np.concatenate([c, c2])
@@ -122,8 +127,11 @@ class ViaPointProgram:
         # The flying sole touches the floor at t = 0 and tf by construction, so its
         # height rows keep their true bound; every other row is tightened.
         row_margin = margin * (np.array(cons.row_family) != "foot_height_m")
-        prog.AddConstraint(self._grid_function(np.asarray(grid_t, float)), np.tile(cons.lb + row_margin, k),
-                           np.tile(cons.ub - row_margin, k), xv, description="grid: torque, ZMP, force, height, clearance")
+        rows = np.ones((k, cons.r), bool) if rows is None else np.asarray(rows, bool)
+        keep = rows.ravel()
+        prog.AddConstraint(self._grid_function(np.asarray(grid_t, float), rows),
+                           np.tile(cons.lb + row_margin, k)[keep], np.tile(cons.ub - row_margin, k)[keep], xv,
+                           description="grid: torque, ZMP, force, height, clearance")
         if self.target_velocity is None:
             size = 6 + len(self.task.fixed_velocity_axes)
             prog.AddConstraint(lambda z: self.task.residual(model, *self._impact_state(z)),
@@ -138,7 +146,7 @@ class ViaPointProgram:
             hess, lin = self.jerk_quadratic
             h = hess[np.ix_(self.free, self.free)]
             g = hess[np.ix_(self.free, ~self.free)] @ self.x_ref[~self.free] + lin[self.free]
-            prog.AddQuadraticCost(h, g, xv, description="total jerk")
+            prog.AddQuadraticCost(h, g, xv).evaluator().set_description("total jerk")
         options = SolverOptions()
         if solver.name == "snopt":
             engine = SnoptSolver()

@@ -140,7 +140,7 @@ class KickPlan:
         spec = self.kick_spec()
         model = model or load_model(spec.robot)
         cons = GridConstraints(model, self.trajectory().basis, np.array(self.start_positions_rad),
-                               np.array(self.end_positions_rad), spec.limits)
+                               np.array(self.end_positions_rad), spec.limits, dynamics="drake")
         t = np.linspace(0.0, self.tf, int(round(self.tf / verify_step_s)) + 1)
         return cons.verify(self.x(), t).report
 
@@ -166,8 +166,13 @@ class KickPlan:
 
 
 def build_plan(spec, model, cons, task, x, outcomes, rounds, grid_points, report, wall_s, replan_of=None,
-               scale=None, target_velocity=None) -> KickPlan:
-    """Assemble a KickPlan from a solved program, sampling it on the verification grid."""
+               scale=None, target_velocity=None, criterion: float | None = None) -> KickPlan:
+    """Assemble a KickPlan from a solved program, sampling it on the verification grid.
+
+    ``criterion`` is the SIP loop's own measure of feasibility: the continuous-time
+    violation (adaptive) or the violation on the fixed grid's points (fixed);
+    ``max_violation`` always reports the verification grid with refined maxima.
+    """
     n, cfg = model.n, model.config
     i = spec.impact_index
     q_imp, v_imp = x[2 * n * i: 2 * n * i + n], x[2 * n * i + n: 2 * n * (i + 1)]
@@ -198,7 +203,12 @@ def build_plan(spec, model, cons, task, x, outcomes, rounds, grid_points, report
     samples = {k: np.round(np.asarray(v), 10).tolist() for k, v in samples.items()}
     last = outcomes[-1]
     tol = spec.sip.tolerance
-    success = bool(last.success and max(report.values()) <= tol and impact["position_error_m"] <= EQUALITY_TOLERANCE
+    criterion = max(report.values()) if criterion is None else criterion
+    notes = []
+    if spec.sip.mode == "fixed":
+        notes.append(f"fixed {spec.sip.fixed_step_s * 1000:g} ms grid: feasible on its points to {criterion:.1e}; "
+                     f"between them the largest violation is {max(report.values()):.1e} (max_violation)")
+    success = bool(last.success and criterion <= tol and impact["position_error_m"] <= EQUALITY_TOLERANCE
                    and np.radians(angle_deg) <= EQUALITY_TOLERANCE and impact["velocity_error_m_s"] <= EQUALITY_TOLERANCE)
     rect = cons.zmp_rect
     limits = {"joint_rad": {j: model.position_limits_rad[k].tolist() for k, j in enumerate(model.joint_names)},
@@ -230,4 +240,4 @@ def build_plan(spec, model, cons, task, x, outcomes, rounds, grid_points, report
         via_velocities_rad_s=[x[2 * n * k + n: 2 * n * (k + 1)].tolist() for k in range(cons.m)],
         impact=impact, cost=cost, max_violation={k: float(v) for k, v in report.items()}, limits=limits,
         ball={"centre_m": task.ball_centre_m.tolist(), "radius_m": task.ball_radius_m},
-        spec=spec.to_dict(), samples=samples, replan=replan)
+        spec=json.loads(json.dumps(spec.to_dict())), samples=samples, replan=replan, notes=notes)

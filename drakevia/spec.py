@@ -151,15 +151,22 @@ class SipSpec:
 
 @dataclass(frozen=True)
 class SolverSpec:
-    """Solver choice. ``options`` are passed to the solver verbatim (SNOPT or Ipopt names)."""
+    """Solver choice. ``options`` are passed to the solver verbatim (SNOPT or Ipopt names).
+
+    dynamics: "fast" evaluates the grid with drakevia's vectorised Newton-Euler
+        pass over all samples (BatchDynamics, checked against Drake to 1e-10 by
+        the tests); "drake" calls Drake's AutoDiff inverse dynamics per sample.
+    """
 
     name: str = "snopt"
     max_iterations: int = 500
     time_limit_s: float | None = None
     options: dict[str, Any] = field(default_factory=dict)
+    dynamics: str = "fast"
 
     def __post_init__(self) -> None:
         _choice("solver.name", self.name, SOLVERS)
+        _choice("solver.dynamics", self.dynamics, ("fast", "drake"))
         if not isinstance(self.max_iterations, int) or self.max_iterations < 1:
             raise InputError("solver.max_iterations", self.max_iterations, "a whole number >= 1")
         if self.time_limit_s is not None:
