@@ -137,8 +137,16 @@ class _Sip:
             # The paper's fixed grid takes the limits as they are; the adaptive
             # exchange tightens them by grid_margin (see SipSpec).
             margin = self.sip.grid_margin if self.sip.mode == "adaptive" else 0.0
-            out = self.prog.solve(self.grid, self.joint_pairs, x, self.solver, margin,
-                                  rows=self._rows(x) if rounds else None, joint_grid_t=self.joint_grid)
+            rows = self._rows(x) if rounds else None
+            feas = 1e-9  # the solver's own tolerance, well inside the verified sip.tolerance
+            out = self.prog.solve(self.grid, self.joint_pairs, x, self.solver, margin, rows=rows,
+                                  joint_grid_t=self.joint_grid, feasibility=feas)
+            if not out.success and margin > 0:
+                # The tightened limits can conflict where the true ones do not (a
+                # re-plan has few free variables): retry the round untightened.
+                outcomes.append(out)
+                out = self.prog.solve(self.grid, self.joint_pairs, out.x, self.solver, 0.0, rows=rows,
+                                      joint_grid_t=self.joint_grid, feasibility=feas)
             outcomes.append(out)
             rounds += 1
             x = out.x

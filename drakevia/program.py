@@ -99,10 +99,11 @@ class ViaPointProgram:
     # ------------------------------------------------------------------ solve
     def solve(self, grid_t: np.ndarray, joint_pairs: tuple[np.ndarray, np.ndarray], x_init: np.ndarray,
               solver: SolverSpec, margin: float = 0.0, rows: np.ndarray | None = None,
-              joint_grid_t: np.ndarray | None = None) -> ProgramOutcome:
+              joint_grid_t: np.ndarray | None = None, feasibility: float = 1e-9) -> ProgramOutcome:
         """Solve with the nonlinear families on ``grid_t`` (only the rows selected by the
         (K, r) mask ``rows``, default all), every joint limit on ``joint_grid_t``
-        (default ``grid_t``) and single joints at the (time, joint) ``joint_pairs``,
+        (default ``grid_t``) and single joints at the (time, joint) ``joint_pairs``;
+        ``feasibility`` is the solver's own constraint tolerance (each row's unit),
         every limit but the foot height tightened by ``margin`` (each family's unit)."""
         from pydrake.solvers import IpoptSolver, MathematicalProgram, SnoptSolver, SolverOptions
 
@@ -150,14 +151,14 @@ class ViaPointProgram:
         options = SolverOptions()
         if solver.name == "snopt":
             engine = SnoptSolver()
-            settings = {"Major feasibility tolerance": 1e-9, "Major optimality tolerance": 1e-7,
-                        "Minor feasibility tolerance": 1e-9,
+            settings = {"Major feasibility tolerance": feasibility, "Major optimality tolerance": 1e-7,
+                        "Minor feasibility tolerance": feasibility,
                         "Major iterations limit": solver.max_iterations, "Iterations limit": 100000}
             if solver.time_limit_s is not None:
                 settings["Time limit"] = float(solver.time_limit_s)
         else:
             engine = IpoptSolver()
-            settings = {"tol": 1e-8, "constr_viol_tol": 1e-9, "max_iter": solver.max_iterations,
+            settings = {"tol": 1e-8, "constr_viol_tol": feasibility, "max_iter": solver.max_iterations,
                         "print_level": 0}
             if solver.time_limit_s is not None:
                 settings["max_wall_time"] = float(solver.time_limit_s)

@@ -208,7 +208,10 @@ def build_plan(spec, model, cons, task, x, outcomes, rounds, grid_points, report
     if spec.sip.mode == "fixed":
         notes.append(f"fixed {spec.sip.fixed_step_s * 1000:g} ms grid: feasible on its points to {criterion:.1e}; "
                      f"between them the largest violation is {max(report.values()):.1e} (max_violation)")
-    success = bool(last.success and criterion <= tol and impact["position_error_m"] <= EQUALITY_TOLERANCE
+    if not last.success and criterion <= tol:
+        notes.append(f"the solver ended with {last.status} at its own tolerance (1e-9), but the point "
+                     f"verifies within sip.tolerance = {tol:g}: largest violation {criterion:.1e}")
+    success = bool(criterion <= tol and impact["position_error_m"] <= EQUALITY_TOLERANCE
                    and np.radians(angle_deg) <= EQUALITY_TOLERANCE and impact["velocity_error_m_s"] <= EQUALITY_TOLERANCE)
     rect = cons.zmp_rect
     limits = {"joint_rad": {j: model.position_limits_rad[k].tolist() for k, j in enumerate(model.joint_names)},

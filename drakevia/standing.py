@@ -90,16 +90,23 @@ def standing_posture(model: HumanoidModel, pelvis_drop_m: float | None = None,
         prog.AddConstraint(lambda x, name=name: _conditions(model, x, sole, com_target, pelvis_z)[name],
                            np.zeros(size), np.zeros(size), q, description=name)
     prog.AddQuadraticCost(np.eye(model.n), np.zeros(model.n), q)
-    prog.SetInitialGuess(q, np.clip(zero, lo, hi))
     options = SolverOptions()
     for key, value in (("Major feasibility tolerance", 1e-12), ("Major optimality tolerance", 1e-9),
                        ("Major iterations limit", 500)):
         options.SetOption(SnoptSolver.id(), key, value)
-    result = SnoptSolver().Solve(prog, None, options)
-    q_sol = np.clip(result.GetSolution(q), lo, hi)
-    residuals = {k: float(np.max(np.abs(v))) for k, v in
-                 _conditions(model, q_sol, sole, com_target, pelvis_z).items()}
-    failed = {k: v for k, v in residuals.items() if v > 1e-7}
+    # Start at the zero posture, kept 0.1 rad inside the limits (a straight knee at
+    # its limit is a singular start); then from a few seeded nearby postures.
+    rng = np.random.default_rng(0)
+    starts = [np.clip(zero, lo + 0.1, hi - 0.1)]
+    starts += [np.clip(starts[0] + rng.uniform(-0.3, 0.3, model.n), lo, hi) for _ in range(3)]
+    for start in starts:
+        result = SnoptSolver().Solve(prog, start, options)
+        q_sol = np.clip(result.GetSolution(q), lo, hi)
+        residuals = {k: float(np.max(np.abs(v))) for k, v in
+                     _conditions(model, q_sol, sole, com_target, pelvis_z).items()}
+        failed = {k: v for k, v in residuals.items() if v > 1e-7}
+        if not failed:
+            break
     if failed:
         text = "; ".join(f"{k} off by {v:.3g}" for k, v in failed.items())
         raise PostureError(f"no standing posture with pelvis_drop_m = {drop:.4f} and kicking sole at "
