@@ -1,0 +1,57 @@
+"""Time the robot layer: torques and ZMP with gradients w.r.t. the 26 via-point parameters.
+
+Prints, for 1 sample and for the paper's 301 samples (5 ms over 1.5 s), the
+time of one evaluation of every grid constraint (13 torques, ZMP, normal force,
+foot heights, clearance) with exact d/dX (X = 26 via-point parameters), for
+Drake's per-sample AutoDiff inverse dynamics and for drakevia's vectorised
+Newton-Euler pass. Run: python bench/bench_dynamics.py
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from drakevia.constraints import GridConstraints
+from drakevia.experiments import experiment_spec
+from drakevia.guess import initial_guess
+from drakevia.planner import load_model
+from drakevia.standing import standing_posture
+from drakevia.task import KickTask
+from drakevia.trajectory import MinJerkBasis
+
+
+def _median_ms(fn, repeats: int) -> float:
+    fn()
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return 1e3 * float(np.median(times))
+
+
+def main() -> None:
+    model = load_model()
+    spec = experiment_spec("1-a")
+    stand = standing_posture(model).q_rad
+    basis = MinJerkBasis(spec.tf_s, spec.via_times_s)
+    rows = []
+    for backend in ("drake", "fast"):
+        cons = GridConstraints(model, basis, stand, stand, spec.limits, dynamics=backend)
+        x = initial_guess(model, cons, KickTask.from_spec(spec, model, stand), spec)
+        for k in (1, 301):
+            t = np.linspace(0.0, spec.tf_s, k + 2)[1:-1] if k == 1 else np.linspace(0.0, spec.tf_s, k)
+            repeats = 5 if (backend == "drake" and k > 1) else 50
+            grad = _median_ms(lambda: cons.evaluate(x, t, gradient=True), repeats)
+            value = _median_ms(lambda: cons.evaluate(x, t, gradient=False), repeats)
+            rows.append((backend, k, value, grad, cons.evaluate(x, t).jacobians.shape))
+    print("| dynamics | samples | values only (ms) | values + d/dX (ms) | Jacobian shape |")
+    print("|---|---|---|---|---|")
+    for backend, k, value, grad, shape in rows:
+        print(f"| {backend} | {k} | {value:.2f} | {grad:.2f} | {shape} |")
+
+
+if __name__ == "__main__":
+    main()
