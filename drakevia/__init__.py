@@ -20,6 +20,13 @@ _LAZY = {
     "MinJerkBasis": "trajectory",
     "ViaPointTrajectory": "trajectory",
     "standing_posture": "standing",
+    "KickSpec": "spec",
+    "KickPlan": "results",
+    "plan": "planner",
+    "replan": "planner",
+    "load_model": "planner",
+    "experiment_spec": "experiments",
+    "BatchDynamics": "fast_dynamics",
 }
 
 __all__ = [
