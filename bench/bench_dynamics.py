@@ -9,9 +9,8 @@ Newton-Euler pass. Run: python bench/bench_dynamics.py
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
+from _timing import median_time
 
 from drakevia.constraints import GridConstraints
 from drakevia.experiments import experiment_spec
@@ -20,16 +19,6 @@ from drakevia.planner import load_model
 from drakevia.standing import standing_posture
 from drakevia.task import KickTask
 from drakevia.trajectory import MinJerkBasis
-
-
-def _median_ms(fn, repeats: int) -> float:
-    fn()
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return 1e3 * float(np.median(times))
 
 
 def main() -> None:
@@ -44,8 +33,8 @@ def main() -> None:
         for k in (1, 301):
             t = np.linspace(0.0, spec.tf_s, k + 2)[1:-1] if k == 1 else np.linspace(0.0, spec.tf_s, k)
             repeats = 5 if (backend == "drake" and k > 1) else 50
-            grad = _median_ms(lambda: cons.evaluate(x, t, gradient=True), repeats)
-            value = _median_ms(lambda: cons.evaluate(x, t, gradient=False), repeats)
+            grad = 1e3 * median_time(lambda: cons.evaluate(x, t, gradient=True), repeats)
+            value = 1e3 * median_time(lambda: cons.evaluate(x, t, gradient=False), repeats)
             rows.append((backend, k, value, grad, cons.evaluate(x, t).jacobians.shape))
     print("| dynamics | samples | values only (ms) | values + d/dX (ms) | Jacobian shape |")
     print("|---|---|---|---|---|")

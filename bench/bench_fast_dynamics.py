@@ -8,25 +8,12 @@ tests use (kicking sole corners, kicking toe, both shanks, a support sole point)
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
 
 import numpy as np
+from _timing import median_time
 
 from drakevia.fast_dynamics import BatchDynamics
 from drakevia.robot import HumanoidModel
-
-
-def median_time(fn: Callable[[], object], budget_s: float = 1.0, max_repeats: int = 200) -> float:
-    """Median wall time of fn() in s (one warm-up call, then up to ``budget_s`` of repeats, at least 3)."""
-    t0 = time.perf_counter()
-    fn()
-    repeats = int(min(max_repeats, max(3, budget_s / max(time.perf_counter() - t0, 1e-9))))
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times))
 
 
 def points(model: HumanoidModel) -> list[tuple[str, np.ndarray]]:

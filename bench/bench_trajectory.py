@@ -5,23 +5,11 @@ Run: ``python bench/bench_trajectory.py``. Prints medians over repeats (time.per
 
 from __future__ import annotations
 
-import time
-from collections.abc import Callable
 
 import numpy as np
+from _timing import median_time
 
 from drakevia.trajectory import MinJerkBasis, ViaPointTrajectory
-
-
-def median_time(fn: Callable[[], object], repeats: int = 50) -> float:
-    """Median wall time of fn() in s over `repeats` calls (after one warm-up call)."""
-    fn()
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times))
 
 
 def main() -> None:

@@ -44,6 +44,13 @@ def _summary(plan) -> str:
             f"solver {plan.solver}: {plan.status}")
 
 
+def _save_and_report(result, out: Path) -> int:
+    result.save(out)
+    print(_summary(result))
+    print(f"wrote {out}")
+    return 0
+
+
 def _cmd_info(args: argparse.Namespace) -> int:
     from .planner import load_model
     from .standing import standing_posture
@@ -66,12 +73,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     from .planner import plan
 
     spec = _spec_from_args(args)
-    result = plan(spec)
-    out = Path(args.out) / f"{spec.experiment or Path(args.config).stem}.json"
-    result.save(out)
-    print(_summary(result))
-    print(f"wrote {out}")
-    return 0
+    return _save_and_report(plan(spec), Path(args.out) / f"{spec.experiment or Path(args.config).stem}.json")
 
 
 def _cmd_replan(args: argparse.Namespace) -> int:
@@ -85,12 +87,7 @@ def _cmd_replan(args: argparse.Namespace) -> int:
         name, scale = case.source, scale if scale is not None else case.scale
     scale = 0.5 if scale is None else scale
     original = KickPlan.load(args.original) if args.original else plan(experiment_spec(name))
-    result = replan(original, scale=scale)
-    out = Path(args.out) / f"{original.experiment or 'kick'}'.json"
-    result.save(out)
-    print(_summary(result))
-    print(f"wrote {out}")
-    return 0
+    return _save_and_report(replan(original, scale=scale), Path(args.out) / f"{original.experiment or 'kick'}'.json")
 
 
 def _cmd_table1(args: argparse.Namespace) -> int:
