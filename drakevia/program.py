@@ -9,8 +9,12 @@ family as one vector constraint over the grid whose exact Jacobian comes from
 
 from __future__ import annotations
 
+import os
+import re
+import tempfile
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -32,6 +36,12 @@ class ProgramOutcome:
     iterations: int
     constraint_evaluations: int
     gradient_evaluations: int
+
+
+def _major_iterations(log: str) -> int:
+    """Major iterations (SNOPT) or iterations (Ipopt) from a solver print file; 0 if absent."""
+    found = re.findall(r"No\. of major iterations\s+(\d+)|Number of Iterations\.+:\s+(\d+)", log)
+    return int(next(a or b for a, b in reversed(found))) if found else 0
 
 
 class ViaPointProgram:
@@ -105,7 +115,8 @@ class ViaPointProgram:
         (default ``grid_t``) and single joints at the (time, joint) ``joint_pairs``;
         ``feasibility`` is the solver's own constraint tolerance (each row's unit),
         every limit but the foot height tightened by ``margin`` (each family's unit)."""
-        from pydrake.solvers import IpoptSolver, MathematicalProgram, SnoptSolver, SolverOptions
+        from pydrake.solvers import (CommonSolverOption, IpoptSolver, MathematicalProgram, SnoptSolver,
+                                     SolverOptions)
 
         prog = MathematicalProgram()
         xv = prog.NewContinuousVariables(self.n_free, "X")
@@ -166,11 +177,18 @@ class ViaPointProgram:
         for key, value in settings.items():
             options.SetOption(engine.id(), key, value)
         self.counts = {"constraint": 0, "gradient": 0}
+        # Neither solver's details carry an iteration count: read it from its print file.
+        fd, log = tempfile.mkstemp(prefix="drakevia_solver_", suffix=".txt")
+        os.close(fd)
+        options.SetOption(CommonSolverOption.kPrintFileName, log)
         start = time.perf_counter()
-        result = engine.Solve(prog, np.asarray(x_init, float)[self.free], options)
-        elapsed = time.perf_counter() - start
+        try:
+            result = engine.Solve(prog, np.asarray(x_init, float)[self.free], options)
+            elapsed = time.perf_counter() - start
+            iterations = _major_iterations(Path(log).read_text(errors="replace"))
+        finally:
+            Path(log).unlink(missing_ok=True)
         details = result.get_solver_details()
-        iterations = int(getattr(details, "iterations", 0) or 0)
         # SNOPT info 41 ("current point cannot be improved") at a point that the
         # caller then verifies is feasible is a converged answer within rounding.
         info = getattr(details, "info", None)

@@ -45,6 +45,7 @@ def test_boundary_and_via_conditions(ground):
     np.testing.assert_allclose(q[1], ground.via_positions_rad[0], atol=1e-12)
     np.testing.assert_allclose(qd[1], ground.via_velocities_rad_s[0], atol=1e-12)
     assert ground.decision_variables == 26
+    assert ground.iterations > 0 and ground.evaluations["gradient"] >= ground.sip_rounds
 
 
 @pytest.mark.parametrize("which", ["ground", "air"])
