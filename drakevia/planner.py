@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from .constraints import GridConstraints
-from .errors import InputError, PlanningError
+from .errors import InputError
 from .guess import initial_guess
 from .program import ViaPointProgram
 from .results import KickPlan, build_plan
@@ -201,8 +201,12 @@ def plan(spec: KickSpec, model: HumanoidModel | None = None, raise_on_failure: b
 
 def replan(original: KickPlan, scale: float = 0.5, sip: SipSpec | None = None,
            solver: SolverSpec | None = None, model: HumanoidModel | None = None,
-           raise_on_failure: bool = True, name: str | None = None) -> KickPlan:
+           raise_on_failure: bool = True, name: str | None = None, free_angles: bool = False) -> KickPlan:
     """Partial re-planning (Eq. 10): keep theta_via, re-optimise thetadot_via only.
+
+    ``free_angles=True`` instead re-optimises all of X (the "from scratch"
+    baseline a B-spline parameterisation would need), keeping the toe pose
+    equalities; the comparison shows what Eq. 10 saves.
 
     The impact velocity becomes ``scale`` times the original's (all three
     components); among the motions that do this under every constraint, the
@@ -223,6 +227,8 @@ def replan(original: KickPlan, scale: float = 0.5, sip: SipSpec | None = None,
     n = cons.n
     for i in range(cons.m):
         free[2 * n * i + n: 2 * n * (i + 1)] = True
+    if free_angles:
+        free[:] = True
     target = scale * np.asarray(original.impact["velocity_m_s"])
     x_init = x_orig.copy()
     x_init[free] *= scale
@@ -232,7 +238,7 @@ def replan(original: KickPlan, scale: float = 0.5, sip: SipSpec | None = None,
     x, rounds, outcomes, ver, worst = sip_run.run(x_init)
     result = build_plan(spec, model, cons, task, x, outcomes, rounds, len(sip_run.grid), ver.report,
                         time.perf_counter() - wall, criterion=worst,
-                        replan_of=original, scale=scale, target_velocity=target)
+                        replan_of=original, scale=scale, target_velocity=target, free=free)
     if raise_on_failure and not result.success:
         raise result.failure_error(cons, ver.grid_violation)
     return result

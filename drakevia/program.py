@@ -152,6 +152,9 @@ class ViaPointProgram:
                          description="impact objective")
         else:
             target = self.target_velocity
+            if self.free[self._q_slice].any():  # angles free too: the toe pose must still hold
+                prog.AddConstraint(lambda z: self.task.residual(model, *self._impact_state(z))[:6],
+                                   np.zeros(6), np.zeros(6), xv, description="impact pose")
             prog.AddConstraint(
                 lambda z: model.frame_velocity(self.task.toe_frame, *self._impact_state(z))[1] - target,
                 np.zeros(3), np.zeros(3), xv, description="impact velocity")

@@ -166,7 +166,7 @@ class KickPlan:
 
 
 def build_plan(spec, model, cons, task, x, outcomes, rounds, grid_points, report, wall_s, replan_of=None,
-               scale=None, target_velocity=None, criterion: float | None = None) -> KickPlan:
+               scale=None, target_velocity=None, criterion: float | None = None, free=None) -> KickPlan:
     """Assemble a KickPlan from a solved program, sampling it on the verification grid.
 
     ``criterion`` is the SIP loop's own measure of feasibility: the continuous-time
@@ -225,7 +225,8 @@ def build_plan(spec, model, cons, task, x, outcomes, rounds, grid_points, report
     replan = None
     if replan_of is not None:
         replan = {"of": replan_of.experiment, "scale": scale,
-                  "original_velocity_m_s": list(replan_of.impact["velocity_m_s"])}
+                  "original_velocity_m_s": list(replan_of.impact["velocity_m_s"]),
+                  "free": "all" if free is not None and free.all() else "velocities"}
     return KickPlan(
         schema_version=SCHEMA_VERSION, experiment=spec.experiment, success=success, solver=spec.solver.name,
         status=last.status, solve_time_s=float(wall_s), iterations=int(sum(o.iterations for o in outcomes)),
@@ -233,7 +234,7 @@ def build_plan(spec, model, cons, task, x, outcomes, rounds, grid_points, report
         sip_rounds=int(rounds), sip_mode=spec.sip.mode,
         evaluations={"constraint": int(sum(o.constraint_evaluations for o in outcomes)),
                      "gradient": int(sum(o.gradient_evaluations for o in outcomes))},
-        decision_variables=int(outcomes[-1].x.size if replan_of is None else cons.n * cons.m),
+        decision_variables=int(outcomes[-1].x.size if free is None else np.count_nonzero(free)),
         tf=spec.tf_s, t_via=list(spec.via_times_s), joint_names=list(model.joint_names),
         urdf=str(cfg.urdf), robot_config=str(cfg.source) if cfg.source else "",
         support_frame=cfg.support_sole_frame, toe_frame=task.toe_frame,

@@ -171,3 +171,12 @@ def test_ball_out_of_reach(model):
 def test_replan_scale_is_validated(ground):
     with pytest.raises(InputError, match="scale"):
         replan(ground, scale=-1.0)
+
+
+def test_full_replan_baseline(ground, half, model):
+    """Re-optimising all of X for the same slower kick: more variables, never a rougher motion."""
+    full = replan(ground, scale=replan_case("1-a'").scale, model=model, free_angles=True)
+    assert full.decision_variables == 26 and full.replan["free"] == "all"
+    np.testing.assert_allclose(full.impact_velocity_m_s, half.impact_velocity_m_s, atol=1e-6)
+    assert full.impact["position_error_m"] < 1e-6
+    assert full.cost <= half.cost * (1 + 1e-6)  # jerk: the partial answer is feasible for the full problem
