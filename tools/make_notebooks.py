@@ -1,0 +1,163 @@
+"""Write the notebooks in notebooks/ (without outputs; tests/test_notebooks.py executes them).
+
+Run ``python tools/make_notebooks.py`` after editing the cells here.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import nbformat
+from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook
+
+ROOT = Path(__file__).resolve().parents[1]
+
+SETUP = """\
+import numpy as np
+import matplotlib
+matplotlib.use("Agg")
+from IPython.display import Markdown, display
+from drakevia.experiments import experiment_spec, paper_row
+from drakevia.planner import load_model, plan, replan
+model = load_model()"""
+
+
+def _kick_notebook(title: str, intro: str, cases: list[str], air: bool) -> nbformat.NotebookNode:
+    cells = [new_markdown_cell(f"# {title}\n\n{intro}"), new_code_cell(SETUP)]
+    cells.append(new_code_cell(f"""\
+plans = {{name: plan(experiment_spec(name), model) for name in {cases!r}}}
+rows = ["| case | d (cm) | V ours (m/s) | V paper (m/s) | time ours (s) | time paper (s) | SIP rounds | max violation |",
+        "|---|---|---|---|---|---|---|---|"]
+for name, p in plans.items():
+    paper = paper_row(name)
+    v = ", ".join(f"{{c:.2f}}" for c in p.impact_velocity_m_s)
+    vp = ", ".join(f"{{c:.2f}}" for c in paper["reported_V"])
+    rows.append(f"| {{name}} | {{p.kick_spec().ball.distance_m * 100:.1f}} | ({{v}}) | ({{vp}}) | "
+                f"{{p.solve_time_s:.2f}} | {{paper['reported_time_s']:.1f}} | {{p.sip_rounds}} | "
+                f"{{max(p.max_violation.values()):.1e}} |")
+display(Markdown("\\n".join(rows)))"""))
+    cells.append(new_markdown_cell(
+        "Every constraint is re-checked on a 0.1 ms grid (ten times finer than the planner's "
+        "verification grid), with the local maxima refined between grid points and the joint limits "
+        "from the exact polynomial extrema:"))
+    cells.append(new_code_cell("""\
+for name, p in plans.items():
+    report = p.check(verify_step_s=1e-4)
+    print(name, {k: f"{v:.1e}" for k, v in report.items()})
+    assert max(report.values()) <= 1e-6"""))
+    cells.append(new_markdown_cell(
+        "The nearer the ball, the faster the kick (as in the paper):"))
+    first, far, near = cases
+    cells.append(new_code_cell(f"""\
+vx = {{name: p.impact_velocity_m_s[0] for name, p in plans.items()}}
+print(vx)
+assert vx[{near!r}] > vx[{first!r}] > vx[{far!r}]"""))
+    cells.append(new_markdown_cell(
+        "The flying toe's path in the x-z plane with the foot posture at impact (Fig. 4), and the "
+        "ZMP against its limits (Fig. 5): dash-dot the support sole, dashed the margins."))
+    cells.append(new_code_cell(f"""\
+from drakevia.plots import toe_path_figure, zmp_figure
+toe_path_figure(plans[{first!r}])"""))
+    cells.append(new_code_cell(f"zmp_figure(plans[{first!r}])"))
+    if air:
+        cells.append(new_markdown_cell(
+            "The ball's flight as a mass point launched at the toe's impact velocity (a simple "
+            "model: the simulation notebook of the physics issue replaces it): it clears a low obstacle."))
+        cells.append(new_code_cell("""\
+import matplotlib.pyplot as plt
+from drakevia.scene import SceneSpec
+scene = SceneSpec()
+fig, ax = plt.subplots(figsize=(7, 3))
+for name, p in plans.items():
+    c = np.array(p.ball["centre_m"]); r = p.ball["radius_m"]; v = p.impact_velocity_m_s
+    t = np.linspace(0, 2 * v[2] / 9.81, 100)
+    x, z = c[0] + v[0] * t, c[2] + v[2] * t - 0.5 * 9.81 * t**2
+    ax.plot(x, z - r, label=f"{name}: ball bottom")
+ob = c[0] + scene.obstacle_distance_m
+ax.add_patch(plt.Rectangle((ob, 0), scene.obstacle_thickness_m, scene.obstacle_height_m, color="grey"))
+ax.set_xlabel("x (m)"); ax.set_ylabel("height of the ball's bottom (m)"); ax.legend(); ax.set_title("mass-point flight")
+fig"""))
+    return new_notebook(cells=cells, metadata={"kernelspec": {"name": "python3", "display_name": "Python 3",
+                                                              "language": "python"}})
+
+
+def _replan_notebook() -> nbformat.NotebookNode:
+    cells = [new_markdown_cell(
+        "# Re-planning study (Section 2.3, Eq. 10)\n\n"
+        "Kick softer by re-optimising only the via-point velocities (13 variables) and keeping the "
+        "via-point angles, against a full re-plan of all 26 via-point parameters from the same start. "
+        "Scales from 0.3 to 1.0 of the original impact velocity, for one ground kick (1-a) and one air kick (2-a)."),
+        new_code_cell(SETUP), new_code_cell("""\
+import time
+scales = np.round(np.arange(0.3, 1.01, 0.1), 2)
+study = {}
+for name in ("1-a", "2-a"):
+    original = plan(experiment_spec(name), model)
+    rows = []
+    for s in scales:
+        t0 = time.perf_counter(); part = replan(original, scale=s, model=model); t_part = time.perf_counter() - t0
+        # At scale 1 the target is the maximum itself: the full problem's feasible set shrinks to
+        # the original optimum (degenerate for the solver), so the baseline stops at 0.9.
+        if s < 1.0:
+            t0 = time.perf_counter(); full = replan(original, scale=s, model=model, free_angles=True)
+            t_full, jerk_full = time.perf_counter() - t0, full.cost
+        else:
+            t_full, jerk_full = np.nan, np.nan
+        assert np.allclose(part.impact_velocity_m_s, s * original.impact_velocity_m_s, atol=1e-6)
+        assert np.allclose(part.via_positions_rad, original.via_positions_rad)
+        rows.append((s, t_part, t_full, np.linalg.norm(part.impact_velocity_m_s), part.cost, jerk_full))
+    study[name] = np.array(rows)
+    print(name, "original |V| =", round(float(np.linalg.norm(original.impact_velocity_m_s)), 3), "m/s")"""),
+        new_code_cell("""\
+lines = ["| case | scale | |V| (m/s) | re-plan, 13 vars (s) | full re-plan, 26 vars (s) | jerk partial | jerk full |",
+         "|---|---|---|---|---|---|---|"]
+for name, rows in study.items():
+    for s, tp, tf_, v, jp, jf in rows:
+        lines.append(f"| {name} | {s:.1f} | {v:.3f} | {tp:.3f} | {tf_:.3f} | {jp:.0f} | {jf:.0f} |")
+display(Markdown("\\n".join(lines)))"""),
+        new_code_cell("""\
+import matplotlib.pyplot as plt
+fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.5))
+for name, rows in study.items():
+    a.plot(rows[:, 0], rows[:, 1], "o-", label=f"{name}: velocities only (Eq. 10)")
+    a.plot(rows[:, 0], rows[:, 2], "s--", label=f"{name}: all of X")
+    b.plot(rows[:, 0], rows[:, 3], "o-", label=name)
+a.set_xlabel("scale of the impact velocity"); a.set_ylabel("re-plan time (s)"); a.legend(fontsize=7)
+b.set_xlabel("scale of the impact velocity"); b.set_ylabel("|V| at impact (m/s)"); b.legend()
+fig"""),
+        new_code_cell("""\
+for name, rows in study.items():
+    ok = ~np.isnan(rows[:, 2])
+    print(name, "median time, velocities only:", round(float(np.median(rows[:, 1])), 3), "s;",
+          "all of X:", round(float(np.median(rows[ok, 2])), 3), "s")
+    assert np.all(rows[ok, 5] <= rows[ok, 4] * (1 + 1e-6))  # more freedom, never a rougher motion
+    assert np.median(rows[:, 1]) < np.median(rows[ok, 2])  # Eq. 10 re-plans faster"""),
+        new_markdown_cell(
+            "Re-optimising only the velocities is faster at every scale, as the paper claims; the full "
+            "re-plan, with the angles free as well, finds a smoother motion (lower total jerk) for the same "
+            "impact velocity, which is the price of keeping the via-point angles.")]
+    return new_notebook(cells=cells, metadata={"kernelspec": {"name": "python3", "display_name": "Python 3",
+                                                              "language": "python"}})
+
+
+def main() -> None:
+    out = ROOT / "notebooks"
+    out.mkdir(exist_ok=True)
+    books = {
+        "01_ground_kicks.ipynb": _kick_notebook(
+            "Kicking a ball on the ground (Table 1: 1-a, 1-b, 1-c)",
+            "HOAP-3 kicks a ball resting on the ground, the foot flat at impact, maximising V_x (Eq. 23) "
+            "with V_y = V_z = 0.", ["1-a", "1-b", "1-c"], air=False),
+        "02_air_kicks.ipynb": _kick_notebook(
+            "Kicking a ball into the air over an obstacle (Table 1: 2-a, 2-b, 2-c)",
+            "The foot pitched 45 degrees toe-down meets the ball 45 degrees below its equator; the cost "
+            "maximises the flight distance 2 V_x V_z / g (Eq. 24) with V_y = 0.", ["2-a", "2-b", "2-c"], air=True),
+        "03_replanning_study.ipynb": _replan_notebook(),
+    }
+    for name, book in books.items():
+        nbformat.write(book, out / name)
+        print(f"wrote notebooks/{name}")
+
+
+if __name__ == "__main__":
+    main()
