@@ -148,6 +148,10 @@ class ViaPointProgram:
             size = 6 + len(self.task.fixed_velocity_axes)
             prog.AddConstraint(lambda z: self.task.residual(model, *self._impact_state(z)),
                                np.zeros(size), np.zeros(size), xv, description="impact pose and velocity")
+            axes = list(self.task.forward_axes)
+            prog.AddConstraint(lambda z: model.frame_velocity(self.task.toe_frame, *self._impact_state(z))[1][axes],
+                               np.zeros(len(axes)), np.full(len(axes), np.inf), xv,
+                               description="kick forward (and up)")
             prog.AddCost(lambda z: self.task.cost(model, *self._impact_state(z)), xv,
                          description="impact objective")
         else:

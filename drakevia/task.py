@@ -73,6 +73,13 @@ class KickTask:
         return np.concatenate([p - self.toe_position_m, rotation_error(rot, self.toe_rotation),
                                vel[list(self.fixed_velocity_axes)]])
 
+    @property
+    def forward_axes(self) -> tuple[int, ...]:
+        """Toe velocity components that must be >= 0 at impact: the kick goes toward the ball
+        (x) and, for an air kick, upward (z). Without this the air cost 2 V_x V_z / g is also
+        maximised by kicking backward and down."""
+        return (0,) if self.kind == "ground" else (0, 2)
+
     def objective(self, velocity):
         """The quantity to maximise from the toe velocity (m/s for ground; m for air)."""
         if self.kind == "ground":

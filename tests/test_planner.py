@@ -180,3 +180,14 @@ def test_full_replan_baseline(ground, half, model):
     np.testing.assert_allclose(full.impact_velocity_m_s, half.impact_velocity_m_s, atol=1e-6)
     assert full.impact["position_error_m"] < 1e-6
     assert full.cost <= half.cost * (1 + 1e-6)  # jerk: the partial answer is feasible for the full problem
+
+
+def test_ipopt_reaches_the_same_kick(ground, model):
+    """Ipopt (the other solver in the pip wheel) agrees with SNOPT on a plan and a re-plan."""
+    spec = experiment_spec("1-a")
+    other = plan(spec.replace(solver=replace(spec.solver, name="ipopt")), model)
+    assert other.solver == "ipopt" and other.success
+    assert abs(other.impact_velocity_m_s[0] - ground.impact_velocity_m_s[0]) < 0.01
+    assert max(other.check(verify_step_s=2e-4).values()) <= 1e-6
+    half = replan(ground, scale=0.5, model=model, solver=replace(spec.solver, name="ipopt"))
+    np.testing.assert_allclose(half.impact_velocity_m_s, 0.5 * ground.impact_velocity_m_s, atol=1e-6)
