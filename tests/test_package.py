@@ -26,7 +26,7 @@ def test_public_api_resolves():
 
 def test_ci_runs_the_readme_test_command():
     readme = (ROOT / "README.md").read_text()
-    command = "python -m pip install -e '.[test]' && python -m pytest -q"
+    command = "(command -v chromium >/dev/null || (apt-get update && apt-get install -y chromium)) && python -m pip install -e '.[test]' && python -m pytest -q"
     assert command in readme
     assert command in (ROOT / ".ci" / "run").read_text()
     assert "drakevia table1 --out out" in readme
