@@ -23,14 +23,14 @@ if TYPE_CHECKING:  # pragma: no cover
 
     from .results import KickPlan
 
-__all__ = ["CM_PER_M", "toe_path_figure", "zmp_figure", "joints_figure", "torques_figure", "write_figures"]
+__all__ = ["CM_PER_M", "joints_figure", "toe_path_figure", "torques_figure", "write_figures", "zmp_figure"]
 
 CM_PER_M = 100.0
 FIGURE_NAMES = ("toe_path", "zmp", "joints", "torques")
 
 
 # ------------------------------------------------------------------ input checks
-def _samples(plan: "KickPlan", keys: tuple[str, ...]) -> dict[str, np.ndarray]:
+def _samples(plan: KickPlan, keys: tuple[str, ...]) -> dict[str, np.ndarray]:
     """The named ``plan.samples`` arrays, checked: t_s (K,), the others (K, ...), finite."""
     samples = getattr(plan, "samples", None)
     if not isinstance(samples, dict):
@@ -55,17 +55,17 @@ def _samples(plan: "KickPlan", keys: tuple[str, ...]) -> dict[str, np.ndarray]:
     return out
 
 
-def _title(plan: "KickPlan", what: str) -> str:
+def _title(plan: KickPlan, what: str) -> str:
     name = plan.experiment or "kick"
     kind = ""
     try:
         kind = f" ({plan.kick_spec().impact.kind} kick)"
-    except Exception:  # a plan without a readable spec still gets a title
-        pass
+    except (AttributeError, KeyError, TypeError, ValueError):  # a plan without a readable spec keeps a plain title
+        kind = ""
     return f"{what}: experiment {name}{kind}"
 
 
-def _figure(rows: int = 1, cols: int = 1, size: tuple[float, float] = (7.0, 4.5)) -> tuple["Figure", Any]:
+def _figure(rows: int = 1, cols: int = 1, size: tuple[float, float] = (7.0, 4.5)) -> tuple[Figure, Any]:
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=size, layout="constrained")
@@ -73,7 +73,7 @@ def _figure(rows: int = 1, cols: int = 1, size: tuple[float, float] = (7.0, 4.5)
 
 
 # ---------------------------------------------------------------------- toe path
-def _foot_in_toe_frame(plan: "KickPlan") -> tuple[np.ndarray, np.ndarray | None]:
+def _foot_in_toe_frame(plan: KickPlan) -> tuple[np.ndarray, np.ndarray | None]:
     """The kicking sole as a segment (2, 3) and the foot's x-z outline (4, 3) or None, in the toe frame (m).
 
     Read from the URDF: the toe frame's link and that link's visual box (its bottom
@@ -96,14 +96,14 @@ def _foot_in_toe_frame(plan: "KickPlan") -> tuple[np.ndarray, np.ndarray | None]
         return np.array([[x_lo - x_hi, 0.0, 0.0], [0.0, 0.0, 0.0]]), None
 
 
-def _plot_toe_path(ax: Any, plan: "KickPlan", label: str, style: str) -> None:
+def _plot_toe_path(ax: Any, plan: KickPlan, label: str, style: str) -> None:
     toe = _samples(plan, ("toe_position_m",))["toe_position_m"]
     if toe.shape[1] != 3:
         raise SchemaError("plan.samples.toe_position_m", f"shape {toe.shape}", "shape (K, 3) in m")
     ax.plot(toe[:, 0] * CM_PER_M, toe[:, 2] * CM_PER_M, style, label=label, gid=f"toe_path:{plan.experiment}")
 
 
-def toe_path_figure(plan: "KickPlan", original: "KickPlan | None" = None) -> "Figure":
+def toe_path_figure(plan: KickPlan, original: KickPlan | None = None) -> Figure:
     """The kicking toe's path in the x-z plane (cm), foot posture at impact and the ball (Figs. 4, 7).
 
     Args:
@@ -147,7 +147,7 @@ def toe_path_figure(plan: "KickPlan", original: "KickPlan | None" = None) -> "Fi
 
 
 # ---------------------------------------------------------------------------- ZMP
-def zmp_figure(plan: "KickPlan") -> "Figure":
+def zmp_figure(plan: KickPlan) -> Figure:
     """ZMP x and y (cm) against time (s) with the sole's limits (dash-dot) and the margin limits (dashed), Fig. 5."""
     s = _samples(plan, ("zmp_m",))
     if s["zmp_m"].shape[1] != 2:
@@ -170,7 +170,7 @@ def zmp_figure(plan: "KickPlan") -> "Figure":
 
 
 # ---------------------------------------------------------------- joints, torques
-def _joint_grid(plan: "KickPlan", key: str, limits_key: str, scale: float, unit: str, what: str) -> "Figure":
+def _joint_grid(plan: KickPlan, key: str, limits_key: str, scale: float, unit: str, what: str) -> Figure:
     s = _samples(plan, (key,))
     names = list(plan.joint_names)
     if s[key].shape[1] != len(names):
@@ -196,12 +196,12 @@ def _joint_grid(plan: "KickPlan", key: str, limits_key: str, scale: float, unit:
     return fig
 
 
-def joints_figure(plan: "KickPlan") -> "Figure":
+def joints_figure(plan: KickPlan) -> Figure:
     """Each controlled joint's angle (deg) against time (s), with its position limits (dashed)."""
     return _joint_grid(plan, "q_rad", "joint_rad", float(np.degrees(1.0)), "angle (deg)", "Joint angles")
 
 
-def torques_figure(plan: "KickPlan") -> "Figure":
+def torques_figure(plan: KickPlan) -> Figure:
     """Each controlled joint's torque (N m) against time (s), with its torque limits (dashed)."""
     return _joint_grid(plan, "tau_nm", "torque_nm", 1.0, "torque (N m)", "Joint torques")
 
@@ -213,7 +213,7 @@ def _umask() -> int:
     return mask
 
 
-def write_figures(plan: "KickPlan", out_dir: str | Path, original: "KickPlan | None" = None) -> dict[str, Path]:
+def write_figures(plan: KickPlan, out_dir: str | Path, original: KickPlan | None = None) -> dict[str, Path]:
     """Write toe_path.png, zmp.png, joints.png and torques.png into ``out_dir`` (created if needed).
 
     Every figure is drawn before any file is written and each file is written to a

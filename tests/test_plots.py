@@ -13,8 +13,14 @@ import pytest
 from drakevia import InputError, SchemaError
 from drakevia.experiments import experiment_spec, replan_case
 from drakevia.planner import load_model, plan, replan
-from drakevia.plots import (CM_PER_M, joints_figure, toe_path_figure, torques_figure, write_figures,
-                            zmp_figure)
+from drakevia.plots import (
+    CM_PER_M,
+    joints_figure,
+    toe_path_figure,
+    torques_figure,
+    write_figures,
+    zmp_figure,
+)
 
 
 @pytest.fixture(scope="module")
