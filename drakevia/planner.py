@@ -133,6 +133,7 @@ class _Sip:
 
     def run(self, x0: np.ndarray):
         x, rounds, outcomes = x0, 0, []
+        started = time.perf_counter()
         while True:
             # The paper's fixed grid takes the limits as they are; the adaptive
             # exchange tightens them by grid_margin (see SipSpec).
@@ -155,7 +156,9 @@ class _Sip:
             else:
                 ver, (peaks, joint_times) = self.violations(x)
                 worst = max(ver.report.values())
-            if worst <= self.sip.tolerance or rounds >= self.sip.max_rounds:
+            out_of_time = (self.solver.time_limit_s is not None
+                           and time.perf_counter() - started > self.solver.time_limit_s)
+            if worst <= self.sip.tolerance or rounds >= self.sip.max_rounds or out_of_time:
                 if self.fixed:  # report what happens between the fixed grid's points
                     ver = self.cons.verify(x, self.verify_t)
                 return x, rounds, outcomes, ver, worst

@@ -172,8 +172,6 @@ class ViaPointProgram:
             settings = {"Major feasibility tolerance": feasibility, "Major optimality tolerance": 1e-7,
                         "Minor feasibility tolerance": feasibility,
                         "Major iterations limit": solver.max_iterations, "Iterations limit": 100000}
-            if solver.time_limit_s is not None:
-                settings["Time limit"] = float(solver.time_limit_s)
         else:
             engine = IpoptSolver()
             settings = {"tol": 1e-8, "constr_viol_tol": feasibility, "max_iter": solver.max_iterations,

@@ -153,6 +153,9 @@ class SipSpec:
 class SolverSpec:
     """Solver choice. ``options`` are passed to the solver verbatim (SNOPT or Ipopt names).
 
+    time_limit_s: wall-clock budget of the whole semi-infinite loop: no new
+        round starts after it (the SNOPT of the pip wheel has no time-limit
+        option; Ipopt also gets it as max_wall_time per solve).
     dynamics: "fast" evaluates the grid with drakevia's vectorised Newton-Euler
         pass over all samples (BatchDynamics, checked against Drake to 1e-10 by
         the tests); "drake" calls Drake's AutoDiff inverse dynamics per sample.
