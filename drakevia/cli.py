@@ -73,7 +73,46 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     from .planner import plan
 
     spec = _spec_from_args(args)
-    return _save_and_report(plan(spec), Path(args.out) / f"{spec.experiment or Path(args.config).stem}.json")
+    result = plan(spec)
+    code = _save_and_report(result, Path(args.out) / f"{spec.experiment or Path(args.config).stem}.json")
+    if args.html:
+        from .viz import export_html
+        print(f"wrote {export_html(result, args.html)} ({Path(args.html).stat().st_size / 1e6:.1f} MB)")
+    return code
+
+
+def _original_of(plan, plan_path: Path):
+    """The source plan of a re-plan, looked up beside it as <source>.json (None if absent)."""
+    from .results import KickPlan
+
+    if not plan.replan or not plan.replan.get("of"):
+        return None
+    path = plan_path.with_name(f"{plan.replan['of']}.json")
+    return KickPlan.load(path) if path.is_file() else None
+
+
+def _cmd_plot(args: argparse.Namespace) -> int:
+    from .plots import write_figures
+    from .results import KickPlan
+
+    plan = KickPlan.load(args.plan)
+    original = KickPlan.load(args.original) if args.original else _original_of(plan, Path(args.plan))
+    for name, path in write_figures(plan, args.out, original=original).items():
+        print(f"wrote {path}")
+    return 0
+
+
+def _cmd_show(args: argparse.Namespace) -> int:
+    from .results import KickPlan
+    from .viz import export_html, serve
+
+    plan = KickPlan.load(args.plan)
+    if args.html:
+        path = export_html(plan, args.html)
+        print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB, self-contained)")
+    else:
+        serve(plan)
+    return 0
 
 
 def _cmd_replan(args: argparse.Namespace) -> int:
@@ -126,6 +165,7 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--out", default="out", help="output directory (default: out)")
         p.add_argument("--solver", choices=("snopt", "ipopt"))
         p.add_argument("--sip", choices=("adaptive", "fixed"))
+        p.add_argument("--html", help="also export the motion as a self-contained Meshcat HTML file")
         p.set_defaults(func=_cmd_plan)
     p = sub.add_parser("replan", help="re-plan the impact velocity only (Eq. 10)")
     p.add_argument("experiment", help="Table 1 case (1-a) or Table 2 case (1-a')")
@@ -138,6 +178,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--solver", choices=("snopt", "ipopt"), default="snopt")
     p.add_argument("--sip", choices=("adaptive", "fixed"), default="adaptive")
     p.set_defaults(func=_cmd_table1)
+    p = sub.add_parser("plot", help="write the figures of a saved plan (toe path, ZMP, joints, torques)")
+    p.add_argument("plan")
+    p.add_argument("--out", default="out/figures")
+    p.add_argument("--original", help="for a re-plan: its source plan (default: <source>.json beside it)")
+    p.set_defaults(func=_cmd_plot)
+    p = sub.add_parser("show", help="play a saved plan in Meshcat, or export it as HTML")
+    p.add_argument("plan")
+    p.add_argument("--html", help="write a self-contained HTML file instead of serving")
+    p.set_defaults(func=_cmd_show)
     p = sub.add_parser("check", help="re-verify a saved plan's constraints on a fine grid")
     p.add_argument("plan")
     p.add_argument("--step", type=float, default=1e-4, help="check grid step in s (default 0.1 ms)")

@@ -95,6 +95,7 @@ class KickPlan:
         try:
             with os.fdopen(fd, "w") as fh:
                 json.dump(self.to_dict(), fh, separators=(",", ":"), allow_nan=False)
+            os.chmod(tmp, 0o644)  # mkstemp makes it private; a plan is an ordinary file
             os.replace(tmp, path)
         except BaseException:
             Path(tmp).unlink(missing_ok=True)

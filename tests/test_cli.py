@@ -43,6 +43,13 @@ def test_plan_check_and_replan(tmp_path):
     re = run("replan", "1-c", "--from", str(plan_file), "--scale", "0.5", "--out", str(tmp_path))
     assert re.returncode == 0, re.stderr
     half = json.loads((tmp_path / "1-c'.json").read_text())
+    figs = run("plot", str(tmp_path / "1-c'.json"), "--out", str(tmp_path / "figs"))
+    assert figs.returncode == 0, figs.stderr
+    assert sorted(p.name for p in (tmp_path / "figs").iterdir()) == ["joints.png", "torques.png", "toe_path.png", "zmp.png"]
+    show = run("show", str(plan_file), "--html", str(tmp_path / "kick.html"))
+    assert show.returncode == 0, show.stderr
+    assert (tmp_path / "kick.html").stat().st_size > 1e6 and "self-contained" in show.stdout
+    assert oct(plan_file.stat().st_mode & 0o777) == "0o644"
     assert half["replan"]["scale"] == 0.5
     assert abs(half["impact"]["velocity_m_s"][0] - 0.5 * data["impact"]["velocity_m_s"][0]) < 1e-6
 
