@@ -45,7 +45,7 @@ def test_plan_check_and_replan(tmp_path):
     half = json.loads((tmp_path / "1-c'.json").read_text())
     figs = run("plot", str(tmp_path / "1-c'.json"), "--out", str(tmp_path / "figs"))
     assert figs.returncode == 0, figs.stderr
-    assert sorted(p.name for p in (tmp_path / "figs").iterdir()) == ["joints.png", "torques.png", "toe_path.png", "zmp.png"]
+    assert sorted(p.name for p in (tmp_path / "figs").iterdir()) == ["joints.png", "toe_path.png", "torques.png", "zmp.png"]
     show = run("show", str(plan_file), "--html", str(tmp_path / "kick.html"))
     assert show.returncode == 0, show.stderr
     assert (tmp_path / "kick.html").stat().st_size > 1e6 and "self-contained" in show.stdout
