@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 import os
 import tempfile
-from dataclasses import asdict, dataclass, field
+from dataclasses import MISSING, asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -121,8 +121,7 @@ class KickPlan:
         if version != SCHEMA_VERSION:
             raise SchemaError("schema_version", version, f"{SCHEMA_VERSION} (this drakevia's KickPlan format)")
         names = set(cls.__dataclass_fields__)
-        required = {k for k, f in cls.__dataclass_fields__.items()
-                    if f.default is f.default_factory is __import__("dataclasses").MISSING}
+        required = {f.name for f in fields(cls) if f.default is MISSING and f.default_factory is MISSING}
         missing = sorted(required - set(data))
         if missing:
             raise SchemaError("plan", f"missing fields {missing}", "every KickPlan field")

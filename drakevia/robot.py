@@ -203,6 +203,15 @@ class HumanoidModel:
                                                  plant.world_frame()).T)
         return self._out(out, single)
 
+    def translational_jacobian(self, frame: str, q) -> np.ndarray:
+        """(3, n) d(frame origin velocity)/d(qdot) of the controlled joints, world axes (float q)."""
+        from pydrake.multibody.tree import JacobianWrtVariable
+
+        plant, ctx = self._context(np.asarray(q, dtype=float))
+        jac = plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, plant.GetFrameByName(frame),
+                                                      np.zeros(3), plant.world_frame(), plant.world_frame())
+        return jac[:, self._vi]
+
     def com(self, q) -> np.ndarray:
         """Whole-body centre of mass (.., 3) in m."""
         qb, single = self._batch("q_rad", q)
@@ -356,15 +365,3 @@ class GridEvaluation:
     def points_m(self) -> np.ndarray:
         return self.values[:, self.n + 6:].reshape(len(self.values), self.n_points, 3)
 
-
-def _translational_jacobian(model: HumanoidModel, frame: str, q: np.ndarray) -> np.ndarray:
-    """(3, n) d(frame origin velocity)/d(qdot) of the controlled joints, world axes (float q)."""
-    from pydrake.multibody.tree import JacobianWrtVariable
-
-    plant, ctx = model._context(np.asarray(q, dtype=float))
-    jac = plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, plant.GetFrameByName(frame),
-                                                  np.zeros(3), plant.world_frame(), plant.world_frame())
-    return jac[:, model._vi]
-
-
-HumanoidModel.translational_jacobian = _translational_jacobian
