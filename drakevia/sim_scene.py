@@ -31,7 +31,8 @@ __all__ = ["GOAL_POST_M", "SimSettings", "SimScene", "build_scene", "set_initial
 
 GOAL_POST_M = 0.02  # square section of the goal posts and bar (m)
 SOLE_GRID = (6, 4)  # contact points along x and y of each sole box's bottom face, corners included
-SOLE_POINT_RADIUS_M = 0.002  # radius of those contact spheres (their lowest point lies on the sole)
+SOLE_POINT_RADIUS_M = 1e-4  # radius of those contact spheres (lowest points on the sole; tiny, so a tilted
+#                              foot does not reach below its real corners)
 
 
 @dataclass(frozen=True)
@@ -41,18 +42,22 @@ class SimSettings:
     time_step_s: the discrete plant's step.
     discrete_contact_approximation: SAP variant ("lagged": Hunt-Crossley
         dissipation for point contact, which the ball's restitution uses).
-    kp_nm_rad / kd_nm_s_rad: PD gains of every controlled joint.
+    kp_nm_rad / kd_nm_s_rad: PD gains of the support leg's and the torso's joints.
+    kick_kp_nm_rad / kick_kd_nm_s_rad: PD gains of the kicking leg's joints (between the
+        pelvis and the toe's body).
     feedforward: "plan" (the plan's inverse-dynamics torques, interpolated) or "none".
     floor_friction: Coulomb friction of the soles on the floor (rubber on a hard floor).
     ball_friction: friction of the ball with the floor, the foot, the goal and the obstacle.
     sole_stiffness_n_m: total normal stiffness of one sole's contact-point grid on the floor
-        (2e6 N/m: about 0.04 mm sinking under the robot's weight).
+        (1e7 N/m: about 0.01 mm sinking under the robot's weight).
     sole_dissipation_s_m: Hunt-Crossley dissipation of the sole points.
     floor_stiffness_n_m: the floor's own point stiffness (in series with each contact's; stiff).
     ball_stiffness_n_m: point-contact stiffness of the ball (a hollow plastic ball).
     ball_dissipation_s_m: Hunt-Crossley dissipation of the ball's contacts.
     robot_stiffness_n_m / robot_dissipation_s_m: point-contact stiffness and dissipation
         of the robot's and the static boxes' geometry (stiff; the ball's softness dominates).
+    obstacle_stiffness_n_m / obstacle_dissipation_s_m: the obstacle is a padded barrier (soft and
+        strongly dissipative: a blocked ball stops at it instead of bouncing back into the robot).
     restitution: e of the simple impact model that the report compares with.
     settle_s: simulated time after the plan ends (robot standing still, ball rolling).
     cop_margin_m: the CoP counts as inside the support sole when at least this far from
@@ -61,18 +66,22 @@ class SimSettings:
 
     time_step_s: float = 1e-3
     discrete_contact_approximation: str = "lagged"
-    kp_nm_rad: float = 200.0
-    kd_nm_s_rad: float = 2.0
+    kp_nm_rad: float = 300.0
+    kd_nm_s_rad: float = 6.0
+    kick_kp_nm_rad: float = 300.0
+    kick_kd_nm_s_rad: float = 6.0
     feedforward: str = "plan"
     floor_friction: float = 1.0
     ball_friction: float = 0.4
-    sole_stiffness_n_m: float = 2.0e6
+    sole_stiffness_n_m: float = 1.0e7
     sole_dissipation_s_m: float = 2.0
     floor_stiffness_n_m: float = 1.0e9
     ball_stiffness_n_m: float = 2.0e4
     ball_dissipation_s_m: float = 0.3
     robot_stiffness_n_m: float = 1.0e6
     robot_dissipation_s_m: float = 1.0
+    obstacle_stiffness_n_m: float = 2.0e4
+    obstacle_dissipation_s_m: float = 10.0
     restitution: float = 0.6
     settle_s: float = 0.5
     cop_margin_m: float = 1e-3
@@ -85,12 +94,13 @@ class SimSettings:
                              "'sap', 'similar' or 'lagged' (PD actuators need the SAP solver)")
         if self.feedforward not in ("plan", "none"):
             raise InputError("feedforward", self.feedforward, "'plan' or 'none'")
-        for name in ("kp_nm_rad", "kd_nm_s_rad", "ball_dissipation_s_m", "robot_dissipation_s_m", "sole_dissipation_s_m", "settle_s",
+        for name in ("kp_nm_rad", "kd_nm_s_rad", "kick_kp_nm_rad", "kick_kd_nm_s_rad", "ball_dissipation_s_m", "robot_dissipation_s_m", "sole_dissipation_s_m", "settle_s",
+                     "obstacle_dissipation_s_m",
                      "cop_margin_m"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and 0 <= value < 1e9):
                 raise InputError(name, value, "a finite non-negative number")
-        for name in ("floor_friction", "ball_friction", "sole_stiffness_n_m", "floor_stiffness_n_m", "ball_stiffness_n_m",
+        for name in ("floor_friction", "ball_friction", "sole_stiffness_n_m", "floor_stiffness_n_m", "obstacle_stiffness_n_m", "ball_stiffness_n_m",
                      "robot_stiffness_n_m"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and 0 < value < 1e12):
@@ -169,6 +179,20 @@ def _sole_grid(X_BG, box, radius: float) -> list[np.ndarray]:
     ys = np.linspace(-box.depth() / 2, box.depth() / 2, ny)
     z = -box.height() / 2 + radius
     return [X_BG.multiply(np.array([x, y, z])) for x in xs for y in ys]
+
+
+def _chain_joints(plant, body) -> set[str]:
+    """Names of the joints between ``body`` and the root of its tree."""
+    parent_joint = {}
+    for index in plant.GetJointIndices():
+        joint = plant.get_joint(index)
+        parent_joint[joint.child_body().index()] = joint
+    names = set()
+    while body.index() in parent_joint:
+        joint = parent_joint[body.index()]
+        names.add(joint.name())
+        body = joint.parent_body()
+    return names
 
 
 def build_scene(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettings) -> SimScene:
@@ -253,7 +277,12 @@ def build_scene(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettin
 
     # Goal (two posts and a bar) and the obstacle, fixed to the world, along x from the ball.
     def static_box(name: str, size, centre_xyz, role: str) -> None:
-        props = _point_props(settings.robot_stiffness_n_m, settings.robot_dissipation_s_m, settings.ball_friction)
+        if role == "obstacle":
+            props = _point_props(settings.obstacle_stiffness_n_m, settings.obstacle_dissipation_s_m,
+                                 settings.ball_friction)
+        else:
+            props = _point_props(settings.robot_stiffness_n_m, settings.robot_dissipation_s_m,
+                                 settings.ball_friction)
         pose = RigidTransform(np.asarray(centre_xyz, dtype=float))
         geometry.setdefault(role, set()).add(
             plant.RegisterCollisionGeometry(world, pose, Box(*size), name, props))
@@ -279,7 +308,9 @@ def build_scene(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettin
 
     # PD-controlled actuators on the plan's joints.
     actuated, order, limits = [], [], []
+    kicking = _chain_joints(plant, toe_body) - _chain_joints(plant, support_body)
     gains = PdControllerGains(p=settings.kp_nm_rad, d=settings.kd_nm_s_rad)
+    kick_gains = PdControllerGains(p=settings.kick_kp_nm_rad, d=settings.kick_kd_nm_s_rad)
     for actuator_index in plant.GetJointActuatorIndices():
         actuator = plant.get_joint_actuator(actuator_index)
         if actuator.model_instance() != robot:
@@ -288,7 +319,7 @@ def build_scene(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettin
         actuated.append(name)
         order.append(controlled.index(name))
         limits.append(actuator.effort_limit())
-        actuator.set_controller_gains(gains)
+        actuator.set_controller_gains(kick_gains if name in kicking else gains)
     if sorted(actuated) != sorted(controlled):
         raise ModelError(f"the URDF actuates {sorted(actuated)}, the plan controls {sorted(controlled)}")
     plant.Finalize()

@@ -245,7 +245,7 @@ def _run(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettings,
     r_ball, half_w = sim.ball_radius_m, scene.goal_width_m / 2
 
     rec: dict[str, list] = {k: [] for k in (
-        "t", "sole_p", "sole_tilt", "sole_yaw", "pelvis_p", "pelvis_tilt", "pelvis_dev", "pelvis_plan_z", "torso_tilt", "toe_v", "ball_p", "ball_v",
+        "t", "sole_p", "sole_R", "sole_tilt", "sole_yaw", "pelvis_p", "pelvis_tilt", "pelvis_dev", "pelvis_plan_z", "torso_tilt", "toe_v", "ball_p", "ball_v",
         "support_w", "kick_floor_fz", "ball_robot_f", "ball_obstacle", "ball_goal", "other_floor", "q_err",
         "u", "x")}
     first_contact: dict[str, Any] = {}
@@ -274,6 +274,7 @@ def _run(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettings,
         rec["t"].append(times[k])
         rec["sole_p"].append(X_sole.translation())
         R_sole = X_sole.rotation().matrix()
+        rec["sole_R"].append(R_sole)
         rec["sole_tilt"].append(_tilt_deg(R_sole))
         rec["sole_yaw"].append(float(np.degrees(np.arctan2(R_sole[1, 0], R_sole[0, 0]))))
         rec["pelvis_p"].append(X_pelvis.translation())
@@ -349,18 +350,30 @@ def _report(plan, scene, with_obstacle, settings, sim, r, first_contact, fall_ti
     # Support foot: tilt, slip, CoP in the sole frame.
     slip = np.linalg.norm(r["sole_p"][:, :2] - r["sole_p"][0, :2], axis=1)
     w = r["support_w"]
-    loaded = w[:, 2] > MIN_SUPPORT_FORCE_N
-    cop_w = np.stack([-w[:, 4] / np.where(loaded, w[:, 2], 1.0), w[:, 3] / np.where(loaded, w[:, 2], 1.0)], 1)
-    # The sole barely moves: express the CoP relative to its current origin (rotation below 2 deg ignored).
-    cop = cop_w - r["sole_p"][:, :2]
-    margin = np.minimum.reduce([cop[:, 0] - x0, x1 - cop[:, 0], cop[:, 1] - y0, y1 - cop[:, 1]])
-    margin = np.where(loaded, margin, np.inf)
+    # The support foot's wrench about the sole origin in sole axes; the CoP is where its moment's
+    # tangential part vanishes on the sole plane.
+    rot = r["sole_R"]
+    f_s = np.einsum("kji,kj->ki", rot, w[:, :3])
+    m_s = np.einsum("kji,kj->ki", rot, w[:, 3:] - np.cross(r["sole_p"], w[:, :3]))
+    loaded = f_s[:, 2] > MIN_SUPPORT_FORCE_N
+    fz = np.where(loaded, f_s[:, 2], 1.0)
+    cop = np.stack([-m_s[:, 1] / fz, m_s[:, 0] / fz], 1)
+    single = loaded & (r["kick_floor_fz"] <= MIN_SUPPORT_FORCE_N)
+    edge = np.minimum.reduce([cop[:, 0] - x0, x1 - cop[:, 0], cop[:, 1] - y0, y1 - cop[:, 1]])
+    margin = np.where(single, edge, np.inf)
+    margin_double = np.where(loaded & ~single, edge, np.inf)
     k_min = int(np.argmin(margin))
     min_margin = float(margin[k_min]) if np.isfinite(margin[k_min]) else float("nan")
+    k_dbl = int(np.argmin(margin_double))
     every = max(1, int(round(0.01 / settings.time_step_s)))
     cop_summary = {
-        "frame": f"{plan.support_frame} (origin moved with the sole)", "rectangle_m": {"x": [x0, x1], "y": [y0, y1]},
+        "frame": f"{plan.support_frame} (the moving sole frame)", "rectangle_m": {"x": [x0, x1], "y": [y0, y1]},
+        "criterion": "single support (the kicking foot off the floor): CoP at least required_margin_m "
+                     "inside the support rectangle",
         "min_margin_m": min_margin, "min_margin_time_s": float(t[k_min]), "required_margin_m": settings.cop_margin_m,
+        "single_support_fraction": float(single.mean()),
+        "double_support_min_margin_m": float(margin_double[k_dbl]) if np.isfinite(margin_double[k_dbl]) else None,
+        "double_support_min_margin_time_s": float(t[k_dbl]) if np.isfinite(margin_double[k_dbl]) else None,
         "x_m": _stats(cop[loaded, 0]) if loaded.any() else None,
         "y_m": _stats(cop[loaded, 1]) if loaded.any() else None,
         "loaded_fraction": float(loaded.mean()), "normal_force_n": _stats(w[:, 2]),
