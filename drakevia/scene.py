@@ -24,6 +24,19 @@ class SceneSpec:
     obstacle_distance_m: x of the obstacle's front face, from the ball centre;
         None = no obstacle.
     obstacle_height_m / obstacle_thickness_m / obstacle_width_m: a box on the floor.
+
+    Why these defaults (checked in simulation, ``bench/simulate_all.py``; the
+    plans' ball has radius r = 3.5 cm, centre 13.3 cm ahead of the support sole):
+    - obstacle: a low barrier 4 cm high, 2 cm thick, 40 cm wide, its front face
+      30 cm from the ball. It is higher than r, so a ball rolling along the
+      floor meets it above its centre and cannot climb it: every simulated
+      ground kick (Table 1 and 2) stops there. The Table 1 air kicks pass it
+      with the ball's lowest point 7-11 cm up. The half-speed air re-plans of
+      Table 2 lift the ball's lowest point at most 2-3 cm, less than r, so no
+      barrier that stops a rolling ball can let them through.
+    - goal: mouth 1 m from the ball, 40 cm wide, 20 cm high (posts and bar of
+      2 cm square section). Air-kicked balls come down after 0.4-0.6 m and cross
+      the line rolling; every simulated kick without the obstacle scores.
     """
 
     ball_mass_kg: float = 0.05

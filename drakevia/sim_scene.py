@@ -27,10 +27,10 @@ import numpy as np
 from .errors import InputError, ModelError
 from .scene import SceneSpec
 
-__all__ = ["GOAL_POST_M", "SimSettings", "SimScene", "build_scene", "set_initial_state"]
+__all__ = ["GOAL_POST_M", "SimScene", "SimSettings", "build_scene", "set_initial_state"]
 
 GOAL_POST_M = 0.02  # square section of the goal posts and bar (m)
-SOLE_GRID = (6, 4)  # contact points along x and y of each sole box's bottom face, corners included
+SOLE_GRID = (4, 3)  # contact points along x and y of each sole box's bottom face, corners included
 SOLE_POINT_RADIUS_M = 1e-4  # radius of those contact spheres (lowest points on the sole; tiny, so a tilted
 #                              foot does not reach below its real corners)
 
@@ -42,7 +42,10 @@ class SimSettings:
     time_step_s: the discrete plant's step.
     discrete_contact_approximation: SAP variant ("lagged": Hunt-Crossley
         dissipation for point contact, which the ball's restitution uses).
-    kp_nm_rad / kd_nm_s_rad: PD gains of the support leg's and the torso's joints.
+    kp_nm_rad / kd_nm_s_rad: PD gains of the support leg's and the torso's joints. 300 N m/rad
+        (a 0.01 rad error asks for 3 N m, the typical effort limit) and kd / kp = 20 ms; the
+        ground-kick landing rocks the robot onto a sole edge at 200-400 N m/rad with kd / kp
+        = 10 ms, not with 20 ms over 250-350 N m/rad.
     kick_kp_nm_rad / kick_kd_nm_s_rad: PD gains of the kicking leg's joints (between the
         pelvis and the toe's body).
     feedforward: "plan" (the plan's inverse-dynamics torques, interpolated) or "none".
@@ -210,7 +213,7 @@ def build_scene(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettin
     plant, scene_graph = AddMultibodyPlant(config, builder)
     try:
         (robot,) = Parser(plant).AddModels(str(plan.urdf))
-    except Exception as exc:  # Drake raises RuntimeError with the parser's message
+    except RuntimeError as exc:  # Drake's parser message
         raise ModelError(f"cannot load URDF {plan.urdf!r} named by the plan: {exc}") from None
     controlled = list(plan.joint_names)
     _weld_held_joints(plant, controlled, plan.held_joint_positions_rad)

@@ -28,18 +28,18 @@ from typing import Any
 
 import numpy as np
 
-from .errors import InputError, SchemaError
+from .errors import DrakeviaError, InputError, SchemaError
 from .scene import SceneSpec
 from .sim_scene import SOLE_GRID, SimSettings
 
-__all__ = ["REPORT_SCHEMA_VERSION", "SimulationReport", "SimSettings", "simulate", "simulate_file"]
+__all__ = ["REPORT_SCHEMA_VERSION", "SimSettings", "SimulationReport", "simulate", "simulate_file"]
 
 REPORT_SCHEMA_VERSION = 1
 FALL_DEVIATION_DEG = 20.0    # pelvis orientation this far from the plan's counts as a fall
 FALL_SOLE_TILT_DEG = 10.0    # so does a support sole tilted this much
 FALL_HEIGHT_RATIO = 0.7      # or a pelvis lower than this fraction of the plan's pelvis height
 MIN_SUPPORT_FORCE_N = 1.0    # the CoP is evaluated only while the support foot carries more than this
-_last_trace: dict | None = None  # the last run's per-step records (for debugging)
+DEFAULT_SCENE = SceneSpec()  # frozen, so safe as a default
 MAX_EXTRA_S = 3.0            # duration_s=None: follow the ball at most this long after tf + settle
 
 
@@ -105,7 +105,7 @@ class SimulationReport:
         return path
 
     @classmethod
-    def load(cls, path: str | Path) -> "SimulationReport":
+    def load(cls, path: str | Path) -> SimulationReport:
         try:
             data = json.loads(Path(path).read_text())
         except (OSError, json.JSONDecodeError, UnicodeDecodeError) as exc:
@@ -137,18 +137,21 @@ def simulate_file(path: str | Path, **kwargs: Any) -> SimulationReport:
     return simulate(KickPlan.load(path), **kwargs)
 
 
-def simulate(plan, scene: SceneSpec = SceneSpec(), with_obstacle: bool = True, time_step_s: float = 1e-3,
-             duration_s: float | None = None, settings: SimSettings | None = None) -> SimulationReport:
+def simulate(plan, scene: SceneSpec = DEFAULT_SCENE, with_obstacle: bool = True, time_step_s: float | None = None,
+             duration_s: float | None = None, settings: SimSettings | None = None,
+             trace: dict | None = None) -> SimulationReport:
     """Simulate ``plan`` (a KickPlan) in ``scene``; see the module docstring.
 
     Args:
         plan: the kick to play (KickPlan; schema checked by KickPlan.load/from_dict).
         scene: ball mass, goal and obstacle (SceneSpec).
         with_obstacle: place the obstacle (scene.obstacle_distance_m must not be None).
-        time_step_s: the discrete plant's step in s (overrides ``settings.time_step_s``).
+        time_step_s: the discrete plant's step in s; None keeps ``settings.time_step_s`` (1 ms).
         duration_s: simulated time in s; None runs tf + settings.settle_s, then on until the
             ball's outcome is decided (at most MAX_EXTRA_S more).
         settings: contact, gains and model settings (SimSettings()).
+        trace: if a dict is given, it is filled with the per-step records (numpy arrays keyed by
+            name: "t", "sole_p", "ball_p", "q_err", "support_w", ...), for plots and debugging.
     """
     from dataclasses import replace
 
@@ -158,16 +161,25 @@ def simulate(plan, scene: SceneSpec = SceneSpec(), with_obstacle: bool = True, t
         raise InputError("plan", type(plan).__name__, "a KickPlan (load one with KickPlan.load(path))")
     if not isinstance(scene, SceneSpec):
         raise InputError("scene", type(scene).__name__, "a SceneSpec")
-    settings = replace(settings or SimSettings(), time_step_s=time_step_s)
+    settings = settings or SimSettings()
+    if not isinstance(settings, SimSettings):
+        raise InputError("settings", type(settings).__name__, "a SimSettings or None")
+    if time_step_s is not None:
+        settings = replace(settings, time_step_s=time_step_s)
     if duration_s is not None and not (isinstance(duration_s, (int, float)) and 0 < duration_s <= 30):
         raise InputError("duration_s", duration_s, "None or a duration in (0, 30] s")
     if with_obstacle and scene.obstacle_distance_m is None:
         raise InputError("scene.obstacle_distance_m", None, "a distance when with_obstacle=True")
     samples = plan.samples
     for key in ("t_s", "q_rad", "tau_nm"):
-        if key not in samples:
+        if not isinstance(samples, dict) or key not in samples:
             raise SchemaError(f"plan.samples[{key!r}]", None, "the plan's sampled trajectories")
-    return _run(plan, scene, with_obstacle, settings, duration_s)
+    t_s, tau = np.asarray(samples["t_s"], dtype=float), np.asarray(samples["tau_nm"], dtype=float)
+    if (t_s.ndim != 1 or len(t_s) < 2 or tau.shape != (len(t_s), len(plan.joint_names))
+            or abs(t_s[-1] - plan.tf) > 1e-9 or np.any(np.diff(t_s) <= 0) or not np.all(np.isfinite(tau))):
+        raise SchemaError("plan.samples", f"t_s {t_s.shape}, tau_nm {tau.shape}",
+                          f"increasing times from 0 to tf = {plan.tf} s and finite (K, {len(plan.joint_names)}) torques")
+    return _run(plan, scene, with_obstacle, settings, duration_s, trace)
 
 
 def _tilt_deg(rotation: np.ndarray) -> float:
@@ -197,7 +209,7 @@ def _robot_bodies(plan, sim):
     try:
         from .robot_config import RobotConfig
         cfg = RobotConfig.from_yaml(plan.robot_config) if plan.robot_config else None
-    except Exception:  # an unreadable config only costs the torso measurement
+    except (DrakeviaError, OSError):  # an unreadable config only costs the torso measurement
         cfg = None
     if cfg is None:
         return base, base
@@ -206,12 +218,18 @@ def _robot_bodies(plan, sim):
 
 
 def _run(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettings,
-         duration_s: float | None) -> SimulationReport:
+         duration_s: float | None, trace: dict | None) -> SimulationReport:
     import time as _time
 
     from pydrake.systems.analysis import Simulator
 
-    from .sim_scene import build_scene, effective_mass_kg, geometry_roles, set_initial_state, tally_contacts
+    from .sim_scene import (
+        build_scene,
+        effective_mass_kg,
+        geometry_roles,
+        set_initial_state,
+        tally_contacts,
+    )
 
     wall0 = _time.perf_counter()
     sim = build_scene(plan, scene, with_obstacle, settings)
@@ -224,7 +242,7 @@ def _run(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettings,
 
     base_time = plan.tf + settings.settle_s
     end_time = duration_s if duration_s is not None else base_time + MAX_EXTRA_S
-    n_steps = int(round(end_time / dt))
+    n_steps = round(end_time / dt)
     times = dt * np.arange(n_steps + 1)
     q_des, qd_des, tau_ff = _references(plan, times)
     if settings.feedforward == "none":
@@ -245,7 +263,7 @@ def _run(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettings,
     r_ball, half_w = sim.ball_radius_m, scene.goal_width_m / 2
 
     rec: dict[str, list] = {k: [] for k in (
-        "t", "sole_p", "sole_R", "sole_tilt", "sole_yaw", "pelvis_p", "pelvis_tilt", "pelvis_dev", "pelvis_plan_z", "torso_tilt", "toe_v", "ball_p", "ball_v",
+        "t", "sole_p", "sole_R", "sole_tilt", "sole_yaw", "pelvis_p", "pelvis_tilt", "pelvis_dev", "pelvis_plan_z", "torso_tilt", "toe_p", "toe_v", "ball_p", "ball_v",
         "support_w", "kick_floor_fz", "ball_robot_f", "ball_obstacle", "ball_goal", "other_floor", "q_err",
         "u", "x")}
     first_contact: dict[str, Any] = {}
@@ -286,6 +304,7 @@ def _run(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettings,
             X_SP.rotation().InvertAndCompose(X_pelvis.rotation()).ToAngleAxis().angle())))
         rec["pelvis_plan_z"].append(X_SP.translation()[2])
         rec["torso_tilt"].append(_tilt_deg(torso.EvalPoseInWorld(pctx).rotation().matrix()))
+        rec["toe_p"].append(toe.CalcPoseInWorld(pctx).translation())
         rec["toe_v"].append(toe.CalcSpatialVelocityInWorld(pctx).translational())
         rec["ball_p"].append(ball_pose.translation())
         rec["ball_v"].append(ball_vel)
@@ -331,8 +350,8 @@ def _run(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettings,
             if outcome is not None or not kicked or speed < 1e-3:
                 break
     arrays = {key: np.asarray(val) for key, val in rec.items()}
-    global _last_trace
-    _last_trace = arrays
+    if trace is not None:
+        trace.update(arrays)
     return _report(plan, scene, with_obstacle, settings, sim, arrays, first_contact, fall_time, outcome, crossing,
                    touched_obstacle, (x0, x1, y0, y1), r_ball, effective_mass_kg, pctx,
                    _time.perf_counter() - wall0)
@@ -365,7 +384,7 @@ def _report(plan, scene, with_obstacle, settings, sim, r, first_contact, fall_ti
     k_min = int(np.argmin(margin))
     min_margin = float(margin[k_min]) if np.isfinite(margin[k_min]) else float("nan")
     k_dbl = int(np.argmin(margin_double))
-    every = max(1, int(round(0.01 / settings.time_step_s)))
+    every = max(1, round(0.01 / settings.time_step_s))
     cop_summary = {
         "frame": f"{plan.support_frame} (the moving sole frame)", "rectangle_m": {"x": [x0, x1], "y": [y0, y1]},
         "criterion": "single support (the kicking foot off the floor): CoP at least required_margin_m "
@@ -418,7 +437,7 @@ def _report(plan, scene, with_obstacle, settings, sim, r, first_contact, fall_ti
             "implied_restitution": implied_e,
             "planned_toe_velocity_m_s": list(plan.impact["velocity_m_s"]),
             "planned_toe_position_m": list(plan.impact["position_m"]),
-            "toe_position_at_impact_m": None})
+            "toe_position_at_impact_m": r["toe_p"][k - 1].tolist()})
     else:
         notes.append("the foot never touched the ball")
     # Ball.
