@@ -7,6 +7,7 @@ issue's targets: no fall, support tilt < 2 deg, slip < 5 mm, CoP inside the
 support sole, and the expected ball outcome (with the obstacle: ground kicks
 blocked, air kicks in the goal; without it: every kick in the goal).
 Run: python bench/simulate_all.py [--plans DIR] [--out DIR] [--dt 0.001] [--cases 1-a 2-a]
+About 50 s on 2 cores at 1 ms (12 plans, 24 simulations of about 1.7 s each); twice that at 0.5 ms.
 """
 
 from __future__ import annotations
