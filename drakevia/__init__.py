@@ -27,6 +27,8 @@ _LAZY = {
     "load_model": "planner",
     "experiment_spec": "experiments",
     "BatchDynamics": "fast_dynamics",
+    "simulate": "simulate",
+    "SceneSpec": "scene",
 }
 
 __all__ = [

@@ -73,6 +73,17 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     from .planner import plan
 
     spec = _spec_from_args(args)
+    if args.param == "bspline":
+        from .bspline import plan_bspline
+
+        result = plan_bspline(spec, control_points=args.control_points, raise_on_failure=True)
+        out = result.save(Path(args.out) / f"{spec.experiment or Path(args.config).stem}.bspline.json")
+        v = result.impact_velocity_m_s
+        print(f"{spec.experiment or 'kick'} (B-spline, {args.control_points} control points): V = "
+              f"({v[0]:.3f}, {v[1]:.3f}, {v[2]:.3f}) m/s, {result.solve_time_s:.2f} s, "
+              f"max violation {max(result.max_violation.values()):.1e}, {result.status}")
+        print(f"wrote {out}")
+        return 0
     result = plan(spec)
     code = _save_and_report(result, Path(args.out) / f"{spec.experiment or Path(args.config).stem}.json")
     if args.html:
@@ -138,6 +149,32 @@ def _cmd_table1(args: argparse.Namespace) -> int:
     return 0 if ok else 1
 
 
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    from .results import KickPlan
+    from .simulate import export_html, simulate
+
+    plan = KickPlan.load(args.plan)
+    options = {"with_obstacle": not args.no_obstacle, "time_step_s": args.step}
+    if args.html:
+        report, path = export_html(plan, args.html, **options)
+        print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB, self-contained)")
+    else:
+        report = simulate(plan, **options)
+    out = report.save(Path(args.out) / f"{Path(args.plan).stem}.sim.json")
+    row = report.summary_row()
+    print(", ".join(f"{k} {v}" for k, v in row.items()))
+    print(f"wrote {out}")
+    return 0
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from .compare import run_comparison
+
+    cases = tuple(c.strip() for c in args.cases.split(",") if c.strip())
+    print(run_comparison(cases, Path(args.out)))
+    return 0
+
+
 def _cmd_check(args: argparse.Namespace) -> int:
     from .results import KickPlan
 
@@ -166,6 +203,9 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--solver", choices=("snopt", "ipopt"))
         p.add_argument("--sip", choices=("adaptive", "fixed"))
         p.add_argument("--html", help="also export the motion as a self-contained Meshcat HTML file")
+        p.add_argument("--param", choices=("viapoint", "bspline"), default="viapoint",
+                       help="trajectory parameterisation (default: the paper's via-points)")
+        p.add_argument("--control-points", type=int, default=10, help="B-spline control points per joint")
         p.set_defaults(func=_cmd_plan)
     p = sub.add_parser("replan", help="re-plan the impact velocity only (Eq. 10)")
     p.add_argument("experiment", help="Table 1 case (1-a) or Table 2 case (1-a')")
@@ -187,6 +227,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("plan")
     p.add_argument("--html", help="write a self-contained HTML file instead of serving")
     p.set_defaults(func=_cmd_show)
+    p = sub.add_parser("simulate", help="play a saved plan in Drake's contact simulation with ball, goal, obstacle")
+    p.add_argument("plan")
+    p.add_argument("--out", default="out", help="where <plan>.sim.json goes (default: out)")
+    p.add_argument("--html", help="also write the simulated run as a self-contained Meshcat HTML file")
+    p.add_argument("--no-obstacle", action="store_true", help="leave the obstacle out")
+    p.add_argument("--step", type=float, default=None, help="simulation time step in s (default 1 ms)")
+    p.set_defaults(func=_cmd_simulate)
+    p = sub.add_parser("compare", help="via-points vs B-splines vs the paper's SLSQP pipeline, one table")
+    p.add_argument("--cases", default="1-a,2-a,1-a'", help="comma-separated cases (default 1-a,2-a,1-a')")
+    p.add_argument("--out", default="out/compare")
+    p.set_defaults(func=_cmd_compare)
     p = sub.add_parser("check", help="re-verify a saved plan's constraints on a fine grid")
     p.add_argument("plan")
     p.add_argument("--step", type=float, default=1e-4, help="check grid step in s (default 0.1 ms)")

@@ -140,6 +140,7 @@ class SimScene:
     goal_y_m: float
     obstacle_x_m: tuple[float, float] | None
     with_obstacle: bool
+    visualizer: Any = None
 
 
 def _point_props(stiffness: float, dissipation: float, friction: float):
@@ -198,8 +199,11 @@ def _chain_joints(plant, body) -> set[str]:
     return names
 
 
-def build_scene(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettings) -> SimScene:
-    """Build the diagram for ``plan`` (a KickPlan) in ``scene``; finalized, not yet simulated."""
+def build_scene(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettings, meshcat=None) -> SimScene:
+    """Build the diagram for ``plan`` (a KickPlan) in ``scene``; finalized, not yet simulated.
+
+    With a ``meshcat``, a MeshcatVisualizer (illustration geometry, 60 Hz) is added to the diagram.
+    """
     from pydrake.geometry import Box, HalfSpace, RoleAssign, Sphere
     from pydrake.math import RigidTransform
     from pydrake.multibody.parsing import Parser
@@ -334,8 +338,14 @@ def build_scene(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettin
     manager.Apply(CollisionFilterDeclaration().ExcludeBetween(
         GeometrySet(list(geometry["sole_points"])),
         GeometrySet(list(geometry["ball"] | geometry.get("goal", set()) | geometry.get("obstacle", set())))))
+    visualizer = None
+    if meshcat is not None:
+        from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams
+
+        visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat,
+                                                    MeshcatVisualizerParams(publish_period=1 / 60))
     diagram = builder.Build()
-    return SimScene(diagram=diagram, plant=plant, scene_graph=scene_graph, robot=robot, ball=ball,
+    return SimScene(visualizer=visualizer, diagram=diagram, plant=plant, scene_graph=scene_graph, robot=robot, ball=ball,
                     actuated_joints=actuated, plan_to_actuator=np.array(order), effort_limits_nm=np.array(limits),
                     geometry=geometry, ball_centre_m=centre, ball_radius_m=radius, goal_x_m=float(goal_x),
                     goal_y_m=float(goal_y), obstacle_x_m=obstacle_x, with_obstacle=with_obstacle)

@@ -139,7 +139,7 @@ def simulate_file(path: str | Path, **kwargs: Any) -> SimulationReport:
 
 def simulate(plan, scene: SceneSpec = DEFAULT_SCENE, with_obstacle: bool = True, time_step_s: float | None = None,
              duration_s: float | None = None, settings: SimSettings | None = None,
-             trace: dict | None = None) -> SimulationReport:
+             trace: dict | None = None, meshcat=None) -> SimulationReport:
     """Simulate ``plan`` (a KickPlan) in ``scene``; see the module docstring.
 
     Args:
@@ -152,6 +152,7 @@ def simulate(plan, scene: SceneSpec = DEFAULT_SCENE, with_obstacle: bool = True,
         settings: contact, gains and model settings (SimSettings()).
         trace: if a dict is given, it is filled with the per-step records (numpy arrays keyed by
             name: "t", "sole_p", "ball_p", "q_err", "support_w", ...), for plots and debugging.
+        meshcat: a pydrake Meshcat: the run is recorded there as an animation (see export_html).
     """
     from dataclasses import replace
 
@@ -179,7 +180,33 @@ def simulate(plan, scene: SceneSpec = DEFAULT_SCENE, with_obstacle: bool = True,
             or abs(t_s[-1] - plan.tf) > 1e-9 or np.any(np.diff(t_s) <= 0) or not np.all(np.isfinite(tau))):
         raise SchemaError("plan.samples", f"t_s {t_s.shape}, tau_nm {tau.shape}",
                           f"increasing times from 0 to tf = {plan.tf} s and finite (K, {len(plan.joint_names)}) torques")
-    return _run(plan, scene, with_obstacle, settings, duration_s, trace)
+    return _run(plan, scene, with_obstacle, settings, duration_s, trace, meshcat)
+
+
+def export_html(plan, path: str | Path, **kwargs: Any) -> tuple[SimulationReport, Path]:
+    """Simulate ``plan`` and write the simulated run as a self-contained Meshcat HTML file
+    (atomically). ``kwargs`` go to ``simulate``. Returns the report and the path."""
+    import os
+    import tempfile
+
+    from pydrake.geometry import Meshcat
+
+    path = Path(path)
+    if path.is_dir():
+        raise InputError("html path", str(path), "a file name, not a directory")
+    meshcat = Meshcat()
+    report = simulate(plan, meshcat=meshcat, **kwargs)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(meshcat.StaticHtml())
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return report, path
 
 
 def _tilt_deg(rotation: np.ndarray) -> float:
@@ -218,7 +245,7 @@ def _robot_bodies(plan, sim):
 
 
 def _run(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettings,
-         duration_s: float | None, trace: dict | None) -> SimulationReport:
+         duration_s: float | None, trace: dict | None, meshcat=None) -> SimulationReport:
     import time as _time
 
     from pydrake.systems.analysis import Simulator
@@ -232,7 +259,7 @@ def _run(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettings,
     )
 
     wall0 = _time.perf_counter()
-    sim = build_scene(plan, scene, with_obstacle, settings)
+    sim = build_scene(plan, scene, with_obstacle, settings, meshcat=meshcat)
     plant, dt = sim.plant, settings.time_step_s
     context = sim.diagram.CreateDefaultContext()
     pctx = plant.GetMyMutableContextFromRoot(context)
@@ -274,6 +301,8 @@ def _run(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettings,
     scratch = plant.CreateDefaultContext()  # the planned posture, support sole at the origin
     q_scratch = plant.GetPositions(pctx).copy()
     simulator = Simulator(sim.diagram, context)
+    if sim.visualizer is not None:
+        sim.visualizer.StartRecording(False)
     simulator.Initialize()
     for k in range(n_steps + 1):
         if k > 0:
@@ -352,6 +381,9 @@ def _run(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettings,
     arrays = {key: np.asarray(val) for key, val in rec.items()}
     if trace is not None:
         trace.update(arrays)
+    if sim.visualizer is not None:
+        sim.visualizer.StopRecording()
+        sim.visualizer.PublishRecording()
     return _report(plan, scene, with_obstacle, settings, sim, arrays, first_contact, fall_time, outcome, crossing,
                    touched_obstacle, (x0, x1, y0, y1), r_ball, effective_mass_kg, pctx,
                    _time.perf_counter() - wall0)

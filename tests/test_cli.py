@@ -50,6 +50,11 @@ def test_plan_check_and_replan(tmp_path):
     assert show.returncode == 0, show.stderr
     assert (tmp_path / "kick.html").stat().st_size > 1e6 and "self-contained" in show.stdout
     assert oct(plan_file.stat().st_mode & 0o777) == "0o644"
+    sim = run("simulate", str(plan_file), "--out", str(tmp_path), "--html", str(tmp_path / "sim.html"))
+    assert sim.returncode == 0, sim.stderr
+    report = json.loads((tmp_path / "1-c.sim.json").read_text())
+    assert report["fell"] is False and report["ball_outcome"] == "blocked_by_obstacle"
+    assert (tmp_path / "sim.html").stat().st_size > 1e6
     assert half["replan"]["scale"] == 0.5
     assert abs(half["impact"]["velocity_m_s"][0] - 0.5 * data["impact"]["velocity_m_s"][0]) < 1e-6
 
