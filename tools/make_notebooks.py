@@ -59,23 +59,53 @@ assert vx[{near!r}] > vx[{first!r}] > vx[{far!r}]"""))
 from drakevia.plots import toe_path_figure, zmp_figure
 toe_path_figure(plans[{first!r}])"""))
     cells.append(new_code_cell(f"zmp_figure(plans[{first!r}])"))
+    cells.append(new_markdown_cell(
+        "**Does the kick work?** The same plan in Drake's contact simulation (floating robot on a "
+        "frictional floor, plan torques as feed-forward plus PD, ball, goal and obstacle): the simulated "
+        "toe path and centre of pressure beside the planned toe path and ZMP."))
+    cells.append(new_code_cell(f"""\
+from drakevia.simulate import simulate
+import matplotlib.pyplot as plt
+p = plans[{first!r}]
+trace = {{}}
+report = simulate(p, trace=trace)
+print({{k: v for k, v in report.summary_row().items() if k not in ("toe_v", "ball_v", "model_v")}})
+assert not report.fell and report.cop_inside_sole
+fig, (a, b) = plt.subplots(1, 2, figsize=(11, 3.5))
+toe = np.array(p.samples["toe_position_m"])
+a.plot(100 * toe[:, 0], 100 * toe[:, 2], label="planned toe")
+sim_toe = trace["toe_p"][trace["t"] <= p.tf]
+a.plot(100 * sim_toe[:, 0], 100 * sim_toe[:, 2], "--", label="simulated toe")
+a.set_xlabel("x (cm)"); a.set_ylabel("z (cm)"); a.legend(); a.set_title("toe path")
+cop = np.array(report.cop["trace"], dtype=float)  # None (foot unloaded) -> nan
+b.plot(p.samples["t_s"], 100 * np.array(p.samples["zmp_m"])[:, 0], label="planned ZMP x")
+b.plot(cop[:, 0], 100 * cop[:, 1], "--", label="simulated CoP x")
+for edge in p.limits["support_sole_m"]["x"]:
+    b.axhline(100 * edge, ls="-.", color="r")
+b.set_xlabel("time (s)"); b.set_ylabel("x (cm)"); b.legend(); b.set_title("ZMP vs centre of pressure")
+fig"""))
     if air:
         cells.append(new_markdown_cell(
-            "The ball's flight as a mass point launched at the toe's impact velocity (a simple "
-            "model: the simulation notebook of the physics issue replaces it): it clears a low obstacle."))
+            "Over the obstacle into the goal: the simulated ball of each air kick (its lowest point) "
+            "against the obstacle, from Drake's contact simulation. A mass point launched at the toe's own "
+            "velocity would not clear it; the light ball leaves the foot faster, as the impact model "
+            "(restitution and the foot's effective mass) in the simulation report predicts."))
         cells.append(new_code_cell("""\
-import matplotlib.pyplot as plt
 from drakevia.scene import SceneSpec
 scene = SceneSpec()
-fig, ax = plt.subplots(figsize=(7, 3))
+fig, ax = plt.subplots(figsize=(8, 3))
 for name, p in plans.items():
-    c = np.array(p.ball["centre_m"]); r = p.ball["radius_m"]; v = p.impact_velocity_m_s
-    t = np.linspace(0, 2 * v[2] / 9.81, 100)
-    x, z = c[0] + v[0] * t, c[2] + v[2] * t - 0.5 * 9.81 * t**2
-    ax.plot(x, z - r, label=f"{name}: ball bottom")
-ob = c[0] + scene.obstacle_distance_m
-ax.add_patch(plt.Rectangle((ob, 0), scene.obstacle_thickness_m, scene.obstacle_height_m, color="grey"))
-ax.set_xlabel("x (m)"); ax.set_ylabel("height of the ball's bottom (m)"); ax.legend(); ax.set_title("mass-point flight")
+    tr = {}
+    rep = simulate(p, scene=scene, trace=tr)
+    print(name, rep.ball_outcome, "ball velocity after impact", np.round(rep.ball_velocity_after_impact_m_s, 2),
+          "model", np.round(rep.ball_velocity_model_m_s, 2))
+    assert rep.ball_outcome == "goal" and not rep.fell
+    ax.plot(tr["ball_p"][:, 0], tr["ball_p"][:, 2] - p.ball["radius_m"], label=f"{name}: ball bottom")
+c = np.array(p.ball["centre_m"])
+ax.add_patch(plt.Rectangle((c[0] + scene.obstacle_distance_m, 0), scene.obstacle_thickness_m,
+                           scene.obstacle_height_m, color="grey", label="obstacle"))
+ax.axvline(c[0] + scene.goal_distance_m, color="g", ls="--", label="goal line")
+ax.set_xlabel("x (m)"); ax.set_ylabel("height (m)"); ax.legend(fontsize=7); ax.set_title("simulated ball")
 fig"""))
     return new_notebook(cells=cells, metadata={"kernelspec": {"name": "python3", "display_name": "Python 3",
                                                               "language": "python"}})
