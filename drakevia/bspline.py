@@ -340,12 +340,10 @@ class BsplinePlan:
 
     def save(self, path: Any) -> Any:
         """Write the plan as JSON (parent folders created); returns the path."""
-        from pathlib import Path
 
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(self.to_dict(), separators=(",", ":"), allow_nan=False))
-        return path
+        from ._io import atomic_write_text
+
+        return atomic_write_text(path, json.dumps(self.to_dict(), separators=(",", ":"), allow_nan=False))
 
 
 def fit_control_points(cons: BsplineConstraints, reference: Any, t_via_s: float, samples: int = 301) -> np.ndarray:

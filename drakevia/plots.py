@@ -8,13 +8,13 @@ under the support ankle). Importing this module does not import matplotlib.
 
 from __future__ import annotations
 
-import os
-import tempfile
 import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+from ._io import atomic_write
 
 from .errors import InputError, SchemaError
 
@@ -207,12 +207,6 @@ def torques_figure(plan: KickPlan) -> Figure:
 
 
 # ------------------------------------------------------------------------ writing
-def _umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
-
-
 def write_figures(plan: KickPlan, out_dir: str | Path, original: KickPlan | None = None) -> dict[str, Path]:
     """Write toe_path.png, zmp.png, joints.png and torques.png into ``out_dir`` (created if needed).
 
@@ -231,15 +225,6 @@ def write_figures(plan: KickPlan, out_dir: str | Path, original: KickPlan | None
         raise InputError("out_dir", str(out), f"a directory that can be created ({exc.strerror})") from None
     paths: dict[str, Path] = {}
     for name, fig in figures.items():
-        path = out / f"{name}.png"
-        fd, tmp = tempfile.mkstemp(dir=out, prefix=f".{name}.", suffix=".png.tmp")
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                fig.savefig(fh, format="png", dpi=110)
-            os.chmod(tmp, 0o666 & ~_umask())
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
-        paths[name] = path
+        paths[name] = atomic_write(out / f"{name}.png", lambda fh: fig.savefig(fh, format="png", dpi=110),
+                                   binary=True)
     return paths

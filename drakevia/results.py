@@ -7,14 +7,13 @@ the floor), x forward, y left, z up. Units are in the field names (SI).
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from dataclasses import MISSING, asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from ._io import atomic_write
 from .errors import PlanningError, SchemaError
 
 __all__ = ["SCHEMA_VERSION", "KickPlan", "build_plan"]
@@ -89,18 +88,8 @@ class KickPlan:
 
     def save(self, path: str | Path) -> Path:
         """Write JSON atomically (a temporary file renamed into place: never a partial file)."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-        try:
-            with os.fdopen(fd, "w") as fh:
-                json.dump(self.to_dict(), fh, separators=(",", ":"), allow_nan=False)
-            os.chmod(tmp, 0o644)  # mkstemp makes it private; a plan is an ordinary file
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
-        return path
+        return atomic_write(path, lambda fh: json.dump(self.to_dict(), fh, separators=(",", ":"),
+                                                       allow_nan=False))
 
     @classmethod
     def load(cls, path: str | Path) -> "KickPlan":

@@ -20,14 +20,13 @@ s, rad (angles in the report in deg where the name says so), kg, N.
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from ._io import atomic_write, atomic_write_text
 from .errors import DrakeviaError, InputError, SchemaError
 from .scene import SceneSpec
 from .sim_scene import SOLE_GRID, SimSettings
@@ -92,17 +91,7 @@ class SimulationReport:
 
     def save(self, path: str | Path) -> Path:
         """Write JSON atomically (a temporary file renamed into place)."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-        try:
-            with os.fdopen(fd, "w") as fh:
-                json.dump(self.to_dict(), fh, indent=1, allow_nan=False)
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
-        return path
+        return atomic_write(path, lambda fh: json.dump(self.to_dict(), fh, indent=1, allow_nan=False))
 
     @classmethod
     def load(cls, path: str | Path) -> SimulationReport:
@@ -186,9 +175,6 @@ def simulate(plan, scene: SceneSpec = DEFAULT_SCENE, with_obstacle: bool = True,
 def export_html(plan, path: str | Path, **kwargs: Any) -> tuple[SimulationReport, Path]:
     """Simulate ``plan`` and write the simulated run as a self-contained Meshcat HTML file
     (atomically). ``kwargs`` go to ``simulate``. Returns the report and the path."""
-    import os
-    import tempfile
-
     from pydrake.geometry import Meshcat
 
     path = Path(path)
@@ -196,17 +182,7 @@ def export_html(plan, path: str | Path, **kwargs: Any) -> tuple[SimulationReport
         raise InputError("html path", str(path), "a file name, not a directory")
     meshcat = Meshcat()
     report = simulate(plan, meshcat=meshcat, **kwargs)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(meshcat.StaticHtml())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return report, path
+    return report, atomic_write_text(path, meshcat.StaticHtml())
 
 
 def _tilt_deg(rotation: np.ndarray) -> float:

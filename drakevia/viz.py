@@ -11,8 +11,6 @@ import Drake; every Drake import is inside a function.
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from ._io import atomic_write_text
 from .errors import InputError, SchemaError
 from .results import KickPlan
 from .scene import SceneSpec
@@ -275,19 +274,7 @@ def export_html(plan: KickPlan, path: str | Path, scene: SceneSpec | None = None
     meshcat = Meshcat()
     animate(plan, build_scene(plan, scene, meshcat, fps), fps)
     html = meshcat.StaticHtml()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(html)
-        mask = os.umask(0o022)
-        os.umask(mask)
-        os.chmod(tmp, 0o666 & ~mask)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    return atomic_write_text(path, html)
 
 
 def serve(plan: KickPlan, scene: SceneSpec | None = None, block: bool = True, fps: float = 60.0) -> KickScene:
