@@ -138,7 +138,9 @@ class _Sip:
             # The paper's fixed grid takes the limits as they are; the adaptive
             # exchange tightens them by grid_margin (see SipSpec).
             margin = self.sip.grid_margin if self.sip.mode == "adaptive" else 0.0
-            rows = self._rows(x) if rounds else None
+            # Active-set pruning suits SNOPT, whose iterates stay near the warm start; an
+            # interior-point solver (Ipopt) roams and needs every row.
+            rows = self._rows(x) if rounds and self.solver.name == "snopt" else None
             feas = 1e-9  # the solver's own tolerance, well inside the verified sip.tolerance
             out = self.prog.solve(self.grid, self.joint_pairs, x, self.solver, margin, rows=rows,
                                   joint_grid_t=self.joint_grid, feasibility=feas)
