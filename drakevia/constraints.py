@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .robot import GRAVITY_M_S2, HumanoidModel
+from .robot import GRAVITY_M_S2, HumanoidModel, zmp_from_wrench
 from .robot_config import SoleRectangle
 from .spec import LimitsSpec
 from .trajectory import MinJerkBasis, ViaPointTrajectory
@@ -148,7 +148,7 @@ class GridConstraints:
         n, k_count = self.n, len(t)
         wrench, pts = ev.wrench, ev.points_m
         fz = wrench[:, 5]
-        zmp = np.stack([-wrench[:, 1] / fz, wrench[:, 0] / fz], axis=1)
+        zmp = zmp_from_wrench(wrench)
         heights = pts[:, : self.n_height, 2]
         base = self.n_height
         clear = np.stack([self.side * (pts[:, base + 2 * i, 1] - pts[:, base + 2 * i + 1, 1])

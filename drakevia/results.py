@@ -15,6 +15,7 @@ import numpy as np
 
 from ._io import atomic_write
 from .errors import PlanningError, SchemaError
+from .robot import zmp_from_wrench
 
 __all__ = ["SCHEMA_VERSION", "KickPlan", "build_plan"]
 
@@ -184,9 +185,8 @@ def build_plan(spec, model, cons, task, x, outcomes, rounds, grid_points, report
     t = np.linspace(0.0, spec.tf_s, int(round(spec.tf_s / spec.sip.verify_step_s)) + 1)
     gv = cons.evaluate(x, t, gradient=False)
     dyn_tau = gv.values[:, :n]
-    fz = gv.wrench[:, 5]
     samples = {"t_s": t, "q_rad": gv.q_rad, "qd_rad_s": gv.qd_rad_s, "qdd_rad_s2": gv.qdd_rad_s2,
-               "tau_nm": dyn_tau, "zmp_m": np.stack([-gv.wrench[:, 1] / fz, gv.wrench[:, 0] / fz], 1),
+               "tau_nm": dyn_tau, "zmp_m": zmp_from_wrench(gv.wrench),
                "com_m": model.com(gv.q_rad), "toe_position_m": gv.points_m[:, cons.n_height - 1],
                "ground_force_n": gv.wrench[:, 3:]}
     samples = {k: np.round(np.asarray(v), 10).tolist() for k, v in samples.items()}

@@ -23,9 +23,15 @@ import numpy as np
 from .errors import InputError, ModelError
 from .robot_config import RobotConfig
 
-__all__ = ["GRAVITY_M_S2", "HumanoidModel", "InverseDynamics"]
+__all__ = ["GRAVITY_M_S2", "HumanoidModel", "InverseDynamics", "zmp_from_wrench"]
 
 GRAVITY_M_S2 = 9.81
+
+
+def zmp_from_wrench(wrench: np.ndarray) -> np.ndarray:
+    """(K, 2) ZMP on the floor, (-n_y / f_z, n_x / f_z), from (K, 6) floor wrenches
+    [moment about the floor origin (N m); force (N)]."""
+    return np.stack([-wrench[:, 1] / wrench[:, 5], wrench[:, 0] / wrench[:, 5]], axis=1)
 
 
 @dataclass(frozen=True)
@@ -48,8 +54,7 @@ class InverseDynamics:
     @property
     def zmp_m(self) -> np.ndarray:
         """(K, 2) ZMP on the floor: (-n_y / f_z, n_x / f_z)."""
-        n, f = self.wrench[:, :3], self.wrench[:, 3:]
-        return np.stack([-n[:, 1] / f[:, 2], n[:, 0] / f[:, 2]], axis=1)
+        return zmp_from_wrench(self.wrench)
 
 
 class HumanoidModel:
