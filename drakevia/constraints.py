@@ -98,6 +98,7 @@ class GridConstraints:
         self.r = len(self.lb)
         # A row counts as nearly active within 1% of its scale (limit span, or 1 cm / 1 N).
         span = np.where(np.isfinite(self.ub), self.ub - self.lb, np.maximum(np.abs(self.lb), 1e-2))
+        self.row_scale = span  # each row's characteristic size, in its unit
         self.active_band = 1e-2 * span
 
     # ------------------------------------------------------------ trajectory

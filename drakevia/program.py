@@ -9,6 +9,8 @@ family as one vector constraint over the grid whose exact Jacobian comes from
 
 from __future__ import annotations
 
+import contextlib
+import functools
 import os
 import re
 import tempfile
@@ -42,6 +44,40 @@ def _major_iterations(log: str) -> int:
     """Major iterations (SNOPT) or iterations (Ipopt) from a solver print file; 0 if absent."""
     found = re.findall(r"No\. of major iterations\s+(\d+)|Number of Iterations\.+:\s+(\d+)", log)
     return int(next(a or b for a, b in reversed(found))) if found else 0
+
+
+@contextlib.contextmanager
+def _openmp_threads(count: int | None):
+    """Run the block with ``count`` OpenMP threads in Drake's own libgomp (None: unchanged).
+
+    SPRAL (Ipopt's linear solver in the pip wheel) opens an OpenMP team per
+    factorization; on these small systems a second thread only adds
+    synchronisation (1-b: 12.2 s with two threads, 10.3 s with one).
+    """
+    lib = _drake_libgomp() if count is not None else None
+    if lib is None:
+        yield
+        return
+    before = lib.omp_get_max_threads()
+    lib.omp_set_num_threads(count)
+    try:
+        yield
+    finally:
+        lib.omp_set_num_threads(before)
+
+
+@functools.lru_cache(maxsize=1)
+def _drake_libgomp():
+    """The libgomp bundled with the drake wheel, or None (another build of Drake)."""
+    import ctypes
+
+    import pydrake
+
+    found = sorted(Path(pydrake.__file__).parent.parent.glob("drake.libs/libgomp*.so*"))
+    try:
+        return ctypes.CDLL(str(found[0])) if found else None
+    except OSError:
+        return None
 
 
 class ViaPointProgram:
@@ -86,10 +122,12 @@ class ViaPointProgram:
         grad[self.free] = ExtractGradient(x_free)
         return InitializeAutoDiff(value, grad).ravel()
 
-    def _grid_function(self, t: np.ndarray, rows: np.ndarray):
+    def _grid_function(self, t: np.ndarray, rows: np.ndarray, scale: np.ndarray):
+        """The grid rows selected by ``rows`` (K, r), each divided by its ``scale`` (r,)."""
         from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
 
         keep = rows.ravel()
+        inv = 1.0 / np.tile(scale, len(t))[keep]
 
         def grid(x_free):
             if x_free.dtype == object:
@@ -97,9 +135,10 @@ class ViaPointProgram:
                 xf = ExtractValue(x_free).ravel()
                 gv = self.cons.evaluate(self.full_x(xf), t, gradient=True)
                 jac = gv.jacobians.reshape(-1, self.cons.n_x)[keep][:, self.free]
-                return InitializeAutoDiff(gv.values.ravel()[keep], jac @ ExtractGradient(x_free)).ravel()
+                return InitializeAutoDiff(gv.values.ravel()[keep] * inv,
+                                          (jac * inv[:, None]) @ ExtractGradient(x_free)).ravel()
             self.counts["constraint"] += 1
-            return self.cons.evaluate(self.full_x(x_free), t, gradient=False).values.ravel()[keep]
+            return self.cons.evaluate(self.full_x(x_free), t, gradient=False).values.ravel()[keep] * inv
         return grid
 
     def _impact_state(self, x_free):
@@ -113,7 +152,8 @@ class ViaPointProgram:
         """Solve with the nonlinear families on ``grid_t`` (only the rows selected by the
         (K, r) mask ``rows``, default all), every joint limit on ``joint_grid_t``
         (default ``grid_t``) and single joints at the (time, joint) ``joint_pairs``;
-        ``feasibility`` is the solver's own constraint tolerance (each row's unit),
+        ``feasibility`` is the solver's own constraint tolerance (each row's unit;
+        for Ipopt, a fraction of the row's scale),
         every limit but the foot height tightened by ``margin`` (each family's unit)."""
         from pydrake.solvers import (CommonSolverOption, IpoptSolver, MathematicalProgram, SnoptSolver,
                                      SolverOptions)
@@ -141,8 +181,13 @@ class ViaPointProgram:
         row_margin = margin * (np.array(cons.row_family) != "foot_height_m")
         rows = np.ones((k, cons.r), bool) if rows is None else np.asarray(rows, bool)
         keep = rows.ravel()
-        prog.AddConstraint(self._grid_function(np.asarray(grid_t, float), rows),
-                           np.tile(cons.lb + row_margin, k)[keep], np.tile(cons.ub - row_margin, k)[keep], xv,
+        # Ipopt's barrier steps and its quasi-Newton model depend on the rows' relative
+        # sizes (torques ~ 5 N m, heights ~ 1 cm): it sees every row divided by its scale
+        # (the limit span, or 1 cm / the minimum force). SNOPT scales for itself.
+        scale = cons.row_scale if solver.name == "ipopt" else np.ones(cons.r)
+        prog.AddConstraint(self._grid_function(np.asarray(grid_t, float), rows, scale),
+                           np.tile((cons.lb + row_margin) / scale, k)[keep],
+                           np.tile((cons.ub - row_margin) / scale, k)[keep], xv,
                            description="grid: torque, ZMP, force, height, clearance")
         if self.target_velocity is None:
             size = 6 + len(self.task.fixed_velocity_axes)
@@ -174,8 +219,14 @@ class ViaPointProgram:
                         "Major iterations limit": solver.max_iterations, "Iterations limit": 100000}
         else:
             engine = IpoptSolver()
+            # Drake gives Ipopt no Hessian, so it builds a quasi-Newton one: SR1 follows
+            # the indefinite curvature of this problem in far fewer iterations than the
+            # default L-BFGS (1-a: 130-500 iterations per round -> 25-140). The KKT systems
+            # are tiny (26 columns) with dense rows; SPRAL's METIS ordering without
+            # matching scaling or node amalgamation factors them 5-10x faster.
             settings = {"tol": 1e-8, "constr_viol_tol": feasibility, "max_iter": solver.max_iterations,
-                        "print_level": 0}
+                        "print_level": 0, "limited_memory_update_type": "sr1",
+                        "spral_order": "metis", "spral_scaling": "none", "spral_nemin": 1}
             if solver.time_limit_s is not None:
                 settings["max_wall_time"] = float(solver.time_limit_s)
         settings.update(solver.options)
@@ -188,7 +239,8 @@ class ViaPointProgram:
         options.SetOption(CommonSolverOption.kPrintFileName, log)
         start = time.perf_counter()
         try:
-            result = engine.Solve(prog, np.asarray(x_init, float)[self.free], options)
+            with _openmp_threads(1 if solver.name == "ipopt" else None):
+                result = engine.Solve(prog, np.asarray(x_init, float)[self.free], options)
             elapsed = time.perf_counter() - start
             iterations = _major_iterations(Path(log).read_text(errors="replace"))
         finally:
