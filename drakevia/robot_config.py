@@ -8,6 +8,7 @@ name; a new humanoid needs a URDF and one of these files.
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -18,12 +19,19 @@ from .errors import InputError, ModelError
 
 __all__ = ["ClearancePair", "RobotConfig", "SoleRectangle", "default_robot_config_path"]
 
-_MODELS = Path(__file__).resolve().parents[1] / "models"
+# The models live at the top of the repository (``models/``); a wheel installs the
+# same files as data under ``<prefix>/share/drakevia/models`` (pyproject data-files).
+_MODEL_DIRS = (Path(__file__).resolve().parents[1] / "models", Path(sys.prefix) / "share" / "drakevia" / "models")
 
 
 def default_robot_config_path() -> Path:
-    """The HOAP-3 config shipped in ``models/hoap3_urdf``."""
-    return _MODELS / "hoap3_urdf" / "hoap3_robot.yaml"
+    """The HOAP-3 config shipped in ``models/hoap3_urdf`` (checkout or installed wheel)."""
+    for root in _MODEL_DIRS:
+        path = root / "hoap3_urdf" / "hoap3_robot.yaml"
+        if path.is_file():
+            return path
+    raise ModelError("the HOAP-3 model files are missing: looked for hoap3_urdf/hoap3_robot.yaml in "
+                     + ", ".join(str(d) for d in _MODEL_DIRS))
 
 
 @dataclass(frozen=True)

@@ -30,3 +30,31 @@ def test_ci_runs_the_readme_test_command():
     assert command in readme
     assert command in (ROOT / ".ci" / "run").read_text()
     assert "drakevia table1 --out out" in readme
+
+
+def test_a_wheel_carries_the_models():
+    """pyproject's data-files list every model file, so a non-editable install finds them."""
+    import tomllib
+
+    data_files = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["data-files"]
+    shipped = {p.relative_to(ROOT) for patterns in data_files.values() for g in patterns for p in ROOT.glob(g)}
+    models = {p.relative_to(ROOT) for p in (ROOT / "models").rglob("*") if p.is_file()}
+    assert models and models <= shipped, models - shipped
+    for target, patterns in data_files.items():
+        assert all(Path(target).name == Path(g).parent.name for g in patterns), (target, patterns)
+
+
+def test_model_lookup_falls_back_to_the_installed_share(tmp_path, monkeypatch):
+    import pytest
+
+    from drakevia import robot_config
+    from drakevia.errors import ModelError
+
+    checkout, share = tmp_path / "checkout_models", tmp_path / "share_models"
+    (share / "hoap3_urdf").mkdir(parents=True)
+    (share / "hoap3_urdf" / "hoap3_robot.yaml").write_text("robot: {}\n")
+    monkeypatch.setattr(robot_config, "_MODEL_DIRS", (checkout, share))
+    assert robot_config.default_robot_config_path() == share / "hoap3_urdf" / "hoap3_robot.yaml"
+    monkeypatch.setattr(robot_config, "_MODEL_DIRS", (checkout,))
+    with pytest.raises(ModelError, match="checkout_models"):
+        robot_config.default_robot_config_path()
