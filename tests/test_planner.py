@@ -182,12 +182,13 @@ def test_full_replan_baseline(ground, half, model):
     assert full.cost <= half.cost * (1 + 1e-6)  # jerk: the partial answer is feasible for the full problem
 
 
-def test_ipopt_reaches_the_same_kick(ground, model):
-    """Ipopt (the other solver in the pip wheel) agrees with SNOPT on a plan and a re-plan."""
+def test_ipopt_replans_a_snopt_plan(ground, half, model):
+    """A plan from one solver re-plans with the other; both reach the same smoothest motion.
+    (Every case with Ipopt alone: tests/test_table1.py.)"""
     spec = experiment_spec("1-a")
-    other = plan(spec.replace(solver=replace(spec.solver, name="ipopt")), model)
-    assert other.solver == "ipopt" and other.success
-    assert abs(other.impact_velocity_m_s[0] - ground.impact_velocity_m_s[0]) < 0.01
+    other = replan(ground, scale=replan_case("1-a'").scale, model=model,
+                   solver=replace(spec.solver, name="ipopt"))
+    assert other.success and other.solver == "ipopt"
+    np.testing.assert_allclose(other.impact_velocity_m_s, half.impact_velocity_m_s, atol=1e-6)
+    assert abs(other.cost - half.cost) <= 1e-3 * abs(half.cost)
     assert max(other.check(verify_step_s=2e-4).values()) <= 1e-6
-    half = replan(ground, scale=0.5, model=model, solver=replace(spec.solver, name="ipopt"))
-    np.testing.assert_allclose(half.impact_velocity_m_s, 0.5 * ground.impact_velocity_m_s, atol=1e-6)
