@@ -12,7 +12,7 @@ q^(d)(t) is linear in X, so :class:`BsplineConstraints` (a ``GridConstraints``)
 reuses every constraint family, the exact chain-rule Jacobians and the
 continuous-time verification; joint extrema are exact per knot span.
 :func:`plan_bspline` and :func:`replan_bspline` run the same adaptive SIP loop
-(``planner._Sip``) on :class:`BsplineProgram`, whose impact state is the
+(``sip.SipLoop``) on :class:`BsplineProgram`, whose impact state is the
 spline's linear map at t_via; a re-plan must re-optimise every control point.
 """
 
@@ -383,10 +383,10 @@ def _run(spec: KickSpec, model: HumanoidModel, task: Any, cons: BsplineConstrain
          x0: np.ndarray, wall: float, guess: str, target: np.ndarray | None,
          replan: dict[str, Any] | None, raise_on_failure: bool) -> BsplinePlan:
     from .errors import PlanningError
-    from .planner import _Sip
+    from .sip import SipLoop
     from .results import EQUALITY_TOLERANCE
 
-    sip = _Sip(prog, cons, spec.sip, spec.solver)
+    sip = SipLoop(prog, cons, spec.sip, spec.solver)
     x, rounds, outcomes, ver, worst = sip.run(x0)
     t_via = spec.via_times_s[spec.impact_index]
     q, v = prog._impact_state(x)
@@ -419,9 +419,9 @@ def _run(spec: KickSpec, model: HumanoidModel, task: Any, cons: BsplineConstrain
 
 
 def _constraints(spec: KickSpec, model: HumanoidModel | None, control_points: int, order: int):
-    from .planner import _prepare
+    from .planner import prepare_problem
 
-    model, vcons, task = _prepare(spec, model)
+    model, vcons, task = prepare_problem(spec, model)
     basis = BsplineBasis(spec.tf_s, control_points, order)
     cons = BsplineConstraints(model, basis, vcons.boundary[:, 0], vcons.boundary[:, 3], spec.limits,
                               spec.solver.dynamics)

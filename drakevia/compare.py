@@ -177,20 +177,21 @@ def _replanners(key: str, model: Any, target: np.ndarray | None) -> list[tuple[s
 def replan_from_state(original: Any, spline: Any, target: np.ndarray, model: Any, name: str) -> Any:
     """The via-point all-X re-plan of ``original`` (a KickPlan) for ``target`` (m/s), least jerk, started
     from X = the B-spline plan ``spline``'s q, qdot at impact instead of the original's X."""
-    from .planner import _prepare, _Sip
+    from .planner import prepare_problem
     from .program import ViaPointProgram
     from .results import build_plan
+    from .sip import SipLoop
 
     wall = time.perf_counter()
     spec = original.kick_spec().replace(start_q_rad=tuple(original.start_positions_rad),
                                         end_q_rad=tuple(original.end_positions_rad), experiment=name)
-    model, cons, task = _prepare(spec, model)
+    model, cons, task = prepare_problem(spec, model)
     tv, traj = np.array([spline.t_via]), spline.trajectory()
     x0 = np.concatenate([traj.value(tv, 0)[0], traj.value(tv, 1)[0]])
     free = np.ones(cons.n_x, bool)
     prog = ViaPointProgram(cons, task, x0, free, spec.impact_index, target_velocity_m_s=target,
                            jerk_quadratic=cons.jerk_quadratic())
-    sip = _Sip(prog, cons, spec.sip, spec.solver)
+    sip = SipLoop(prog, cons, spec.sip, spec.solver)
     x, rounds, outcomes, ver, worst = sip.run(x0)
     return build_plan(spec, model, cons, task, x, outcomes, rounds, len(sip.grid), ver.report,
                       time.perf_counter() - wall, criterion=worst, replan_of=original,

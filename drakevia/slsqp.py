@@ -190,12 +190,12 @@ def plan_slsqp(spec: KickSpec, gradients: str = "exact", model: HumanoidModel | 
                max_iterations: int = 300) -> KickPlan:
     """Eq. 9 on the fixed ``spec.sip.fixed_step_s`` grid by SLSQP, from the planner's IK initial guess."""
     from .guess import initial_guess
-    from .planner import _prepare
+    from .planner import prepare_problem
 
     _check(gradients)
     spec = spec.replace(sip=dataclasses.replace(spec.sip, mode="fixed"))
     wall = time.perf_counter()
-    model, cons, task = _prepare(spec, model)
+    model, cons, task = prepare_problem(spec, model)
     x0 = initial_guess(model, cons, task, spec)
     prob = SlsqpProblem(cons, task, x0, np.ones(cons.n_x, bool), _fixed_grid(spec), spec.impact_index)
     out = prob.solve(x0, gradients == "exact", max_iterations)
@@ -206,7 +206,7 @@ def replan_slsqp(original: KickPlan, scale: float = 0.5, gradients: str = "exact
                  model: HumanoidModel | None = None, max_iterations: int = 300, name: str | None = None) -> KickPlan:
     """Eq. 10 by SLSQP on the fixed grid: via-point velocities only, ``scale`` x the impact velocity,
     least total jerk; warm-started from the original velocities times ``scale``."""
-    from .planner import _prepare
+    from .planner import prepare_problem
 
     _check(gradients)
     if not (np.isfinite(scale) and 0.0 < scale <= 2.0):
@@ -216,7 +216,7 @@ def replan_slsqp(original: KickPlan, scale: float = 0.5, gradients: str = "exact
                         start_q_rad=tuple(original.start_positions_rad), end_q_rad=tuple(original.end_positions_rad),
                         experiment=name or (f"{spec.experiment}'" if spec.experiment else None))
     wall = time.perf_counter()
-    model, cons, task = _prepare(spec, model)
+    model, cons, task = prepare_problem(spec, model)
     n, x_orig = cons.n, original.x()
     free = np.zeros(cons.n_x, bool)
     for i in range(cons.m):

@@ -151,7 +151,9 @@ class SipSpec:
 
 @dataclass(frozen=True)
 class SolverSpec:
-    """Solver choice. ``options`` are passed to the solver verbatim (SNOPT or Ipopt names).
+    """Solver choice. ``options`` are passed to the solver verbatim (SNOPT or Ipopt names)
+    and override drakevia's defaults (for Ipopt: SR1 quasi-Newton updates, SPRAL with
+    METIS ordering, no matching scaling, spral_nemin 1; rows scaled by their limit span).
 
     time_limit_s: wall-clock budget of the whole semi-infinite loop: no new
         round starts after it (the SNOPT of the pip wheel has no time-limit

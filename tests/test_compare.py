@@ -14,7 +14,7 @@ from drakevia.bspline import (
     replan_bspline,
 )
 from drakevia.experiments import experiment_spec
-from drakevia.planner import _prepare, load_model
+from drakevia.planner import load_model, prepare_problem
 
 FINE_STEP_S = 1e-4
 
@@ -28,7 +28,7 @@ def model():
 def setup(model):
     """Via-point constraints, task and a B-spline constraint set (N = 10) of experiment 1-a."""
     spec = experiment_spec("1-a")
-    model, vcons, task = _prepare(spec, model)
+    model, vcons, task = prepare_problem(spec, model)
     cons = BsplineConstraints(model, BsplineBasis(spec.tf_s, 10), vcons.boundary[:, 0], vcons.boundary[:, 3],
                               spec.limits)
     return spec, vcons, task, cons
@@ -127,7 +127,7 @@ def test_bspline_plan_satisfies_the_constraints(plans, key, model):
     t = np.linspace(0.0, result.tf, round(result.tf / FINE_STEP_S) + 1)
     report = cons.verify(result.x(), t).report
     assert max(report.values()) <= 1e-6, report
-    _, _, task = _prepare(spec, model)
+    _, _, task = prepare_problem(spec, model)
     tv = np.array([result.t_via])
     q, v = cons.joint_values(result.x(), tv, 0)[0], cons.joint_values(result.x(), tv, 1)[0]
     p, _ = model.frame_pose(task.toe_frame, q)
@@ -150,7 +150,7 @@ def test_slsqp_exact_gradients_match_finite_differences(model):
     from drakevia.slsqp import SlsqpProblem
 
     spec = experiment_spec("2-a")
-    model, cons, task = _prepare(spec, model)
+    model, cons, task = prepare_problem(spec, model)
     rng = np.random.default_rng(5)
     x = np.concatenate([cons.boundary[:, 0] + 0.05 * rng.standard_normal(13), 0.3 * rng.standard_normal(13)])
     grid = np.linspace(0.1, 1.4, 9)
