@@ -74,7 +74,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
     spec = _spec_from_args(args)
     if args.param == "bspline":
-        from .bspline import plan_bspline
+        from .bspline_plan import plan_bspline
 
         result = plan_bspline(spec, control_points=args.control_points, raise_on_failure=True)
         out = result.save(Path(args.out) / f"{spec.experiment or Path(args.config).stem}.bspline.json")

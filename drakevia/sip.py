@@ -9,7 +9,7 @@ Semi-infinite handling:
   when the largest violation on the verification grid is within tolerance.
 
 ``SipLoop`` drives any program with the ``ViaPointProgram.solve`` signature
-(the via-point program, and the B-spline one of ``drakevia.bspline``).
+(the via-point program, and the B-spline one of ``drakevia.bspline_plan``).
 """
 
 from __future__ import annotations

@@ -5,14 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from drakevia.bspline import (
-    BsplineBasis,
-    BsplineConstraints,
-    SplineTrajectory,
-    fit_control_points,
-    plan_bspline,
-    replan_bspline,
-)
+from drakevia.bspline import BsplineBasis, SplineTrajectory
+from drakevia.bspline_plan import BsplineConstraints, fit_control_points, plan_bspline, replan_bspline
 from drakevia.experiments import experiment_spec
 from drakevia.planner import load_model, prepare_problem
 
