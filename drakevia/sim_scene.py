@@ -19,100 +19,21 @@ torque (feed-forward + PD) is clamped to the URDF effort limits.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from .errors import InputError, ModelError
 from .scene import SceneSpec
+from .sim_settings import SimSettings
 
-__all__ = ["GOAL_POST_M", "SimScene", "SimSettings", "build_scene", "set_initial_state"]
+__all__ = ["GOAL_POST_M", "SOLE_GRID", "SimScene", "build_scene", "set_initial_state"]
 
 GOAL_POST_M = 0.02  # square section of the goal posts and bar (m)
 SOLE_GRID = (4, 3)  # contact points along x and y of each sole box's bottom face, corners included
 SOLE_POINT_RADIUS_M = 1e-4  # radius of those contact spheres (lowest points on the sole; tiny, so a tilted
 #                              foot does not reach below its real corners)
-
-
-@dataclass(frozen=True)
-class SimSettings:
-    """Simulation settings (SI units).
-
-    time_step_s: the discrete plant's step.
-    discrete_contact_approximation: SAP variant ("lagged": Hunt-Crossley
-        dissipation for point contact, which the ball's restitution uses).
-    kp_nm_rad / kd_nm_s_rad: PD gains of the support leg's and the torso's joints. 300 N m/rad
-        (a 0.01 rad error asks for 3 N m, the typical effort limit) and kd / kp = 20 ms; the
-        ground-kick landing rocks the robot onto a sole edge at 200-400 N m/rad with kd / kp
-        = 10 ms, not with 20 ms over 250-350 N m/rad.
-    kick_kp_nm_rad / kick_kd_nm_s_rad: PD gains of the kicking leg's joints (between the
-        pelvis and the toe's body).
-    feedforward: "plan" (the plan's inverse-dynamics torques, interpolated) or "none".
-    floor_friction: Coulomb friction of the soles on the floor (rubber on a hard floor).
-    ball_friction: friction of the ball with the floor, the foot, the goal and the obstacle.
-    sole_stiffness_n_m: total normal stiffness of one sole's contact-point grid on the floor
-        (1e7 N/m: about 0.01 mm sinking under the robot's weight).
-    sole_dissipation_s_m: Hunt-Crossley dissipation of the sole points.
-    floor_stiffness_n_m: the floor's own point stiffness (in series with each contact's; stiff).
-    ball_stiffness_n_m: point-contact stiffness of the ball (a hollow plastic ball).
-    ball_dissipation_s_m: Hunt-Crossley dissipation of the ball's contacts.
-    robot_stiffness_n_m / robot_dissipation_s_m: point-contact stiffness and dissipation
-        of the robot's and the static boxes' geometry (stiff; the ball's softness dominates).
-    obstacle_stiffness_n_m / obstacle_dissipation_s_m: the obstacle is a padded barrier (soft and
-        strongly dissipative: a blocked ball stops at it instead of bouncing back into the robot).
-    restitution: e of the simple impact model that the report compares with.
-    settle_s: simulated time after the plan ends (robot standing still, ball rolling).
-    cop_margin_m: the CoP counts as inside the support sole when at least this far from
-        every edge (a CoP on an edge means the foot is rotating about it).
-    """
-
-    time_step_s: float = 1e-3
-    discrete_contact_approximation: str = "lagged"
-    kp_nm_rad: float = 300.0
-    kd_nm_s_rad: float = 6.0
-    kick_kp_nm_rad: float = 300.0
-    kick_kd_nm_s_rad: float = 6.0
-    feedforward: str = "plan"
-    floor_friction: float = 1.0
-    ball_friction: float = 0.4
-    sole_stiffness_n_m: float = 1.0e7
-    sole_dissipation_s_m: float = 2.0
-    floor_stiffness_n_m: float = 1.0e9
-    ball_stiffness_n_m: float = 2.0e4
-    ball_dissipation_s_m: float = 0.3
-    robot_stiffness_n_m: float = 1.0e6
-    robot_dissipation_s_m: float = 1.0
-    obstacle_stiffness_n_m: float = 2.0e4
-    obstacle_dissipation_s_m: float = 10.0
-    restitution: float = 0.6
-    settle_s: float = 0.5
-    cop_margin_m: float = 1e-3
-
-    def __post_init__(self) -> None:
-        if not (isinstance(self.time_step_s, (int, float)) and 1e-5 <= self.time_step_s <= 5e-3):
-            raise InputError("time_step_s", self.time_step_s, "a step in [1e-5, 5e-3] s")
-        if self.discrete_contact_approximation not in ("sap", "similar", "lagged"):
-            raise InputError("discrete_contact_approximation", self.discrete_contact_approximation,
-                             "'sap', 'similar' or 'lagged' (PD actuators need the SAP solver)")
-        if self.feedforward not in ("plan", "none"):
-            raise InputError("feedforward", self.feedforward, "'plan' or 'none'")
-        for name in ("kp_nm_rad", "kd_nm_s_rad", "kick_kp_nm_rad", "kick_kd_nm_s_rad", "ball_dissipation_s_m", "robot_dissipation_s_m", "sole_dissipation_s_m", "settle_s",
-                     "obstacle_dissipation_s_m",
-                     "cop_margin_m"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and 0 <= value < 1e9):
-                raise InputError(name, value, "a finite non-negative number")
-        for name in ("floor_friction", "ball_friction", "sole_stiffness_n_m", "floor_stiffness_n_m", "obstacle_stiffness_n_m", "ball_stiffness_n_m",
-                     "robot_stiffness_n_m"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and 0 < value < 1e12):
-                raise InputError(name, value, "a finite positive number")
-        if not (isinstance(self.restitution, (int, float)) and 0 <= self.restitution <= 1):
-            raise InputError("restitution", self.restitution, "a coefficient in [0, 1]")
-
-    def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
 
 
 @dataclass
@@ -375,81 +296,3 @@ def _floating_base(plant, robot):
             return body
     raise ModelError("the robot has no floating base body")
 
-
-# --------------------------------------------------------------- contact tally
-ROLES = ("support_foot", "kicking_foot", "robot", "floor", "ball", "goal", "obstacle")
-
-
-def geometry_roles(sim: SimScene) -> dict:
-    """GeometryId -> role name (feet take precedence over "robot")."""
-    roles = {}
-    for role in ("robot", "floor", "ball", "goal", "obstacle", "kicking_foot", "support_foot"):
-        for gid in sim.geometry.get(role, ()):
-            roles[gid] = role
-    return roles
-
-
-@dataclass
-class ContactTally:
-    """Contact wrenches of one step, summed per (body role, other role).
-
-    ``wrench[(a, b)]`` is the [force (3) N; moment about the world origin (3) N m]
-    that role ``b`` applies to role ``a``, world axes. ``ball_robot_normals`` are
-    unit normals into the ball (one per ball-robot point contact) with their
-    contact points (m).
-    """
-
-    wrench: dict
-    ball_robot_normals: list
-
-    def get(self, a: str, b: str) -> np.ndarray:
-        return self.wrench.get((a, b), np.zeros(6))
-
-    def force_on_ball_from_robot(self) -> np.ndarray:
-        return sum((self.get("ball", r)[:3] for r in ("kicking_foot", "support_foot", "robot")), np.zeros(3))
-
-
-def tally_contacts(results, roles: dict) -> ContactTally:
-    """Sum a ContactResults into a ContactTally (point-pair and, if any, hydroelastic contacts)."""
-    sums: dict = {}
-    normals: list = []
-
-    def add(a: str, b: str, f, p, torque=(0.0, 0.0, 0.0)) -> None:
-        fx, fy, fz = f
-        px, py, pz = p
-        w = (fx, fy, fz, torque[0] + py * fz - pz * fy, torque[1] + pz * fx - px * fz,
-             torque[2] + px * fy - py * fx)
-        for key, sign in (((a, b), 1.0), ((b, a), -1.0)):
-            acc = sums.setdefault(key, [0.0] * 6)
-            for i in range(6):
-                acc[i] += sign * w[i]
-
-    for i in range(results.num_hydroelastic_contacts()):
-        info = results.hydroelastic_contact_info(i)
-        surface = info.contact_surface()
-        spatial = info.F_Ac_W()  # on the body of geometry M, at the centroid
-        add(roles.get(surface.id_M(), "robot"), roles.get(surface.id_N(), "robot"),
-            spatial.translational(), surface.centroid(), spatial.rotational())
-    for i in range(results.num_point_pair_contacts()):
-        info = results.point_pair_contact_info(i)
-        pair = info.point_pair()
-        a, b = roles.get(pair.id_A, "robot"), roles.get(pair.id_B, "robot")
-        point = info.contact_point()
-        add(b, a, info.contact_force(), point)  # contact_force acts on B
-        if "ball" in (a, b) and a != b and {a, b} & {"kicking_foot", "support_foot", "robot"}:
-            n = np.asarray(pair.nhat_BA_W)  # from B into A
-            normals.append((n if a == "ball" else -n, np.asarray(point)))
-    return ContactTally({k: np.array(v) for k, v in sums.items()}, normals)
-
-
-def effective_mass_kg(plant, context, body, point_W: np.ndarray, u: np.ndarray) -> float:
-    """1 / (u^T J M^-1 J^T u) at ``point_W`` fixed on ``body`` (whole floating robot, joints free)."""
-    from pydrake.multibody.tree import JacobianWrtVariable
-
-    X_WB = body.EvalPoseInWorld(context)
-    p_B = X_WB.inverse().multiply(np.asarray(point_W, dtype=float))
-    jac = plant.CalcJacobianTranslationalVelocity(context, JacobianWrtVariable.kV, body.body_frame(), p_B,
-                                                  plant.world_frame(), plant.world_frame())
-    mass = plant.CalcMassMatrix(context)
-    row = u @ jac
-    return float(1.0 / (row @ np.linalg.solve(mass, row)))

@@ -15,7 +15,9 @@ from drakevia import InputError, SchemaError
 from drakevia.experiments import experiment_spec
 from drakevia.planner import load_model, plan
 from drakevia.scene import SceneSpec
-from drakevia.simulate import SimSettings, SimulationReport, simulate, simulate_file
+from drakevia.sim_report import SimulationReport
+from drakevia.sim_settings import SimSettings
+from drakevia.simulate import simulate, simulate_file
 
 TILT_DEG, SLIP_M = 2.0, 0.005
 
