@@ -1,4 +1,4 @@
-"""Timing of BatchDynamics.evaluate against HumanoidModel.evaluate_grid (HOAP-3, 13 joints).
+"""Timing of BatchDynamics.evaluate against DrakeGridDynamics.evaluate (HOAP-3, 13 joints).
 
 Run: ``python bench/bench_fast_dynamics.py``. Prints medians over repeats (time.perf_counter)
 for K = 1, 30, 60 and 301 samples, with and without the Jacobians, with the points the
@@ -13,6 +13,7 @@ import numpy as np
 from _timing import median_time
 
 from drakevia.fast_dynamics import BatchDynamics
+from drakevia.grid_dynamics import DrakeGridDynamics
 from drakevia.robot import HumanoidModel
 
 
@@ -30,19 +31,20 @@ def main() -> None:
     t0 = time.perf_counter()
     fast = BatchDynamics(model)
     build_ms = (time.perf_counter() - t0) * 1e3
+    drake = DrakeGridDynamics(model)
     pts = points(model)
     rng = np.random.default_rng(0)
     lo, hi = model.position_limits_rad.T
     print("drakevia.fast_dynamics benchmark (median of repeats, ms)")
     print(f"  BatchDynamics construction: {build_ms:.1f} ms")
-    print(f"  {'K':>4s}  {'gradient':>8s}  {'BatchDynamics':>13s}  {'evaluate_grid':>13s}  {'speed-up':>8s}")
+    print(f"  {'K':>4s}  {'gradient':>8s}  {'BatchDynamics':>13s}  {'DrakeGridDynamics':>17s}  {'speed-up':>8s}")
     for k in (1, 30, 60, 301):
         q = rng.uniform(lo, hi, (k, model.n))
         v, vd = rng.uniform(-3.0, 3.0, (2, k, model.n))
         for gradient in (False, True):
             fast_s = median_time(lambda: fast.evaluate(q, v, vd, pts, gradient=gradient))
-            drake_s = median_time(lambda: model.evaluate_grid(q, v, vd, pts, gradient=gradient), budget_s=2.0)
-            print(f"  {k:4d}  {str(gradient):>8s}  {fast_s * 1e3:13.3f}  {drake_s * 1e3:13.3f}  "
+            drake_s = median_time(lambda: drake.evaluate(q, v, vd, pts, gradient=gradient), budget_s=2.0)
+            print(f"  {k:4d}  {str(gradient):>8s}  {fast_s * 1e3:13.3f}  {drake_s * 1e3:17.3f}  "
                   f"{drake_s / fast_s:7.1f}x")
 
 

@@ -67,7 +67,8 @@ class GridConstraints:
             from .fast_dynamics import BatchDynamics
             self._evaluate_grid = BatchDynamics(model).evaluate
         else:
-            self._evaluate_grid = model.evaluate_grid
+            from .grid_dynamics import DrakeGridDynamics
+            self._evaluate_grid = DrakeGridDynamics(model).evaluate
         self.model, self.basis, self.limits = model, basis, limits
         self.n, self.m = n, basis.m
         self.n_x = 2 * n * basis.m

@@ -1,4 +1,4 @@
-"""BatchDynamics: HumanoidModel.evaluate_grid vectorised over samples, with exact derivatives.
+"""BatchDynamics: DrakeGridDynamics.evaluate vectorised over samples, with exact derivatives.
 
 The Drake plant of a ``HumanoidModel`` is read once (in double, at q = 0) into
 a plain tree rooted at the support foot: bodies joined by welds are merged into
@@ -29,7 +29,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from .errors import InputError, ModelError
-from .robot import GridEvaluation, HumanoidModel
+from .grid_dynamics import GridEvaluation
+from .robot import HumanoidModel
 
 __all__ = ["BatchDynamics"]
 
@@ -278,7 +279,7 @@ class BatchDynamics:
     # ---------------------------------------------------------------- evaluate
     def evaluate(self, q: np.ndarray, v: np.ndarray, vd: np.ndarray,
                  points: Sequence[tuple[str, np.ndarray]] = (), gradient: bool = True) -> GridEvaluation:
-        """Same contract and layout as ``HumanoidModel.evaluate_grid``.
+        """Same contract and layout as ``DrakeGridDynamics.evaluate`` (drakevia.grid_dynamics).
 
         Args:
             q, v, vd: (K, n) or (n,) joint positions (rad), rates (rad/s), accelerations (rad/s^2).

@@ -160,7 +160,8 @@ class SolverSpec:
         option; Ipopt also gets it as max_wall_time per solve).
     dynamics: "fast" evaluates the grid with drakevia's vectorised Newton-Euler
         pass over all samples (BatchDynamics, checked against Drake to 1e-10 by
-        the tests); "drake" calls Drake's AutoDiff inverse dynamics per sample.
+        the tests); "drake" calls Drake's AutoDiff inverse dynamics per sample
+        (DrakeGridDynamics).
     """
 
     name: str = "snopt"

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from drakevia import InputError, PostureError
+from drakevia.grid_dynamics import DrakeGridDynamics
 from drakevia.robot import GRAVITY_M_S2, HumanoidModel
 from drakevia.standing import standing_posture
 
@@ -116,7 +117,8 @@ def test_grid_jacobians_match_finite_differences(model):
     q, v, vd = _smooth(model, t, seed=5)
     pts = [(model.config.kicking_toe_frame, np.zeros((1, 3))),
            (model.config.kicking_sole_frame, np.array(model.config.kicking_rectangle.corners_m()))]
-    ev = model.evaluate_grid(q, v, vd, pts)
+    grid = DrakeGridDynamics(model)
+    ev = grid.evaluate(q, v, vd, pts)
     h = 1e-6
     for k in range(len(t)):
         s = np.concatenate([q[k], v[k], vd[k]])
@@ -126,8 +128,8 @@ def test_grid_jacobians_match_finite_differences(model):
             for sign in (1, -1):
                 x = s.copy()
                 x[i] += sign * h
-                rows.append(model.evaluate_grid(x[None, :13], x[None, 13:26], x[None, 26:], pts,
-                                                gradient=False).values[0])
+                rows.append(grid.evaluate(x[None, :13], x[None, 13:26], x[None, 26:], pts,
+                                          gradient=False).values[0])
             num[:, i] = (rows[0] - rows[1]) / (2 * h)
         np.testing.assert_allclose(ev.jacobians[k], num, atol=2e-7 * max(1.0, np.abs(num).max()))
     np.testing.assert_allclose(ev.tau_nm, model.inverse_dynamics(q, v, vd).tau_nm, atol=1e-12)

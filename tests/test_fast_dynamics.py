@@ -1,4 +1,4 @@
-"""BatchDynamics against HumanoidModel.evaluate_grid (Drake, AutoDiffXd) on random states."""
+"""BatchDynamics against DrakeGridDynamics.evaluate (Drake, AutoDiffXd) on random states."""
 
 from __future__ import annotations
 
@@ -11,6 +11,7 @@ import yaml
 
 from drakevia import InputError
 from drakevia.fast_dynamics import BatchDynamics
+from drakevia.grid_dynamics import DrakeGridDynamics
 from drakevia.robot import GRAVITY_M_S2, HumanoidModel
 from drakevia.robot_config import RobotConfig
 
@@ -44,7 +45,7 @@ def _states(model: HumanoidModel, k: int, seed: int) -> tuple[np.ndarray, np.nda
 
 
 def _assert_same(model: HumanoidModel, fast: BatchDynamics, q, v, vd, points) -> None:
-    ref = model.evaluate_grid(q, v, vd, points)
+    ref = DrakeGridDynamics(model).evaluate(q, v, vd, points)
     got = fast.evaluate(q, v, vd, points)
     assert got.values.shape == ref.values.shape and got.jacobians.shape == ref.jacobians.shape
     assert (got.n, got.n_points) == (ref.n, ref.n_points)
@@ -55,7 +56,7 @@ def _assert_same(model: HumanoidModel, fast: BatchDynamics, q, v, vd, points) ->
 
 def test_values_equal_drake(model, fast):
     q, v, vd = _states(model, 20, seed=0)
-    ref = model.evaluate_grid(q, v, vd, _points(model), gradient=False)
+    ref = DrakeGridDynamics(model).evaluate(q, v, vd, _points(model), gradient=False)
     got = fast.evaluate(q, v, vd, _points(model), gradient=False)
     assert got.jacobians is None
     np.testing.assert_allclose(got.values, ref.values, rtol=0.0, atol=1e-10)
