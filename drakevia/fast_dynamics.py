@@ -127,7 +127,7 @@ class BatchDynamics:
                 edges[model.joint_names.index(joint.name())] = (pb, cb)
             elif joint.num_velocities() == 0:
                 group[find(cb)] = find(pb)
-            elif joint.index() != model._ground.index():
+            elif joint.index() != model.ground_joint.index():
                 raise ModelError(f"joint {joint.name()!r} is neither controlled, welded nor the ground joint")
         root = find(int(plant.GetFrameByName(model.config.support_sole_frame).body().index()))
         node_of, frontier, order = {root: -1}, [root], []

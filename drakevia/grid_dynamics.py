@@ -65,7 +65,8 @@ class DrakeGridDynamics:
         self._ctx, self._ctx_ad = model.plant.CreateDefaultContext(), model.plant_ad.CreateDefaultContext()
         self._nq, self._nv = model.nq, model.nv
         # The model's index maps: controlled joints in q and v, the ground joint's six entries of v.
-        self._qi, self._vi, self._gv = model._qi, model._vi, model._gv
+        self._qi, self._vi = model.position_indices, model.velocity_indices
+        self._gv = model.ground_velocity_indices
 
     def _point_groups(self, points: Sequence[tuple[str, np.ndarray]]
                       ) -> tuple[list[tuple[Frame, np.ndarray]], np.ndarray]:
@@ -106,9 +107,9 @@ class DrakeGridDynamics:
         from pydrake.autodiffutils import AutoDiffXd, ExtractGradient, ExtractValue, InitializeAutoDiff
         from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces_
 
-        qb, _ = self.model._batch("q_rad", q)
-        vb, _ = self.model._batch("v_rad_s", v)
-        ab, _ = self.model._batch("vd_rad_s2", vd)
+        qb, _ = self.model.as_batch("q_rad", q)
+        vb, _ = self.model.as_batch("v_rad_s", v)
+        ab, _ = self.model.as_batch("vd_rad_s2", vd)
         n, k_count, nq, nv = self.n, len(qb), self._nq, self._nv
         plant, ctx = (self._plant_ad, self._ctx_ad) if gradient else (self._plant, self._ctx)
         forces = MultibodyForces_[AutoDiffXd if gradient else float](plant)

@@ -138,8 +138,30 @@ class HumanoidModel:
     def n(self) -> int:
         return len(self.joint_names)
 
+    @property
+    def position_indices(self) -> np.ndarray:
+        """Where the controlled joints' angles sit in the plant's q (joint_names order)."""
+        return self._qi
+
+    @property
+    def velocity_indices(self) -> np.ndarray:
+        """Where the controlled joints' rates sit in the plant's v (joint_names order)."""
+        return self._vi
+
+    @property
+    def ground_velocity_indices(self) -> np.ndarray:
+        """The support sole joint's six velocities in v; their generalized forces are the floor wrench."""
+        return self._gv
+
+    @property
+    def ground_joint(self):
+        """The RPY joint that roots the plant at the support sole (held at rest)."""
+        return self._ground
+
     # ------------------------------------------------------------------ states
-    def _batch(self, name: str, value) -> tuple[np.ndarray, bool]:
+    def as_batch(self, name: str, value) -> tuple[np.ndarray, bool]:
+        """``value`` as a (K, n) array of joint values and whether it was one sample (n,);
+        an InputError naming ``name`` unless the shape is (n,) or (K, n) and every entry finite."""
         arr = np.asarray(value)
         single = arr.ndim == 1
         arr = np.atleast_2d(arr)
@@ -178,7 +200,7 @@ class HumanoidModel:
     # -------------------------------------------------------------- kinematics
     def frame_pose(self, frame: str, q) -> tuple[np.ndarray, np.ndarray]:
         """Position (.., 3) m and rotation matrix (.., 3, 3) of ``frame`` in the support-sole world."""
-        qb, single = self._batch("q_rad", q)
+        qb, single = self.as_batch("q_rad", q)
         ps, rs = [], []
         for qk in qb:
             plant, ctx = self._context(qk)
@@ -189,8 +211,8 @@ class HumanoidModel:
 
     def frame_velocity(self, frame: str, q, v) -> tuple[np.ndarray, np.ndarray]:
         """Angular (.., 3) rad/s and translational (.., 3) m/s velocity of ``frame``'s origin, world axes."""
-        qb, single = self._batch("q_rad", q)
-        vb, _ = self._batch("v_rad_s", v)
+        qb, single = self.as_batch("q_rad", q)
+        vb, _ = self.as_batch("v_rad_s", v)
         ws, vs = [], []
         for qk, vk in zip(qb, vb):
             plant, ctx = self._context(qk, vk)
@@ -201,7 +223,7 @@ class HumanoidModel:
 
     def points_in_world(self, frame: str, points_m, q) -> np.ndarray:
         """World positions (.., P, 3) of points given (P, 3) in ``frame``."""
-        qb, single = self._batch("q_rad", q)
+        qb, single = self.as_batch("q_rad", q)
         pts = np.asarray(points_m, dtype=float).reshape(-1, 3).T
         out = []
         for qk in qb:
@@ -221,7 +243,7 @@ class HumanoidModel:
 
     def com(self, q) -> np.ndarray:
         """Whole-body centre of mass (.., 3) in m."""
-        qb, single = self._batch("q_rad", q)
+        qb, single = self.as_batch("q_rad", q)
         out = []
         for qk in qb:
             plant, ctx = self._context(qk)
@@ -234,9 +256,9 @@ class HumanoidModel:
         from pydrake.autodiffutils import AutoDiffXd
         from pydrake.multibody.tree import MultibodyForces_
 
-        qb, _ = self._batch("q_rad", q)
-        vb, _ = self._batch("v_rad_s", v)
-        ab, _ = self._batch("vd_rad_s2", vd)
+        qb, _ = self.as_batch("q_rad", q)
+        vb, _ = self.as_batch("v_rad_s", v)
+        ab, _ = self.as_batch("vd_rad_s2", vd)
         if not (len(qb) == len(vb) == len(ab)):
             raise InputError("q, v, vd", (len(qb), len(vb), len(ab)), "the same number of samples")
         taus, wrenches = [], []

@@ -50,13 +50,13 @@ def test_torques_equal_mass_matrix_form(model):
     plant, ctx = model.plant, model.plant.CreateDefaultContext()
     for k in range(len(t)):
         qf, vf, af = np.zeros(model.nq), np.zeros(model.nv), np.zeros(model.nv)
-        qf[model._qi], vf[model._vi], af[model._vi] = q[k], v[k], vd[k]
+        qf[model.position_indices], vf[model.velocity_indices], af[model.velocity_indices] = q[k], v[k], vd[k]
         plant.SetPositions(ctx, qf)
         plant.SetVelocities(ctx, vf)
         full = (plant.CalcMassMatrix(ctx) @ af + plant.CalcBiasTerm(ctx)
                 - plant.CalcGravityGeneralizedForces(ctx))
-        np.testing.assert_allclose(dyn.tau_nm[k], full[model._vi], atol=1e-10)
-        np.testing.assert_allclose(dyn.wrench[k], full[model._gv], atol=1e-10)
+        np.testing.assert_allclose(dyn.tau_nm[k], full[model.velocity_indices], atol=1e-10)
+        np.testing.assert_allclose(dyn.wrench[k], full[model.ground_velocity_indices], atol=1e-10)
 
 
 def _energy(model, q, v) -> np.ndarray:
@@ -64,7 +64,7 @@ def _energy(model, q, v) -> np.ndarray:
     out = []
     for qk, vk in zip(q, v):
         qf, vf = np.zeros(model.nq), np.zeros(model.nv)
-        qf[model._qi], vf[model._vi] = qk, vk
+        qf[model.position_indices], vf[model.velocity_indices] = qk, vk
         plant.SetPositions(ctx, qf)
         plant.SetVelocities(ctx, vf)
         out.append(plant.CalcKineticEnergy(ctx) + plant.CalcPotentialEnergy(ctx))
@@ -92,7 +92,7 @@ def test_zmp_from_com_acceleration_and_angular_momentum(model):
     com, h_g = [], []
     for qk, vk in zip(q, v):
         qf, vf = np.zeros(model.nq), np.zeros(model.nv)
-        qf[model._qi], vf[model._vi] = qk, vk
+        qf[model.position_indices], vf[model.velocity_indices] = qk, vk
         plant.SetPositions(ctx, qf)
         plant.SetVelocities(ctx, vf)
         c = plant.CalcCenterOfMassPositionInWorld(ctx)
