@@ -16,7 +16,7 @@ import time
 
 from dataclasses import replace
 
-from drakevia.experiments import experiment_names, experiment_spec, replan_case
+from drakevia.experiments import experiment_names, experiment_spec, is_replan, replan_case
 from drakevia.planner import load_model, plan, replan
 
 
@@ -34,7 +34,7 @@ def main() -> None:
         times, result = [], None
         for _ in range(args.runs):
             start = time.perf_counter()
-            if "'" in name:
+            if is_replan(name):
                 case = replan_case(name)
                 result = replan(sources[case.source], scale=case.scale, model=model, name=name)
             else:
@@ -42,7 +42,7 @@ def main() -> None:
                 spec = spec.replace(solver=replace(spec.solver, name=args.solver))
                 result = plan(spec, model)
             times.append(time.perf_counter() - start)
-        if "'" not in name:
+        if not is_replan(name):
             sources[name] = result
         v = ", ".join(f"{c:.3f}" for c in result.impact_velocity_m_s)
         print(f"| {name} | {statistics.median(times):.3f} | {min(times):.3f}..{max(times):.3f} | "

@@ -22,7 +22,7 @@ TILT_DEG, SLIP_M = 2.0, 0.005
 
 
 def _plans(names: list[str], plan_dir: Path | None) -> dict:
-    from drakevia.experiments import experiment_spec, replan_case
+    from drakevia.experiments import experiment_spec, is_replan, replan_case
     from drakevia.planner import load_model, plan, replan
     from drakevia.results import KickPlan
 
@@ -33,7 +33,7 @@ def _plans(names: list[str], plan_dir: Path | None) -> dict:
             plans[name] = KickPlan.load(plan_dir / f"{name}.json")
             continue
         model = model or load_model()
-        if "'" in name:
+        if is_replan(name):
             case = replan_case(name)
             source = plans.get(case.source) or plan(experiment_spec(case.source), model)
             plans[name] = replan(source, scale=case.scale, model=model, name=name)

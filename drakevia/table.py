@@ -6,7 +6,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from .errors import DrakeviaError
-from .experiments import experiment_names, experiment_spec, paper_row, replan_case
+from .experiments import experiment_names, experiment_spec, is_replan, paper_row, replan_case
 
 __all__ = ["run_table"]
 
@@ -30,7 +30,7 @@ def run_table(out: Path, solver: str = "snopt", sip: str = "adaptive") -> tuple[
     for name in experiment_names():
         paper = paper_row(name)
         try:
-            if name in plans or "'" not in name:
+            if not is_replan(name):
                 spec = experiment_spec(name)
                 spec = spec.replace(solver=replace(spec.solver, name=solver), sip=replace(spec.sip, mode=sip))
                 result = plan(spec, model)

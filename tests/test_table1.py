@@ -12,11 +12,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from drakevia.experiments import experiment_names, experiment_spec, replan_case
+from drakevia.experiments import experiment_names, experiment_spec, is_replan, replan_case
 from drakevia.results import KickPlan
 from drakevia.table import run_table
 
-PLANS = ("1-a", "1-b", "1-c", "2-a", "2-b", "2-c")
+PLANS = experiment_names(include_replans=False)
 
 
 @pytest.fixture(scope="module")
@@ -62,7 +62,7 @@ def test_toe_pose_and_velocity_equalities(table):
         assert impact["rotation_error_deg"] <= 0.1, name
         v = np.asarray(impact["velocity_m_s"])
         assert abs(v[1]) <= 1e-6, name  # no sideways toe velocity in any kick
-        if "'" not in name and experiment_spec(name).impact.kind == "ground":
+        if not is_replan(name) and experiment_spec(name).impact.kind == "ground":
             assert abs(v[2]) <= 1e-6, name
 
 
@@ -81,7 +81,7 @@ def test_velocities_are_ordered_like_the_papers(table):
 def test_replans_hit_their_targets_and_keep_the_angles(table):
     plans = table[3]
     for name in experiment_names():
-        if "'" not in name:
+        if not is_replan(name):
             continue
         case = replan_case(name)
         source, result = plans[case.source], plans[name]
