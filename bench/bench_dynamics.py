@@ -12,13 +12,13 @@ from __future__ import annotations
 import numpy as np
 from _timing import median_time
 
-from drakevia.constraints import GridConstraints
-from drakevia.experiments import experiment_spec
-from drakevia.guess import initial_guess
-from drakevia.planner import load_model
-from drakevia.standing import standing_posture
-from drakevia.task import KickTask
-from drakevia.trajectory import MinJerkBasis
+from drakevia.model.loading import load_model
+from drakevia.model.standing import standing_posture
+from drakevia.planning.constraints import GridConstraints
+from drakevia.planning.experiments import experiment_spec
+from drakevia.planning.guess import initial_guess
+from drakevia.planning.task import KickTask
+from drakevia.trajectory.minjerk import MinJerkBasis
 
 
 def main() -> None:

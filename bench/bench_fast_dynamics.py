@@ -12,9 +12,9 @@ import time
 import numpy as np
 from _timing import median_time
 
-from drakevia.fast_dynamics import BatchDynamics
-from drakevia.grid_dynamics import DrakeGridDynamics
-from drakevia.robot import HumanoidModel
+from drakevia.model.batch_dynamics import BatchDynamics
+from drakevia.model.drake_dynamics import DrakeGridDynamics
+from drakevia.model.humanoid import HumanoidModel
 
 
 def points(model: HumanoidModel) -> list[tuple[str, np.ndarray]]:
@@ -35,7 +35,7 @@ def main() -> None:
     pts = points(model)
     rng = np.random.default_rng(0)
     lo, hi = model.position_limits_rad.T
-    print("drakevia.fast_dynamics benchmark (median of repeats, ms)")
+    print("drakevia.model.batch_dynamics benchmark (median of repeats, ms)")
     print(f"  BatchDynamics construction: {build_ms:.1f} ms")
     print(f"  {'K':>4s}  {'gradient':>8s}  {'BatchDynamics':>13s}  {'DrakeGridDynamics':>17s}  {'speed-up':>8s}")
     for k in (1, 30, 60, 301):

@@ -13,11 +13,16 @@ from __future__ import annotations
 import argparse
 import statistics
 import time
-
 from dataclasses import replace
 
-from drakevia.experiments import experiment_names, experiment_spec, is_replan, replan_case
-from drakevia.planner import load_model, plan, replan
+from drakevia.model.loading import load_model
+from drakevia.planning.experiments import (
+    experiment_names,
+    experiment_spec,
+    is_replan,
+    replan_case,
+)
+from drakevia.planning.pipeline import plan, replan
 
 
 def main() -> None:

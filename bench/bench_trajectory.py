@@ -5,11 +5,10 @@ Run: ``python bench/bench_trajectory.py``. Prints medians over repeats (time.per
 
 from __future__ import annotations
 
-
 import numpy as np
 from _timing import median_time
 
-from drakevia.trajectory import MinJerkBasis, ViaPointTrajectory
+from drakevia.trajectory.minjerk import MinJerkBasis, ViaPointTrajectory
 
 
 def main() -> None:
@@ -17,7 +16,7 @@ def main() -> None:
     tf, via = 1.2, (0.6,)
     n = 13
     basis = MinJerkBasis(tf, via)
-    print("drakevia.trajectory benchmark (median of repeats)")
+    print("drakevia.trajectory.minjerk benchmark (median of repeats)")
     print(f"  basis construction (m=1):           {median_time(lambda: MinJerkBasis(tf, via)) * 1e6:9.1f} us")
     for k in (301, 1501):
         t = np.linspace(0.0, tf, k)

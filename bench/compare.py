@@ -1,6 +1,6 @@
 """Via-point versus B-spline versus the paper's fixed-grid SLSQP: writes docs/benchmarks.md.
 
-Runs every method of drakevia.compare on the given cases in one process and
+Runs every method of drakevia.baselines.compare on the given cases in one process and
 writes the generated Markdown report (machine, table, claims) to ``--doc``
 (default docs/benchmarks.md) and, with ``--out DIR``, comparison.md and
 rows.json to DIR. Run: python bench/compare.py [--cases 1-a,2-a,1-a'] [--out DIR]
@@ -12,7 +12,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from drakevia.compare import METHODS, run_comparison
+from drakevia.baselines.compare import METHODS, run_comparison
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -22,9 +22,10 @@ TILT_DEG, SLIP_M = 2.0, 0.005
 
 
 def _plans(names: list[str], plan_dir: Path | None) -> dict:
-    from drakevia.experiments import experiment_spec, is_replan, replan_case
-    from drakevia.planner import load_model, plan, replan
-    from drakevia.results import KickPlan
+    from drakevia.model.loading import load_model
+    from drakevia.planning.experiments import experiment_spec, is_replan, replan_case
+    from drakevia.planning.pipeline import plan, replan
+    from drakevia.planning.results import KickPlan
 
     plans: dict = {}
     model = None
@@ -47,8 +48,8 @@ def expected_outcome(kind: str, with_obstacle: bool) -> str:
 
 
 def main() -> None:
-    from drakevia.experiments import experiment_names
-    from drakevia.simulate import simulate
+    from drakevia.planning.experiments import experiment_names
+    from drakevia.sim.run import simulate
 
     parser = argparse.ArgumentParser()
     parser.add_argument("--plans", type=Path, default=None, help="directory of <case>.json plans")

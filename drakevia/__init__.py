@@ -1,6 +1,12 @@
 """drakevia: via-point whole-body motion planning for humanoid robots on Drake.
 
-Importing the package is cheap: Drake is loaded only when a model is built.
+The documented entry point::
+
+    from drakevia import plan, replan, KickSpec, simulate
+    kick = plan(KickSpec())
+
+Importing the package is cheap: every name below is loaded on first use, and
+Drake, matplotlib and Meshcat only when a feature needs them.
 """
 
 from __future__ import annotations
@@ -8,36 +14,61 @@ from __future__ import annotations
 from importlib import import_module
 from typing import Any
 
-from .errors import (DrakeviaError, InputError, ModelError, PlanningError, PostureError,
-                     SchemaError, UnreachableError)
+from drakevia.errors import (
+    DrakeviaError,
+    InputError,
+    ModelError,
+    PlanningError,
+    PostureError,
+    SchemaError,
+    UnreachableError,
+)
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 _LAZY = {
-    "HumanoidModel": "robot",
-    "InverseDynamics": "robot",
-    "RobotConfig": "robot_config",
-    "MinJerkBasis": "trajectory",
-    "ViaPointTrajectory": "trajectory",
-    "standing_posture": "standing",
-    "KickSpec": "spec",
-    "KickPlan": "results",
-    "plan": "planner",
-    "replan": "planner",
-    "load_model": "planner",
-    "experiment_spec": "experiments",
-    "BatchDynamics": "fast_dynamics",
-    "simulate": "simulate",
-    "SceneSpec": "scene",
+    # planning
+    "plan": "planning.pipeline",
+    "replan": "planning.pipeline",
+    "prepare_problem": "planning.pipeline",
+    "KickSpec": "planning.spec",
+    "BallSpec": "planning.spec",
+    "ImpactSpec": "planning.spec",
+    "LimitsSpec": "planning.spec",
+    "SipSpec": "planning.spec",
+    "SolverSpec": "planning.spec",
+    "KickPlan": "planning.results",
+    "experiment_spec": "planning.experiments",
+    # model
+    "load_model": "model.loading",
+    "HumanoidModel": "model.humanoid",
+    "InverseDynamics": "model.humanoid",
+    "RobotConfig": "model.config",
+    "standing_posture": "model.standing",
+    "BatchDynamics": "model.batch_dynamics",
+    # trajectory
+    "MinJerkBasis": "trajectory.minjerk",
+    "ViaPointTrajectory": "trajectory.minjerk",
+    # simulation
+    "simulate": "sim.run",
+    "SimSettings": "sim.settings",
+    "SceneSpec": "sim.scene",
 }
 
 __all__ = [
     "DrakeviaError", "InputError", "ModelError", "PlanningError", "PostureError",
-    "SchemaError", "UnreachableError", *_LAZY,
+    "SchemaError", "UnreachableError", "__version__", *_LAZY,
 ]
 
 
 def __getattr__(name: str) -> Any:
+    """Load a public name on first access and keep it (so it keeps its type on every later access)."""
     if name in _LAZY:
-        return getattr(import_module(f".{_LAZY[name]}", __name__), name)
+        value = getattr(import_module(f"drakevia.{_LAZY[name]}"), name)
+        globals()[name] = value
+        return value
     raise AttributeError(f"module 'drakevia' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)

@@ -11,14 +11,14 @@ import argparse
 import sys
 from pathlib import Path
 
-from .errors import DrakeviaError, InputError
+from drakevia.errors import DrakeviaError, InputError
 
 __all__ = ["main"]
 
 
 def _spec_from_args(args: argparse.Namespace):
-    from .experiments import experiment_spec, is_replan
-    from .spec import KickSpec
+    from drakevia.planning.experiments import experiment_spec, is_replan
+    from drakevia.planning.spec import KickSpec
 
     if args.config:
         spec = KickSpec.load(args.config)
@@ -52,8 +52,8 @@ def _save_and_report(result, out: Path) -> int:
 
 
 def _cmd_info(args: argparse.Namespace) -> int:
-    from .planner import load_model
-    from .standing import standing_posture
+    from drakevia.model.loading import load_model
+    from drakevia.model.standing import standing_posture
 
     model = load_model(args.robot)
     cfg = model.config
@@ -70,11 +70,11 @@ def _cmd_info(args: argparse.Namespace) -> int:
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
-    from .planner import plan
+    from drakevia.planning.pipeline import plan
 
     spec = _spec_from_args(args)
     if args.param == "bspline":
-        from .bspline_plan import plan_bspline
+        from drakevia.baselines.bspline import plan_bspline
 
         result = plan_bspline(spec, control_points=args.control_points, raise_on_failure=True)
         out = result.save(Path(args.out) / f"{spec.experiment or Path(args.config).stem}.bspline.json")
@@ -87,14 +87,14 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     result = plan(spec)
     code = _save_and_report(result, Path(args.out) / f"{spec.experiment or Path(args.config).stem}.json")
     if args.html:
-        from .viz import export_html
+        from drakevia.viz.playback import export_html
         print(f"wrote {export_html(result, args.html)} ({Path(args.html).stat().st_size / 1e6:.1f} MB)")
     return code
 
 
 def _original_of(plan, plan_path: Path):
     """The source plan of a re-plan, looked up beside it as <source>.json (None if absent)."""
-    from .results import KickPlan
+    from drakevia.planning.results import KickPlan
 
     if not plan.replan or not plan.replan.get("of"):
         return None
@@ -103,8 +103,8 @@ def _original_of(plan, plan_path: Path):
 
 
 def _cmd_plot(args: argparse.Namespace) -> int:
-    from .plots import write_figures
-    from .results import KickPlan
+    from drakevia.planning.results import KickPlan
+    from drakevia.viz.figures import write_figures
 
     plan = KickPlan.load(args.plan)
     original = KickPlan.load(args.original) if args.original else _original_of(plan, Path(args.plan))
@@ -114,8 +114,8 @@ def _cmd_plot(args: argparse.Namespace) -> int:
 
 
 def _cmd_show(args: argparse.Namespace) -> int:
-    from .results import KickPlan
-    from .viz import export_html, serve
+    from drakevia.planning.results import KickPlan
+    from drakevia.viz.playback import export_html, serve
 
     plan = KickPlan.load(args.plan)
     if args.html:
@@ -127,9 +127,9 @@ def _cmd_show(args: argparse.Namespace) -> int:
 
 
 def _cmd_replan(args: argparse.Namespace) -> int:
-    from .experiments import experiment_spec, is_replan, replan_case
-    from .planner import plan, replan
-    from .results import KickPlan
+    from drakevia.planning.experiments import experiment_spec, is_replan, replan_case
+    from drakevia.planning.pipeline import plan, replan
+    from drakevia.planning.results import KickPlan
 
     name, scale = args.experiment, args.scale
     if is_replan(name):
@@ -141,7 +141,7 @@ def _cmd_replan(args: argparse.Namespace) -> int:
 
 
 def _cmd_table1(args: argparse.Namespace) -> int:
-    from .table import run_table
+    from drakevia.planning.table import run_table
 
     table, ok = run_table(Path(args.out), solver=args.solver, sip=args.sip)
     print(table)
@@ -150,8 +150,8 @@ def _cmd_table1(args: argparse.Namespace) -> int:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
-    from .results import KickPlan
-    from .simulate import export_html, simulate
+    from drakevia.planning.results import KickPlan
+    from drakevia.sim.run import export_html, simulate
 
     plan = KickPlan.load(args.plan)
     options = {"with_obstacle": not args.no_obstacle, "time_step_s": args.step}
@@ -168,7 +168,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from .compare import run_comparison
+    from drakevia.baselines.compare import run_comparison
 
     cases = tuple(c.strip() for c in args.cases.split(",") if c.strip())
     print(run_comparison(cases, Path(args.out)))
@@ -176,7 +176,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 
 def _cmd_check(args: argparse.Namespace) -> int:
-    from .results import KickPlan
+    from drakevia.planning.results import KickPlan
 
     plan = KickPlan.load(args.plan)
     report = plan.check(verify_step_s=args.step)

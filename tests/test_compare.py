@@ -5,10 +5,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from drakevia.bspline import BsplineBasis, SplineTrajectory
-from drakevia.bspline_plan import BsplineConstraints, fit_control_points, plan_bspline, replan_bspline
-from drakevia.experiments import experiment_spec
-from drakevia.planner import load_model, prepare_problem
+from drakevia.baselines.bspline import (
+    BsplineConstraints,
+    fit_control_points,
+    plan_bspline,
+    replan_bspline,
+)
+from drakevia.model.loading import load_model
+from drakevia.planning.experiments import experiment_spec
+from drakevia.planning.pipeline import prepare_problem
+from drakevia.trajectory.bspline import BsplineBasis, SplineTrajectory
 
 FINE_STEP_S = 1e-4
 
@@ -99,7 +105,7 @@ def test_constraint_jacobian_matches_finite_differences(setup):
 
 def test_fit_matches_impact_state(setup, model):
     spec, vcons, task, cons = setup
-    from drakevia.guess import initial_guess
+    from drakevia.planning.guess import initial_guess
 
     x_via = initial_guess(model, vcons, task, spec)
     ref = vcons.trajectory(x_via)
@@ -141,7 +147,7 @@ def test_replan_bspline_halves_velocity(plans, model):
 
 
 def test_slsqp_exact_gradients_match_finite_differences(model):
-    from drakevia.slsqp import SlsqpProblem
+    from drakevia.baselines.slsqp import SlsqpProblem
 
     spec = experiment_spec("2-a")
     model, cons, task = prepare_problem(spec, model)
@@ -164,7 +170,7 @@ def test_slsqp_exact_gradients_match_finite_differences(model):
 
 
 def test_tiny_comparison_has_every_column(tmp_path):
-    from drakevia.compare import run_comparison
+    from drakevia.baselines.compare import run_comparison
 
     doc = run_comparison(cases=("1-a",), out_dir=tmp_path, methods=("viapoint", "bspline"), control_points=(8,))
     for column in ("method", "case", "time (s)", "f evals", "∇ evals", "vars", "V at impact", "objective",

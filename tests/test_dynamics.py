@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from drakevia import InputError, PostureError
-from drakevia.grid_dynamics import DrakeGridDynamics
-from drakevia.robot import GRAVITY_M_S2, HumanoidModel
-from drakevia.standing import standing_posture
+from drakevia.model.drake_dynamics import DrakeGridDynamics
+from drakevia.model.humanoid import GRAVITY_M_S2, HumanoidModel
+from drakevia.model.standing import standing_posture
 
 
 @pytest.fixture(scope="module")

@@ -10,10 +10,10 @@ import pytest
 import yaml
 
 from drakevia import InputError
-from drakevia.fast_dynamics import BatchDynamics
-from drakevia.grid_dynamics import DrakeGridDynamics
-from drakevia.robot import GRAVITY_M_S2, HumanoidModel
-from drakevia.robot_config import RobotConfig
+from drakevia.model.batch_dynamics import BatchDynamics
+from drakevia.model.config import RobotConfig
+from drakevia.model.drake_dynamics import DrakeGridDynamics
+from drakevia.model.humanoid import GRAVITY_M_S2, HumanoidModel
 
 MODEL_DIR = Path(__file__).resolve().parents[1] / "models" / "hoap3_urdf"
 

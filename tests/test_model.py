@@ -12,8 +12,8 @@ import pytest
 import yaml
 
 from drakevia import InputError, ModelError
-from drakevia.robot import HumanoidModel
-from drakevia.robot_config import RobotConfig, default_robot_config_path
+from drakevia.model.config import RobotConfig, default_robot_config_path
+from drakevia.model.humanoid import HumanoidModel
 
 ROOT = Path(__file__).resolve().parents[1]
 MODEL_DIR = ROOT / "models" / "hoap3_urdf"

@@ -10,7 +10,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_import_is_cheap():
-    code = ("import sys, drakevia, drakevia.planner, drakevia.cli\n"
+    code = ("import sys, drakevia, drakevia.planning.pipeline, drakevia.cli\n"
             "heavy = [m for m in ('pydrake', 'matplotlib', 'scipy') if m in sys.modules]\n"
             "print(heavy)\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
@@ -47,8 +47,8 @@ def test_a_wheel_carries_the_models():
 def test_model_lookup_falls_back_to_the_installed_share(tmp_path, monkeypatch):
     import pytest
 
-    from drakevia import robot_config
     from drakevia.errors import ModelError
+    from drakevia.model import config as robot_config
 
     checkout, share = tmp_path / "checkout_models", tmp_path / "share_models"
     (share / "hoap3_urdf").mkdir(parents=True)

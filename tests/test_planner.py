@@ -8,10 +8,11 @@ import numpy as np
 import pytest
 
 from drakevia import InputError, SchemaError, UnreachableError
-from drakevia.experiments import experiment_spec, replan_case
-from drakevia.planner import load_model, plan, replan
-from drakevia.results import KickPlan
-from drakevia.task import rot_y
+from drakevia.model.loading import load_model
+from drakevia.planning.experiments import experiment_spec, replan_case
+from drakevia.planning.pipeline import plan, replan
+from drakevia.planning.results import KickPlan
+from drakevia.planning.task import rot_y
 
 
 @pytest.fixture(scope="module")
@@ -136,7 +137,7 @@ def test_fixed_grid_leaves_violations_between_points(model, ground):
 
 def _constraint_values(model, result, t):
     """Violations of the result's own limits at times t, from the Drake model directly."""
-    from drakevia.constraints import GridConstraints
+    from drakevia.planning.constraints import GridConstraints
 
     cons = GridConstraints(model, result.trajectory().basis, np.array(result.start_positions_rad),
                            np.array(result.end_positions_rad), result.kick_spec().limits, dynamics="drake")

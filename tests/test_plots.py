@@ -11,9 +11,10 @@ import numpy as np
 import pytest
 
 from drakevia import InputError, SchemaError
-from drakevia.experiments import experiment_spec, replan_case
-from drakevia.planner import load_model, plan, replan
-from drakevia.plots import (
+from drakevia.model.loading import load_model
+from drakevia.planning.experiments import experiment_spec, replan_case
+from drakevia.planning.pipeline import plan, replan
+from drakevia.viz.figures import (
     CM_PER_M,
     joints_figure,
     toe_path_figure,
@@ -48,7 +49,7 @@ def _hlines(ax, prefix: str) -> dict[str, tuple[float, str]]:
 
 
 def test_import_does_not_load_matplotlib():
-    code = "import sys, drakevia.plots; print([m for m in ('matplotlib', 'pydrake') if m in sys.modules])"
+    code = "import sys, drakevia.viz.figures; print([m for m in ('matplotlib', 'pydrake') if m in sys.modules])"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
 

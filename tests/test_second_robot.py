@@ -7,8 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from drakevia.planner import load_model, plan
-from drakevia.spec import BallSpec, ImpactSpec, KickSpec
+from drakevia.model.loading import load_model
+from drakevia.planning.pipeline import plan
+from drakevia.planning.spec import BallSpec, ImpactSpec, KickSpec
 
 ROOT = Path(__file__).resolve().parents[1]
 MINIBOT = ROOT / "tests" / "models" / "minibot_robot.yaml"

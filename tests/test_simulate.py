@@ -12,12 +12,13 @@ import numpy as np
 import pytest
 
 from drakevia import InputError, SchemaError
-from drakevia.experiments import experiment_spec
-from drakevia.planner import load_model, plan
-from drakevia.scene import SceneSpec
-from drakevia.sim_report import SimulationReport
-from drakevia.sim_settings import SimSettings
-from drakevia.simulate import simulate, simulate_file
+from drakevia.model.loading import load_model
+from drakevia.planning.experiments import experiment_spec
+from drakevia.planning.pipeline import plan
+from drakevia.sim.report import SimulationReport
+from drakevia.sim.run import simulate, simulate_file
+from drakevia.sim.scene import SceneSpec
+from drakevia.sim.settings import SimSettings
 
 TILT_DEG, SLIP_M = 2.0, 0.005
 

@@ -9,8 +9,13 @@ import pytest
 import yaml
 
 from drakevia import InputError
-from drakevia.experiments import experiment_names, experiment_spec, paper_row, replan_case
-from drakevia.spec import KickSpec
+from drakevia.planning.experiments import (
+    experiment_names,
+    experiment_spec,
+    paper_row,
+    replan_case,
+)
+from drakevia.planning.spec import KickSpec
 
 
 def test_yaml_and_json_round_trip(tmp_path):
@@ -58,7 +63,7 @@ def test_bad_fields_are_named(data, field):
 
 
 def test_wrong_joint_count_is_named():
-    from drakevia.planner import plan
+    from drakevia.planning.pipeline import plan
 
     with pytest.raises(InputError, match=r"start_q_rad .* 13 joint angles"):
         plan(KickSpec(start_q_rad=(0.0,) * 5, end_q_rad=(0.0,) * 5))

@@ -12,9 +12,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from drakevia.experiments import experiment_names, experiment_spec, is_replan, replan_case
-from drakevia.results import KickPlan
-from drakevia.table import run_table
+from drakevia.planning.experiments import (
+    experiment_names,
+    experiment_spec,
+    is_replan,
+    replan_case,
+)
+from drakevia.planning.results import KickPlan
+from drakevia.planning.table import run_table
 
 PLANS = experiment_names(include_replans=False)
 

@@ -7,8 +7,13 @@ import pytest
 from numpy.polynomial import Polynomial as NpPoly
 
 from drakevia.errors import InputError
-from drakevia.trajectory import (CONDITION_LAYOUT, Extrema, MinJerkBasis, ViaPointTrajectory,
-                                 condition_vector)
+from drakevia.trajectory.minjerk import (
+    CONDITION_LAYOUT,
+    Extrema,
+    MinJerkBasis,
+    ViaPointTrajectory,
+    condition_vector,
+)
 
 
 def random_case(seed: int, m: int | None = None, n: int | None = None,

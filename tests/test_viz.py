@@ -19,10 +19,11 @@ import numpy as np
 import pytest
 
 from drakevia import InputError, SchemaError
-from drakevia.experiments import experiment_spec
-from drakevia.planner import load_model, plan
-from drakevia.scene import SceneSpec
-from drakevia.viz import (
+from drakevia.model.loading import load_model
+from drakevia.planning.experiments import experiment_spec
+from drakevia.planning.pipeline import plan
+from drakevia.sim.scene import SceneSpec
+from drakevia.viz.playback import (
     GRAVITY_M_S2,
     BallFlight,
     animate,
@@ -124,7 +125,7 @@ def commands(html):
 
 # ------------------------------------------------------------------------ tests
 def test_import_does_not_load_drake():
-    code = "import sys, drakevia.viz; print([m for m in ('pydrake', 'matplotlib', 'meshcat') if m in sys.modules])"
+    code = "import sys, drakevia.viz.playback; print([m for m in ('pydrake', 'matplotlib', 'meshcat') if m in sys.modules])"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
 

@@ -17,8 +17,9 @@ import numpy as np
 import matplotlib
 matplotlib.use("Agg")
 from IPython.display import Markdown, display
-from drakevia.experiments import experiment_spec, paper_row
-from drakevia.planner import load_model, plan, replan
+from drakevia.planning.experiments import experiment_spec, paper_row
+from drakevia.model.loading import load_model
+from drakevia.planning.pipeline import plan, replan
 model = load_model()"""
 
 
@@ -56,7 +57,7 @@ assert vx[{near!r}] > vx[{first!r}] > vx[{far!r}]"""))
         "The flying toe's path in the x-z plane with the foot posture at impact (Fig. 4), and the "
         "ZMP against its limits (Fig. 5): dash-dot the support sole, dashed the margins."))
     cells.append(new_code_cell(f"""\
-from drakevia.plots import toe_path_figure, zmp_figure
+from drakevia.viz.figures import toe_path_figure, zmp_figure
 toe_path_figure(plans[{first!r}])"""))
     cells.append(new_code_cell(f"zmp_figure(plans[{first!r}])"))
     cells.append(new_markdown_cell(
@@ -64,7 +65,7 @@ toe_path_figure(plans[{first!r}])"""))
         "frictional floor, plan torques as feed-forward plus PD, ball, goal and obstacle): the simulated "
         "toe path and centre of pressure beside the planned toe path and ZMP."))
     cells.append(new_code_cell(f"""\
-from drakevia.simulate import simulate
+from drakevia.sim.run import simulate
 import matplotlib.pyplot as plt
 p = plans[{first!r}]
 trace = {{}}
@@ -91,7 +92,7 @@ fig"""))
             "velocity would not clear it; the light ball leaves the foot faster, as the impact model "
             "(restitution and the foot's effective mass) in the simulation report predicts."))
         cells.append(new_code_cell("""\
-from drakevia.scene import SceneSpec
+from drakevia.sim.scene import SceneSpec
 scene = SceneSpec()
 fig, ax = plt.subplots(figsize=(8, 3))
 for name, p in plans.items():

@@ -1,0 +1,298 @@
+"""Via-point versus B-spline, adaptive SIP versus the paper's fixed-grid SQP, on the same kicks: the runs.
+
+``run_comparison`` plans every case with every method in one process, checks
+every result on a 0.1 ms grid (``GridConstraints.verify``: grid plus refined
+local maxima, exact joint extrema), computes a minimum-jerk check at equal
+via-point state, and returns the Markdown report of ``drakevia.baselines.report``.
+
+Methods: ``viapoint`` (drakevia.planning.pipeline.plan/replan: adaptive SIP, SNOPT; its
+re-plan is Eq. 10, velocities only, plus the all-X re-plan as a reference),
+``viapoint-fixed`` (the same on the paper's fixed 5 ms grid), ``bspline``
+(B-spline control points, adaptive SIP, SNOPT; one row per control-point
+count), ``slsqp-fd`` / ``slsqp-exact`` (the paper's pipeline, drakevia.baselines.slsqp).
+Each timing is the wall time of the whole call (initial guess included).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import platform
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from drakevia.baselines.report import render
+from drakevia.errors import InputError
+
+__all__ = ["METHODS", "Row", "equal_state_jerk", "machine_info", "replan_from_state", "run_comparison",
+           "through_state"]
+
+METHODS = ("viapoint", "viapoint-fixed", "bspline", "slsqp-fd", "slsqp-exact")
+CHECK_STEP_S = 1e-4
+
+
+@dataclass(frozen=True)
+class Row:
+    """One (method, case) measurement. Times s, violation in its family's unit, jerk rad^2/s^5, rad/s^3."""
+
+    method: str
+    label: str
+    case: str
+    success: bool
+    status: str
+    time_s: float
+    iterations: int
+    f_evals: int
+    grad_evals: int
+    n_vars: int
+    velocity_m_s: list[float]
+    objective: str
+    violation: float
+    worst_family: str
+    eq_error: float
+    jerk: float
+    peak_jerk: float
+
+
+def machine_info() -> dict[str, str]:
+    """nproc, CPU model, Python, drake, numpy and scipy versions."""
+    from importlib.metadata import version
+
+    cpu = "unknown"
+    try:
+        cpu = next(line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
+                   if line.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    out = {"nproc": str(os.cpu_count()), "cpu": cpu, "python": platform.python_version()}
+    for pkg in ("drake", "numpy", "scipy"):
+        try:
+            out[pkg] = version(pkg)
+        except Exception:  # noqa: BLE001 - a missing package is reported, not fatal
+            out[pkg] = "not installed"
+    return out
+
+
+def _check(result: Any, model: Any) -> tuple[float, str, float, float]:
+    """(largest violation on the 0.1 ms grid, its family, total jerk, peak |jerk|) of a plan."""
+    from drakevia.baselines.bspline import BsplineConstraints, BsplinePlan
+    from drakevia.planning.constraints import GridConstraints
+    from drakevia.trajectory.bspline import BsplineBasis, peak_abs_jerk
+
+    spec = result.kick_spec()
+    traj = result.trajectory()
+    if isinstance(result, BsplinePlan):
+        ctrl = np.asarray(result.control_points_rad)
+        basis = BsplineBasis(result.tf, result.n_control, result.order)
+        cons = BsplineConstraints(model, basis, ctrl[:, 0], ctrl[:, -1], spec.limits, "fast")
+        breaks = basis.breaks
+    else:
+        cons = GridConstraints(model, traj.basis, np.array(result.start_positions_rad),
+                               np.array(result.end_positions_rad), spec.limits, "fast")
+        breaks = traj.basis.breaks
+    t = np.linspace(0.0, result.tf, round(result.tf / CHECK_STEP_S) + 1)
+    report = cons.verify(result.x(), t).report
+    family = max(report, key=report.get)
+    return report[family], family, float(traj.jerk_cost().sum()), peak_abs_jerk(traj, breaks)
+
+
+def _row(method: str, label: str, case: str, result: Any, wall: float, model: Any) -> Row:
+    viol, family, jerk, peak = _check(result, model)
+    imp = result.impact
+    vel = list(imp["velocity_m_s"])
+    if result.replan is None:
+        spec = result.kick_spec()
+        kind = spec.impact.kind
+        value = vel[0] if kind == "ground" else 2 * vel[0] * vel[2] / 9.80665
+        objective = f"V_x {value:.3f} m/s" if kind == "ground" else f"2VxVz/g {value:.3f} m"
+    else:
+        objective = "min jerk, V = " + ", ".join(f"{v:.3f}" for v in imp["target_velocity_m_s"])
+    eq = max(imp["position_error_m"], np.radians(imp["rotation_error_deg"]), imp["velocity_error_m_s"])
+    return Row(method, label, case, bool(result.success), str(result.status).split(" (")[0][:40], wall, int(result.iterations),
+               int(result.evaluations["constraint"]), int(result.evaluations["gradient"]),
+               int(result.decision_variables), vel, objective, viol, family, float(eq), jerk, peak)
+
+
+def _timed(fn: Any, args: tuple[Any, ...], repeats: int = 1) -> tuple[Any, float]:
+    """(last result of fn(*args), median wall time in s over ``repeats`` calls)."""
+    times, out = [], None
+    for _ in range(max(repeats, 1)):
+        start = time.perf_counter()
+        out = fn(*args)
+        times.append(time.perf_counter() - start)
+    return out, float(np.median(times))
+
+
+def _planners(model: Any, control_points: Sequence[int]) -> dict[str, tuple[str, Any]]:
+    """method key -> (label, plan function of a spec)."""
+    from drakevia.baselines.bspline import plan_bspline
+    from drakevia.baselines.slsqp import plan_slsqp
+    from drakevia.planning.pipeline import plan
+
+    def fixed(spec: Any) -> Any:
+        return spec.replace(sip=dataclasses.replace(spec.sip, mode="fixed"))
+
+    out = {"viapoint": ("via-point, adaptive SIP, SNOPT", lambda s: plan(s, model, raise_on_failure=False)),
+           "viapoint-fixed": ("via-point, fixed 5 ms, SNOPT", lambda s: plan(fixed(s), model, raise_on_failure=False))}
+    for n in control_points:
+        out[f"bspline-{n}"] = (f"B-spline N={n}, adaptive SIP, SNOPT", lambda s, n=n: plan_bspline(s, n, model))
+    out["slsqp-fd"] = ("via-point, fixed 5 ms, SLSQP FD", lambda s: plan_slsqp(s, "fd", model))
+    out["slsqp-exact"] = ("via-point, fixed 5 ms, SLSQP exact", lambda s: plan_slsqp(s, "exact", model))
+    return out
+
+
+def _replanners(key: str, model: Any, target: np.ndarray | None) -> list[tuple[str, str, Any]]:
+    """(key, label, function of (source plan, scale, name)) re-plans of one method."""
+    from drakevia.baselines.bspline import replan_bspline
+    from drakevia.baselines.slsqp import replan_slsqp
+    from drakevia.planning.pipeline import replan
+
+    if key == "viapoint":
+        return [(key, "via-point, adaptive, Eq. 10 (velocities)", lambda p, s, c: replan(p, s, model=model, name=c,
+                                                                                        raise_on_failure=False)),
+                ("viapoint-all", "via-point, adaptive, all X", lambda p, s, c: replan(
+                    p, s, model=model, name=c, raise_on_failure=False, free_angles=True))]
+    if key == "viapoint-fixed":
+        return [(key, "via-point, fixed 5 ms, Eq. 10", lambda p, s, c: replan(p, s, model=model, name=c,
+                                                                             raise_on_failure=False))]
+    if key.startswith("bspline"):
+        n = key.split("-")[1]
+        out = [(key, f"B-spline N={n}, all control points", lambda p, s, c: replan_bspline(p, s, model, name=c))]
+        if target is not None:
+            out.append((key + "-same", f"B-spline N={n}, via-point's target", lambda p, s, c: replan_bspline(
+                p, s, model, target_velocity_m_s=target, name=c)))
+        return out
+    grads = key.split("-")[1]
+    return [(key, f"via-point, fixed 5 ms, SLSQP {grads}, Eq. 10",
+             lambda p, s, c: replan_slsqp(p, s, grads, model, name=c))]
+
+
+def replan_from_state(original: Any, spline: Any, target: np.ndarray, model: Any, name: str) -> Any:
+    """The via-point all-X re-plan of ``original`` (a KickPlan) for ``target`` (m/s), least jerk, started
+    from X = the B-spline plan ``spline``'s q, qdot at impact instead of the original's X."""
+    from drakevia.planning.pipeline import prepare_problem
+    from drakevia.planning.program import ViaPointProgram
+    from drakevia.planning.results import build_plan
+    from drakevia.planning.sip import SipLoop
+
+    wall = time.perf_counter()
+    spec = original.kick_spec().replace(start_q_rad=tuple(original.start_positions_rad),
+                                        end_q_rad=tuple(original.end_positions_rad), experiment=name)
+    model, cons, task = prepare_problem(spec, model)
+    tv, traj = np.array([spline.t_via]), spline.trajectory()
+    x0 = np.concatenate([traj.value(tv, 0)[0], traj.value(tv, 1)[0]])
+    free = np.ones(cons.n_x, bool)
+    prog = ViaPointProgram(cons, task, x0, free, spec.impact_index, target_velocity_m_s=target,
+                           jerk_quadratic=cons.jerk_quadratic())
+    sip = SipLoop(prog, cons, spec.sip, spec.solver)
+    x, rounds, outcomes, ver, worst = sip.run(x0)
+    return build_plan(spec, model, cons, task, x, outcomes, rounds, len(sip.grid), ver.report,
+                      time.perf_counter() - wall, criterion=worst, replan_of=original,
+                      scale=float(target[0] / original.impact_velocity_m_s[0]), target_velocity=target, free=free)
+
+
+def through_state(original: Any, spline: Any, model: Any) -> tuple[float, float, str]:
+    """(total jerk, largest violation on the 0.1 ms grid, its family) of the via-point trajectory with
+    ``original``'s start and end and the B-spline plan ``spline``'s q, qdot at impact."""
+    from drakevia.planning.constraints import GridConstraints
+
+    traj, spec = original.trajectory(), original.kick_spec()
+    cons = GridConstraints(model, traj.basis, np.array(original.start_positions_rad),
+                           np.array(original.end_positions_rad), spec.limits, "fast")
+    tv, st = np.array([spline.t_via]), spline.trajectory()
+    x = np.concatenate([st.value(tv, 0)[0], st.value(tv, 1)[0]])
+    report = cons.verify(x, np.linspace(0.0, original.tf, round(original.tf / CHECK_STEP_S) + 1)).report
+    family = max(report, key=report.get)
+    return float(cons.trajectory(x).jerk_cost().sum()), report[family], family
+
+
+def equal_state_jerk(result: Any, model: Any, control_points: Sequence[int] = (8, 10, 12, 16, 24)) -> dict[int, float]:
+    """Least total jerk (Eq. A1) of a B-spline with the via-point plan's start, end and impact state
+    q(t_via), qdot(t_via), per control-point count: an equality-constrained QP, solved exactly."""
+    from drakevia.baselines.bspline import BsplineConstraints
+    from drakevia.trajectory.bspline import BsplineBasis
+
+    spec = result.kick_spec()
+    t_via = result.t_via[0]
+    q, v = np.asarray(result.via_positions_rad[0]), np.asarray(result.via_velocities_rad_s[0])
+    out = {}
+    for n_ctrl in control_points:
+        cons = BsplineConstraints(model, BsplineBasis(result.tf, n_ctrl), np.array(result.start_positions_rad),
+                                  np.array(result.end_positions_rad), spec.limits, "fast")
+        hess, lin = cons.jerk_quadratic()
+        fq, wq, fv, wv = cons.state_maps(t_via)
+        a = np.vstack([np.kron(wq, np.eye(cons.n)), np.kron(wv, np.eye(cons.n))])
+        b = np.concatenate([q - fq, v - fv])
+        kkt = np.block([[hess, a.T], [a, np.zeros((len(b), len(b)))]])
+        x = np.linalg.solve(kkt, np.concatenate([-lin, b]))[: cons.n_x]
+        out[n_ctrl] = float(cons.trajectory(x).jerk_cost().sum())
+    return out
+
+
+def run_comparison(cases: Sequence[str] = ("1-a", "2-a", "1-a'"), out_dir: str | Path | None = None,
+                   methods: Sequence[str] = METHODS, control_points: Sequence[int] = (8, 10),
+                   repeats: int = 1) -> str:
+    """Run every method on every case; return the Markdown report (also written to ``out_dir``
+    as comparison.md with rows.json, if given). Re-plan cases (like 1-a') re-plan each method's own
+    plan of the source case (planned untimed first if the source is not itself a case). Each time
+    is the median over ``repeats`` calls, after one untimed warm-up plan (imports, first solves)."""
+    from drakevia.model.loading import load_model
+    from drakevia.planning.experiments import experiment_spec, is_replan, replan_case
+
+    unknown = sorted(set(methods) - set(METHODS))
+    if unknown:
+        raise InputError("methods", unknown, "some of " + ", ".join(METHODS))
+    model = load_model()
+    from drakevia.planning.pipeline import plan
+
+    plan(experiment_spec("1-a"), model, raise_on_failure=False)  # warm-up, untimed
+    planners = {k: v for k, v in _planners(model, control_points).items()
+                if k in methods or (k.startswith("bspline-") and "bspline" in methods)}
+    rows: list[Row] = []
+    sources: dict[tuple[str, str], Any] = {}
+    equal_state: dict[str, dict[int, float]] = {}
+    through: dict[str, tuple[float, float, str]] = {}
+
+    def source(key: str, name: str) -> Any:
+        if (key, name) not in sources:
+            sources[(key, name)] = planners[key][1](experiment_spec(name))
+        return sources[(key, name)]
+
+    for case in cases:
+        if not is_replan(case):
+            for key, (label, fn) in planners.items():
+                result, wall = _timed(fn, (experiment_spec(case),), repeats)
+                sources[(key, case)] = result
+                rows.append(_row(key, label, case, result, wall, model))
+            if "viapoint" in planners:
+                equal_state[case] = equal_state_jerk(sources[("viapoint", case)], model)
+            continue
+        rc = replan_case(case)
+        target = None
+        if "viapoint" in planners:
+            target = rc.scale * source("viapoint", rc.source).impact_velocity_m_s
+        for key in planners:
+            src = source(key, rc.source)
+            for rkey, label, fn in _replanners(key, model, target):
+                result, wall = _timed(fn, (src, rc.scale, case), repeats)
+                rows.append(_row(rkey, label, case, result, wall, model))
+                if rkey.endswith("-same"):  # the via-point all-X re-plan started from the spline's impact state
+                    n = rkey.split("-")[1]
+                    vsrc = source("viapoint", rc.source)
+                    through[rkey] = through_state(vsrc, result, model)
+                    again, wall = _timed(replan_from_state, (vsrc, result, target, model, case), repeats)
+                    rows.append(_row(f"viapoint-from-{n}", f"via-point, all X, from B-spline N={n}'s impact state",
+                                     case, again, wall, model))
+    doc = render(rows, equal_state, machine_info(), cases, control_points, repeats, through)
+    if out_dir is not None:
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "comparison.md").write_text(doc)
+        (out / "rows.json").write_text(json.dumps([dataclasses.asdict(r) for r in rows], indent=1))
+    return doc

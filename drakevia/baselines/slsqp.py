@@ -1,0 +1,232 @@
+"""The paper's own pipeline: via-point X on one fixed grid, solved by SQP (SciPy's SLSQP).
+
+The paper solved Eq. 9 with MATLAB's fmincon on a fixed time grid. Here every
+per-sample row (torque, ZMP, normal force, foot height, clearance) at every
+interior point of the ``sip.fixed_step_s`` grid (5 ms: 299 points for tf =
+1.5 s) and every joint limit at those points are handed to
+``scipy.optimize.minimize(method="SLSQP")`` at once, with either
+
+- ``gradients="fd"``: SciPy's own 2-point finite differences of the objective
+  and of the nonlinear constraints (fmincon's default), or
+- ``gradients="exact"``: the chain-rule Jacobians of ``GridConstraints.evaluate``
+  and AutoDiff of the impact conditions.
+
+Joint limits are linear in X and given with their constant Jacobian in both
+modes (as fmincon takes linear constraints as matrices). Each nonlinear row is
+divided by its limit span (1 for unbounded-above rows: 1 N, 1 cm scale) so
+that SLSQP's merit function weighs N m, m and N alike. Results are KickPlans
+(``solver`` "slsqp-fd" / "slsqp-exact"), verified between the grid points.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from typing import Any
+
+import numpy as np
+
+from drakevia.errors import InputError
+from drakevia.model.humanoid import HumanoidModel
+from drakevia.planning.constraints import GridConstraints
+from drakevia.planning.program import ProgramOutcome
+from drakevia.planning.results import KickPlan
+from drakevia.planning.spec import KickSpec
+from drakevia.planning.task import KickTask
+
+__all__ = ["SlsqpProblem", "plan_slsqp", "replan_slsqp"]
+
+GRADIENTS = ("exact", "fd")
+
+
+class SlsqpProblem:
+    """Eq. 9 (``target_velocity_m_s`` None) or Eq. 10 on the grid ``grid_t`` (s) as SLSQP functions
+    of the free entries z of X; ``counts`` tallies grid value and grid Jacobian evaluations."""
+
+    def __init__(self, cons: GridConstraints, task: KickTask, x_ref: np.ndarray, free: np.ndarray,
+                 grid_t: np.ndarray, impact_index: int = 0, target_velocity_m_s: np.ndarray | None = None) -> None:
+        self.cons, self.task, self.model = cons, task, cons.model
+        self.x_ref, self.free = np.asarray(x_ref, float).copy(), np.asarray(free, bool)
+        self.grid_t = np.asarray(grid_t, float)
+        self.target = None if target_velocity_m_s is None else np.asarray(target_velocity_m_s, float)
+        n, k = cons.n, len(self.grid_t)
+        self._state = np.r_[np.arange(2 * n * impact_index, 2 * n * (impact_index + 1))]
+        span = np.where(np.isfinite(cons.ub), cons.ub - cons.lb, 1.0)
+        self._scale = np.tile(1.0 / span, k)
+        self._lo, self._hi = np.tile(cons.lb, k), np.tile(cons.ub, k)
+        self._has_lo, self._has_hi = np.isfinite(self._lo), np.isfinite(self._hi)
+        a, c = cons.joint_rows(self.grid_t)
+        lo, hi = (np.tile(v, k) for v in cons.model.position_limits_rad.T)
+        shift = c + a[:, ~self.free] @ self.x_ref[~self.free]
+        self._joint_a = np.vstack([a[:, self.free], -a[:, self.free]])
+        self._joint_b = np.concatenate([shift - lo, hi - shift])
+        self.jerk = cons.jerk_quadratic() if self.target is not None else None
+        self.counts = {"constraint": 0, "gradient": 0}
+
+    def full_x(self, z: np.ndarray) -> np.ndarray:
+        x = self.x_ref.copy()
+        x[self.free] = z
+        return x
+
+    # ------------------------------------------------------------------ grid rows, as g(z) >= 0
+    def _rows(self, values: np.ndarray) -> np.ndarray:
+        v = values.ravel()
+        return np.concatenate([((v - self._lo) * self._scale)[self._has_lo],
+                               ((self._hi - v) * self._scale)[self._has_hi]])
+
+    def grid_ineq(self, z: np.ndarray) -> np.ndarray:
+        """Every nonlinear grid row as a scaled slack, >= 0 when the limit holds."""
+        self.counts["constraint"] += 1
+        return self._rows(self.cons.evaluate(self.full_x(z), self.grid_t, gradient=False).values)
+
+    def grid_ineq_jac(self, z: np.ndarray) -> np.ndarray:
+        """d grid_ineq / dz, exact (chain rule through the robot's Jacobians)."""
+        self.counts["gradient"] += 1
+        jac = self.cons.evaluate(self.full_x(z), self.grid_t, gradient=True).jacobians
+        jac = jac.reshape(-1, self.cons.n_x)[:, self.free] * self._scale[:, None]
+        return np.vstack([jac[self._has_lo], -jac[self._has_hi]])
+
+    def joint_ineq(self, z: np.ndarray) -> np.ndarray:
+        """Joint limits on the grid (linear), >= 0 inside."""
+        return self._joint_a @ z + self._joint_b
+
+    # ------------------------------------------------------------------ impact conditions
+    def _impact(self, z: np.ndarray, gradient: bool) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+        """Values (and d/dz) of the impact equalities, the forward inequalities and the cost."""
+        from pydrake.autodiffutils import (
+            ExtractGradient,
+            ExtractValue,
+            InitializeAutoDiff,
+        )
+
+        x, n = self.full_x(z), self.cons.n
+        state = x[self._state]
+        if gradient:
+            state = InitializeAutoDiff(state).ravel()
+        q, v = state[:n], state[n:]
+        _, vel = self.model.frame_velocity(self.task.toe_frame, q, v)
+        if self.target is None:
+            funcs = {"eq": self.task.residual(self.model, q, v), "ineq": vel[list(self.task.forward_axes)],
+                     "cost": np.atleast_1d(-self.task.objective(vel))}
+        else:
+            eq = vel - self.target
+            if self.free[self._state[:n]].any():
+                eq = np.concatenate([self.task.residual(self.model, q, v)[:6], eq])
+            funcs = {"eq": eq, "ineq": np.zeros(0)}
+        if not gradient:
+            return {k: np.asarray(f, float) for k, f in funcs.items()}, {}
+        vals, grads = {}, {}
+        for key, f in funcs.items():
+            f = np.asarray(f, dtype=object)
+            vals[key] = ExtractValue(f).ravel() if f.size else np.zeros(0)
+            g = np.zeros((f.size, len(x)))
+            if f.size:
+                g[:, self._state] = ExtractGradient(f)
+            grads[key] = g[:, self.free]
+        return vals, grads
+
+    def objective(self, z: np.ndarray) -> float:
+        if self.target is not None:
+            hess, lin = self.jerk
+            x = self.full_x(z)
+            return float(0.5 * x @ hess @ x + lin @ x)
+        return float(self._impact(z, False)[0]["cost"][0])
+
+    def objective_grad(self, z: np.ndarray) -> np.ndarray:
+        if self.target is not None:
+            hess, lin = self.jerk
+            return (hess @ self.full_x(z) + lin)[self.free]
+        return self._impact(z, True)[1]["cost"][0]
+
+    # ------------------------------------------------------------------ solve
+    def constraints(self, exact: bool) -> list[dict[str, Any]]:
+        """SciPy constraint dicts; without ``exact`` the nonlinear ones get no ``jac`` (SciPy FD)."""
+        out: list[dict[str, Any]] = [
+            {"type": "ineq", "fun": self.joint_ineq, "jac": lambda z: self._joint_a},
+            {"type": "ineq", "fun": self.grid_ineq, **({"jac": self.grid_ineq_jac} if exact else {})},
+            {"type": "eq", "fun": lambda z: self._impact(z, False)[0]["eq"],
+             **({"jac": lambda z: self._impact(z, True)[1]["eq"]} if exact else {})}]
+        if self.target is None:
+            out.append({"type": "ineq", "fun": lambda z: self._impact(z, False)[0]["ineq"],
+                        **({"jac": lambda z: self._impact(z, True)[1]["ineq"]} if exact else {})})
+        return out
+
+    def solve(self, z0: np.ndarray, exact: bool, max_iterations: int = 300, ftol: float = 1e-10) -> ProgramOutcome:
+        from scipy.optimize import minimize
+
+        self.counts = {"constraint": 0, "gradient": 0}
+        start = time.perf_counter()
+        res = minimize(self.objective, np.asarray(z0, float), method="SLSQP",
+                       jac=self.objective_grad if exact else None, constraints=self.constraints(exact),
+                       options={"maxiter": max_iterations, "ftol": ftol})
+        elapsed = time.perf_counter() - start
+        return ProgramOutcome(self.full_x(res.x), bool(res.success), f"SLSQP: {res.message} (status {res.status})",
+                              elapsed, int(res.nit), self.counts["constraint"], self.counts["gradient"])
+
+
+def _fixed_grid(spec: KickSpec) -> np.ndarray:
+    count = max(round(spec.tf_s / spec.sip.fixed_step_s), 1)
+    return np.linspace(0.0, spec.tf_s, count + 1)[1:-1]
+
+
+def _finish(spec: KickSpec, model: HumanoidModel, cons: GridConstraints, task: KickTask, prob: SlsqpProblem,
+            out: ProgramOutcome, wall: float, gradients: str, **replan: Any) -> KickPlan:
+    from drakevia.planning.results import build_plan
+
+    x = out.x
+    slack = cons.slack(cons.evaluate(x, prob.grid_t, gradient=False).values)
+    q = cons.joint_values(x, prob.grid_t)
+    lo, hi = model.position_limits_rad.T
+    worst = max(float(slack.max()), float(np.maximum(lo - q, q - hi).max()))
+    t = np.linspace(0.0, spec.tf_s, round(spec.tf_s / spec.sip.verify_step_s) + 1)
+    report = cons.verify(x, t).report
+    plan = build_plan(spec, model, cons, task, x, [out], 1, len(prob.grid_t), report, time.perf_counter() - wall,
+                      criterion=worst, **replan)
+    return dataclasses.replace(plan, solver=f"slsqp-{gradients}")
+
+
+def _check(gradients: str) -> None:
+    if gradients not in GRADIENTS:
+        raise InputError("gradients", gradients, "one of " + ", ".join(GRADIENTS))
+
+
+def plan_slsqp(spec: KickSpec, gradients: str = "exact", model: HumanoidModel | None = None,
+               max_iterations: int = 300) -> KickPlan:
+    """Eq. 9 on the fixed ``spec.sip.fixed_step_s`` grid by SLSQP, from the planner's IK initial guess."""
+    from drakevia.planning.guess import initial_guess
+    from drakevia.planning.pipeline import prepare_problem
+
+    _check(gradients)
+    spec = spec.replace(sip=dataclasses.replace(spec.sip, mode="fixed"))
+    wall = time.perf_counter()
+    model, cons, task = prepare_problem(spec, model)
+    x0 = initial_guess(model, cons, task, spec)
+    prob = SlsqpProblem(cons, task, x0, np.ones(cons.n_x, bool), _fixed_grid(spec), spec.impact_index)
+    out = prob.solve(x0, gradients == "exact", max_iterations)
+    return _finish(spec, model, cons, task, prob, out, wall, gradients)
+
+
+def replan_slsqp(original: KickPlan, scale: float = 0.5, gradients: str = "exact",
+                 model: HumanoidModel | None = None, max_iterations: int = 300, name: str | None = None) -> KickPlan:
+    """Eq. 10 by SLSQP on the fixed grid: via-point velocities only, ``scale`` x the impact velocity,
+    least total jerk; warm-started from the original velocities times ``scale``."""
+    from drakevia.planning.pipeline import prepare_problem
+
+    _check(gradients)
+    if not (np.isfinite(scale) and 0.0 < scale <= 2.0):
+        raise InputError("scale", scale, "a factor in (0, 2] of the original impact velocity")
+    spec = original.kick_spec()
+    spec = spec.replace(sip=dataclasses.replace(spec.sip, mode="fixed"),
+                        start_q_rad=tuple(original.start_positions_rad), end_q_rad=tuple(original.end_positions_rad),
+                        experiment=name or (f"{spec.experiment}'" if spec.experiment else None))
+    wall = time.perf_counter()
+    model, cons, task = prepare_problem(spec, model)
+    n, x_orig = cons.n, original.x()
+    free = np.zeros(cons.n_x, bool)
+    for i in range(cons.m):
+        free[2 * n * i + n: 2 * n * (i + 1)] = True
+    target = scale * original.impact_velocity_m_s
+    prob = SlsqpProblem(cons, task, x_orig, free, _fixed_grid(spec), spec.impact_index, target)
+    out = prob.solve(scale * x_orig[free], gradients == "exact", max_iterations)
+    return _finish(spec, model, cons, task, prob, out, wall, gradients, replan_of=original, scale=scale,
+                   target_velocity=target, free=free)

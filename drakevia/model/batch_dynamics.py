@@ -1,0 +1,375 @@
+"""BatchDynamics: DrakeGridDynamics.evaluate vectorised over samples, with exact derivatives.
+
+The Drake plant of a ``HumanoidModel`` is read once (in double, at q = 0) into
+a plain tree rooted at the support foot: bodies joined by welds are merged into
+composite rigid bodies, and the tree is walked from the support foot over the
+controlled joints. Each tree body gets a frame whose origin lies on its joint
+axis and whose z axis is the world joint axis at q = 0, negated for a joint
+traversed from its URDF child to its URDF parent (the support leg: the URDF is
+rooted at the pelvis), so the child turns by Rz(q) about its own origin after a
+constant offset, q being the URDF angle. The root frame is the world (= the
+support sole frame at q = 0).
+
+``evaluate`` then runs the recursive Newton-Euler algorithm in body
+coordinates with the K samples as a numpy axis (Python loops over bodies
+only). Derivatives are forward mode: every spatial vector carries slot 0 = its
+value and further slots = its tangents along each joint's (q, v, vd), joints in
+depth-first order so that a body's arrays stop after its own subtree's slots.
+Linear steps act on all slots at once; the one bilinear term v x* I v is
+linearised at the value through a constant tensor per body. Joint damping and
+reflected (rotor) inertia are included as Drake includes them. Forward
+kinematics of the same tree gives the points and their q-Jacobians. Units: m,
+rad, s, kg, N, N m.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from drakevia.errors import InputError, ModelError
+from drakevia.model.drake_dynamics import GridEvaluation
+from drakevia.model.humanoid import HumanoidModel
+
+__all__ = ["BatchDynamics"]
+
+_ZC = np.diag([1.0, 1.0, 0.0])  # Rz(q) = cos q * _ZC + sin q * _ZS + _Z1
+_ZS = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+_Z1 = np.diag([0.0, 0.0, 1.0])
+_CRM_Z = np.zeros((6, 6))  # v x [e_z; 0] = _CRM_Z @ v = (w_y, -w_x, 0, u_y, -u_x, 0)
+_CRM_Z[[0, 1, 3, 4], [1, 0, 4, 3]] = [1.0, -1.0, 1.0, -1.0]
+
+
+def _skew(x: np.ndarray) -> np.ndarray:
+    """(3, 3) matrix of the cross product x cross (.)."""
+    return np.array([[0.0, -x[2], x[1]], [x[2], 0.0, -x[0]], [-x[1], x[0], 0.0]])
+
+
+def _motion_xform(et: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """(6, 6) motion transform parent -> child coordinates.
+
+    et: (3, 3) parent -> child coordinate rotation (the transpose of the child's axes in the
+    parent); r: child origin in the parent frame (m). Linear in et.
+    """
+    return np.block([[et, np.zeros((3, 3))], [-et @ _skew(r), et]])
+
+
+def _crf(v: np.ndarray) -> np.ndarray:
+    """(6, 6) spatial force cross product v ×* for v = [angular; linear]."""
+    w, u = _skew(v[:3]), _skew(v[3:])
+    return np.block([[w, u], [np.zeros((3, 3)), w]])
+
+
+def _shift(c: np.ndarray) -> np.ndarray:
+    """(3, 3) parallel-axis term |c|^2 I - c c^T per unit mass (m^2)."""
+    return c @ c * np.eye(3) - np.outer(c, c)
+
+
+def _frame_with_z(z: np.ndarray) -> np.ndarray:
+    """A rotation matrix whose third column is z / |z| (first column world x made orthogonal,
+    or the least aligned world axis when z is near x)."""
+    z = z / np.linalg.norm(z)
+    seed = np.eye(3)[int(np.argmin(np.abs(z)))] if abs(z[0]) > 0.9 else np.eye(3)[0]
+    x = seed - z * (seed @ z)
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(z, x), z])
+
+
+class BatchDynamics:
+    """Torques, floor wrench and points of a HumanoidModel on K samples at once.
+
+    Attributes:
+        model: the HumanoidModel read.
+        n: number of controlled joints.
+        parent: (n,) tree parent joint of each joint's child body (-1: the support-foot root).
+        sign: (n,) +1 where the tree follows the URDF parent -> child direction, -1 where reversed.
+    """
+
+    def __init__(self, model: HumanoidModel) -> None:
+        from pydrake.multibody.tree import BodyIndex
+
+        plant, n = model.plant, model.n
+        self.model, self.n = model, n
+        ctx = plant.CreateDefaultContext()
+        plant.SetPositions(ctx, np.zeros(plant.num_positions()))  # every controlled joint at 0
+        bodies = [plant.get_body(BodyIndex(i)) for i in range(plant.num_bodies())]
+        comp = self._tree(model, len(bodies))
+        self._frames(model, ctx)
+        self._inertias(bodies, comp, ctx)
+        self._a_root = np.concatenate([np.zeros(3), -np.asarray(plant.gravity_field().gravity_vector())])
+        self._damping = np.array([plant.GetJointByName(j).default_damping() for j in model.joint_names])
+        self._reflected = np.zeros(n)
+        self._work: dict[bool, tuple] = {}
+        for ai in plant.GetJointActuatorIndices():
+            actuator = plant.get_joint_actuator(ai)
+            if actuator.joint().name() in model.joint_names:
+                self._reflected[model.joint_names.index(actuator.joint().name())] = (
+                    actuator.default_reflected_inertia())
+
+    def _tree(self, model: HumanoidModel, n_bodies: int) -> dict[int, int]:
+        """Merge welded bodies, walk the controlled joints from the support foot; body -> tree node."""
+        plant, n = model.plant, model.n
+        group = list(range(n_bodies))
+
+        def find(b: int) -> int:
+            while group[b] != b:
+                b = group[b]
+            return b
+
+        edges: dict[int, tuple[int, int]] = {}
+        for ji in plant.GetJointIndices():
+            joint = plant.get_joint(ji)
+            pb, cb = int(joint.parent_body().index()), int(joint.child_body().index())
+            if joint.name() in model.joint_names:
+                if joint.num_velocities() != 1 or not hasattr(joint, "revolute_axis"):
+                    raise ModelError(f"controlled joint {joint.name()!r} is not revolute")
+                edges[model.joint_names.index(joint.name())] = (pb, cb)
+            elif joint.num_velocities() == 0:
+                group[find(cb)] = find(pb)
+            elif joint.index() != model.ground_joint.index():
+                raise ModelError(f"joint {joint.name()!r} is neither controlled, welded nor the ground joint")
+        root = find(int(plant.GetFrameByName(model.config.support_sole_frame).body().index()))
+        node_of, frontier, order = {root: -1}, [root], []
+        self.parent, self.sign = np.full(n, -1), np.ones(n)
+        while frontier:  # breadth first over composite bodies
+            here = frontier.pop(0)
+            for j, (pb, cb) in edges.items():
+                ends = (find(pb), find(cb))
+                if here not in ends or j in order:
+                    continue
+                other = ends[1] if ends[0] == here else ends[0]
+                if other in node_of:
+                    raise ModelError(f"joint {model.joint_names[j]!r} closes a kinematic loop")
+                self.parent[j], self.sign[j] = node_of[here], 1.0 if other == ends[1] else -1.0
+                node_of[other] = j
+                order.append(j)
+                frontier.append(other)
+        world = find(int(plant.world_body().index()))
+        if len(order) != n or {find(b) for b in group} - set(node_of) - {world}:
+            raise ModelError("the controlled joints do not form a tree rooted at the support foot")
+        # Depth-first preorder, small subtrees first: a body's ancestors then precede it and its
+        # subtree is contiguous, so its tangents live in a prefix of the slots (see evaluate).
+        size = np.ones(n, dtype=int)
+        for j in reversed(order):
+            if self.parent[j] >= 0:
+                size[self.parent[j]] += size[j]
+        self._order, stack = [], [-1]
+        while stack:
+            k = stack.pop()
+            self._order += [k] if k >= 0 else []
+            stack += sorted((j for j in order if self.parent[j] == k), key=lambda j: -size[j])
+        pos = np.empty(n, dtype=int)
+        pos[self._order] = np.arange(n)
+        self._slot = 1 + 3 * pos  # slots of d/dq_j, d/dv_j, d/dvd_j: slot, slot + 1, slot + 2
+        self._width_fwd, self._width_all = 1 + 3 * (pos + 1), 1 + 3 * (pos + size)
+        self._cols = np.concatenate([self._slot, self._slot + 1, self._slot + 2])
+        self._mask = np.zeros((n + 1, n))  # row k: joints between the root and body k (row n: root)
+        for j in range(n):
+            k = j
+            while k >= 0:
+                self._mask[j, k] = 1.0
+                k = int(self.parent[k])
+        return {b: node_of[find(b)] for b in range(n_bodies) if find(b) != world}
+
+    def _frames(self, model: HumanoidModel, ctx: object) -> None:
+        """Body frames at q = 0: origin on the joint axis, z the signed axis; joint transforms."""
+        n = self.n
+        self._rot0, self._org0 = np.zeros((n + 1, 3, 3)), np.zeros((n + 1, 3))  # row n: root = world
+        self._rot0[n] = np.eye(3)
+        for j, name in enumerate(model.joint_names):
+            joint = model.plant.GetJointByName(name)
+            x_wf = joint.frame_on_parent().CalcPoseInWorld(ctx)
+            self._rot0[j] = _frame_with_z(self.sign[j] * (x_wf.rotation().matrix() @ joint.revolute_axis()))
+            self._org0[j] = x_wf.translation()
+        # X(q) = cos q Xc + sin q Xs + X1 (and the same for the rotation): bases (n, [c, s, 1], ...).
+        xb, rb, self._r = np.zeros((n, 3, 6, 6)), np.zeros((n, 3, 3, 3)), np.zeros((n, 3))
+        for j in range(n):
+            rp, op = self._rot0[self.parent[j]], self._org0[self.parent[j]]
+            rel, self._r[j] = rp.T @ self._rot0[j], rp.T @ (self._org0[j] - op)  # child in parent
+            for c, z in enumerate((_ZC, _ZS, _Z1)):
+                rb[j, c] = rel @ z
+                xb[j, c] = _motion_xform(rb[j, c].T, self._r[j])
+        self._xbasis, self._rbasis = xb.reshape(n, 3, 36), rb.reshape(n, 3, 9)
+
+    def _inertias(self, bodies: list, comp: dict[int, int], ctx: object) -> None:
+        """Composite spatial inertias (kg, kg m, kg m^2) about each body frame origin, in its axes."""
+        n = self.n
+        inertia = np.zeros((n + 1, 6, 6))  # row n: the root
+        self._body_pose: dict[int, tuple[int, np.ndarray, np.ndarray]] = {}
+        for b, k in comp.items():
+            rk, ok = self._rot0[k], self._org0[k]
+            x_wb = bodies[b].EvalPoseInWorld(ctx)
+            r_kb, p_kb = rk.T @ x_wb.rotation().matrix(), rk.T @ (x_wb.translation() - ok)
+            self._body_pose[b] = (k, r_kb, p_kb)
+            spatial = bodies[b].CalcSpatialInertiaInBodyFrame(ctx)
+            mass, com_b = spatial.get_mass(), np.asarray(spatial.get_com())
+            i_com = spatial.CalcRotationalInertia().CopyToFullMatrix3() - mass * _shift(com_b)
+            c, i_c = r_kb @ com_b + p_kb, r_kb @ i_com @ r_kb.T
+            h = _skew(mass * c)
+            inertia[k] += np.block([[i_c + mass * _shift(c), h], [h.T, mass * np.eye(3)]])
+        self._inertia, self._root_inertia = inertia[:n], inertia[n]
+        # L(v) = d(v x* I v)/dv = crf(v) I + B(I v) with B(f) a = a x* f is linear in v, and
+        # v x* I v = L(v) v / 2: [L(v) | I] = (v @ G).reshape(6, 12) + [0 | I], G constant.
+        self._g, self._li0 = np.zeros((n, 6, 6, 12)), np.zeros((n, 6, 12))
+        for j in range(n):
+            self._li0[j, :, 6:] = self._inertia[j]
+            for c, e in enumerate(np.eye(6)):
+                f = self._inertia[j] @ e
+                b = -np.block([[_skew(f[:3]), _skew(f[3:])], [_skew(f[3:]), np.zeros((3, 3))]])
+                self._g[j, c, :, :6] = _crf(e) @ self._inertia[j] + b
+        self._g = self._g.reshape(n, 6, 72)
+
+    # ------------------------------------------------------------------ inputs
+    def _batch(self, name: str, value: object) -> np.ndarray:
+        """value as a finite float (K, n) array; a single (n,) sample becomes K = 1."""
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(name, value, "a float array of shape (n,) or (K, n)") from None
+        arr = arr[None] if arr.ndim == 1 else arr
+        if arr.ndim != 2 or arr.shape[1] != self.n or len(arr) == 0:
+            raise InputError(name, f"array of shape {np.shape(value)}",
+                             f"shape (n,) or (K, n) with n = {self.n} and K >= 1")
+        if not np.all(np.isfinite(arr)):
+            raise InputError(name, "non-finite entries", "finite joint values")
+        return arr
+
+    def _groups(self, points: Sequence[tuple[str, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
+        """Tree body (P,) and position (P, 3) in its frame (m) of every requested point, in order."""
+        plant, nodes, local = self.model.plant, [], []
+        for i, item in enumerate(points):
+            try:
+                name, pts = item
+                pts = np.asarray(pts, dtype=float).reshape(-1, 3)
+            except (TypeError, ValueError):
+                raise InputError(f"points[{i}]", item, "(frame name, (P, 3) array in m)") from None
+            if not isinstance(name, str) or not plant.HasFrameNamed(name) or not np.all(np.isfinite(pts)):
+                raise InputError(f"points[{i}]", item, "a frame of the plant and finite (P, 3) points")
+            frame = plant.GetFrameByName(name)
+            if int(frame.body().index()) not in self._body_pose:
+                raise InputError(f"points[{i}]", name, "a frame on a body of the robot")
+            k, r_kb, p_kb = self._body_pose[int(frame.body().index())]
+            x_bf = frame.GetFixedPoseInBodyFrame()
+            local.append((pts @ x_bf.rotation().matrix().T + x_bf.translation()) @ r_kb.T + p_kb)
+            nodes += [k] * len(pts)
+        return np.array(nodes, dtype=int), np.concatenate(local) if local else np.zeros((0, 3))
+
+    def _workspace(self, kk: int, gradient: bool) -> tuple[dict, dict, np.ndarray, np.ndarray]:
+        """(K, ...) views of reused scratch arrays: motions, forces, the step matrix, torques.
+
+        evaluate writes the same entries on every call and never the others, which stay zero.
+        Reuse keeps the ~5 MB that a K = 60 gradient pass touches mapped (fresh arrays cost
+        some 1000 page faults, a fifth of the run time), so an instance is not re-entrant, like
+        the Drake contexts of a HumanoidModel.
+        """
+        n, ws = self.n, self._work.get(gradient)
+        if ws is None or len(ws[2]) < kk:
+            cap, one = max(kk, 0 if ws is None else len(ws[2])), np.ones(n + 1, dtype=int)
+            fwd = np.append(self._width_fwd, 1) if gradient else one  # index -1: the root
+            full = np.append(self._width_all, 1 + 3 * n) if gradient else one
+            ws = ({k: np.zeros((cap, 12, fwd[k])) for k in range(-1, n)},
+                  {k: np.zeros((cap, 6, full[k])) for k in range(-1, n)},
+                  np.zeros((cap, 12, 12)), np.zeros((cap, n, full[-1])))
+            self._work[gradient] = ws
+        motion, force = {k: a[:kk] for k, a in ws[0].items()}, {k: a[:kk] for k, a in ws[1].items()}
+        force[-1].fill(0.0)  # the root accumulates every joint's force
+        return motion, force, ws[2][:kk], ws[3][:kk]
+
+    # ---------------------------------------------------------------- evaluate
+    def evaluate(self, q: np.ndarray, v: np.ndarray, vd: np.ndarray,
+                 points: Sequence[tuple[str, np.ndarray]] = (), gradient: bool = True) -> GridEvaluation:
+        """Same contract and layout as ``DrakeGridDynamics.evaluate`` (drakevia.model.drake_dynamics).
+
+        Args:
+            q, v, vd: (K, n) or (n,) joint positions (rad), rates (rad/s), accelerations (rad/s^2).
+            points: (frame name, (P_i, 3) points in that frame in m) groups.
+            gradient: also return the Jacobians (K, r, 3n) with respect to [q, v, vd].
+
+        Returns:
+            GridEvaluation with values (K, n + 6 + 3P): torques (N m), the floor's wrench on
+            the support sole [moment about its origin (N m); force (N)], world points (m).
+        """
+        qb, vb, ab = self._batch("q_rad", q), self._batch("v_rad_s", v), self._batch("vd_rad_s2", vd)
+        if not len(qb) == len(vb) == len(ab):
+            raise InputError("q, v, vd", (len(qb), len(vb), len(ab)), "the same number of samples")
+        nodes, local = self._groups(points)
+        n, kk = self.n, len(qb)
+        cos, sin = np.cos(qb.T), np.sin(qb.T)  # (n, K)
+        trig = np.stack([cos, sin, np.ones_like(cos)], axis=2)  # X_j = [c, s, 1] . basis_j
+        if gradient:
+            trig = np.concatenate([trig, np.stack([-sin, cos, np.zeros_like(cos)], axis=2)], axis=1)
+        xs = (trig @ self._xbasis).reshape(n, -1, 6, 6)  # (n, K or 2K, 6, 6) parent -> child
+        xs, dxs, trig = xs[:, :kk], xs[:, kk:], trig[:, :kk]  # X_j (K, 6, 6) = xs[j], dX_j/dq_j
+        # Spatial vectors carry slots (last axis): slot 0 the value, then (d/dq_j, d/dv_j, d/dvd_j)
+        # per joint in preorder. A body's motion only depends on its ancestors' slots and its
+        # force also on its subtree's, so each array stops at its last nonzero slot. Velocity and
+        # acceleration travel together as motion[:, :6] and motion[:, 6:].
+        motion, force, step, tau = self._workspace(kk, gradient)
+        motion[-1][:, 6:, 0] = self._a_root  # gravity as an upward acceleration of the root
+        force[-1][:, :, 0] = self._a_root @ self._root_inertia.T
+        for j in self._order:
+            x, sq, mp, qd = xs[j], self._slot[j], motion[int(self.parent[j])], vb[:, j, None, None]
+            wf, wp = (self._width_fwd[j], mp.shape[2]) if gradient else (1, 1)
+            # v_j = X v_p + S qd;  a_j = X a_p + qd P X v_p + S qdd  (P: v x S = P v, P S = 0).
+            px, mj = _CRM_Z @ x, motion[j]
+            step[:, :6, :6] = step[:, 6:, 6:] = x
+            step[:, 6:, :6] = qd * px
+            mj[:, :, :wp] = step @ mp
+            mj[:, 2, 0] += vb[:, j]
+            mj[:, 8, 0] += ab[:, j]
+            if gradient:
+                d = mp[:, :, 0].reshape(kk, 2, 6) @ dxs[j].transpose(0, 2, 1)  # dX v_p, dX a_p
+                d[:, 1] += qd[:, 0] * (d[:, 0] @ _CRM_Z.T)
+                mj[:, :, sq] = d.reshape(kk, 12)
+                mj[:, 6:, sq + 1] = (px @ mp[:, :6, :1])[:, :, 0]
+                mj[:, 2, sq + 1] = mj[:, 8, sq + 2] = 1.0
+            # f_j = I a + v x* I v = [L(v) | I] [v; a] - L(v) v / 2 (tangents: [L(v) | I] [dv; da]).
+            fj = force[j]
+            li = (mj[:, :6, 0] @ self._g[j]).reshape(kk, 6, 12) + self._li0[j]
+            fj[:, :, :wf], fj[:, :, wf:] = li @ mj, 0.0
+            fj[:, :, 0] -= 0.5 * (li[:, :, :6] @ mj[:, :6, :1])[:, :, 0]
+        for j in reversed(self._order):
+            p, fj = int(self.parent[j]), force[j]
+            tau[:, j, :fj.shape[2]] = fj[:, 2]
+            force[p][:, :, :fj.shape[2]] += xs[j].transpose(0, 2, 1) @ fj
+            if gradient:
+                force[p][:, :, self._slot[j]] += np.einsum("kab,ka->kb", dxs[j], fj[:, :, 0])
+        tau[:, :, 0] += self._damping * vb + self._reflected * ab
+        n_pts = len(nodes)
+        values = np.zeros((kk, n + 6 + 3 * n_pts))
+        jac = np.zeros((kk, n + 6 + 3 * n_pts, 3 * n)) if gradient else None
+        values[:, :n], values[:, n:n + 6] = tau[:, :, 0], force[-1][:, :, 0]
+        if gradient:
+            jac[:, :n], jac[:, n:n + 6] = tau[:, :, self._cols], force[-1][:, :, self._cols]
+            jac[:, np.arange(n), n + np.arange(n)] += self._damping
+            jac[:, np.arange(n), 2 * n + np.arange(n)] += self._reflected
+        if n_pts:
+            self._points(trig, nodes, local, values, jac)
+        return GridEvaluation(values, jac, n, n_pts)
+
+    def _points(self, trig: np.ndarray, nodes: np.ndarray, local: np.ndarray,
+                values: np.ndarray, jac: np.ndarray | None) -> None:
+        """Write world point positions (m) and their q-derivatives into values / jac in place.
+
+        trig: (n, K, 3) [cos q, sin q, 1] per joint and sample.
+        """
+        n, kk = self.n, trig.shape[1]
+        rel = (trig @ self._rbasis).reshape(n, kk, 3, 3)  # child axes in parent axes
+        rot, org = np.zeros((kk, n + 1, 3, 3)), np.zeros((kk, n + 1, 3))  # index n (= -1): the root
+        rot[:, n] = np.eye(3)
+        for j in self._order:
+            p = int(self.parent[j])
+            org[:, j] = org[:, p] + rot[:, p] @ self._r[j]
+            rot[:, j] = rot[:, p] @ rel[j]
+        world = org[:, nodes] + (rot[:, nodes] @ local[:, :, None])[..., 0]  # (K, P, 3)
+        values[:, n + 6:] = world.reshape(kk, -1)
+        if jac is None:
+            return
+        # d(point)/dq_j = axis_j x (point - origin_j) for the joints between the root and the point.
+        a = rot[:, None, :n, :, 2]  # (K, 1, n, 3) world joint axes
+        d = world[:, :, None] - org[:, None, :n]  # (K, P, n, 3)
+        cross = np.stack([a[..., 1] * d[..., 2] - a[..., 2] * d[..., 1],
+                          a[..., 2] * d[..., 0] - a[..., 0] * d[..., 2],
+                          a[..., 0] * d[..., 1] - a[..., 1] * d[..., 0]], axis=2)  # (K, P, 3, n)
+        jac[:, n + 6:, :n] = (cross * self._mask[nodes][:, None]).reshape(kk, -1, n)

@@ -1,0 +1,115 @@
+"""The standing posture that starts and ends every kick.
+
+Conditions (all in the support-sole world frame):
+- both soles flat on the floor, the kicking sole at its nominal place;
+- the whole-body CoM over the centre of the support sole rectangle;
+- the pelvis ``pelvis_drop_m`` lower than with straight legs (knees bent);
+- the torso upright (its z axis vertical);
+- every joint within its limits.
+The remaining freedom is fixed by the smallest joint angles (least squares).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from drakevia.errors import InputError, PostureError
+from drakevia.model.humanoid import HumanoidModel
+
+__all__ = ["StandingPosture", "standing_posture"]
+
+_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class StandingPosture:
+    """A solved standing posture: joint angles (rad, controlled order) and its residuals."""
+
+    q_rad: np.ndarray
+    com_m: np.ndarray
+    pelvis_height_m: float
+    residuals: dict[str, float]
+
+
+def _vee_skew(rot) -> np.ndarray:
+    """sin(angle) * axis of a rotation matrix (zero for the identity)."""
+    return 0.5 * np.array([rot[2, 1] - rot[1, 2], rot[0, 2] - rot[2, 0], rot[1, 0] - rot[0, 1]])
+
+
+def _conditions(model: HumanoidModel, q, sole_target: np.ndarray, com_target: np.ndarray,
+                pelvis_z: float) -> dict[str, np.ndarray]:
+    cfg = model.config
+    p_sole, r_sole = model.frame_pose(cfg.kicking_sole_frame, q)
+    _, r_torso = model.frame_pose(cfg.torso_body, q)
+    p_pelvis, _ = model.frame_pose(cfg.pelvis_body, q)
+    com = model.com(q)
+    return {
+        "kicking sole position (m)": p_sole - sole_target,
+        "kicking sole flat (rad)": _vee_skew(r_sole),
+        "CoM over the support sole centre (m)": com[:2] - com_target,
+        "pelvis height (m)": np.array([p_pelvis[2] - pelvis_z]),
+        "torso upright (rad)": np.array([r_torso[0, 2], r_torso[1, 2]]),
+    }
+
+
+def standing_posture(model: HumanoidModel, pelvis_drop_m: float | None = None,
+                     kicking_sole_position_m=None) -> StandingPosture:
+    """Solve the standing posture; raises PostureError naming the condition that fails.
+
+    Args:
+        model: The humanoid.
+        pelvis_drop_m: How much lower than straight legs the pelvis stands
+            (default: the robot config's, 15 mm for HOAP-3).
+        kicking_sole_position_m: The kicking sole's place in the support sole
+            frame (default: the robot config's, 78 mm to the right for HOAP-3).
+    """
+    from pydrake.solvers import MathematicalProgram, SnoptSolver, SolverOptions
+
+    cfg = model.config
+    drop = cfg.pelvis_drop_m if pelvis_drop_m is None else float(pelvis_drop_m)
+    zero = np.zeros(model.n)
+    straight_z = float(model.frame_pose(cfg.pelvis_body, zero)[0][2])
+    if not np.isfinite(drop) or drop < 0 or drop >= straight_z:
+        raise InputError("pelvis_drop_m", drop, f"a depth in [0, {straight_z:.3f}) m below straight legs")
+    sole = np.asarray(cfg.kicking_sole_position_m if kicking_sole_position_m is None
+                      else kicking_sole_position_m, dtype=float)
+    if sole.shape != (3,) or not np.all(np.isfinite(sole)):
+        raise InputError("kicking_sole_position_m", sole.tolist(), "three finite coordinates in m")
+    com_target = np.array(cfg.support_rectangle.centre_m)
+    pelvis_z = straight_z - drop
+
+    prog = MathematicalProgram()
+    q = prog.NewContinuousVariables(model.n, "q")
+    lo, hi = model.position_limits_rad.T
+    prog.AddBoundingBoxConstraint(lo, hi, q)
+    names = list(_conditions(model, zero, sole, com_target, pelvis_z))
+    for name in names:
+        size = len(_conditions(model, zero, sole, com_target, pelvis_z)[name])
+        prog.AddConstraint(lambda x, name=name: _conditions(model, x, sole, com_target, pelvis_z)[name],
+                           np.zeros(size), np.zeros(size), q, description=name)
+    prog.AddQuadraticCost(np.eye(model.n), np.zeros(model.n), q)
+    options = SolverOptions()
+    for key, value in (("Major feasibility tolerance", 1e-12), ("Major optimality tolerance", 1e-9),
+                       ("Major iterations limit", 500)):
+        options.SetOption(SnoptSolver.id(), key, value)
+    # Start at the zero posture, kept 0.1 rad inside the limits (a straight knee at
+    # its limit is a singular start); then from a few seeded nearby postures.
+    rng = np.random.default_rng(0)
+    starts = [np.clip(zero, lo + 0.1, hi - 0.1)]
+    starts += [np.clip(starts[0] + rng.uniform(-0.3, 0.3, model.n), lo, hi) for _ in range(3)]
+    for start in starts:
+        result = SnoptSolver().Solve(prog, start, options)
+        q_sol = np.clip(result.GetSolution(q), lo, hi)
+        residuals = {k: float(np.max(np.abs(v))) for k, v in
+                     _conditions(model, q_sol, sole, com_target, pelvis_z).items()}
+        failed = {k: v for k, v in residuals.items() if v > 1e-7}
+        if not failed:
+            break
+    if failed:
+        text = "; ".join(f"{k} off by {v:.3g}" for k, v in failed.items())
+        raise PostureError(f"no standing posture with pelvis_drop_m = {drop:.4f} and kicking sole at "
+                           f"{sole.round(4).tolist()} m: {text} (solver: {result.get_solution_result()})")
+    return StandingPosture(q_sol, model.com(q_sol), float(model.frame_pose(cfg.pelvis_body, q_sol)[0][2]),
+                           residuals)

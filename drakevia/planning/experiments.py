@@ -1,0 +1,84 @@
+"""The paper's experiments as ready configs: Table 1 (1-a ... 2-c) and Table 2 (1-a' ... 2-c').
+
+The data (``drakevia/data/table1.yaml``) is the paper's Table 1 and 2 as given in
+shared/paper. A Table 2 re-plan keeps its source's via-point angles and asks
+for the paper's own speed ratio, reported V'_x / V_x (about one half), times
+the impact velocity of *our* plan of the source experiment.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from drakevia.errors import InputError
+from drakevia.planning.spec import BallSpec, ImpactSpec, KickSpec
+
+__all__ = ["Replan", "experiment_names", "experiment_spec", "paper_row", "replan_case", "is_replan"]
+
+_DATA = Path(__file__).resolve().parents[1] / "data" / "table1.yaml"
+
+
+@lru_cache(maxsize=1)
+def _table() -> dict[str, Any]:
+    return yaml.safe_load(_DATA.read_text())
+
+
+@dataclass(frozen=True)
+class Replan:
+    """A Table 2 case: re-plan ``source`` with impact velocity ``scale`` x the source's."""
+
+    name: str
+    source: str
+    scale: float
+
+
+def experiment_names(include_replans: bool = True) -> list[str]:
+    table = _table()
+    names = list(table["experiments"])
+    return names + list(table["replanning"]) if include_replans else names
+
+
+def is_replan(name: str) -> bool:
+    return name in _table()["replanning"]
+
+
+def paper_row(name: str) -> dict[str, Any]:
+    """The paper's reported values for a case (velocity in m/s, time in s)."""
+    table = _table()
+    row = table["experiments"].get(name) or table["replanning"].get(name)
+    if row is None:
+        raise InputError("experiment", name, "one of " + ", ".join(experiment_names()))
+    return dict(row)
+
+
+def experiment_spec(name: str, **overrides: Any) -> KickSpec:
+    """The KickSpec of a Table 1 experiment; ``overrides`` replace top-level fields."""
+    table = _table()
+    if name not in table["experiments"]:
+        if name in table["replanning"]:
+            raise InputError("experiment", name, "a Table 1 case; re-plans go through replan_case()")
+        raise InputError("experiment", name, "one of " + ", ".join(experiment_names()))
+    row, common = table["experiments"][name], table["common"]
+    spec = KickSpec(
+        tf_s=float(common["movement_time_tf"]), via_times_s=(float(common["impact_time_tvia"]),),
+        ball=BallSpec(distance_m=row["d"] / 100.0, height_m=row["h"] / 100.0),
+        impact=ImpactSpec(kind=row["kick"], foot_angle_deg=float(row["theta_f"]),
+                          contact_angle_deg=float(row["theta_b"])),
+        experiment=name)
+    return spec.replace(**overrides) if overrides else spec
+
+
+def replan_case(name: str) -> Replan:
+    """A Table 2 re-plan: its source experiment and the paper's speed ratio."""
+    table = _table()
+    if name not in table["replanning"]:
+        raise InputError("experiment", name, "one of " + ", ".join(table["replanning"]))
+    row = table["replanning"][name]
+    source = row["from"]
+    scale = row["reported_V"][0] / table["experiments"][source]["reported_V"][0]
+    return Replan(name, source, float(scale))

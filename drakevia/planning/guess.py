@@ -1,0 +1,100 @@
+"""The automatic initial guess: inverse kinematics of the impact pose, then a gentle toe velocity.
+
+theta_via: joint angles, closest to the standing posture, that put the kicking
+toe at P_d with posture R_d, keep the CoM over the shrunk support rectangle
+(static balance), the flying sole above the floor and every joint within its
+limits. thetadot_via: the least-norm joint rates giving a modest toe velocity
+in the kick's direction. If no such pose exists the ball is out of reach, and
+the error says how far the toe can reach.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from drakevia.errors import UnreachableError
+from drakevia.model.humanoid import HumanoidModel
+from drakevia.planning.constraints import GridConstraints
+from drakevia.planning.spec import KickSpec
+from drakevia.planning.task import KickTask, rotation_error
+
+__all__ = ["initial_guess", "reach_distance_m"]
+
+GUESS_TOE_SPEED_M_S = 0.5
+
+
+def _static_program(model: HumanoidModel, cons: GridConstraints, q_ref: np.ndarray):
+    from pydrake.solvers import MathematicalProgram
+
+    cfg = model.config
+    prog = MathematicalProgram()
+    q = prog.NewContinuousVariables(model.n, "q")
+    prog.AddBoundingBoxConstraint(*model.position_limits_rad.T, q)
+    rect = cons.zmp_rect
+    prog.AddConstraint(lambda z: model.com(z)[:2], [rect.x_m[0], rect.y_m[0]], [rect.x_m[1], rect.y_m[1]],
+                       q, description="CoM over the support sole")
+    corners = np.array(cfg.kicking_rectangle.corners_m())
+    prog.AddConstraint(lambda z: model.points_in_world(cfg.kicking_sole_frame, corners, z)[:, 2],
+                       np.zeros(len(corners)), np.full(len(corners), np.inf), q, description="sole above floor")
+    prog.SetInitialGuess(q, q_ref)
+    return prog, q
+
+
+def _solve(prog):
+    from pydrake.solvers import SnoptSolver, SolverOptions
+
+    options = SolverOptions()
+    options.SetOption(SnoptSolver.id(), "Major feasibility tolerance", 1e-10)
+    options.SetOption(SnoptSolver.id(), "Major iterations limit", 300)
+    return SnoptSolver().Solve(prog, None, options)
+
+
+def reach_distance_m(model: HumanoidModel, cons: GridConstraints, task: KickTask, q_ref: np.ndarray) -> float:
+    """Largest ball distance d (m) at which the toe can reach the contact point statically."""
+    prog, q = _static_program(model, cons, q_ref)
+    target = task.toe_position_m
+    prog.AddConstraint(lambda z: model.frame_pose(task.toe_frame, z)[0][1:] - target[1:],
+                       np.zeros(2), np.zeros(2), q)
+    prog.AddConstraint(lambda z: rotation_error(model.frame_pose(task.toe_frame, z)[1], task.toe_rotation),
+                       np.zeros(3), np.zeros(3), q)
+    prog.AddCost(lambda z: -model.frame_pose(task.toe_frame, z)[0][0], q)
+    result = _solve(prog)
+    x_max = float(model.frame_pose(task.toe_frame, result.GetSolution(q))[0][0])
+    if not result.is_success():
+        return float("nan")
+    return x_max - task.support_toe_x_m + (task.ball_centre_m[0] - task.toe_position_m[0])
+
+
+def initial_guess(model: HumanoidModel, cons: GridConstraints, task: KickTask, spec: KickSpec) -> np.ndarray:
+    """X0 = [theta_via, thetadot_via] per via-point; raises UnreachableError if P_d, R_d cannot be met."""
+    start = cons.boundary[:, 0]
+    prog, q = _static_program(model, cons, start)
+    prog.AddConstraint(lambda z: model.frame_pose(task.toe_frame, z)[0] - task.toe_position_m,
+                       np.zeros(3), np.zeros(3), q, description="toe position")
+    prog.AddConstraint(lambda z: rotation_error(model.frame_pose(task.toe_frame, z)[1], task.toe_rotation),
+                       np.zeros(3), np.zeros(3), q, description="toe posture")
+    prog.AddQuadraticErrorCost(np.eye(model.n), start, q)
+    result = _solve(prog)
+    q_imp = result.GetSolution(q)
+    p, rot = model.frame_pose(task.toe_frame, q_imp)
+    miss = max(float(np.abs(p - task.toe_position_m).max()),
+               float(np.abs(rotation_error(rot, task.toe_rotation)).max()))
+    if not result.is_success() or miss > 1e-6:
+        d = spec.ball.distance_m
+        reach = reach_distance_m(model, cons, task, start)
+        reach_text = f"reach about {reach * 100:.1f} cm" if np.isfinite(reach) else "no balanced pose reaches it"
+        raise UnreachableError(
+            f"ball at d = {d * 100:.1f} cm is out of reach of the kicking toe ({reach_text} for a ball "
+            f"{spec.ball.height_m * 100:.1f} cm high and a foot angle of {spec.impact.foot_angle_deg:g} deg; "
+            f"the best balanced pose misses by {miss * 1000:.1f} mm)")
+    direction = np.array([1.0, 0.0, 0.0 if task.kind == "ground" else 0.25])
+    jac = model.translational_jacobian(task.toe_frame, q_imp)
+    qd_imp = np.linalg.pinv(jac) @ (GUESS_TOE_SPEED_M_S * direction / np.linalg.norm(direction))
+    x = np.zeros(cons.n_x)
+    n = model.n
+    for i, t_i in enumerate(spec.via_times_s):
+        if i == spec.impact_index:
+            x[2 * n * i: 2 * n * i + n], x[2 * n * i + n: 2 * n * (i + 1)] = q_imp, qd_imp
+        else:  # other via-points: on the straight blend between start, impact and end
+            x[2 * n * i: 2 * n * i + n] = start + (q_imp - start) * min(t_i / spec.via_times_s[spec.impact_index], 1)
+    return x

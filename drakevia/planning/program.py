@@ -1,0 +1,268 @@
+"""The via-point MathematicalProgram: decision variables X (or a part of it), one solve.
+
+Decision variables are the free entries of X = {theta_via, thetadot_via}; a
+re-plan fixes the via-point angles and frees only the velocities (Eq. 10).
+Constraints: joint limits as linear constraints at given times; every other
+family as one vector constraint over the grid whose exact Jacobian comes from
+``GridConstraints``; the impact equalities; and the cost.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import os
+import re
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from drakevia.planning.constraints import GridConstraints
+from drakevia.planning.spec import SolverSpec
+from drakevia.planning.task import KickTask
+
+__all__ = ["ProgramOutcome", "ViaPointProgram"]
+
+
+@dataclass(frozen=True)
+class ProgramOutcome:
+    """One solver run: the full X, the solver's word, and the effort it took."""
+
+    x: np.ndarray
+    success: bool
+    status: str
+    solve_time_s: float
+    iterations: int
+    constraint_evaluations: int
+    gradient_evaluations: int
+
+
+def _major_iterations(log: str) -> int:
+    """Major iterations (SNOPT) or iterations (Ipopt) from a solver print file; 0 if absent."""
+    found = re.findall(r"No\. of major iterations\s+(\d+)|Number of Iterations\.+:\s+(\d+)", log)
+    return int(next(a or b for a, b in reversed(found))) if found else 0
+
+
+@contextlib.contextmanager
+def _openmp_threads(count: int | None):
+    """Run the block with ``count`` OpenMP threads in Drake's own libgomp (None: unchanged).
+
+    SPRAL (Ipopt's linear solver in the pip wheel) opens an OpenMP team per
+    factorization; on these small systems a second thread only adds
+    synchronisation (1-b: 12.2 s with two threads, 10.3 s with one).
+    """
+    lib = _drake_libgomp() if count is not None else None
+    if lib is None:
+        yield
+        return
+    before = lib.omp_get_max_threads()
+    lib.omp_set_num_threads(count)
+    try:
+        yield
+    finally:
+        lib.omp_set_num_threads(before)
+
+
+@functools.lru_cache(maxsize=1)
+def _drake_libgomp():
+    """The libgomp bundled with the drake wheel, or None (another build of Drake)."""
+    import ctypes
+
+    import pydrake
+
+    found = sorted(Path(pydrake.__file__).parent.parent.glob("drake.libs/libgomp*.so*"))
+    try:
+        return ctypes.CDLL(str(found[0])) if found else None
+    except OSError:
+        return None
+
+
+class ViaPointProgram:
+    """Eq. 9 (``target_velocity_m_s`` None) or Eq. 10 (velocities only, a target impact velocity).
+
+    Args:
+        cons: the grid constraint evaluator.
+        task: the kick task (impact equalities and objective).
+        x_ref: full X; entries not in ``free`` stay at these values.
+        free: boolean mask over X of the decision variables.
+        impact_index: the via-point of the impact.
+        target_velocity_m_s: for a re-plan, the toe velocity to hit exactly; the
+            cost is then the total jerk (Eq. A1) of the motion.
+    """
+
+    def __init__(self, cons: GridConstraints, task: KickTask, x_ref: np.ndarray, free: np.ndarray,
+                 impact_index: int = 0, target_velocity_m_s: np.ndarray | None = None,
+                 jerk_quadratic: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+        self.cons, self.task = cons, task
+        self.x_ref = np.asarray(x_ref, dtype=float).copy()
+        self.free = np.asarray(free, dtype=bool)
+        self.n_free = int(self.free.sum())
+        n = cons.n
+        self._q_slice = slice(2 * n * impact_index, 2 * n * impact_index + n)
+        self._v_slice = slice(2 * n * impact_index + n, 2 * n * (impact_index + 1))
+        self.target_velocity = None if target_velocity_m_s is None else np.asarray(target_velocity_m_s, float)
+        self.jerk_quadratic = jerk_quadratic
+        self.counts = {"constraint": 0, "gradient": 0}
+
+    # ---------------------------------------------------------------- helpers
+    def full_x(self, x_free: np.ndarray) -> np.ndarray:
+        x = self.x_ref.copy()
+        x[self.free] = x_free
+        return x
+
+    def _embed_ad(self, x_free):
+        """Full X as AutoDiffXd with derivatives w.r.t. the free variables."""
+        from pydrake.autodiffutils import (
+            ExtractGradient,
+            ExtractValue,
+            InitializeAutoDiff,
+        )
+
+        value = self.full_x(ExtractValue(x_free).ravel())
+        grad = np.zeros((len(value), self.n_free))
+        grad[self.free] = ExtractGradient(x_free)
+        return InitializeAutoDiff(value, grad).ravel()
+
+    def _grid_function(self, t: np.ndarray, rows: np.ndarray, scale: np.ndarray):
+        """The grid rows selected by ``rows`` (K, r), each divided by its ``scale`` (r,)."""
+        from pydrake.autodiffutils import (
+            ExtractGradient,
+            ExtractValue,
+            InitializeAutoDiff,
+        )
+
+        keep = rows.ravel()
+        inv = 1.0 / np.tile(scale, len(t))[keep]
+
+        def grid(x_free):
+            if x_free.dtype == object:
+                self.counts["gradient"] += 1
+                xf = ExtractValue(x_free).ravel()
+                gv = self.cons.evaluate(self.full_x(xf), t, gradient=True)
+                jac = gv.jacobians.reshape(-1, self.cons.n_x)[keep][:, self.free]
+                return InitializeAutoDiff(gv.values.ravel()[keep] * inv,
+                                          (jac * inv[:, None]) @ ExtractGradient(x_free)).ravel()
+            self.counts["constraint"] += 1
+            return self.cons.evaluate(self.full_x(x_free), t, gradient=False).values.ravel()[keep] * inv
+        return grid
+
+    def _impact_state(self, x_free):
+        x = self._embed_ad(x_free) if x_free.dtype == object else self.full_x(x_free)
+        return x[self._q_slice], x[self._v_slice]
+
+    # ------------------------------------------------------------------ solve
+    def solve(self, grid_t: np.ndarray, joint_pairs: tuple[np.ndarray, np.ndarray], x_init: np.ndarray,
+              solver: SolverSpec, margin: float = 0.0, rows: np.ndarray | None = None,
+              joint_grid_t: np.ndarray | None = None, feasibility: float = 1e-9) -> ProgramOutcome:
+        """Solve with the nonlinear families on ``grid_t`` (only the rows selected by the
+        (K, r) mask ``rows``, default all), every joint limit on ``joint_grid_t``
+        (default ``grid_t``) and single joints at the (time, joint) ``joint_pairs``;
+        ``feasibility`` is the solver's own constraint tolerance (each row's unit;
+        for Ipopt, a fraction of the row's scale),
+        every limit but the foot height tightened by ``margin`` (each family's unit)."""
+        from pydrake.solvers import (
+            CommonSolverOption,
+            IpoptSolver,
+            MathematicalProgram,
+            SnoptSolver,
+            SolverOptions,
+        )
+
+        prog = MathematicalProgram()
+        xv = prog.NewContinuousVariables(self.n_free, "X")
+        cons, model = self.cons, self.cons.model
+        # Joint limits: exact linear constraints in X.
+        joint_grid_t = np.asarray(grid_t if joint_grid_t is None else joint_grid_t, dtype=float)
+        a, c = cons.joint_rows(joint_grid_t)
+        lo = np.tile(model.position_limits_rad[:, 0], len(joint_grid_t))
+        hi = np.tile(model.position_limits_rad[:, 1], len(joint_grid_t))
+        if len(joint_pairs[0]):
+            a2, c2 = cons.joint_rows(joint_pairs[0], joint_pairs[1])
+            a, c = np.vstack([a, a2]), np.concatenate([c, c2])
+            lo = np.concatenate([lo, model.position_limits_rad[joint_pairs[1], 0]])
+            hi = np.concatenate([hi, model.position_limits_rad[joint_pairs[1], 1]])
+        lo, hi = lo + margin, hi - margin
+        shift = c + a[:, ~self.free] @ self.x_ref[~self.free]
+        prog.AddLinearConstraint(a[:, self.free], lo - shift, hi - shift, xv).evaluator().set_description(
+            "joint limits")
+        k = len(grid_t)
+        # The flying sole touches the floor at t = 0 and tf by construction, so its
+        # height rows keep their true bound; every other row is tightened.
+        row_margin = margin * (np.array(cons.row_family) != "foot_height_m")
+        rows = np.ones((k, cons.r), bool) if rows is None else np.asarray(rows, bool)
+        keep = rows.ravel()
+        # Ipopt's barrier steps and its quasi-Newton model depend on the rows' relative
+        # sizes (torques ~ 5 N m, heights ~ 1 cm): it sees every row divided by its scale
+        # (the limit span, or 1 cm / the minimum force). SNOPT scales for itself.
+        scale = cons.row_scale if solver.name == "ipopt" else np.ones(cons.r)
+        prog.AddConstraint(self._grid_function(np.asarray(grid_t, float), rows, scale),
+                           np.tile((cons.lb + row_margin) / scale, k)[keep],
+                           np.tile((cons.ub - row_margin) / scale, k)[keep], xv,
+                           description="grid: torque, ZMP, force, height, clearance")
+        if self.target_velocity is None:
+            size = 6 + len(self.task.fixed_velocity_axes)
+            prog.AddConstraint(lambda z: self.task.residual(model, *self._impact_state(z)),
+                               np.zeros(size), np.zeros(size), xv, description="impact pose and velocity")
+            axes = list(self.task.forward_axes)
+            prog.AddConstraint(lambda z: model.frame_velocity(self.task.toe_frame, *self._impact_state(z))[1][axes],
+                               np.zeros(len(axes)), np.full(len(axes), np.inf), xv,
+                               description="kick forward (and up)")
+            prog.AddCost(lambda z: self.task.cost(model, *self._impact_state(z)), xv,
+                         description="impact objective")
+        else:
+            target = self.target_velocity
+            if self.free[self._q_slice].any():  # angles free too: the toe pose must still hold
+                prog.AddConstraint(lambda z: self.task.residual(model, *self._impact_state(z))[:6],
+                                   np.zeros(6), np.zeros(6), xv, description="impact pose")
+            prog.AddConstraint(
+                lambda z: model.frame_velocity(self.task.toe_frame, *self._impact_state(z))[1] - target,
+                np.zeros(3), np.zeros(3), xv, description="impact velocity")
+            hess, lin = self.jerk_quadratic
+            h = hess[np.ix_(self.free, self.free)]
+            g = hess[np.ix_(self.free, ~self.free)] @ self.x_ref[~self.free] + lin[self.free]
+            prog.AddQuadraticCost(h, g, xv).evaluator().set_description("total jerk")
+        options = SolverOptions()
+        if solver.name == "snopt":
+            engine = SnoptSolver()
+            settings = {"Major feasibility tolerance": feasibility, "Major optimality tolerance": 1e-7,
+                        "Minor feasibility tolerance": feasibility,
+                        "Major iterations limit": solver.max_iterations, "Iterations limit": 100000}
+        else:
+            engine = IpoptSolver()
+            # Drake gives Ipopt no Hessian, so it builds a quasi-Newton one: SR1 follows
+            # the indefinite curvature of this problem in far fewer iterations than the
+            # default L-BFGS (1-a: 130-500 iterations per round -> 25-140). The KKT systems
+            # are tiny (26 columns) with dense rows; SPRAL's METIS ordering without
+            # matching scaling or node amalgamation factors them 5-10x faster.
+            settings = {"tol": 1e-8, "constr_viol_tol": feasibility, "max_iter": solver.max_iterations,
+                        "print_level": 0, "limited_memory_update_type": "sr1",
+                        "spral_order": "metis", "spral_scaling": "none", "spral_nemin": 1}
+            if solver.time_limit_s is not None:
+                settings["max_wall_time"] = float(solver.time_limit_s)
+        settings.update(solver.options)
+        for key, value in settings.items():
+            options.SetOption(engine.id(), key, value)
+        self.counts = {"constraint": 0, "gradient": 0}
+        # Neither solver's details carry an iteration count: read it from its print file.
+        fd, log = tempfile.mkstemp(prefix="drakevia_solver_", suffix=".txt")
+        os.close(fd)
+        options.SetOption(CommonSolverOption.kPrintFileName, log)
+        start = time.perf_counter()
+        try:
+            with _openmp_threads(1 if solver.name == "ipopt" else None):
+                result = engine.Solve(prog, np.asarray(x_init, float)[self.free], options)
+            elapsed = time.perf_counter() - start
+            iterations = _major_iterations(Path(log).read_text(errors="replace"))
+        finally:
+            Path(log).unlink(missing_ok=True)
+        details = result.get_solver_details()
+        # SNOPT info 41 ("current point cannot be improved") at a point that the
+        # caller then verifies is feasible is a converged answer within rounding.
+        info = getattr(details, "info", None)
+        converged = bool(result.is_success()) or (solver.name == "snopt" and info == 41)
+        return ProgramOutcome(self.full_x(result.GetSolution(xv)), converged,
+                              f"{result.get_solution_result().name} (info {getattr(details, 'info', getattr(details, 'status', ''))})",
+                              elapsed, iterations, self.counts["constraint"], self.counts["gradient"])

@@ -1,0 +1,163 @@
+"""The semi-infinite loop (Eq. 9 on a finite grid, refined until it holds in continuous time).
+
+Semi-infinite handling:
+- ``fixed``: every constraint on one uniform grid (the paper's 5 ms), solved by
+  exchange over that grid's points.
+- ``adaptive``: solve on a coarse grid, evaluate every constraint on the
+  verification grid, add the local maxima of the violation (and the exact
+  extrema times of violated joint trajectories), re-solve warm-started; stop
+  when the largest violation on the verification grid is within tolerance.
+
+``SipLoop`` drives any program with the ``ViaPointProgram.solve`` signature
+(the via-point program, and the B-spline one of ``drakevia.baselines.bspline``).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from drakevia.planning.constraints import GridConstraints
+from drakevia.planning.program import ViaPointProgram
+from drakevia.planning.spec import SipSpec, SolverSpec
+
+__all__ = ["SipLoop", "uniform_grid"]
+
+
+def _local_maxima(slack: np.ndarray, floor: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(sample, column) indices of the interior local maxima of each column above ``floor``."""
+    mid = slack[1:-1]
+    hit = (mid > floor) & (mid >= slack[:-2]) & (mid >= slack[2:])
+    k, col = np.nonzero(hit)
+    return k + 1, col
+
+
+def uniform_grid(tf: float, step: float, interior: bool) -> np.ndarray:
+    """Times (s) of a uniform grid over [0, tf] with about ``step`` spacing; without
+    the end points when ``interior``."""
+    count = max(int(round(tf / step)), 1)
+    t = np.linspace(0.0, tf, count + 1)
+    return t[1:-1] if interior else t
+
+
+class SipLoop:
+    """Runs the semi-infinite loop for one program and keeps the accounting.
+
+    ``run(x0)`` returns (X, rounds, the solver outcomes, the final Verification,
+    the loop's feasibility criterion); ``grid`` holds the grid of the last round.
+    """
+
+    def __init__(self, prog: ViaPointProgram, cons: GridConstraints, sip: SipSpec, solver: SolverSpec) -> None:
+        self.prog, self.cons, self.sip, self.solver = prog, cons, sip, solver
+        tf = cons.basis.tf
+        self.verify_t = uniform_grid(tf, sip.verify_step_s, interior=False)
+        self.fixed = sip.mode == "fixed"
+        self.grid = uniform_grid(tf, sip.coarse_step_s, interior=True)
+        if self.fixed:
+            # The paper's problem: every constraint at every point of one grid. It is
+            # solved by exchange over that grid's points (start from a subset, add the
+            # nearly active points until all of them hold), which gives the same
+            # optimum as putting all points in at once, at a fraction of the cost.
+            self.fixed_t = uniform_grid(tf, sip.fixed_step_s, interior=True)
+            stride = max(int(round(sip.coarse_step_s / sip.fixed_step_s)), 1)
+            self.grid = self.fixed_t[stride - 1::stride]
+        self.joint_pairs = (np.zeros(0), np.zeros(0, dtype=int))
+        self.joint_grid = self.grid.copy()
+
+    def _rows(self, x: np.ndarray) -> np.ndarray:
+        """After the first round only rows within 25% of their scale of a limit stay in the
+        program (an exchange / active-set step); verification covers the rest."""
+        slack = self.cons.slack(self.cons.evaluate(x, self.grid, gradient=False).values)
+        return slack > -25.0 * self.cons.active_band
+
+    def fixed_grid_check(self, x: np.ndarray):
+        """Fixed mode: worst violation on the fixed grid, its nearly active times and joint pairs."""
+        slack = self.cons.slack(self.cons.evaluate(x, self.fixed_t, gradient=False).values)
+        q = self.cons.joint_values(x, self.fixed_t)
+        lo, hi = self.cons.model.position_limits_rad.T
+        joint_slack = np.maximum(lo - q, q - hi)
+        worst = max(float(slack.max()), float(joint_slack.max()))
+        # Add the local maxima of the nearly active rows only: whole runs of
+        # neighbouring points would give SNOPT near-parallel, degenerate rows.
+        times = self.fixed_t[_local_maxima(slack, -self.cons.active_band)[0]]
+        k, j = _local_maxima(joint_slack, -1e-2 * (hi - lo))
+        return worst, times, (self.fixed_t[k], j)
+
+    def violations(self, x: np.ndarray):
+        """Continuous-time check (grid + refined maxima) and the candidate times to add."""
+        ver = self.cons.verify(x, self.verify_t)
+        ext = ver.joint_extrema
+        lo, hi = self.cons.model.position_limits_rad.T
+        # Joint limits are cheap linear rows: around every nearly active exact
+        # extremum add a +-10 step window, so the extremum cannot slip past.
+        band = 1e-2 * (hi - lo)
+        near_lo, near_hi = np.nonzero(lo - ext.min > -band)[0], np.nonzero(ext.max - hi > -band)[0]
+        centres = np.concatenate([ext.t_min_s[near_lo], ext.t_max_s[near_hi]])
+        joints = np.concatenate([near_lo, near_hi])
+        # A window is needed only where none covers the extremum yet (or it is violated).
+        violated = np.concatenate([(lo - ext.min)[near_lo], (ext.max - hi)[near_hi]]) > 0
+        covered = np.array([np.any((self.joint_pairs[1] == j) & (np.abs(self.joint_pairs[0] - c)
+                                                                < 5 * self.sip.verify_step_s))
+                            for c, j in zip(centres, joints)], dtype=bool)
+        centres, joints = centres[~covered | violated], joints[~covered | violated]
+        offsets = self.sip.verify_step_s * np.arange(-10, 11)
+        new_joint = ((centres[:, None] + offsets[None, :]).ravel(), np.repeat(joints, len(offsets)))
+        # The refined local maxima of every nearly active row (up to 6 per row,
+        # worst first), violated or not: one round then catches most peaks.
+        peaks = []
+        for col in np.unique(ver.peak_rows):
+            sel = np.nonzero(ver.peak_rows == col)[0]
+            peaks.append(ver.peak_t_s[sel[np.argsort(ver.peak_slack[sel])[::-1][:6]]])
+        return ver, [np.concatenate(peaks) if peaks else np.zeros(0), new_joint]
+
+    def _merge(self, grid: np.ndarray, new: np.ndarray, tf: float) -> np.ndarray:
+        """Add the new times that are not within 10 us of the grid."""
+        spacing = 1e-5
+        new = np.unique(new[(new > 0) & (new < tf)])
+        if len(grid):
+            near = np.min(np.abs(new[:, None] - grid[None, :]), axis=1) < spacing if len(new) else []
+            new = new[~np.asarray(near, bool)]
+        return np.sort(np.concatenate([grid, new]))
+
+    def run(self, x0: np.ndarray):
+        x, rounds, outcomes = x0, 0, []
+        started = time.perf_counter()
+        while True:
+            # The paper's fixed grid takes the limits as they are; the adaptive
+            # exchange tightens them by grid_margin (see SipSpec).
+            margin = self.sip.grid_margin if self.sip.mode == "adaptive" else 0.0
+            # Active-set pruning suits SNOPT, whose iterates stay near the warm start; an
+            # interior-point solver (Ipopt) roams and needs every row.
+            rows = self._rows(x) if rounds and self.solver.name == "snopt" else None
+            feas = 1e-9  # the solver's own tolerance, well inside the verified sip.tolerance
+            out = self.prog.solve(self.grid, self.joint_pairs, x, self.solver, margin, rows=rows,
+                                  joint_grid_t=self.joint_grid, feasibility=feas)
+            if not out.success and margin > 0:
+                # The tightened limits can conflict where the true ones do not (a
+                # re-plan has few free variables): retry the round untightened.
+                outcomes.append(out)
+                out = self.prog.solve(self.grid, self.joint_pairs, out.x, self.solver, 0.0, rows=rows,
+                                      joint_grid_t=self.joint_grid, feasibility=feas)
+            outcomes.append(out)
+            rounds += 1
+            x = out.x
+            if self.fixed:
+                worst, peaks, joint_times = self.fixed_grid_check(x)
+            else:
+                ver, (peaks, joint_times) = self.violations(x)
+                worst = max(ver.report.values())
+            out_of_time = (self.solver.time_limit_s is not None
+                           and time.perf_counter() - started > self.solver.time_limit_s)
+            if worst <= self.sip.tolerance or rounds >= self.sip.max_rounds or out_of_time:
+                if self.fixed:  # report what happens between the fixed grid's points
+                    ver = self.cons.verify(x, self.verify_t)
+                return x, rounds, outcomes, ver, worst
+            tf = self.cons.basis.tf
+            self.grid = self._merge(self.grid, peaks, tf)
+            t_new, j_new = joint_times
+            inside = (t_new > 0) & (t_new < tf)
+            pairs = np.unique(np.round(np.column_stack([
+                np.concatenate([self.joint_pairs[0], t_new[inside]]),
+                np.concatenate([self.joint_pairs[1], j_new[inside]])]), 9), axis=0)
+            self.joint_pairs = (pairs[:, 0], pairs[:, 1].astype(int))

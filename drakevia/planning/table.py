@@ -1,0 +1,71 @@
+"""``drakevia table1``: all twelve experiments of Tables 1 and 2 beside the paper's values."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+from drakevia.errors import DrakeviaError
+from drakevia.planning.experiments import (
+    experiment_names,
+    experiment_spec,
+    is_replan,
+    paper_row,
+    replan_case,
+)
+
+__all__ = ["run_table"]
+
+
+def _fmt_v(v) -> str:
+    return "(" + ", ".join(f"{c:.2f}" for c in v) + ")"
+
+
+def run_table(out: Path, solver: str = "snopt", sip: str = "adaptive") -> tuple[str, bool]:
+    """Plan 1-a ... 2-c, re-plan 1-a' ... 2-c', write one JSON per case and table1.md.
+
+    Returns the Markdown table and whether every case succeeded.
+    """
+    from drakevia.model.loading import load_model
+    from drakevia.planning.pipeline import plan, replan
+
+    model = load_model()
+    rows, plans, ok = [], {}, True
+    header = ("| case | kick | d (cm) | V ours (m/s) | V paper (m/s) | time ours (s) | time paper (s) "
+              "| SIP rounds | grid pts | grad evals | max violation | status |\n"
+              "|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for name in experiment_names():
+        paper = paper_row(name)
+        try:
+            if not is_replan(name):
+                spec = experiment_spec(name)
+                spec = spec.replace(solver=replace(spec.solver, name=solver), sip=replace(spec.sip, mode=sip))
+                result = plan(spec, model)
+                plans[name] = result
+                kick, d = spec.impact.kind, spec.ball.distance_m * 100
+            else:
+                case = replan_case(name)
+                if case.source not in plans:
+                    raise DrakeviaError(f"{name}: its source {case.source} did not plan")
+                result = replan(plans[case.source], scale=case.scale, model=model, name=name)
+                kick = f"re-plan x{case.scale:.2f}"
+                d = plans[case.source].kick_spec().ball.distance_m * 100
+            result.save(out / f"{name}.json")
+            worst = max(result.max_violation.values())
+            rows.append(f"| {name} | {kick} | {d:.1f} | {_fmt_v(result.impact_velocity_m_s)} | "
+                        f"{_fmt_v(paper['reported_V'])} | {result.solve_time_s:.2f} | {paper['reported_time_s']:.2f} | "
+                        f"{result.sip_rounds} | {result.grid_points} | {result.evaluations['gradient']} | "
+                        f"{worst:.1e} | {result.status} |")
+        except DrakeviaError as exc:
+            ok = False
+            first = str(exc).splitlines()[0]
+            rows.append(f"| {name} | | | failed | {_fmt_v(paper['reported_V'])} | | "
+                        f"{paper['reported_time_s']:.2f} | | | | | {first} |")
+    table = header + "\n" + "\n".join(rows) + "\n"
+    text = (f"# Tables 1 and 2: drakevia ({solver}, {sip} SIP) beside the paper\n\n"
+            "Velocities are the kicking toe's at impact; violations are the largest of any constraint "
+            "family on the verification grid, in its unit. The paper's times are MATLAB fmincon on "
+            "its 2013 hardware.\n\n" + table)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "table1.md").write_text(text)
+    return table, ok

@@ -1,0 +1,92 @@
+"""The kick task: from the ball and the foot posture to the via-point conditions (Eqs. 21-24).
+
+Frame: the support sole's origin (under its ankle, on the floor), x forward,
+y left, z up. The support foot's toe is the front edge of its sole rectangle.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from drakevia.model.humanoid import GRAVITY_M_S2, HumanoidModel
+from drakevia.planning.spec import KickSpec
+
+__all__ = ["KickTask", "rotation_error", "rot_y"]
+
+
+def rot_y(angle_rad: float) -> np.ndarray:
+    c, s = np.cos(angle_rad), np.sin(angle_rad)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def rotation_error(rot, target: np.ndarray):
+    """sin(angle) x axis of target^T rot, in the target's frame (zero iff rot = target near it)."""
+    e = target.T @ rot
+    return 0.5 * np.array([e[2, 1] - e[1, 2], e[0, 2] - e[2, 0], e[1, 0] - e[0, 1]])
+
+
+@dataclass(frozen=True)
+class KickTask:
+    """What must hold at the impact via-point, and what to maximise there.
+
+    Attributes:
+        ball_centre_m: ball centre; ball_radius_m: its radius.
+        toe_position_m: P_d, the kicking toe's target position (the contact point).
+        toe_rotation: R_d, the kicking sole's target orientation (pitched toe-down by theta_f).
+        fixed_velocity_axes: indices of toe velocity components held at zero (ground: y, z; air: y).
+        kind: "ground" (maximise V_x, Eq. 23) or "air" (maximise 2 V_x V_z / g, Eq. 24).
+    """
+
+    ball_centre_m: np.ndarray
+    ball_radius_m: float
+    toe_position_m: np.ndarray
+    toe_rotation: np.ndarray
+    fixed_velocity_axes: tuple[int, ...]
+    kind: str
+    toe_frame: str
+    support_toe_x_m: float
+
+    @classmethod
+    def from_spec(cls, spec: KickSpec, model: HumanoidModel, standing_q: np.ndarray) -> "KickTask":
+        cfg = model.config
+        toe_x = cfg.support_rectangle.x_m[1]
+        toe_standing = model.frame_pose(cfg.kicking_toe_frame, standing_q)[0]
+        _, sole_standing = model.frame_pose(cfg.kicking_sole_frame, standing_q)
+        ball = spec.ball
+        lateral = float(toe_standing[1]) if ball.lateral_m is None else ball.lateral_m
+        centre = np.array([toe_x + ball.distance_m, lateral, ball.height_m])
+        theta_b = np.radians(spec.impact.contact_angle_deg)
+        r = ball.radius
+        contact = centre + r * np.array([-np.cos(theta_b), 0.0, -np.sin(theta_b)])
+        rotation = rot_y(np.radians(spec.impact.foot_angle_deg)) @ sole_standing
+        axes = (1, 2) if spec.impact.kind == "ground" else (1,)
+        return cls(centre, r, contact, rotation, axes, spec.impact.kind, cfg.kicking_toe_frame, toe_x)
+
+    # The toe frame and the sole frame are parallel (both fixed on the foot with
+    # the same axes), so the toe frame's rotation is the sole's posture R.
+    def residual(self, model: HumanoidModel, q, v):
+        """Equalities at the impact: position (3, m), posture (3, sin of angle), fixed velocities (m/s)."""
+        p, rot = model.frame_pose(self.toe_frame, q)
+        _, vel = model.frame_velocity(self.toe_frame, q, v)
+        return np.concatenate([p - self.toe_position_m, rotation_error(rot, self.toe_rotation),
+                               vel[list(self.fixed_velocity_axes)]])
+
+    @property
+    def forward_axes(self) -> tuple[int, ...]:
+        """Toe velocity components that must be >= 0 at impact: the kick goes toward the ball
+        (x) and, for an air kick, upward (z). Without this the air cost 2 V_x V_z / g is also
+        maximised by kicking backward and down."""
+        return (0,) if self.kind == "ground" else (0, 2)
+
+    def objective(self, velocity):
+        """The quantity to maximise from the toe velocity (m/s for ground; m for air)."""
+        if self.kind == "ground":
+            return velocity[0]
+        return 2.0 * velocity[0] * velocity[2] / GRAVITY_M_S2
+
+    def cost(self, model: HumanoidModel, q, v):
+        """Minimised cost: minus the objective."""
+        _, vel = model.frame_velocity(self.toe_frame, q, v)
+        return -self.objective(vel)

@@ -1,0 +1,298 @@
+"""The simulated kicking scene: a floating HOAP-3 on a floor, a ball, a goal and an obstacle.
+
+Built as a discrete Drake ``MultibodyPlant`` (SAP solver) inside a diagram with
+its ``SceneGraph``. Frames: the plan's support-sole world (origin under the
+support ankle on the floor, x forward, y left, z up; m, rad, s, kg, N).
+
+Contact: point contact (SAP, Hunt-Crossley dissipation via the "lagged"
+approximation) for every pair. Each sole box of the URDF stands on the floor
+through a grid of small spheres on its bottom face (corners included), so the
+floor's pressure can move anywhere over the real sole rectangle and the foot
+has its true torsional friction; the box itself touches the ball, not the
+floor. (Drake's hydroelastic box is too coarse for this: its contact patch
+puts the force at four face centroids, a diamond well inside the sole.)
+
+Joints that the plan does not control are welded at their held angles; the
+controlled joints get Drake's PD-controlled joint actuators, whose total
+torque (feed-forward + PD) is clamped to the URDF effort limits.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from drakevia.errors import InputError, ModelError
+from drakevia.sim.scene import SceneSpec
+from drakevia.sim.settings import SimSettings
+
+__all__ = ["GOAL_POST_M", "SOLE_GRID", "SimScene", "build_scene", "set_initial_state"]
+
+GOAL_POST_M = 0.02  # square section of the goal posts and bar (m)
+SOLE_GRID = (4, 3)  # contact points along x and y of each sole box's bottom face, corners included
+SOLE_POINT_RADIUS_M = 1e-4  # radius of those contact spheres (lowest points on the sole; tiny, so a tilted
+#                              foot does not reach below its real corners)
+
+
+@dataclass
+class SimScene:
+    """Handles into the built diagram (all Drake objects) and the scene's numbers.
+
+    Attributes: diagram, plant, scene_graph, robot (model instance), ball body,
+    actuated joint names in actuator order, ``plan_to_actuator`` (index of each
+    actuator's joint in the plan's joint order), geometry-id sets per role,
+    the goal line x and the goal's y centre, obstacle faces (m).
+    """
+
+    diagram: Any
+    plant: Any
+    scene_graph: Any
+    robot: Any
+    ball: Any
+    actuated_joints: list[str]
+    plan_to_actuator: np.ndarray
+    effort_limits_nm: np.ndarray
+    geometry: dict[str, set]
+    ball_centre_m: np.ndarray
+    ball_radius_m: float
+    goal_x_m: float
+    goal_y_m: float
+    obstacle_x_m: tuple[float, float] | None
+    with_obstacle: bool
+    visualizer: Any = None
+
+
+def _point_props(stiffness: float, dissipation: float, friction: float):
+    from pydrake.geometry import AddContactMaterial, ProximityProperties
+    from pydrake.multibody.plant import CoulombFriction
+
+    props = ProximityProperties()
+    AddContactMaterial(dissipation=dissipation, point_stiffness=stiffness,
+                       friction=CoulombFriction(friction, friction), properties=props)
+    return props
+
+
+def _weld_held_joints(plant, controlled: list[str], held: dict[str, float]) -> None:
+    """Remove every 1-dof joint not in ``controlled`` (and its actuator) and weld it at its held angle."""
+    from pydrake.common.eigen_geometry import AngleAxis
+    from pydrake.math import RigidTransform, RotationMatrix
+
+    names = {plant.get_joint(i).name() for i in plant.GetJointIndices()}
+    missing = [j for j in controlled if j not in names]
+    if missing:
+        raise ModelError(f"controlled joints {missing} of the plan are not in the URDF")
+    for index in list(plant.GetJointIndices()):
+        joint = plant.get_joint(index)
+        if joint.num_positions() != 1 or joint.name() in controlled:
+            continue
+        angle = float(held.get(joint.name(), 0.0))
+        axis = np.asarray(joint.revolute_axis(), dtype=float)
+        parent, child = joint.frame_on_parent(), joint.frame_on_child()
+        for actuator_index in list(plant.GetJointActuatorIndices()):
+            if plant.get_joint_actuator(actuator_index).joint().index() == index:
+                plant.RemoveJointActuator(plant.get_joint_actuator(actuator_index))
+        plant.RemoveJoint(joint)
+        plant.WeldFrames(parent, child, RigidTransform(RotationMatrix(AngleAxis(angle, axis))))
+
+
+def _sole_grid(X_BG, box, radius: float) -> list[np.ndarray]:
+    """Sphere centres (body frame) on a SOLE_GRID over the box's bottom face, lowest points on that face."""
+    nx, ny = SOLE_GRID
+    xs = np.linspace(-box.width() / 2, box.width() / 2, nx)
+    ys = np.linspace(-box.depth() / 2, box.depth() / 2, ny)
+    z = -box.height() / 2 + radius
+    return [X_BG.multiply(np.array([x, y, z])) for x in xs for y in ys]
+
+
+def _chain_joints(plant, body) -> set[str]:
+    """Names of the joints between ``body`` and the root of its tree."""
+    parent_joint = {}
+    for index in plant.GetJointIndices():
+        joint = plant.get_joint(index)
+        parent_joint[joint.child_body().index()] = joint
+    names = set()
+    while body.index() in parent_joint:
+        joint = parent_joint[body.index()]
+        names.add(joint.name())
+        body = joint.parent_body()
+    return names
+
+
+def build_scene(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettings, meshcat=None) -> SimScene:
+    """Build the diagram for ``plan`` (a KickPlan) in ``scene``; finalized, not yet simulated.
+
+    With a ``meshcat``, a MeshcatVisualizer (illustration geometry, 60 Hz) is added to the diagram.
+    """
+    from pydrake.geometry import Box, HalfSpace, RoleAssign, Sphere
+    from pydrake.math import RigidTransform
+    from pydrake.multibody.parsing import Parser
+    from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+    from pydrake.multibody.tree import PdControllerGains, SpatialInertia
+    from pydrake.systems.framework import DiagramBuilder
+
+    builder = DiagramBuilder()
+    config = MultibodyPlantConfig(time_step=settings.time_step_s, contact_model="point",
+                                  discrete_contact_approximation=settings.discrete_contact_approximation)
+    plant, scene_graph = AddMultibodyPlant(config, builder)
+    try:
+        (robot,) = Parser(plant).AddModels(str(plan.urdf))
+    except RuntimeError as exc:  # Drake's parser message
+        raise ModelError(f"cannot load URDF {plan.urdf!r} named by the plan: {exc}") from None
+    controlled = list(plan.joint_names)
+    _weld_held_joints(plant, controlled, plan.held_joint_positions_rad)
+    for frame in (plan.support_frame, plan.toe_frame):
+        if not plant.HasFrameNamed(frame, robot):
+            raise ModelError(f"frame {frame!r} named by the plan is not in {plan.urdf}")
+
+    # Robot geometry: point-contact properties everywhere; each foot's sole box stands on a grid of
+    # small spheres (its floor contact), the box itself touches the ball but not the floor.
+    inspector = scene_graph.model_inspector()
+    source = plant.get_source_id()
+    support_body = plant.GetFrameByName(plan.support_frame, robot).body()
+    toe_body = plant.GetFrameByName(plan.toe_frame, robot).body()
+    feet = {support_body.index(): "support_foot", toe_body.index(): "kicking_foot"}
+    # Pass 1: copy the sole boxes' poses (registering geometry invalidates the id references Drake returns).
+    boxes = []
+    for index in feet:
+        for gid in plant.GetCollisionGeometriesForBody(plant.get_body(index)):
+            shape = inspector.GetShape(gid)
+            if isinstance(shape, Box):
+                boxes.append((index, RigidTransform(inspector.GetPoseInFrame(gid)),
+                              Box(shape.width(), shape.depth(), shape.height())))
+    if not any(index == support_body.index() for index, _, _ in boxes):
+        raise ModelError(f"the support foot body {support_body.name()!r} has no collision box")
+    sphere_props = _point_props(settings.sole_stiffness_n_m / SOLE_GRID[0] / SOLE_GRID[1],
+                                settings.sole_dissipation_s_m, settings.floor_friction)
+    count = 0
+    for index, X_BG, box in boxes:
+        for point in _sole_grid(X_BG, box, SOLE_POINT_RADIUS_M):
+            plant.RegisterCollisionGeometry(plant.get_body(index), RigidTransform(point),
+                                            Sphere(SOLE_POINT_RADIUS_M), f"sole_point_{count}", sphere_props)
+            count += 1
+    # Pass 2: roles and point-contact properties for every robot geometry.
+    geometry: dict[str, set] = {"support_foot": set(), "kicking_foot": set(), "robot": set(), "sole_points": set(),
+                                "sole_boxes": set()}
+    for body_index in plant.GetBodyIndices(robot):
+        for gid in plant.GetCollisionGeometriesForBody(plant.get_body(body_index)):
+            geometry["robot"].add(gid)
+            if body_index in feet:
+                geometry[feet[body_index]].add(gid)
+            if isinstance(inspector.GetShape(gid), Sphere):
+                geometry["sole_points"].add(gid)
+                continue
+            if body_index in feet and isinstance(inspector.GetShape(gid), Box):
+                geometry["sole_boxes"].add(gid)
+            scene_graph.AssignRole(source, gid, _point_props(settings.robot_stiffness_n_m,
+                                                             settings.robot_dissipation_s_m, settings.floor_friction),
+                                   RoleAssign.kReplace)
+
+    world = plant.world_body()
+    floor_props = _point_props(settings.floor_stiffness_n_m, settings.robot_dissipation_s_m, settings.floor_friction)
+    geometry["floor"] = {plant.RegisterCollisionGeometry(world, RigidTransform(), HalfSpace(), "floor",
+                                                         floor_props)}
+
+    # The ball: a free hollow sphere resting on the floor.
+    centre = np.asarray(plan.ball["centre_m"], dtype=float)
+    radius = float(plan.ball["radius_m"])
+    ball_instance = plant.AddModelInstance("ball")
+    ball = plant.AddRigidBody("ball", ball_instance,
+                              SpatialInertia.HollowSphereWithMass(scene.ball_mass_kg, radius))
+    ball_props = _point_props(settings.ball_stiffness_n_m, settings.ball_dissipation_s_m, settings.ball_friction)
+    geometry["ball"] = {plant.RegisterCollisionGeometry(ball, RigidTransform(), Sphere(radius), "ball", ball_props)}
+    plant.RegisterVisualGeometry(ball, RigidTransform(), Sphere(radius), "ball", [0.9, 0.5, 0.1, 1.0])
+
+    # Goal (two posts and a bar) and the obstacle, fixed to the world, along x from the ball.
+    def static_box(name: str, size, centre_xyz, role: str) -> None:
+        if role == "obstacle":
+            props = _point_props(settings.obstacle_stiffness_n_m, settings.obstacle_dissipation_s_m,
+                                 settings.ball_friction)
+        else:
+            props = _point_props(settings.robot_stiffness_n_m, settings.robot_dissipation_s_m,
+                                 settings.ball_friction)
+        pose = RigidTransform(np.asarray(centre_xyz, dtype=float))
+        geometry.setdefault(role, set()).add(
+            plant.RegisterCollisionGeometry(world, pose, Box(*size), name, props))
+        plant.RegisterVisualGeometry(world, pose, Box(*size), name, [0.9, 0.9, 0.9, 1.0])
+
+    goal_x = centre[0] + scene.goal_distance_m
+    goal_y = centre[1]
+    post = GOAL_POST_M
+    half_w = scene.goal_width_m / 2
+    for side in (-1, 1):
+        static_box(f"goal_post_{side:+d}", (post, post, scene.goal_height_m),
+                   (goal_x + post / 2, goal_y + side * (half_w + post / 2), scene.goal_height_m / 2), "goal")
+    static_box("goal_bar", (post, scene.goal_width_m + 2 * post, post),
+               (goal_x + post / 2, goal_y, scene.goal_height_m + post / 2), "goal")
+    obstacle_x = None
+    if with_obstacle:
+        if scene.obstacle_distance_m is None:
+            raise InputError("scene.obstacle_distance_m", None, "a distance when with_obstacle=True")
+        x0 = centre[0] + scene.obstacle_distance_m
+        obstacle_x = (x0, x0 + scene.obstacle_thickness_m)
+        static_box("obstacle", (scene.obstacle_thickness_m, scene.obstacle_width_m, scene.obstacle_height_m),
+                   (x0 + scene.obstacle_thickness_m / 2, goal_y, scene.obstacle_height_m / 2), "obstacle")
+
+    # PD-controlled actuators on the plan's joints.
+    actuated, order, limits = [], [], []
+    kicking = _chain_joints(plant, toe_body) - _chain_joints(plant, support_body)
+    gains = PdControllerGains(p=settings.kp_nm_rad, d=settings.kd_nm_s_rad)
+    kick_gains = PdControllerGains(p=settings.kick_kp_nm_rad, d=settings.kick_kd_nm_s_rad)
+    for actuator_index in plant.GetJointActuatorIndices():
+        actuator = plant.get_joint_actuator(actuator_index)
+        if actuator.model_instance() != robot:
+            continue
+        name = actuator.joint().name()
+        actuated.append(name)
+        order.append(controlled.index(name))
+        limits.append(actuator.effort_limit())
+        actuator.set_controller_gains(kick_gains if name in kicking else gains)
+    if sorted(actuated) != sorted(controlled):
+        raise ModelError(f"the URDF actuates {sorted(actuated)}, the plan controls {sorted(controlled)}")
+    plant.Finalize()
+    from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
+
+    manager = scene_graph.collision_filter_manager()
+    manager.Apply(CollisionFilterDeclaration().ExcludeBetween(
+        GeometrySet(list(geometry["sole_boxes"])), GeometrySet(list(geometry["floor"]))))
+    manager.Apply(CollisionFilterDeclaration().ExcludeBetween(
+        GeometrySet(list(geometry["sole_points"])),
+        GeometrySet(list(geometry["ball"] | geometry.get("goal", set()) | geometry.get("obstacle", set())))))
+    visualizer = None
+    if meshcat is not None:
+        from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams
+
+        visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat,
+                                                    MeshcatVisualizerParams(publish_period=1 / 60))
+    diagram = builder.Build()
+    return SimScene(visualizer=visualizer, diagram=diagram, plant=plant, scene_graph=scene_graph, robot=robot, ball=ball,
+                    actuated_joints=actuated, plan_to_actuator=np.array(order), effort_limits_nm=np.array(limits),
+                    geometry=geometry, ball_centre_m=centre, ball_radius_m=radius, goal_x_m=float(goal_x),
+                    goal_y_m=float(goal_y), obstacle_x_m=obstacle_x, with_obstacle=with_obstacle)
+
+
+def set_initial_state(sim: SimScene, context, q_plan: np.ndarray, plan) -> None:
+    """Joints at ``q_plan`` (plan order), the floating base placed so the support sole is at the origin, flat;
+    the ball at its centre; everything at rest."""
+    from pydrake.math import RigidTransform
+
+    plant = sim.plant
+    pctx = plant.GetMyMutableContextFromRoot(context)
+    for k, name in enumerate(plan.joint_names):
+        plant.GetJointByName(name, sim.robot).set_angle(pctx, float(q_plan[k]))
+    base = _floating_base(plant, sim.robot)
+    plant.SetFreeBodyPose(pctx, base, RigidTransform())
+    X_WS = plant.GetFrameByName(plan.support_frame, sim.robot).CalcPoseInWorld(pctx)
+    plant.SetFreeBodyPose(pctx, base, X_WS.inverse())
+    plant.SetFreeBodyPose(pctx, sim.ball, RigidTransform(sim.ball_centre_m))
+    plant.SetVelocities(pctx, np.zeros(plant.num_velocities()))
+
+
+def _floating_base(plant, robot):
+    bodies = [plant.get_body(i) for i in plant.GetFloatingBaseBodies()]
+    for body in bodies:
+        if body.model_instance() == robot:
+            return body
+    raise ModelError("the robot has no floating base body")
+

@@ -1,0 +1,363 @@
+"""Via-point minimum-jerk joint trajectories (paper Eqs. 1-3, 18, Appendices A-B).
+
+Each joint follows, on ``[0, tf]`` (seconds, radians),
+
+    theta(t) = sum_k a_k t^k + sum_i [pi_i2 (t - t_i)_+^4 / 24 + pi_i1 (t - t_i)_+^5 / 120]
+
+whose ``6 + 2m`` coefficients are fixed by the condition vector ``b`` laid out as
+:data:`CONDITION_LAYOUT`. The linear map ``b -> trajectory`` depends only on the
+times, so one small solve (see :class:`MinJerkBasis`) serves every joint. Internally
+time is normalised (``s = t / tf`` and per segment ``x = (t - t_j) / h_j``); every
+public quantity is in SI units. Derivatives of order 4 and 5 jump at the via points;
+at ``t = t_i`` they return the right-hand limit.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from drakevia.errors import InputError
+from drakevia.trajectory.polynomials import (
+    critical_points_unit,
+    falling,
+    hermite5,
+    horner,
+)
+
+__all__ = ["CONDITION_LAYOUT", "MinJerkBasis", "condition_vector", "ViaPointTrajectory", "Extrema"]
+
+#: Order of the per-joint condition vector ``b`` (length ``6 + 2m``); the last pair
+#: repeats for via points ``i = 1..m``. Units: rad, rad/s, rad/s^2.
+CONDITION_LAYOUT: tuple[str, ...] = (
+    "start_pos", "start_vel", "start_acc", "end_pos", "end_vel", "end_acc", "via_pos", "via_vel")
+
+
+def _check_derivative(derivative: Any, allowed: range) -> int:
+    if isinstance(derivative, bool) or not isinstance(derivative, (int, np.integer)) \
+            or int(derivative) not in allowed:
+        raise InputError("derivative", derivative, f"an integer in {allowed.start}..{allowed.stop - 1}")
+    return int(derivative)
+
+
+@dataclass(frozen=True)
+class MinJerkBasis:
+    """Time structure of a via-point minimum-jerk trajectory.
+
+    Attributes:
+        tf: Duration in s, finite and > 0.
+        via_times: Via-point times in s, strictly increasing, inside the open (0, tf)
+            with gaps (to each other and to 0 and tf) above 1e-9 tf.
+
+    The optimum is a C^3 piecewise quintic with breaks at the via points. It is
+    computed segment-locally (x = (t - t_j) / h_j in [0, 1], quintic Hermite data
+    pos/vel/acc at both ends): the only unknowns are the m via accelerations, fixed by
+    jerk continuity through one (m, m) solve. The truncated-power coefficients of
+    Eq. 3 are then derived exactly; solving for them directly is far worse
+    conditioned (condition ~1e9 already for a via gap of 0.1 tf).
+    """
+
+    tf: float
+    via_times: tuple[float, ...] = ()
+
+    def __post_init__(self) -> None:
+        tf = self.tf
+        if isinstance(tf, bool) or not isinstance(tf, (int, float, np.floating, np.integer)) \
+                or not np.isfinite(tf) or tf <= 0:
+            raise InputError("tf_s", tf, "a finite duration > 0 s")
+        tf = float(tf)
+        try:
+            arr = np.asarray(self.via_times, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError("via_times_s", self.via_times, "a sequence of times in s") from None
+        if arr.ndim > 1:
+            raise InputError("via_times_s", self.via_times, "a 1-D sequence of times in s")
+        times = tuple(float(x) for x in arr.reshape(-1))
+        gap = 1e-9 * tf
+        for i, ti in enumerate(times):
+            lo = gap if i == 0 else times[i - 1] + gap
+            what = "(0, tf)" if i == 0 else f"(via_times_s[{i - 1}], tf), sorted and unique,"
+            if not (np.isfinite(ti) and lo <= ti <= tf - gap):
+                raise InputError(f"via_times_s[{i}]", ti,
+                                 f"a time in {what} = [{lo:.9g}, {tf - gap:.9g}] s")
+        object.__setattr__(self, "tf", tf)
+        object.__setattr__(self, "via_times", times)
+        seg = self._solve()
+        seg.setflags(write=False)
+        object.__setattr__(self, "_seg", seg)
+
+    def _solve(self) -> np.ndarray:
+        """(m+1, 6, 6+2m): SI condition vector -> local-x coefficients of each segment."""
+        m, nb, tf = self.m, self.n_conditions, self.tf
+        eta = np.diff(self.breaks) / tf  # normalised segment lengths
+        # knot data (pos, vel, acc in normalised time s = t/tf) at each break, affine in
+        # b and the unknown via accelerations z: knot = P @ b + Q @ z
+        P, Q = np.zeros((m + 2, 3, nb)), np.zeros((m + 2, 3, m))
+        for r, (ip, iv, ia) in enumerate([(0, 1, 2)] + [(6 + 2 * i, 7 + 2 * i, None)
+                                                        for i in range(m)] + [(3, 4, 5)]):
+            P[r, 0, ip], P[r, 1, iv] = 1.0, tf
+            if ia is None:
+                Q[r, 2, r - 1] = 1.0
+            else:
+                P[r, 2, ia] = tf * tf
+        herm = hermite5()  # x in [0, 1]: coefficients = herm @ [p0, p0', p0'', p1, p1', p1'']
+        scale = np.stack([np.array([1.0, e, e * e] * 2) for e in eta])  # d/dx = eta d/ds
+        def seg(M: np.ndarray) -> np.ndarray:
+            data = np.concatenate([M[:-1], M[1:]], axis=1) * scale[:, :, None]
+            return np.einsum("ij,sjc->sic", herm, data)
+        seg_p, seg_q = seg(P), seg(Q)
+        if m:  # jerk continuity at each via point: left end of segment i-1 == start of i
+            j3 = falling(np.arange(6), 3)
+            rows = lambda S: (np.einsum("k,skc->sc", j3, S[:-1]) / eta[:-1, None] ** 3
+                              - 6.0 * S[1:, 3] / eta[1:, None] ** 3)
+            z = np.linalg.solve(rows(seg_q), -rows(seg_p))
+            seg_p = seg_p + seg_q @ z
+        return seg_p
+
+    @property
+    def m(self) -> int:
+        """Number of via points."""
+        return len(self.via_times)
+
+    @property
+    def n_conditions(self) -> int:
+        """Length of the per-joint condition vector, ``6 + 2m``."""
+        return 6 + 2 * self.m
+
+    @cached_property
+    def breaks(self) -> np.ndarray:
+        """Segment boundaries ``[0, t_1, ..., t_m, tf]`` in s, shape (m+2,)."""
+        return np.array((0.0, *self.via_times, self.tf))
+
+    def _rows(self, j: np.ndarray, x: np.ndarray, d: int) -> np.ndarray:
+        """(K, 6+2m) maps to the d-th time derivative on segment j[k] at local x[k]."""
+        k = np.arange(6)[None, :]
+        h = np.diff(self.breaks)[j][:, None]
+        basis = falling(k, d) * x[:, None] ** np.maximum(k - d, 0) / h ** d
+        return np.einsum("Kk,Kkc->Kc", basis, self._seg[j])
+
+    def condition_to_coefficients(self) -> np.ndarray:
+        """Matrix ``A^-1`` (6+2m, 6+2m): ``coefficients = A^-1 @ b`` (Eq. 3).
+
+        Coefficients are ordered ``[a0..a5, pi_12, pi_11, pi_22, pi_21, ...]`` in SI
+        units (a_k in rad/s^k, pi_i2 in rad/s^4, pi_i1 in rad/s^5): a_k are the
+        Taylor coefficients at t = 0, pi_i2 / pi_i1 the 4th / 5th derivative jumps.
+        """
+        h0 = self.breaks[1]
+        out = [self._seg[0] / h0 ** np.arange(6)[:, None]]
+        for i in range(1, self.m + 1):
+            jj, x = np.array([i - 1, i]), np.array([1.0, 0.0])
+            for d in (4, 5):
+                left, right = self._rows(jj, x, d)
+                out.append((right - left)[None, :])
+        return np.concatenate(out, axis=0)
+
+    def _check_times(self, t: ArrayLike) -> np.ndarray:
+        arr = np.asarray(t, dtype=float)
+        if arr.ndim > 1:
+            raise InputError("t_s", arr.shape, "a scalar or a 1-D array of times")
+        arr = np.atleast_1d(arr)
+        tol = 1e-12 * self.tf
+        bad = ~((arr >= -tol) & (arr <= self.tf + tol))  # also catches NaN
+        if bad.any():
+            k = int(np.flatnonzero(bad)[0])
+            raise InputError(f"t_s[{k}]", float(arr[k]), f"a time in [0, {self.tf:.9g}] s")
+        return np.clip(arr, 0.0, self.tf)
+
+    def maps(self, t: ArrayLike, derivative: int = 0) -> np.ndarray:
+        """Linear maps from condition vectors to d^derivative theta / dt^derivative.
+
+        Args:
+            t: Times in s, scalar or shape (K,), inside [0, tf] (1e-12 tf slack).
+            derivative: 0..5 (unit rad/s^derivative); 4 and 5 give right limits at t_i.
+
+        Returns:
+            (K, 6+2m); row k applied to ``b`` gives the derivative at ``t[k]``.
+        """
+        d = _check_derivative(derivative, range(6))
+        arr = self._check_times(t)
+        j = self.segment_index(arr)
+        x = (arr - self.breaks[j]) / np.diff(self.breaks)[j]
+        return self._rows(j, x, d)
+
+    def segment_index(self, t: ArrayLike) -> np.ndarray:
+        """Index j of the segment ``[t_j, t_{j+1})`` holding each time (tf in the last), (K,)."""
+        return np.searchsorted(np.asarray(self.via_times), self._check_times(t), side="right")
+
+
+def _as_array(name: str, value: Any, shape: tuple[int, ...]) -> np.ndarray:
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(name, value, f"a numeric array of shape {shape}") from None
+    if arr.shape != shape:
+        raise InputError(f"{name}.shape", arr.shape, f"shape {shape}")
+    if not np.all(np.isfinite(arr)):
+        idx = tuple(int(i) for i in np.argwhere(~np.isfinite(arr))[0])
+        raise InputError(f"{name}{list(idx)}", arr[idx], "a finite number")
+    return arr
+
+
+def condition_vector(basis: MinJerkBasis, start_pos: ArrayLike, end_pos: ArrayLike,
+                     via_pos: ArrayLike | None, via_vel: ArrayLike | None,
+                     start_vel: ArrayLike | None = None, start_acc: ArrayLike | None = None,
+                     end_vel: ArrayLike | None = None, end_acc: ArrayLike | None = None) -> np.ndarray:
+    """Stack per-joint condition vectors laid out as :data:`CONDITION_LAYOUT`.
+
+    Args:
+        basis: Time structure (m via points).
+        start_pos, end_pos: (n,) rad. start_vel/end_vel (n,) rad/s and start_acc/end_acc
+            (n,) rad/s^2 default to 0.
+        via_pos: (m, n) rad; via_vel: (m, n) rad/s. Either may be None when m == 0.
+
+    Returns:
+        (n, 6+2m) float64.
+    """
+    sp = np.asarray(start_pos, dtype=float) if start_pos is not None else None
+    if sp is None or sp.ndim != 1 or sp.size == 0:
+        raise InputError("start_pos.shape", None if sp is None else sp.shape, "shape (n,), n >= 1")
+    n, m = sp.size, basis.m
+    cols = [_as_array("start_pos", sp, (n,))]
+    for name, val in (("start_vel", start_vel), ("start_acc", start_acc), ("end_pos", end_pos),
+                      ("end_vel", end_vel), ("end_acc", end_acc)):
+        cols.append(np.zeros(n) if val is None and name != "end_pos" else _as_array(name, val, (n,)))
+    vias = [np.zeros((0, n)) if val is None and m == 0 else _as_array(name, val, (m, n))
+            for name, val in (("via_pos", via_pos), ("via_vel", via_vel))]
+    out = np.empty((n, basis.n_conditions))
+    out[:, :6] = np.stack(cols, axis=1)
+    out[:, 6::2], out[:, 7::2] = vias[0].T, vias[1].T
+    return out
+
+
+@dataclass(frozen=True)
+class Extrema:
+    """Per-joint extrema over [0, tf]: times in s, values in rad/s^derivative, each (n,)."""
+
+    t_min_s: np.ndarray
+    min: np.ndarray
+    t_max_s: np.ndarray
+    max: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class ViaPointTrajectory:
+    """n joint trajectories sharing one :class:`MinJerkBasis`.
+
+    Attributes:
+        basis: Times.
+        conditions: (n, 6+2m) condition vectors (:data:`CONDITION_LAYOUT`), read-only copy.
+    """
+
+    basis: MinJerkBasis
+    conditions: np.ndarray = field(repr=False)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.basis, MinJerkBasis):
+            raise InputError("basis", self.basis, "a MinJerkBasis")
+        c = np.array(self.conditions, dtype=float)
+        if c.ndim != 2 or c.shape[0] == 0 or c.shape[1] != self.basis.n_conditions:
+            raise InputError("conditions.shape", c.shape, f"shape (n, {self.basis.n_conditions}), n >= 1")
+        c = _as_array("conditions", c, c.shape)
+        c.setflags(write=False)
+        object.__setattr__(self, "conditions", c)
+
+    @classmethod
+    def build(cls, tf: float, via_times: ArrayLike, start_pos: ArrayLike, end_pos: ArrayLike,
+              via_pos: ArrayLike | None, via_vel: ArrayLike | None,
+              start_vel: ArrayLike | None = None, start_acc: ArrayLike | None = None,
+              end_vel: ArrayLike | None = None, end_acc: ArrayLike | None = None) -> ViaPointTrajectory:
+        """Build from duration tf (s), via times (s) and the data of :func:`condition_vector`."""
+        basis = MinJerkBasis(tf, via_times)  # type: ignore[arg-type]  (validated there)
+        return cls(basis, condition_vector(basis, start_pos, end_pos, via_pos, via_vel,
+                                           start_vel, start_acc, end_vel, end_acc))
+
+    @property
+    def n_joints(self) -> int:
+        return self.conditions.shape[0]
+
+    @property
+    def tf(self) -> float:
+        """Duration in s."""
+        return self.basis.tf
+
+    @property
+    def via_times(self) -> tuple[float, ...]:
+        """Via-point times in s."""
+        return self.basis.via_times
+
+    @property
+    def coefficients(self) -> np.ndarray:
+        """(n, 6+2m): ``[a0..a5, pi_12, pi_11, pi_22, pi_21, ...]`` in SI units (Eq. 3)."""
+        return self.conditions @ self.basis.condition_to_coefficients().T
+
+    def multipliers(self) -> np.ndarray:
+        """(n, m, 2) Lagrange multipliers (Eq. B10): [..., 0] = pi_i1 = jump of the 5th
+        derivative (rad/s^5), [..., 1] = pi_i2 = jump of the 4th derivative (rad/s^4)."""
+        return self.coefficients[:, 6:].reshape(self.n_joints, self.basis.m, 2)[..., ::-1].copy()
+
+    def value(self, t: ArrayLike, derivative: int = 0) -> np.ndarray:
+        """d^derivative theta / dt^derivative at times t (s); (K, n) in rad/s^derivative."""
+        return self.basis.maps(t, derivative) @ self.conditions.T
+
+    def sample(self, t: ArrayLike) -> dict[str, np.ndarray]:
+        """Positions, velocities, accelerations and jerks at t (s), each (K, n)."""
+        t_s = self.basis._check_times(t)
+        keys = ("q_rad", "qd_rad_s", "qdd_rad_s2", "jerk_rad_s3")
+        return {"t_s": t_s, **{key: self.value(t_s, d) for d, key in enumerate(keys)}}
+
+    @cached_property
+    def _segment_coefficients(self) -> np.ndarray:
+        """(m+1, n, 6) local coefficients per segment in x = (t - t_j) / h_j."""
+        return np.einsum("jkc,nc->jnk", self.basis._seg, self.conditions)
+
+    def jerk_cost(self) -> np.ndarray:
+        """Exact Eq. A1 cost ``1/2 int_0^tf (theta''')^2 dt`` per joint, (n,) rad^2/s^5.
+
+        The jerk is quadratic on each segment, so 3-node Gauss-Legendre is exact.
+        """
+        x, w = np.polynomial.legendre.leggauss(3)
+        br = self.basis.breaks
+        half = 0.5 * np.diff(br)
+        t = (0.5 * (br[:-1] + br[1:])[:, None] + half[:, None] * x[None, :]).ravel()
+        jerk = self.value(t, 3)
+        return 0.5 * ((half[:, None] * w[None, :]).ravel() @ jerk ** 2)
+
+    def extrema(self, derivative: int = 0) -> Extrema:
+        """Exact max and min over [0, tf] of theta^(derivative), derivative in 0..2.
+
+        Candidates are segment ends and the real roots of the next derivative on each
+        segment (batched companion-matrix eigenvalues, Newton-polished).
+        """
+        d = _check_derivative(derivative, range(3))
+        h = np.diff(self.basis.breaks)
+        c = self._segment_coefficients  # (S, n, 6) in x = (t - t_j) / h_j
+        S, n = c.shape[:2]
+        k = np.arange(6 - d)
+        # theta^(d)(t_j + h_j x) = sum_k p_k x^k, x in [0, 1]
+        p = c[..., d:] * falling(k + d, d) / h[:, None, None] ** d
+        x = critical_points_unit(p[..., 1:] * k[1:])  # roots of the next derivative
+        x = np.concatenate([np.zeros((S, n, 1)), np.ones((S, n, 1)), x], axis=-1)
+        vals = horner(p, x)  # (S, n, C), exact polynomial values
+        times = self.basis.breaks[:-1, None, None] + h[:, None, None] * x
+        vals = vals.transpose(1, 0, 2).reshape(n, -1)
+        times = times.transpose(1, 0, 2).reshape(n, -1)
+        imax, imin, rows = vals.argmax(1), vals.argmin(1), np.arange(n)
+        return Extrema(t_min_s=np.minimum(times[rows, imin], self.tf), min=vals[rows, imin],
+                       t_max_s=np.minimum(times[rows, imax], self.tf), max=vals[rows, imax])
+
+    def to_piecewise_polynomial(self) -> Any:
+        """Exact ``pydrake.trajectories.PiecewisePolynomial`` (n x 1, one quintic per
+        segment per joint, breaks ``[0, t_1, ..., t_m, tf]`` s)."""
+        from pydrake.polynomial import Polynomial
+        from pydrake.trajectories import PiecewisePolynomial
+
+        h = np.diff(self.basis.breaks)
+        local = self._segment_coefficients / h[:, None, None] ** np.arange(6)  # u = t - t_j
+        pieces = [np.array([[Polynomial(np.ascontiguousarray(cj))] for cj in seg], dtype=object)
+                  for seg in local]
+        return PiecewisePolynomial(pieces, list(self.basis.breaks))
+

@@ -1,0 +1,1 @@
+"""Seeing a plan: Meshcat playback and HTML export (``playback``), matplotlib figures (``figures``)."""
