@@ -9,27 +9,23 @@ Newton-Euler pass. Run: python bench/bench_dynamics.py
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 from _timing import median_time
 
-from drakevia.model.loading import load_model
-from drakevia.model.standing import standing_posture
-from drakevia.planning.constraints import GridConstraints
-from drakevia.planning.experiments import experiment_spec
+from drakevia import experiment_spec, load_model, prepare_problem
 from drakevia.planning.guess import initial_guess
-from drakevia.planning.task import KickTask
-from drakevia.trajectory.minjerk import MinJerkBasis
 
 
 def main() -> None:
     model = load_model()
     spec = experiment_spec("1-a")
-    stand = standing_posture(model).q_rad
-    basis = MinJerkBasis(spec.tf_s, spec.via_times_s)
     rows = []
     for backend in ("drake", "fast"):
-        cons = GridConstraints(model, basis, stand, stand, spec.limits, dynamics=backend)
-        x = initial_guess(model, cons, KickTask.from_spec(spec, model, stand), spec)
+        problem = prepare_problem(spec.replace(solver=dataclasses.replace(spec.solver, dynamics=backend)), model)
+        cons = problem.cons
+        x = initial_guess(problem)
         for k in (1, 301):
             t = np.linspace(0.0, spec.tf_s, k + 2)[1:-1] if k == 1 else np.linspace(0.0, spec.tf_s, k)
             repeats = 5 if (backend == "drake" and k > 1) else 50

@@ -30,7 +30,8 @@ _LAZY = {
     # planning
     "plan": "planning.pipeline",
     "replan": "planning.pipeline",
-    "prepare_problem": "planning.pipeline",
+    "prepare_problem": "planning.problem",
+    "Problem": "planning.problem",
     "KickSpec": "planning.spec",
     "BallSpec": "planning.spec",
     "ImpactSpec": "planning.spec",
@@ -48,6 +49,8 @@ _LAZY = {
     "BatchDynamics": "model.batch_dynamics",
     # trajectory
     "MinJerkBasis": "trajectory.minjerk",
+    "ViaPointParameterisation": "trajectory.parameterisation",
+    "BsplineParameterisation": "trajectory.parameterisation",
     "ViaPointTrajectory": "trajectory.minjerk",
     # simulation
     "simulate": "sim.run",

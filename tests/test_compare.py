@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from drakevia.baselines.bspline import (
-    BsplineConstraints,
+    b_splines,
     fit_control_points,
     plan_bspline,
     replan_bspline,
@@ -26,12 +26,11 @@ def model():
 
 @pytest.fixture(scope="module")
 def setup(model):
-    """Via-point constraints, task and a B-spline constraint set (N = 10) of experiment 1-a."""
+    """The via-point problem of experiment 1-a and its B-spline constraint set (N = 10)."""
     spec = experiment_spec("1-a")
-    model, vcons, task = prepare_problem(spec, model)
-    cons = BsplineConstraints(model, BsplineBasis(spec.tf_s, 10), vcons.boundary[:, 0], vcons.boundary[:, 3],
-                              spec.limits)
-    return spec, vcons, task, cons
+    vproblem = prepare_problem(spec, model)
+    cons = prepare_problem(spec, model, b_splines(10)).cons
+    return spec, vproblem, vproblem.task, cons
 
 
 @pytest.fixture(scope="module")
@@ -41,10 +40,10 @@ def plans(model):
             for name, n in (("1-a", 10), ("1-a", 8), ("2-a", 8))}
 
 
-def _random_x(cons: BsplineConstraints, seed: int = 0) -> np.ndarray:
+def _random_x(cons, seed: int = 0) -> np.ndarray:
     rng = np.random.default_rng(seed)
-    stand = cons.fixed_control[0]
-    return (stand[None, :] + 0.05 * rng.standard_normal((cons.m, cons.n))).reshape(-1)
+    stand = cons.param.start_q
+    return (stand[None, :] + 0.05 * rng.standard_normal((cons.param.p, cons.n))).reshape(-1)
 
 
 def test_basis_matches_drake_bspline():
@@ -60,10 +59,11 @@ def test_basis_matches_drake_bspline():
 
 
 def test_boundary_conditions_and_finite_differences(setup):
-    _, vcons, _, cons = setup
+    _, vproblem, _, cons = setup
     x = _random_x(cons)
-    ends = np.array([0.0, cons.basis.tf])
-    np.testing.assert_allclose(cons.joint_values(x, ends, 0), vcons.boundary[:, [0, 3]].T, atol=1e-12)
+    ends = np.array([0.0, cons.tf])
+    np.testing.assert_allclose(cons.joint_values(x, ends, 0), np.vstack([vproblem.start_q, vproblem.end_q]),
+                               atol=1e-12)
     for d in (1, 2):
         np.testing.assert_allclose(cons.joint_values(x, ends, d), 0.0, atol=1e-9)
     t, h = np.linspace(0.05, 1.45, 29), 1e-6
@@ -77,11 +77,11 @@ def test_boundary_conditions_and_finite_differences(setup):
 def test_jerk_quadratic_and_extrema_are_exact(setup):
     _, _, _, cons = setup
     x = _random_x(cons, 2)
-    hess, lin = cons.jerk_quadratic()
+    hess, lin = cons.param.jerk_quadratic()
     const = cons.trajectory(np.zeros_like(x)).jerk_cost().sum()
     total = cons.trajectory(x).jerk_cost().sum()
     assert abs(0.5 * x @ hess @ x + lin @ x + const - total) < 1e-9 * total
-    t = np.linspace(0.0, cons.basis.tf, 300001)
+    t = np.linspace(0.0, cons.tf, 300001)
     jerk = cons.trajectory(x).value(t, 3)
     assert abs(0.5 * np.trapezoid(jerk ** 2, t, axis=0).sum() - total) < 1e-6 * total
     ext, q = cons.trajectory(x).extrema(0), cons.trajectory(x).value(t, 0)
@@ -104,12 +104,12 @@ def test_constraint_jacobian_matches_finite_differences(setup):
 
 
 def test_fit_matches_impact_state(setup, model):
-    spec, vcons, task, cons = setup
+    spec, vproblem, task, cons = setup
     from drakevia.planning.guess import initial_guess
 
-    x_via = initial_guess(model, vcons, task, spec)
-    ref = vcons.trajectory(x_via)
-    x = fit_control_points(cons, ref, spec.via_times_s[0])
+    x_via = initial_guess(vproblem)
+    ref = vproblem.cons.trajectory(x_via)
+    x = fit_control_points(cons.param, ref, spec.via_times_s[0])
     tv = np.array(spec.via_times_s)
     for d in (0, 1):
         np.testing.assert_allclose(cons.joint_values(x, tv, d), ref.value(tv, d), atol=1e-9)
@@ -121,13 +121,11 @@ def test_bspline_plan_satisfies_the_constraints(plans, key, model):
     assert result.success, result.status
     assert result.decision_variables == 13 * (key[1] - 6)
     spec = result.kick_spec()
-    ctrl = np.asarray(result.control_points_rad)
-    cons = BsplineConstraints(model, BsplineBasis(result.tf, result.n_control), ctrl[:, 0], ctrl[:, -1],
-                              spec.limits)
+    problem = prepare_problem(spec, model, b_splines(result.n_control))
+    cons, task = problem.cons, problem.task
     t = np.linspace(0.0, result.tf, round(result.tf / FINE_STEP_S) + 1)
     report = cons.verify(result.x(), t).report
     assert max(report.values()) <= 1e-6, report
-    _, _, task = prepare_problem(spec, model)
     tv = np.array([result.t_via])
     q, v = cons.joint_values(result.x(), tv, 0)[0], cons.joint_values(result.x(), tv, 1)[0]
     p, _ = model.frame_pose(task.toe_frame, q)
@@ -150,13 +148,14 @@ def test_slsqp_exact_gradients_match_finite_differences(model):
     from drakevia.baselines.slsqp import SlsqpProblem
 
     spec = experiment_spec("2-a")
-    model, cons, task = prepare_problem(spec, model)
+    problem = prepare_problem(spec, model)
+    cons, task = problem.cons, problem.task
     rng = np.random.default_rng(5)
-    x = np.concatenate([cons.boundary[:, 0] + 0.05 * rng.standard_normal(13), 0.3 * rng.standard_normal(13)])
+    x = np.concatenate([problem.start_q + 0.05 * rng.standard_normal(13), 0.3 * rng.standard_normal(13)])
     grid = np.linspace(0.1, 1.4, 9)
     for target in (None, np.array([1.0, 0.0, 0.3])):
         free = np.ones(cons.n_x, bool) if target is None else np.r_[np.zeros(13, bool), np.ones(13, bool)]
-        prob = SlsqpProblem(cons, task, x, free, grid, 0, target)
+        prob = SlsqpProblem(cons, task, x, free, grid, target)
         z, h = x[free], 1e-6
         pairs = [(prob.grid_ineq, prob.grid_ineq_jac),
                  (lambda w, p=prob: p._impact(w, False)[0]["eq"], lambda w, p=prob: p._impact(w, True)[1]["eq"]),

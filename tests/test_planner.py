@@ -139,8 +139,7 @@ def _constraint_values(model, result, t):
     """Violations of the result's own limits at times t, from the Drake model directly."""
     from drakevia.planning.constraints import GridConstraints
 
-    cons = GridConstraints(model, result.trajectory().basis, np.array(result.start_positions_rad),
-                           np.array(result.end_positions_rad), result.kick_spec().limits, dynamics="drake")
+    cons = GridConstraints(model, result.parameterisation(), result.kick_spec().limits, dynamics="drake")
     return cons.violation(cons.evaluate(result.x(), t, gradient=False).values)
 
 

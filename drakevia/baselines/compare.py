@@ -21,43 +21,26 @@ import os
 import platform
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from drakevia.baselines.report import render
+from drakevia.baselines.report import Row, render
 from drakevia.errors import InputError
+from drakevia.model.humanoid import GRAVITY_M_S2, HumanoidModel
+from drakevia.planning.results import KickPlan
+from drakevia.trajectory.parameterisation import BsplineParameterisation, ViaPointParameterisation
 
-__all__ = ["METHODS", "Row", "equal_state_jerk", "machine_info", "replan_from_state", "run_comparison",
+if TYPE_CHECKING:
+    from drakevia.baselines.bspline import BsplinePlan
+    from drakevia.planning.pipeline import PlanResult
+
+__all__ = ["METHODS", "equal_state_jerk", "machine_info", "replan_from_spline_state", "run_comparison",
            "through_state"]
 
 METHODS = ("viapoint", "viapoint-fixed", "bspline", "slsqp-fd", "slsqp-exact")
 CHECK_STEP_S = 1e-4
-
-
-@dataclass(frozen=True)
-class Row:
-    """One (method, case) measurement. Times s, violation in its family's unit, jerk rad^2/s^5, rad/s^3."""
-
-    method: str
-    label: str
-    case: str
-    success: bool
-    status: str
-    time_s: float
-    iterations: int
-    f_evals: int
-    grad_evals: int
-    n_vars: int
-    velocity_m_s: list[float]
-    objective: str
-    violation: float
-    worst_family: str
-    eq_error: float
-    jerk: float
-    peak_jerk: float
 
 
 def machine_info() -> dict[str, str]:
@@ -79,42 +62,47 @@ def machine_info() -> dict[str, str]:
     return out
 
 
-def _check(result: Any, model: Any) -> tuple[float, str, float, float]:
-    """(largest violation on the 0.1 ms grid, its family, total jerk, peak |jerk|) of a plan."""
-    from drakevia.baselines.bspline import BsplineConstraints, BsplinePlan
-    from drakevia.planning.constraints import GridConstraints
-    from drakevia.trajectory.bspline import BsplineBasis, peak_abs_jerk
+def _parameterisation(result: PlanResult) -> ViaPointParameterisation | BsplineParameterisation:
+    """The parameterisation that a plan's X lives in."""
+    from drakevia.baselines.bspline import BsplinePlan
+    from drakevia.trajectory.bspline import BsplineBasis
 
-    spec = result.kick_spec()
-    traj = result.trajectory()
     if isinstance(result, BsplinePlan):
         ctrl = np.asarray(result.control_points_rad)
         basis = BsplineBasis(result.tf, result.n_control, result.order)
-        cons = BsplineConstraints(model, basis, ctrl[:, 0], ctrl[:, -1], spec.limits, "fast")
-        breaks = basis.breaks
-    else:
-        cons = GridConstraints(model, traj.basis, np.array(result.start_positions_rad),
-                               np.array(result.end_positions_rad), spec.limits, "fast")
-        breaks = traj.basis.breaks
-    t = np.linspace(0.0, result.tf, round(result.tf / CHECK_STEP_S) + 1)
+        return BsplineParameterisation(basis, ctrl[:, 0], ctrl[:, -1], result.t_via)
+    assert isinstance(result, KickPlan)
+    return result.parameterisation()
+
+
+def _check(result: PlanResult, model: HumanoidModel) -> tuple[float, str, float, float]:
+    """(largest violation on the 0.1 ms grid, its family, total jerk, peak |jerk|) of a plan."""
+    from drakevia.planning.constraints import GridConstraints
+    from drakevia.trajectory.bspline import peak_abs_jerk
+
+    param = _parameterisation(result)
+    cons = GridConstraints(model, param, result.kick_spec().limits, "fast")
+    traj = param.trajectory(result.x())
+    t = np.linspace(0.0, param.tf, round(param.tf / CHECK_STEP_S) + 1)
     report = cons.verify(result.x(), t).report
-    family = max(report, key=report.get)
-    return report[family], family, float(traj.jerk_cost().sum()), peak_abs_jerk(traj, breaks)
+    family = max(report, key=report.__getitem__)
+    return report[family], family, float(traj.jerk_cost().sum()), peak_abs_jerk(traj, param.basis.breaks)
 
 
-def _row(method: str, label: str, case: str, result: Any, wall: float, model: Any) -> Row:
+def _row(method: str, label: str, case: str, result: PlanResult, wall: float, model: HumanoidModel) -> Row:
     viol, family, jerk, peak = _check(result, model)
     imp = result.impact
     vel = list(imp["velocity_m_s"])
     if result.replan is None:
         spec = result.kick_spec()
         kind = spec.impact.kind
-        value = vel[0] if kind == "ground" else 2 * vel[0] * vel[2] / 9.80665
+        value = vel[0] if kind == "ground" else 2 * vel[0] * vel[2] / GRAVITY_M_S2
         objective = f"V_x {value:.3f} m/s" if kind == "ground" else f"2VxVz/g {value:.3f} m"
     else:
         objective = "min jerk, V = " + ", ".join(f"{v:.3f}" for v in imp["target_velocity_m_s"])
     eq = max(imp["position_error_m"], np.radians(imp["rotation_error_deg"]), imp["velocity_error_m_s"])
-    return Row(method, label, case, bool(result.success), str(result.status).split(" (")[0][:40], wall, int(result.iterations),
+    return Row(method, label, case, bool(result.success), str(result.status).split(" (")[0][:40], wall,
+               int(result.iterations),
                int(result.evaluations["constraint"]), int(result.evaluations["gradient"]),
                int(result.decision_variables), vel, objective, viol, family, float(eq), jerk, peak)
 
@@ -173,65 +161,64 @@ def _replanners(key: str, model: Any, target: np.ndarray | None) -> list[tuple[s
              lambda p, s, c: replan_slsqp(p, s, grads, model, name=c))]
 
 
-def replan_from_state(original: Any, spline: Any, target: np.ndarray, model: Any, name: str) -> Any:
-    """The via-point all-X re-plan of ``original`` (a KickPlan) for ``target`` (m/s), least jerk, started
-    from X = the B-spline plan ``spline``'s q, qdot at impact instead of the original's X."""
-    from drakevia.planning.pipeline import prepare_problem
+def replan_from_spline_state(original: KickPlan, spline: BsplinePlan, target: np.ndarray, model: HumanoidModel,
+                             name: str) -> KickPlan:
+    """The via-point all-X re-plan of ``original`` for ``target`` (m/s), least jerk, started from
+    X = the B-spline plan ``spline``'s q, qdot at impact instead of the original's X."""
+    from drakevia.planning.pipeline import Pipeline, run_pipeline
+    from drakevia.planning.problem import Problem
     from drakevia.planning.program import ViaPointProgram
-    from drakevia.planning.results import build_plan
-    from drakevia.planning.sip import SipLoop
+    from drakevia.planning.results import ReplanInfo, build_plan
+    from drakevia.planning.sip import SipResult
 
-    wall = time.perf_counter()
     spec = original.kick_spec().replace(start_q_rad=tuple(original.start_positions_rad),
                                         end_q_rad=tuple(original.end_positions_rad), experiment=name)
-    model, cons, task = prepare_problem(spec, model)
     tv, traj = np.array([spline.t_via]), spline.trajectory()
     x0 = np.concatenate([traj.value(tv, 0)[0], traj.value(tv, 1)[0]])
-    free = np.ones(cons.n_x, bool)
-    prog = ViaPointProgram(cons, task, x0, free, spec.impact_index, target_velocity_m_s=target,
-                           jerk_quadratic=cons.jerk_quadratic())
-    sip = SipLoop(prog, cons, spec.sip, spec.solver)
-    x, rounds, outcomes, ver, worst = sip.run(x0)
-    return build_plan(spec, model, cons, task, x, outcomes, rounds, len(sip.grid), ver.report,
-                      time.perf_counter() - wall, criterion=worst, replan_of=original,
-                      scale=float(target[0] / original.impact_velocity_m_s[0]), target_velocity=target, free=free)
+    scale = float(target[0] / original.impact_velocity_m_s[0])
+
+    def program(problem: Problem, x: np.ndarray) -> ViaPointProgram:
+        return ViaPointProgram(problem.cons, problem.task, x, np.ones(problem.param.n_x, bool),
+                               target_velocity_m_s=target)
+
+    def finish(problem: Problem, result: SipResult, wall_s: float) -> KickPlan:
+        return build_plan(problem, result, wall_s, ReplanInfo(original, scale, target, np.ones(x0.size, bool)))
+
+    return run_pipeline(Pipeline(spec, lambda problem: x0, program, finish, model=model, raise_on_failure=False))
 
 
-def through_state(original: Any, spline: Any, model: Any) -> tuple[float, float, str]:
+def through_state(original: KickPlan, spline: BsplinePlan, model: HumanoidModel) -> tuple[float, float, str]:
     """(total jerk, largest violation on the 0.1 ms grid, its family) of the via-point trajectory with
     ``original``'s start and end and the B-spline plan ``spline``'s q, qdot at impact."""
     from drakevia.planning.constraints import GridConstraints
 
-    traj, spec = original.trajectory(), original.kick_spec()
-    cons = GridConstraints(model, traj.basis, np.array(original.start_positions_rad),
-                           np.array(original.end_positions_rad), spec.limits, "fast")
+    param = _parameterisation(original)
+    cons = GridConstraints(model, param, original.kick_spec().limits, "fast")
     tv, st = np.array([spline.t_via]), spline.trajectory()
     x = np.concatenate([st.value(tv, 0)[0], st.value(tv, 1)[0]])
     report = cons.verify(x, np.linspace(0.0, original.tf, round(original.tf / CHECK_STEP_S) + 1)).report
-    family = max(report, key=report.get)
-    return float(cons.trajectory(x).jerk_cost().sum()), report[family], family
+    family = max(report, key=report.__getitem__)
+    return float(param.trajectory(x).jerk_cost().sum()), report[family], family
 
 
 def equal_state_jerk(result: Any, model: Any, control_points: Sequence[int] = (8, 10, 12, 16, 24)) -> dict[int, float]:
     """Least total jerk (Eq. A1) of a B-spline with the via-point plan's start, end and impact state
     q(t_via), qdot(t_via), per control-point count: an equality-constrained QP, solved exactly."""
-    from drakevia.baselines.bspline import BsplineConstraints
     from drakevia.trajectory.bspline import BsplineBasis
 
-    spec = result.kick_spec()
     t_via = result.t_via[0]
     q, v = np.asarray(result.via_positions_rad[0]), np.asarray(result.via_velocities_rad_s[0])
     out = {}
     for n_ctrl in control_points:
-        cons = BsplineConstraints(model, BsplineBasis(result.tf, n_ctrl), np.array(result.start_positions_rad),
-                                  np.array(result.end_positions_rad), spec.limits, "fast")
-        hess, lin = cons.jerk_quadratic()
-        fq, wq, fv, wv = cons.state_maps(t_via)
-        a = np.vstack([np.kron(wq, np.eye(cons.n)), np.kron(wv, np.eye(cons.n))])
+        param = BsplineParameterisation(BsplineBasis(result.tf, n_ctrl), np.array(result.start_positions_rad),
+                                        np.array(result.end_positions_rad), t_via)
+        hess, lin = param.jerk_quadratic()
+        fq, wq, fv, wv = param.state_maps(t_via)
+        a = np.vstack([np.kron(wq, np.eye(param.n)), np.kron(wv, np.eye(param.n))])
         b = np.concatenate([q - fq, v - fv])
         kkt = np.block([[hess, a.T], [a, np.zeros((len(b), len(b)))]])
-        x = np.linalg.solve(kkt, np.concatenate([-lin, b]))[: cons.n_x]
-        out[n_ctrl] = float(cons.trajectory(x).jerk_cost().sum())
+        x = np.linalg.solve(kkt, np.concatenate([-lin, b]))[: param.n_x]
+        out[n_ctrl] = float(param.trajectory(x).jerk_cost().sum())
     return out
 
 
@@ -286,7 +273,7 @@ def run_comparison(cases: Sequence[str] = ("1-a", "2-a", "1-a'"), out_dir: str |
                     n = rkey.split("-")[1]
                     vsrc = source("viapoint", rc.source)
                     through[rkey] = through_state(vsrc, result, model)
-                    again, wall = _timed(replan_from_state, (vsrc, result, target, model, case), repeats)
+                    again, wall = _timed(replan_from_spline_state, (vsrc, result, target, model, case), repeats)
                     rows.append(_row(f"viapoint-from-{n}", f"via-point, all X, from B-spline N={n}'s impact state",
                                      case, again, wall, model))
     doc = render(rows, equal_state, machine_info(), cases, control_points, repeats, through)

@@ -10,12 +10,32 @@ computed from the measured rows, never written by hand.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
+from dataclasses import dataclass
 
-if TYPE_CHECKING:
-    from drakevia.baselines.compare import Row
+__all__ = ["Row", "render"]
 
-__all__ = ["render"]
+
+@dataclass(frozen=True)
+class Row:
+    """One (method, case) measurement. Times s, violation in its family's unit, jerk rad^2/s^5, rad/s^3."""
+
+    method: str
+    label: str
+    case: str
+    success: bool
+    status: str
+    time_s: float
+    iterations: int
+    f_evals: int
+    grad_evals: int
+    n_vars: int
+    velocity_m_s: list[float]
+    objective: str
+    violation: float
+    worst_family: str
+    eq_error: float
+    jerk: float
+    peak_jerk: float
 
 
 def _fmt(x: float, digits: int = 3) -> str:

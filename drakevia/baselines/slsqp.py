@@ -29,10 +29,15 @@ import numpy as np
 from drakevia.errors import InputError
 from drakevia.model.humanoid import HumanoidModel
 from drakevia.planning.constraints import GridConstraints
+from drakevia.planning.guess import initial_guess
+from drakevia.planning.pipeline import Pipeline, check_scale, replan_spec, run_pipeline
+from drakevia.planning.problem import Problem
 from drakevia.planning.program import ProgramOutcome
-from drakevia.planning.results import KickPlan
+from drakevia.planning.results import KickPlan, ReplanInfo, build_plan
+from drakevia.planning.sip import SipResult
 from drakevia.planning.spec import KickSpec
 from drakevia.planning.task import KickTask
+from drakevia.trajectory.parameterisation import ViaPointParameterisation
 
 __all__ = ["SlsqpProblem", "plan_slsqp", "replan_slsqp"]
 
@@ -44,13 +49,18 @@ class SlsqpProblem:
     of the free entries z of X; ``counts`` tallies grid value and grid Jacobian evaluations."""
 
     def __init__(self, cons: GridConstraints, task: KickTask, x_ref: np.ndarray, free: np.ndarray,
-                 grid_t: np.ndarray, impact_index: int = 0, target_velocity_m_s: np.ndarray | None = None) -> None:
+                 grid_t: np.ndarray, target_velocity_m_s: np.ndarray | None = None) -> None:
         self.cons, self.task, self.model = cons, task, cons.model
         self.x_ref, self.free = np.asarray(x_ref, float).copy(), np.asarray(free, bool)
         self.grid_t = np.asarray(grid_t, float)
         self.target = None if target_velocity_m_s is None else np.asarray(target_velocity_m_s, float)
-        n, k = cons.n, len(self.grid_t)
-        self._state = np.r_[np.arange(2 * n * impact_index, 2 * n * (impact_index + 1))]
+        k = len(self.grid_t)
+        param = cons.param
+        if not isinstance(param, ViaPointParameterisation):
+            raise InputError("parameterisation", type(param).__name__, "via-points for the SLSQP pipeline")
+        i = param.impact_index
+        self._state = np.r_[np.arange(self.x_ref.size)[param.angle_slice(i)],
+                            np.arange(self.x_ref.size)[param.velocity_slice(i)]]
         span = np.where(np.isfinite(cons.ub), cons.ub - cons.lb, 1.0)
         self._scale = np.tile(1.0 / span, k)
         self._lo, self._hi = np.tile(cons.lb, k), np.tile(cons.ub, k)
@@ -60,7 +70,7 @@ class SlsqpProblem:
         shift = c + a[:, ~self.free] @ self.x_ref[~self.free]
         self._joint_a = np.vstack([a[:, self.free], -a[:, self.free]])
         self._joint_b = np.concatenate([shift - lo, hi - shift])
-        self.jerk = cons.jerk_quadratic() if self.target is not None else None
+        self.jerk = param.jerk_quadratic() if self.target is not None else None
         self.counts = {"constraint": 0, "gradient": 0}
 
     def full_x(self, z: np.ndarray) -> np.ndarray:
@@ -169,20 +179,23 @@ def _fixed_grid(spec: KickSpec) -> np.ndarray:
     return np.linspace(0.0, spec.tf_s, count + 1)[1:-1]
 
 
-def _finish(spec: KickSpec, model: HumanoidModel, cons: GridConstraints, task: KickTask, prob: SlsqpProblem,
-            out: ProgramOutcome, wall: float, gradients: str, **replan: Any) -> KickPlan:
-    from drakevia.planning.results import build_plan
+class SlsqpLoop:
+    """The pipeline's solve stage for SLSQP: one solve on the whole fixed grid, then the checks."""
 
-    x = out.x
-    slack = cons.slack(cons.evaluate(x, prob.grid_t, gradient=False).values)
-    q = cons.joint_values(x, prob.grid_t)
-    lo, hi = model.position_limits_rad.T
-    worst = max(float(slack.max()), float(np.maximum(lo - q, q - hi).max()))
-    t = np.linspace(0.0, spec.tf_s, round(spec.tf_s / spec.sip.verify_step_s) + 1)
-    report = cons.verify(x, t).report
-    plan = build_plan(spec, model, cons, task, x, [out], 1, len(prob.grid_t), report, time.perf_counter() - wall,
-                      criterion=worst, **replan)
-    return dataclasses.replace(plan, solver=f"slsqp-{gradients}")
+    def __init__(self, prob: SlsqpProblem, problem: Problem, exact: bool, max_iterations: int) -> None:
+        self.prob, self.problem, self.exact, self.max_iterations = prob, problem, exact, max_iterations
+
+    def run(self, x0: np.ndarray) -> SipResult:
+        """Solve from X0; the criterion is the worst violation on the fixed grid's points."""
+        prob, cons, spec = self.prob, self.problem.cons, self.problem.spec
+        out = prob.solve(x0[prob.free], self.exact, self.max_iterations)
+        x = out.x
+        slack = cons.slack(cons.evaluate(x, prob.grid_t, gradient=False).values)
+        q = cons.joint_values(x, prob.grid_t)
+        lo, hi = cons.model.position_limits_rad.T
+        worst = max(float(slack.max()), float(np.maximum(lo - q, q - hi).max()))
+        t = np.linspace(0.0, spec.tf_s, round(spec.tf_s / spec.sip.verify_step_s) + 1)
+        return SipResult(x, 1, [out], cons.verify(x, t), worst, len(prob.grid_t))
 
 
 def _check(gradients: str) -> None:
@@ -190,43 +203,53 @@ def _check(gradients: str) -> None:
         raise InputError("gradients", gradients, "one of " + ", ".join(GRADIENTS))
 
 
+def _slsqp(gradients: str, max_iterations: int) -> Any:
+    def loop(prob: SlsqpProblem, problem: Problem) -> SlsqpLoop:
+        return SlsqpLoop(prob, problem, gradients == "exact", max_iterations)
+    return loop
+
+
+def _labelled(gradients: str, replan: ReplanInfo | None = None) -> Any:
+    def finish(problem: Problem, result: SipResult, wall_s: float) -> KickPlan:
+        return dataclasses.replace(build_plan(problem, result, wall_s, replan), solver=f"slsqp-{gradients}")
+    return finish
+
+
 def plan_slsqp(spec: KickSpec, gradients: str = "exact", model: HumanoidModel | None = None,
                max_iterations: int = 300) -> KickPlan:
     """Eq. 9 on the fixed ``spec.sip.fixed_step_s`` grid by SLSQP, from the planner's IK initial guess."""
-    from drakevia.planning.guess import initial_guess
-    from drakevia.planning.pipeline import prepare_problem
-
     _check(gradients)
     spec = spec.replace(sip=dataclasses.replace(spec.sip, mode="fixed"))
-    wall = time.perf_counter()
-    model, cons, task = prepare_problem(spec, model)
-    x0 = initial_guess(model, cons, task, spec)
-    prob = SlsqpProblem(cons, task, x0, np.ones(cons.n_x, bool), _fixed_grid(spec), spec.impact_index)
-    out = prob.solve(x0, gradients == "exact", max_iterations)
-    return _finish(spec, model, cons, task, prob, out, wall, gradients)
+
+    def program(problem: Problem, x0: np.ndarray) -> SlsqpProblem:
+        return SlsqpProblem(problem.cons, problem.task, x0, np.ones(problem.param.n_x, bool), _fixed_grid(spec))
+
+    return run_pipeline(Pipeline(spec, initial_guess, program, _labelled(gradients), model=model,
+                                 loop=_slsqp(gradients, max_iterations), raise_on_failure=False))
 
 
 def replan_slsqp(original: KickPlan, scale: float = 0.5, gradients: str = "exact",
                  model: HumanoidModel | None = None, max_iterations: int = 300, name: str | None = None) -> KickPlan:
     """Eq. 10 by SLSQP on the fixed grid: via-point velocities only, ``scale`` x the impact velocity,
     least total jerk; warm-started from the original velocities times ``scale``."""
-    from drakevia.planning.pipeline import prepare_problem
-
     _check(gradients)
-    if not (np.isfinite(scale) and 0.0 < scale <= 2.0):
-        raise InputError("scale", scale, "a factor in (0, 2] of the original impact velocity")
-    spec = original.kick_spec()
-    spec = spec.replace(sip=dataclasses.replace(spec.sip, mode="fixed"),
-                        start_q_rad=tuple(original.start_positions_rad), end_q_rad=tuple(original.end_positions_rad),
-                        experiment=name or (f"{spec.experiment}'" if spec.experiment else None))
-    wall = time.perf_counter()
-    model, cons, task = prepare_problem(spec, model)
-    n, x_orig = cons.n, original.x()
-    free = np.zeros(cons.n_x, bool)
-    for i in range(cons.m):
-        free[2 * n * i + n: 2 * n * (i + 1)] = True
-    target = scale * original.impact_velocity_m_s
-    prob = SlsqpProblem(cons, task, x_orig, free, _fixed_grid(spec), spec.impact_index, target)
-    out = prob.solve(scale * x_orig[free], gradients == "exact", max_iterations)
-    return _finish(spec, model, cons, task, prob, out, wall, gradients, replan_of=original, scale=scale,
-                   target_velocity=target, free=free)
+    scale = check_scale(scale)
+    spec = replan_spec(original, None, None, name)
+    spec = spec.replace(sip=dataclasses.replace(spec.sip, mode="fixed"))
+    x_orig, target = original.x(), scale * original.impact_velocity_m_s
+
+    def guess(problem: Problem) -> np.ndarray:
+        x = x_orig.copy()
+        x[problem.param.replan_mask()] *= scale
+        return x
+
+    def program(problem: Problem, x0: np.ndarray) -> SlsqpProblem:
+        return SlsqpProblem(problem.cons, problem.task, x_orig, problem.param.replan_mask(), _fixed_grid(spec),
+                            target)
+
+    def finish(problem: Problem, result: SipResult, wall_s: float) -> KickPlan:
+        info = ReplanInfo(original, scale, target, problem.param.replan_mask())
+        return _labelled(gradients, info)(problem, result, wall_s)
+
+    return run_pipeline(Pipeline(spec, guess, program, finish, model=model,
+                                 loop=_slsqp(gradients, max_iterations), raise_on_failure=False))

@@ -1,7 +1,8 @@
-"""The semi-infinite constraints of Eq. 9 / Eq. 20, as functions of the via-point parameters X.
+"""The semi-infinite constraints of Eq. 9 / Eq. 20, as functions of the decision vector X.
 
-X = [theta_1, thetadot_1, ..., theta_m, thetadot_m] (each n long; rad, rad/s).
-Every joint trajectory is linear in X (the trajectory module's maps), so
+X is laid out by a parameterisation (``drakevia.trajectory.parameterisation``):
+the paper's via-points, X = [theta_1, thetadot_1, ..., theta_m, thetadot_m], or
+B-spline control points. Every joint trajectory is linear in X, so
 q(t), qdot(t), qddot(t) on a time grid are one matrix product away, and their
 derivatives with respect to X are those same maps. The robot layer gives the
 derivatives of torques, floor wrench and point positions with respect to
@@ -20,10 +21,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from drakevia.errors import InputError
 from drakevia.model.config import SoleRectangle
 from drakevia.model.humanoid import GRAVITY_M_S2, HumanoidModel, zmp_from_wrench
+from drakevia.planning.refine import refine_maxima
 from drakevia.planning.spec import LimitsSpec
-from drakevia.trajectory.minjerk import MinJerkBasis, ViaPointTrajectory
+from drakevia.trajectory.parameterisation import JointTrajectory, Parameterisation
 
 __all__ = ["FAMILIES", "GridConstraints", "GridValues", "Verification"]
 
@@ -58,22 +61,26 @@ class Verification:
 
 
 class GridConstraints:
-    """Evaluates every per-sample constraint family of one kick problem."""
+    """Evaluates every per-sample constraint family of one kick problem.
 
-    def __init__(self, model: HumanoidModel, basis: MinJerkBasis, start_q: np.ndarray,
-                 end_q: np.ndarray, limits: LimitsSpec, dynamics: str = "fast") -> None:
+    ``param`` (a :class:`~drakevia.trajectory.parameterisation.Parameterisation`)
+    owns the layout of X and its maps to joint trajectories; this class owns the
+    rows, their limits and the chain rule from the robot's derivatives to X.
+    """
+
+    def __init__(self, model: HumanoidModel, param: Parameterisation, limits: LimitsSpec,
+                 dynamics: str = "fast") -> None:
         cfg, n = model.config, model.n
+        if param.n != n:
+            raise InputError("start_q_rad", param.n, f"{n} joint angles, one per controlled joint of the model")
         if dynamics == "fast":
             from drakevia.model.batch_dynamics import BatchDynamics
             self._evaluate_grid = BatchDynamics(model).evaluate
         else:
             from drakevia.model.drake_dynamics import DrakeGridDynamics
             self._evaluate_grid = DrakeGridDynamics(model).evaluate
-        self.model, self.basis, self.limits = model, basis, limits
-        self.n, self.m = n, basis.m
-        self.n_x = 2 * n * basis.m
-        self.boundary = np.zeros((n, 6))
-        self.boundary[:, 0], self.boundary[:, 3] = start_q, end_q
+        self.model, self.param, self.limits = model, param, limits
+        self.n, self.n_x, self.tf = n, param.n_x, param.tf
         self.zmp_rect: SoleRectangle = cfg.support_rectangle.shrunk(limits.zmp_margin_m)
         corners = np.array(cfg.kicking_rectangle.corners_m())
         self._points = [(cfg.kicking_sole_frame, corners), (cfg.kicking_toe_frame, np.zeros((1, 3)))]
@@ -85,7 +92,11 @@ class GridConstraints:
         self.side = cfg.kicking_side_sign
         self.torque_limit_nm = model.effort_limits_nm * limits.torque_fraction
         self.min_normal_force_n = limits.min_normal_force_fraction * model.total_mass_kg * GRAVITY_M_S2
-        inf = np.inf
+        self._set_rows(model, limits, len(corners))
+
+    def _set_rows(self, model: HumanoidModel, limits: LimitsSpec, n_corners: int) -> None:
+        """Row limits, families, names and scales."""
+        n, inf = self.n, np.inf
         self.lb = np.concatenate([-self.torque_limit_nm, [self.zmp_rect.x_m[0], self.zmp_rect.y_m[0]],
                                   [self.min_normal_force_n], np.full(self.n_height, limits.foot_clearance_m),
                                   [p.min_gap_m for p in self.pairs]])
@@ -94,7 +105,7 @@ class GridConstraints:
         self.row_family = (["torque_nm"] * n + ["zmp_m"] * 2 + ["normal_force_n"]
                            + ["foot_height_m"] * self.n_height + ["leg_clearance_m"] * len(self.pairs))
         self.row_names = ([f"torque {j}" for j in model.joint_names] + ["zmp x", "zmp y", "normal force"]
-                          + [f"sole corner {i} height" for i in range(len(corners))] + ["toe height"]
+                          + [f"sole corner {i} height" for i in range(n_corners)] + ["toe height"]
                           + [f"clearance {p.name}" for p in self.pairs])
         self.r = len(self.lb)
         # A row counts as nearly active within 1% of its scale (limit span, or 1 cm / 1 N).
@@ -103,43 +114,17 @@ class GridConstraints:
         self.active_band = 1e-2 * span
 
     # ------------------------------------------------------------ trajectory
-    def conditions(self, x: np.ndarray) -> np.ndarray:
-        """(n, 6 + 2m) condition vectors of every joint for parameters X."""
-        via = np.asarray(x, dtype=float).reshape(self.m, 2, self.n)
-        return np.hstack([self.boundary, via.transpose(2, 0, 1).reshape(self.n, 2 * self.m)])
-
-    def trajectory(self, x: np.ndarray) -> ViaPointTrajectory:
-        """The joint trajectories of parameters X."""
-        return ViaPointTrajectory(self.basis, self.conditions(x))
-
-    def joint_maps(self, t: np.ndarray, derivative: int) -> tuple[np.ndarray, np.ndarray]:
-        """q^(d)(t) = fixed (K, n) + sum over X: returns (fixed, W (K, m, 2)) with W the X weights."""
-        w = self.basis.maps(t, derivative)
-        fixed = w[:, :6] @ self.boundary.T
-        return fixed, w[:, 6:].reshape(len(t), self.m, 2)
+    def trajectory(self, x: np.ndarray) -> JointTrajectory:
+        """The exact joint trajectories of parameters X."""
+        return self.param.trajectory(x)
 
     def joint_values(self, x: np.ndarray, t: np.ndarray, derivative: int = 0) -> np.ndarray:
-        fixed, w = self.joint_maps(t, derivative)
-        via = np.asarray(x, dtype=float).reshape(self.m, 2, self.n)
-        return fixed + np.einsum("kic,icj->kj", w, via)
+        """q^(d) of every joint on times ``t`` (K, n)."""
+        return self.param.values(x, t, derivative)
 
     def joint_rows(self, t: np.ndarray, joints: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """Joint angles as A @ X + c (rows of A, entries of c).
-
-        With ``joints`` None: every joint at every time, rows ordered (k, j),
-        A (K*n, len(X)). Otherwise one row per pair (t[k], joints[k]).
-        """
-        fixed, w = self.joint_maps(np.asarray(t, float), 0)
-        k_count = len(fixed)
-        if joints is None:
-            a = np.zeros((k_count, self.n, self.m, 2, self.n))
-            idx = np.arange(self.n)
-            a[:, idx, :, :, idx] = w[None]  # a[k, j, i, c, j] = w[k, i, c]
-            return a.reshape(k_count * self.n, self.n_x), fixed.reshape(-1)
-        joints = np.asarray(joints, dtype=int)
-        a = np.zeros((k_count, self.m, 2, self.n))
-        a[np.arange(k_count), :, :, joints] = w
-        return a.reshape(k_count, self.n_x), fixed[np.arange(k_count), joints]
+        """Joint angles as A @ X + c (see ``LinearParameterisation.joint_rows``)."""
+        return self.param.joint_rows(t, joints)
 
     # ------------------------------------------------------------- evaluate
     def evaluate(self, x: np.ndarray, t: np.ndarray, gradient: bool = True) -> GridValues:
@@ -168,34 +153,8 @@ class GridConstraints:
                             for i in range(len(self.pairs))], axis=1)
                   if self.pairs else np.zeros((k_count, 0, 3 * n)))
             js_rows = np.concatenate([js[:, :n], djz, jw[:, 5:6], jh, jc], axis=1)
-            jac = self._chain(js_rows, t)
+            jac = self.param.chain(js_rows, t)
         return GridValues(t, values, jac, q, qd, qdd, wrench, pts)
-
-    def _chain(self, js: np.ndarray, t: np.ndarray) -> np.ndarray:
-        """d/dX from d/d[q, qd, qdd]: sum over derivative order of J_d[k, r, j] * W_d[k, i, c]."""
-        n, k_count = self.n, len(t)
-        out = np.zeros((k_count, js.shape[1], self.m, 2, n))
-        for d in range(3):
-            _, w = self.joint_maps(t, d)
-            out += np.einsum("krj,kic->kricj", js[:, :, d * n:(d + 1) * n], w)
-        return out.reshape(k_count, js.shape[1], self.n_x)
-
-    def jerk_quadratic(self) -> tuple[np.ndarray, np.ndarray]:
-        """Total jerk cost (Eq. A1, summed over joints) as X'HX/2 + g'X + const.
-
-        The jerk is piecewise quadratic in t, so 3-point Gauss-Legendre per
-        segment integrates its square exactly.
-        """
-        nodes, weights = np.polynomial.legendre.leggauss(3)
-        breaks = np.concatenate([[0.0], self.basis.via_times, [self.basis.tf]])
-        gram = np.zeros((self.basis.n_conditions,) * 2)
-        for a, b in zip(breaks[:-1], breaks[1:]):
-            w3 = self.basis.maps((a + b) / 2 + (b - a) / 2 * nodes, 3)
-            gram += (w3.T * (weights * (b - a) / 2)) @ w3
-        via, bnd = gram[6:, 6:], gram[6:, :6]
-        hess = np.kron(via, np.eye(self.n))  # X ordered (i, c, j): (2m x 2m) blocks of n x n
-        lin = (bnd @ self.boundary.T).reshape(-1)  # rows (i, c), columns j -> X order
-        return hess, lin
 
     def slack(self, values: np.ndarray) -> np.ndarray:
         """(K, r) signed distance outside [lb, ub] in each row's unit: > 0 violated, < 0 inside."""
@@ -212,29 +171,12 @@ class GridConstraints:
         family over the grid and the refined maxima.
         """
         values = self.evaluate(x, t, gradient=False).values
-        slack = self.slack(values)
-        inner = ((slack[1:-1] > -self.active_band) & (slack[1:-1] >= slack[:-2])
-                 & (slack[1:-1] >= slack[2:]))
-        ks, cols = np.nonzero(inner)
-        ks = ks + 1
-        peak_t = t[ks].astype(float)
-        peak_s = slack[ks, cols]
-        h = np.full(len(ks), 0.5 * (t[1] - t[0]) if len(t) > 1 else 0.0)
-        for _ in range(refine_steps if len(ks) else 0):
-            probe = np.clip(np.stack([peak_t - h, peak_t, peak_t + h], 1), 0.0, self.basis.tf)
-            uniq, inv = np.unique(probe.ravel(), return_inverse=True)
-            sl = self.slack(self.evaluate(x, uniq, gradient=False).values)[inv.reshape(-1, 3), cols[:, None]]
-            curv = sl[:, 0] - 2 * sl[:, 1] + sl[:, 2]
-            shift = np.where(curv < 0, 0.5 * (sl[:, 0] - sl[:, 2]) / np.where(curv < 0, curv, -1.0), 0.0)
-            best = np.argmax(sl, axis=1)
-            candidate = np.where(curv < 0, peak_t + np.clip(shift, -1, 1) * h, probe[np.arange(len(ks)), best])
-            keep = sl.max(axis=1) >= peak_s
-            peak_s = np.maximum(peak_s, sl.max(axis=1))
-            peak_t = np.where(keep, candidate, peak_t)
-            h = h / 4
-        if len(ks):
-            final = self.slack(self.evaluate(x, np.clip(peak_t, 0, self.basis.tf), gradient=False).values)
-            peak_s = np.maximum(peak_s, final[np.arange(len(ks)), cols])
+
+        def slack_of(times: np.ndarray) -> np.ndarray:
+            return self.slack(self.evaluate(x, times, gradient=False).values)
+
+        peak_t, cols, peak_s = refine_maxima(slack_of, t, self.slack(values), self.active_band, self.tf,
+                                             refine_steps)
         report = self.family_max(values)
         fam = np.array(self.row_family)
         for name in report:

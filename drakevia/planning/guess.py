@@ -12,13 +12,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from drakevia.errors import UnreachableError
+from drakevia.errors import InputError, UnreachableError
 from drakevia.model.humanoid import HumanoidModel
 from drakevia.planning.constraints import GridConstraints
-from drakevia.planning.spec import KickSpec
+from drakevia.planning.problem import Problem
 from drakevia.planning.task import KickTask, rotation_error
+from drakevia.trajectory.parameterisation import ViaPointParameterisation
 
-__all__ = ["initial_guess", "reach_distance_m"]
+__all__ = ["impact_guess", "initial_guess", "reach_distance_m"]
 
 GUESS_TOE_SPEED_M_S = 0.5
 
@@ -65,9 +66,26 @@ def reach_distance_m(model: HumanoidModel, cons: GridConstraints, task: KickTask
     return x_max - task.support_toe_x_m + (task.ball_centre_m[0] - task.toe_position_m[0])
 
 
-def initial_guess(model: HumanoidModel, cons: GridConstraints, task: KickTask, spec: KickSpec) -> np.ndarray:
+def initial_guess(problem: Problem) -> np.ndarray:
     """X0 = [theta_via, thetadot_via] per via-point; raises UnreachableError if P_d, R_d cannot be met."""
-    start = cons.boundary[:, 0]
+    param = problem.param
+    if not isinstance(param, ViaPointParameterisation):
+        raise InputError("parameterisation", type(param).__name__, "via-points (fit other bases to this guess)")
+    q_imp, qd_imp = impact_guess(problem)
+    x = np.zeros(param.n_x)
+    spec, start = problem.spec, problem.start_q
+    for i, t_i in enumerate(spec.via_times_s):
+        if i == spec.impact_index:
+            x[param.angle_slice(i)], x[param.velocity_slice(i)] = q_imp, qd_imp
+        else:  # other via-points: on the straight blend between start, impact and end
+            x[param.angle_slice(i)] = start + (q_imp - start) * min(t_i / spec.via_times_s[spec.impact_index], 1)
+    return x
+
+
+def impact_guess(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
+    """(q, qdot) at the impact: the IK pose closest to the start, and a gentle toe velocity."""
+    model, cons, task, spec = problem.model, problem.cons, problem.task, problem.spec
+    start = problem.start_q
     prog, q = _static_program(model, cons, start)
     prog.AddConstraint(lambda z: model.frame_pose(task.toe_frame, z)[0] - task.toe_position_m,
                        np.zeros(3), np.zeros(3), q, description="toe position")
@@ -90,11 +108,4 @@ def initial_guess(model: HumanoidModel, cons: GridConstraints, task: KickTask, s
     direction = np.array([1.0, 0.0, 0.0 if task.kind == "ground" else 0.25])
     jac = model.translational_jacobian(task.toe_frame, q_imp)
     qd_imp = np.linalg.pinv(jac) @ (GUESS_TOE_SPEED_M_S * direction / np.linalg.norm(direction))
-    x = np.zeros(cons.n_x)
-    n = model.n
-    for i, t_i in enumerate(spec.via_times_s):
-        if i == spec.impact_index:
-            x[2 * n * i: 2 * n * i + n], x[2 * n * i + n: 2 * n * (i + 1)] = q_imp, qd_imp
-        else:  # other via-points: on the straight blend between start, impact and end
-            x[2 * n * i: 2 * n * i + n] = start + (q_imp - start) * min(t_i / spec.via_times_s[spec.impact_index], 1)
-    return x
+    return q_imp, qd_imp

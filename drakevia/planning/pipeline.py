@@ -1,59 +1,145 @@
-"""plan() and replan(): the paper's SIP (Eq. 9) and partial re-planning (Eq. 10).
+"""plan() and replan(): the paper's SIP (Eq. 9) and partial re-planning (Eq. 10), on one pipeline.
 
-The semi-infinite loop itself (fixed or adaptive grid) is ``drakevia.planning.sip``.
+Every planner in drakevia (plan, replan, the B-spline baseline, the paper's SLSQP
+pipeline) is the same four stages, run by :func:`run_pipeline`:
+
+1. ``prepare_problem``: the model, the parameterisation of X, the rows, the task;
+2. a start point X0 (``Pipeline.guess``);
+3. a program over the free entries of X (``Pipeline.program``), solved by a loop
+   (``Pipeline.loop``: the semi-infinite loop of ``drakevia.planning.sip`` by default);
+4. the result (``Pipeline.finish``), which checks itself; a failed result raises
+   when ``raise_on_failure``.
 """
 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, Generic, Protocol, TypeVar
 
 import numpy as np
 
-from drakevia.errors import InputError
+from drakevia.errors import InputError, PlanningError
 from drakevia.model.humanoid import HumanoidModel
-from drakevia.model.loading import load_model
-from drakevia.model.standing import standing_posture
-from drakevia.planning.constraints import GridConstraints
 from drakevia.planning.guess import initial_guess
+from drakevia.planning.problem import (
+    ParameterisationFactory,
+    Problem,
+    prepare_problem,
+    via_points,
+)
 from drakevia.planning.program import ViaPointProgram
-from drakevia.planning.results import KickPlan, build_plan
-from drakevia.planning.sip import SipLoop
+from drakevia.planning.results import KickPlan, ReplanInfo, build_plan
+from drakevia.planning.sip import SipLoop, SipResult
 from drakevia.planning.spec import KickSpec, SipSpec, SolverSpec
-from drakevia.planning.task import KickTask
-from drakevia.trajectory.minjerk import MinJerkBasis
 
-__all__ = ["plan", "prepare_problem", "replan"]
+__all__ = ["Pipeline", "PlanResult", "check_scale", "plan", "prepare_problem", "replan", "run_pipeline"]
 
 
-def prepare_problem(spec: KickSpec, model: HumanoidModel | None = None):
-    """The model, grid constraints and kick task of a spec (standing start/end by default)."""
-    model = model or load_model(spec.robot)
-    if spec.start_q_rad is None or spec.end_q_rad is None:
-        stand = standing_posture(model, spec.pelvis_drop_m).q_rad
-    start = np.array(spec.start_q_rad) if spec.start_q_rad is not None else stand
-    end = np.array(spec.end_q_rad) if spec.end_q_rad is not None else stand
-    for name, q in (("start_q_rad", start), ("end_q_rad", end)):
-        if q.shape != (model.n,):
-            raise InputError(name, list(q), f"{model.n} joint angles in rad, in the order {list(model.joint_names)}")
-    basis = MinJerkBasis(spec.tf_s, spec.via_times_s)
-    cons = GridConstraints(model, basis, start, end, spec.limits, spec.solver.dynamics)
-    task = KickTask.from_spec(spec, model, start)
-    return model, cons, task
+class PlanResult(Protocol):
+    """What every planner's result offers (KickPlan and the B-spline baseline's BsplinePlan)."""
+
+    experiment: str | None
+    success: bool
+    status: str
+    solve_time_s: float
+    iterations: int
+    sip_rounds: int
+    grid_points: int
+    evaluations: dict[str, int]
+    decision_variables: int
+    impact: dict[str, Any]
+    cost: float
+    max_violation: dict[str, float]
+
+    @property
+    def impact_velocity_m_s(self) -> np.ndarray: ...
+
+    def kick_spec(self) -> KickSpec: ...
+
+    def x(self) -> np.ndarray: ...
+
+    def failure_error(self, cons: Any, viol: np.ndarray) -> PlanningError: ...
+
+
+R = TypeVar("R", bound=PlanResult)
+
+
+class Loop(Protocol):
+    """A solve stage: from X0 to a :class:`SipResult`."""
+
+    def run(self, x0: np.ndarray) -> SipResult: ...
+
+
+def sip_loop(program: ViaPointProgram, problem: Problem) -> Loop:
+    """The default solve stage: the semi-infinite loop of the spec's ``sip`` and ``solver``."""
+    return SipLoop(program, problem.cons, problem.spec.sip, problem.spec.solver)
+
+
+@dataclass(frozen=True)
+class Pipeline(Generic[R]):
+    """The stages of one planning run (module docstring).
+
+    Attributes:
+        spec: the request.
+        guess: X0 of the problem.
+        program: the program over X, given the problem and X0.
+        finish: the result from the problem, the loop's result and the wall time (s).
+        model: the robot (None: the spec's).
+        parameterisation: the layout of X (default: the paper's via-points).
+        loop: the solve stage (default: the semi-infinite loop).
+        raise_on_failure: raise the result's PlanningError when it did not succeed.
+    """
+
+    spec: KickSpec
+    guess: Callable[[Problem], np.ndarray]
+    program: Callable[[Problem, np.ndarray], Any]
+    finish: Callable[[Problem, SipResult, float], R]
+    model: HumanoidModel | None = None
+    parameterisation: ParameterisationFactory = via_points
+    loop: Callable[[Any, Problem], Loop] = sip_loop
+    raise_on_failure: bool = True
+
+
+def run_pipeline(pipeline: Pipeline[R]) -> R:
+    """prepare -> guess -> program -> loop -> result; the wall time covers all of it."""
+    wall = time.perf_counter()
+    problem = prepare_problem(pipeline.spec, pipeline.model, pipeline.parameterisation)
+    x0 = pipeline.guess(problem)
+    program = pipeline.program(problem, x0)
+    outcome = pipeline.loop(program, problem).run(x0)
+    result = pipeline.finish(problem, outcome, time.perf_counter() - wall)
+    if pipeline.raise_on_failure and not result.success:
+        raise result.failure_error(problem.cons, outcome.verification.grid_violation)
+    return result
+
+
+def check_scale(scale: Any) -> float:
+    """A re-plan's velocity factor, checked: in (0, 2]."""
+    if isinstance(scale, bool) or not isinstance(scale, (int, float, np.floating, np.integer)) \
+            or not (np.isfinite(scale) and 0.0 < scale <= 2.0):
+        raise InputError("scale", scale, "a factor in (0, 2] of the original impact velocity")
+    return float(scale)
 
 
 def plan(spec: KickSpec, model: HumanoidModel | None = None, raise_on_failure: bool = True) -> KickPlan:
     """Plan a kick (Eq. 9): optimise X = {theta_via, thetadot_via} of every controlled joint."""
-    wall = time.perf_counter()
-    model, cons, task = prepare_problem(spec, model)
-    x0 = initial_guess(model, cons, task, spec)
-    prog = ViaPointProgram(cons, task, x0, np.ones(cons.n_x, bool), spec.impact_index)
-    sip = SipLoop(prog, cons, spec.sip, spec.solver)
-    x, rounds, outcomes, ver, worst = sip.run(x0)
-    result = build_plan(spec, model, cons, task, x, outcomes, rounds, len(sip.grid), ver.report,
-                        time.perf_counter() - wall, criterion=worst)
-    if raise_on_failure and not result.success:
-        raise result.failure_error(cons, ver.grid_violation)
-    return result
+    def program(problem: Problem, x0: np.ndarray) -> ViaPointProgram:
+        return ViaPointProgram(problem.cons, problem.task, x0, np.ones(problem.param.n_x, bool))
+
+    return run_pipeline(Pipeline(spec, initial_guess, program, build_plan, model=model,
+                                 raise_on_failure=raise_on_failure))
+
+
+def replan_spec(original: KickPlan, sip: SipSpec | None, solver: SolverSpec | None,
+                name: str | None) -> KickSpec:
+    """The spec of a re-plan: the original's, from its own start and end postures."""
+    spec = original.kick_spec()
+    return spec.replace(sip=sip or spec.sip, solver=solver or spec.solver,
+                        start_q_rad=tuple(original.start_positions_rad),
+                        end_q_rad=tuple(original.end_positions_rad),
+                        experiment=name or (f"{spec.experiment}'" if spec.experiment else None))
 
 
 def replan(original: KickPlan, scale: float = 0.5, sip: SipSpec | None = None,
@@ -70,32 +156,22 @@ def replan(original: KickPlan, scale: float = 0.5, sip: SipSpec | None = None,
     smoothest (least total jerk, Eq. A1) is chosen. Warm-started from the
     original via-point velocities scaled by ``scale``.
     """
-    if not (np.isfinite(scale) and 0.0 < scale <= 2.0):
-        raise InputError("scale", scale, "a factor in (0, 2] of the original impact velocity")
-    spec = original.kick_spec()
-    spec = spec.replace(sip=sip or spec.sip, solver=solver or spec.solver,
-                        start_q_rad=tuple(original.start_positions_rad),
-                        end_q_rad=tuple(original.end_positions_rad),
-                        experiment=name or (f"{spec.experiment}'" if spec.experiment else None))
-    wall = time.perf_counter()
-    model, cons, task = prepare_problem(spec, model)
+    scale = check_scale(scale)
     x_orig = original.x()
-    free = np.zeros(cons.n_x, bool)
-    n = cons.n
-    for i in range(cons.m):
-        free[2 * n * i + n: 2 * n * (i + 1)] = True
-    if free_angles:
-        free[:] = True
     target = scale * np.asarray(original.impact["velocity_m_s"])
-    x_init = x_orig.copy()
-    x_init[free] *= scale
-    prog = ViaPointProgram(cons, task, x_orig, free, spec.impact_index, target_velocity_m_s=target,
-                           jerk_quadratic=cons.jerk_quadratic())
-    sip_run = SipLoop(prog, cons, spec.sip, spec.solver)
-    x, rounds, outcomes, ver, worst = sip_run.run(x_init)
-    result = build_plan(spec, model, cons, task, x, outcomes, rounds, len(sip_run.grid), ver.report,
-                        time.perf_counter() - wall, criterion=worst,
-                        replan_of=original, scale=scale, target_velocity=target, free=free)
-    if raise_on_failure and not result.success:
-        raise result.failure_error(cons, ver.grid_violation)
-    return result
+
+    def guess(problem: Problem) -> np.ndarray:
+        x_init = x_orig.copy()
+        x_init[problem.param.replan_mask(free_angles)] *= scale
+        return x_init
+
+    def program(problem: Problem, x0: np.ndarray) -> ViaPointProgram:
+        free = problem.param.replan_mask(free_angles)
+        return ViaPointProgram(problem.cons, problem.task, x_orig, free, target_velocity_m_s=target)
+
+    def finish(problem: Problem, result: SipResult, wall_s: float) -> KickPlan:
+        info = ReplanInfo(original, scale, target, problem.param.replan_mask(free_angles))
+        return build_plan(problem, result, wall_s, info)
+
+    spec = replan_spec(original, sip, solver, name)
+    return run_pipeline(Pipeline(spec, guess, program, finish, model=model, raise_on_failure=raise_on_failure))

@@ -15,8 +15,10 @@ import os
 import re
 import tempfile
 import time
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -24,7 +26,7 @@ from drakevia.planning.constraints import GridConstraints
 from drakevia.planning.spec import SolverSpec
 from drakevia.planning.task import KickTask
 
-__all__ = ["ProgramOutcome", "ViaPointProgram"]
+__all__ = ["GridRequest", "ProgramOutcome", "ViaPointProgram"]
 
 
 @dataclass(frozen=True)
@@ -47,7 +49,7 @@ def _major_iterations(log: str) -> int:
 
 
 @contextlib.contextmanager
-def _openmp_threads(count: int | None):
+def _openmp_threads(count: int | None) -> Iterator[None]:
     """Run the block with ``count`` OpenMP threads in Drake's own libgomp (None: unchanged).
 
     SPRAL (Ipopt's linear solver in the pip wheel) opens an OpenMP team per
@@ -67,7 +69,7 @@ def _openmp_threads(count: int | None):
 
 
 @functools.lru_cache(maxsize=1)
-def _drake_libgomp():
+def _drake_libgomp() -> Any:
     """The libgomp bundled with the drake wheel, or None (another build of Drake)."""
     import ctypes
 
@@ -80,40 +82,87 @@ def _drake_libgomp():
         return None
 
 
+@dataclass(frozen=True)
+class GridRequest:
+    """What one solve puts on the program (times in s).
+
+    Attributes:
+        grid_t: times of the nonlinear rows.
+        joint_pairs: (times, joint indices) of single joint-limit rows.
+        rows: (K, r) mask of the nonlinear rows kept (None: all).
+        joint_grid_t: times of the every-joint limit rows (None: ``grid_t``).
+        margin: every limit but the foot height tightened by this (each family's unit).
+        feasibility: the solver's own constraint tolerance (each row's unit; for
+            Ipopt, a fraction of the row's scale).
+    """
+
+    grid_t: np.ndarray
+    joint_pairs: tuple[np.ndarray, np.ndarray]
+    rows: np.ndarray | None = None
+    joint_grid_t: np.ndarray | None = None
+    margin: float = 0.0
+    feasibility: float = 1e-9
+
+
+def _solver_settings(solver: SolverSpec, feasibility: float) -> dict[str, Any]:
+    """drakevia's options for the solver, overridden by ``solver.options``."""
+    if solver.name == "snopt":
+        settings: dict[str, Any] = {
+            "Major feasibility tolerance": feasibility, "Major optimality tolerance": 1e-7,
+            "Minor feasibility tolerance": feasibility,
+            "Major iterations limit": solver.max_iterations, "Iterations limit": 100000}
+    else:
+        # Drake gives Ipopt no Hessian, so it builds a quasi-Newton one: SR1 follows
+        # the indefinite curvature of this problem in far fewer iterations than the
+        # default L-BFGS (1-a: 130-500 iterations per round -> 25-140). The KKT systems
+        # are tiny (26 columns) with dense rows; SPRAL's METIS ordering without
+        # matching scaling or node amalgamation factors them 5-10x faster.
+        settings = {"tol": 1e-8, "constr_viol_tol": feasibility, "max_iter": solver.max_iterations,
+                    "print_level": 0, "limited_memory_update_type": "sr1",
+                    "spral_order": "metis", "spral_scaling": "none", "spral_nemin": 1}
+        if solver.time_limit_s is not None:
+            settings["max_wall_time"] = float(solver.time_limit_s)
+    settings.update(solver.options)
+    return settings
+
+
 class ViaPointProgram:
-    """Eq. 9 (``target_velocity_m_s`` None) or Eq. 10 (velocities only, a target impact velocity).
+    """Eq. 9 (``target_velocity_m_s`` None) or Eq. 10 (a target impact velocity, least total jerk).
+
+    The program works on any parameterisation of X (``cons.param``): the via-points
+    of the paper, or B-spline control points.
 
     Args:
-        cons: the grid constraint evaluator.
+        cons: the grid constraint evaluator (its ``param`` lays out X).
         task: the kick task (impact equalities and objective).
         x_ref: full X; entries not in ``free`` stay at these values.
         free: boolean mask over X of the decision variables.
-        impact_index: the via-point of the impact.
         target_velocity_m_s: for a re-plan, the toe velocity to hit exactly; the
             cost is then the total jerk (Eq. A1) of the motion.
+        jerk_quadratic: the total jerk as (H, g) (default: the parameterisation's).
     """
 
     def __init__(self, cons: GridConstraints, task: KickTask, x_ref: np.ndarray, free: np.ndarray,
-                 impact_index: int = 0, target_velocity_m_s: np.ndarray | None = None,
+                 target_velocity_m_s: np.ndarray | None = None,
                  jerk_quadratic: tuple[np.ndarray, np.ndarray] | None = None) -> None:
         self.cons, self.task = cons, task
         self.x_ref = np.asarray(x_ref, dtype=float).copy()
         self.free = np.asarray(free, dtype=bool)
         self.n_free = int(self.free.sum())
-        n = cons.n
-        self._q_slice = slice(2 * n * impact_index, 2 * n * impact_index + n)
-        self._v_slice = slice(2 * n * impact_index + n, 2 * n * (impact_index + 1))
         self.target_velocity = None if target_velocity_m_s is None else np.asarray(target_velocity_m_s, float)
+        if self.target_velocity is not None and jerk_quadratic is None:
+            jerk_quadratic = cons.param.jerk_quadratic()
         self.jerk_quadratic = jerk_quadratic
         self.counts = {"constraint": 0, "gradient": 0}
 
     # ---------------------------------------------------------------- helpers
     def full_x(self, x_free: np.ndarray) -> np.ndarray:
+        """X with the free entries set to ``x_free``."""
         x = self.x_ref.copy()
         x[self.free] = x_free
         return x
 
-    def _embed_ad(self, x_free):
+    def _embed_ad(self, x_free: np.ndarray) -> np.ndarray:
         """Full X as AutoDiffXd with derivatives w.r.t. the free variables."""
         from pydrake.autodiffutils import (
             ExtractGradient,
@@ -126,7 +175,7 @@ class ViaPointProgram:
         grad[self.free] = ExtractGradient(x_free)
         return InitializeAutoDiff(value, grad).ravel()
 
-    def _grid_function(self, t: np.ndarray, rows: np.ndarray, scale: np.ndarray):
+    def _grid_function(self, t: np.ndarray, rows: np.ndarray, scale: np.ndarray) -> Callable[[Any], Any]:
         """The grid rows selected by ``rows`` (K, r), each divided by its ``scale`` (r,)."""
         from pydrake.autodiffutils import (
             ExtractGradient,
@@ -137,11 +186,12 @@ class ViaPointProgram:
         keep = rows.ravel()
         inv = 1.0 / np.tile(scale, len(t))[keep]
 
-        def grid(x_free):
+        def grid(x_free: np.ndarray) -> np.ndarray:
             if x_free.dtype == object:
                 self.counts["gradient"] += 1
                 xf = ExtractValue(x_free).ravel()
                 gv = self.cons.evaluate(self.full_x(xf), t, gradient=True)
+                assert gv.jacobians is not None
                 jac = gv.jacobians.reshape(-1, self.cons.n_x)[keep][:, self.free]
                 return InitializeAutoDiff(gv.values.ravel()[keep] * inv,
                                           (jac * inv[:, None]) @ ExtractGradient(x_free)).ravel()
@@ -149,9 +199,73 @@ class ViaPointProgram:
             return self.cons.evaluate(self.full_x(x_free), t, gradient=False).values.ravel()[keep] * inv
         return grid
 
-    def _impact_state(self, x_free):
+    def impact_state(self, x_free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(q, qdot) at the impact for the free variables (float or AutoDiffXd)."""
         x = self._embed_ad(x_free) if x_free.dtype == object else self.full_x(x_free)
-        return x[self._q_slice], x[self._v_slice]
+        return self.cons.param.impact_state(x)
+
+    # ------------------------------------------------------------------ build
+    def _add_joint_limits(self, prog: Any, xv: Any, req: GridRequest) -> None:
+        """Joint limits: exact linear constraints in X."""
+        cons, model = self.cons, self.cons.model
+        joint_grid_t = np.asarray(req.grid_t if req.joint_grid_t is None else req.joint_grid_t, dtype=float)
+        a, c = cons.joint_rows(joint_grid_t)
+        lo = np.tile(model.position_limits_rad[:, 0], len(joint_grid_t))
+        hi = np.tile(model.position_limits_rad[:, 1], len(joint_grid_t))
+        times, joints = req.joint_pairs
+        if len(times):
+            a2, c2 = cons.joint_rows(times, joints)
+            a, c = np.vstack([a, a2]), np.concatenate([c, c2])
+            lo = np.concatenate([lo, model.position_limits_rad[joints, 0]])
+            hi = np.concatenate([hi, model.position_limits_rad[joints, 1]])
+        lo, hi = lo + req.margin, hi - req.margin
+        shift = c + a[:, ~self.free] @ self.x_ref[~self.free]
+        prog.AddLinearConstraint(a[:, self.free], lo - shift, hi - shift, xv).evaluator().set_description(
+            "joint limits")
+
+    def _add_grid(self, prog: Any, xv: Any, req: GridRequest, solver: SolverSpec) -> None:
+        """Every nonlinear family on the grid, as one vector constraint with its exact Jacobian."""
+        cons = self.cons
+        k = len(req.grid_t)
+        # The flying sole touches the floor at t = 0 and tf by construction, so its
+        # height rows keep their true bound; every other row is tightened.
+        row_margin = req.margin * (np.array(cons.row_family) != "foot_height_m")
+        rows = np.ones((k, cons.r), bool) if req.rows is None else np.asarray(req.rows, bool)
+        keep = rows.ravel()
+        # Ipopt's barrier steps and its quasi-Newton model depend on the rows' relative
+        # sizes (torques ~ 5 N m, heights ~ 1 cm): it sees every row divided by its scale
+        # (the limit span, or 1 cm / the minimum force). SNOPT scales for itself.
+        scale = cons.row_scale if solver.name == "ipopt" else np.ones(cons.r)
+        prog.AddConstraint(self._grid_function(np.asarray(req.grid_t, float), rows, scale),
+                           np.tile((cons.lb + row_margin) / scale, k)[keep],
+                           np.tile((cons.ub - row_margin) / scale, k)[keep], xv,
+                           description="grid: torque, ZMP, force, height, clearance")
+
+    def _add_impact(self, prog: Any, xv: Any) -> None:
+        """The impact equalities and the cost: Eq. 9's objective, or Eq. 10's target and total jerk."""
+        model, task = self.cons.model, self.task
+        if self.target_velocity is None:
+            size = 6 + len(task.fixed_velocity_axes)
+            prog.AddConstraint(lambda z: task.residual(model, *self.impact_state(z)),
+                               np.zeros(size), np.zeros(size), xv, description="impact pose and velocity")
+            axes = list(task.forward_axes)
+            prog.AddConstraint(lambda z: model.frame_velocity(task.toe_frame, *self.impact_state(z))[1][axes],
+                               np.zeros(len(axes)), np.full(len(axes), np.inf), xv,
+                               description="kick forward (and up)")
+            prog.AddCost(lambda z: task.cost(model, *self.impact_state(z)), xv, description="impact objective")
+            return
+        target = self.target_velocity
+        if (self.free & self.cons.param.impact_angle_mask()).any():  # angles free: the toe pose must hold
+            prog.AddConstraint(lambda z: task.residual(model, *self.impact_state(z))[:6],
+                               np.zeros(6), np.zeros(6), xv, description="impact pose")
+        prog.AddConstraint(
+            lambda z: model.frame_velocity(task.toe_frame, *self.impact_state(z))[1] - target,
+            np.zeros(3), np.zeros(3), xv, description="impact velocity")
+        assert self.jerk_quadratic is not None
+        hess, lin = self.jerk_quadratic
+        h = hess[np.ix_(self.free, self.free)]
+        g = hess[np.ix_(self.free, ~self.free)] @ self.x_ref[~self.free] + lin[self.free]
+        prog.AddQuadraticCost(h, g, xv).evaluator().set_description("total jerk")
 
     # ------------------------------------------------------------------ solve
     def solve(self, grid_t: np.ndarray, joint_pairs: tuple[np.ndarray, np.ndarray], x_init: np.ndarray,
@@ -159,91 +273,30 @@ class ViaPointProgram:
               joint_grid_t: np.ndarray | None = None, feasibility: float = 1e-9) -> ProgramOutcome:
         """Solve with the nonlinear families on ``grid_t`` (only the rows selected by the
         (K, r) mask ``rows``, default all), every joint limit on ``joint_grid_t``
-        (default ``grid_t``) and single joints at the (time, joint) ``joint_pairs``;
-        ``feasibility`` is the solver's own constraint tolerance (each row's unit;
-        for Ipopt, a fraction of the row's scale),
-        every limit but the foot height tightened by ``margin`` (each family's unit)."""
+        (default ``grid_t``) and single joints at the (time, joint) ``joint_pairs``
+        (see :class:`GridRequest`)."""
+        from pydrake.solvers import MathematicalProgram
+
+        req = GridRequest(np.asarray(grid_t, float), joint_pairs, rows, joint_grid_t, margin, feasibility)
+        prog = MathematicalProgram()
+        xv = prog.NewContinuousVariables(self.n_free, "X")
+        self._add_joint_limits(prog, xv, req)
+        self._add_grid(prog, xv, req, solver)
+        self._add_impact(prog, xv)
+        return self._run_solver(prog, xv, x_init, solver, feasibility)
+
+    def _run_solver(self, prog: Any, xv: Any, x_init: np.ndarray, solver: SolverSpec,
+                    feasibility: float) -> ProgramOutcome:
         from pydrake.solvers import (
             CommonSolverOption,
             IpoptSolver,
-            MathematicalProgram,
             SnoptSolver,
             SolverOptions,
         )
 
-        prog = MathematicalProgram()
-        xv = prog.NewContinuousVariables(self.n_free, "X")
-        cons, model = self.cons, self.cons.model
-        # Joint limits: exact linear constraints in X.
-        joint_grid_t = np.asarray(grid_t if joint_grid_t is None else joint_grid_t, dtype=float)
-        a, c = cons.joint_rows(joint_grid_t)
-        lo = np.tile(model.position_limits_rad[:, 0], len(joint_grid_t))
-        hi = np.tile(model.position_limits_rad[:, 1], len(joint_grid_t))
-        if len(joint_pairs[0]):
-            a2, c2 = cons.joint_rows(joint_pairs[0], joint_pairs[1])
-            a, c = np.vstack([a, a2]), np.concatenate([c, c2])
-            lo = np.concatenate([lo, model.position_limits_rad[joint_pairs[1], 0]])
-            hi = np.concatenate([hi, model.position_limits_rad[joint_pairs[1], 1]])
-        lo, hi = lo + margin, hi - margin
-        shift = c + a[:, ~self.free] @ self.x_ref[~self.free]
-        prog.AddLinearConstraint(a[:, self.free], lo - shift, hi - shift, xv).evaluator().set_description(
-            "joint limits")
-        k = len(grid_t)
-        # The flying sole touches the floor at t = 0 and tf by construction, so its
-        # height rows keep their true bound; every other row is tightened.
-        row_margin = margin * (np.array(cons.row_family) != "foot_height_m")
-        rows = np.ones((k, cons.r), bool) if rows is None else np.asarray(rows, bool)
-        keep = rows.ravel()
-        # Ipopt's barrier steps and its quasi-Newton model depend on the rows' relative
-        # sizes (torques ~ 5 N m, heights ~ 1 cm): it sees every row divided by its scale
-        # (the limit span, or 1 cm / the minimum force). SNOPT scales for itself.
-        scale = cons.row_scale if solver.name == "ipopt" else np.ones(cons.r)
-        prog.AddConstraint(self._grid_function(np.asarray(grid_t, float), rows, scale),
-                           np.tile((cons.lb + row_margin) / scale, k)[keep],
-                           np.tile((cons.ub - row_margin) / scale, k)[keep], xv,
-                           description="grid: torque, ZMP, force, height, clearance")
-        if self.target_velocity is None:
-            size = 6 + len(self.task.fixed_velocity_axes)
-            prog.AddConstraint(lambda z: self.task.residual(model, *self._impact_state(z)),
-                               np.zeros(size), np.zeros(size), xv, description="impact pose and velocity")
-            axes = list(self.task.forward_axes)
-            prog.AddConstraint(lambda z: model.frame_velocity(self.task.toe_frame, *self._impact_state(z))[1][axes],
-                               np.zeros(len(axes)), np.full(len(axes), np.inf), xv,
-                               description="kick forward (and up)")
-            prog.AddCost(lambda z: self.task.cost(model, *self._impact_state(z)), xv,
-                         description="impact objective")
-        else:
-            target = self.target_velocity
-            if self.free[self._q_slice].any():  # angles free too: the toe pose must still hold
-                prog.AddConstraint(lambda z: self.task.residual(model, *self._impact_state(z))[:6],
-                                   np.zeros(6), np.zeros(6), xv, description="impact pose")
-            prog.AddConstraint(
-                lambda z: model.frame_velocity(self.task.toe_frame, *self._impact_state(z))[1] - target,
-                np.zeros(3), np.zeros(3), xv, description="impact velocity")
-            hess, lin = self.jerk_quadratic
-            h = hess[np.ix_(self.free, self.free)]
-            g = hess[np.ix_(self.free, ~self.free)] @ self.x_ref[~self.free] + lin[self.free]
-            prog.AddQuadraticCost(h, g, xv).evaluator().set_description("total jerk")
+        engine = SnoptSolver() if solver.name == "snopt" else IpoptSolver()
         options = SolverOptions()
-        if solver.name == "snopt":
-            engine = SnoptSolver()
-            settings = {"Major feasibility tolerance": feasibility, "Major optimality tolerance": 1e-7,
-                        "Minor feasibility tolerance": feasibility,
-                        "Major iterations limit": solver.max_iterations, "Iterations limit": 100000}
-        else:
-            engine = IpoptSolver()
-            # Drake gives Ipopt no Hessian, so it builds a quasi-Newton one: SR1 follows
-            # the indefinite curvature of this problem in far fewer iterations than the
-            # default L-BFGS (1-a: 130-500 iterations per round -> 25-140). The KKT systems
-            # are tiny (26 columns) with dense rows; SPRAL's METIS ordering without
-            # matching scaling or node amalgamation factors them 5-10x faster.
-            settings = {"tol": 1e-8, "constr_viol_tol": feasibility, "max_iter": solver.max_iterations,
-                        "print_level": 0, "limited_memory_update_type": "sr1",
-                        "spral_order": "metis", "spral_scaling": "none", "spral_nemin": 1}
-            if solver.time_limit_s is not None:
-                settings["max_wall_time"] = float(solver.time_limit_s)
-        settings.update(solver.options)
-        for key, value in settings.items():
+        for key, value in _solver_settings(solver, feasibility).items():
             options.SetOption(engine.id(), key, value)
         self.counts = {"constraint": 0, "gradient": 0}
         # Neither solver's details carry an iteration count: read it from its print file.
@@ -263,6 +316,7 @@ class ViaPointProgram:
         # caller then verifies is feasible is a converged answer within rounding.
         info = getattr(details, "info", None)
         converged = bool(result.is_success()) or (solver.name == "snopt" and info == 41)
+        code = getattr(details, "info", getattr(details, "status", ""))
         return ProgramOutcome(self.full_x(result.GetSolution(xv)), converged,
-                              f"{result.get_solution_result().name} (info {getattr(details, 'info', getattr(details, 'status', ''))})",
+                              f"{result.get_solution_result().name} (info {code})",
                               elapsed, iterations, self.counts["constraint"], self.counts["gradient"])

@@ -15,14 +15,37 @@ Semi-infinite handling:
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
-from drakevia.planning.constraints import GridConstraints
-from drakevia.planning.program import ViaPointProgram
+from drakevia.planning.constraints import GridConstraints, Verification
+from drakevia.planning.program import ProgramOutcome, ViaPointProgram
 from drakevia.planning.spec import SipSpec, SolverSpec
 
-__all__ = ["SipLoop", "uniform_grid"]
+__all__ = ["SipLoop", "SipResult", "uniform_grid"]
+
+
+@dataclass(frozen=True)
+class SipResult:
+    """What a semi-infinite loop (or any solve stage of a pipeline) hands on to the result.
+
+    Attributes:
+        x: the full X of the last round.
+        rounds: solve rounds (SIP rounds; 1 for a single solve).
+        outcomes: every solver run, in order.
+        verification: the continuous-time check of ``x``.
+        criterion: the loop's own feasibility measure (the continuous-time violation,
+            or the violation on a fixed grid's points).
+        grid_points: the size of the last round's grid.
+    """
+
+    x: np.ndarray
+    rounds: int
+    outcomes: list[ProgramOutcome]
+    verification: Verification
+    criterion: float
+    grid_points: int
 
 
 def _local_maxima(slack: np.ndarray, floor: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -44,13 +67,12 @@ def uniform_grid(tf: float, step: float, interior: bool) -> np.ndarray:
 class SipLoop:
     """Runs the semi-infinite loop for one program and keeps the accounting.
 
-    ``run(x0)`` returns (X, rounds, the solver outcomes, the final Verification,
-    the loop's feasibility criterion); ``grid`` holds the grid of the last round.
+    ``run(x0)`` returns a :class:`SipResult`; ``grid`` holds the grid of the last round.
     """
 
     def __init__(self, prog: ViaPointProgram, cons: GridConstraints, sip: SipSpec, solver: SolverSpec) -> None:
         self.prog, self.cons, self.sip, self.solver = prog, cons, sip, solver
-        tf = cons.basis.tf
+        tf = cons.tf
         self.verify_t = uniform_grid(tf, sip.verify_step_s, interior=False)
         self.fixed = sip.mode == "fixed"
         self.grid = uniform_grid(tf, sip.coarse_step_s, interior=True)
@@ -120,7 +142,8 @@ class SipLoop:
             new = new[~np.asarray(near, bool)]
         return np.sort(np.concatenate([grid, new]))
 
-    def run(self, x0: np.ndarray):
+    def run(self, x0: np.ndarray) -> SipResult:
+        """Solve, verify in continuous time, refine the grid; until it holds or the budget ends."""
         x, rounds, outcomes = x0, 0, []
         started = time.perf_counter()
         while True:
@@ -152,8 +175,8 @@ class SipLoop:
             if worst <= self.sip.tolerance or rounds >= self.sip.max_rounds or out_of_time:
                 if self.fixed:  # report what happens between the fixed grid's points
                     ver = self.cons.verify(x, self.verify_t)
-                return x, rounds, outcomes, ver, worst
-            tf = self.cons.basis.tf
+                return SipResult(x, rounds, outcomes, ver, worst, len(self.grid))
+            tf = self.cons.tf
             self.grid = self._merge(self.grid, peaks, tf)
             t_new, j_new = joint_times
             inside = (t_new > 0) & (t_new < tf)
