@@ -136,7 +136,7 @@ class GridConstraints:
         wrench, pts = ev.wrench, ev.points_m
         fz = wrench[:, 5]
         zmp = zmp_from_wrench(wrench)
-        heights = pts[:, : self.n_height, 2]
+        heights = pts[:, : self.n_height, 2] + self.height_relief(t)[:, None]
         base = self.n_height
         clear = np.stack([self.side * (pts[:, base + 2 * i, 1] - pts[:, base + 2 * i + 1, 1])
                           for i in range(len(self.pairs))], axis=1) if self.pairs else np.zeros((k_count, 0))
@@ -155,6 +155,23 @@ class GridConstraints:
             js_rows = np.concatenate([js[:, :n], djz, jw[:, 5:6], jh, jc], axis=1)
             jac = self.param.chain(js_rows, t)
         return GridValues(t, values, jac, q, qd, qdd, wrench, pts)
+
+    def height_relief(self, t: np.ndarray) -> np.ndarray:
+        """(K,) what the foot-height rows add to the height: clearance x (1 - ramp(t)).
+
+        The rows then read height + relief >= clearance: height >= 0 where the sole
+        stands on the floor (t = 0 and tf), height >= clearance between the ramps. The
+        ramp is the C3 septic smoothstep over ``limits.clearance_ramp_s`` at each end
+        (never longer than half the motion). It starts as u^4, one order above the
+        sole's own lift-off (from rest, heights grow as t^3), so the rows are not
+        degenerate at the ends. It depends on t only, so d/dX is unchanged.
+        """
+        c = self.limits.foot_clearance_m
+        if c == 0.0:
+            return np.zeros(len(t))
+        ramp = min(self.limits.clearance_ramp_s, 0.5 * self.tf)
+        u = np.clip(np.minimum(np.asarray(t, float), self.tf - np.asarray(t, float)) / ramp, 0.0, 1.0)
+        return c * (1.0 - u ** 4 * (35.0 - 84.0 * u + 70.0 * u ** 2 - 20.0 * u ** 3))
 
     def slack(self, values: np.ndarray) -> np.ndarray:
         """(K, r) signed distance outside [lb, ub] in each row's unit: > 0 violated, < 0 inside."""

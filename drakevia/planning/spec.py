@@ -101,7 +101,10 @@ class LimitsSpec:
     zmp_margin_m: the support rectangle shrunk by this on every side (default
         10 mm; the paper's margins were "set by trial and error", value not given).
     min_normal_force_fraction: floor normal force >= this x the robot's weight.
-    foot_clearance_m: the flying sole's corners and toe stay at least this high.
+    foot_clearance_m: the flying sole's corners and toe stay at least this high away
+        from lift-off and touch-down (where the sole stands on the floor).
+    clearance_ramp_s: the clearance rises from 0 at t = 0 to ``foot_clearance_m`` over
+        this time, and falls back to 0 over the same time before tf (a C2 quintic ramp).
     leg_clearance: enforce the robot config's leg-to-leg clearance pairs.
     """
 
@@ -109,6 +112,7 @@ class LimitsSpec:
     zmp_margin_m: float = 0.010
     min_normal_force_fraction: float = 0.1
     foot_clearance_m: float = 0.0
+    clearance_ramp_s: float = 0.2
     leg_clearance: bool = True
 
     def __post_init__(self) -> None:
@@ -116,6 +120,7 @@ class LimitsSpec:
         _finite("limits.zmp_margin_m", self.zmp_margin_m, 0.0, 0.5)
         _finite("limits.min_normal_force_fraction", self.min_normal_force_fraction, 0.0, 1.0)
         _finite("limits.foot_clearance_m", self.foot_clearance_m, 0.0, 0.5)
+        _finite("limits.clearance_ramp_s", self.clearance_ramp_s, 0.0, 100.0, open_lo=True)
 
 
 @dataclass(frozen=True)
