@@ -17,6 +17,7 @@ from typing import Any
 
 import yaml
 
+from drakevia import _coerce as _c
 from drakevia.errors import InputError
 
 __all__ = ["BallSpec", "ImpactSpec", "KickSpec", "LimitsSpec", "SipSpec", "SolverSpec"]
@@ -24,25 +25,90 @@ __all__ = ["BallSpec", "ImpactSpec", "KickSpec", "LimitsSpec", "SipSpec", "Solve
 KICKS = ("ground", "air")
 SOLVERS = ("snopt", "ipopt")
 SIP_MODES = ("adaptive", "fixed")
+MAX_VIA_POINTS = 20
+MAX_SAMPLES = 200_000  # verification samples over [0, tf]; beyond this a check takes hours
+MAX_GRID_POINTS = 20_000  # points of a coarse or fixed SIP grid
+MAX_FILE_BYTES = 10_000_000
+SHIPPED_ROBOTS = ("hoap3",)
+
+
+def _set(obj: Any, name: str, value: Any) -> None:
+    """Store a coerced value on a frozen dataclass (in __post_init__)."""
+    object.__setattr__(obj, name, value)
 
 
 def _finite(name: str, value: Any, lo: float = -math.inf, hi: float = math.inf,
             open_lo: bool = False) -> float:
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise InputError(name, value, "a number") from None
-    ok = math.isfinite(x) and (x > lo if open_lo else x >= lo) and x <= hi
-    if not ok:
-        bracket = "(" if open_lo else "["
-        raise InputError(name, value, f"a finite number in {bracket}{lo:g}, {hi:g}]")
-    return x
+    """A finite number in the interval (numeric strings such as "1e-3" accepted)."""
+    return _c.number(name, value, lo, hi, open_lo=open_lo)
 
 
 def _choice(name: str, value: Any, options: tuple[str, ...]) -> str:
-    if value not in options:
-        raise InputError(name, value, "one of " + ", ".join(repr(o) for o in options))
+    return _c.choice(name, value, options)
+
+
+def _option_value(name: str, value: Any) -> int | float | str:
+    """A solver option value: an int, a float or a string (a numeric string becomes a number)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+        raise InputError(name, value, "a number or a string (the solver's option value)")
+    if isinstance(value, str):
+        try:
+            return int(value.strip())
+        except ValueError:
+            pass
+        try:
+            return _c.number(name, value)
+        except InputError:
+            return _c.text(name, value, 200)
+    if isinstance(value, float) and not math.isfinite(value):
+        raise InputError(name, value, "a finite number or a string (the solver's option value)")
     return value
+
+
+def resolve_robot(ref: str | None, base_dir: Path | None) -> str | None:
+    """A spec's ``robot`` as a path: relative paths are read from ``base_dir`` (the folder of
+    the file that names them), a shipped robot's name ("hoap3") or None stays None.
+
+    TODO(robots): switch to ``drakevia.model.loading.resolve_robot`` once it lands.
+    """
+    if ref is None or ref in SHIPPED_ROBOTS:
+        return None
+    path = Path(ref).expanduser()
+    if not path.is_absolute() and base_dir is not None:
+        path = base_dir / path
+    if not path.is_file():
+        raise InputError("robot", ref, "a robot config YAML file (a relative path is read from the folder "
+                         f"of the file that names it{', ' + str(base_dir) if base_dir else ''}) "
+                         f"or a shipped robot: {', '.join(SHIPPED_ROBOTS)}")
+    return str(path.resolve())
+
+
+def read_document(path: str | Path, field_name: str = "config", error: type[InputError] = InputError) -> Any:
+    """The parsed YAML or JSON document of a file (JSON for ``.json``, YAML otherwise), or a
+    clear ``error`` naming ``field_name`` for a missing, unreadable, binary, huge or malformed file."""
+    path = Path(path)
+    kind = "JSON" if path.suffix.lower() == ".json" else "YAML"
+    if not path.is_file():
+        raise error(field_name, str(path), f"an existing {kind} file")
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise error(field_name, str(path), f"a readable file ({exc.strerror})") from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise error(field_name, str(path), f"a file under {MAX_FILE_BYTES // 1_000_000} MB")
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise error(field_name, str(path), f"a UTF-8 text {kind} file (byte {exc.start} is not text)") from None
+    if "\x00" in text:
+        raise error(field_name, str(path), f"a text {kind} file (it contains NUL bytes)")
+    try:
+        return json.loads(text) if kind == "JSON" else yaml.safe_load(text)
+    except (json.JSONDecodeError, yaml.YAMLError) as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise error(field_name, str(path), f"valid {kind} ({first})") from None
+    except (RecursionError, ValueError, OverflowError) as exc:
+        raise error(field_name, str(path), f"valid {kind} ({type(exc).__name__})") from None
 
 
 @dataclass(frozen=True)
@@ -61,12 +127,11 @@ class BallSpec:
     radius_m: float | None = None
 
     def __post_init__(self) -> None:
-        _finite("ball.distance_m", self.distance_m, 0.0, 2.0)
-        _finite("ball.height_m", self.height_m, 0.0, 2.0, open_lo=True)
-        if self.lateral_m is not None:
-            _finite("ball.lateral_m", self.lateral_m, -2.0, 2.0)
-        if self.radius_m is not None:
-            _finite("ball.radius_m", self.radius_m, 0.0, self.height_m, open_lo=True)
+        _set(self, "distance_m", _finite("ball.distance_m", self.distance_m, 0.0, 2.0))
+        _set(self, "height_m", _finite("ball.height_m", self.height_m, 0.0, 2.0, open_lo=True))
+        _set(self, "lateral_m", _c.optional(_c.number, "ball.lateral_m", self.lateral_m, -2.0, 2.0))
+        _set(self, "radius_m", _c.optional(_c.number, "ball.radius_m", self.radius_m, 0.0, self.height_m,
+                                           open_lo=True))
 
     @property
     def radius(self) -> float:
@@ -89,8 +154,8 @@ class ImpactSpec:
 
     def __post_init__(self) -> None:
         _choice("impact.kind", self.kind, KICKS)
-        _finite("impact.foot_angle_deg", self.foot_angle_deg, -80.0, 80.0)
-        _finite("impact.contact_angle_deg", self.contact_angle_deg, -80.0, 80.0)
+        _set(self, "foot_angle_deg", _finite("impact.foot_angle_deg", self.foot_angle_deg, -80.0, 80.0))
+        _set(self, "contact_angle_deg", _finite("impact.contact_angle_deg", self.contact_angle_deg, -80.0, 80.0))
 
 
 @dataclass(frozen=True)
@@ -112,10 +177,13 @@ class LimitsSpec:
     leg_clearance: bool = True
 
     def __post_init__(self) -> None:
-        _finite("limits.torque_fraction", self.torque_fraction, 0.0, 10.0, open_lo=True)
-        _finite("limits.zmp_margin_m", self.zmp_margin_m, 0.0, 0.5)
-        _finite("limits.min_normal_force_fraction", self.min_normal_force_fraction, 0.0, 1.0)
-        _finite("limits.foot_clearance_m", self.foot_clearance_m, 0.0, 0.5)
+        _set(self, "torque_fraction", _finite("limits.torque_fraction", self.torque_fraction, 0.0, 10.0,
+                                              open_lo=True))
+        _set(self, "zmp_margin_m", _finite("limits.zmp_margin_m", self.zmp_margin_m, 0.0, 0.5))
+        _set(self, "min_normal_force_fraction", _finite("limits.min_normal_force_fraction",
+                                                        self.min_normal_force_fraction, 0.0, 1.0))
+        _set(self, "foot_clearance_m", _finite("limits.foot_clearance_m", self.foot_clearance_m, 0.0, 0.5))
+        _set(self, "leg_clearance", _c.boolean("limits.leg_clearance", self.leg_clearance))
 
 
 @dataclass(frozen=True)
@@ -140,13 +208,25 @@ class SipSpec:
 
     def __post_init__(self) -> None:
         _choice("sip.mode", self.mode, SIP_MODES)
-        _finite("sip.coarse_step_s", self.coarse_step_s, 0.0, 10.0, open_lo=True)
-        _finite("sip.fixed_step_s", self.fixed_step_s, 0.0, 10.0, open_lo=True)
-        _finite("sip.verify_step_s", self.verify_step_s, 1e-5, 1.0)
-        _finite("sip.tolerance", self.tolerance, 0.0, 1.0, open_lo=True)
-        _finite("sip.grid_margin", self.grid_margin, 0.0, 1.0)
-        if not isinstance(self.max_rounds, int) or self.max_rounds < 1:
-            raise InputError("sip.max_rounds", self.max_rounds, "a whole number >= 1")
+        _set(self, "coarse_step_s", _finite("sip.coarse_step_s", self.coarse_step_s, 1e-4, 10.0))
+        _set(self, "fixed_step_s", _finite("sip.fixed_step_s", self.fixed_step_s, 1e-4, 10.0))
+        _set(self, "verify_step_s", _finite("sip.verify_step_s", self.verify_step_s, 1e-5, 1.0))
+        _set(self, "tolerance", _finite("sip.tolerance", self.tolerance, 0.0, 1.0, open_lo=True))
+        _set(self, "grid_margin", _finite("sip.grid_margin", self.grid_margin, 0.0, 1.0))
+        _set(self, "max_rounds", _c.integer("sip.max_rounds", self.max_rounds, 1, 100))
+
+    def check_against(self, tf: float) -> None:
+        """Refuse grids that cannot work for a motion of ``tf`` seconds (no interior point, or so
+        many points that a round never ends)."""
+        for name, step, most in (("sip.coarse_step_s", self.coarse_step_s, MAX_GRID_POINTS),
+                                 ("sip.fixed_step_s", self.fixed_step_s, MAX_GRID_POINTS),
+                                 ("sip.verify_step_s", self.verify_step_s, MAX_SAMPLES)):
+            if step > tf / 2:
+                raise InputError(name, step, f"a step of at most tf_s / 2 = {tf / 2:g} s (the grid needs "
+                                 "points inside the motion)")
+            if tf / step > most:
+                raise InputError(name, step, f"a step of at least tf_s / {most} = {tf / most:.3g} s "
+                                 f"(at most {most} grid points)")
 
 
 @dataclass(frozen=True)
@@ -173,10 +253,13 @@ class SolverSpec:
     def __post_init__(self) -> None:
         _choice("solver.name", self.name, SOLVERS)
         _choice("solver.dynamics", self.dynamics, ("fast", "drake"))
-        if not isinstance(self.max_iterations, int) or self.max_iterations < 1:
-            raise InputError("solver.max_iterations", self.max_iterations, "a whole number >= 1")
-        if self.time_limit_s is not None:
-            _finite("solver.time_limit_s", self.time_limit_s, 0.0, 1e6, open_lo=True)
+        _set(self, "max_iterations", _c.integer("solver.max_iterations", self.max_iterations, 1, 100_000))
+        _set(self, "time_limit_s", _c.optional(_c.number, "solver.time_limit_s", self.time_limit_s, 0.0, 1e6,
+                                               open_lo=True))
+        options = _c.mapping("solver.options", self.options)
+        for key in options:
+            _c.text(f"solver.options key {key!r}", key, 200)
+        _set(self, "options", {k: _option_value(f"solver.options[{k!r}]", v) for k, v in options.items()})
 
 
 @dataclass(frozen=True)
@@ -204,22 +287,30 @@ class KickSpec:
 
     def __post_init__(self) -> None:
         tf = _finite("tf_s", self.tf_s, 0.0, 100.0, open_lo=True)
-        times = tuple(self.via_times_s)
-        if not times:
-            raise InputError("via_times_s", list(times), "at least one via-point time")
+        _set(self, "tf_s", tf)
+        raw = self.via_times_s
+        if isinstance(raw, (int, float, str)) and not isinstance(raw, bool):
+            raw = (raw,)  # one via-point time given as a number (or "0.8")
+        times = _c.numbers("via_times_s", raw, min_length=1, max_length=MAX_VIA_POINTS)
         for i, t in enumerate(times):
-            _finite(f"via_times_s[{i}]", t, 0.0, tf, open_lo=True)
-            if t >= tf:
-                raise InputError(f"via_times_s[{i}]", t, f"a time inside (0, {tf:g}) s")
+            if not 0.0 < t < tf:
+                raise InputError(f"via_times_s[{i}]", raw[i], f"a time inside (0, {tf:g}) s (tf_s = {tf:g})")
             if i and t <= times[i - 1]:
-                raise InputError(f"via_times_s[{i}]", t, f"a time after via_times_s[{i - 1}] = {times[i - 1]:g} s")
-        object.__setattr__(self, "via_times_s", tuple(float(t) for t in times))
-        if not (isinstance(self.impact_index, int) and 0 <= self.impact_index < len(times)):
-            raise InputError("impact_index", self.impact_index, f"an index in 0..{len(times) - 1}")
+                raise InputError(f"via_times_s[{i}]", raw[i], f"a time after via_times_s[{i - 1}] = {times[i - 1]:g} s")
+        _set(self, "via_times_s", times)
+        for name, part in (("ball", BallSpec), ("impact", ImpactSpec), ("limits", LimitsSpec), ("sip", SipSpec),
+                           ("solver", SolverSpec)):
+            if not isinstance(getattr(self, name), part):
+                raise InputError(name, getattr(self, name), f"a {part.__name__}")
+        self.sip.check_against(tf)
+        _set(self, "robot", _c.optional(_c.text, "robot", self.robot))
+        _set(self, "impact_index", _c.integer("impact_index", self.impact_index, 0, len(times) - 1))
+        _set(self, "pelvis_drop_m", _c.optional(_c.number, "pelvis_drop_m", self.pelvis_drop_m, 0.0, 0.5))
         for name in ("start_q_rad", "end_q_rad"):
-            value = getattr(self, name)
-            if value is not None:
-                object.__setattr__(self, name, tuple(_finite(f"{name}[{i}]", v) for i, v in enumerate(value)))
+            value = _c.optional(_c.numbers, name, getattr(self, name), min_length=1, max_length=1000,
+                                lo=-2 * math.pi, hi=2 * math.pi)
+            _set(self, name, value)
+        _set(self, "experiment", _c.optional(_c.text, "experiment", self.experiment, 100))
 
     # ------------------------------------------------------------- (de)serialise
     def to_dict(self) -> dict[str, Any]:
@@ -229,41 +320,39 @@ class KickSpec:
         return dataclasses.replace(self, **changes)
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> "KickSpec":
+    def from_dict(cls, data: dict[str, Any], base_dir: Path | None = None) -> "KickSpec":
+        """Validate and coerce a spec document; a relative ``robot`` path is read from ``base_dir``."""
         if not isinstance(data, dict):
-            raise InputError("kick spec", type(data).__name__, "a mapping of fields")
+            raise InputError("kick spec", _c.type_name(data), "a mapping of KickSpec fields")
         parts = {"ball": BallSpec, "impact": ImpactSpec, "limits": LimitsSpec, "sip": SipSpec,
                  "solver": SolverSpec}
         kwargs: dict[str, Any] = {}
         known = {f.name for f in dataclasses.fields(cls)}
         for key, value in data.items():
             if key not in known:
-                raise InputError(key, value, "a known field: " + ", ".join(sorted(known)))
+                raise InputError(str(key), value, "a known field: " + ", ".join(sorted(known)))
             if key in parts:
                 sub = parts[key]
                 sub_known = {f.name for f in dataclasses.fields(sub)}
                 if not isinstance(value, dict):
-                    raise InputError(key, value, f"a mapping with fields {sorted(sub_known)}")
+                    raise InputError(key, value, f"a mapping with fields {', '.join(sorted(sub_known))}")
                 for sub_key in value:
                     if sub_key not in sub_known:
                         raise InputError(f"{key}.{sub_key}", value[sub_key],
                                          "a known field: " + ", ".join(sorted(sub_known)))
                 kwargs[key] = sub(**value)
-            elif key == "via_times_s":
-                kwargs[key] = tuple(value) if isinstance(value, (list, tuple)) else (value,)
             else:
                 kwargs[key] = value
+        if "robot" in kwargs:
+            kwargs["robot"] = resolve_robot(_c.optional(_c.text, "robot", kwargs["robot"]), base_dir)
         return cls(**kwargs)
 
     @classmethod
     def load(cls, path: str | Path) -> "KickSpec":
-        """Read a spec from a YAML or JSON file."""
+        """Read a spec from a YAML or JSON file (a relative ``robot`` is read from the file's folder)."""
         path = Path(path)
-        if not path.is_file():
-            raise InputError("config", str(path), "an existing YAML or JSON file")
-        text = path.read_text()
-        try:
-            data = json.loads(text) if path.suffix == ".json" else yaml.safe_load(text)
-        except (json.JSONDecodeError, yaml.YAMLError) as exc:
-            raise InputError("config", str(path), f"valid {path.suffix[1:] or 'YAML'} ({exc})") from None
-        return cls.from_dict(data or {})
+        data = read_document(path, "config")
+        if data is None:
+            raise InputError("config", str(path), "a mapping of KickSpec fields (the file is empty; "
+                             "write {} to plan the defaults)")
+        return cls.from_dict(data, base_dir=path.resolve().parent)

@@ -1,0 +1,119 @@
+"""Type checks and careful coercion of values read from user files, at the boundary.
+
+Every function takes the field's dotted name first, so that a refusal names it:
+``number("sip.verify_step_s", "1e-3", 1e-5, 1.0)`` returns ``0.001`` (PyYAML reads
+``1e-3`` as a string, and users write it), while ``number("tf_s", [1])`` raises
+``InputError("tf_s", [1], "a number")``. Booleans are never numbers, and a number is
+never a boolean: ``True`` for a step or ``1`` for a switch is a typo, not a request.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+from drakevia.errors import InputError
+
+__all__ = ["boolean", "choice", "integer", "mapping", "number", "numbers", "optional", "text", "type_name"]
+
+_TRUE, _FALSE = ("true", "yes", "on"), ("false", "no", "off")
+
+
+def _interval(lo: float, hi: float, open_lo: bool, open_hi: bool) -> str:
+    return f"{'(' if open_lo else '['}{lo:g}, {hi:g}{')' if open_hi else ']'}"
+
+
+def number(name: str, value: Any, lo: float = -math.inf, hi: float = math.inf, *,
+           open_lo: bool = False, open_hi: bool = False, unit: str = "",
+           error: type[InputError] = InputError) -> float:
+    """A finite float in the interval; ints and numeric strings (``"1e-3"``) are accepted."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+        raise error(name, value, f"a number{' in ' + unit if unit else ''}")
+    try:
+        x = float(value.strip()) if isinstance(value, str) else float(value)
+    except (ValueError, OverflowError):
+        raise error(name, value, f"a number{' in ' + unit if unit else ''}") from None
+    ok = (math.isfinite(x) and (x > lo if open_lo else x >= lo) and (x < hi if open_hi else x <= hi))
+    if not ok:
+        where = "" if (lo, hi) == (-math.inf, math.inf) else " in " + _interval(lo, hi, open_lo, open_hi)
+        raise error(name, value, f"a finite number{where}{' ' + unit if unit else ''}")
+    return x
+
+
+def integer(name: str, value: Any, lo: int = -(2**62), hi: int = 2**62, *,
+            error: type[InputError] = InputError) -> int:
+    """A whole number in [lo, hi]; ``3``, ``3.0`` and ``"3"`` are accepted, ``3.5`` and ``True`` are not."""
+    expected = f"a whole number in [{lo}, {hi}]"
+    if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+        raise error(name, value, expected)
+    if isinstance(value, int):
+        k = value
+    else:
+        try:
+            x = float(value.strip()) if isinstance(value, str) else float(value)
+        except (ValueError, OverflowError):
+            raise error(name, value, expected) from None
+        if not (math.isfinite(x) and x == int(x)):
+            raise error(name, value, expected)
+        k = int(x)
+    if not lo <= k <= hi:
+        raise error(name, value, expected)
+    return k
+
+
+def boolean(name: str, value: Any, *, error: type[InputError] = InputError) -> bool:
+    """True or False; the strings true/false, yes/no, on/off (any case) are accepted."""
+    if isinstance(value, bool):
+        return value
+    if isinstance(value, str) and value.strip().lower() in _TRUE + _FALSE:
+        return value.strip().lower() in _TRUE
+    raise error(name, value, "true or false")
+
+
+def choice(name: str, value: Any, options: tuple[str, ...], *, error: type[InputError] = InputError) -> str:
+    """One of ``options`` (exact, case-sensitive strings)."""
+    if not isinstance(value, str) or value not in options:
+        raise error(name, value, "one of " + ", ".join(repr(o) for o in options))
+    return value
+
+
+def text(name: str, value: Any, max_length: int = 4096, *, error: type[InputError] = InputError) -> str:
+    """A non-empty string without control characters, at most ``max_length`` long."""
+    if (not isinstance(value, str) or not value.strip() or len(value) > max_length
+            or any(ord(c) < 32 or ord(c) == 127 for c in value)):
+        raise error(name, value, f"a non-empty text of at most {max_length} printable characters")
+    return value
+
+
+def optional(convert: Callable[..., Any], name: str, value: Any, *args: Any, **kwargs: Any) -> Any:
+    """``None`` stays ``None``; anything else goes through ``convert(name, value, ...)``."""
+    return None if value is None else convert(name, value, *args, **kwargs)
+
+
+def numbers(name: str, value: Any, length: int | None = None, *, min_length: int = 0,
+            max_length: int = 10_000, lo: float = -math.inf, hi: float = math.inf,
+            error: type[InputError] = InputError) -> tuple[float, ...]:
+    """A list of finite numbers (each coerced as by ``number``), of the given length if any."""
+    if not isinstance(value, (list, tuple)):
+        raise error(name, value, "a list of numbers")
+    if length is not None and len(value) != length:
+        raise error(name, f"{len(value)} values", f"exactly {length} numbers")
+    if not min_length <= len(value) <= max_length:
+        raise error(name, f"{len(value)} values", f"between {min_length} and {max_length} numbers")
+    return tuple(number(f"{name}[{i}]", v, lo, hi, error=error) for i, v in enumerate(value))
+
+
+def mapping(name: str, value: Any, *, error: type[InputError] = InputError) -> dict[str, Any]:
+    """A mapping with string keys (a YAML/JSON object)."""
+    if not isinstance(value, dict) or not all(isinstance(k, str) for k in value):
+        raise error(name, value if not isinstance(value, dict) else type(value).__name__,
+                    "a mapping of named fields")
+    return value
+
+
+def type_name(value: Any) -> str:
+    """The YAML/JSON name of a value's type, for messages."""
+    names = {dict: "a mapping", list: "a list", str: "a string", bool: "a boolean", int: "an integer",
+             float: "a number", type(None): "nothing (null or an empty document)"}
+    return names.get(type(value), type(value).__name__)
