@@ -4,12 +4,13 @@ failure never leaves a partial or corrupted file behind."""
 from __future__ import annotations
 
 import os
+import re
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
 from typing import IO
 
-__all__ = ["atomic_write", "atomic_write_text"]
+__all__ = ["atomic_write", "atomic_write_text", "check_output_dir", "check_output_file", "safe_name"]
 
 
 def atomic_write(path: str | Path, write: Callable[[IO], None], binary: bool = False) -> Path:
@@ -34,4 +35,52 @@ def atomic_write(path: str | Path, write: Callable[[IO], None], binary: bool = F
 
 
 def atomic_write_text(path: str | Path, text: str) -> Path:
+    """Write ``text`` (UTF-8) to ``path`` atomically."""
     return atomic_write(path, lambda fh: fh.write(text))
+
+
+def safe_name(text: str, default: str = "kick") -> str:
+    """A file name made from free text (an experiment name): letters, digits and ``-_.+'``
+    stay, anything else (``/``, ``..``, spaces, control characters) becomes ``_``; never
+    empty, hidden or longer than 100 characters, so ``out / safe_name(x)`` stays in ``out``."""
+    name = re.sub(r"[^A-Za-z0-9_.+'-]", "_", str(text))[:100].strip(".")
+    return name if name and name not in (".", "..") else default
+
+
+def _output_error(field: str, path: Path, why: str):
+    from drakevia.errors import InputError
+
+    return InputError(field, str(path), why)
+
+
+def check_output_dir(path: str | Path, field: str = "--out") -> Path:
+    """Check, before any work, that files can be created in the folder ``path`` (creating
+    nothing that is not there already); raise InputError naming ``field`` if not."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise _output_error(field, path, "a folder for the output files (this is a file)")
+    probe = path
+    while not probe.exists():
+        if probe.parent == probe:
+            break
+        probe = probe.parent
+    if not probe.is_dir():
+        raise _output_error(field, path, f"a folder that can be created ({probe} is a file)")
+    try:
+        fd, tmp = tempfile.mkstemp(dir=probe, prefix=".drakevia-probe-")
+        os.close(fd)
+        os.unlink(tmp)
+    except OSError as exc:
+        raise _output_error(field, path, f"a writable folder ({probe}: {exc.strerror or exc})") from None
+    return path
+
+
+def check_output_file(path: str | Path, field: str) -> Path:
+    """Check, before any work, that the file ``path`` can be written (or replaced)."""
+    path = Path(path)
+    if path.is_dir() or str(path).endswith(os.sep):
+        raise _output_error(field, path, "a file path (this is a folder)")
+    if path.exists() and not os.access(path, os.W_OK):
+        raise _output_error(field, path, "a file that can be replaced (it is not writable)")
+    check_output_dir(path.parent if str(path.parent) else Path("."), field)
+    return path

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from drakevia._interrupt import solver_call
 from drakevia.planning.constraints import GridConstraints
 from drakevia.planning.spec import SolverSpec
 from drakevia.planning.task import KickTask
@@ -253,7 +254,7 @@ class ViaPointProgram:
         start = time.perf_counter()
         try:
             with _openmp_threads(1 if solver.name == "ipopt" else None):
-                result = engine.Solve(prog, np.asarray(x_init, float)[self.free], options)
+                result = solver_call(engine.Solve, prog, np.asarray(x_init, float)[self.free], options)
             elapsed = time.perf_counter() - start
             iterations = _major_iterations(Path(log).read_text(errors="replace"))
         finally:

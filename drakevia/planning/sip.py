@@ -18,6 +18,7 @@ import time
 
 import numpy as np
 
+from drakevia import progress
 from drakevia.planning.constraints import GridConstraints
 from drakevia.planning.program import ViaPointProgram
 from drakevia.planning.spec import SipSpec, SolverSpec
@@ -121,7 +122,7 @@ class SipLoop:
         return np.sort(np.concatenate([grid, new]))
 
     def run(self, x0: np.ndarray):
-        x, rounds, outcomes = x0, 0, []
+        x, rounds, outcomes, history = x0, 0, [], []
         started = time.perf_counter()
         while True:
             # The paper's fixed grid takes the limits as they are; the adaptive
@@ -149,7 +150,11 @@ class SipLoop:
                 worst = max(ver.report.values())
             out_of_time = (self.solver.time_limit_s is not None
                            and time.perf_counter() - started > self.solver.time_limit_s)
-            if worst <= self.sip.tolerance or rounds >= self.sip.max_rounds or out_of_time:
+            progress.report(f"SIP round {rounds}: {len(self.grid)} grid points, largest violation {worst:.2e}, "
+                            f"{out.status}")
+            history.append(worst)  # early stop: the solver fails and 3 more rounds did not cut the violation
+            stalled = not out.success and len(history) >= 4 and worst >= 0.9 * min(history[-4:-1])
+            if worst <= self.sip.tolerance or rounds >= self.sip.max_rounds or out_of_time or stalled:
                 if self.fixed:  # report what happens between the fixed grid's points
                     ver = self.cons.verify(x, self.verify_t)
                 return x, rounds, outcomes, ver, worst
