@@ -22,7 +22,7 @@ __all__ = ["handle_sigint", "interrupted", "raise_if_interrupted", "solver_call"
 
 T = TypeVar("T")
 _pressed = threading.Event()
-_OPTION_ERROR = re.compile(r"Error setting (\w+) (?:\w+ )?(?:parameter|option) (.+?)=(.*)$", re.S)
+_OPTION_ERROR = re.compile(r"Error setting (\w+) (?:\w+ )?(?:parameter|option) (.+?)=(.*)$", re.DOTALL)
 
 
 def interrupted() -> bool:

@@ -86,12 +86,12 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     if args.param == "bspline":
         from drakevia.baselines.bspline import plan_bspline
 
-        result = plan_bspline(spec, control_points=args.control_points, raise_on_failure=True)
-        path = result.save(out / f"{name}.bspline.json")
-        v = result.impact_velocity_m_s
+        spline = plan_bspline(spec, control_points=args.control_points, raise_on_failure=True)
+        path = spline.save(out / f"{name}.bspline.json")
+        v = spline.impact_velocity_m_s
         print(f"{spec.experiment or 'kick'} (B-spline, {args.control_points} control points): V = "
-              f"({v[0]:.3f}, {v[1]:.3f}, {v[2]:.3f}) m/s, {result.solve_time_s:.2f} s, "
-              f"max violation {max(result.max_violation.values()):.1e}, {result.status}")
+              f"({v[0]:.3f}, {v[1]:.3f}, {v[2]:.3f}) m/s, {spline.solve_time_s:.2f} s, "
+              f"max violation {max(spline.max_violation.values()):.1e}, {spline.status}")
         print(f"wrote {path}")
         return 0
     result = plan(spec)
@@ -119,7 +119,7 @@ def _cmd_plot(args: argparse.Namespace) -> int:
     plan = KickPlan.load(args.plan)
     check_output_dir(args.out)
     original = KickPlan.load(args.original) if args.original else _original_of(plan, Path(args.plan))
-    for name, path in write_figures(plan, args.out, original=original).items():
+    for path in write_figures(plan, args.out, original=original).values():
         print(f"wrote {path}")
     return 0
 
@@ -150,7 +150,12 @@ def _replan_source(name: str, original) -> None:
 
 
 def _cmd_replan(args: argparse.Namespace) -> int:
-    from drakevia.planning.experiments import experiment_names, experiment_spec, is_replan, replan_case
+    from drakevia.planning.experiments import (
+        experiment_names,
+        experiment_spec,
+        is_replan,
+        replan_case,
+    )
     from drakevia.planning.pipeline import plan, replan
     from drakevia.planning.results import KickPlan
 
@@ -203,7 +208,6 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
 def _cmd_compare(args: argparse.Namespace) -> int:
     from drakevia.baselines.compare import run_comparison
-
     from drakevia.planning.experiments import experiment_names
 
     cases = tuple(c.strip() for c in args.cases.split(",") if c.strip())
@@ -216,7 +220,6 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 def _cmd_check(args: argparse.Namespace) -> int:
     from drakevia.planning.results import KickPlan
-
     from drakevia.planning.spec import MAX_SAMPLES
 
     plan = KickPlan.load(args.plan)
@@ -265,7 +268,7 @@ def _whole(lo: int, hi: int):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    common = argparse.ArgumentParser(add_help=False)
+    common = _Parser(add_help=False)
     common.add_argument("-q", "--quiet", action="store_true",
                         help="no progress lines (they are shown on a terminal only, on stderr)")
     parser = _Parser(prog="drakevia", description=__doc__.splitlines()[0], parents=[common])

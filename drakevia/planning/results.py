@@ -6,7 +6,10 @@ the floor), x forward, y left, z up. Units are in the field names (SI).
 
 from __future__ import annotations
 
+import hashlib
 import json
+import os
+import re
 from dataclasses import MISSING, asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -17,10 +20,66 @@ from drakevia._io import atomic_write
 from drakevia.errors import PlanningError, SchemaError
 from drakevia.model.humanoid import zmp_from_wrench
 
-__all__ = ["SCHEMA_VERSION", "KickPlan", "build_plan"]
+__all__ = ["SCHEMA_VERSION", "KickPlan", "build_plan", "resolve_robot_reference", "robot_reference"]
 
 SCHEMA_VERSION = 1
 EQUALITY_TOLERANCE = 1e-6  # m, sin(rad), m/s at the impact
+SHIPPED = ("hoap3",)  # robot references that name a shipped robot
+
+
+def _sha256(path: str | Path) -> str | None:
+    try:
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    except OSError:
+        return None
+
+
+def _is_shipped(config: str | Path) -> bool:
+    from drakevia.model.config import default_robot_config_path
+
+    try:
+        return Path(config).resolve() == default_robot_config_path().resolve()
+    except Exception:  # noqa: BLE001 - a missing shipped model is simply "not shipped"
+        return False
+
+
+def robot_reference(config: str, urdf: str, base_dir: Path) -> tuple[str, str, str | None]:
+    """Portable (robot_config, urdf, sha256) of a plan saved in ``base_dir``: "hoap3" for the
+    shipped robot, else paths relative to ``base_dir`` and the config file's SHA-256.
+
+    TODO(robots): use ``drakevia.model.loading.robot_reference`` once it lands.
+    """
+    if not config or _is_shipped(config):
+        return SHIPPED[0], SHIPPED[0], None
+    rel = lambda p: os.path.relpath(Path(p).resolve(), base_dir) if p else p
+    return rel(config), rel(urdf), _sha256(config)
+
+
+def resolve_robot_reference(data: dict[str, Any], base_dir: Path) -> tuple[str, str]:
+    """Absolute (robot_config, urdf) paths of a plan document's references (see ``robot_reference``).
+
+    Plans written before portable references held absolute paths: when such a path no
+    longer exists and names the shipped robot's file, the shipped robot is used.
+    """
+    from drakevia.model.config import RobotConfig, default_robot_config_path
+
+    ref, urdf = data["robot_config"], data["urdf"]
+    shipped = default_robot_config_path()
+    if ref in SHIPPED or ref == "" or (Path(ref).is_absolute() and not Path(ref).is_file()
+                                       and Path(ref).name == shipped.name):
+        return str(shipped), str(RobotConfig.from_yaml(shipped).urdf)
+    config = Path(ref) if Path(ref).is_absolute() else (base_dir / ref).resolve()
+    if not config.is_file():
+        raise SchemaError("robot_config", ref, f"the robot config the plan was made for, at {config} "
+                          "(relative paths are read from the plan's folder)")
+    digest = data.get("robot_sha256")
+    if digest is not None and _sha256(config) != digest:
+        raise SchemaError("robot_config", ref, f"the robot config the plan was made for (SHA-256 "
+                          f"{digest[:12]}...); {config} has changed since")
+    path = Path(urdf) if Path(urdf).is_absolute() else (base_dir / urdf).resolve()
+    if not path.is_file():
+        path = RobotConfig.from_yaml(config).urdf
+    return str(config), str(path)
 
 
 @dataclass(frozen=True)
@@ -60,6 +119,7 @@ class KickPlan:
     samples: dict[str, list]
     replan: dict[str, Any] | None = None
     notes: list[str] = field(default_factory=list)
+    robot_sha256: str | None = None
 
     # ------------------------------------------------------------ accessors
     def kick_spec(self):
@@ -92,27 +152,38 @@ class KickPlan:
         return asdict(self)
 
     def save(self, path: str | Path) -> Path:
-        """Write JSON atomically (a temporary file renamed into place: never a partial file)."""
-        return atomic_write(path, lambda fh: json.dump(self.to_dict(), fh, separators=(",", ":"),
-                                                       allow_nan=False))
+        """Write JSON atomically (a temporary file renamed into place: never a partial file).
 
-    @classmethod
-    def load(cls, path: str | Path) -> "KickPlan":
+        The robot is stored by a portable reference (see ``robot_reference``): the shipped
+        robot's name, or paths relative to the plan's folder plus the config's SHA-256.
+        """
         path = Path(path)
-        if not path.is_file():
-            raise SchemaError("plan file", str(path), "an existing KickPlan JSON file")
-        try:
-            data = json.loads(path.read_text())
-        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-            raise SchemaError("plan file", str(path), f"valid JSON ({exc})") from None
-        return cls.from_dict(data)
+        doc = self.to_dict()
+        base = path.resolve().parent
+        doc["robot_config"], doc["urdf"], doc["robot_sha256"] = robot_reference(self.robot_config, self.urdf, base)
+        doc["spec"] = {**doc["spec"], "robot": None if doc["robot_config"] in SHIPPED else doc["robot_config"]}
+        return atomic_write(path, lambda fh: json.dump(doc, fh, separators=(",", ":"), allow_nan=False))
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> "KickPlan":
+    def load(cls, path: str | Path) -> KickPlan:
+        """Read and validate a whole plan file (types, shapes, finite values, samples against X,
+        the robot it names); relative robot references are read from the plan's folder."""
+        from drakevia.planning.spec import read_document
+
+        path = Path(path)
+        data = read_document(path, "plan file", SchemaError, "KickPlan JSON")
+        return cls.from_dict(data, base_dir=path.resolve().parent)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any], base_dir: str | Path | None = None) -> KickPlan:
+        """Validate a plan document (``SchemaError`` naming the field otherwise); robot
+        references resolve against ``base_dir`` (default: the working directory)."""
+        from drakevia.planning.plan_schema import validate_plan
+
         if not isinstance(data, dict):
-            raise SchemaError("plan", type(data).__name__, "a JSON object")
+            raise SchemaError("plan", type(data).__name__, "a JSON object with the KickPlan fields")
         version = data.get("schema_version")
-        if version != SCHEMA_VERSION:
+        if version != SCHEMA_VERSION or isinstance(version, bool):
             raise SchemaError("schema_version", version, f"{SCHEMA_VERSION} (this drakevia's KickPlan format)")
         names = set(cls.__dataclass_fields__)
         required = {f.name for f in fields(cls) if f.default is MISSING and f.default_factory is MISSING}
@@ -122,7 +193,28 @@ class KickPlan:
         unknown = sorted(set(data) - names)
         if unknown:
             raise SchemaError("plan", f"unknown fields {unknown}", "only KickPlan fields")
-        return cls(**data)
+        data = validate_plan(data)
+        base = Path(base_dir) if base_dir is not None else Path.cwd()
+        data["robot_config"], data["urdf"] = resolve_robot_reference(data, base)
+        data["spec"] = {**data["spec"], "robot": None if _is_shipped(data["robot_config"]) else data["robot_config"]}
+        plan = cls(**data)
+        plan._check_robot()
+        return plan
+
+    def _check_robot(self) -> None:
+        """The robot config must be the one the plan was made for: its joints and frames."""
+        from drakevia.errors import DrakeviaError
+        from drakevia.model.config import RobotConfig
+
+        try:
+            cfg = RobotConfig.from_yaml(self.robot_config)
+        except DrakeviaError as exc:
+            raise SchemaError("robot_config", self.robot_config, f"a loadable robot config ({exc})") from None
+        if list(cfg.controlled_joints) != list(self.joint_names):
+            raise SchemaError("joint_names", self.joint_names, f"the controlled joints of {cfg.name}, "
+                              f"in order: {list(cfg.controlled_joints)}")
+        if self.support_frame != cfg.support_sole_frame:
+            raise SchemaError("support_frame", self.support_frame, f"{cfg.support_sole_frame!r} ({cfg.name})")
 
     # ----------------------------------------------------------------- check
     def check(self, verify_step_s: float = 1e-4, model=None) -> dict[str, float]:
@@ -135,28 +227,97 @@ class KickPlan:
         model = model or load_model(spec.robot)
         cons = GridConstraints(model, self.trajectory().basis, np.array(self.start_positions_rad),
                                np.array(self.end_positions_rad), spec.limits, dynamics="drake")
-        t = np.linspace(0.0, self.tf, int(round(self.tf / verify_step_s)) + 1)
+        t = np.linspace(0.0, self.tf, round(self.tf / verify_step_s) + 1)
         return cons.verify(self.x(), t).report
 
     def failure_error(self, cons, viol: np.ndarray) -> PlanningError:
-        """A PlanningError naming what is violated, by how much and when (verification grid)."""
-        details = []
-        t = np.asarray(self.samples["t_s"])
-        for col in np.argsort(viol.max(axis=0))[::-1][:6]:
-            if viol[:, col].max() <= 0:
-                break
-            k = int(np.argmax(viol[:, col]))
-            bad = t[viol[:, col] > 0]
-            details.append(f"{cons.row_names[col]}: exceeded by {viol[k, col]:.3g} at t = {t[k]:.3f} s "
-                           f"(violated on {bad.min():.3f}..{bad.max():.3f} s)")
-        if self.max_violation.get("joint_rad", 0) > 0:
-            details.append(f"joint limits: exceeded by {self.max_violation['joint_rad']:.3g} rad")
-        for key in ("position_error_m", "rotation_error_deg", "velocity_error_m_s"):
-            if key in self.impact and self.impact[key] > EQUALITY_TOLERANCE:
-                details.append(f"impact {key} = {self.impact[key]:.3g}")
-        worst = {k: v for k, v in self.max_violation.items() if v > 0}
-        return PlanningError(f"planning {self.experiment or 'the kick'} failed ({self.solver}: {self.status}); "
-                             f"largest violations {worst}", self.max_violation, details)
+        """A PlanningError that leads with the blocking condition: the solver's reason when it did
+        not converge, then every violation beyond its family's tolerance, most significant first
+        (violation / tolerance), with its size, unit and the times it is violated."""
+        tol = self.kick_spec().sip.tolerance
+        items = _violation_items(cons, viol, np.asarray(self.samples["t_s"]), tol)
+        if self.max_violation.get("joint_rad", 0) > tol:
+            items.append((self.max_violation["joint_rad"] / tol,
+                          f"joint limits exceeded by {self.max_violation['joint_rad']:.3g} rad"))
+        names = {"position_error_m": ("toe position at impact off target by", "m", 1.0),
+                 "rotation_error_deg": ("foot orientation at impact off target by", "deg", np.pi / 180),
+                 "velocity_error_m_s": ("impact velocity off target by", "m/s", 1.0)}
+        for key, (text, unit, si) in names.items():
+            value = float(self.impact.get(key, 0.0))
+            if value * si > EQUALITY_TOLERANCE:  # the task itself fails: these block the kick, so they lead
+                items.append((np.inf, f"{text} {value:.3g} {unit} (tolerance {EQUALITY_TOLERANCE:g})"))
+        items.sort(key=lambda it: -it[0])
+        cause = solver_failure(self.status, self.solver)
+        lines = [text for _, text in items[:8]]
+        solver = f"the solver {cause} ({self.solver}: {self.status})" if cause else ""
+        if lines:
+            lead = lines.pop(0) + (f"; {solver}" if solver else "")
+        elif solver:
+            v = self.impact_velocity_m_s
+            lead = (f"{solver}; its last point meets every constraint within tolerance {tol:g} but is no "
+                    f"converged optimum (V = ({v[0]:.3f}, {v[1]:.3f}, {v[2]:.3f}) m/s), so it is not trusted")
+        else:
+            lead = "no constraint is violated beyond its tolerance (an unexplained failure)"
+        return PlanningError(f"planning {self.experiment or 'the kick'} failed: {lead}", self.max_violation, lines)
+
+
+_SNOPT_INFO = {3: "could not reach the requested accuracy", 11: "found the linear constraints infeasible",
+               12: "found the linear equalities infeasible", 13: "found no point meeting every constraint "
+               "(nonlinear infeasibilities minimised)", 14: "found no point meeting every constraint "
+               "(infeasibilities minimised)", 31: "reached its iteration limit", 32: "reached its major "
+               "iteration limit (solver.max_iterations)", 33: "hit its superbasics limit",
+               41: "could not improve the current point", 42: "met a singular basis",
+               43: "could not satisfy the general constraints", 44: "met an ill-conditioned null-space basis"}
+_RESULTS = {"kInfeasibleConstraints": "found no point meeting every constraint",
+            "kIterationLimit": "reached its iteration limit (solver.max_iterations)",
+            "kUnbounded": "found the problem unbounded", "kInfeasibleOrUnbounded": "found the problem "
+            "infeasible or unbounded", "kSolverSpecificError": "stopped without converging",
+            "kDualInfeasible": "found the dual infeasible"}
+# SNOPT ends that leave a feasible, locally best point: trusted when every constraint verifies.
+TRUSTED_SNOPT_INFO = (3, 41)
+
+
+def _info(status: str) -> int | None:
+    found = re.search(r"\(info (-?\d+)\)", status)
+    return int(found.group(1)) if found else None
+
+
+def solver_failure(status: str, solver: str = "snopt") -> str | None:
+    """Why the solver did not converge, from its status text; None if it converged."""
+    info = _info(status) if solver == "snopt" else None
+    if status.startswith("kSolutionFound"):  # Drake maps SNOPT's info 3 (accuracy not reached) here too
+        return _SNOPT_INFO[3] if info == 3 else None
+    if info is not None and info in _SNOPT_INFO:
+        return _SNOPT_INFO[info]
+    return _RESULTS.get(status.split(" ")[0], f"ended with {status.split(' ')[0]}")
+
+
+def _spans(t: np.ndarray, bad: np.ndarray, limit: int = 3) -> str:
+    """The time intervals where ``bad`` holds, e.g. "0.512..0.560 s, 1.202 s"."""
+    idx = np.nonzero(bad)[0]
+    runs = np.split(idx, np.nonzero(np.diff(idx) > 1)[0] + 1) if len(idx) else []
+    parts = [f"{t[r[0]]:.3f} s" if len(r) == 1 else f"{t[r[0]]:.3f}..{t[r[-1]]:.3f} s" for r in runs[:limit]]
+    return ", ".join(parts) + (f" and {len(runs) - limit} more" if len(runs) > limit else "")
+
+
+_UNITS = {"torque_nm": "N m", "zmp_m": "m", "normal_force_n": "N", "foot_height_m": "m", "leg_clearance_m": "m"}
+
+
+def _violation_items(cons, viol: np.ndarray, t: np.ndarray, tol: float) -> list[tuple[float, str]]:
+    """(significance, line) of every grid row violated beyond ``tol`` on the verification grid."""
+    items = []
+    if viol.ndim != 2 or viol.shape[0] != len(t):
+        return items
+    for col in range(viol.shape[1]):
+        worst = float(viol[:, col].max())
+        if worst <= tol:
+            continue
+        k = int(np.argmax(viol[:, col]))
+        unit = _UNITS.get(cons.row_family[col], "")
+        line = (f"{cons.row_names[col]} exceeded by {worst:.3g} {unit} at t = {t[k]:.3f} s "
+                f"(beyond tolerance on {_spans(t, viol[:, col] > tol)})")
+        items.append((worst / tol, line))
+    return items
 
 
 def build_plan(spec, model, cons, task, x, outcomes, rounds, grid_points, report, wall_s, replan_of=None,
@@ -186,7 +347,7 @@ def build_plan(spec, model, cons, task, x, outcomes, rounds, grid_points, report
         impact["velocity_error_m_s"] = float(np.abs(vel - target_velocity).max())
         hess, lin = cons.jerk_quadratic()
         cost = float(0.5 * x @ hess @ x + lin @ x)
-    t = np.linspace(0.0, spec.tf_s, int(round(spec.tf_s / spec.sip.verify_step_s)) + 1)
+    t = np.linspace(0.0, spec.tf_s, round(spec.tf_s / spec.sip.verify_step_s) + 1)
     gv = cons.evaluate(x, t, gradient=False)
     dyn_tau = gv.values[:, :n]
     samples = {"t_s": t, "q_rad": gv.q_rad, "qd_rad_s": gv.qd_rad_s, "qdd_rad_s2": gv.qdd_rad_s2,
@@ -201,11 +362,19 @@ def build_plan(spec, model, cons, task, x, outcomes, rounds, grid_points, report
     if spec.sip.mode == "fixed":
         notes.append(f"fixed {spec.sip.fixed_step_s * 1000:g} ms grid: feasible on its points to {criterion:.1e}; "
                      f"between them the largest violation is {max(report.values()):.1e} (max_violation)")
-    if not last.success and criterion <= tol:
-        notes.append(f"the solver ended with {last.status} at its own tolerance (1e-9), but the point "
-                     f"verifies within sip.tolerance = {tol:g}: largest violation {criterion:.1e}")
-    success = bool(criterion <= tol and impact["position_error_m"] <= EQUALITY_TOLERANCE
-                   and np.radians(angle_deg) <= EQUALITY_TOLERANCE and impact["velocity_error_m_s"] <= EQUALITY_TOLERANCE)
+    verified = bool(criterion <= tol and impact["position_error_m"] <= EQUALITY_TOLERANCE
+                    and np.radians(angle_deg) <= EQUALITY_TOLERANCE
+                    and impact["velocity_error_m_s"] <= EQUALITY_TOLERANCE)
+    # Success: the solver converged (or ended at a point it could not improve, which is then
+    # trusted only because it verifies; the note says so) AND every constraint verifies.
+    cause, info = solver_failure(last.status, spec.solver.name), _info(last.status)
+    trusted = cause is None or (spec.solver.name == "snopt" and info in TRUSTED_SNOPT_INFO)
+    if cause is not None and trusted and verified:
+        notes.append(f"the solver ended with {last.status} (it {cause} at its own tolerance 1e-9); the point is "
+                     f"trusted because every constraint verifies within sip.tolerance = {tol:g} on the "
+                     f"{spec.sip.verify_step_s * 1000:g} ms verification grid with refined maxima (largest "
+                     f"violation {criterion:.1e}) and the impact equalities hold to {EQUALITY_TOLERANCE:g}")
+    success = bool(trusted and verified)
     rect = cons.zmp_rect
     limits = {"joint_rad": {j: model.position_limits_rad[k].tolist() for k, j in enumerate(model.joint_names)},
               "torque_nm": {j: [-cons.torque_limit_nm[k], cons.torque_limit_nm[k]]

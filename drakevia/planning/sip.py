@@ -72,6 +72,10 @@ class SipLoop:
         slack = self.cons.slack(self.cons.evaluate(x, self.grid, gradient=False).values)
         return slack > -25.0 * self.cons.active_band
 
+    def _grid_worst(self, x: np.ndarray) -> float:
+        """The largest violation of the grid rows on the current grid (each family's unit)."""
+        return float(self.cons.slack(self.cons.evaluate(x, self.grid, gradient=False).values).max())
+
     def fixed_grid_check(self, x: np.ndarray):
         """Fixed mode: worst violation on the fixed grid, its nearly active times and joint pairs."""
         slack = self.cons.slack(self.cons.evaluate(x, self.fixed_t, gradient=False).values)
@@ -140,6 +144,12 @@ class SipLoop:
                 outcomes.append(out)
                 out = self.prog.solve(self.grid, self.joint_pairs, out.x, self.solver, 0.0, rows=rows,
                                       joint_grid_t=self.joint_grid, feasibility=feas)
+            if not out.success and self._grid_worst(out.x) <= self.sip.tolerance:
+                # Infeasible only at the solver's own 1e-9 (rounding level) but feasible well within
+                # the verified tolerance: re-solve at a tenth of sip.tolerance so that it can converge.
+                outcomes.append(out)
+                out = self.prog.solve(self.grid, self.joint_pairs, out.x, self.solver, 0.0, rows=rows,
+                                      joint_grid_t=self.joint_grid, feasibility=0.1 * self.sip.tolerance)
             outcomes.append(out)
             rounds += 1
             x = out.x

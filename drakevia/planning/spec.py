@@ -83,13 +83,15 @@ def resolve_robot(ref: str | None, base_dir: Path | None) -> str | None:
     return str(path.resolve())
 
 
-def read_document(path: str | Path, field_name: str = "config", error: type[InputError] = InputError) -> Any:
+def read_document(path: str | Path, field_name: str = "config", error: type[InputError] = InputError,
+                  what: str = "") -> Any:
     """The parsed YAML or JSON document of a file (JSON for ``.json``, YAML otherwise), or a
     clear ``error`` naming ``field_name`` for a missing, unreadable, binary, huge or malformed file."""
     path = Path(path)
     kind = "JSON" if path.suffix.lower() == ".json" else "YAML"
+    label = path.suffix[1:] or kind
     if not path.is_file():
-        raise error(field_name, str(path), f"an existing {kind} file")
+        raise error(field_name, str(path), f"an existing {what or kind} file")
     try:
         raw = path.read_bytes()
     except OSError as exc:
@@ -104,9 +106,13 @@ def read_document(path: str | Path, field_name: str = "config", error: type[Inpu
         raise error(field_name, str(path), f"a text {kind} file (it contains NUL bytes)")
     try:
         return json.loads(text) if kind == "JSON" else yaml.safe_load(text)
-    except (json.JSONDecodeError, yaml.YAMLError) as exc:
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise error(field_name, str(path), f"valid {kind} ({first})") from None
+    except json.JSONDecodeError as exc:
+        raise error(field_name, str(path), f"valid {label} ({exc.msg} at line {exc.lineno}, "
+                    f"column {exc.colno})") from None
+    except yaml.YAMLError as exc:
+        mark, problem = getattr(exc, "problem_mark", None), getattr(exc, "problem", None) or type(exc).__name__
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        raise error(field_name, str(path), f"valid {label} ({problem}{where})") from None
     except (RecursionError, ValueError, OverflowError) as exc:
         raise error(field_name, str(path), f"valid {kind} ({type(exc).__name__})") from None
 
@@ -316,11 +322,11 @@ class KickSpec:
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
 
-    def replace(self, **changes: Any) -> "KickSpec":
+    def replace(self, **changes: Any) -> KickSpec:
         return dataclasses.replace(self, **changes)
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any], base_dir: Path | None = None) -> "KickSpec":
+    def from_dict(cls, data: dict[str, Any], base_dir: Path | None = None) -> KickSpec:
         """Validate and coerce a spec document; a relative ``robot`` path is read from ``base_dir``."""
         if not isinstance(data, dict):
             raise InputError("kick spec", _c.type_name(data), "a mapping of KickSpec fields")
@@ -348,7 +354,7 @@ class KickSpec:
         return cls(**kwargs)
 
     @classmethod
-    def load(cls, path: str | Path) -> "KickSpec":
+    def load(cls, path: str | Path) -> KickSpec:
         """Read a spec from a YAML or JSON file (a relative ``robot`` is read from the file's folder)."""
         path = Path(path)
         data = read_document(path, "config")

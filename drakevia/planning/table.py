@@ -5,6 +5,8 @@ from __future__ import annotations
 from dataclasses import replace
 from pathlib import Path
 
+from drakevia import progress
+from drakevia._io import atomic_write_text
 from drakevia.errors import DrakeviaError
 from drakevia.planning.experiments import (
     experiment_names,
@@ -34,8 +36,11 @@ def run_table(out: Path, solver: str = "snopt", sip: str = "adaptive") -> tuple[
     header = ("| case | kick | d (cm) | V ours (m/s) | V paper (m/s) | time ours (s) | time paper (s) "
               "| SIP rounds | grid pts | grad evals | max violation | status |\n"
               "|---|---|---|---|---|---|---|---|---|---|---|---|")
-    for name in experiment_names():
+    names = experiment_names()
+    interrupted = False
+    for number, name in enumerate(names, 1):
         paper = paper_row(name)
+        progress.report(f"table1: case {name} ({number} of {len(names)})")
         try:
             if not is_replan(name):
                 spec = experiment_spec(name)
@@ -61,11 +66,18 @@ def run_table(out: Path, solver: str = "snopt", sip: str = "adaptive") -> tuple[
             first = str(exc).splitlines()[0]
             rows.append(f"| {name} | | | failed | {_fmt_v(paper['reported_V'])} | | "
                         f"{paper['reported_time_s']:.2f} | | | | | {first} |")
+        except KeyboardInterrupt:
+            interrupted, ok = True, False
+            rows.extend(f"| {rest} | | | not run (interrupted) | | | | | | | | |" for rest in names[number - 1:])
+            break
     table = header + "\n" + "\n".join(rows) + "\n"
-    text = (f"# Tables 1 and 2: drakevia ({solver}, {sip} SIP) beside the paper\n\n"
+    status = (f"**INCOMPLETE: interrupted (Ctrl-C) during case {names[number - 1]}; {number - 1} of {len(names)} "
+              "cases ran.**\n\n" if interrupted else "")
+    text = (f"# Tables 1 and 2: drakevia ({solver}, {sip} SIP) beside the paper\n\n" + status +
             "Velocities are the kicking toe's at impact; violations are the largest of any constraint "
             "family on the verification grid, in its unit. The paper's times are MATLAB fmincon on "
             "its 2013 hardware.\n\n" + table)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "table1.md").write_text(text)
+    atomic_write_text(out / "table1.md", text)
+    if interrupted:
+        raise KeyboardInterrupt
     return table, ok

@@ -1,0 +1,215 @@
+"""Validation of a whole KickPlan document: a plan is a file a user can edit.
+
+``validate_plan`` checks every field's type, every array's shape against
+``joint_names`` and ``t_via``, finiteness, the embedded spec, and that the
+stored ``samples`` are the trajectory that ``X`` defines; it returns a coerced
+copy or raises ``SchemaError`` naming the field, the value and what was expected.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from drakevia import _coerce as _c
+from drakevia.errors import InputError, SchemaError
+
+__all__ = ["SAMPLE_COLUMNS", "validate_plan"]
+
+# Columns of each samples array: "n" = one per controlled joint.
+SAMPLE_COLUMNS: dict[str, int | str] = {"q_rad": "n", "qd_rad_s": "n", "qdd_rad_s2": "n", "tau_nm": "n",
+                                        "zmp_m": 2, "com_m": 3, "toe_position_m": 3, "ground_force_n": 3}
+SAMPLE_TOLERANCE = 1e-6  # rad, rad/s, rad/s^2 (relative to 1 + |value|): samples are saved to 1e-10
+_E = SchemaError
+
+
+def _array(name: str, value: Any, shape: tuple[int, ...]) -> np.ndarray:
+    """A finite float array of exactly ``shape`` from nested lists."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError, OverflowError):
+        raise _E(name, value, f"an array of numbers of shape {shape}") from None
+    if arr.shape != shape:
+        raise _E(name, f"shape {arr.shape}", f"shape {shape}")
+    bad = np.argwhere(~np.isfinite(arr))
+    if len(bad):
+        index = "".join(f"[{int(i)}]" for i in bad[0])
+        raise _E(f"{name}{index}", float(arr[tuple(bad[0])]), "a finite number")
+    return arr
+
+
+def _fields(name: str, value: Any, required: tuple[str, ...], optional: tuple[str, ...] = ()) -> dict:
+    data = _c.mapping(name, value, error=_E)
+    missing = [k for k in required if k not in data]
+    if missing:
+        raise _E(name, f"missing {missing}", f"the fields {', '.join(required)}")
+    unknown = sorted(set(data) - set(required) - set(optional))
+    if unknown:
+        raise _E(f"{name}.{unknown[0]}", data[unknown[0]], f"only the fields {', '.join(required + optional)}")
+    return dict(data)
+
+
+def _impact(value: Any) -> dict:
+    vec = ("position_m", "velocity_m_s", "target_position_m")
+    mat = ("rotation", "target_rotation")
+    err = ("position_error_m", "rotation_error_deg", "velocity_error_m_s")
+    imp = _fields("impact", value, vec + mat + err, ("fixed_velocity_axes", "target_velocity_m_s"))
+    for key in vec + ("target_velocity_m_s",) * ("target_velocity_m_s" in imp):
+        imp[key] = _array(f"impact.{key}", imp[key], (3,)).tolist()
+    for key in mat:
+        imp[key] = _array(f"impact.{key}", imp[key], (3, 3)).tolist()
+    for key in err:
+        imp[key] = _c.number(f"impact.{key}", imp[key], 0.0, error=_E)
+    if "fixed_velocity_axes" in imp:
+        axes = imp["fixed_velocity_axes"]
+        if not isinstance(axes, list) or len(axes) > 3:
+            raise _E("impact.fixed_velocity_axes", axes, "a list of up to 3 axes (0, 1, 2)")
+        imp["fixed_velocity_axes"] = [_c.integer(f"impact.fixed_velocity_axes[{i}]", a, 0, 2, error=_E)
+                                      for i, a in enumerate(axes)]
+    return imp
+
+
+def _spec(data: dict) -> Any:
+    from drakevia.planning.spec import KickSpec
+
+    spec_doc = _c.mapping("spec", data["spec"], error=_E)
+    try:
+        spec = KickSpec.from_dict({k: v for k, v in spec_doc.items() if k != "robot"})
+    except InputError as exc:
+        raise _E(f"spec.{exc.field}", exc.value, exc.expected) from None
+    if not math.isclose(spec.tf_s, data["tf"], rel_tol=0, abs_tol=1e-12):
+        raise _E("tf", data["tf"], f"the spec's tf_s = {spec.tf_s:g} s")
+    if len(spec.via_times_s) != len(data["t_via"]) or not np.allclose(spec.via_times_s, data["t_via"],
+                                                                      rtol=0, atol=1e-12):
+        raise _E("t_via", data["t_via"], f"the spec's via_times_s = {list(spec.via_times_s)}")
+    return spec
+
+
+def _samples(data: dict, spec: Any, n: int) -> dict:
+    samples = _fields("samples", data["samples"], ("t_s",) + tuple(SAMPLE_COLUMNS))
+    tf = data["tf"]
+    k = round(tf / spec.sip.verify_step_s) + 1
+    t = _array("samples.t_s", samples["t_s"], (k,))
+    if not np.allclose(t, np.linspace(0.0, tf, k), rtol=0, atol=1e-9):
+        raise _E("samples.t_s", "times off the grid", f"{k} times evenly spaced over [0, {tf:g}] s")
+    arrays = {"t_s": t}
+    for key, cols in SAMPLE_COLUMNS.items():
+        arrays[key] = _array(f"samples.{key}", samples[key], (k, n if cols == "n" else int(cols)))
+    return arrays
+
+
+def _trajectory_matches(data: dict, arrays: dict) -> None:
+    """The stored samples must be the minimum-jerk trajectory that X (and the boundary) defines."""
+    from drakevia.trajectory.minjerk import (
+        MinJerkBasis,
+        ViaPointTrajectory,
+        condition_vector,
+    )
+
+    try:
+        basis = MinJerkBasis(data["tf"], tuple(data["t_via"]))
+        traj = ViaPointTrajectory(basis, condition_vector(
+            basis, data["start_positions_rad"], data["end_positions_rad"],
+            np.array(data["via_positions_rad"]), np.array(data["via_velocities_rad_s"])))
+    except (InputError, ValueError) as exc:
+        raise _E("t_via", data["t_via"], f"via-point times that define a trajectory ({exc})") from None
+    for d, key in enumerate(("q_rad", "qd_rad_s", "qdd_rad_s2")):
+        want = traj.value(arrays["t_s"], d)
+        err = np.abs(arrays[key] - want) / (1.0 + np.abs(want))
+        if err.max() > SAMPLE_TOLERANCE:
+            i, j = np.unravel_index(int(np.argmax(err)), err.shape)
+            raise _E(f"samples.{key}[{i}][{j}]", float(arrays[key][i, j]),
+                     f"{want[i, j]:.9g}, the value of the trajectory that the via-points (X) define "
+                     f"(t = {arrays['t_s'][i]:.4f} s, joint {data['joint_names'][j]}): the plan was edited")
+
+
+def _scalars(data: dict) -> None:
+    from drakevia.planning.spec import SIP_MODES, SOLVERS
+
+    if data["schema_version"] is True or data["schema_version"] != 1:
+        raise _E("schema_version", data["schema_version"], "1 (this drakevia's KickPlan format)")
+    data["experiment"] = _c.optional(_c.text, "experiment", data["experiment"], 100, error=_E)
+    if not isinstance(data["success"], bool):
+        raise _E("success", data["success"], "true or false")
+    data["solver"] = _c.choice("solver", data["solver"], SOLVERS, error=_E)
+    data["sip_mode"] = _c.choice("sip_mode", data["sip_mode"], SIP_MODES, error=_E)
+    for key in ("status", "support_frame", "toe_frame"):
+        data[key] = _c.text(key, data[key], 500, error=_E)
+    for key in ("urdf", "robot_config"):
+        if not isinstance(data[key], str):
+            raise _E(key, data[key], "a robot reference (a shipped robot's name or a path)")
+    data["solve_time_s"] = _c.number("solve_time_s", data["solve_time_s"], 0.0, error=_E)
+    data["cost"] = _c.number("cost", data["cost"], error=_E)
+    for key in ("iterations", "grid_points", "sip_rounds", "decision_variables"):
+        data[key] = _c.integer(key, data[key], 0, error=_E)
+    ev = _c.mapping("evaluations", data["evaluations"], error=_E)
+    data["evaluations"] = {k: _c.integer(f"evaluations.{k}", v, 0, error=_E) for k, v in ev.items()}
+    for key in ("constraint", "gradient"):
+        if key not in data["evaluations"]:
+            raise _E("evaluations", ev, f"a count of {key!r} evaluations")
+    mv = _c.mapping("max_violation", data["max_violation"], error=_E)
+    if not mv:
+        raise _E("max_violation", mv, "the largest violation of each constraint family")
+    data["max_violation"] = {k: _c.number(f"max_violation.{k}", v, error=_E) for k, v in mv.items()}
+    held = _c.mapping("held_joint_positions_rad", data["held_joint_positions_rad"], error=_E)
+    data["held_joint_positions_rad"] = {k: _c.number(f"held_joint_positions_rad.{k}", v, error=_E)
+                                        for k, v in held.items()}
+    if not isinstance(data["notes"], list) or not all(isinstance(x, str) for x in data["notes"]):
+        raise _E("notes", data["notes"], "a list of texts")
+    if data.get("robot_sha256") is not None and not (
+            isinstance(data["robot_sha256"], str) and len(data["robot_sha256"]) == 64):
+        raise _E("robot_sha256", data["robot_sha256"], "a SHA-256 hex digest of the robot config")
+
+
+def _replan(value: Any) -> dict | None:
+    if value is None:
+        return None
+    rp = _fields("replan", value, ("of", "scale", "original_velocity_m_s"), ("free",))
+    rp["of"] = _c.optional(_c.text, "replan.of", rp["of"], 100, error=_E)
+    rp["scale"] = _c.number("replan.scale", rp["scale"], 0.0, 2.0, open_lo=True, error=_E)
+    rp["original_velocity_m_s"] = _array("replan.original_velocity_m_s", rp["original_velocity_m_s"], (3,)).tolist()
+    if "free" in rp:
+        rp["free"] = _c.choice("replan.free", rp["free"], ("all", "velocities"), error=_E)
+    return rp
+
+
+def validate_plan(data: dict[str, Any]) -> dict[str, Any]:
+    """A checked, coerced copy of a KickPlan document (see the module docstring)."""
+    data = dict(data)
+    _scalars(data)
+    names = data["joint_names"]
+    if (not isinstance(names, list) or not names or len(set(map(str, names))) != len(names)
+            or not all(isinstance(j, str) and j for j in names)):
+        raise _E("joint_names", names, "a non-empty list of distinct joint names")
+    n = len(names)
+    data["tf"] = _c.number("tf", data["tf"], 0.0, 100.0, open_lo=True, error=_E)
+    data["t_via"] = list(_c.numbers("t_via", data["t_via"], min_length=1, max_length=20, error=_E))
+    m = len(data["t_via"])
+    for key in ("start_positions_rad", "end_positions_rad"):
+        data[key] = _array(key, data[key], (n,)).tolist()
+    for key in ("via_positions_rad", "via_velocities_rad_s"):
+        data[key] = _array(key, data[key], (m, n)).tolist()
+    spec = _spec(data)
+    data["impact"] = _impact(data["impact"])
+    ball = _fields("ball", data["ball"], ("centre_m", "radius_m"))
+    data["ball"] = {"centre_m": _array("ball.centre_m", ball["centre_m"], (3,)).tolist(),
+                    "radius_m": _c.number("ball.radius_m", ball["radius_m"], 0.0, 2.0, open_lo=True, error=_E)}
+    limits = _c.mapping("limits", data["limits"], error=_E)
+    for key in ("joint_rad", "torque_nm", "zmp_m", "support_sole_m"):
+        if not isinstance(limits.get(key), dict):
+            raise _E(f"limits.{key}", limits.get(key), "a mapping (as drakevia writes it)")
+    for key in ("joint_rad", "torque_nm"):
+        if set(limits[key]) != set(names):
+            raise _E(f"limits.{key}", sorted(limits[key]), "one [min, max] per joint of joint_names")
+        for j in names:
+            _array(f"limits.{key}.{j}", limits[key][j], (2,))
+    for key in ("x", "y"):
+        _array(f"limits.support_sole_m.{key}", limits["support_sole_m"].get(key), (2,))
+        _array(f"limits.zmp_m.{key}", limits["zmp_m"].get(key), (2,))
+    data["replan"] = _replan(data["replan"])
+    arrays = _samples(data, spec, n)
+    _trajectory_matches(data, arrays)
+    data["samples"] = {k: v.tolist() for k, v in arrays.items()}
+    return data
