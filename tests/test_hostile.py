@@ -1,0 +1,333 @@
+"""Hostile input through the CLI (issue 12): one case per class of defect, each in a subprocess.
+
+Every refusal must exit 2 (130 for Ctrl-C) with one line naming the field, the value and
+what was expected, no traceback, and no output file changed or half-written.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import pty
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def run(*args: str, cwd: Path | None = None, env: dict | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "drakevia", *args], capture_output=True, text=True,
+                          cwd=cwd, timeout=600, env=env)
+
+
+def refused(proc: subprocess.CompletedProcess, *words: str, code: int = 2) -> str:
+    """The process failed cleanly: exit ``code``, one stderr line naming ``words``, no traceback."""
+    assert proc.returncode == code, (proc.returncode, proc.stdout, proc.stderr)
+    err = proc.stderr
+    assert "Traceback" not in err and "Error:" not in err.replace("drakevia: error:", ""), err
+    first = err.strip().splitlines()[0]
+    assert first.startswith("drakevia:"), err
+    for word in words:
+        assert word in first, (word, first)
+    return first
+
+
+def snapshot(folder: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def spec_file(folder: Path, text: str, name: str = "spec.yaml") -> Path:
+    path = folder / name
+    path.write_text(text)
+    return path
+
+
+@pytest.fixture(scope="module")
+def plan_file(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("plan")
+    proc = run("plan", "1-a", "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    return out / "1-a.json"
+
+
+# ------------------------------------------------------------------ class 1
+@pytest.mark.xfail(strict=True, reason="lead's clearance ramp (constraints.py) is not merged yet")
+def test_positive_foot_clearance_plans(tmp_path):
+    proc = run("plan", "--config", str(spec_file(tmp_path, "limits: {foot_clearance_m: 0.001}\n")),
+               "--out", str(tmp_path / "o"))
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads((tmp_path / "o" / "spec.json").read_text())["success"]
+
+
+# ------------------------------------------------------------------ class 2
+def test_numeric_strings_are_numbers(tmp_path):
+    text = ("tf_s: '1.5'\nvia_times_s: '0.8'\nsip: {verify_step_s: 1e-3, max_rounds: '12'}\n"
+            "limits: {torque_fraction: '1', leg_clearance: 'true'}\nexperiment: numeric\n")
+    proc = run("plan", "--config", str(spec_file(tmp_path, text)), "--out", str(tmp_path / "o"))
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads((tmp_path / "o" / "numeric.json").read_text())
+    assert data["success"] and data["spec"]["sip"]["verify_step_s"] == 0.001
+    assert data["spec"]["via_times_s"] == [0.8] and data["tf"] == 1.5
+
+
+@pytest.mark.parametrize("text, words", [
+    ("via_times_s: [abc]\n", ["via_times_s[0]", "'abc'", "a number"]),
+    ("solver: {options: 5}\n", ["solver.options", "5", "mapping"]),
+    ("robot: 5\n", ["robot", "5"]),
+    ("limits: {leg_clearance: 1}\n", ["limits.leg_clearance", "1", "true or false"]),
+    ("sip: {max_rounds: 2.5}\n", ["sip.max_rounds", "2.5", "whole number"]),
+    ("ball: {distance_m: [1]}\n", ["ball.distance_m", "[1]", "a number"]),
+    ("tf_s: true\n", ["tf_s", "True", "a number"]),
+    ("solver: {options: {'Bogus option': 3}}\n", ["solver.options['Bogus option']", "3", "accepts"]),
+    ("- 1\n- 2\n", ["kick spec", "a list", "mapping"]),
+])
+def test_wrong_types_are_named(tmp_path, text, words):
+    out = tmp_path / "o"
+    refused(run("plan", "--config", str(spec_file(tmp_path, text)), "--out", str(out)), *words)
+    assert not out.exists()
+
+
+def test_binary_file(tmp_path):
+    path = tmp_path / "spec.yaml"
+    path.write_bytes(b"\x89PNG\r\n\x1a\n\xff\xfe\x00\x00binary")
+    refused(run("plan", "--config", str(path)), "config", "UTF-8")
+    refused(run("check", str(path)), "plan file", "UTF-8")
+
+
+# ------------------------------------------------------------------ class 3
+def test_settings_that_would_hang_are_refused(tmp_path, plan_file):
+    refused(run("plan", "--config", str(spec_file(tmp_path, "sip: {coarse_step_s: 5}\n"))),
+            "sip.coarse_step_s", "5", "tf_s / 2")
+    refused(run("plan", "--config", str(spec_file(tmp_path, "sip: {verify_step_s: 1e-5}\ntf_s: 100\n"
+                                                                "via_times_s: [50]\n"))),
+            "sip.verify_step_s", "grid points")
+    for step in ("0", "-1", "nan", "10"):
+        refused(run("check", str(plan_file), "--step", step), "--step", step)
+
+
+# ------------------------------------------------------------------ class 4
+def test_no_success_over_a_failed_solve(tmp_path):
+    out = tmp_path / "o"
+    first = refused(run("plan", "--config", str(spec_file(tmp_path, "solver: {max_iterations: 1}\n")),
+                        "--out", str(out)), "failed")
+    assert "iteration limit" in first
+    assert not out.exists() or not list(out.iterdir())
+
+
+def test_a_trusted_solver_failure_is_explained(tmp_path):
+    proc = run("plan", "--config", str(spec_file(tmp_path, "via_times_s: [0.6]\n")), "--out", str(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads((tmp_path / "spec.json").read_text())
+    if not data["status"].startswith("kSolutionFound (info 1)"):
+        assert data["success"] and any("trusted because every constraint verifies" in n for n in data["notes"])
+    assert max(data["max_violation"].values()) <= 1e-6
+
+
+# ------------------------------------------------------------------ class 5
+def _tampered(plan_file: Path, folder: Path, edit) -> Path:
+    data = json.loads(plan_file.read_text())
+    edit(data)
+    path = folder / "1-a.json"
+    path.write_text(json.dumps(data))
+    return path
+
+
+TAMPERS = {
+    "nan via angle": (lambda d: d["via_positions_rad"][0].__setitem__(2, math.nan), "via_positions_rad[0][2]"),
+    "short via array": (lambda d: d["via_velocities_rad_s"][0].pop(), "via_velocities_rad_s"),
+    "tf text": (lambda d: d.__setitem__("tf", "abc"), "tf"),
+    "edited sample": (lambda d: d["samples"]["q_rad"][700].__setitem__(3, 0.5), "samples.q_rad[700][3]"),
+    "samples short": (lambda d: d["samples"]["tau_nm"].pop(), "samples.tau_nm"),
+    "renamed joint": (lambda d: d["joint_names"].__setitem__(0, "tail"), "joint_names"),
+    "success text": (lambda d: d.__setitem__("success", "yes"), "success"),
+    "impact velocity": (lambda d: d["impact"].__setitem__("velocity_m_s", [1, 2]), "impact.velocity_m_s"),
+    "spec field": (lambda d: d["spec"]["sip"].__setitem__("tolerance", -1), "spec.sip.tolerance"),
+    "not an object": (lambda d: d.clear(), "schema_version"),
+}
+
+
+@pytest.mark.parametrize("kind", sorted(TAMPERS))
+def test_tampered_plan_refused_by_check(tmp_path, plan_file, kind):
+    edit, field = TAMPERS[kind]
+    refused(run("check", str(_tampered(plan_file, tmp_path, edit))), field)
+
+
+@pytest.mark.parametrize("verb", ["plot", "show", "simulate", "replan"])
+def test_tampered_plan_refused_by_every_verb(tmp_path, plan_file, verb):
+    path = _tampered(plan_file, tmp_path, TAMPERS["short via array"][0])
+    out = tmp_path / "out"
+    args = {"plot": ["plot", str(path), "--out", str(out)],
+            "show": ["show", str(path), "--html", str(out / "x.html")],
+            "simulate": ["simulate", str(path), "--out", str(out)],
+            "replan": ["replan", "1-a", "--from", str(path), "--out", str(out)]}[verb]
+    refused(run(*args), "via_velocities_rad_s")
+    assert not out.exists()
+
+
+# ------------------------------------------------------------------ class 6
+def test_experiment_name_cannot_escape_out(tmp_path):
+    out = tmp_path / "a" / "out"
+    proc = run("plan", "--config", str(spec_file(tmp_path, "experiment: ../../escaped\n")), "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    written = [p for p in tmp_path.rglob("*.json")]
+    assert written and all(out in p.parents for p in written), written
+
+
+def test_unwritable_outputs_refused_before_solving(tmp_path, plan_file):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    refused(run("plan", "1-a", "--out", str(blocker / "out")), "--out", "is a file")
+    out = tmp_path / "out"
+    refused(run("plan", "1-a", "--out", str(out), "--html", str(blocker / "x.html")), "--html")
+    assert not out.exists()  # the JSON is not written before the HTML path is known to work
+    refused(run("plan", "1-a", "--out", str(out), "--html", str(tmp_path)), "--html", "folder")
+    refused(run("simulate", str(plan_file), "--out", str(blocker)), "--out")
+    refused(run("plot", str(plan_file), "--out", str(blocker)), "--out")
+
+
+# ------------------------------------------------------------------ class 7
+def _interrupt_after(args: list[str], ready) -> subprocess.CompletedProcess:
+    proc = subprocess.Popen([sys.executable, "-m", "drakevia", *args], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 300
+    while not ready() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=120)
+    return subprocess.CompletedProcess(args, proc.returncode, out, err)
+
+
+@pytest.mark.slow
+def test_ctrl_c_during_a_solve(tmp_path):
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / "slow.json").write_text("old")
+    spec = spec_file(tmp_path, "limits: {torque_fraction: 0.2}\nexperiment: slow\n")
+    started = time.monotonic()
+    proc = _interrupt_after(["plan", "--config", str(spec), "--out", str(out)],
+                            lambda: time.monotonic() - started > 8)
+    refused(proc, "interrupted", code=130)
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert snapshot(out) == {"slow.json": b"old"}  # unchanged, and no temporary file left
+
+
+@pytest.mark.slow
+def test_ctrl_c_during_table1(tmp_path):
+    out = tmp_path / "t"
+    out.mkdir()
+    (out / "table1.md").write_text("an old table")
+    proc = _interrupt_after(["table1", "--out", str(out)], lambda: (out / "1-b.json").exists())
+    refused(proc, "interrupted", code=130)
+    table = (out / "table1.md").read_text()
+    assert "INCOMPLETE" in table and "| 1-a | ground" in table and "not run (interrupted)" in table
+    for path in out.glob("*.json"):
+        assert run("check", str(path), "--step", "0.01").returncode in (0, 1)
+    assert not [p for p in out.iterdir() if p.name.startswith(".")]
+
+
+# ------------------------------------------------------------------ class 8
+def _copy_checkout(dest: Path) -> Path:
+    for part in ("drakevia", "models"):
+        shutil.copytree(ROOT / part, dest / part, ignore=shutil.ignore_patterns("__pycache__"))
+    return dest
+
+
+@pytest.mark.slow
+def test_plans_are_portable(tmp_path):
+    a = _copy_checkout(tmp_path / "a" / "checkout")
+    work = tmp_path / "a" / "work"
+    robot = work / "robot"
+    robot.mkdir(parents=True)
+    for name in ("minibot_robot.yaml", "minibot.urdf"):
+        shutil.copy(ROOT / "tests" / "models" / name, robot / name)
+    # A relative robot path is read from the spec's folder, not the working directory.
+    spec_file(work, "robot: robot/minibot_robot.yaml\nball: {distance_m: 0.08, height_m: 0.04}\n"
+                    "experiment: mini\n")
+    env = {**os.environ, "PYTHONPATH": str(a)}
+    assert run("plan", "1-a", "--out", str(work), env=env, cwd=tmp_path).returncode == 0
+    assert run("plan", "--config", str(work / "spec.yaml"), "--out", str(work), env=env,
+               cwd=tmp_path).returncode == 0
+    # Move the checkout and the plans (with the robot beside them) elsewhere.
+    b = tmp_path / "b"
+    b.mkdir()
+    shutil.move(str(tmp_path / "a" / "checkout"), str(b / "checkout"))
+    shutil.move(str(work), str(b / "plans"))
+    shutil.rmtree(tmp_path / "a")
+    env = {**os.environ, "PYTHONPATH": str(b / "checkout")}
+    plans = b / "plans"
+    for name in ("1-a", "mini"):
+        path = str(plans / f"{name}.json")
+        assert run("check", path, "--step", "0.001", env=env, cwd=b).returncode == 0
+        assert run("show", path, "--html", str(b / f"{name}.html"), env=env, cwd=b).returncode == 0
+    sim = run("simulate", str(plans / "1-a.json"), "--out", str(b), env=env, cwd=b)
+    assert sim.returncode == 0, sim.stderr
+    re = run("replan", "1-a", "--from", str(plans / "1-a.json"), "--out", str(b), env=env, cwd=b)
+    assert re.returncode == 0, re.stderr
+    # An edited robot config is no longer the robot the plan was made for.
+    (plans / "robot" / "minibot_robot.yaml").write_text((plans / "robot" / "minibot_robot.yaml").read_text()
+                                                         + "\n# edited\n")
+    refused(run("check", str(plans / "mini.json"), env=env, cwd=b), "robot_config", "SHA-256")
+
+
+# ------------------------------------------------------------------ class 9
+@pytest.mark.slow
+def test_failure_message_leads_with_the_cause(tmp_path):
+    proc = run("plan", "--config", str(spec_file(tmp_path, "limits: {torque_fraction: 0.2}\n")))
+    first = refused(proc, "failed")
+    assert first.startswith("drakevia: error: planning the kick failed: toe position at impact"), first
+    for line in proc.stderr.splitlines()[1:]:  # nothing within tolerance is listed
+        assert "e-07" not in line and "e-1" not in line, line
+
+
+def test_progress_on_a_terminal_only(tmp_path):
+    main, secondary = pty.openpty()
+    proc = subprocess.Popen([sys.executable, "-m", "drakevia", "plan", "1-c", "--out", str(tmp_path)],
+                            stdout=subprocess.PIPE, stderr=secondary, text=True)
+    os.close(secondary)
+    chunks = []
+    while True:
+        try:
+            data = os.read(main, 4096)
+        except OSError:
+            break
+        if not data:
+            break
+        chunks.append(data)
+    proc.communicate(timeout=300)
+    os.close(main)
+    assert proc.returncode == 0
+    assert "SIP round 1" in b"".join(chunks).decode()
+    quiet = run("plan", "1-c", "--out", str(tmp_path))
+    assert quiet.returncode == 0 and "SIP round 1:" not in quiet.stderr + quiet.stdout
+
+
+# ------------------------------------------------------------------ class 10
+def test_empty_spec_is_refused(tmp_path):
+    refused(run("plan", "--config", str(spec_file(tmp_path, "# nothing here\n"))), "config", "empty")
+
+
+def test_replan_case_must_match_the_plan(tmp_path, plan_file):
+    out = tmp_path / "o"
+    refused(run("replan", "2-b'", "--from", str(plan_file), "--out", str(out)), "experiment", "2-b'", "1-a")
+    assert not out.exists()
+
+
+@pytest.mark.xfail(strict=False, reason="robot-config validation belongs to the robots engineer's change")
+@pytest.mark.parametrize("edit, word", [
+    (lambda t: t.replace("held_joint_positions_rad:", "held_joint_positions_rad:\n  no_such_joint: 0.1"),
+     "no_such_joint"),
+    (lambda t: t.replace("kicking_toe_frame: ", "kicking_toe_frame: nowhere_frame #"), "nowhere_frame"),
+])
+def test_wrong_robot_config_refused(tmp_path, edit, word):
+    src = ROOT / "models" / "hoap3_urdf"
+    text = (src / "hoap3_robot.yaml").read_text()
+    cfg = tmp_path / "robot.yaml"
+    cfg.write_text(edit(text).replace("urdf: ", f"urdf: {src}/"))
+    refused(run("info", "--robot", str(cfg)), word)
