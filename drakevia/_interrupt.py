@@ -18,7 +18,7 @@ from typing import Any, TypeVar
 
 from drakevia.errors import InputError
 
-__all__ = ["handle_sigint", "interrupted", "raise_if_interrupted", "solver_call"]
+__all__ = ["handle_sigint", "interrupted", "is_interrupt", "raise_if_interrupted", "solver_call"]
 
 T = TypeVar("T")
 _pressed = threading.Event()
@@ -28,6 +28,11 @@ _OPTION_ERROR = re.compile(r"Error setting (\w+) (?:\w+ )?(?:parameter|option) (
 def interrupted() -> bool:
     """Whether Ctrl-C was pressed while ``handle_sigint`` was active."""
     return _pressed.is_set()
+
+
+def is_interrupt(exc: BaseException) -> bool:
+    """Whether an exception is (or wraps) a Ctrl-C."""
+    return isinstance(exc, KeyboardInterrupt) or _pressed.is_set() or "KeyboardInterrupt" in str(exc)
 
 
 def raise_if_interrupted() -> None:

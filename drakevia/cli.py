@@ -336,7 +336,7 @@ def main(argv: list[str] | None = None) -> int:
     """Run one command; returns the exit status (0 ok, 1 a check outside tolerance, 2 an error,
     130 interrupted)."""
     from drakevia import progress
-    from drakevia._interrupt import handle_sigint
+    from drakevia._interrupt import handle_sigint, is_interrupt
 
     try:
         with handle_sigint():
@@ -346,7 +346,11 @@ def main(argv: list[str] | None = None) -> int:
     except DrakeviaError as exc:
         print(f"drakevia: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, RuntimeError) as exc:
+        # Any solver (the planner's, the standing posture's, a baseline's) wraps a Ctrl-C
+        # raised in its Python callback in a RuntimeError.
+        if isinstance(exc, RuntimeError) and not is_interrupt(exc):
+            raise
         print("drakevia: interrupted (Ctrl-C): stopped; every file written is complete, none half-written",
               file=sys.stderr)
         return 130

@@ -23,7 +23,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def run(*args: str, cwd: Path | None = None, env: dict | None = None) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "drakevia", *args], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "drakevia", *args], capture_output=True, text=True, check=False,
                           cwd=cwd, timeout=600, env=env)
 
 

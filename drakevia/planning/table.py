@@ -6,6 +6,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from drakevia import progress
+from drakevia._interrupt import is_interrupt
 from drakevia._io import atomic_write_text
 from drakevia.errors import DrakeviaError
 from drakevia.planning.experiments import (
@@ -66,7 +67,9 @@ def run_table(out: Path, solver: str = "snopt", sip: str = "adaptive") -> tuple[
             first = str(exc).splitlines()[0]
             rows.append(f"| {name} | | | failed | {_fmt_v(paper['reported_V'])} | | "
                         f"{paper['reported_time_s']:.2f} | | | | | {first} |")
-        except KeyboardInterrupt:
+        except (KeyboardInterrupt, RuntimeError) as exc:
+            if not is_interrupt(exc):
+                raise
             interrupted, ok = True, False
             rows.extend(f"| {rest} | | | not run (interrupted) | | | | | | | | |" for rest in names[number - 1:])
             break
