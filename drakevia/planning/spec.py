@@ -89,7 +89,7 @@ def read_document(path: str | Path, field_name: str = "config", error: type[Inpu
     clear ``error`` naming ``field_name`` for a missing, unreadable, binary, huge or malformed file."""
     path = Path(path)
     kind = "JSON" if path.suffix.lower() == ".json" else "YAML"
-    label = path.suffix[1:] or kind
+    label = kind if kind == "JSON" else (path.suffix[1:] or kind)  # "valid yaml" for a .yaml file
     if not path.is_file():
         raise error(field_name, str(path), f"an existing {what or kind} file")
     try:
