@@ -30,7 +30,10 @@ from drakevia.baselines.report import Row, render
 from drakevia.errors import InputError
 from drakevia.model.humanoid import GRAVITY_M_S2, HumanoidModel
 from drakevia.planning.results import KickPlan
-from drakevia.trajectory.parameterisation import BsplineParameterisation, ViaPointParameterisation
+from drakevia.trajectory.parameterisation import (
+    BsplineParameterisation,
+    ViaPointParameterisation,
+)
 
 if TYPE_CHECKING:
     from drakevia.baselines.bspline import BsplinePlan

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from drakevia import progress
 from drakevia.planning.constraints import GridConstraints, Verification
 from drakevia.planning.program import ProgramOutcome, ViaPointProgram
 from drakevia.planning.spec import SipSpec, SolverSpec
@@ -93,6 +94,10 @@ class SipLoop:
         slack = self.cons.slack(self.cons.evaluate(x, self.grid, gradient=False).values)
         return slack > -25.0 * self.cons.active_band
 
+    def _grid_worst(self, x: np.ndarray) -> float:
+        """The largest violation of the grid rows on the current grid (each family's unit)."""
+        return float(self.cons.slack(self.cons.evaluate(x, self.grid, gradient=False).values).max())
+
     def fixed_grid_check(self, x: np.ndarray):
         """Fixed mode: worst violation on the fixed grid, its nearly active times and joint pairs."""
         slack = self.cons.slack(self.cons.evaluate(x, self.fixed_t, gradient=False).values)
@@ -144,7 +149,7 @@ class SipLoop:
 
     def run(self, x0: np.ndarray) -> SipResult:
         """Solve, verify in continuous time, refine the grid; until it holds or the budget ends."""
-        x, rounds, outcomes = x0, 0, []
+        x, rounds, outcomes, history = x0, 0, [], []
         started = time.perf_counter()
         while True:
             # The paper's fixed grid takes the limits as they are; the adaptive
@@ -162,6 +167,12 @@ class SipLoop:
                 outcomes.append(out)
                 out = self.prog.solve(self.grid, self.joint_pairs, out.x, self.solver, 0.0, rows=rows,
                                       joint_grid_t=self.joint_grid, feasibility=feas)
+            if not out.success and self._grid_worst(out.x) <= self.sip.tolerance:
+                # Infeasible only at the solver's own 1e-9 (rounding level) but feasible well within
+                # the verified tolerance: re-solve at a tenth of sip.tolerance so that it can converge.
+                outcomes.append(out)
+                out = self.prog.solve(self.grid, self.joint_pairs, out.x, self.solver, 0.0, rows=rows,
+                                      joint_grid_t=self.joint_grid, feasibility=0.1 * self.sip.tolerance)
             outcomes.append(out)
             rounds += 1
             x = out.x
@@ -172,7 +183,11 @@ class SipLoop:
                 worst = max(ver.report.values())
             out_of_time = (self.solver.time_limit_s is not None
                            and time.perf_counter() - started > self.solver.time_limit_s)
-            if worst <= self.sip.tolerance or rounds >= self.sip.max_rounds or out_of_time:
+            progress.report(f"SIP round {rounds}: {len(self.grid)} grid points, largest violation {worst:.2e}, "
+                            f"{out.status}")
+            history.append(worst)  # early stop: the solver fails and 3 more rounds did not cut the violation
+            stalled = not out.success and len(history) >= 4 and worst >= 0.9 * min(history[-4:-1])
+            if worst <= self.sip.tolerance or rounds >= self.sip.max_rounds or out_of_time or stalled:
                 if self.fixed:  # report what happens between the fixed grid's points
                     ver = self.cons.verify(x, self.verify_t)
                 return SipResult(x, rounds, outcomes, ver, worst, len(self.grid))
