@@ -11,17 +11,11 @@ from drakevia.baselines.bspline import (
     plan_bspline,
     replan_bspline,
 )
-from drakevia.model.loading import load_model
 from drakevia.planning.experiments import experiment_spec
 from drakevia.planning.pipeline import prepare_problem
 from drakevia.trajectory.bspline import BsplineBasis, SplineTrajectory
 
 FINE_STEP_S = 1e-4
-
-
-@pytest.fixture(scope="module")
-def model():
-    return load_model()
 
 
 @pytest.fixture(scope="module")

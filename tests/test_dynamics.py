@@ -7,13 +7,8 @@ import pytest
 
 from drakevia import InputError, PostureError
 from drakevia.model.drake_dynamics import DrakeGridDynamics
-from drakevia.model.humanoid import GRAVITY_M_S2, HumanoidModel
+from drakevia.model.humanoid import GRAVITY_M_S2
 from drakevia.model.standing import standing_posture
-
-
-@pytest.fixture(scope="module")
-def model() -> HumanoidModel:
-    return HumanoidModel.load()
 
 
 @pytest.fixture(scope="module")

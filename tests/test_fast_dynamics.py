@@ -19,11 +19,6 @@ MODEL_DIR = Path(__file__).resolve().parents[1] / "models" / "hoap3_urdf"
 
 
 @pytest.fixture(scope="module")
-def model() -> HumanoidModel:
-    return HumanoidModel.load()
-
-
-@pytest.fixture(scope="module")
 def fast(model) -> BatchDynamics:
     return BatchDynamics(model)
 

@@ -8,31 +8,10 @@ import numpy as np
 import pytest
 
 from drakevia import InputError, SchemaError, UnreachableError
-from drakevia.model.loading import load_model
 from drakevia.planning.experiments import experiment_spec, replan_case
 from drakevia.planning.pipeline import plan, replan
 from drakevia.planning.results import KickPlan
 from drakevia.planning.task import rot_y
-
-
-@pytest.fixture(scope="module")
-def model():
-    return load_model()
-
-
-@pytest.fixture(scope="module")
-def ground(model):
-    return plan(experiment_spec("1-a"), model)
-
-
-@pytest.fixture(scope="module")
-def air(model):
-    return plan(experiment_spec("2-a"), model)
-
-
-@pytest.fixture(scope="module")
-def half(ground, model):
-    return replan(ground, scale=replan_case("1-a'").scale, model=model, name="1-a'")
 
 
 def test_boundary_and_via_conditions(ground):

@@ -11,9 +11,6 @@ import numpy as np
 import pytest
 
 from drakevia import InputError, SchemaError
-from drakevia.model.loading import load_model
-from drakevia.planning.experiments import experiment_spec, replan_case
-from drakevia.planning.pipeline import plan, replan
 from drakevia.viz.figures import (
     CM_PER_M,
     joints_figure,
@@ -22,16 +19,6 @@ from drakevia.viz.figures import (
     write_figures,
     zmp_figure,
 )
-
-
-@pytest.fixture(scope="module")
-def ground():
-    return plan(experiment_spec("1-a"), load_model())
-
-
-@pytest.fixture(scope="module")
-def half(ground):
-    return replan(ground, scale=replan_case("1-a'").scale, model=load_model(), name="1-a'")
 
 
 def _lines(ax, prefix: str) -> dict:

@@ -12,25 +12,12 @@ import numpy as np
 import pytest
 
 from drakevia import InputError, SchemaError
-from drakevia.model.loading import load_model
-from drakevia.planning.experiments import experiment_spec
-from drakevia.planning.pipeline import plan
 from drakevia.sim.report import SimulationReport
 from drakevia.sim.run import simulate, simulate_file
 from drakevia.sim.scene import SceneSpec
 from drakevia.sim.settings import SimSettings
 
 TILT_DEG, SLIP_M = 2.0, 0.005
-
-
-@pytest.fixture(scope="module")
-def ground():
-    return plan(experiment_spec("1-a"), load_model())
-
-
-@pytest.fixture(scope="module")
-def air():
-    return plan(experiment_spec("2-a"), load_model())
 
 
 @pytest.fixture(scope="module")

@@ -20,8 +20,6 @@ import pytest
 
 from drakevia import InputError, SchemaError
 from drakevia.model.loading import load_model
-from drakevia.planning.experiments import experiment_spec
-from drakevia.planning.pipeline import plan
 from drakevia.sim.scene import SceneSpec
 from drakevia.viz.playback import (
     GRAVITY_M_S2,
@@ -107,9 +105,8 @@ def _tracks(commands: list[dict]) -> dict[tuple[str, str], dict[int, list[float]
 
 # --------------------------------------------------------------------- fixtures
 @pytest.fixture(scope="module")
-def plans():
-    model = load_model()
-    return {"ground": plan(experiment_spec("1-a"), model), "air": plan(experiment_spec("2-a"), model)}
+def plans(ground, air):
+    return {"ground": ground, "air": air}
 
 
 @pytest.fixture(scope="module")

@@ -1,0 +1,35 @@
+"""Session-wide fixtures: the HOAP-3 model and the plans of 1-a, 2-a and 1-a', each built once.
+
+Plans are frozen dataclasses, so sharing them across modules cannot leak state.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from drakevia import HumanoidModel, KickPlan, experiment_spec, load_model, plan, replan
+from drakevia.planning.experiments import replan_case
+
+
+@pytest.fixture(scope="session")
+def model() -> HumanoidModel:
+    """The shipped HOAP-3 model."""
+    return load_model()
+
+
+@pytest.fixture(scope="session")
+def ground(model: HumanoidModel) -> KickPlan:
+    """Table 1's ground kick 1-a."""
+    return plan(experiment_spec("1-a"), model)
+
+
+@pytest.fixture(scope="session")
+def air(model: HumanoidModel) -> KickPlan:
+    """Table 1's air kick 2-a."""
+    return plan(experiment_spec("2-a"), model)
+
+
+@pytest.fixture(scope="session")
+def half(ground: KickPlan, model: HumanoidModel) -> KickPlan:
+    """Table 2's re-plan 1-a' of 1-a (Eq. 10)."""
+    return replan(ground, scale=replan_case("1-a'").scale, model=model, name="1-a'")

@@ -1,0 +1,137 @@
+"""The semi-infinite loop on a small problem with a known optimum, and the constraint Jacobians.
+
+The toy SIP: maximise c . x subject to x . u(t) <= 1 for every t in [0, pi/2], with
+u(t) = (cos t, sin t) and c = (cos phi, sin phi). Its optimum is x* = c, active at
+t = phi only (the unit circle's tangent), objective 1; on any finite grid the
+polygon's vertex lies outside the circle, so only the loop's refinement of the
+continuous-time maximum finds it. With the loop's grid margin m the optimum is
+(1 - m) c.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from drakevia import SipSpec, SolverSpec, experiment_spec, prepare_problem
+from drakevia.planning.constraints import FAMILIES, GridValues, Verification
+from drakevia.planning.program import ProgramOutcome
+from drakevia.planning.refine import refine_maxima
+from drakevia.planning.sip import SipLoop
+from drakevia.trajectory.minjerk import Extrema
+
+PHI = 0.3  # rad, the direction of the objective: not a grid point of any step used here
+C = np.array([np.cos(PHI), np.sin(PHI)])
+TF = np.pi / 2
+
+
+class _NoJoints:
+    position_limits_rad = np.zeros((0, 2))
+
+
+class ToyConstraints:
+    """The constraint x . u(t) <= 1 as one row, in the interface SipLoop uses."""
+
+    tf, model, active_band = TF, _NoJoints(), np.array([1e-2])
+    lb, ub = np.array([-np.inf]), np.array([1.0])
+
+    def evaluate(self, x: np.ndarray, t: np.ndarray, gradient: bool = True) -> GridValues:
+        t = np.asarray(t, float)
+        u = np.stack([np.cos(t), np.sin(t)], axis=1)
+        empty = np.zeros((len(t), 0))
+        return GridValues(t, (u @ x)[:, None], u[:, None, :] if gradient else None, empty, empty, empty,
+                          empty, empty)
+
+    def slack(self, values: np.ndarray) -> np.ndarray:
+        return np.maximum(self.lb - values, values - self.ub)
+
+    def joint_values(self, x: np.ndarray, t: np.ndarray, derivative: int = 0) -> np.ndarray:
+        return np.zeros((len(t), 0))
+
+    def verify(self, x: np.ndarray, t: np.ndarray) -> Verification:
+        def slack_of(times: np.ndarray) -> np.ndarray:
+            return self.slack(self.evaluate(x, times, gradient=False).values)
+
+        slack = slack_of(t)
+        peak_t, cols, peak_s = refine_maxima(slack_of, t, slack, self.active_band, self.tf)
+        worst = max(float(np.maximum(slack, 0).max()), float(np.maximum(peak_s, 0).max(initial=0.0)))
+        none = np.zeros(0)
+        return Verification({"toy": worst}, np.maximum(slack, 0), peak_t, cols, peak_s,
+                            Extrema(none, none, none, none))
+
+
+class ToyProgram:
+    """The LP on the loop's grid (SciPy's HiGHS), with the loop's margin."""
+
+    def __init__(self) -> None:
+        self.grids: list[np.ndarray] = []
+
+    def solve(self, grid_t, joint_pairs, x_init, solver, margin=0.0, rows=None, joint_grid_t=None,
+              feasibility=1e-9) -> ProgramOutcome:
+        from scipy.optimize import linprog
+
+        self.grids.append(np.array(grid_t))
+        u = np.stack([np.cos(grid_t), np.sin(grid_t)], axis=1)
+        res = linprog(-C, A_ub=u, b_ub=np.full(len(grid_t), 1.0 - margin), bounds=[(-10, 10)] * 2,
+                      method="highs")
+        return ProgramOutcome(np.asarray(res.x, float), bool(res.success), res.message, 0.0, int(res.nit), 0, 0)
+
+
+@pytest.mark.parametrize("coarse", [0.2, 0.05])
+def test_sip_loop_finds_the_known_optimum(coarse):
+    """Without a grid margin the loop must refine until the continuous maximum holds: then
+    1 <= c . x <= 1 + tol (the grid LP relaxes the SIP; feasibility bounds c . x = x . u(phi))."""
+    sip = SipSpec(coarse_step_s=coarse, verify_step_s=1e-3, tolerance=1e-7, grid_margin=0.0)
+    prog = ToyProgram()
+    result = SipLoop(prog, ToyConstraints(), sip, SolverSpec(name="ipopt")).run(np.zeros(2))
+    assert result.rounds > 1 and all(o.success for o in result.outcomes)
+    first = ToyConstraints().verify(result.outcomes[0].x, np.linspace(0, TF, 1001))
+    assert first.report["toy"] > sip.tolerance  # the first grid's optimum is infeasible between its points
+    dense = np.linspace(0.0, TF, 200_001)
+    worst = float((np.stack([np.cos(dense), np.sin(dense)], axis=1) @ result.x).max()) - 1.0
+    assert worst <= sip.tolerance + 1e-12  # a check finer than anything the loop used
+    assert result.criterion <= sip.tolerance
+    assert 1.0 - 1e-9 <= C @ result.x <= 1.0 + sip.tolerance
+    assert np.linalg.norm(result.x - C) <= np.sqrt(3 * sip.tolerance)
+    # two tangents 2 d apart meet sec(d) - 1 ~ d^2 / 2 outside the circle: the loop must have put
+    # a grid point that close to the active time phi
+    assert np.abs(prog.grids[-1] - PHI).min() < 2 * np.sqrt(2 * sip.tolerance)
+
+
+def test_sip_loop_grid_margin_keeps_the_true_limit():
+    """With the grid tightened by m the loop may stop early, but never outside the true limit and
+    never below the tightened optimum 1 - m."""
+    sip = SipSpec(coarse_step_s=0.05, verify_step_s=1e-3, tolerance=1e-7, grid_margin=1e-4)
+    result = SipLoop(ToyProgram(), ToyConstraints(), sip, SolverSpec(name="ipopt")).run(np.zeros(2))
+    dense = np.linspace(0.0, TF, 200_001)
+    assert float((np.stack([np.cos(dense), np.sin(dense)], axis=1) @ result.x).max()) <= 1.0 + sip.tolerance
+    assert 1.0 - sip.grid_margin - 1e-9 <= C @ result.x <= 1.0 + sip.tolerance
+
+
+def test_grid_jacobian_matches_finite_differences(model):
+    """Every family's rows of the via-point GridConstraints against central differences in X."""
+    problem = prepare_problem(experiment_spec("2-a"), model)
+    cons = problem.cons
+    rng = np.random.default_rng(11)
+    x = np.concatenate([problem.start_q + 0.1 * rng.standard_normal(model.n), 0.5 * rng.standard_normal(model.n)])
+    t = np.array([0.05, 0.31, 0.8, 1.17, 1.46])
+    jac = cons.evaluate(x, t, gradient=True).jacobians
+    h = 1e-6
+    fd = np.zeros_like(jac)
+    for i in range(cons.n_x):
+        e = np.zeros_like(x)
+        e[i] = h
+        fd[:, :, i] = (cons.evaluate(x + e, t, False).values - cons.evaluate(x - e, t, False).values) / (2 * h)
+    fam = np.array(cons.row_family)
+    checked = set()
+    for family in FAMILIES[1:]:
+        cols = fam == family
+        if not cols.any():
+            continue
+        scale = max(1.0, float(np.abs(fd[:, cols]).max()))
+        np.testing.assert_allclose(jac[:, cols], fd[:, cols], atol=2e-6 * scale, err_msg=family)
+        checked.add(family)
+    assert checked == {"torque_nm", "zmp_m", "normal_force_n", "foot_height_m", "leg_clearance_m"}
+    # joint rows are linear in X: A X + c reproduces the trajectory exactly
+    a, c = cons.joint_rows(t)
+    np.testing.assert_allclose(a @ x + c, cons.joint_values(x, t).ravel(), atol=1e-12)
