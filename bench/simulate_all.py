@@ -22,10 +22,8 @@ TILT_DEG, SLIP_M = 2.0, 0.005
 
 
 def _plans(names: list[str], plan_dir: Path | None) -> dict:
-    from drakevia.model.loading import load_model
-    from drakevia.planning.experiments import experiment_spec, is_replan, replan_case
-    from drakevia.planning.pipeline import plan, replan
-    from drakevia.planning.results import KickPlan
+    from drakevia import KickPlan, experiment_spec, load_model, plan, replan
+    from drakevia.planning.experiments import is_replan, replan_case
 
     plans: dict = {}
     model = None
@@ -49,7 +47,7 @@ def expected_outcome(kind: str, with_obstacle: bool) -> str:
 
 def main() -> None:
     from drakevia.planning.experiments import experiment_names
-    from drakevia.sim.run import simulate
+    from drakevia import simulate
 
     parser = argparse.ArgumentParser()
     parser.add_argument("--plans", type=Path, default=None, help="directory of <case>.json plans")

@@ -24,6 +24,21 @@ def test_public_api_resolves():
         assert getattr(drakevia, name) is not None, name
 
 
+def test_public_names_keep_their_type_on_repeated_access():
+    """In a fresh interpreter: every name in __all__ is the same object on first and later access,
+    also after its defining module (e.g. drakevia.sim.run for simulate) has been imported."""
+    code = ("import drakevia, importlib, inspect\n"
+            "first = {n: getattr(drakevia, n) for n in drakevia.__all__}\n"
+            "for m in ('drakevia.sim.run', 'drakevia.planning.pipeline', 'drakevia.model.loading'):\n"
+            "    importlib.import_module(m)\n"
+            "bad = [n for n in drakevia.__all__ if getattr(drakevia, n) is not first[n]]\n"
+            "mods = [n for n in drakevia.__all__ if inspect.ismodule(getattr(drakevia, n))]\n"
+            "print(bad, mods, callable(drakevia.simulate), callable(drakevia.plan))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["[]", "[]", "True", "True"]
+
+
 def test_ci_runs_the_readme_test_command():
     readme = (ROOT / "README.md").read_text()
     command = "(command -v chromium >/dev/null || (apt-get update && apt-get install -y chromium)) && python -m pip install -e '.[test]' && python -m pytest -q"

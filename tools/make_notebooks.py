@@ -17,9 +17,8 @@ import numpy as np
 import matplotlib
 matplotlib.use("Agg")
 from IPython.display import Markdown, display
-from drakevia.planning.experiments import experiment_spec, paper_row
-from drakevia.model.loading import load_model
-from drakevia.planning.pipeline import plan, replan
+from drakevia import experiment_spec, load_model, plan, replan
+from drakevia.planning.experiments import paper_row
 model = load_model()"""
 
 
@@ -65,7 +64,7 @@ toe_path_figure(plans[{first!r}])"""))
         "frictional floor, plan torques as feed-forward plus PD, ball, goal and obstacle): the simulated "
         "toe path and centre of pressure beside the planned toe path and ZMP."))
     cells.append(new_code_cell(f"""\
-from drakevia.sim.run import simulate
+from drakevia import simulate
 import matplotlib.pyplot as plt
 p = plans[{first!r}]
 trace = {{}}
@@ -92,7 +91,7 @@ fig"""))
             "velocity would not clear it; the light ball leaves the foot faster, as the impact model "
             "(restitution and the foot's effective mass) in the simulation report predicts."))
         cells.append(new_code_cell("""\
-from drakevia.sim.scene import SceneSpec
+from drakevia import SceneSpec
 scene = SceneSpec()
 fig, ax = plt.subplots(figsize=(8, 3))
 for name, p in plans.items():
