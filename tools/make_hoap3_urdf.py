@@ -155,9 +155,13 @@ def build_urdf(params: dict) -> str:
     for side in ("right", "left"):
         y = params["foot_sole_mm"][f"{side}_y"]
         toe_y = (y[0] + y[1]) / 2000.0
-        out += [f"  <!-- {side} sole: under the ankle at sole height; toe: front edge centre -->",
-                f'  <frame name="{side}_sole" link="{side}_foot" xyz="0 0 {-down:.9g}" rpy="0 0 0"/>',
-                f'  <frame name="{side}_toe" link="{side}_foot" xyz="{toe_x:.9g} {toe_y:.9g} {-down:.9g}" rpy="0 0 0"/>']
+        out += [f"  <!-- {side} sole: under the ankle at sole height; toe: front edge centre. Plain URDF",
+                "       (massless links on fixed joints), so that every URDF consumer sees them. -->"]
+        for frame, xyz in ((f"{side}_sole", f"0 0 {-down:.9g}"), (f"{side}_toe", f"{toe_x:.9g} {toe_y:.9g} {-down:.9g}")):
+            out += [f'  <link name="{frame}"/>',
+                    f'  <joint name="{frame}_fixed" type="fixed">',
+                    f'    <parent link="{side}_foot"/>', f'    <child link="{frame}"/>',
+                    f'    <origin xyz="{xyz}" rpy="0 0 0"/>', "  </joint>"]
     out.append("</robot>")
     return "\n".join(out) + "\n"
 

@@ -7,17 +7,16 @@ name; a new humanoid needs a URDF and one of these files.
 
 from __future__ import annotations
 
-import math
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from drakevia.errors import InputError, ModelError
+from drakevia.model import fields as F
 
-__all__ = ["ClearancePair", "RobotConfig", "SoleRectangle", "default_robot_config_path"]
+__all__ = ["ClearancePair", "FrameSpec", "RobotConfig", "SoleRectangle", "default_robot_config_path",
+           "resolve_config_path"]
 
 # The models live at the top of the repository (``models/``); a wheel installs the
 # same files as data under ``<prefix>/share/drakevia/models`` (pyproject data-files).
@@ -75,8 +74,46 @@ class ClearancePair:
 
 
 @dataclass(frozen=True)
+class FrameSpec:
+    """A frame the robot config adds to the URDF's: fixed on ``body`` at ``xyz_m`` and ``rpy_rad``."""
+
+    body: str
+    xyz_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rpy_rad: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+def resolve_config_path(field_name: str, text: Any, base_dir: Path) -> Path:
+    """The file or folder a config names: relative to ``base_dir``, absolute, or
+    ``dist:DISTRIBUTION/relative/path`` inside an installed Python distribution (found
+    through its package metadata, wherever it is installed)."""
+    text = F.string(field_name, text)
+    if text.startswith("dist:"):
+        import importlib.metadata as metadata
+
+        name, _, rest = text[len("dist:"):].partition("/")
+        try:
+            dist = metadata.distribution(name)
+        except metadata.PackageNotFoundError:
+            raise ModelError(f"{field_name} = {text!r} lives in the Python package {name!r}, which is not "
+                             f"installed: pip install {name} (or drakevia[robots])") from None
+        return Path(str(dist.locate_file(rest))).resolve()
+    path = Path(text).expanduser()
+    return (path if path.is_absolute() else base_dir / path).resolve()
+
+
+_KNOWN = ("name", "urdf", "packages", "srdf", "frames", "support_sole_frame", "kicking_sole_frame",
+          "kicking_toe_frame", "pelvis_body", "torso_body", "controlled_joints", "held_joint_positions_rad",
+          "effort_limits_nm", "velocity_limits_rad_s", "sole_rectangles_m", "standing", "clearance")
+
+
+@dataclass(frozen=True)
 class RobotConfig:
-    """Names and nominal values for one humanoid; see ``hoap3_robot.yaml``."""
+    """Names and nominal values for one humanoid; see ``hoap3_robot.yaml``.
+
+    Every field is checked when a config is loaded (``from_yaml`` / ``from_dict``),
+    against the URDF too: a name the URDF does not have is refused there, with
+    the field, the value and what was expected.
+    """
 
     name: str
     urdf: Path
@@ -88,10 +125,15 @@ class RobotConfig:
     controlled_joints: tuple[str, ...]
     held_joint_positions_rad: dict[str, float] = field(default_factory=dict)
     sole_rectangles_m: dict[str, SoleRectangle] = field(default_factory=dict)
-    kicking_sole_position_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    pelvis_drop_m: float = 0.015
+    kicking_sole_position_m: tuple[float, float, float] | None = (0.0, 0.0, 0.0)
+    pelvis_drop_m: float | None = 0.015
     clearance: tuple[ClearancePair, ...] = ()
     source: Path | None = None
+    frames: dict[str, FrameSpec] = field(default_factory=dict)
+    effort_limits_nm: dict[str, float] = field(default_factory=dict)
+    velocity_limits_rad_s: dict[str, float] = field(default_factory=dict)
+    packages: dict[str, Path] = field(default_factory=dict)
+    srdf: Path | None = None
 
     @property
     def support_rectangle(self) -> SoleRectangle:
@@ -104,64 +146,38 @@ class RobotConfig:
     @property
     def kicking_side_sign(self) -> float:
         """-1 when the kicking foot stands on the -y side (a right-foot kick), else +1."""
-        return -1.0 if self.kicking_sole_position_m[1] < 0 else 1.0
+        position = self.kicking_sole_position_m
+        if position is None:  # no standing block: the side comes from the sole rectangles
+            return -1.0 if self.kicking_rectangle.centre_m[1] < 0 else 1.0
+        return -1.0 if position[1] < 0 else 1.0
 
     @classmethod
     def from_yaml(cls, path: str | Path | None = None) -> "RobotConfig":
-        """Load a config; ``None`` loads the shipped HOAP-3 config."""
+        """Load and check a config; ``None`` loads the shipped HOAP-3 config."""
+        import yaml
+
         path = Path(path) if path is not None else default_robot_config_path()
         if not path.is_file():
             raise ModelError(f"robot config {str(path)!r} does not exist")
+        raw = path.read_bytes()
+        if b"\0" in raw[:4096]:
+            raise ModelError(f"robot config {str(path)!r} is a binary file, not YAML text")
         try:
-            data = yaml.safe_load(path.read_text())
+            data = yaml.safe_load(raw.decode("utf-8"))
+        except UnicodeDecodeError:
+            raise ModelError(f"robot config {str(path)!r} is not UTF-8 text") from None
         except yaml.YAMLError as exc:
-            raise ModelError(f"robot config {str(path)!r} is not valid YAML: {exc}") from None
+            first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            raise ModelError(f"robot config {str(path)!r} is not valid YAML: {first}") from None
+        if data is None:
+            raise ModelError(f"robot config {str(path)!r} is empty")
         if not isinstance(data, dict):
-            raise InputError(f"{path.name}", type(data).__name__, "a mapping of config fields")
+            raise InputError(f"robot config {path.name}", data, "a mapping of config fields")
         return cls.from_dict(data, base_dir=path.parent, source=path)
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any], base_dir: Path, source: Path | None = None
-                  ) -> "RobotConfig":
-        def need(key: str) -> Any:
-            if key not in data:
-                raise InputError(f"robot config field {key!r}", None, "a value (field missing)")
-            return data[key]
+    def from_dict(cls, data: dict[str, Any], base_dir: Path, source: Path | None = None) -> "RobotConfig":
+        """Check a config document (paths relative to ``base_dir``) against its URDF."""
+        from drakevia.model.config_check import parse_config
 
-        urdf = (base_dir / str(need("urdf"))).resolve()
-        if not urdf.is_file():
-            raise ModelError(f"URDF {str(urdf)!r} named by the robot config does not exist")
-        joints = tuple(str(j) for j in need("controlled_joints"))
-        if len(set(joints)) != len(joints) or not joints:
-            raise InputError("controlled_joints", list(joints), "a non-empty list of distinct names")
-        held = {str(k): float(v) for k, v in (data.get("held_joint_positions_rad") or {}).items()}
-        for name, value in held.items():
-            if not math.isfinite(value):
-                raise InputError(f"held_joint_positions_rad[{name!r}]", value, "a finite angle")
-        rects = {}
-        for frame, rect in (need("sole_rectangles_m") or {}).items():
-            x, y = tuple(map(float, rect["x"])), tuple(map(float, rect["y"]))
-            if not (x[0] < x[1] and y[0] < y[1]):
-                raise InputError(f"sole_rectangles_m[{frame!r}]", rect, "x and y as [min, max], min < max")
-            rects[str(frame)] = SoleRectangle(x, y)
-        standing = data.get("standing") or {}
-        pairs = tuple(
-            ClearancePair(str(p["name"]), str(p["kicking"][0]), tuple(map(float, p["kicking"][1])),
-                          str(p["support"][0]), tuple(map(float, p["support"][1])),
-                          float(p["min_gap_m"]))
-            for p in (data.get("clearance") or []))
-        config = cls(
-            name=str(data.get("name", urdf.stem)), urdf=urdf,
-            support_sole_frame=str(need("support_sole_frame")),
-            kicking_sole_frame=str(need("kicking_sole_frame")),
-            kicking_toe_frame=str(need("kicking_toe_frame")),
-            pelvis_body=str(need("pelvis_body")), torso_body=str(need("torso_body")),
-            controlled_joints=joints, held_joint_positions_rad=held, sole_rectangles_m=rects,
-            kicking_sole_position_m=tuple(map(float, standing.get("kicking_sole_position_m",
-                                                                   (0.0, 0.0, 0.0)))),
-            pelvis_drop_m=float(standing.get("pelvis_drop_m", 0.015)),
-            clearance=pairs, source=source)
-        for frame in (config.support_sole_frame, config.kicking_sole_frame):
-            if frame not in rects:
-                raise InputError("sole_rectangles_m", sorted(rects), f"an entry for {frame!r}")
-        return config
+        return parse_config(cls, data, base_dir, source)

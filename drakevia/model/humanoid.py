@@ -63,21 +63,17 @@ class HumanoidModel:
     """A humanoid rooted at its support sole, reduced to its controlled joints."""
 
     def __init__(self, config: RobotConfig) -> None:
-        from pydrake.multibody.parsing import Parser
         from pydrake.multibody.plant import MultibodyPlant
         from pydrake.multibody.tree import RpyFloatingJoint
 
-        self.config = config
+        from drakevia.model.robot_plant import add_robot, effort_limits, held_angles, velocity_limits
+        from drakevia.model.urdf import read_urdf
+
         plant = MultibodyPlant(0.0)
         plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, -GRAVITY_M_S2])
-        try:
-            Parser(plant).AddModels(str(config.urdf))
-        except Exception as exc:  # Drake raises RuntimeError with its parser message
-            raise ModelError(f"cannot load URDF {str(config.urdf)!r}: {exc}") from None
-        self._weld_held_joints(plant)
-        for frame in (config.support_sole_frame, config.kicking_sole_frame, config.kicking_toe_frame):
-            if not plant.HasFrameNamed(frame):
-                raise ModelError(f"frame {frame!r} named by the robot config is not in {config.urdf.name}")
+        add_robot(plant, config)
+        info = read_urdf(config.urdf)
+        self.held_joint_positions_rad: dict[str, float] = held_angles(config, info)
         self._ground = plant.AddJoint(RpyFloatingJoint(
             "ground", plant.world_frame(), plant.GetFrameByName(config.support_sole_frame)))
         plant.Finalize()
@@ -93,39 +89,13 @@ class HumanoidModel:
         self.nq, self.nv = plant.num_positions(), plant.num_velocities()
         self.position_limits_rad = np.array([[j.position_lower_limits()[0], j.position_upper_limits()[0]]
                                              for j in joints])
-        self.effort_limits_nm = np.array([self._effort_limit(plant, j) for j in joints])
+        self.effort_limits_nm = effort_limits(config, info)
+        self.velocity_limits_rad_s = velocity_limits(config, info)
         self.total_mass_kg = float(plant.CalcTotalMass(self._ctx))
+        self.config = config
+        from drakevia.model.defaults import complete_config
 
-    # ---------------------------------------------------------------- building
-    def _weld_held_joints(self, plant) -> None:
-        from pydrake.common.eigen_geometry import AngleAxis
-        from pydrake.math import RigidTransform, RotationMatrix
-
-        names = {plant.get_joint(i).name() for i in plant.GetJointIndices()}
-        for name in self.config.controlled_joints:
-            if name not in names:
-                raise ModelError(f"controlled joint {name!r} is not in {self.config.urdf.name}")
-        for index in list(plant.GetJointIndices()):
-            joint = plant.get_joint(index)
-            if joint.num_positions() != 1 or joint.name() in self.config.controlled_joints:
-                continue
-            angle = self.config.held_joint_positions_rad.get(joint.name(), 0.0)
-            axis = np.asarray(joint.revolute_axis(), dtype=float)
-            parent, child = joint.frame_on_parent(), joint.frame_on_child()
-            for actuator_index in plant.GetJointActuatorIndices():
-                if plant.get_joint_actuator(actuator_index).joint().index() == index:
-                    plant.RemoveJointActuator(plant.get_joint_actuator(actuator_index))
-            plant.RemoveJoint(joint)
-            plant.WeldFrames(parent, child, RigidTransform(RotationMatrix(AngleAxis(angle, axis))))
-
-    @staticmethod
-    def _effort_limit(plant, joint) -> float:
-        # The URDF effort is the maximum torque; Drake keeps it on the actuator.
-        for index in plant.GetJointActuatorIndices():
-            actuator = plant.get_joint_actuator(index)
-            if actuator.joint().index() == joint.index():
-                return float(actuator.effort_limit())
-        raise ModelError(f"joint {joint.name()!r} has no actuator (URDF transmission or effort)")
+        self.config = complete_config(self)
 
     @classmethod
     def load(cls, config: str | Path | RobotConfig | None = None) -> "HumanoidModel":

@@ -595,10 +595,32 @@
     <joint name="neck_pitch"/>
     <mechanicalReduction>1</mechanicalReduction>
   </transmission>
-  <!-- right sole: under the ankle at sole height; toe: front edge centre -->
-  <frame name="right_sole" link="right_foot" xyz="0 0 -0.04" rpy="0 0 0"/>
-  <frame name="right_toe" link="right_foot" xyz="0.068 -0.005 -0.04" rpy="0 0 0"/>
-  <!-- left sole: under the ankle at sole height; toe: front edge centre -->
-  <frame name="left_sole" link="left_foot" xyz="0 0 -0.04" rpy="0 0 0"/>
-  <frame name="left_toe" link="left_foot" xyz="0.068 0.005 -0.04" rpy="0 0 0"/>
+  <!-- right sole: under the ankle at sole height; toe: front edge centre. Plain URDF
+       (massless links on fixed joints), so that every URDF consumer sees them. -->
+  <link name="right_sole"/>
+  <joint name="right_sole_fixed" type="fixed">
+    <parent link="right_foot"/>
+    <child link="right_sole"/>
+    <origin xyz="0 0 -0.04" rpy="0 0 0"/>
+  </joint>
+  <link name="right_toe"/>
+  <joint name="right_toe_fixed" type="fixed">
+    <parent link="right_foot"/>
+    <child link="right_toe"/>
+    <origin xyz="0.068 -0.005 -0.04" rpy="0 0 0"/>
+  </joint>
+  <!-- left sole: under the ankle at sole height; toe: front edge centre. Plain URDF
+       (massless links on fixed joints), so that every URDF consumer sees them. -->
+  <link name="left_sole"/>
+  <joint name="left_sole_fixed" type="fixed">
+    <parent link="left_foot"/>
+    <child link="left_sole"/>
+    <origin xyz="0 0 -0.04" rpy="0 0 0"/>
+  </joint>
+  <link name="left_toe"/>
+  <joint name="left_toe_fixed" type="fixed">
+    <parent link="left_foot"/>
+    <child link="left_toe"/>
+    <origin xyz="0.068 0.005 -0.04" rpy="0 0 0"/>
+  </joint>
 </robot>
