@@ -134,6 +134,7 @@ class RobotConfig:
     velocity_limits_rad_s: dict[str, float] = field(default_factory=dict)
     packages: dict[str, Path] = field(default_factory=dict)
     srdf: Path | None = None
+    pelvis_upright: bool = True
 
     @property
     def support_rectangle(self) -> SoleRectangle:

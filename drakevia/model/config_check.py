@@ -164,8 +164,12 @@ def parse_config(cls, data: dict[str, Any], base_dir: Path, source: Path | None)
             raise InputError("sole_rectangles_m", sorted(rects), f"an entry for {key} {roles[key]!r}")
     standing = F.mapping("standing", data.get("standing"))
     for key in standing:
-        if key not in ("kicking_sole_position_m", "pelvis_drop_m"):
-            raise InputError(f"standing.{key}", standing[key], "kicking_sole_position_m or pelvis_drop_m")
+        if key not in ("kicking_sole_position_m", "pelvis_drop_m", "pelvis_upright"):
+            raise InputError(f"standing.{key}", standing[key],
+                             "kicking_sole_position_m, pelvis_drop_m or pelvis_upright")
+    upright = standing.get("pelvis_upright", True)
+    if not isinstance(upright, bool):
+        raise InputError("standing.pelvis_upright", upright, "true or false")
     position = standing.get("kicking_sole_position_m")
     drop = standing.get("pelvis_drop_m")
     return cls(
@@ -175,4 +179,5 @@ def parse_config(cls, data: dict[str, Any], base_dir: Path, source: Path | None)
             "standing.kicking_sole_position_m", position, 3, "m"),
         pelvis_drop_m=None if drop is None else F.number("standing.pelvis_drop_m", drop, 0.0, 1.0, unit="m"),
         clearance=_clearance(data.get("clearance"), names), source=source, frames=frames,
-        effort_limits_nm=efforts, velocity_limits_rad_s=velocities, packages=packages, srdf=srdf)
+        effort_limits_nm=efforts, velocity_limits_rad_s=velocities, packages=packages, srdf=srdf,
+        pelvis_upright=upright)

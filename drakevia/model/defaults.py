@@ -49,7 +49,8 @@ def _chain(plant, body, stop) -> list:
     parent = {}
     for index in plant.GetJointIndices():
         joint = plant.get_joint(index)
-        parent[joint.child_body().index()] = joint.parent_body()
+        if joint.parent_body().index() != plant.world_body().index():  # not the ground joint
+            parent[joint.child_body().index()] = joint.parent_body()
     out = []
     while body.index() != stop.index() and body.index() in parent:
         out.append(body)

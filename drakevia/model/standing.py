@@ -4,9 +4,13 @@ Conditions (all in the support-sole world frame):
 - both soles flat on the floor, the kicking sole at its nominal place;
 - the whole-body CoM over the centre of the support sole rectangle;
 - the pelvis ``pelvis_drop_m`` lower than with straight legs (knees bent);
-- the torso upright (its z axis vertical);
+- the torso upright (its z axis vertical) and, unless the config's
+  ``standing.pelvis_upright`` is false, the pelvis upright and level too;
 - every joint within its limits.
 The remaining freedom is fixed by the smallest joint angles (least squares).
+Before solving, the frames are checked against the convention these
+conditions take (x forward, z up at q = 0); after, the config's leg-to-leg
+clearance pairs are checked in the posture.
 """
 
 from __future__ import annotations
@@ -45,13 +49,48 @@ def _conditions(model: HumanoidModel, q, sole_target: np.ndarray, com_target: np
     _, r_torso = model.frame_pose(cfg.torso_body, q)
     p_pelvis, _ = model.frame_pose(cfg.pelvis_body, q)
     com = model.com(q)
-    return {
+    out = {
         "kicking sole position (m)": p_sole - sole_target,
         "kicking sole flat (rad)": _vee_skew(r_sole),
         "CoM over the support sole centre (m)": com[:2] - com_target,
         "pelvis height (m)": np.array([p_pelvis[2] - pelvis_z]),
         "torso upright (rad)": np.array([r_torso[0, 2], r_torso[1, 2]]),
     }
+    if cfg.pelvis_upright:
+        _, r_pelvis = model.frame_pose(cfg.pelvis_body, q)
+        out["pelvis upright and level (rad)"] = np.array([r_pelvis[0, 2], r_pelvis[1, 2]])
+    return out
+
+
+def _check_axes(model: HumanoidModel) -> None:
+    """The frames' axes at q = 0 against the convention the conditions take; PostureError if not."""
+    cfg = model.config
+    zero = np.zeros(model.n)
+    roles = [("kicking_sole_frame", cfg.kicking_sole_frame), ("torso_body", cfg.torso_body)]
+    if cfg.pelvis_upright:
+        roles.append(("pelvis_body", cfg.pelvis_body))
+    for role, frame in roles:
+        z_axis = model.frame_pose(frame, zero)[1][:, 2]
+        if abs(z_axis[2]) < np.cos(np.radians(30)):
+            raise PostureError(
+                f"{role} {frame!r} does not follow the axis convention: at q = 0 its z axis points "
+                f"{z_axis.round(3).tolist()} in the support sole's frame, but the standing conditions take it as "
+                "up (vertical); add a frame on that body with the rpy that turns its z axis up (robot config "
+                "'frames') and name that frame instead")
+
+
+def _check_clearance(model: HumanoidModel, q: np.ndarray) -> None:
+    """Every leg-to-leg clearance pair of the config holds in the standing posture."""
+    cfg = model.config
+    sign = cfg.kicking_side_sign
+    for pair in cfg.clearance:
+        k = model.points_in_world(pair.kicking_frame, [pair.kicking_point_m], q)[0]
+        s = model.points_in_world(pair.support_frame, [pair.support_point_m], q)[0]
+        gap = sign * (k[1] - s[1])
+        if gap < pair.min_gap_m - 1e-9:
+            raise PostureError(f"the standing posture breaks clearance {pair.name!r}: the kicking point is "
+                               f"{gap:.4f} m to the kicking side of the support point, at least {pair.min_gap_m:.4f} m "
+                               "expected (widen standing.kicking_sole_position_m or lower the pair's min_gap_m)")
 
 
 def standing_posture(model: HumanoidModel, pelvis_drop_m: float | None = None,
@@ -77,6 +116,7 @@ def standing_posture(model: HumanoidModel, pelvis_drop_m: float | None = None,
                       else kicking_sole_position_m, dtype=float)
     if sole.shape != (3,) or not np.all(np.isfinite(sole)):
         raise InputError("kicking_sole_position_m", sole.tolist(), "three finite coordinates in m")
+    _check_axes(model)
     com_target = np.array(cfg.support_rectangle.centre_m)
     pelvis_z = straight_z - drop
 
@@ -111,5 +151,6 @@ def standing_posture(model: HumanoidModel, pelvis_drop_m: float | None = None,
         text = "; ".join(f"{k} off by {v:.3g}" for k, v in failed.items())
         raise PostureError(f"no standing posture with pelvis_drop_m = {drop:.4f} and kicking sole at "
                            f"{sole.round(4).tolist()} m: {text} (solver: {result.get_solution_result()})")
+    _check_clearance(model, q_sol)
     return StandingPosture(q_sol, model.com(q_sol), float(model.frame_pose(cfg.pelvis_body, q_sol)[0][2]),
                            residuals)

@@ -47,7 +47,7 @@ class UrdfInfo:
 
     path: Path
     robot_name: str
-    links: tuple[str, ...]
+    links: tuple[str, ...]  # links and Drake <frame> extension elements (both name frames)
     joints: dict[str, JointInfo]
     has_transmission: frozenset[str]
 
@@ -90,6 +90,7 @@ def read_urdf(path: Path) -> UrdfInfo:
     """The links, joints (with limits and mimic tags) and transmitted joints of a URDF file."""
     root = _parse(path)
     links = tuple(str(e.get("name")) for e in root.findall("link"))
+    links += tuple(str(e.get("name")) for e in root.findall("frame"))
     joints: dict[str, JointInfo] = {}
     for element in root.findall("joint"):
         limit = element.find("limit")

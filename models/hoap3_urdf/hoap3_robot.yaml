@@ -43,6 +43,9 @@ standing:
   # 2 x 39 mm apart, so the feet stand 78 mm apart.
   kicking_sole_position_m: [0.0, -0.078, 0.0]
   pelvis_drop_m: 0.015            # pelvis this much lower than with straight legs
+  # Table 1 and 2 start from the smallest-joint-angle posture, whose pelvis leans
+  # 0.13 rad (the torso is upright); true keeps the pelvis level as well.
+  pelvis_upright: false
 # Leg-to-leg clearance: each pair is a point on the kicking leg and a point on
 # the support leg; the kicking point must stay at least min_gap_m further out
 # (to the kicking side, along y) than the support point. The gaps are chosen:
