@@ -15,6 +15,8 @@ from drakevia.errors import DrakeviaError, InputError
 
 __all__ = ["main"]
 
+ROBOT_HELP = "a shipped robot (drakevia robots: hoap3, g1, talos, icub) or a robot config YAML (default: HOAP-3)"
+
 
 def _spec_from_args(args: argparse.Namespace):
     from drakevia.planning.experiments import experiment_spec, is_replan
@@ -28,6 +30,10 @@ def _spec_from_args(args: argparse.Namespace):
         spec = experiment_spec(args.experiment)
     else:
         raise InputError("experiment", None, "a Table 1 case such as 1-a, or --config FILE")
+    if getattr(args, "robot", None):
+        from drakevia.model.loading import resolve_robot, robot_reference
+
+        spec = spec.replace(robot=robot_reference(resolve_robot(args.robot)))
     if args.solver:
         spec = spec.replace(solver=spec.solver.__class__(**{**spec.solver.__dict__, "name": args.solver}))
     if args.sip:
@@ -55,17 +61,37 @@ def _cmd_info(args: argparse.Namespace) -> int:
     from drakevia.model.loading import load_model
     from drakevia.model.standing import standing_posture
 
+    from drakevia.model.defaults import robot_scale
+
     model = load_model(args.robot)
     cfg = model.config
     stand = standing_posture(model)
+    scale = robot_scale(model)
     print(f"robot {cfg.name}: {cfg.urdf}")
     print(f"  total mass {model.total_mass_kg:.4f} kg, {model.n} controlled joints, "
-          f"{len(cfg.held_joint_positions_rad)} held")
-    print(f"  support sole {cfg.support_sole_frame!r}, kicking toe {cfg.kicking_toe_frame!r}")
+          f"{len(model.held_joint_positions_rad)} held (welded), leg length {scale.leg_length_m:.3f} m")
+    print(f"  support sole {cfg.support_sole_frame!r}, kicking toe {cfg.kicking_toe_frame!r}, "
+          f"{len(cfg.clearance)} clearance pairs")
     print(f"  standing CoM {stand.com_m.round(4).tolist()} m, pelvis {stand.pelvis_height_m:.4f} m")
-    for name, (lo, hi), eff, q in zip(model.joint_names, model.position_limits_rad, model.effort_limits_nm,
-                                      stand.q_rad):
-        print(f"  {name:22s} [{lo:+.3f}, {hi:+.3f}] rad  |tau| <= {eff:.2f} N m  standing {q:+.4f} rad")
+    for name, (lo, hi), eff, vel, q in zip(model.joint_names, model.position_limits_rad, model.effort_limits_nm,
+                                           model.velocity_limits_rad_s, stand.q_rad):
+        print(f"  {name:22s} [{lo:+.3f}, {hi:+.3f}] rad  |tau| <= {eff:.2f} N m  |qdot| <= {vel:.2f} rad/s  "
+              f"standing {q:+.4f} rad")
+    return 0
+
+
+def _cmd_robots(args: argparse.Namespace) -> int:
+    from drakevia.model.config import RobotConfig
+    from drakevia.robots import shipped_robots
+
+    for name, path in shipped_robots().items():
+        try:
+            cfg = RobotConfig.from_yaml(path)
+            where = str(cfg.urdf)
+        except DrakeviaError as exc:  # e.g. the example-robot-data wheel is not installed
+            where = f"unavailable: {exc}"
+        print(f"{name:8s} {path}")
+        print(f"         {where}")
     return 0
 
 
@@ -136,7 +162,15 @@ def _cmd_replan(args: argparse.Namespace) -> int:
         case = replan_case(name)
         name, scale = case.source, scale if scale is not None else case.scale
     scale = 0.5 if scale is None else scale
-    original = KickPlan.load(args.original) if args.original else plan(experiment_spec(name))
+    if args.original:
+        original = KickPlan.load(args.original)
+    else:
+        spec = experiment_spec(name)
+        if args.robot:
+            from drakevia.model.loading import resolve_robot, robot_reference
+
+            spec = spec.replace(robot=robot_reference(resolve_robot(args.robot)))
+        original = plan(spec)
     return _save_and_report(replan(original, scale=scale), Path(args.out) / f"{original.experiment or 'kick'}'.json")
 
 
@@ -193,12 +227,15 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="drakevia", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("info", help="summarise the robot model and its standing posture")
-    p.add_argument("--robot", help="robot config YAML (default: HOAP-3)")
+    p.add_argument("--robot", help=ROBOT_HELP)
     p.set_defaults(func=_cmd_info)
+    p = sub.add_parser("robots", help="list the shipped robot configs (use one with --robot NAME)")
+    p.set_defaults(func=_cmd_robots)
     for name, helptext in (("plan", "plan a kick (Table 1 case or --config)"),):
         p = sub.add_parser(name, help=helptext)
         p.add_argument("experiment", nargs="?", help="Table 1 case: 1-a ... 2-c")
         p.add_argument("--config", help="KickSpec YAML or JSON file")
+        p.add_argument("--robot", help=ROBOT_HELP + "; replaces the spec's robot")
         p.add_argument("--out", default="out", help="output directory (default: out)")
         p.add_argument("--solver", choices=("snopt", "ipopt"))
         p.add_argument("--sip", choices=("adaptive", "fixed"))
@@ -211,6 +248,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("experiment", help="Table 1 case (1-a) or Table 2 case (1-a')")
     p.add_argument("--scale", type=float, help="impact velocity factor (default 0.5; the paper's for 1-a' ...)")
     p.add_argument("--from", dest="original", help="a saved plan JSON to re-plan instead of planning anew")
+    p.add_argument("--robot", help=ROBOT_HELP + " (when planning the source anew)")
     p.add_argument("--out", default="out")
     p.set_defaults(func=_cmd_replan)
     p = sub.add_parser("table1", help="run all 12 experiments of Tables 1 and 2 and print the comparison")
