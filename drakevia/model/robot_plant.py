@@ -18,7 +18,7 @@ from drakevia.errors import ModelError
 from drakevia.model.config import RobotConfig
 from drakevia.model.urdf import UrdfInfo, drake_urdf_text, read_urdf
 
-__all__ = ["add_robot", "effort_limits", "held_angles", "velocity_limits"]
+__all__ = ["add_plan_robot", "add_robot", "effort_limits", "held_angles", "velocity_limits"]
 
 
 def held_angles(config: RobotConfig, info: UrdfInfo) -> dict[str, float]:
@@ -112,4 +112,31 @@ def add_robot(plant, config: RobotConfig, mesh_filter=None) -> Any:
             plant.AddJointActuator(f"{name}_drakevia_actuator", joint, float(effort))
         else:
             actuator.set_effort_limit(float(effort))
+    return robot
+
+
+def add_plan_robot(plant, plan, with_geometry: bool = True) -> Any:
+    """Add the robot a saved plan was made for: through its robot config (frames, actuators,
+    held joints, mesh fallbacks), or, for a plan that names no config, its URDF as it is."""
+    from pathlib import Path
+
+    from drakevia.errors import SchemaError
+    from drakevia.model.meshes import MeshFilter
+
+    source = getattr(plan, "robot_config", "") or ""
+    if source and Path(source).is_file():
+        config = RobotConfig.from_yaml(source)
+        meshes = MeshFilter() if with_geometry else None
+        robot = add_robot(plant, config, meshes)
+        if meshes is not None:
+            meshes.warn(f"robot {config.name}")
+        return robot
+    from pydrake.multibody.parsing import Parser
+
+    if not Path(plan.urdf).is_file():
+        raise SchemaError("plan.urdf", plan.urdf, "an existing URDF file (the robot the plan was made for)")
+    try:
+        (robot,) = Parser(plant).AddModels(str(plan.urdf))
+    except RuntimeError as exc:  # Drake's parser message names the problem
+        raise SchemaError("plan.urdf", plan.urdf, f"a URDF that Drake can parse ({str(exc).splitlines()[0]})") from None
     return robot

@@ -187,7 +187,7 @@ def drake_urdf_text(info: UrdfInfo, packages: dict[str, Path], mesh_filter=None
                 path = resolve_uri(str(mesh.get("filename", "")), info.path.parent, packages)
                 keep = path is not None
                 if keep:
-                    mesh.set("filename", str(path))
+                    mesh.set("filename", "file://" + str(path))
                     if mesh_filter is not None:
                         keep = mesh_filter(element, mesh, path, kind) is not False
                 if not keep:

@@ -178,9 +178,10 @@ def build_scene(plan: KickPlan, scene: SceneSpec | None = None, meshcat: Any = N
     """
     from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams
     from pydrake.math import RigidTransform
-    from pydrake.multibody.parsing import Parser
     from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
     from pydrake.systems.framework import DiagramBuilder
+
+    from drakevia.model.robot_plant import add_plan_robot
 
     fps = _check_fps(fps)
     scene = scene or SceneSpec()
@@ -189,10 +190,7 @@ def build_scene(plan: KickPlan, scene: SceneSpec | None = None, meshcat: Any = N
     meshcat = meshcat if meshcat is not None else Meshcat()
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
-    try:
-        Parser(plant).AddModels(str(plan.urdf))
-    except RuntimeError as exc:  # Drake's parser message names the problem
-        raise SchemaError("plan.urdf", plan.urdf, f"a URDF that Drake can parse ({exc})") from None
+    add_plan_robot(plant, plan)  # meshes Drake cannot draw are converted (STL, DAE -> OBJ)
     if not plant.HasFrameNamed(plan.support_frame):
         raise SchemaError("plan.support_frame", plan.support_frame, f"a frame of {Path(plan.urdf).name}")
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(plan.support_frame), RigidTransform())
