@@ -4,8 +4,9 @@ Planning needs no meshes (its plant has no SceneGraph). The simulation and
 ``show`` do:
 
 - a collision mesh that is not .obj/.vtk/.gltf (Drake's convex hulls take only
-  those) is replaced by its bounding box, read with ``trimesh``; where the mesh
-  cannot be read it is dropped, with one warning that counts them;
+  those) is converted to OBJ with ``trimesh`` (Drake then uses its convex hull);
+  failing that it is replaced by its bounding box; where the mesh cannot be
+  read at all it is dropped, with one warning that counts them;
 - a visual mesh in another format (STL, DAE) is converted to OBJ in a
   per-process temporary folder (a DAE's ``Y_UP`` axis is turned to Z up, as
   COLLADA asks); where that fails it is dropped, with a warning, and ``show``
@@ -76,10 +77,13 @@ class MeshFilter:
     def __call__(self, element: ET.Element, mesh: ET.Element, path: Path, kind: str) -> bool:
         suffix = path.suffix.lower()
         if kind == "collision":
-            return suffix in DRAKE_COLLISION and path.is_file() or self._box(element, mesh, path)
+            if suffix in DRAKE_COLLISION and path.is_file():
+                return True
+            # Drake takes an OBJ's convex hull, much tighter than a bounding box.
+            return self._convert(mesh, path, kind) or self._box(element, mesh, path)
         if suffix in DRAKE_VISUAL and path.is_file():
             return True
-        return self._convert(mesh, path)
+        return self._convert(mesh, path, kind)
 
     def _box(self, element: ET.Element, mesh_element: ET.Element, path: Path) -> bool:
         mesh = _load(path) if path.is_file() else None
@@ -103,16 +107,18 @@ class MeshFilter:
         self.boxes += 1
         return True
 
-    def _convert(self, mesh_element: ET.Element, path: Path) -> bool:
+    def _convert(self, mesh_element: ET.Element, path: Path, kind: str) -> bool:
         key = str(path)
         if key not in _CACHE:
-            mesh = _load(path) if path.is_file() else None
-            if mesh is None:
-                self.dropped.append(f"visual {path.name}")
-                return False
             folder = Path(tempfile.gettempdir()) / "drakevia_meshes"
+            stamp = f"{key}:{path.stat().st_mtime_ns if path.is_file() else 0}"
+            out = folder / f"{path.stem}_{hashlib.sha1(stamp.encode()).hexdigest()[:10]}.obj"
+            mesh = None if out.is_file() else (_load(path) if path.is_file() else None)
+            if mesh is None and not out.is_file():
+                if kind == "visual":
+                    self.dropped.append(f"visual {path.name}")
+                return False
             folder.mkdir(exist_ok=True)
-            out = folder / f"{path.stem}_{hashlib.sha1(key.encode()).hexdigest()[:10]}.obj"
             if not out.is_file():
                 from trimesh.exchange.obj import export_obj
 

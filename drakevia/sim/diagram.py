@@ -25,13 +25,21 @@ from typing import Any
 import numpy as np
 
 from drakevia.errors import InputError, ModelError
+from drakevia.sim.robot_geometry import (
+    SOLE_GRID,
+    box_points,
+    chain_neighbours,
+    plan_config,
+    rectangle_points,
+    self_collision_pairs,
+    welded_group,
+)
 from drakevia.sim.scene import SceneSpec
 from drakevia.sim.settings import SimSettings
 
 __all__ = ["GOAL_POST_M", "SOLE_GRID", "SimScene", "build_scene", "set_initial_state"]
 
 GOAL_POST_M = 0.02  # square section of the goal posts and bar (m)
-SOLE_GRID = (4, 3)  # contact points along x and y of each sole box's bottom face, corners included
 SOLE_POINT_RADIUS_M = 1e-4  # radius of those contact spheres (lowest points on the sole; tiny, so a tilted
 #                              foot does not reach below its real corners)
 
@@ -97,15 +105,6 @@ def _weld_held_joints(plant, controlled: list[str], held: dict[str, float]) -> N
         plant.WeldFrames(parent, child, RigidTransform(RotationMatrix(AngleAxis(angle, axis))))
 
 
-def _sole_grid(X_BG, box, radius: float) -> list[np.ndarray]:
-    """Sphere centres (body frame) on a SOLE_GRID over the box's bottom face, lowest points on that face."""
-    nx, ny = SOLE_GRID
-    xs = np.linspace(-box.width() / 2, box.width() / 2, nx)
-    ys = np.linspace(-box.depth() / 2, box.depth() / 2, ny)
-    z = -box.height() / 2 + radius
-    return [X_BG.multiply(np.array([x, y, z])) for x in xs for y in ys]
-
-
 def _chain_joints(plant, body) -> set[str]:
     """Names of the joints between ``body`` and the root of its tree."""
     parent_joint = {}
@@ -136,12 +135,21 @@ def build_scene(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettin
     config = MultibodyPlantConfig(time_step=settings.time_step_s, contact_model="point",
                                   discrete_contact_approximation=settings.discrete_contact_approximation)
     plant, scene_graph = AddMultibodyPlant(config, builder)
-    try:
-        (robot,) = Parser(plant).AddModels(str(plan.urdf))
-    except RuntimeError as exc:  # Drake's parser message
-        raise ModelError(f"cannot load URDF {plan.urdf!r} named by the plan: {exc}") from None
+    config = plan_config(plan)
     controlled = list(plan.joint_names)
-    _weld_held_joints(plant, controlled, plan.held_joint_positions_rad)
+    if config is not None:  # frames, actuators, held joints and mesh fallbacks from the robot config
+        from drakevia.model.meshes import MeshFilter
+        from drakevia.model.robot_plant import add_robot
+
+        meshes = MeshFilter()
+        robot = add_robot(plant, config, meshes)
+        meshes.warn(f"robot {config.name}")
+    else:
+        try:
+            (robot,) = Parser(plant).AddModels(str(plan.urdf))
+        except RuntimeError as exc:  # Drake's parser message
+            raise ModelError(f"cannot load URDF {plan.urdf!r} named by the plan: {exc}") from None
+        _weld_held_joints(plant, controlled, plan.held_joint_positions_rad)
     for frame in (plan.support_frame, plan.toe_frame):
         if not plant.HasFrameNamed(frame, robot):
             raise ModelError(f"frame {frame!r} named by the plan is not in {plan.urdf}")
@@ -152,25 +160,19 @@ def build_scene(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettin
     source = plant.get_source_id()
     support_body = plant.GetFrameByName(plan.support_frame, robot).body()
     toe_body = plant.GetFrameByName(plan.toe_frame, robot).body()
-    feet = {support_body.index(): "support_foot", toe_body.index(): "kicking_foot"}
-    # Pass 1: copy the sole boxes' poses (registering geometry invalidates the id references Drake returns).
-    boxes = []
-    for index in feet:
-        for gid in plant.GetCollisionGeometriesForBody(plant.get_body(index)):
-            shape = inspector.GetShape(gid)
-            if isinstance(shape, Box):
-                boxes.append((index, RigidTransform(inspector.GetPoseInFrame(gid)),
-                              Box(shape.width(), shape.depth(), shape.height())))
-    if not any(index == support_body.index() for index, _, _ in boxes):
-        raise ModelError(f"the support foot body {support_body.name()!r} has no collision box")
+    feet = {index: "support_foot" for index in welded_group(plant, support_body)}
+    feet.update({index: "kicking_foot" for index in welded_group(plant, toe_body)})
     sphere_props = _point_props(settings.sole_stiffness_n_m / SOLE_GRID[0] / SOLE_GRID[1],
                                 settings.sole_dissipation_s_m, settings.floor_friction)
-    count = 0
-    for index, X_BG, box in boxes:
-        for point in _sole_grid(X_BG, box, SOLE_POINT_RADIUS_M):
-            plant.RegisterCollisionGeometry(plant.get_body(index), RigidTransform(point),
-                                            Sphere(SOLE_POINT_RADIUS_M), f"sole_point_{count}", sphere_props)
-            count += 1
+    if config is not None:  # the sole contacts come from the config's sole rectangles
+        soles = rectangle_points(plant, robot, config, SOLE_POINT_RADIUS_M)
+    else:  # a plan without a config: the grid over each foot's collision box
+        soles = box_points(plant, inspector, [support_body.index(), toe_body.index()], SOLE_POINT_RADIUS_M)
+        if not any(index == support_body.index() for index, _ in soles):
+            raise ModelError(f"the support foot body {support_body.name()!r} has no collision box")
+    for count, (index, point) in enumerate(soles):
+        plant.RegisterCollisionGeometry(plant.get_body(index), RigidTransform(point),
+                                        Sphere(SOLE_POINT_RADIUS_M), f"sole_point_{count}", sphere_props)
     # Pass 2: roles and point-contact properties for every robot geometry.
     geometry: dict[str, set] = {"support_foot": set(), "kicking_foot": set(), "robot": set(), "sole_points": set(),
                                 "sole_boxes": set()}
@@ -182,7 +184,7 @@ def build_scene(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettin
             if isinstance(inspector.GetShape(gid), Sphere):
                 geometry["sole_points"].add(gid)
                 continue
-            if body_index in feet and isinstance(inspector.GetShape(gid), Box):
+            if body_index in feet:  # a foot's own shapes touch the ball, not the floor (its sole points do)
                 geometry["sole_boxes"].add(gid)
             scene_graph.AssignRole(source, gid, _point_props(settings.robot_stiffness_n_m,
                                                              settings.robot_dissipation_s_m, settings.floor_friction),
@@ -259,6 +261,14 @@ def build_scene(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettin
     manager.Apply(CollisionFilterDeclaration().ExcludeBetween(
         GeometrySet(list(geometry["sole_points"])),
         GeometrySet(list(geometry["ball"] | geometry.get("goal", set()) | geometry.get("obstacle", set())))))
+    filtered = self_collision_pairs(plan, config) | (chain_neighbours(plant, robot) if config is not None else set())
+    for body_a, body_b in sorted(filtered):
+        if not (plant.HasBodyNamed(body_a, robot) and plant.HasBodyNamed(body_b, robot)):
+            continue  # an SRDF may name links of a fuller model
+        set_a = plant.GetCollisionGeometriesForBody(plant.GetBodyByName(body_a, robot))
+        set_b = plant.GetCollisionGeometriesForBody(plant.GetBodyByName(body_b, robot))
+        if set_a and set_b:
+            manager.Apply(CollisionFilterDeclaration().ExcludeBetween(GeometrySet(set_a), GeometrySet(set_b)))
     visualizer = None
     if meshcat is not None:
         from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams

@@ -47,19 +47,21 @@ def simulate_file(path: str | Path, **kwargs: Any) -> SimulationReport:
     return simulate(KickPlan.load(path), **kwargs)
 
 
-def simulate(plan, scene: SceneSpec = DEFAULT_SCENE, with_obstacle: bool = True, time_step_s: float | None = None,
+def simulate(plan, scene: SceneSpec | None = None, with_obstacle: bool = True, time_step_s: float | None = None,
              duration_s: float | None = None, settings: SimSettings | None = None,
              trace: dict | None = None, meshcat=None) -> SimulationReport:
     """Simulate ``plan`` (a KickPlan) in ``scene``; see the module docstring.
 
     Args:
         plan: the kick to play (KickPlan; schema checked by KickPlan.load/from_dict).
-        scene: ball mass, goal and obstacle (SceneSpec).
+        scene: ball mass, goal and obstacle (SceneSpec); None = scaled to the plan's robot and ball
+            (``scene_for_plan``: ``SceneSpec()`` for HOAP-3).
         with_obstacle: place the obstacle (scene.obstacle_distance_m must not be None).
         time_step_s: the discrete plant's step in s; None keeps ``settings.time_step_s`` (1 ms).
         duration_s: simulated time in s; None runs tf + settings.settle_s, then on until the
             ball's outcome is decided (at most MAX_EXTRA_S more).
-        settings: contact, gains and model settings (SimSettings()).
+        settings: contact, gains and model settings; None = scaled to the robot (``settings_for_plan``:
+            ``SimSettings()`` for HOAP-3).
         trace: if a dict is given, it is filled with the per-step records (numpy arrays keyed by
             name: "t", "sole_p", "ball_p", "q_err", "support_w", ...), for plots and debugging.
         meshcat: a pydrake Meshcat: the run is recorded there as an animation (see export_html).
@@ -70,9 +72,16 @@ def simulate(plan, scene: SceneSpec = DEFAULT_SCENE, with_obstacle: bool = True,
 
     if not isinstance(plan, KickPlan):
         raise InputError("plan", type(plan).__name__, "a KickPlan (load one with KickPlan.load(path))")
+    if scene is None:
+        from drakevia.sim.scene import scene_for_plan
+
+        scene = scene_for_plan(plan)
     if not isinstance(scene, SceneSpec):
         raise InputError("scene", type(scene).__name__, "a SceneSpec")
-    settings = settings or SimSettings()
+    if settings is None:
+        from drakevia.sim.settings import settings_for_plan
+
+        settings = settings_for_plan(plan, scene.ball_mass_kg)
     if not isinstance(settings, SimSettings):
         raise InputError("settings", type(settings).__name__, "a SimSettings or None")
     if time_step_s is not None:
@@ -126,7 +135,7 @@ def _references(plan, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nda
 
 
 def _robot_bodies(plan, sim):
-    """(pelvis, torso) bodies from the plan's robot config; the floating base twice without one."""
+    """(pelvis, torso) frames from the plan's robot config; the floating base's frame twice without one."""
     from drakevia.sim.diagram import _floating_base
 
     base = _floating_base(sim.plant, sim.robot)
@@ -136,8 +145,8 @@ def _robot_bodies(plan, sim):
     except (DrakeviaError, OSError):  # an unreadable config only costs the torso measurement
         cfg = None
     if cfg is None:
-        return base, base
-    get = sim.plant.GetBodyByName
+        return base.body_frame(), base.body_frame()
+    get = sim.plant.GetFrameByName  # a config's pelvis and torso may be frames (with its own axes), not bodies
     return get(cfg.pelvis_body, sim.robot), get(cfg.torso_body, sim.robot)
 
 
@@ -205,7 +214,7 @@ def _run(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettings,
             desired_port.FixValue(pctx, np.r_[q_des[0, order], qd_des[0, order]])
             actuation_port.FixValue(pctx, tau_ff[0, order])
         X_sole = sole.CalcPoseInWorld(pctx)
-        X_pelvis = pelvis.EvalPoseInWorld(pctx)
+        X_pelvis = pelvis.CalcPoseInWorld(pctx)
         ball_pose = sim.ball.EvalPoseInWorld(pctx)
         ball_vel = sim.ball.EvalSpatialVelocityInWorld(pctx).translational()
         tally = tally_contacts(contact_port.Eval(pctx), roles) if k > 0 else None
@@ -220,11 +229,11 @@ def _run(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettings,
         rec["pelvis_tilt"].append(_tilt_deg(X_pelvis.rotation().matrix()))
         q_scratch[q_index] = q_des[k]
         plant.SetPositions(scratch, q_scratch)
-        X_SP = plant.CalcRelativeTransform(scratch, sole, pelvis.body_frame())
+        X_SP = plant.CalcRelativeTransform(scratch, sole, pelvis)
         rec["pelvis_dev"].append(float(np.degrees(
             X_SP.rotation().InvertAndCompose(X_pelvis.rotation()).ToAngleAxis().angle())))
         rec["pelvis_plan_z"].append(X_SP.translation()[2])
-        rec["torso_tilt"].append(_tilt_deg(torso.EvalPoseInWorld(pctx).rotation().matrix()))
+        rec["torso_tilt"].append(_tilt_deg(torso.CalcPoseInWorld(pctx).rotation().matrix()))
         rec["toe_p"].append(toe.CalcPoseInWorld(pctx).translation())
         rec["toe_v"].append(toe.CalcSpatialVelocityInWorld(pctx).translational())
         rec["ball_p"].append(ball_pose.translation())

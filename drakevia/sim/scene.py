@@ -9,9 +9,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from drakevia.errors import InputError
+from drakevia.errors import DrakeviaError, InputError
 
-__all__ = ["SceneSpec"]
+__all__ = ["SceneSpec", "ball_scale_warning", "scene_for_plan", "scene_for_robot"]
 
 
 @dataclass(frozen=True)
@@ -62,3 +62,50 @@ class SceneSpec:
     def without_obstacle(self) -> "SceneSpec":
         from dataclasses import replace
         return replace(self, obstacle_distance_m=None)
+
+
+HOAP3_LEG_M = 0.25     # HOAP-3's leg length (support sole to pelvis at q = 0): the scale the defaults are for
+HOAP3_BALL_M = 0.035   # the radius those defaults were chosen with
+
+
+def scene_for_robot(leg_length_m: float, ball_radius_m: float) -> SceneSpec:
+    """The default scene scaled to a robot and its ball (HOAP-3's and its 3.5 cm ball: ``SceneSpec()``).
+
+    Distances and the goal scale with the leg length; the obstacle's height with the ball
+    (it must stand above the ball's centre to stop a rolling ball); the ball's mass with its
+    surface (a hollow ball: 50 g at 3.5 cm, 0.49 kg at 11 cm, a football's).
+    """
+    s = leg_length_m / HOAP3_LEG_M
+    b = ball_radius_m / HOAP3_BALL_M
+    base = SceneSpec()
+    return SceneSpec(ball_mass_kg=base.ball_mass_kg * b * b, goal_distance_m=base.goal_distance_m * s,
+                     goal_width_m=max(base.goal_width_m * s, 6 * ball_radius_m),
+                     goal_height_m=max(base.goal_height_m * s, 3 * ball_radius_m),
+                     obstacle_distance_m=base.obstacle_distance_m * s if base.obstacle_distance_m else None,
+                     obstacle_height_m=base.obstacle_height_m * b, obstacle_thickness_m=base.obstacle_thickness_m * s,
+                     obstacle_width_m=max(base.obstacle_width_m * s, 6 * ball_radius_m))
+
+
+def scene_for_plan(plan) -> SceneSpec:
+    """``scene_for_robot`` for a saved plan's robot and ball; ``SceneSpec()`` for HOAP-3's scale."""
+    from drakevia.model.defaults import robot_scale
+    from drakevia.model.loading import load_model
+
+    source = getattr(plan, "robot_config", "") or None
+    radius = float(plan.ball["radius_m"])
+    try:
+        leg = robot_scale(load_model(source)).leg_length_m
+    except DrakeviaError:  # a plan of a robot whose config is gone: keep the unscaled defaults
+        return SceneSpec()
+    if abs(leg - HOAP3_LEG_M) < 1e-9 and abs(radius - HOAP3_BALL_M) < 1e-9:
+        return SceneSpec()
+    return scene_for_robot(leg, radius)
+
+
+def ball_scale_warning(leg_length_m: float, ball_radius_m: float) -> str | None:
+    """A one-line warning when the ball is far from the robot's scale (outside 0.5-2 x 0.14 leg lengths)."""
+    nominal = HOAP3_BALL_M / HOAP3_LEG_M * leg_length_m
+    if 0.5 * nominal <= ball_radius_m <= 2.0 * nominal:
+        return None
+    return (f"ball radius {ball_radius_m:.3f} m is out of scale for a robot with {leg_length_m:.3f} m legs "
+            f"(about {nominal:.3f} m expected: set ball.height_m / ball.radius_m)")

@@ -8,12 +8,12 @@ restitution and the CoP margin.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
-from drakevia.errors import InputError
+from drakevia.errors import DrakeviaError, InputError
 
-__all__ = ["SimSettings"]
+__all__ = ["SimSettings", "settings_for_plan", "settings_for_robot"]
 
 
 @dataclass(frozen=True)
@@ -94,3 +94,36 @@ class SimSettings:
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
+
+
+HOAP3_MASS_KG = 8.8024
+HOAP3_LEG_M = 0.25
+
+
+def settings_for_robot(mass_kg: float, leg_length_m: float, ball_mass_kg: float = 0.05) -> SimSettings:
+    """``SimSettings()`` scaled from HOAP-3 to a robot: PD stiffness with the gravity torque
+    (m g l), the damping ratio kept (kd / kp with the pendulum time sqrt(l / g)), the sole
+    and the ball stiffness with the weights they carry."""
+    base = SimSettings()
+    k = (mass_kg * leg_length_m) / (HOAP3_MASS_KG * HOAP3_LEG_M)
+    t = (leg_length_m / HOAP3_LEG_M) ** 0.5
+    m = mass_kg / HOAP3_MASS_KG
+    return replace(base, kp_nm_rad=base.kp_nm_rad * k, kd_nm_s_rad=base.kd_nm_s_rad * k * t,
+                   kick_kp_nm_rad=base.kick_kp_nm_rad * k, kick_kd_nm_s_rad=base.kick_kd_nm_s_rad * k * t,
+                   sole_stiffness_n_m=base.sole_stiffness_n_m * m, robot_stiffness_n_m=base.robot_stiffness_n_m * m,
+                   ball_stiffness_n_m=base.ball_stiffness_n_m * ball_mass_kg / 0.05)
+
+
+def settings_for_plan(plan, ball_mass_kg: float) -> SimSettings:
+    """``settings_for_robot`` for a saved plan's robot (``SimSettings()`` at HOAP-3's scale)."""
+    from drakevia.model.defaults import robot_scale
+    from drakevia.model.loading import load_model
+
+    try:
+        scale = robot_scale(load_model(getattr(plan, "robot_config", "") or None))
+    except DrakeviaError:  # a plan of a robot whose config is gone: keep the unscaled defaults
+        return SimSettings()
+    if abs(scale.mass_kg - HOAP3_MASS_KG) < 1e-3 and abs(scale.leg_length_m - HOAP3_LEG_M) < 1e-9 \
+            and abs(ball_mass_kg - 0.05) < 1e-12:
+        return SimSettings()
+    return settings_for_robot(scale.mass_kg, scale.leg_length_m, ball_mass_kg)
