@@ -4,8 +4,9 @@
   config (corners included), their lowest points on the sole plane; for a plan
   without a config, over the bottom face of each foot's collision box.
 - Self-collision: pairs of links that the SRDF's ``<disable_collisions>`` names,
-  pairs whose collision shapes already touch or overlap in the plan's start
-  posture (convex hulls at the hips, ...), and pairs at most three moving joints
+  pairs whose collision shapes touch, overlap or come within 5 % of the leg
+  length in the plan's start posture (convex hulls at the hips, held arms beside
+  the thighs, ...), and pairs at most three moving joints
   apart (through a 3-dof hip or ankle) are filtered; Drake filters the pairs
   joined by one joint itself. Leg-to-leg contact stays (the planner's
   clearance pairs keep the legs apart).
@@ -97,8 +98,8 @@ def srdf_pairs(path: Path) -> set[tuple[str, str]]:
             if e.get("link1") and e.get("link2")}
 
 
-def standing_overlaps(plan, config) -> set[tuple[str, str]]:
-    """Body pairs whose collision shapes touch in the plan's start posture (support sole on the floor)."""
+def standing_overlaps(plan, config, margin_m: float = 0.0) -> set[tuple[str, str]]:
+    """Body pairs whose collision shapes touch, or come within ``margin_m``, in the plan's start posture."""
     from pydrake.math import RigidTransform
     from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
     from pydrake.systems.framework import DiagramBuilder
@@ -119,13 +120,18 @@ def standing_overlaps(plan, config) -> set[tuple[str, str]]:
     query = scene_graph.get_query_output_port().Eval(scene_graph.GetMyContextFromRoot(context))
     inspector = query.inspector()
     pairs = set()
-    for pair in query.ComputePointPairPenetration():
-        a = plant.GetBodyFromFrameId(inspector.GetFrameId(pair.id_A))
-        b = plant.GetBodyFromFrameId(inspector.GetFrameId(pair.id_B))
+    try:  # pairs within ``margin_m`` (a held arm beside a thigh that then swings by a few mm)
+        near = [(d.id_A, d.id_B) for d in query.ComputeSignedDistancePairwiseClosestPoints(margin_m)]
+    except RuntimeError:  # a shape pair without signed distance: touching pairs only
+        near = [(p.id_A, p.id_B) for p in query.ComputePointPairPenetration()]
+    for id_a, id_b in near:
+        a = plant.GetBodyFromFrameId(inspector.GetFrameId(id_a))
+        b = plant.GetBodyFromFrameId(inspector.GetFrameId(id_b))
         pairs.add((a.name(), b.name()))
     return pairs
 
 
+STANDING_MARGIN_PER_LEG = 0.05  # shapes this close while standing (x leg length) are filtered
 CHAIN_NEIGHBOURS = 3  # bodies at most this many moving joints apart never collide (a 3-dof hip or ankle)
 
 
@@ -172,5 +178,9 @@ def self_collision_pairs(plan, config) -> set[tuple[str, str]]:
     (chain neighbours are filtered in ``build_scene`` from the plant itself)."""
     if config is None:
         return set()
+    from drakevia.model.loading import load_model
+    from drakevia.model.defaults import robot_scale
+
     pairs = srdf_pairs(config.srdf) if config.srdf is not None else set()
-    return pairs | standing_overlaps(plan, config)
+    margin = STANDING_MARGIN_PER_LEG * robot_scale(load_model(config.source)).leg_length_m
+    return pairs | standing_overlaps(plan, config, margin)
