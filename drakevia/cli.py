@@ -110,12 +110,24 @@ def _cmd_plan(args: argparse.Namespace) -> int:
               f"max violation {max(result.max_violation.values()):.1e}, {result.status}")
         print(f"wrote {out}")
         return 0
+    _warn_ball_scale(spec)
     result = plan(spec)
     code = _save_and_report(result, Path(args.out) / f"{spec.experiment or Path(args.config).stem}.json")
     if args.html:
         from drakevia.viz.playback import export_html
         print(f"wrote {export_html(result, args.html)} ({Path(args.html).stat().st_size / 1e6:.1f} MB)")
     return code
+
+
+def _warn_ball_scale(spec) -> None:
+    """One warning line on stderr when the spec's ball is far from the robot's scale."""
+    from drakevia.model.defaults import robot_scale
+    from drakevia.model.loading import load_model
+    from drakevia.sim.scene import ball_scale_warning
+
+    text = ball_scale_warning(robot_scale(load_model(spec.robot)).leg_length_m, spec.ball.radius)
+    if text:
+        print(f"drakevia: warning: {text}", file=sys.stderr)
 
 
 def _original_of(plan, plan_path: Path):

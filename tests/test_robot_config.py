@@ -131,7 +131,7 @@ def test_info_refuses_a_missing_clearance_frame_in_one_line(tmp_path):
     data["clearance"][3]["kicking"][0] = "right_kneecap"
     (tmp_path / "r.yaml").write_text(yaml.safe_dump(data))
     run = subprocess.run([sys.executable, "-m", "drakevia", "info", "--robot", str(tmp_path / "r.yaml")],
-                         capture_output=True, text=True, timeout=300)
+                         capture_output=True, text=True, timeout=300, check=False)
     assert run.returncode == 2 and "Traceback" not in run.stderr
     assert run.stderr.strip().count("\n") == 0 and "clearance[3].kicking[0] = 'right_kneecap'" in run.stderr
 
@@ -210,8 +210,8 @@ def test_limits_come_from_the_urdf_unless_overridden():
     assert model.effort_limits_nm[k] == 2.0 and base.effort_limits_nm[k] == 4.5
     knee = model.joint_names.index("right_knee_pitch")
     assert model.velocity_limits_rad_s[knee] == 5.0 and base.velocity_limits_rad_s[knee] == 10.0
-    actuator = [model.plant.get_joint_actuator(i) for i in model.plant.GetJointActuatorIndices()
-                if model.plant.get_joint_actuator(i).joint().name() == "waist_pitch"][0]
+    actuator = next(model.plant.get_joint_actuator(i) for i in model.plant.GetJointActuatorIndices()
+                    if model.plant.get_joint_actuator(i).joint().name() == "waist_pitch")
     assert actuator.effort_limit() == 2.0
 
 

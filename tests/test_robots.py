@@ -31,6 +31,9 @@ except importlib.metadata.PackageNotFoundError:  # pragma: no cover - the test e
 ROBOTS = ("g1", "talos", "icub")
 # A ball of about 0.14 leg lengths (HOAP-3: 3.5 cm at 0.25 m), ahead of the support toe.
 KICKS = {"g1": (0.15, 0.11), "talos": (0.28, 0.15), "icub": (0.14, 0.078)}
+# The limits the simulation shows the air kicks need (torque fraction, ZMP margin in m): at the
+# defaults (1.0, 0.01) the G1's and the iCub's support foot spins and rolls (see the report).
+LIMITS = {("g1", "air"): (0.6, 0.01), ("icub", "air"): (0.6, 0.02)}
 
 
 def _model(name):
@@ -57,7 +60,7 @@ def test_robot_files_are_the_wheels_own_unmodified(name):
 
 
 def test_robots_verb_lists_the_shipped_configs():
-    run = subprocess.run([sys.executable, "-m", "drakevia", "robots"], capture_output=True, text=True, timeout=120)
+    run = subprocess.run([sys.executable, "-m", "drakevia", "robots"], capture_output=True, text=True, timeout=120, check=False)
     assert run.returncode == 0, run.stderr
     for name in ("hoap3",) + ROBOTS:
         assert any(line.startswith(name + " ") for line in run.stdout.splitlines())
@@ -179,15 +182,17 @@ def test_unreadable_meshes_are_dropped_with_one_warning(monkeypatch):
 @pytest.fixture(scope="module")
 def kicks():
     from drakevia.planning.pipeline import plan
-    from drakevia.planning.spec import BallSpec, ImpactSpec, KickSpec
+    from drakevia.planning.spec import BallSpec, ImpactSpec, KickSpec, LimitsSpec
 
     out = {}
     for name in ROBOTS:
         distance, radius = KICKS[name]
         for kind in ("ground", "air"):
             angle = 0.0 if kind == "ground" else 30.0
+            torque, margin = LIMITS.get((name, kind), (1.0, 0.01))
             spec = KickSpec(robot=name, ball=BallSpec(distance_m=distance, height_m=radius),
-                            impact=ImpactSpec(kind=kind, foot_angle_deg=angle, contact_angle_deg=angle))
+                            impact=ImpactSpec(kind=kind, foot_angle_deg=angle, contact_angle_deg=angle),
+                            limits=LimitsSpec(torque_fraction=torque, zmp_margin_m=margin))
             out[name, kind] = plan(spec, _model(name))
     return out
 
@@ -235,11 +240,13 @@ def test_show_draws_the_robot(kicks, name, tmp_path):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ROBOTS)
-def test_ground_kicks_simulate_without_a_fall(kicks, name):
+@pytest.mark.parametrize("kind", ["ground", "air"])
+def test_kicks_simulate_without_a_fall(kicks, name, kind):
     from drakevia.sim.run import simulate
 
-    report = simulate(kicks[name, "ground"])
+    report = simulate(kicks[name, kind])
     row = report.summary_row()
     assert not report.fell, row
-    assert row["outcome"] == "blocked_by_obstacle", row  # the scene's obstacle stops a rolling ball
-    assert row["ball_speed"] > 0.5 * np.linalg.norm(kicks[name, "ground"].impact_velocity_m_s)
+    assert row["ball_speed"] > 0.5 * np.linalg.norm(kicks[name, kind].impact_velocity_m_s), row
+    if kind == "ground":
+        assert row["outcome"] == "blocked_by_obstacle", row  # the scene's obstacle stops a rolling ball

@@ -49,7 +49,7 @@ class SoleRectangle:
         (x0, x1), (y0, y1) = self.x_m, self.y_m
         return [(x0, y0, 0.0), (x1, y0, 0.0), (x1, y1, 0.0), (x0, y1, 0.0)]
 
-    def shrunk(self, margin_m: float) -> "SoleRectangle":
+    def shrunk(self, margin_m: float) -> SoleRectangle:
         """The rectangle with every edge moved inward by ``margin_m``."""
         if 2 * margin_m >= min(self.x_m[1] - self.x_m[0], self.y_m[1] - self.y_m[0]):
             raise InputError("zmp_margin_m", margin_m,
@@ -88,7 +88,7 @@ def resolve_config_path(field_name: str, text: Any, base_dir: Path) -> Path:
     through its package metadata, wherever it is installed)."""
     text = F.string(field_name, text)
     if text.startswith("dist:"):
-        import importlib.metadata as metadata
+        from importlib import metadata
 
         name, _, rest = text[len("dist:"):].partition("/")
         try:
@@ -153,7 +153,7 @@ class RobotConfig:
         return -1.0 if position[1] < 0 else 1.0
 
     @classmethod
-    def from_yaml(cls, path: str | Path | None = None) -> "RobotConfig":
+    def from_yaml(cls, path: str | Path | None = None) -> RobotConfig:
         """Load and check a config; ``None`` loads the shipped HOAP-3 config."""
         import yaml
 
@@ -177,7 +177,7 @@ class RobotConfig:
         return cls.from_dict(data, base_dir=path.parent, source=path)
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any], base_dir: Path, source: Path | None = None) -> "RobotConfig":
+    def from_dict(cls, data: dict[str, Any], base_dir: Path, source: Path | None = None) -> RobotConfig:
         """Check a config document (paths relative to ``base_dir``) against its URDF."""
         from drakevia.model.config_check import parse_config
 

@@ -28,7 +28,8 @@ def _frames(data: Any, info: UrdfInfo) -> dict[str, FrameSpec]:
         spec = F.mapping(where, spec, allow_none=False)
         unknown = set(spec) - {"body", "xyz", "rpy"}
         if unknown:
-            raise InputError(f"{where}.{sorted(unknown)[0]}", spec[sorted(unknown)[0]], "one of body, xyz, rpy")
+            first = min(unknown)
+            raise InputError(f"{where}.{first}", spec[first], "one of body, xyz, rpy")
         body = F.string(f"{where}.body", spec.get("body"))
         if body not in info.links:
             raise ModelError(f"{where}.body = {body!r} is not a link of {info.path.name}")

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from drakevia.errors import InputError, ModelError
+from drakevia.errors import InputError
 from drakevia.model.config import RobotConfig
 
 __all__ = ["GRAVITY_M_S2", "HumanoidModel", "InverseDynamics", "zmp_from_wrench"]
@@ -98,7 +98,7 @@ class HumanoidModel:
         self.config = complete_config(self)
 
     @classmethod
-    def load(cls, config: str | Path | RobotConfig | None = None) -> "HumanoidModel":
+    def load(cls, config: str | Path | RobotConfig | None = None) -> HumanoidModel:
         """Build from a config path (default: the shipped HOAP-3) or a RobotConfig."""
         if not isinstance(config, RobotConfig):
             config = RobotConfig.from_yaml(config)

@@ -41,7 +41,7 @@ def _load(path: Path):
         return None
     try:
         mesh = trimesh.load(str(path), force="mesh")
-    except Exception:  # trimesh raises many kinds (missing pycollada, bad files)
+    except Exception:  # noqa: BLE001 - trimesh raises many kinds (missing pycollada, bad files)
         return None
     if mesh is None or not hasattr(mesh, "vertices") or len(mesh.vertices) == 0:
         return None

@@ -89,7 +89,7 @@ def add_robot(plant, config: RobotConfig, mesh_filter=None) -> Any:
     text, markers = drake_urdf_text(info, config.packages, mesh_filter)
     try:
         (robot,) = Parser(plant).AddModelsFromString(text, "urdf")
-    except Exception as exc:  # Drake raises RuntimeError with its parser message
+    except Exception as exc:  # noqa: BLE001 - Drake's parser raises RuntimeError or ValueError
         raise ModelError(f"cannot load URDF {str(config.urdf)!r}: {str(exc).splitlines()[0]}") from None
     _weld(plant, robot, held_angles(config, info))
     frames = {name: (link, xyz, rpy) for name, (link, xyz, rpy) in markers.items()}

@@ -178,8 +178,8 @@ def self_collision_pairs(plan, config) -> set[tuple[str, str]]:
     (chain neighbours are filtered in ``build_scene`` from the plant itself)."""
     if config is None:
         return set()
-    from drakevia.model.loading import load_model
     from drakevia.model.defaults import robot_scale
+    from drakevia.model.loading import load_model
 
     pairs = srdf_pairs(config.srdf) if config.srdf is not None else set()
     margin = STANDING_MARGIN_PER_LEG * robot_scale(load_model(config.source)).leg_length_m

@@ -59,7 +59,7 @@ class SceneSpec:
                 raise InputError("scene.obstacle_distance_m", self.obstacle_distance_m,
                                  f"None or a distance in (0, goal_distance_m = {self.goal_distance_m}) m")
 
-    def without_obstacle(self) -> "SceneSpec":
+    def without_obstacle(self) -> SceneSpec:
         from dataclasses import replace
         return replace(self, obstacle_distance_m=None)
 
