@@ -29,13 +29,6 @@ except importlib.metadata.PackageNotFoundError:  # pragma: no cover - the test e
     pytest.fail("example-robot-data is missing: pip install -e '.[test]' (it pulls in the robots extra)")
 
 ROBOTS = ("g1", "talos", "icub")
-# A ball of about 0.14 leg lengths (HOAP-3: 3.5 cm at 0.25 m), ahead of the support toe.
-KICKS = {"g1": (0.15, 0.11), "talos": (0.28, 0.15), "icub": (0.14, 0.078)}
-# The limits the simulation shows the air kicks need (torque fraction, ZMP margin in m): at the
-# defaults (1.0, 0.01) the G1's and the iCub's support foot spins and rolls (see the report).
-LIMITS = {("g1", "air"): (0.6, 0.01), ("icub", "air"): (0.6, 0.02)}
-
-
 def _model(name):
     from drakevia.model.loading import load_model
 
@@ -182,19 +175,9 @@ def test_unreadable_meshes_are_dropped_with_one_warning(monkeypatch):
 @pytest.fixture(scope="module")
 def kicks():
     from drakevia.planning.pipeline import plan
-    from drakevia.planning.spec import BallSpec, ImpactSpec, KickSpec, LimitsSpec
+    from drakevia.robots import example_kick
 
-    out = {}
-    for name in ROBOTS:
-        distance, radius = KICKS[name]
-        for kind in ("ground", "air"):
-            angle = 0.0 if kind == "ground" else 30.0
-            torque, margin = LIMITS.get((name, kind), (1.0, 0.01))
-            spec = KickSpec(robot=name, ball=BallSpec(distance_m=distance, height_m=radius),
-                            impact=ImpactSpec(kind=kind, foot_angle_deg=angle, contact_angle_deg=angle),
-                            limits=LimitsSpec(torque_fraction=torque, zmp_margin_m=margin))
-            out[name, kind] = plan(spec, _model(name))
-    return out
+    return {(name, kind): plan(example_kick(name, kind), _model(name)) for name in ROBOTS for kind in ("ground", "air")}
 
 
 @pytest.mark.slow

@@ -33,8 +33,9 @@ def _frames(data: Any, info: UrdfInfo) -> dict[str, FrameSpec]:
         body = F.string(f"{where}.body", spec.get("body"))
         if body not in info.links:
             raise ModelError(f"{where}.body = {body!r} is not a link of {info.path.name}")
-        out[name] = FrameSpec(body, F.vector(f"{where}.xyz", spec.get("xyz", [0, 0, 0]), 3, "m"),
-                              F.vector(f"{where}.rpy", spec.get("rpy", [0, 0, 0]), 3, "rad"))
+        x, y, z = F.vector(f"{where}.xyz", spec.get("xyz", [0, 0, 0]), 3, "m")
+        roll, pitch, yaw = F.vector(f"{where}.rpy", spec.get("rpy", [0, 0, 0]), 3, "rad")
+        out[name] = FrameSpec(body, (x, y, z), (roll, pitch, yaw))
     return out
 
 

@@ -102,6 +102,8 @@ class MeshFilter:
         origin.set("xyz", " ".join(f"{v:.9g}" for v in centre))
         origin.set("rpy", " ".join(f"{v:.9g}" for v in rpy))
         geometry = element.find("geometry")
+        if geometry is None:  # the caller found the mesh inside <geometry>
+            return False
         geometry.remove(mesh_element)
         ET.SubElement(geometry, "box", size=" ".join(f"{max(v, 1e-4):.9g}" for v in hi - lo))
         self.boxes += 1

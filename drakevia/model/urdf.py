@@ -72,6 +72,12 @@ def _float_attr(element: ET.Element | None, name: str) -> float | None:
     return value if math.isfinite(value) else None
 
 
+def _link_of(joint: ET.Element, tag: str) -> str:
+    """The ``link`` attribute of a joint's <parent> or <child> ("" when absent)."""
+    element = joint.find(tag)
+    return str(element.get("link", "")) if element is not None else ""
+
+
 def _parse(path: Path) -> ET.Element:
     try:
         data = path.read_bytes()
@@ -102,8 +108,7 @@ def read_urdf(path: Path) -> UrdfInfo:
         name = str(element.get("name"))
         joints[name] = JointInfo(
             name=name, type=str(element.get("type")),
-            parent=str(element.find("parent").get("link")) if element.find("parent") is not None else "",
-            child=str(element.find("child").get("link")) if element.find("child") is not None else "",
+            parent=_link_of(element, "parent"), child=_link_of(element, "child"),
             effort=_float_attr(limit, "effort"), velocity=_float_attr(limit, "velocity"), mimic=mimic_info)
     transmitted = set()
     for transmission in root.iter("transmission"):
@@ -142,18 +147,17 @@ def _fold_marker_links(root: ET.Element) -> dict[str, tuple[str, tuple, tuple]]:
     parent) and return them as frames {name: (parent link, xyz, rpy)}. A massless body on a weld
     is a frame in all but name; as a frame it leaves the multibody tree (and its numerics) as
     it was."""
-    parents = {j.find("parent").get("link") for j in root.findall("joint") if j.find("parent") is not None}
+    parents = {_link_of(j, "parent") for j in root.findall("joint")}
     frames = {}
     for link in list(root.findall("link")):
         name = link.get("name")
         if len(link) or name in parents:
             continue
-        joints = [j for j in root.findall("joint")
-                  if j.find("child") is not None and j.find("child").get("link") == name]
-        if len(joints) != 1 or joints[0].get("type") != "fixed" or joints[0].find("parent") is None:
+        joints = [j for j in root.findall("joint") if _link_of(j, "child") == name]
+        if len(joints) != 1 or joints[0].get("type") != "fixed" or not _link_of(joints[0], "parent"):
             continue
         origin = joints[0].find("origin")
-        frames[str(name)] = (str(joints[0].find("parent").get("link")),
+        frames[str(name)] = (_link_of(joints[0], "parent"),
                              _vec3(origin.get("xyz") if origin is not None else None),
                              _vec3(origin.get("rpy") if origin is not None else None))
         root.remove(joints[0])
