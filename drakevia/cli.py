@@ -201,6 +201,14 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
     plan = KickPlan.load(args.plan)
     options = {"with_obstacle": not args.no_obstacle, "time_step_s": args.step}
+    if args.scene:
+        from drakevia.sim.overrides import load_overrides
+        from drakevia.sim.scene import scene_for_plan
+        from drakevia.sim.settings import settings_for_plan
+
+        scene = scene_for_plan(plan)
+        options["scene"], options["settings"] = load_overrides(args.scene, scene,
+                                                               settings_for_plan(plan, scene.ball_mass_kg))
     if args.html:
         report, path = export_html(plan, args.html, **options)
         print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB, self-contained)")
@@ -283,6 +291,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--html", help="also write the simulated run as a self-contained Meshcat HTML file")
     p.add_argument("--no-obstacle", action="store_true", help="leave the obstacle out")
     p.add_argument("--step", type=float, default=None, help="simulation time step in s (default 1 ms)")
+    p.add_argument("--scene", help="YAML with scene: and sim: sections overriding the robot-scaled defaults")
     p.set_defaults(func=_cmd_simulate)
     p = sub.add_parser("compare", help="via-points vs B-splines vs the paper's SLSQP pipeline, one table")
     p.add_argument("--cases", default="1-a,2-a,1-a'", help="comma-separated cases (default 1-a,2-a,1-a')")

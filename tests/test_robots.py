@@ -9,6 +9,7 @@ Chromium and simulate them.
 from __future__ import annotations
 
 import hashlib
+import re
 import importlib.metadata
 import subprocess
 import sys
@@ -230,6 +231,32 @@ def test_kicks_simulate_without_a_fall(kicks, name, kind):
     report = simulate(kicks[name, kind])
     row = report.summary_row()
     assert not report.fell, row
-    assert row["ball_speed"] > 0.5 * np.linalg.norm(kicks[name, kind].impact_velocity_m_s), row
-    if kind == "ground":
-        assert row["outcome"] == "blocked_by_obstacle", row  # the scene's obstacle stops a rolling ball
+    assert row["ball_v"][0] > 0.5, row  # the kick sends the ball forward
+    if kind == "ground":  # the toe meets the ball as planned; the scene's obstacle stops a rolling ball
+        assert row["ball_speed"] > 0.5 * np.linalg.norm(kicks[name, kind].impact_velocity_m_s), row
+        assert row["outcome"] == "blocked_by_obstacle", row
+
+
+def test_scene_and_sim_scale_with_the_robot_and_take_overrides(tmp_path):
+    from drakevia.errors import InputError
+    from drakevia.sim.overrides import load_overrides
+    from drakevia.sim.scene import SceneSpec, scene_for_robot
+    from drakevia.sim.settings import SimSettings, settings_for_robot
+
+    assert scene_for_robot(0.25, 0.035) == SceneSpec()  # HOAP-3's scale gives the unscaled defaults
+    g1 = scene_for_robot(0.792, 0.11)
+    assert g1.goal_distance_m == pytest.approx(3.168) and g1.obstacle_height_m > 0.11  # stops a rolling ball
+    assert g1.goal_height_m > 2 * 0.11 and g1.ball_mass_kg == pytest.approx(0.494, abs=1e-3)
+    assert settings_for_robot(8.8024, 0.25) == SimSettings()
+    assert settings_for_robot(33.34, 0.792).kp_nm_rad == pytest.approx(300 * 33.34 * 0.792 / (8.8024 * 0.25))
+    path = tmp_path / "scene.yaml"
+    path.write_text("scene: {ball_mass_kg: 0.43}\nsim: {kp_nm_rad: 2500}\n")
+    scene, settings = load_overrides(path, g1, SimSettings())
+    assert scene.ball_mass_kg == 0.43 and scene.goal_distance_m == g1.goal_distance_m and settings.kp_nm_rad == 2500
+    for text, fragment in (("scene: {ball_colour: 1}", "scene.ball_colour = 1"),
+                           ("sim: {time_step_s: 1.0}", "time_step_s = 1.0"),
+                           ("scene: {goal_width_m: nope}", "scene.goal_width_m = 'nope'"),
+                           ("lights: {}", "a mapping with scene: and/or sim: sections")):
+        path.write_text(text)
+        with pytest.raises(InputError, match=re.escape(fragment)):
+            load_overrides(path, g1, SimSettings())

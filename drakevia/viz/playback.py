@@ -21,7 +21,7 @@ import numpy as np
 from drakevia._io import atomic_write_text
 from drakevia.errors import InputError, SchemaError
 from drakevia.planning.results import KickPlan
-from drakevia.sim.scene import SceneSpec
+from drakevia.sim.scene import SceneSpec, scene_for_plan
 
 __all__ = [
     "GRAVITY_M_S2",
@@ -64,7 +64,7 @@ class BallFlight:
 
     @classmethod
     def from_plan(cls, plan: KickPlan, scene: SceneSpec | None = None) -> BallFlight:
-        scene = scene or SceneSpec()
+        scene = scene or scene_for_plan(plan)
         spec = plan.kick_spec()
         v = np.asarray(plan.impact["velocity_m_s"], dtype=float)
         if v.shape != (3,) or not np.all(np.isfinite(v)) or v[0] <= 0:
@@ -145,9 +145,10 @@ def _scene_shapes(plan: KickPlan, scene: SceneSpec, meshcat: Any) -> None:
         meshcat.SetObject(f"{PREFIX}/{name}", shape, rgba)
         meshcat.SetTransform(f"{PREFIX}/{name}", RigidTransform(RollPitchYaw(*rpy), np.asarray(xyz, dtype=float)))
 
+    k = scene.goal_distance_m / SceneSpec().goal_distance_m  # the scene's scale (1 for HOAP-3's)
     meshcat.SetProperty("/Grid", "visible", False)
-    x0, x1 = -0.3, gx + 0.3
-    put("pitch", Box(x1 - x0, 1.2, 0.002), Rgba(0.35, 0.62, 0.35, 1.0), [(x0 + x1) / 2, c[1], -0.0015])
+    x0, x1 = -0.3 * k, gx + 0.3 * k
+    put("pitch", Box(x1 - x0, 1.2 * k, 0.002), Rgba(0.35, 0.62, 0.35, 1.0), [(x0 + x1) / 2, c[1], -0.0015])
     meshcat.SetLine(f"{PREFIX}/goal/line", np.array([[gx, c[1] - w / 2, 0.0005], [gx, c[1] + w / 2, 0.0005]]).T,
                     3.0, Rgba(1, 1, 1, 1))
     white = Rgba(0.95, 0.95, 0.95, 1.0)
@@ -163,7 +164,7 @@ def _scene_shapes(plan: KickPlan, scene: SceneSpec, meshcat: Any) -> None:
     if toe.ndim == 2 and toe.shape[1] == 3:
         meshcat.SetLine(f"{PREFIX}/toe_path", toe[::5].T, 2.0, Rgba(0.1, 0.3, 0.9, 1.0))
     mid = gx / 2
-    meshcat.SetCameraPose(np.array([mid, c[1] - 1.1, 0.45]), np.array([mid, c[1], 0.1]))
+    meshcat.SetCameraPose(np.array([mid, c[1] - 1.1 * k, 0.45 * k]), np.array([mid, c[1], 0.1 * k]))
 
 
 def build_scene(plan: KickPlan, scene: SceneSpec | None = None, meshcat: Any = None,
@@ -184,7 +185,7 @@ def build_scene(plan: KickPlan, scene: SceneSpec | None = None, meshcat: Any = N
     from drakevia.model.robot_plant import add_plan_robot
 
     fps = _check_fps(fps)
-    scene = scene or SceneSpec()
+    scene = scene or scene_for_plan(plan)
     if not Path(plan.urdf).is_file():
         raise SchemaError("plan.urdf", plan.urdf, "an existing URDF file (the robot the plan was made for)")
     meshcat = meshcat if meshcat is not None else Meshcat()
