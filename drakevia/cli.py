@@ -58,10 +58,9 @@ def _save_and_report(result, out: Path) -> int:
 
 
 def _cmd_info(args: argparse.Namespace) -> int:
+    from drakevia.model.defaults import robot_scale
     from drakevia.model.loading import load_model
     from drakevia.model.standing import standing_posture
-
-    from drakevia.model.defaults import robot_scale
 
     model = load_model(args.robot)
     cfg = model.config

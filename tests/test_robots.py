@@ -9,8 +9,8 @@ Chromium and simulate them.
 from __future__ import annotations
 
 import hashlib
-import re
 import importlib.metadata
+import re
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
