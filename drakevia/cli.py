@@ -19,6 +19,8 @@ from drakevia.errors import DrakeviaError, InputError
 
 __all__ = ["main"]
 
+ROBOT_HELP = "a shipped robot (drakevia robots: hoap3, g1, talos, icub) or a robot config YAML (default: HOAP-3)"
+
 
 def _spec_from_args(args: argparse.Namespace):
     from drakevia.planning.experiments import experiment_spec, is_replan
@@ -34,6 +36,10 @@ def _spec_from_args(args: argparse.Namespace):
         spec = experiment_spec(args.experiment)
     else:
         raise InputError("experiment", None, "a Table 1 case such as 1-a, or --config FILE")
+    if getattr(args, "robot", None):
+        from drakevia.model.loading import resolve_robot, robot_reference
+
+        spec = spec.replace(robot=robot_reference(resolve_robot(args.robot)))
     if args.solver:
         spec = spec.replace(solver=spec.solver.__class__(**{**spec.solver.__dict__, "name": args.solver}))
     if args.sip:
@@ -58,20 +64,39 @@ def _save_and_report(result, out: Path) -> int:
 
 
 def _cmd_info(args: argparse.Namespace) -> int:
+    from drakevia.model.defaults import robot_scale
     from drakevia.model.loading import load_model
     from drakevia.model.standing import standing_posture
 
     model = load_model(args.robot)
     cfg = model.config
     stand = standing_posture(model)
+    scale = robot_scale(model)
     print(f"robot {cfg.name}: {cfg.urdf}")
     print(f"  total mass {model.total_mass_kg:.4f} kg, {model.n} controlled joints, "
-          f"{len(cfg.held_joint_positions_rad)} held")
-    print(f"  support sole {cfg.support_sole_frame!r}, kicking toe {cfg.kicking_toe_frame!r}")
+          f"{len(model.held_joint_positions_rad)} held (welded), leg length {scale.leg_length_m:.3f} m")
+    print(f"  support sole {cfg.support_sole_frame!r}, kicking toe {cfg.kicking_toe_frame!r}, "
+          f"{len(cfg.clearance)} clearance pairs")
     print(f"  standing CoM {stand.com_m.round(4).tolist()} m, pelvis {stand.pelvis_height_m:.4f} m")
-    for name, (lo, hi), eff, q in zip(model.joint_names, model.position_limits_rad, model.effort_limits_nm,
-                                      stand.q_rad):
-        print(f"  {name:22s} [{lo:+.3f}, {hi:+.3f}] rad  |tau| <= {eff:.2f} N m  standing {q:+.4f} rad")
+    for name, (lo, hi), eff, vel, q in zip(model.joint_names, model.position_limits_rad, model.effort_limits_nm,
+                                           model.velocity_limits_rad_s, stand.q_rad):
+        print(f"  {name:22s} [{lo:+.3f}, {hi:+.3f}] rad  |tau| <= {eff:.2f} N m  |qdot| <= {vel:.2f} rad/s  "
+              f"standing {q:+.4f} rad")
+    return 0
+
+
+def _cmd_robots(args: argparse.Namespace) -> int:
+    from drakevia.model.config import RobotConfig
+    from drakevia.robots import shipped_robots
+
+    for name, path in shipped_robots().items():
+        try:
+            cfg = RobotConfig.from_yaml(path)
+            where = str(cfg.urdf)
+        except DrakeviaError as exc:  # e.g. the example-robot-data wheel is not installed
+            where = f"unavailable: {exc}"
+        print(f"{name:8s} {path}")
+        print(f"         {where}")
     return 0
 
 
@@ -94,12 +119,24 @@ def _cmd_plan(args: argparse.Namespace) -> int:
               f"max violation {max(spline.max_violation.values()):.1e}, {spline.status}")
         print(f"wrote {path}")
         return 0
+    _warn_ball_scale(spec)
     result = plan(spec)
     code = _save_and_report(result, out / f"{name}.json")
     if args.html:
         from drakevia.viz.playback import export_html
         print(f"wrote {export_html(result, args.html)} ({Path(args.html).stat().st_size / 1e6:.1f} MB)")
     return code
+
+
+def _warn_ball_scale(spec) -> None:
+    """One warning line on stderr when the spec's ball is far from the robot's scale."""
+    from drakevia.model.defaults import robot_scale
+    from drakevia.model.loading import load_model
+    from drakevia.sim.scene import ball_scale_warning
+
+    text = ball_scale_warning(robot_scale(load_model(spec.robot)).leg_length_m, spec.ball.radius)
+    if text:
+        print(f"drakevia: warning: {text}", file=sys.stderr)
 
 
 def _original_of(plan, plan_path: Path):
@@ -171,7 +208,12 @@ def _cmd_replan(args: argparse.Namespace) -> int:
         name, scale = case.source, scale if scale is not None else case.scale
     scale = 0.5 if scale is None else scale
     if not args.original:
-        original = plan(experiment_spec(name))
+        spec = experiment_spec(name)
+        if args.robot:
+            from drakevia.model.loading import resolve_robot, robot_reference
+
+            spec = spec.replace(robot=robot_reference(resolve_robot(args.robot)))
+        original = plan(spec)
     result = replan(original, scale=scale)
     return _save_and_report(result, out / f"{safe_name((original.experiment or 'kick') + chr(39))}.json")
 
@@ -194,6 +236,14 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     if args.html:
         check_output_file(args.html, "--html")
     options = {"with_obstacle": not args.no_obstacle, "time_step_s": args.step}
+    if args.scene:
+        from drakevia.sim.overrides import load_overrides
+        from drakevia.sim.scene import scene_for_plan
+        from drakevia.sim.settings import settings_for_plan
+
+        scene = scene_for_plan(plan)
+        options["scene"], options["settings"] = load_overrides(args.scene, scene,
+                                                               settings_for_plan(plan, scene.ball_mass_kg))
     if args.html:
         report, path = export_html(plan, args.html, **options)
         print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB, self-contained)")
@@ -274,11 +324,15 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="drakevia", description=__doc__.splitlines()[0], parents=[common])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     p = sub.add_parser("info", help="summarise the robot model and its standing posture", parents=[common])
-    p.add_argument("--robot", help="robot config YAML (default: HOAP-3)")
+    p.add_argument("--robot", help=ROBOT_HELP)
     p.set_defaults(func=_cmd_info)
+    p = sub.add_parser("robots", help="list the shipped robot configs (use one with --robot NAME)",
+                       parents=[common])
+    p.set_defaults(func=_cmd_robots)
     p = sub.add_parser("plan", help="plan a kick (Table 1 case or --config)", parents=[common])
     p.add_argument("experiment", nargs="?", help="Table 1 case: 1-a ... 2-c")
     p.add_argument("--config", help="KickSpec YAML or JSON file")
+    p.add_argument("--robot", help=ROBOT_HELP + "; replaces the spec's robot")
     p.add_argument("--out", default="out", help="output directory (default: out)")
     p.add_argument("--solver", choices=("snopt", "ipopt"))
     p.add_argument("--sip", choices=("adaptive", "fixed"))
@@ -292,6 +346,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scale", type=_positive(1e-6, 2.0, "x the original impact velocity"),
                    help="impact velocity factor in (0, 2] (default 0.5; the paper's for 1-a' ...)")
     p.add_argument("--from", dest="original", help="a saved plan JSON to re-plan instead of planning anew")
+    p.add_argument("--robot", help=ROBOT_HELP + " (when planning the source anew)")
     p.add_argument("--out", default="out")
     p.set_defaults(func=_cmd_replan)
     p = sub.add_parser("table1", help="run all 12 experiments of Tables 1 and 2 and print the comparison",
@@ -318,6 +373,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-obstacle", action="store_true", help="leave the obstacle out")
     p.add_argument("--step", type=_positive(1e-5, 5e-3, "s"), default=None,
                    help="simulation time step in s, in [1e-5, 5e-3] (default 1 ms)")
+    p.add_argument("--scene", help="YAML with scene: and sim: sections overriding the robot-scaled defaults")
     p.set_defaults(func=_cmd_simulate)
     p = sub.add_parser("compare", help="via-points vs B-splines vs the paper's SLSQP pipeline, one table",
                        parents=[common])

@@ -326,7 +326,6 @@ def test_replan_case_must_match_the_plan(tmp_path, plan_file):
     assert not out.exists()
 
 
-@pytest.mark.xfail(strict=False, reason="robot-config validation belongs to the robots engineer's change")
 @pytest.mark.parametrize("edit, word", [
     (lambda t: t.replace("held_joint_positions_rad:", "held_joint_positions_rad:\n  no_such_joint: 0.1"),
      "no_such_joint"),

@@ -29,7 +29,6 @@ __all__ = ["SCHEMA_VERSION", "KickPlan", "ReplanInfo", "build_plan", "resolve_ro
 
 SCHEMA_VERSION = 1
 EQUALITY_TOLERANCE = 1e-6  # m, sin(rad), m/s at the impact
-SHIPPED = ("hoap3",)  # robot references that name a shipped robot
 
 
 def _sha256(path: str | Path) -> str | None:
@@ -39,23 +38,24 @@ def _sha256(path: str | Path) -> str | None:
         return None
 
 
-def _is_shipped(config: str | Path) -> bool:
-    from drakevia.model.config import default_robot_config_path
+def _shipped_name(config: str | Path) -> str | None:
+    """The shipped robot's name whose config this is, or None."""
+    from drakevia.robots import shipped_robots
 
     try:
-        return Path(config).resolve() == default_robot_config_path().resolve()
-    except Exception:  # noqa: BLE001 - a missing shipped model is simply "not shipped"
-        return False
+        resolved = Path(config).resolve()
+        return next((name for name, path in shipped_robots().items() if path.resolve() == resolved), None)
+    except (OSError, RuntimeError):  # a missing shipped model is simply "not shipped"
+        return None
 
 
 def robot_reference(config: str, urdf: str, base_dir: Path) -> tuple[str, str, str | None]:
-    """Portable (robot_config, urdf, sha256) of a plan saved in ``base_dir``: "hoap3" for the
-    shipped robot, else paths relative to ``base_dir`` and the config file's SHA-256.
-
-    TODO(robots): use ``drakevia.model.loading.robot_reference`` once it lands.
-    """
-    if not config or _is_shipped(config):
-        return SHIPPED[0], SHIPPED[0], None
+    """Portable (robot_config, urdf, sha256) of a plan saved in ``base_dir``: a shipped robot's
+    name (its files are found through the installed package), else paths relative to
+    ``base_dir`` and the config file's SHA-256."""
+    name = _shipped_name(config) if config else "hoap3"
+    if name is not None:
+        return name, name, None
     rel = lambda p: os.path.relpath(Path(p).resolve(), base_dir) if p else p
     return rel(config), rel(urdf), _sha256(config)
 
@@ -67,11 +67,14 @@ def resolve_robot_reference(data: dict[str, Any], base_dir: Path) -> tuple[str, 
     longer exists and names the shipped robot's file, the shipped robot is used.
     """
     from drakevia.model.config import RobotConfig, default_robot_config_path
+    from drakevia.robots import shipped_robots
 
     ref, urdf = data["robot_config"], data["urdf"]
+    robots = shipped_robots()
+    if isinstance(ref, str) and ref in robots:
+        return str(robots[ref]), str(RobotConfig.from_yaml(robots[ref]).urdf)
     shipped = default_robot_config_path()
-    if ref in SHIPPED or ref == "" or (Path(ref).is_absolute() and not Path(ref).is_file()
-                                       and Path(ref).name == shipped.name):
+    if ref == "" or (Path(ref).is_absolute() and not Path(ref).is_file() and Path(ref).name == shipped.name):
         return str(shipped), str(RobotConfig.from_yaml(shipped).urdf)
     config = Path(ref) if Path(ref).is_absolute() else (base_dir / ref).resolve()
     if not config.is_file():
@@ -171,7 +174,7 @@ class KickPlan:
         doc = self.to_dict()
         base = path.resolve().parent
         doc["robot_config"], doc["urdf"], doc["robot_sha256"] = robot_reference(self.robot_config, self.urdf, base)
-        doc["spec"] = {**doc["spec"], "robot": None if doc["robot_config"] in SHIPPED else doc["robot_config"]}
+        doc["spec"] = {**doc["spec"], "robot": None if doc["robot_config"] == "hoap3" else doc["robot_config"]}
         return atomic_write(path, lambda fh: json.dump(doc, fh, separators=(",", ":"), allow_nan=False))
 
     @classmethod
@@ -206,7 +209,8 @@ class KickPlan:
         data = validate_plan(data)
         base = Path(base_dir) if base_dir is not None else Path.cwd()
         data["robot_config"], data["urdf"] = resolve_robot_reference(data, base)
-        data["spec"] = {**data["spec"], "robot": None if _is_shipped(data["robot_config"]) else data["robot_config"]}
+        shipped = _shipped_name(data["robot_config"])
+        data["spec"] = {**data["spec"], "robot": None if shipped == "hoap3" else (shipped or data["robot_config"])}
         plan = cls(**data)
         plan._check_robot()
         return plan

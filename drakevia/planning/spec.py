@@ -29,7 +29,6 @@ MAX_VIA_POINTS = 20
 MAX_SAMPLES = 200_000  # verification samples over [0, tf]; beyond this a check takes hours
 MAX_GRID_POINTS = 20_000  # points of a coarse or fixed SIP grid
 MAX_FILE_BYTES = 10_000_000
-SHIPPED_ROBOTS = ("hoap3",)
 
 
 def _set(obj: Any, name: str, value: Any) -> None:
@@ -66,21 +65,19 @@ def _option_value(name: str, value: Any) -> int | float | str:
 
 
 def resolve_robot(ref: str | None, base_dir: Path | None) -> str | None:
-    """A spec's ``robot`` as a path: relative paths are read from ``base_dir`` (the folder of
-    the file that names them), a shipped robot's name ("hoap3") or None stays None.
+    """A spec's ``robot`` as a stable reference: None for HOAP-3, a shipped robot's name, or the
+    absolute path of a config (a relative path is read from ``base_dir``, the folder of the file
+    that names it)."""
+    from drakevia.model.config import default_robot_config_path
+    from drakevia.model.loading import resolve_robot as resolve_path
+    from drakevia.model.loading import robot_reference
 
-    TODO(robots): switch to ``drakevia.model.loading.resolve_robot`` once it lands.
-    """
-    if ref is None or ref in SHIPPED_ROBOTS:
+    if ref is None:
         return None
-    path = Path(ref).expanduser()
-    if not path.is_absolute() and base_dir is not None:
-        path = base_dir / path
-    if not path.is_file():
-        raise InputError("robot", ref, "a robot config YAML file (a relative path is read from the folder "
-                         f"of the file that names it{', ' + str(base_dir) if base_dir else ''}) "
-                         f"or a shipped robot: {', '.join(SHIPPED_ROBOTS)}")
-    return str(path.resolve())
+    path = resolve_path(ref, base_dir)
+    if path.resolve() == default_robot_config_path().resolve():
+        return None
+    return robot_reference(path)
 
 
 def read_document(path: str | Path, field_name: str = "config", error: type[InputError] = InputError,
