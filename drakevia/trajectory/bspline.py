@@ -114,7 +114,10 @@ class BsplineBasis:
         return np.einsum("Kk,Kkc->Kc", basis, self._seg[j])
 
     def jerk_gram(self) -> np.ndarray:
-        """(N, N) G with 1/2 c' G c = Eq. A1 cost of one joint with control points c (exact Gauss-Legendre)."""
+        """(N, N) G with 1/2 c' G c = Eq. A1 cost of one joint with control points c.
+
+        Exact (Gauss-Legendre).
+        """
         nodes, weights = np.polynomial.legendre.leggauss(self.order)
         gram = np.zeros((self.n_control, self.n_control))
         for a, b in zip(self.breaks[:-1], self.breaks[1:]):
@@ -132,7 +135,9 @@ class SplineTrajectory:
 
     @property
     def tf(self) -> float:
+        """Duration in s."""
         return self.basis.tf
+
 
     def value(self, t: Any, derivative: int = 0) -> np.ndarray:
         """(K, n) d^derivative q / dt^derivative (rad/s^derivative) at times t (s)."""
@@ -143,7 +148,10 @@ class SplineTrajectory:
         return 0.5 * np.einsum("jc,cd,jd->j", self.control, self.basis.jerk_gram(), self.control)
 
     def extrema(self, derivative: int = 0) -> Extrema:
-        """Exact min and max over [0, tf] of q^(derivative) per joint (span ends and interior critical points)."""
+        """Exact min and max over [0, tf] of q^(derivative) per joint.
+
+        Candidates are the span ends and the interior critical points.
+        """
         k0 = self.basis.order
         d = int(derivative)
         if not (0 <= d <= k0 - 3):

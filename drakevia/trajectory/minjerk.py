@@ -86,9 +86,14 @@ class MinJerkBasis:
                                  f"a time in {what} = [{lo:.9g}, {tf - gap:.9g}] s")
         object.__setattr__(self, "tf", tf)
         object.__setattr__(self, "via_times", times)
+        _ = self._seg  # solve now, so that a bad basis fails at construction
+
+    @cached_property
+    def _seg(self) -> np.ndarray:
+        """(m+1, 6, 6+2m) read-only :meth:`_solve` result, computed once by ``__post_init__``."""
         seg = self._solve()
         seg.setflags(write=False)
-        object.__setattr__(self, "_seg", seg)
+        return seg
 
     def _solve(self) -> np.ndarray:
         """(m+1, 6, 6+2m): SI condition vector -> local-x coefficients of each segment."""
@@ -112,8 +117,11 @@ class MinJerkBasis:
         seg_p, seg_q = seg(P), seg(Q)
         if m:  # jerk continuity at each via point: left end of segment i-1 == start of i
             j3 = falling(np.arange(6), 3)
-            rows = lambda S: (np.einsum("k,skc->sc", j3, S[:-1]) / eta[:-1, None] ** 3
-                              - 6.0 * S[1:, 3] / eta[1:, None] ** 3)
+
+            def rows(S: np.ndarray) -> np.ndarray:
+                return (np.einsum("k,skc->sc", j3, S[:-1]) / eta[:-1, None] ** 3
+                        - 6.0 * S[1:, 3] / eta[1:, None] ** 3)
+
             z = np.linalg.solve(rows(seg_q), -rows(seg_p))
             seg_p = seg_p + seg_q @ z
         return seg_p
@@ -210,9 +218,14 @@ def condition_vector(basis: MinJerkBasis, start_pos: ArrayLike, end_pos: ArrayLi
 
     Args:
         basis: Time structure (m via points).
-        start_pos, end_pos: (n,) rad. start_vel/end_vel (n,) rad/s and start_acc/end_acc
-            (n,) rad/s^2 default to 0.
-        via_pos: (m, n) rad; via_vel: (m, n) rad/s. Either may be None when m == 0.
+        start_pos: (n,) start angles, rad.
+        end_pos: (n,) end angles, rad.
+        via_pos: (m, n) via-point angles, rad; may be None when m == 0.
+        via_vel: (m, n) via-point rates, rad/s; may be None when m == 0.
+        start_vel: (n,) start rates, rad/s; default 0.
+        start_acc: (n,) start accelerations, rad/s^2; default 0.
+        end_vel: (n,) end rates, rad/s; default 0.
+        end_acc: (n,) end accelerations, rad/s^2; default 0.
 
     Returns:
         (n, 6+2m) float64.
@@ -271,13 +284,15 @@ class ViaPointTrajectory:
               start_vel: ArrayLike | None = None, start_acc: ArrayLike | None = None,
               end_vel: ArrayLike | None = None, end_acc: ArrayLike | None = None) -> ViaPointTrajectory:
         """Build from duration tf (s), via times (s) and the data of :func:`condition_vector`."""
-        basis = MinJerkBasis(tf, via_times)  # type: ignore[arg-type]  (validated there)
+        basis = MinJerkBasis(tf, via_times)  # type: ignore[arg-type]  # any sequence; validated there
         return cls(basis, condition_vector(basis, start_pos, end_pos, via_pos, via_vel,
                                            start_vel, start_acc, end_vel, end_acc))
 
     @property
     def n_joints(self) -> int:
+        """Number of joints n."""
         return self.conditions.shape[0]
+
 
     @property
     def tf(self) -> float:
@@ -355,9 +370,14 @@ class ViaPointTrajectory:
         from pydrake.polynomial import Polynomial
         from pydrake.trajectories import PiecewisePolynomial
 
+        # pydrake's stubs spell arrays ndarray[float64, ...] (a dtype where numpy has the shape),
+        # which no numpy array matches: the two classes are used untyped.
+        polynomial: Any = Polynomial
+        piecewise: Any = PiecewisePolynomial
         h = np.diff(self.basis.breaks)
         local = self._segment_coefficients / h[:, None, None] ** np.arange(6)  # u = t - t_j
-        pieces = [np.array([[Polynomial(np.ascontiguousarray(cj))] for cj in seg], dtype=object)
+        pieces = [np.array([[polynomial(np.ascontiguousarray(cj))] for cj in seg], dtype=object)
                   for seg in local]
-        return PiecewisePolynomial(pieces, list(self.basis.breaks))
+        return piecewise(pieces, list(self.basis.breaks))
+
 

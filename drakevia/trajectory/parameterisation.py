@@ -36,13 +36,21 @@ class JointTrajectory(Protocol):
     """An exact joint trajectory (n joints on [0, tf])."""
 
     @property
-    def tf(self) -> float: ...
+    def tf(self) -> float:
+        """Duration in s."""
+        ...
 
-    def value(self, t: Any, derivative: int = 0) -> np.ndarray: ...
+    def value(self, t: Any, derivative: int = 0) -> np.ndarray:
+        """(K, n) joint values of the given time derivative on times ``t`` (s)."""
+        ...
 
-    def extrema(self, derivative: int = 0) -> Extrema: ...
+    def extrema(self, derivative: int = 0) -> Extrema:
+        """Exact min and max over [0, tf] of every joint's ``derivative``-th derivative."""
+        ...
 
-    def jerk_cost(self) -> np.ndarray: ...
+    def jerk_cost(self) -> np.ndarray:
+        """Exact Eq. A1 jerk cost per joint, (n,)."""
+        ...
 
 
 @runtime_checkable
@@ -51,23 +59,39 @@ class Parameterisation(Protocol):
 
     n: int
     p: int
-    n_x: int
     tf: float
     start_q: np.ndarray
     end_q: np.ndarray
     impact_time_s: float
 
-    def maps(self, t: np.ndarray, derivative: int) -> tuple[np.ndarray, np.ndarray]: ...
+    @property
+    def n_x(self) -> int:
+        """Length of X, ``p * n``."""
+        ...
 
-    def trajectory(self, x: np.ndarray) -> JointTrajectory: ...
+    def maps(self, t: np.ndarray, derivative: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(fixed_d, W_d)``: (K, n) and (K, p) with q^(d)(t) = fixed_d + W_d @ X.reshape(p, n)."""
+        ...
 
-    def jerk_quadratic(self) -> tuple[np.ndarray, np.ndarray]: ...
+    def trajectory(self, x: np.ndarray) -> JointTrajectory:
+        """The exact joint trajectory for parameters X."""
+        ...
 
-    def impact_state(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
+    def jerk_quadratic(self) -> tuple[np.ndarray, np.ndarray]:
+        """Total Eq. A1 jerk as X'HX/2 + g'X + const: ``(H, g)``."""
+        ...
 
-    def replan_mask(self, free_angles: bool = False) -> np.ndarray: ...
+    def impact_state(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Joint angles (rad) and rates (rad/s) at the impact time for parameters X."""
+        ...
 
-    def impact_angle_mask(self) -> np.ndarray: ...
+    def replan_mask(self, free_angles: bool = False) -> np.ndarray:
+        """Boolean (n_x,) mask of the entries of X that a re-plan may change (Eq. 10)."""
+        ...
+
+    def impact_angle_mask(self) -> np.ndarray:
+        """Boolean (n_x,) mask of the entries of X that move the joint angles at the impact time."""
+        ...
 
 
 class LinearParameterisation:
@@ -171,6 +195,7 @@ class ViaPointParameterisation(LinearParameterisation):
             self.boundary[:, 2] = start_qdd
 
     def maps(self, t: np.ndarray, derivative: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(fixed_d, W_d)``: the boundary conditions' part (K, n) and the via-point weights (K, 2m)."""
         w = self.basis.maps(np.asarray(t, float), derivative)
         return w[:, :6] @ self.boundary.T, w[:, 6:]
 
@@ -191,6 +216,7 @@ class ViaPointParameterisation(LinearParameterisation):
         return np.hstack([self.boundary, via.transpose(2, 0, 1).reshape(self.n, 2 * self.m)])
 
     def trajectory(self, x: np.ndarray) -> ViaPointTrajectory:
+        """The exact minimum-jerk trajectory (Eq. 3) through the via points X."""
         return ViaPointTrajectory(self.basis, self.conditions(x))
 
     def angle_slice(self, i: int) -> slice:
@@ -240,7 +266,9 @@ class BsplineParameterisation(LinearParameterisation):
     """Clamped B-splines: X = [c_3 (n joints), ..., c_{N-4} (n)] (rad), the control points that the
     standing start and end (``FIXED_PER_END`` at each end: rest, zero acceleration) do not fix."""
 
-    def __init__(self, basis: BsplineBasis, start_q: np.ndarray, end_q: np.ndarray, impact_time_s: float) -> None:
+    def __init__(self, basis: BsplineBasis, start_q: np.ndarray, end_q: np.ndarray,
+                 impact_time_s: float) -> None:
+
         self.basis = basis
         self.n, self.p = len(start_q), basis.n_free
         self.tf = basis.tf
@@ -250,6 +278,7 @@ class BsplineParameterisation(LinearParameterisation):
                                         np.tile(self.end_q, (FIXED_PER_END, 1))])
 
     def maps(self, t: np.ndarray, derivative: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(fixed_d, W_d)``: the fixed control points' part (K, n) and the free ones' weights (K, p)."""
         w = self.basis.maps(np.asarray(t, float), derivative)
         f = FIXED_PER_END
         fixed = w[:, :f] @ self.fixed_control[:f] + w[:, -f:] @ self.fixed_control[f:]
@@ -262,6 +291,7 @@ class BsplineParameterisation(LinearParameterisation):
         return np.vstack([self.fixed_control[:f], free, self.fixed_control[f:]]).T
 
     def trajectory(self, x: np.ndarray) -> SplineTrajectory:
+        """The exact clamped B-spline with the free control points X."""
         return SplineTrajectory(self.basis, self.conditions(x))
 
     def jerk_quadratic(self) -> tuple[np.ndarray, np.ndarray]:

@@ -13,7 +13,7 @@ FACT = np.array([factorial(k) for k in range(6)], dtype=float)
 
 
 def falling(k: np.ndarray, d: np.ndarray | int) -> np.ndarray:
-    """k! / (k - d)! for integer arrays k in 0..5 (broadcast with d), zero where k < d."""
+    """Falling factorial k! / (k - d)! for integer arrays k in 0..5 (broadcast with d), zero where k < d."""
     return np.where(k >= d, FACT[np.clip(k, 0, 5)] / FACT[np.clip(k - d, 0, 5)], 0.0)
 
 
