@@ -38,12 +38,14 @@ class Replan:
 
 
 def experiment_names(include_replans: bool = True) -> list[str]:
+    """The paper's Table 1 experiment names (and, by default, the Table 2 re-planning cases after them)."""
     table = _table()
     names = list(table["experiments"])
     return names + list(table["replanning"]) if include_replans else names
 
 
 def is_replan(name: str) -> bool:
+    """Whether ``name`` is a re-planning case of Table 2."""
     return name in _table()["replanning"]
 
 

@@ -10,6 +10,8 @@ the error says how far the toe can reach.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from drakevia.errors import InputError, UnreachableError
@@ -24,11 +26,12 @@ __all__ = ["impact_guess", "initial_guess", "reach_distance_m"]
 GUESS_TOE_SPEED_M_S = 0.5
 
 
-def _static_program(model: HumanoidModel, cons: GridConstraints, q_ref: np.ndarray):
+def _static_program(model: HumanoidModel, cons: GridConstraints, q_ref: np.ndarray) -> tuple[Any, np.ndarray]:
     from pydrake.solvers import MathematicalProgram
 
     cfg = model.config
-    prog = MathematicalProgram()
+    # Untyped: pydrake's stubs spell arrays ndarray[float64, ...] (a dtype where numpy has the shape).
+    prog: Any = MathematicalProgram()
     q = prog.NewContinuousVariables(model.n, "q")
     prog.AddBoundingBoxConstraint(*model.position_limits_rad.T, q)
     rect = cons.zmp_rect
@@ -36,12 +39,13 @@ def _static_program(model: HumanoidModel, cons: GridConstraints, q_ref: np.ndarr
                        q, description="CoM over the support sole")
     corners = np.array(cfg.kicking_rectangle.corners_m())
     prog.AddConstraint(lambda z: model.points_in_world(cfg.kicking_sole_frame, corners, z)[:, 2],
-                       np.zeros(len(corners)), np.full(len(corners), np.inf), q, description="sole above floor")
+                       np.zeros(len(corners)), np.full(len(corners), np.inf), q,
+                       description="sole above floor")
     prog.SetInitialGuess(q, q_ref)
     return prog, q
 
 
-def _solve(prog):
+def _solve(prog: Any) -> Any:
     from pydrake.solvers import SnoptSolver, SolverOptions
 
     options = SolverOptions()
@@ -70,7 +74,8 @@ def initial_guess(problem: Problem) -> np.ndarray:
     """X0 = [theta_via, thetadot_via] per via-point; raises UnreachableError if P_d, R_d cannot be met."""
     param = problem.param
     if not isinstance(param, ViaPointParameterisation):
-        raise InputError("parameterisation", type(param).__name__, "via-points (fit other bases to this guess)")
+        raise InputError("parameterisation", type(param).__name__,
+                         "via-points (fit other bases to this guess)")
     q_imp, qd_imp = impact_guess(problem)
     x = np.zeros(param.n_x)
     spec, start = problem.spec, problem.start_q
@@ -78,7 +83,8 @@ def initial_guess(problem: Problem) -> np.ndarray:
         if i == spec.impact_index:
             x[param.angle_slice(i)], x[param.velocity_slice(i)] = q_imp, qd_imp
         else:  # other via-points: on the straight blend between start, impact and end
-            x[param.angle_slice(i)] = start + (q_imp - start) * min(t_i / spec.via_times_s[spec.impact_index], 1)
+            t_impact = spec.via_times_s[spec.impact_index]
+            x[param.angle_slice(i)] = start + (q_imp - start) * min(t_i / t_impact, 1)
     return x
 
 
@@ -100,7 +106,8 @@ def impact_guess(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
     if not result.is_success() or miss > 1e-6:
         d = spec.ball.distance_m
         reach = reach_distance_m(model, cons, task, start)
-        reach_text = f"reach about {reach * 100:.1f} cm" if np.isfinite(reach) else "no balanced pose reaches it"
+        reach_text = (f"reach about {reach * 100:.1f} cm" if np.isfinite(reach)
+                      else "no balanced pose reaches it")
         raise UnreachableError(
             f"ball at d = {d * 100:.1f} cm is out of reach of the kicking toe ({reach_text} for a ball "
             f"{spec.ball.height_m * 100:.1f} cm high and a foot angle of {spec.impact.foot_angle_deg:g} deg; "

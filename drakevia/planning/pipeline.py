@@ -40,27 +40,83 @@ __all__ = ["Pipeline", "PlanResult", "check_scale", "plan", "prepare_problem", "
 class PlanResult(Protocol):
     """What every planner's result offers (KickPlan and the B-spline baseline's BsplinePlan)."""
 
-    experiment: str | None
-    success: bool
-    status: str
-    solve_time_s: float
-    iterations: int
-    sip_rounds: int
-    grid_points: int
-    evaluations: dict[str, int]
-    decision_variables: int
-    impact: dict[str, Any]
-    cost: float
-    max_violation: dict[str, float]
+    # Read-only properties, so that frozen dataclasses (KickPlan, BsplinePlan) satisfy the protocol.
+    @property
+    def experiment(self) -> str | None:
+        """The experiment's name (None for a free spec)."""
+        ...
 
     @property
-    def impact_velocity_m_s(self) -> np.ndarray: ...
+    def success(self) -> bool:
+        """Whether the plan is feasible on the verification grid and reached the task."""
+        ...
 
-    def kick_spec(self) -> KickSpec: ...
+    @property
+    def status(self) -> str:
+        """The solver's status of the last round."""
+        ...
 
-    def x(self) -> np.ndarray: ...
+    @property
+    def solve_time_s(self) -> float:
+        """Wall time of the whole pipeline, s."""
+        ...
 
-    def failure_error(self, cons: Any, viol: np.ndarray) -> PlanningError: ...
+    @property
+    def iterations(self) -> int:
+        """Solver iterations summed over the rounds."""
+        ...
+
+    @property
+    def sip_rounds(self) -> int:
+        """Rounds of the semi-infinite loop."""
+        ...
+
+    @property
+    def grid_points(self) -> int:
+        """Constraint samples of the last round."""
+        ...
+
+    @property
+    def evaluations(self) -> dict[str, int]:
+        """Evaluation counts by kind."""
+        ...
+
+    @property
+    def decision_variables(self) -> int:
+        """Length of X."""
+        ...
+
+    @property
+    def impact(self) -> dict[str, Any]:
+        """The impact state (time, toe position and velocity, ...)."""
+        ...
+
+    @property
+    def cost(self) -> float:
+        """The Eq. A1 jerk cost."""
+        ...
+
+    @property
+    def max_violation(self) -> dict[str, float]:
+        """Worst violation per constraint family on the verification grid."""
+        ...
+
+    @property
+    def impact_velocity_m_s(self) -> np.ndarray:
+        """(3,) toe velocity at impact, m/s."""
+        ...
+
+    def kick_spec(self) -> KickSpec:
+        """The spec that was planned."""
+        ...
+
+    def x(self) -> np.ndarray:
+        """The optimised decision vector X."""
+        ...
+
+    def failure_error(self, cons: Any, viol: np.ndarray) -> PlanningError:
+        """The PlanningError naming what failed, from the rows ``cons`` and their violations ``viol``."""
+        ...
 
 
 R = TypeVar("R", bound=PlanResult)
@@ -103,7 +159,7 @@ class Pipeline(Generic[R]):
 
 
 def run_pipeline(pipeline: Pipeline[R]) -> R:
-    """prepare -> guess -> program -> loop -> result; the wall time covers all of it."""
+    """Run the stages: prepare -> guess -> program -> loop -> result; the wall time covers all of it."""
     wall = time.perf_counter()
     problem = prepare_problem(pipeline.spec, pipeline.model, pipeline.parameterisation)
     x0 = pipeline.guess(problem)
@@ -174,4 +230,5 @@ def replan(original: KickPlan, scale: float = 0.5, sip: SipSpec | None = None,
         return build_plan(problem, result, wall_s, info)
 
     spec = replan_spec(original, sip, solver, name)
-    return run_pipeline(Pipeline(spec, guess, program, finish, model=model, raise_on_failure=raise_on_failure))
+    return run_pipeline(Pipeline(spec, guess, program, finish, model=model,
+                                 raise_on_failure=raise_on_failure))

@@ -47,7 +47,8 @@ def _fields(name: str, value: Any, required: tuple[str, ...], optional: tuple[st
         raise _E(name, f"missing {missing}", f"the fields {', '.join(required)}")
     unknown = sorted(set(data) - set(required) - set(optional))
     if unknown:
-        raise _E(f"{name}.{unknown[0]}", data[unknown[0]], f"only the fields {', '.join(required + optional)}")
+        raise _E(f"{name}.{unknown[0]}", data[unknown[0]],
+                 f"only the fields {', '.join(required + optional)}")
     return dict(data)
 
 
@@ -169,7 +170,8 @@ def _replan(value: Any) -> dict | None:
     rp = _fields("replan", value, ("of", "scale", "original_velocity_m_s"), ("free",))
     rp["of"] = _c.optional(_c.text, "replan.of", rp["of"], 100, error=_E)
     rp["scale"] = _c.number("replan.scale", rp["scale"], 0.0, 2.0, open_lo=True, error=_E)
-    rp["original_velocity_m_s"] = _array("replan.original_velocity_m_s", rp["original_velocity_m_s"], (3,)).tolist()
+    rp["original_velocity_m_s"] = _array("replan.original_velocity_m_s", rp["original_velocity_m_s"],
+                                         (3,)).tolist()
     if "free" in rp:
         rp["free"] = _c.choice("replan.free", rp["free"], ("all", "velocities"), error=_E)
     return rp
@@ -195,7 +197,8 @@ def validate_plan(data: dict[str, Any]) -> dict[str, Any]:
     data["impact"] = _impact(data["impact"])
     ball = _fields("ball", data["ball"], ("centre_m", "radius_m"))
     data["ball"] = {"centre_m": _array("ball.centre_m", ball["centre_m"], (3,)).tolist(),
-                    "radius_m": _c.number("ball.radius_m", ball["radius_m"], 0.0, 2.0, open_lo=True, error=_E)}
+                    "radius_m": _c.number("ball.radius_m", ball["radius_m"], 0.0, 2.0, open_lo=True,
+                                          error=_E)}
     limits = _c.mapping("limits", data["limits"], error=_E)
     for key in ("joint_rad", "torque_nm", "zmp_m", "support_sole_m"):
         if not isinstance(limits.get(key), dict):

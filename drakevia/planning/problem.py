@@ -34,7 +34,8 @@ ParameterisationFactory = Callable[[KickSpec, np.ndarray, np.ndarray], Parameter
 
 def via_points(spec: KickSpec, start_q: np.ndarray, end_q: np.ndarray) -> ViaPointParameterisation:
     """The paper's parameterisation (Eq. 3) of a spec: its via-point times, from rest to rest."""
-    return ViaPointParameterisation(MinJerkBasis(spec.tf_s, spec.via_times_s), start_q, end_q, spec.impact_index)
+    return ViaPointParameterisation(MinJerkBasis(spec.tf_s, spec.via_times_s), start_q, end_q,
+                                    spec.impact_index)
 
 
 @dataclass(frozen=True)
@@ -76,14 +77,18 @@ def boundary_postures(spec: KickSpec, model: HumanoidModel) -> tuple[np.ndarray,
     for name, q in (("start_q_rad", start), ("end_q_rad", end)):
         assert q is not None
         if q.shape != (model.n,):
-            raise InputError(name, list(q), f"{model.n} joint angles in rad, in the order {list(model.joint_names)}")
+            raise InputError(name, list(q),
+                             f"{model.n} joint angles in rad, in the order {list(model.joint_names)}")
     assert start is not None and end is not None
     return start, end
 
 
 def prepare_problem(spec: KickSpec, model: HumanoidModel | None = None,
                     parameterisation: ParameterisationFactory = via_points) -> Problem:
-    """The model, parameterisation, grid constraints and kick task of a spec (standing start/end by default)."""
+    """The model, parameterisation, grid constraints and kick task of a spec.
+
+    The start and end postures are the standing posture by default.
+    """
     model = model or load_model(spec.robot)
     start, end = boundary_postures(spec, model)
     param = parameterisation(spec, start, end)

@@ -22,10 +22,14 @@ from drakevia.model.humanoid import zmp_from_wrench
 from drakevia.trajectory.parameterisation import ViaPointParameterisation
 
 if TYPE_CHECKING:
+    from drakevia.planning.constraints import GridConstraints
     from drakevia.planning.problem import Problem
     from drakevia.planning.sip import SipResult
+    from drakevia.planning.spec import KickSpec
+    from drakevia.trajectory.minjerk import ViaPointTrajectory
 
-__all__ = ["SCHEMA_VERSION", "KickPlan", "ReplanInfo", "build_plan", "resolve_robot_reference", "robot_reference"]
+__all__ = ["SCHEMA_VERSION", "KickPlan", "ReplanInfo", "build_plan", "resolve_robot_reference",
+           "robot_reference"]
 
 SCHEMA_VERSION = 1
 EQUALITY_TOLERANCE = 1e-6  # m, sin(rad), m/s at the impact
@@ -56,7 +60,9 @@ def robot_reference(config: str, urdf: str, base_dir: Path) -> tuple[str, str, s
     """
     if not config or _is_shipped(config):
         return SHIPPED[0], SHIPPED[0], None
-    rel = lambda p: os.path.relpath(Path(p).resolve(), base_dir) if p else p
+    def rel(p: str) -> str:
+        return os.path.relpath(Path(p).resolve(), base_dir) if p else p
+
     return rel(config), rel(urdf), _sha256(config)
 
 
@@ -127,19 +133,22 @@ class KickPlan:
     robot_sha256: str | None = None
 
     # ------------------------------------------------------------ accessors
-    def kick_spec(self):
+    def kick_spec(self) -> KickSpec:
+        """The spec this plan was made from."""
         from drakevia.planning.spec import KickSpec
         return KickSpec.from_dict(self.spec)
 
     def x(self) -> np.ndarray:
         """The via-point parameters X = [theta_1, thetadot_1, ...] (rad, rad/s)."""
-        return np.concatenate([np.r_[q, v] for q, v in zip(self.via_positions_rad, self.via_velocities_rad_s)])
+        return np.concatenate([np.r_[q, v] for q, v in zip(self.via_positions_rad,
+                                                             self.via_velocities_rad_s)])
 
     @property
     def impact_velocity_m_s(self) -> np.ndarray:
+        """(3,) toe velocity at the impact, m/s."""
         return np.asarray(self.impact["velocity_m_s"])
 
-    def trajectory(self):
+    def trajectory(self) -> ViaPointTrajectory:
         """The exact minimum-jerk joint trajectories (a ViaPointTrajectory)."""
         from drakevia.trajectory.minjerk import (
             MinJerkBasis,
@@ -159,6 +168,7 @@ class KickPlan:
 
     # ------------------------------------------------------------------- I/O
     def to_dict(self) -> dict[str, Any]:
+        """Every field as plain JSON-able data (``dataclasses.asdict``)."""
         return asdict(self)
 
     def save(self, path: str | Path) -> Path:
@@ -170,8 +180,10 @@ class KickPlan:
         path = Path(path)
         doc = self.to_dict()
         base = path.resolve().parent
-        doc["robot_config"], doc["urdf"], doc["robot_sha256"] = robot_reference(self.robot_config, self.urdf, base)
-        doc["spec"] = {**doc["spec"], "robot": None if doc["robot_config"] in SHIPPED else doc["robot_config"]}
+        doc["robot_config"], doc["urdf"], doc["robot_sha256"] = robot_reference(self.robot_config, self.urdf,
+                                                                                base)
+        doc["spec"] = {**doc["spec"],
+                       "robot": None if doc["robot_config"] in SHIPPED else doc["robot_config"]}
         return atomic_write(path, lambda fh: json.dump(doc, fh, separators=(",", ":"), allow_nan=False))
 
     @classmethod
@@ -194,7 +206,8 @@ class KickPlan:
             raise SchemaError("plan", type(data).__name__, "a JSON object with the KickPlan fields")
         version = data.get("schema_version")
         if version != SCHEMA_VERSION or isinstance(version, bool):
-            raise SchemaError("schema_version", version, f"{SCHEMA_VERSION} (this drakevia's KickPlan format)")
+            raise SchemaError("schema_version", version,
+                              f"{SCHEMA_VERSION} (this drakevia's KickPlan format)")
         names = set(cls.__dataclass_fields__)
         required = {f.name for f in fields(cls) if f.default is MISSING and f.default_factory is MISSING}
         missing = sorted(required - set(data))
@@ -206,7 +219,8 @@ class KickPlan:
         data = validate_plan(data)
         base = Path(base_dir) if base_dir is not None else Path.cwd()
         data["robot_config"], data["urdf"] = resolve_robot_reference(data, base)
-        data["spec"] = {**data["spec"], "robot": None if _is_shipped(data["robot_config"]) else data["robot_config"]}
+        data["spec"] = {**data["spec"],
+                        "robot": None if _is_shipped(data["robot_config"]) else data["robot_config"]}
         plan = cls(**data)
         plan._check_robot()
         return plan
@@ -267,7 +281,8 @@ class KickPlan:
                     f"converged optimum (V = ({v[0]:.3f}, {v[1]:.3f}, {v[2]:.3f}) m/s), so it is not trusted")
         else:
             lead = "no constraint is violated beyond its tolerance (an unexplained failure)"
-        return PlanningError(f"planning {self.experiment or 'the kick'} failed: {lead}", self.max_violation, lines)
+        return PlanningError(f"planning {self.experiment or 'the kick'} failed: {lead}", self.max_violation,
+                             lines)
 
 
 _SNOPT_INFO = {3: "could not reach the requested accuracy", 11: "found the linear constraints infeasible",
@@ -309,12 +324,14 @@ def _spans(t: np.ndarray, bad: np.ndarray, limit: int = 3) -> str:
     return ", ".join(parts) + (f" and {len(runs) - limit} more" if len(runs) > limit else "")
 
 
-_UNITS = {"torque_nm": "N m", "zmp_m": "m", "normal_force_n": "N", "foot_height_m": "m", "leg_clearance_m": "m"}
+_UNITS = {"torque_nm": "N m", "zmp_m": "m", "normal_force_n": "N", "foot_height_m": "m",
+          "leg_clearance_m": "m"}
 
 
-def _violation_items(cons, viol: np.ndarray, t: np.ndarray, tol: float) -> list[tuple[float, str]]:
+def _violation_items(cons: GridConstraints, viol: np.ndarray, t: np.ndarray,
+                     tol: float) -> list[tuple[float, str]]:
     """(significance, line) of every grid row violated beyond ``tol`` on the verification grid."""
-    items = []
+    items: list[tuple[float, str]] = []
     if viol.ndim != 2 or viol.shape[0] != len(t):
         return items
     for col in range(viol.shape[1]):
@@ -346,7 +363,8 @@ class ReplanInfo:
     free: np.ndarray
 
 
-def _impact_summary(problem: Problem, x: np.ndarray, target: np.ndarray | None) -> tuple[dict[str, Any], float]:
+def _impact_summary(problem: Problem, x: np.ndarray,
+                    target: np.ndarray | None) -> tuple[dict[str, Any], float]:
     """The toe's pose and velocity at the impact against the task, and the cost of X."""
     model, task = problem.model, problem.task
     q_imp, v_imp = problem.param.impact_state(x)
@@ -355,8 +373,10 @@ def _impact_summary(problem: Problem, x: np.ndarray, target: np.ndarray | None) 
     rel = task.toe_rotation.T @ rot
     angle_deg = float(np.degrees(np.arccos(np.clip((np.trace(rel) - 1) / 2, -1, 1))))
     impact = {"position_m": p.tolist(), "rotation": rot.tolist(), "velocity_m_s": vel.tolist(),
-              "target_position_m": task.toe_position_m.tolist(), "target_rotation": task.toe_rotation.tolist(),
-              "position_error_m": float(np.linalg.norm(p - task.toe_position_m)), "rotation_error_deg": angle_deg}
+              "target_position_m": task.toe_position_m.tolist(),
+              "target_rotation": task.toe_rotation.tolist(),
+              "position_error_m": float(np.linalg.norm(p - task.toe_position_m)),
+              "rotation_error_deg": angle_deg}
     if target is None:
         impact["fixed_velocity_axes"] = list(task.fixed_velocity_axes)
         impact["velocity_error_m_s"] = float(np.abs(vel[list(task.fixed_velocity_axes)]).max())
@@ -398,8 +418,9 @@ def _verdict(problem: Problem, result: SipResult, impact: dict[str, Any]) -> tup
     last, tol, criterion = result.outcomes[-1], spec.sip.tolerance, result.criterion
     notes = []
     if spec.sip.mode == "fixed":
-        notes.append(f"fixed {spec.sip.fixed_step_s * 1000:g} ms grid: feasible on its points to {criterion:.1e}; "
-                     f"between them the largest violation is {max(report.values()):.1e} (max_violation)")
+        notes.append(f"fixed {spec.sip.fixed_step_s * 1000:g} ms grid: feasible on its points to "
+                     f"{criterion:.1e}; between them the largest violation is "
+                     f"{max(report.values()):.1e} (max_violation)")
     verified = bool(criterion <= tol and impact["position_error_m"] <= EQUALITY_TOLERANCE
                     and np.radians(impact["rotation_error_deg"]) <= EQUALITY_TOLERANCE
                     and impact["velocity_error_m_s"] <= EQUALITY_TOLERANCE)
@@ -408,14 +429,15 @@ def _verdict(problem: Problem, result: SipResult, impact: dict[str, Any]) -> tup
     cause, info = solver_failure(last.status, spec.solver.name), _info(last.status)
     trusted = cause is None or (spec.solver.name == "snopt" and info in TRUSTED_SNOPT_INFO)
     if cause is not None and trusted and verified:
-        notes.append(f"the solver ended with {last.status} (it {cause} at its own tolerance 1e-9); the point is "
-                     f"trusted because every constraint verifies within sip.tolerance = {tol:g} on the "
+        notes.append(f"the solver ended with {last.status} (it {cause} at its own tolerance 1e-9); the point "
+                     f"is trusted because every constraint verifies within sip.tolerance = {tol:g} on the "
                      f"{spec.sip.verify_step_s * 1000:g} ms verification grid with refined maxima (largest "
                      f"violation {criterion:.1e}) and the impact equalities hold to {EQUALITY_TOLERANCE:g}")
     return bool(trusted and verified), notes
 
 
-def build_plan(problem: Problem, result: SipResult, wall_s: float, replan: ReplanInfo | None = None) -> KickPlan:
+def build_plan(problem: Problem, result: SipResult, wall_s: float,
+               replan: ReplanInfo | None = None) -> KickPlan:
     """Assemble a KickPlan from a solved problem, sampling it on the verification grid.
 
     ``result.criterion`` is the SIP loop's own measure of feasibility: the continuous-time
@@ -434,7 +456,8 @@ def build_plan(problem: Problem, result: SipResult, wall_s: float, replan: Repla
                        "free": "all" if replan.free.all() else "velocities"}
     return KickPlan(
         schema_version=SCHEMA_VERSION, experiment=spec.experiment, success=success, solver=spec.solver.name,
-        status=outcomes[-1].status, solve_time_s=float(wall_s), iterations=int(sum(o.iterations for o in outcomes)),
+        status=outcomes[-1].status, solve_time_s=float(wall_s),
+        iterations=int(sum(o.iterations for o in outcomes)),
         grid_points=int(result.grid_points), sip_rounds=int(result.rounds), sip_mode=spec.sip.mode,
         evaluations={"constraint": int(sum(o.constraint_evaluations for o in outcomes)),
                      "gradient": int(sum(o.gradient_evaluations for o in outcomes))},
@@ -449,4 +472,5 @@ def build_plan(problem: Problem, result: SipResult, wall_s: float, replan: Repla
         impact=impact, cost=cost, max_violation={k: float(v) for k, v in result.verification.report.items()},
         limits=_limits_summary(problem),
         ball={"centre_m": task.ball_centre_m.tolist(), "radius_m": task.ball_radius_m},
-        spec=json.loads(json.dumps(spec.to_dict())), samples=_samples(problem, x), replan=replan_dict, notes=notes)
+        spec=json.loads(json.dumps(spec.to_dict())), samples=_samples(problem, x), replan=replan_dict,
+        notes=notes)

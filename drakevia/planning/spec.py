@@ -101,7 +101,8 @@ def read_document(path: str | Path, field_name: str = "config", error: type[Inpu
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
-        raise error(field_name, str(path), f"a UTF-8 text {kind} file (byte {exc.start} is not text)") from None
+        raise error(field_name, str(path),
+                    f"a UTF-8 text {kind} file (byte {exc.start} is not text)") from None
     if "\x00" in text:
         raise error(field_name, str(path), f"a text {kind} file (it contains NUL bytes)")
     try:
@@ -110,7 +111,8 @@ def read_document(path: str | Path, field_name: str = "config", error: type[Inpu
         raise error(field_name, str(path), f"valid {label} ({exc.msg} at line {exc.lineno}, "
                     f"column {exc.colno})") from None
     except yaml.YAMLError as exc:
-        mark, problem = getattr(exc, "problem_mark", None), getattr(exc, "problem", None) or type(exc).__name__
+        mark = getattr(exc, "problem_mark", None)
+        problem = getattr(exc, "problem", None) or type(exc).__name__
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
         raise error(field_name, str(path), f"valid {label} ({problem}{where})") from None
     except (RecursionError, ValueError, OverflowError) as exc:
@@ -141,6 +143,7 @@ class BallSpec:
 
     @property
     def radius(self) -> float:
+        """The ball's radius in m: ``radius_m``, or ``height_m`` when it is not given."""
         return self.height_m if self.radius_m is None else self.radius_m
 
 
@@ -161,7 +164,8 @@ class ImpactSpec:
     def __post_init__(self) -> None:
         _choice("impact.kind", self.kind, KICKS)
         _set(self, "foot_angle_deg", _finite("impact.foot_angle_deg", self.foot_angle_deg, -80.0, 80.0))
-        _set(self, "contact_angle_deg", _finite("impact.contact_angle_deg", self.contact_angle_deg, -80.0, 80.0))
+        _set(self, "contact_angle_deg",
+             _finite("impact.contact_angle_deg", self.contact_angle_deg, -80.0, 80.0))
 
 
 @dataclass(frozen=True)
@@ -308,10 +312,11 @@ class KickSpec:
             if not 0.0 < t < tf:
                 raise InputError(f"via_times_s[{i}]", raw[i], f"a time inside (0, {tf:g}) s (tf_s = {tf:g})")
             if i and t <= times[i - 1]:
-                raise InputError(f"via_times_s[{i}]", raw[i], f"a time after via_times_s[{i - 1}] = {times[i - 1]:g} s")
+                raise InputError(f"via_times_s[{i}]", raw[i],
+                                 f"a time after via_times_s[{i - 1}] = {times[i - 1]:g} s")
         _set(self, "via_times_s", times)
-        for name, part in (("ball", BallSpec), ("impact", ImpactSpec), ("limits", LimitsSpec), ("sip", SipSpec),
-                           ("solver", SolverSpec)):
+        for name, part in (("ball", BallSpec), ("impact", ImpactSpec), ("limits", LimitsSpec),
+                           ("sip", SipSpec), ("solver", SolverSpec)):
             if not isinstance(getattr(self, name), part):
                 raise InputError(name, getattr(self, name), f"a {part.__name__}")
         self.sip.check_against(tf)
@@ -326,9 +331,11 @@ class KickSpec:
 
     # ------------------------------------------------------------- (de)serialise
     def to_dict(self) -> dict[str, Any]:
+        """Every field as plain data (the YAML/JSON spec format)."""
         return dataclasses.asdict(self)
 
     def replace(self, **changes: Any) -> KickSpec:
+        """A copy with ``changes`` applied (validated again)."""
         return dataclasses.replace(self, **changes)
 
     @classmethod

@@ -59,7 +59,8 @@ def run_table(out: Path, solver: str = "snopt", sip: str = "adaptive") -> tuple[
             result.save(out / f"{name}.json")
             worst = max(result.max_violation.values())
             rows.append(f"| {name} | {kick} | {d:.1f} | {_fmt_v(result.impact_velocity_m_s)} | "
-                        f"{_fmt_v(paper['reported_V'])} | {result.solve_time_s:.2f} | {paper['reported_time_s']:.2f} | "
+                        f"{_fmt_v(paper['reported_V'])} | {result.solve_time_s:.2f} | "
+                        f"{paper['reported_time_s']:.2f} | "
                         f"{result.sip_rounds} | {result.grid_points} | {result.evaluations['gradient']} | "
                         f"{worst:.1e} | {result.status} |")
         except DrakeviaError as exc:
@@ -71,11 +72,12 @@ def run_table(out: Path, solver: str = "snopt", sip: str = "adaptive") -> tuple[
             if not is_interrupt(exc):
                 raise
             interrupted, ok = True, False
-            rows.extend(f"| {rest} | | | not run (interrupted) | | | | | | | | |" for rest in names[number - 1:])
+            rows.extend(f"| {rest} | | | not run (interrupted) | | | | | | | | |"
+                        for rest in names[number - 1:])
             break
     table = header + "\n" + "\n".join(rows) + "\n"
-    status = (f"**INCOMPLETE: interrupted (Ctrl-C) during case {names[number - 1]}; {number - 1} of {len(names)} "
-              "cases ran.**\n\n" if interrupted else "")
+    status = (f"**INCOMPLETE: interrupted (Ctrl-C) during case {names[number - 1]}; {number - 1} of "
+              f"{len(names)} cases ran.**\n\n" if interrupted else "")
     text = (f"# Tables 1 and 2: drakevia ({solver}, {sip} SIP) beside the paper\n\n" + status +
             "Velocities are the kicking toe's at impact; violations are the largest of any constraint "
             "family on the verification grid, in its unit. The paper's times are MATLAB fmincon on "

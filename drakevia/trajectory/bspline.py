@@ -138,7 +138,6 @@ class SplineTrajectory:
         """Duration in s."""
         return self.basis.tf
 
-
     def value(self, t: Any, derivative: int = 0) -> np.ndarray:
         """(K, n) d^derivative q / dt^derivative (rad/s^derivative) at times t (s)."""
         return self.basis.maps(t, derivative) @ self.control.T

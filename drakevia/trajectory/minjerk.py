@@ -293,7 +293,6 @@ class ViaPointTrajectory:
         """Number of joints n."""
         return self.conditions.shape[0]
 
-
     @property
     def tf(self) -> float:
         """Duration in s."""

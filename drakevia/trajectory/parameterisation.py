@@ -268,7 +268,6 @@ class BsplineParameterisation(LinearParameterisation):
 
     def __init__(self, basis: BsplineBasis, start_q: np.ndarray, end_q: np.ndarray,
                  impact_time_s: float) -> None:
-
         self.basis = basis
         self.n, self.p = len(start_q), basis.n_free
         self.tf = basis.tf
