@@ -8,12 +8,12 @@ import re
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
-from typing import IO
+from typing import IO, Any
 
 __all__ = ["atomic_write", "atomic_write_text", "check_output_dir", "check_output_file", "safe_name"]
 
 
-def atomic_write(path: str | Path, write: Callable[[IO], None], binary: bool = False) -> Path:
+def atomic_write(path: str | Path, write: Callable[[IO[Any]], object], binary: bool = False) -> Path:
     """Create ``path`` by calling ``write(file)`` on a temporary file, then renaming it.
 
     The file gets the usual permissions (0666 less the umask), not mkstemp's 0600.
@@ -22,7 +22,8 @@ def atomic_write(path: str | Path, write: Callable[[IO], None], binary: bool = F
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
-        with os.fdopen(fd, "wb" if binary else "w", **({} if binary else {"encoding": "utf-8"})) as fh:
+        fh: IO[Any]
+        with (os.fdopen(fd, "wb") if binary else os.fdopen(fd, "w", encoding="utf-8")) as fh:
             write(fh)
         mask = os.umask(0o022)
         os.umask(mask)

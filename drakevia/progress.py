@@ -35,6 +35,7 @@ def enable(on: bool | None = None, stream: TextIO | None = None) -> bool:
 
 
 def enabled() -> bool:
+    """Whether progress lines are shown."""
     return _stream is not None
 
 

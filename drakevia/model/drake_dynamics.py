@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -40,14 +40,17 @@ class GridEvaluation:
 
     @property
     def tau_nm(self) -> np.ndarray:
+        """(K, n) controlled joints' torques, N m."""
         return self.values[:, : self.n]
 
     @property
     def wrench(self) -> np.ndarray:
+        """(K, 6) floor wrench on the support sole: moment about its origin (N m), force (N)."""
         return self.values[:, self.n: self.n + 6]
 
     @property
     def points_m(self) -> np.ndarray:
+        """(K, P, 3) requested points in world coordinates, m."""
         return self.values[:, self.n + 6:].reshape(len(self.values), self.n_points, 3)
 
 
@@ -71,7 +74,7 @@ class DrakeGridDynamics:
     def _point_groups(self, points: Sequence[tuple[str, np.ndarray]]
                       ) -> tuple[list[tuple[Frame, np.ndarray]], np.ndarray]:
         """Points regrouped by body (one kinematics call each) and the order to undo it."""
-        by_body: dict[str, list] = {}
+        by_body: dict[str, list[tuple[int, np.ndarray]]] = {}
         index = 0
         for frame_name, pts in points:
             frame = self._plant.GetFrameByName(frame_name)
@@ -79,7 +82,8 @@ class DrakeGridDynamics:
             for p in np.asarray(pts, float).reshape(-1, 3):
                 by_body.setdefault(frame.body().name(), []).append((index, pose.multiply(p)))
                 index += 1
-        groups, flat = [], []
+        groups: list[tuple[Frame, np.ndarray]] = []
+        flat: list[int] = []
         for body, items in by_body.items():
             groups.append((self._plant.GetBodyByName(body).body_frame(), np.array([p for _, p in items]).T))
             flat += [i for i, _ in items]
@@ -96,7 +100,9 @@ class DrakeGridDynamics:
         caller chains them with its own linear maps ds/dX.
 
         Args:
-            q, v, vd: (K, n) controlled joint positions (rad), rates (rad/s), accelerations (rad/s^2).
+            q: (K, n) controlled joint positions, rad.
+            v: (K, n) controlled joint rates, rad/s.
+            vd: (K, n) controlled joint accelerations, rad/s^2.
             points: (frame name, (P_i, 3) points in that frame in m) groups.
             gradient: False skips the AutoDiff pass (values only, about 50x cheaper).
 
@@ -112,16 +118,22 @@ class DrakeGridDynamics:
         )
         from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces_
 
+        # pydrake's stubs spell arrays ndarray[float64, ...] (a dtype where numpy has the shape), which
+        # no numpy array matches: the AutoDiff helpers, the plants and the contexts are used untyped.
+        initialize_autodiff: Any = InitializeAutoDiff
+        extract_value: Any = ExtractValue
         qb, _ = self.model.as_batch("q_rad", q)
         vb, _ = self.model.as_batch("v_rad_s", v)
         ab, _ = self.model.as_batch("vd_rad_s2", vd)
         n, k_count, nq, nv = self.n, len(qb), self._nq, self._nv
+        plant: Any
+        ctx: Any
         plant, ctx = (self._plant_ad, self._ctx_ad) if gradient else (self._plant, self._ctx)
         forces = MultibodyForces_[AutoDiffXd if gradient else float](plant)
         groups, order = self._point_groups(points)
         n_pts = len(order)
         out = np.zeros((k_count, n + 6 + 3 * n_pts))
-        jac = np.zeros((k_count, n + 6 + 3 * n_pts, 3 * n)) if gradient else None
+        jac: np.ndarray | None = np.zeros((k_count, n + 6 + 3 * n_pts, 3 * n)) if gradient else None
         x = np.zeros(nq + nv)
         # Inverse dynamics is linear in vd (tau = M(q) vd + h(q, v)), so AutoDiff
         # only needs [q, v]; d/dvd is the mass matrix, taken in double.
@@ -130,11 +142,12 @@ class DrakeGridDynamics:
         seed[nq + self._vi, n + np.arange(n)] = 1.0
         vd_full = np.zeros(nv)
         rows = np.concatenate([self._vi, self._gv])
-        dplant, dctx, world = self._plant, self._ctx, self._plant.world_frame()
+        dplant: Any = self._plant
+        dctx, world = self._ctx, self._plant.world_frame()
         for k in range(k_count):
             x[self._qi], x[nq + self._vi], vd_full[self._vi] = qb[k], vb[k], ab[k]
             if gradient:
-                plant.SetPositionsAndVelocities(ctx, InitializeAutoDiff(x, seed))
+                plant.SetPositionsAndVelocities(ctx, initialize_autodiff(x, seed))
                 accel = vd_full.astype(object)
             else:
                 plant.SetPositionsAndVelocities(ctx, x)
@@ -145,10 +158,10 @@ class DrakeGridDynamics:
             dyn = np.concatenate([tau[self._vi], tau[self._gv]])
             # Points: positions and Jacobians in double (one call per body).
             dplant.SetPositions(dctx, x[:nq])
-            pos = [dplant.CalcPointsPositions(dctx, frame, pts, world).T for frame, pts in groups]
-            pos = np.concatenate(pos)[order].reshape(-1) if groups else np.zeros(0)
-            if gradient:
-                out[k, : n + 6] = ExtractValue(dyn).reshape(-1)
+            pos_parts = [dplant.CalcPointsPositions(dctx, frame, pts, world).T for frame, pts in groups]
+            pos = np.concatenate(pos_parts)[order].reshape(-1) if groups else np.zeros(0)
+            if jac is not None:  # the gradient pass
+                out[k, : n + 6] = extract_value(dyn).reshape(-1)
                 jac[k, : n + 6, : 2 * n] = ExtractGradient(dyn)
                 jac[k, : n + 6, 2 * n:] = dplant.CalcMassMatrix(dctx)[np.ix_(rows, self._vi)]
                 if groups:
