@@ -87,10 +87,12 @@ class BsplinePlan:
     notes: list[str] = field(default_factory=list)
 
     def kick_spec(self) -> KickSpec:
+        """The spec this plan was made from."""
         return KickSpec.from_dict(self.spec)
 
     @property
     def impact_velocity_m_s(self) -> np.ndarray:
+        """(3,) toe velocity at the impact, m/s."""
         return np.asarray(self.impact["velocity_m_s"])
 
     def x(self) -> np.ndarray:
@@ -99,9 +101,12 @@ class BsplinePlan:
         return c[:, FIXED_PER_END:-FIXED_PER_END].T.reshape(-1).copy()
 
     def trajectory(self) -> SplineTrajectory:
-        return SplineTrajectory(BsplineBasis(self.tf, self.n_control, self.order), np.asarray(self.control_points_rad))
+        """The exact B-spline joint trajectories."""
+        return SplineTrajectory(BsplineBasis(self.tf, self.n_control, self.order),
+                                np.asarray(self.control_points_rad))
 
     def to_dict(self) -> dict[str, Any]:
+        """Every field as plain JSON-able data (``dataclasses.asdict``)."""
         return asdict(self)
 
     def save(self, path: Any) -> Any:
@@ -113,8 +118,9 @@ class BsplinePlan:
     def failure_error(self, cons: Any, viol: np.ndarray) -> PlanningError:
         """A PlanningError naming the violated families and the impact errors."""
         return PlanningError(f"B-spline planning of {self.experiment or 'the kick'} failed ({self.status})",
-                             self.max_violation, [f"impact {k} = {self.impact[k]:.3g}" for k in
-                                                  ("position_error_m", "rotation_error_deg", "velocity_error_m_s")])
+                             self.max_violation,
+                             [f"impact {k} = {self.impact[k]:.3g}" for k in
+                              ("position_error_m", "rotation_error_deg", "velocity_error_m_s")])
 
 
 def fit_control_points(param: BsplineParameterisation, reference: JointTrajectory, t_via_s: float,
@@ -142,7 +148,8 @@ def _impact(problem: Problem, x: np.ndarray, target: np.ndarray | None) -> dict[
     _, vel = model.frame_velocity(task.toe_frame, q, v)
     rel = task.toe_rotation.T @ rot
     angle = float(np.degrees(np.arccos(np.clip((np.trace(rel) - 1) / 2, -1, 1))))
-    out = {"position_m": p.tolist(), "velocity_m_s": vel.tolist(), "target_position_m": task.toe_position_m.tolist(),
+    out = {"position_m": p.tolist(), "velocity_m_s": vel.tolist(),
+           "target_position_m": task.toe_position_m.tolist(),
            "position_error_m": float(np.linalg.norm(p - task.toe_position_m)), "rotation_error_deg": angle}
     if target is None:
         out["velocity_error_m_s"] = float(np.abs(vel[list(task.fixed_velocity_axes)]).max())
@@ -185,7 +192,8 @@ def _finisher(guess: str, target: np.ndarray | None, replan: dict[str, Any] | No
 
 
 def plan_bspline(spec: KickSpec, control_points: int = 10, model: HumanoidModel | None = None,
-                 guess: str | np.ndarray = "ik", order: int = 6, raise_on_failure: bool = False) -> BsplinePlan:
+                 guess: str | np.ndarray = "ik", order: int = 6,
+                 raise_on_failure: bool = False) -> BsplinePlan:
     """Plan the kick of ``spec`` (Eq. 9's constraints and objective) over B-spline control points.
 
     ``guess``: "ik" fits the spline to the via-point planner's own initial guess (inverse kinematics
@@ -197,7 +205,8 @@ def plan_bspline(spec: KickSpec, control_points: int = 10, model: HumanoidModel 
     from drakevia.planning.pipeline import plan
 
     if spec.impact_index != 0 or len(spec.via_times_s) != 1:
-        raise InputError("via_times_s", list(spec.via_times_s), "one via-point (the impact) for the B-spline planner")
+        raise InputError("via_times_s", list(spec.via_times_s),
+                         "one via-point (the impact) for the B-spline planner")
     if isinstance(guess, str) and guess == "viapoint":
         x_via, label = plan(spec, model, raise_on_failure=False).x(), "viapoint"
     elif isinstance(guess, str) and guess == "ik":
@@ -241,8 +250,8 @@ def replan_bspline(original: BsplinePlan, scale: float = 0.5, model: HumanoidMod
         return ViaPointProgram(problem.cons, problem.task, x, np.ones(problem.param.n_x, bool),
                                target_velocity_m_s=target)
 
-    info = {"of": original.experiment, "scale": scale, "original_velocity_m_s": list(original.impact["velocity_m_s"]),
-            "free": "all"}
-    return run_pipeline(Pipeline(spec, lambda problem: x0, program, _finisher("original", target, info), model=model,
-                                 parameterisation=b_splines(original.n_control, original.order),
+    info = {"of": original.experiment, "scale": scale,
+            "original_velocity_m_s": list(original.impact["velocity_m_s"]), "free": "all"}
+    return run_pipeline(Pipeline(spec, lambda problem: x0, program, _finisher("original", target, info),
+                                 model=model, parameterisation=b_splines(original.n_control, original.order),
                                  raise_on_failure=raise_on_failure))

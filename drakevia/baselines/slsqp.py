@@ -59,21 +59,25 @@ class SlsqpProblem:
         if not isinstance(param, ViaPointParameterisation):
             raise InputError("parameterisation", type(param).__name__, "via-points for the SLSQP pipeline")
         i = param.impact_index
-        self._state = np.r_[np.arange(self.x_ref.size)[param.angle_slice(i)],
+        self._state: np.ndarray = np.r_[np.arange(self.x_ref.size)[param.angle_slice(i)],
                             np.arange(self.x_ref.size)[param.velocity_slice(i)]]
         span = np.where(np.isfinite(cons.ub), cons.ub - cons.lb, 1.0)
-        self._scale = np.tile(1.0 / span, k)
-        self._lo, self._hi = np.tile(cons.lb, k), np.tile(cons.ub, k)
-        self._has_lo, self._has_hi = np.isfinite(self._lo), np.isfinite(self._hi)
+        self._scale: np.ndarray = np.tile(1.0 / span, k)
+        self._lo: np.ndarray = np.tile(cons.lb, k)
+        self._hi: np.ndarray = np.tile(cons.ub, k)
+        self._has_lo: np.ndarray = np.isfinite(self._lo)
+        self._has_hi: np.ndarray = np.isfinite(self._hi)
         a, c = cons.joint_rows(self.grid_t)
         lo, hi = (np.tile(v, k) for v in cons.model.position_limits_rad.T)
         shift = c + a[:, ~self.free] @ self.x_ref[~self.free]
-        self._joint_a = np.vstack([a[:, self.free], -a[:, self.free]])
-        self._joint_b = np.concatenate([shift - lo, hi - shift])
-        self.jerk = param.jerk_quadratic() if self.target is not None else None
-        self.counts = {"constraint": 0, "gradient": 0}
+        self._joint_a: np.ndarray = np.vstack([a[:, self.free], -a[:, self.free]])
+        self._joint_b: np.ndarray = np.concatenate([shift - lo, hi - shift])
+        self.jerk: tuple[np.ndarray, np.ndarray] | None = (param.jerk_quadratic() if self.target is not None
+                                                           else None)
+        self.counts: dict[str, int] = {"constraint": 0, "gradient": 0}
 
     def full_x(self, z: np.ndarray) -> np.ndarray:
+        """The whole X: ``x_ref`` with its free entries replaced by z."""
         x = self.x_ref.copy()
         x[self.free] = z
         return x
@@ -90,10 +94,11 @@ class SlsqpProblem:
         return self._rows(self.cons.evaluate(self.full_x(z), self.grid_t, gradient=False).values)
 
     def grid_ineq_jac(self, z: np.ndarray) -> np.ndarray:
-        """d grid_ineq / dz, exact (chain rule through the robot's Jacobians)."""
+        """Exact d grid_ineq / dz (chain rule through the robot's Jacobians)."""
         self.counts["gradient"] += 1
-        jac = self.cons.evaluate(self.full_x(z), self.grid_t, gradient=True).jacobians
-        jac = jac.reshape(-1, self.cons.n_x)[:, self.free] * self._scale[:, None]
+        jacobians = self.cons.evaluate(self.full_x(z), self.grid_t, gradient=True).jacobians
+        assert jacobians is not None, "evaluate(gradient=True) returns Jacobians"
+        jac = jacobians.reshape(-1, self.cons.n_x)[:, self.free] * self._scale[:, None]
         return np.vstack([jac[self._has_lo], -jac[self._has_hi]])
 
     def joint_ineq(self, z: np.ndarray) -> np.ndarray:
@@ -101,7 +106,8 @@ class SlsqpProblem:
         return self._joint_a @ z + self._joint_b
 
     # ------------------------------------------------------------------ impact conditions
-    def _impact(self, z: np.ndarray, gradient: bool) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    def _impact(self, z: np.ndarray,
+                gradient: bool) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
         """Values (and d/dz) of the impact equalities, the forward inequalities and the cost."""
         from pydrake.autodiffutils import (
             ExtractGradient,
@@ -109,14 +115,17 @@ class SlsqpProblem:
             InitializeAutoDiff,
         )
 
+        # pydrake's stubs spell arrays ndarray[float64, ...] (a dtype where numpy has the shape).
+        initialize_autodiff: Any = InitializeAutoDiff
         x, n = self.full_x(z), self.cons.n
         state = x[self._state]
         if gradient:
-            state = InitializeAutoDiff(state).ravel()
+            state = initialize_autodiff(state).ravel()
         q, v = state[:n], state[n:]
         _, vel = self.model.frame_velocity(self.task.toe_frame, q, v)
         if self.target is None:
-            funcs = {"eq": self.task.residual(self.model, q, v), "ineq": vel[list(self.task.forward_axes)],
+            funcs = {"eq": self.task.residual(self.model, q, v),
+                     "ineq": vel[list(self.task.forward_axes)],
                      "cost": np.atleast_1d(-self.task.objective(vel))}
         else:
             eq = vel - self.target
@@ -125,7 +134,8 @@ class SlsqpProblem:
             funcs = {"eq": eq, "ineq": np.zeros(0)}
         if not gradient:
             return {k: np.asarray(f, float) for k, f in funcs.items()}, {}
-        vals, grads = {}, {}
+        vals: dict[str, np.ndarray] = {}
+        grads: dict[str, np.ndarray] = {}
         for key, f in funcs.items():
             f = np.asarray(f, dtype=object)
             vals[key] = ExtractValue(f).ravel() if f.size else np.zeros(0)
@@ -136,14 +146,16 @@ class SlsqpProblem:
         return vals, grads
 
     def objective(self, z: np.ndarray) -> float:
-        if self.target is not None:
+        """Eq. 9: minus the impact objective; Eq. 10 (a target velocity): the Eq. A1 jerk."""
+        if self.jerk is not None:  # set exactly when there is a target velocity
             hess, lin = self.jerk
             x = self.full_x(z)
             return float(0.5 * x @ hess @ x + lin @ x)
         return float(self._impact(z, False)[0]["cost"][0])
 
     def objective_grad(self, z: np.ndarray) -> np.ndarray:
-        if self.target is not None:
+        """Exact d objective / dz."""
+        if self.jerk is not None:
             hess, lin = self.jerk
             return (hess @ self.full_x(z) + lin)[self.free]
         return self._impact(z, True)[1]["cost"][0]
@@ -161,7 +173,19 @@ class SlsqpProblem:
                         **({"jac": lambda z: self._impact(z, True)[1]["ineq"]} if exact else {})})
         return out
 
-    def solve(self, z0: np.ndarray, exact: bool, max_iterations: int = 300, ftol: float = 1e-10) -> ProgramOutcome:
+    def solve(self, z0: np.ndarray, exact: bool, max_iterations: int = 300,
+              ftol: float = 1e-10) -> ProgramOutcome:
+        """Run SLSQP from z0.
+
+        Args:
+            z0: start values of the free entries of X.
+            exact: pass the exact Jacobians (else SciPy's 2-point finite differences).
+            max_iterations: SLSQP's ``maxiter``.
+            ftol: SLSQP's ``ftol``.
+
+        Returns:
+            The outcome, with the full X and the evaluation counts of this solve.
+        """
         from scipy.optimize import minimize
 
         self.counts = {"constraint": 0, "gradient": 0}
@@ -170,8 +194,9 @@ class SlsqpProblem:
                        jac=self.objective_grad if exact else None, constraints=self.constraints(exact),
                        options={"maxiter": max_iterations, "ftol": ftol})
         elapsed = time.perf_counter() - start
-        return ProgramOutcome(self.full_x(res.x), bool(res.success), f"SLSQP: {res.message} (status {res.status})",
-                              elapsed, int(res.nit), self.counts["constraint"], self.counts["gradient"])
+        return ProgramOutcome(self.full_x(res.x), bool(res.success),
+                              f"SLSQP: {res.message} (status {res.status})", elapsed, int(res.nit),
+                              self.counts["constraint"], self.counts["gradient"])
 
 
 def _fixed_grid(spec: KickSpec) -> np.ndarray:
@@ -222,14 +247,16 @@ def plan_slsqp(spec: KickSpec, gradients: str = "exact", model: HumanoidModel | 
     spec = spec.replace(sip=dataclasses.replace(spec.sip, mode="fixed"))
 
     def program(problem: Problem, x0: np.ndarray) -> SlsqpProblem:
-        return SlsqpProblem(problem.cons, problem.task, x0, np.ones(problem.param.n_x, bool), _fixed_grid(spec))
+        return SlsqpProblem(problem.cons, problem.task, x0, np.ones(problem.param.n_x, bool),
+                            _fixed_grid(spec))
 
     return run_pipeline(Pipeline(spec, initial_guess, program, _labelled(gradients), model=model,
                                  loop=_slsqp(gradients, max_iterations), raise_on_failure=False))
 
 
 def replan_slsqp(original: KickPlan, scale: float = 0.5, gradients: str = "exact",
-                 model: HumanoidModel | None = None, max_iterations: int = 300, name: str | None = None) -> KickPlan:
+                 model: HumanoidModel | None = None, max_iterations: int = 300,
+                 name: str | None = None) -> KickPlan:
     """Eq. 10 by SLSQP on the fixed grid: via-point velocities only, ``scale`` x the impact velocity,
     least total jerk; warm-started from the original velocities times ``scale``."""
     _check(gradients)
@@ -244,8 +271,8 @@ def replan_slsqp(original: KickPlan, scale: float = 0.5, gradients: str = "exact
         return x
 
     def program(problem: Problem, x0: np.ndarray) -> SlsqpProblem:
-        return SlsqpProblem(problem.cons, problem.task, x_orig, problem.param.replan_mask(), _fixed_grid(spec),
-                            target)
+        return SlsqpProblem(problem.cons, problem.task, x_orig, problem.param.replan_mask(),
+                            _fixed_grid(spec), target)
 
     def finish(problem: Problem, result: SipResult, wall_s: float) -> KickPlan:
         info = ReplanInfo(original, scale, target, problem.param.replan_mask())
