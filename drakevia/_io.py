@@ -8,7 +8,10 @@ import re
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from drakevia.errors import InputError
 
 __all__ = ["atomic_write", "atomic_write_text", "check_output_dir", "check_output_file", "safe_name"]
 
@@ -48,7 +51,7 @@ def safe_name(text: str, default: str = "kick") -> str:
     return name if name and name not in (".", "..") else default
 
 
-def _output_error(field: str, path: Path, why: str):
+def _output_error(field: str, path: Path, why: str) -> InputError:
     from drakevia.errors import InputError
 
     return InputError(field, str(path), why)

@@ -16,14 +16,15 @@ from __future__ import annotations
 
 import json
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from drakevia.errors import InputError, PlanningError
 from drakevia.model.humanoid import HumanoidModel
 from drakevia.planning.pipeline import Pipeline, check_scale, run_pipeline
-from drakevia.planning.problem import Problem, via_points
+from drakevia.planning.problem import ParameterisationFactory, Problem, via_points
 from drakevia.planning.program import ViaPointProgram
 from drakevia.planning.sip import SipResult
 from drakevia.planning.spec import KickSpec, SipSpec, SolverSpec
@@ -38,10 +39,13 @@ from drakevia.trajectory.parameterisation import (
     JointTrajectory,
 )
 
+if TYPE_CHECKING:
+    from drakevia.planning.constraints import GridConstraints
+
 __all__ = ["BsplinePlan", "b_splines", "fit_control_points", "plan_bspline", "replan_bspline"]
 
 
-def b_splines(control_points: int, order: int = 6) -> Any:
+def b_splines(control_points: int, order: int = 6) -> ParameterisationFactory:
     """A parameterisation factory (``prepare_problem``): clamped B-splines with ``control_points``
     control points per joint, through the spec's impact time."""
     def factory(spec: KickSpec, start_q: np.ndarray, end_q: np.ndarray) -> BsplineParameterisation:
@@ -109,13 +113,13 @@ class BsplinePlan:
         """Every field as plain JSON-able data (``dataclasses.asdict``)."""
         return asdict(self)
 
-    def save(self, path: Any) -> Any:
+    def save(self, path: str | Path) -> Path:
         """Write the plan as JSON (parent folders created); returns the path."""
         from drakevia._io import atomic_write_text
 
         return atomic_write_text(path, json.dumps(self.to_dict(), separators=(",", ":"), allow_nan=False))
 
-    def failure_error(self, cons: Any, viol: np.ndarray) -> PlanningError:
+    def failure_error(self, cons: GridConstraints, viol: np.ndarray) -> PlanningError:
         """A PlanningError naming the violated families and the impact errors."""
         return PlanningError(f"B-spline planning of {self.experiment or 'the kick'} failed ({self.status})",
                              self.max_violation,

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -228,13 +229,14 @@ def _check(gradients: str) -> None:
         raise InputError("gradients", gradients, "one of " + ", ".join(GRADIENTS))
 
 
-def _slsqp(gradients: str, max_iterations: int) -> Any:
+def _slsqp(gradients: str, max_iterations: int) -> Callable[[SlsqpProblem, Problem], SlsqpLoop]:
     def loop(prob: SlsqpProblem, problem: Problem) -> SlsqpLoop:
         return SlsqpLoop(prob, problem, gradients == "exact", max_iterations)
     return loop
 
 
-def _labelled(gradients: str, replan: ReplanInfo | None = None) -> Any:
+def _labelled(gradients: str,
+              replan: ReplanInfo | None = None) -> Callable[[Problem, SipResult, float], KickPlan]:
     def finish(problem: Problem, result: SipResult, wall_s: float) -> KickPlan:
         return dataclasses.replace(build_plan(problem, result, wall_s, replan), solver=f"slsqp-{gradients}")
     return finish

@@ -16,7 +16,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Generic, Protocol, TypeVar
+from typing import TYPE_CHECKING, Any, Generic, Protocol, TypeVar
 
 import numpy as np
 
@@ -33,6 +33,9 @@ from drakevia.planning.program import ViaPointProgram
 from drakevia.planning.results import KickPlan, ReplanInfo, build_plan
 from drakevia.planning.sip import SipLoop, SipResult
 from drakevia.planning.spec import KickSpec, SipSpec, SolverSpec
+
+if TYPE_CHECKING:
+    from drakevia.planning.constraints import GridConstraints
 
 __all__ = ["Pipeline", "PlanResult", "check_scale", "plan", "prepare_problem", "replan", "run_pipeline"]
 
@@ -114,7 +117,7 @@ class PlanResult(Protocol):
         """The optimised decision vector X."""
         ...
 
-    def failure_error(self, cons: Any, viol: np.ndarray) -> PlanningError:
+    def failure_error(self, cons: GridConstraints, viol: np.ndarray) -> PlanningError:
         """The PlanningError naming what failed, from the rows ``cons`` and their violations ``viol``."""
         ...
 

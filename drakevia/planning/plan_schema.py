@@ -9,12 +9,15 @@ copy or raises ``SchemaError`` naming the field, the value and what was expected
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from drakevia import _coerce as _c
 from drakevia.errors import InputError, SchemaError
+
+if TYPE_CHECKING:
+    from drakevia.planning.spec import KickSpec
 
 __all__ = ["SAMPLE_COLUMNS", "validate_plan"]
 
@@ -72,7 +75,7 @@ def _impact(value: Any) -> dict:
     return imp
 
 
-def _spec(data: dict) -> Any:
+def _spec(data: dict) -> KickSpec:
     from drakevia.planning.spec import KickSpec
 
     spec_doc = _c.mapping("spec", data["spec"], error=_E)
@@ -88,7 +91,7 @@ def _spec(data: dict) -> Any:
     return spec
 
 
-def _samples(data: dict, spec: Any, n: int) -> dict:
+def _samples(data: dict, spec: KickSpec, n: int) -> dict:
     samples = _fields("samples", data["samples"], ("t_s",) + tuple(SAMPLE_COLUMNS))
     tf = data["tf"]
     k = round(tf / spec.sip.verify_step_s) + 1

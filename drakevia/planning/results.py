@@ -22,6 +22,7 @@ from drakevia.model.humanoid import zmp_from_wrench
 from drakevia.trajectory.parameterisation import ViaPointParameterisation
 
 if TYPE_CHECKING:
+    from drakevia.model.humanoid import HumanoidModel
     from drakevia.planning.constraints import GridConstraints
     from drakevia.planning.problem import Problem
     from drakevia.planning.sip import SipResult
@@ -241,7 +242,7 @@ class KickPlan:
             raise SchemaError("support_frame", self.support_frame, f"{cfg.support_sole_frame!r} ({cfg.name})")
 
     # ----------------------------------------------------------------- check
-    def check(self, verify_step_s: float = 1e-4, model=None) -> dict[str, float]:
+    def check(self, verify_step_s: float = 1e-4, model: HumanoidModel | None = None) -> dict[str, float]:
         """Re-evaluate every constraint from X on a grid of ``verify_step_s`` (finer than the
         planner's) and the joint limits exactly; returns the largest violation per family."""
         from drakevia.model.loading import load_model
@@ -253,7 +254,7 @@ class KickPlan:
         t = np.linspace(0.0, self.tf, round(self.tf / verify_step_s) + 1)
         return cons.verify(self.x(), t).report
 
-    def failure_error(self, cons, viol: np.ndarray) -> PlanningError:
+    def failure_error(self, cons: GridConstraints, viol: np.ndarray) -> PlanningError:
         """A PlanningError that leads with the blocking condition: the solver's reason when it did
         not converge, then every violation beyond its family's tolerance, most significant first
         (violation / tolerance), with its size, unit and the times it is violated."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import replace
 from pathlib import Path
 
@@ -20,7 +21,7 @@ from drakevia.planning.experiments import (
 __all__ = ["run_table"]
 
 
-def _fmt_v(v) -> str:
+def _fmt_v(v: Iterable[float]) -> str:
     return "(" + ", ".join(f"{c:.2f}" for c in v) + ")"
 
 

@@ -18,13 +18,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from drakevia.errors import InputError
 from drakevia.trajectory.minjerk import Extrema
 from drakevia.trajectory.polynomials import critical_points_unit, falling, horner
+
+if TYPE_CHECKING:
+    from drakevia.trajectory.parameterisation import JointTrajectory
 
 __all__ = ["BsplineBasis", "SplineTrajectory", "peak_abs_jerk"]
 
@@ -177,7 +180,7 @@ class SplineTrajectory:
         return BsplineTrajectory(basis, [c.reshape(-1, 1) for c in self.control.T])
 
 
-def peak_abs_jerk(trajectory: Any, breaks: np.ndarray) -> float:
+def peak_abs_jerk(trajectory: JointTrajectory, breaks: np.ndarray) -> float:
     """Largest |q'''| (rad/s^3) over all joints and times of a trajectory whose jerk is quadratic
     between ``breaks`` (both parameterisations): exact vertex of the quadratic through 3 interior samples."""
     a, b = np.asarray(breaks[:-1]), np.asarray(breaks[1:])
