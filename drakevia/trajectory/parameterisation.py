@@ -73,6 +73,18 @@ class Parameterisation(Protocol):
         """``(fixed_d, W_d)``: (K, n) and (K, p) with q^(d)(t) = fixed_d + W_d @ X.reshape(p, n)."""
         ...
 
+    def values(self, x: np.ndarray, t: np.ndarray, derivative: int = 0) -> np.ndarray:
+        """q^(d) of every joint on times ``t``: (K, n)."""
+        ...
+
+    def joint_rows(self, t: np.ndarray, joints: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Joint angles as A @ X + c (see ``LinearParameterisation.joint_rows``)."""
+        ...
+
+    def chain(self, js: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """d/dX (K, r, len(X)) from d/d[q, qdot, qddot] (K, r, 3n)."""
+        ...
+
     def trajectory(self, x: np.ndarray) -> JointTrajectory:
         """The exact joint trajectory for parameters X."""
         ...
