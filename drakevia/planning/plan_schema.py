@@ -9,12 +9,15 @@ copy or raises ``SchemaError`` naming the field, the value and what was expected
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from drakevia import _coerce as _c
 from drakevia.errors import InputError, SchemaError
+
+if TYPE_CHECKING:
+    from drakevia.planning.spec import KickSpec
 
 __all__ = ["SAMPLE_COLUMNS", "validate_plan"]
 
@@ -47,7 +50,8 @@ def _fields(name: str, value: Any, required: tuple[str, ...], optional: tuple[st
         raise _E(name, f"missing {missing}", f"the fields {', '.join(required)}")
     unknown = sorted(set(data) - set(required) - set(optional))
     if unknown:
-        raise _E(f"{name}.{unknown[0]}", data[unknown[0]], f"only the fields {', '.join(required + optional)}")
+        raise _E(f"{name}.{unknown[0]}", data[unknown[0]],
+                 f"only the fields {', '.join(required + optional)}")
     return dict(data)
 
 
@@ -71,7 +75,7 @@ def _impact(value: Any) -> dict:
     return imp
 
 
-def _spec(data: dict) -> Any:
+def _spec(data: dict) -> KickSpec:
     from drakevia.planning.spec import KickSpec
 
     spec_doc = _c.mapping("spec", data["spec"], error=_E)
@@ -87,7 +91,7 @@ def _spec(data: dict) -> Any:
     return spec
 
 
-def _samples(data: dict, spec: Any, n: int) -> dict:
+def _samples(data: dict, spec: KickSpec, n: int) -> dict:
     samples = _fields("samples", data["samples"], ("t_s",) + tuple(SAMPLE_COLUMNS))
     tf = data["tf"]
     k = round(tf / spec.sip.verify_step_s) + 1
@@ -169,7 +173,8 @@ def _replan(value: Any) -> dict | None:
     rp = _fields("replan", value, ("of", "scale", "original_velocity_m_s"), ("free",))
     rp["of"] = _c.optional(_c.text, "replan.of", rp["of"], 100, error=_E)
     rp["scale"] = _c.number("replan.scale", rp["scale"], 0.0, 2.0, open_lo=True, error=_E)
-    rp["original_velocity_m_s"] = _array("replan.original_velocity_m_s", rp["original_velocity_m_s"], (3,)).tolist()
+    rp["original_velocity_m_s"] = _array("replan.original_velocity_m_s", rp["original_velocity_m_s"],
+                                         (3,)).tolist()
     if "free" in rp:
         rp["free"] = _c.choice("replan.free", rp["free"], ("all", "velocities"), error=_E)
     return rp
@@ -195,7 +200,8 @@ def validate_plan(data: dict[str, Any]) -> dict[str, Any]:
     data["impact"] = _impact(data["impact"])
     ball = _fields("ball", data["ball"], ("centre_m", "radius_m"))
     data["ball"] = {"centre_m": _array("ball.centre_m", ball["centre_m"], (3,)).tolist(),
-                    "radius_m": _c.number("ball.radius_m", ball["radius_m"], 0.0, 2.0, open_lo=True, error=_E)}
+                    "radius_m": _c.number("ball.radius_m", ball["radius_m"], 0.0, 2.0, open_lo=True,
+                                          error=_E)}
     limits = _c.mapping("limits", data["limits"], error=_E)
     for key in ("joint_rad", "torque_nm", "zmp_m", "support_sole_m"):
         if not isinstance(limits.get(key), dict):

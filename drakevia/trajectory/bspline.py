@@ -18,13 +18,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from drakevia.errors import InputError
 from drakevia.trajectory.minjerk import Extrema
 from drakevia.trajectory.polynomials import critical_points_unit, falling, horner
+
+if TYPE_CHECKING:
+    from drakevia.trajectory.parameterisation import JointTrajectory
 
 __all__ = ["BsplineBasis", "SplineTrajectory", "peak_abs_jerk"]
 
@@ -114,7 +117,10 @@ class BsplineBasis:
         return np.einsum("Kk,Kkc->Kc", basis, self._seg[j])
 
     def jerk_gram(self) -> np.ndarray:
-        """(N, N) G with 1/2 c' G c = Eq. A1 cost of one joint with control points c (exact Gauss-Legendre)."""
+        """(N, N) G with 1/2 c' G c = Eq. A1 cost of one joint with control points c.
+
+        Exact (Gauss-Legendre).
+        """
         nodes, weights = np.polynomial.legendre.leggauss(self.order)
         gram = np.zeros((self.n_control, self.n_control))
         for a, b in zip(self.breaks[:-1], self.breaks[1:]):
@@ -132,6 +138,7 @@ class SplineTrajectory:
 
     @property
     def tf(self) -> float:
+        """Duration in s."""
         return self.basis.tf
 
     def value(self, t: Any, derivative: int = 0) -> np.ndarray:
@@ -143,7 +150,10 @@ class SplineTrajectory:
         return 0.5 * np.einsum("jc,cd,jd->j", self.control, self.basis.jerk_gram(), self.control)
 
     def extrema(self, derivative: int = 0) -> Extrema:
-        """Exact min and max over [0, tf] of q^(derivative) per joint (span ends and interior critical points)."""
+        """Exact min and max over [0, tf] of q^(derivative) per joint.
+
+        Candidates are the span ends and the interior critical points.
+        """
         k0 = self.basis.order
         d = int(derivative)
         if not (0 <= d <= k0 - 3):
@@ -170,7 +180,7 @@ class SplineTrajectory:
         return BsplineTrajectory(basis, [c.reshape(-1, 1) for c in self.control.T])
 
 
-def peak_abs_jerk(trajectory: Any, breaks: np.ndarray) -> float:
+def peak_abs_jerk(trajectory: JointTrajectory, breaks: np.ndarray) -> float:
     """Largest |q'''| (rad/s^3) over all joints and times of a trajectory whose jerk is quadratic
     between ``breaks`` (both parameterisations): exact vertex of the quadratic through 3 interior samples."""
     a, b = np.asarray(breaks[:-1]), np.asarray(breaks[1:])
