@@ -174,6 +174,10 @@ def drake_urdf_text(info: UrdfInfo, packages: dict[str, Path], mesh_filter=None
     (return False) a mesh; ``kind`` is "visual" or "collision". Without it, every
     mesh is kept with its resolved path.
     """
+    # Drake reads its URDF extensions by their literal "drake:" prefix (no namespace
+    # resolution): keep that prefix when the tree is written back, or rotor inertias,
+    # gear ratios and the like would silently be dropped as "ns0:..." tags.
+    ET.register_namespace("drake", "http://drake.mit.edu")
     root = _parse(info.path)
     frames = _fold_marker_links(root)
     for joint in root.findall("joint"):
