@@ -1,0 +1,105 @@
+"""The ball's properties as the Drake simulation realises them, measured by a throw test.
+
+Drake's discrete point contact (SAP) is a linear spring with Hunt-Crossley
+dissipation, stepped implicitly. A 50 g ball on 2e4 N/m stays in contact for
+about 5 ms, i.e. five 1 ms steps, and the implicit step removes energy of its
+own: a ball hit by a block at 1-3 m/s leaves with e = 0.41-0.43 at a 1 ms step,
+0.52-0.70 at 0.2 ms, and only as the step goes to zero does e approach the
+Hunt-Crossley value of the continuous law (0.81 at 1 m/s, 0.60 at 3 m/s;
+``impulse.hunt_crossley_restitution``). The impulse model must use the
+restitution of the contact that the simulation actually has, so
+``simulated_ball_model`` measures it: a free block of the robot's contact
+properties, moving at the approach speed, hits the ball at rest with gravity
+off; e = (v_ball - v_block) / v_approach after separation. The block's mass
+barely matters (0.2 kg to 1 t change e by < 0.02).
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+
+from drakevia.ball.impulse import BallModel
+
+__all__ = ["contact_restitution", "simulated_ball_model"]
+
+_BLOCK_SIZE_M = 0.05
+_GAP_M = 5e-4
+
+
+def _props(stiffness: float, dissipation: float, friction: float):
+    from pydrake.geometry import AddContactMaterial, ProximityProperties
+    from pydrake.multibody.plant import CoulombFriction
+
+    props = ProximityProperties()
+    AddContactMaterial(dissipation=dissipation, point_stiffness=stiffness,
+                       friction=CoulombFriction(friction, friction), properties=props)
+    return props
+
+
+@lru_cache(maxsize=64)
+def _throw(settings_items: tuple, ball_mass_kg: float, radius_m: float, speed_m_s: float,
+           block_mass_kg: float) -> float:
+    from pydrake.geometry import Box, Sphere
+    from pydrake.math import RigidTransform
+    from pydrake.multibody.math import SpatialVelocity
+    from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, DiscreteContactApproximation
+    from pydrake.multibody.tree import SpatialInertia
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+
+    s = dict(settings_items)
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlantSceneGraph(builder, s["time_step_s"])
+    plant.set_discrete_contact_approximation(
+        {"sap": DiscreteContactApproximation.kSap, "similar": DiscreteContactApproximation.kSimilar,
+         "lagged": DiscreteContactApproximation.kLagged}[s["discrete_contact_approximation"]])
+    plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
+    ball = plant.AddRigidBody("ball", SpatialInertia.HollowSphereWithMass(ball_mass_kg, radius_m))
+    plant.RegisterCollisionGeometry(ball, RigidTransform(), Sphere(radius_m), "ball",
+                                    _props(s["ball_stiffness_n_m"], s["ball_dissipation_s_m"], s["ball_friction"]))
+    block = plant.AddRigidBody("block", SpatialInertia.SolidBoxWithMass(block_mass_kg, *(3 * [_BLOCK_SIZE_M])))
+    plant.RegisterCollisionGeometry(block, RigidTransform(), Box(*(3 * [_BLOCK_SIZE_M])), "block",
+                                    _props(s["robot_stiffness_n_m"], s["robot_dissipation_s_m"],
+                                           s["floor_friction"]))
+    plant.Finalize()
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    pctx = plant.GetMyMutableContextFromRoot(context)
+    plant.SetFreeBodyPose(pctx, ball, RigidTransform())
+    plant.SetFreeBodyPose(pctx, block, RigidTransform([-(radius_m + _BLOCK_SIZE_M / 2 + _GAP_M), 0.0, 0.0]))
+    plant.SetFreeBodySpatialVelocity(pctx, block, SpatialVelocity(np.zeros(3), np.array([speed_m_s, 0.0, 0.0])))
+    simulator = Simulator(diagram, context)
+    simulator.AdvanceTo(_GAP_M / speed_m_s + 40 * np.sqrt(ball_mass_kg / s["ball_stiffness_n_m"]))
+    v_ball = plant.EvalBodySpatialVelocityInWorld(pctx, ball).translational()[0]
+    v_block = plant.EvalBodySpatialVelocityInWorld(pctx, block).translational()[0]
+    return float((v_ball - v_block) / speed_m_s)
+
+
+def contact_restitution(settings=None, ball_mass_kg: float = 0.05, radius_m: float = 0.035,
+                        speed_m_s: float = 2.0, block_mass_kg: float = 0.5) -> float:
+    """The restitution of the simulated foot-ball contact (throw test, module docstring).
+
+    settings: a ``drakevia.sim.settings.SimSettings`` (None = its defaults)."""
+    from drakevia.sim.settings import SimSettings
+
+    settings = settings or SimSettings()
+    items = tuple(sorted(settings.to_dict().items()))
+    return _throw(items, float(ball_mass_kg), float(radius_m), round(float(speed_m_s), 2), float(block_mass_kg))
+
+
+def simulated_ball_model(settings=None, ball_mass_kg: float = 0.05, radius_m: float = 0.035,
+                         speed_m_s: float = 2.0, rolling_resistance: float = 0.0) -> BallModel:
+    """A BallModel with the simulation's contact: its series stiffness, the ball's friction and the
+    restitution measured by the throw test at ``speed_m_s``. The simulation has no rolling
+    resistance unless it is given one (``rolling_resistance``)."""
+    from drakevia.sim.settings import SimSettings
+
+    settings = settings or SimSettings()
+    k1, k2 = settings.ball_stiffness_n_m, settings.robot_stiffness_n_m
+    stiffness = k1 * k2 / (k1 + k2)
+    dissipation = (k2 * settings.ball_dissipation_s_m + k1 * settings.robot_dissipation_s_m) / (k1 + k2)
+    e = contact_restitution(settings, ball_mass_kg, radius_m, speed_m_s)
+    return BallModel(mass_kg=ball_mass_kg, radius_m=radius_m, restitution=e, friction=settings.ball_friction,
+                     stiffness_n_m=stiffness, dissipation_s_m=dissipation, rolling_resistance=rolling_resistance)
