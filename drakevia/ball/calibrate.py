@@ -44,7 +44,10 @@ def _throw(settings_items: tuple, ball_mass_kg: float, radius_m: float, speed_m_
     from pydrake.geometry import Box, Sphere
     from pydrake.math import RigidTransform
     from pydrake.multibody.math import SpatialVelocity
-    from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, DiscreteContactApproximation
+    from pydrake.multibody.plant import (
+        AddMultibodyPlantSceneGraph,
+        DiscreteContactApproximation,
+    )
     from pydrake.multibody.tree import SpatialInertia
     from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import DiagramBuilder

@@ -46,7 +46,7 @@ class ServoGains:
     kd_nm_s_rad: tuple[float, ...]
 
     @classmethod
-    def uniform(cls, n: int, kp: float, kd: float) -> "ServoGains":
+    def uniform(cls, n: int, kp: float, kd: float) -> ServoGains:
         return cls((float(kp),) * n, (float(kd),) * n)
 
 
