@@ -95,7 +95,8 @@ def kicking_sole_box(model) -> SoleBox:
         raise ModelError(f"the kicking foot's collision box is rotated in {cfg.kicking_sole_frame!r}; "
                          "the foot-ball distance needs it aligned with the sole frame")
     half = (shape.width() / 2, shape.depth() / 2, shape.height() / 2)
-    return SoleBox(cfg.kicking_sole_frame, tuple(float(c) for c in X_FG.translation()), half)
+    c = X_FG.translation()
+    return SoleBox(cfg.kicking_sole_frame, (float(c[0]), float(c[1]), float(c[2])), half)
 
 
 def foot_ball_distance(model, box: SoleBox, ball_centre_m, radius_m: float, q,
