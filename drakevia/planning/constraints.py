@@ -11,7 +11,8 @@ derivatives with respect to X. No finite differences anywhere.
 
 Per-sample rows (all inequalities lb <= value <= ub):
   torque_nm (n), zmp_m (x, y), normal_force_n (1), foot_height_m (corners + toe),
-  leg_clearance_m (one per clearance pair). Joint limits are linear in X and
+  leg_clearance_m (one per clearance pair), ball_distance_m (the foot's box to the
+  ball before t_via, ``planning.ball_rows``; when given). Joint limits are linear in X and
   handled separately (``joint_rows``), with exact continuous-time extrema.
 """
 
@@ -24,13 +25,15 @@ import numpy as np
 from drakevia.errors import InputError
 from drakevia.model.config import SoleRectangle
 from drakevia.model.humanoid import GRAVITY_M_S2, HumanoidModel, zmp_from_wrench
+from drakevia.planning.ball_rows import BallClearance
 from drakevia.planning.refine import refine_maxima
 from drakevia.planning.spec import LimitsSpec
 from drakevia.trajectory.parameterisation import JointTrajectory, Parameterisation
 
 __all__ = ["FAMILIES", "GridConstraints", "GridValues", "Verification"]
 
-FAMILIES = ("joint_rad", "torque_nm", "zmp_m", "normal_force_n", "foot_height_m", "leg_clearance_m")
+FAMILIES = ("joint_rad", "torque_nm", "zmp_m", "normal_force_n", "foot_height_m", "leg_clearance_m",
+            "ball_distance_m")
 
 
 @dataclass(frozen=True)
@@ -66,10 +69,11 @@ class GridConstraints:
     ``param`` (a :class:`~drakevia.trajectory.parameterisation.Parameterisation`)
     owns the layout of X and its maps to joint trajectories; this class owns the
     rows, their limits and the chain rule from the robot's derivatives to X.
+    ``ball``: the foot-ball rows (``planning.ball_rows``), None for none.
     """
 
     def __init__(self, model: HumanoidModel, param: Parameterisation, limits: LimitsSpec,
-                 dynamics: str = "fast") -> None:
+                 dynamics: str = "fast", ball: BallClearance | None = None) -> None:
         cfg, n = model.config, model.n
         if param.n != n:
             raise InputError("start_q_rad", param.n, f"{n} joint angles, one per controlled joint of the model")
@@ -93,6 +97,9 @@ class GridConstraints:
         self.torque_limit_nm = model.effort_limits_nm * limits.torque_fraction
         self.min_normal_force_n = limits.min_normal_force_fraction * model.total_mass_kg * GRAVITY_M_S2
         self._set_rows(model, limits, len(corners))
+        self.ball = ball
+        if ball is not None:
+            self._add_ball_rows(ball)
 
     def _set_rows(self, model: HumanoidModel, limits: LimitsSpec, n_corners: int) -> None:
         """Row limits, families, names and scales."""
@@ -112,6 +119,21 @@ class GridConstraints:
         span = np.where(np.isfinite(self.ub), self.ub - self.lb, np.maximum(np.abs(self.lb), 1e-2))
         self.row_scale = span  # each row's characteristic size, in its unit
         self.active_band = 1e-2 * span
+
+    def _add_ball_rows(self, ball: BallClearance) -> None:
+        """Append the foot-ball row (its four frame points go last in the point list)."""
+        self._points.append(ball.points())
+        self.lb, self.ub = np.append(self.lb, 0.0), np.append(self.ub, np.inf)
+        self.row_family, self.row_names = self.row_family + ["ball_distance_m"], self.row_names + ["foot-ball"]
+        self.r = len(self.lb)
+        self.row_scale, self.active_band = np.append(self.row_scale, 1e-2), np.append(self.active_band, 1e-4)
+
+    def _ball_block(self, t: np.ndarray, pts: np.ndarray, js: np.ndarray | None):
+        """The foot-ball rows' values (K, 0|1) and Jacobians (K, 0|1, 3n) w.r.t. [q, qd, qdd]."""
+        if self.ball is None:
+            return np.zeros((len(t), 0)), None if js is None else np.zeros((len(t), 0, js.shape[-1]))
+        jp = None if js is None else js[:, -12:].reshape(len(t), 4, 3, -1)
+        return self.ball.rows(t, pts[:, -4:], jp)
 
     # ------------------------------------------------------------ trajectory
     def trajectory(self, x: np.ndarray) -> JointTrajectory:
@@ -140,7 +162,8 @@ class GridConstraints:
         base = self.n_height
         clear = np.stack([self.side * (pts[:, base + 2 * i, 1] - pts[:, base + 2 * i + 1, 1])
                           for i in range(len(self.pairs))], axis=1) if self.pairs else np.zeros((k_count, 0))
-        values = np.hstack([ev.tau_nm, zmp, fz[:, None], heights, clear])
+        ball_v, ball_j = self._ball_block(t, pts, ev.jacobians if gradient else None)
+        values = np.hstack([ev.tau_nm, zmp, fz[:, None], heights, clear, ball_v])
         jac = None
         if gradient:
             js = ev.jacobians  # (K, rows, 3n) w.r.t. [q, qd, qdd]
@@ -152,7 +175,7 @@ class GridConstraints:
             jc = (np.stack([self.side * (jp[:, base + 2 * i, 1] - jp[:, base + 2 * i + 1, 1])
                             for i in range(len(self.pairs))], axis=1)
                   if self.pairs else np.zeros((k_count, 0, 3 * n)))
-            js_rows = np.concatenate([js[:, :n], djz, jw[:, 5:6], jh, jc], axis=1)
+            js_rows = np.concatenate([js[:, :n], djz, jw[:, 5:6], jh, jc, ball_j], axis=1)
             jac = self.param.chain(js_rows, t)
         return GridValues(t, values, jac, q, qd, qdd, wrench, pts)
 

@@ -17,6 +17,7 @@ from drakevia.errors import InputError
 from drakevia.model.humanoid import HumanoidModel
 from drakevia.model.loading import load_model
 from drakevia.model.standing import standing_posture
+from drakevia.planning.ball_rows import ball_clearance
 from drakevia.planning.constraints import GridConstraints
 from drakevia.planning.spec import KickSpec
 from drakevia.planning.task import KickTask
@@ -87,6 +88,6 @@ def prepare_problem(spec: KickSpec, model: HumanoidModel | None = None,
     model = model or load_model(spec.robot)
     start, end = boundary_postures(spec, model)
     param = parameterisation(spec, start, end)
-    cons = GridConstraints(model, param, spec.limits, spec.solver.dynamics)
     task = KickTask.from_spec(spec, model, start)
+    cons = GridConstraints(model, param, spec.limits, spec.solver.dynamics, ball_clearance(spec, model, task))
     return Problem(spec, model, param, cons, task)

@@ -231,11 +231,15 @@ class KickPlan:
         """Re-evaluate every constraint from X on a grid of ``verify_step_s`` (finer than the
         planner's) and the joint limits exactly; returns the largest violation per family."""
         from drakevia.model.loading import load_model
+        from drakevia.planning.ball_rows import ball_clearance
         from drakevia.planning.constraints import GridConstraints
+        from drakevia.planning.task import KickTask
 
         spec = self.kick_spec()
         model = model or load_model(spec.robot)
-        cons = GridConstraints(model, self.parameterisation(), spec.limits, dynamics="drake")
+        task = KickTask.from_spec(spec, model, np.asarray(self.start_positions_rad))
+        cons = GridConstraints(model, self.parameterisation(), spec.limits, dynamics="drake",
+                               ball=ball_clearance(spec, model, task))
         t = np.linspace(0.0, self.tf, round(self.tf / verify_step_s) + 1)
         return cons.verify(self.x(), t).report
 

@@ -23,6 +23,7 @@ from drakevia.errors import InputError
 __all__ = ["BallSpec", "ImpactSpec", "KickSpec", "LimitsSpec", "SipSpec", "SolverSpec"]
 
 KICKS = ("ground", "air")
+CONTACTS = ("surface", "toe")
 SOLVERS = ("snopt", "ipopt")
 SIP_MODES = ("adaptive", "fixed")
 MAX_VIA_POINTS = 20
@@ -152,16 +153,26 @@ class ImpactSpec:
     contact_angle_deg: theta_b, the angle below the horizontal of the line from
         the ball centre to the contact point (0 = the ball's equator).
     kind: "ground" (V_y = V_z = 0, maximise V_x) or "air" (V_y = 0, maximise 2 V_x V_z / g).
+    direction_deg: psi, the kick direction (yaw in the ground plane, + = to the left):
+        it turns the foot's posture, the contact normal and the velocity axes
+        (V_x forward along psi, V_y across it).
+    contact: "surface" (the point of the foot's collision box whose surface normal is
+        the ball's normal at the contact meets the ball there) or "toe" (the paper's
+        toe point, whatever else of the foot touches the ball first).
     """
 
     kind: str = "ground"
     foot_angle_deg: float = 0.0
     contact_angle_deg: float = 0.0
+    direction_deg: float = 0.0
+    contact: str = "surface"
 
     def __post_init__(self) -> None:
         _choice("impact.kind", self.kind, KICKS)
         _set(self, "foot_angle_deg", _finite("impact.foot_angle_deg", self.foot_angle_deg, -80.0, 80.0))
         _set(self, "contact_angle_deg", _finite("impact.contact_angle_deg", self.contact_angle_deg, -80.0, 80.0))
+        _set(self, "direction_deg", _finite("impact.direction_deg", self.direction_deg, -45.0, 45.0))
+        _choice("impact.contact", self.contact, CONTACTS)
 
 
 @dataclass(frozen=True)
@@ -177,6 +188,8 @@ class LimitsSpec:
     clearance_ramp_s: the clearance rises from 0 at t = 0 to ``foot_clearance_m`` over
         this time, and falls back to 0 over the same time before tf (a C2 quintic ramp).
     leg_clearance: enforce the robot config's leg-to-leg clearance pairs.
+    ball_clearance: the kicking foot's collision box keeps a signed distance >= 0
+        to the ball on [0, t_via) (no early contact).
     """
 
     torque_fraction: float = 1.0
@@ -185,6 +198,7 @@ class LimitsSpec:
     foot_clearance_m: float = 0.0
     clearance_ramp_s: float = 0.2
     leg_clearance: bool = True
+    ball_clearance: bool = True
 
     def __post_init__(self) -> None:
         _set(self, "torque_fraction", _finite("limits.torque_fraction", self.torque_fraction, 0.0, 10.0,
@@ -196,6 +210,7 @@ class LimitsSpec:
         _set(self, "clearance_ramp_s", _finite("limits.clearance_ramp_s", self.clearance_ramp_s, 0.0, 100.0,
                                                open_lo=True))
         _set(self, "leg_clearance", _c.boolean("limits.leg_clearance", self.leg_clearance))
+        _set(self, "ball_clearance", _c.boolean("limits.ball_clearance", self.ball_clearance))
 
 
 @dataclass(frozen=True)

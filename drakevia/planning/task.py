@@ -6,14 +6,30 @@ y left, z up. The support foot's toe is the front edge of its sole rectangle.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from drakevia.errors import InputError
 from drakevia.model.humanoid import GRAVITY_M_S2, HumanoidModel
 from drakevia.planning.spec import KickSpec
 
-__all__ = ["KickTask", "rotation_error", "rot_y"]
+__all__ = ["KickTask", "box_contact_point", "rot_y", "rot_z", "rotation_error"]
+
+
+def rot_z(angle_rad: float) -> np.ndarray:
+    c, s = np.cos(angle_rad), np.sin(angle_rad)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def box_contact_point(centre_m, half_extents_m, normal, near_m, tol: float = 1e-9) -> np.ndarray:
+    """The point of a box (its frame) that a sphere touching it along the unit ``normal`` (box frame,
+    out of the box into the ball) meets: the box's support point in that direction. Where the
+    support is an edge or a face (a normal component within ``tol`` of 0), the point of it
+    nearest ``near_m``. A sphere touching there keeps a signed distance >= 0 to the whole box."""
+    c, h, n = (np.asarray(a, dtype=float) for a in (centre_m, half_extents_m, normal))
+    free = np.abs(n) <= tol
+    return np.where(free, np.clip(near_m, c - h, c + h), c + np.sign(n) * h)
 
 
 def rot_y(angle_rad: float) -> np.ndarray:
@@ -37,6 +53,11 @@ class KickTask:
         toe_rotation: R_d, the kicking sole's target orientation (pitched toe-down by theta_f).
         fixed_velocity_axes: indices of toe velocity components held at zero (ground: y, z; air: y).
         kind: "ground" (maximise V_x, Eq. 23) or "air" (maximise 2 V_x V_z / g, Eq. 24).
+        heading: rotation about z by the kick direction psi; velocity components are
+            taken in its axes (x along psi, y across, z up).
+        contact_point_m: where the foot meets the ball (on the ball's surface).
+        contact_normal: the unit normal there, out of the foot into the ball.
+        contact_in_foot_m: the foot point (sole frame) that meets it, or None (the toe).
     """
 
     ball_centre_m: np.ndarray
@@ -47,22 +68,43 @@ class KickTask:
     kind: str
     toe_frame: str
     support_toe_x_m: float
+    heading: np.ndarray = field(default_factory=lambda: np.eye(3))
+    contact_point_m: np.ndarray | None = None
+    contact_normal: np.ndarray | None = None
+    contact_in_foot_m: np.ndarray | None = None
 
     @classmethod
     def from_spec(cls, spec: KickSpec, model: HumanoidModel, standing_q: np.ndarray) -> "KickTask":
+        from drakevia.ball.sdf import kicking_sole_box
+
         cfg = model.config
         toe_x = cfg.support_rectangle.x_m[1]
         toe_standing = model.frame_pose(cfg.kicking_toe_frame, standing_q)[0]
-        _, sole_standing = model.frame_pose(cfg.kicking_sole_frame, standing_q)
+        sole_p, sole_standing = model.frame_pose(cfg.kicking_sole_frame, standing_q)
         ball = spec.ball
         lateral = float(toe_standing[1]) if ball.lateral_m is None else ball.lateral_m
         centre = np.array([toe_x + ball.distance_m, lateral, ball.height_m])
         theta_b = np.radians(spec.impact.contact_angle_deg)
+        heading = rot_z(np.radians(spec.impact.direction_deg))
         r = ball.radius
-        contact = centre + r * np.array([-np.cos(theta_b), 0.0, -np.sin(theta_b)])
-        rotation = rot_y(np.radians(spec.impact.foot_angle_deg)) @ sole_standing
+        normal = heading @ np.array([np.cos(theta_b), 0.0, np.sin(theta_b)])
+        contact = centre - r * normal
+        rotation = heading @ rot_y(np.radians(spec.impact.foot_angle_deg)) @ sole_standing
         axes = (1, 2) if spec.impact.kind == "ground" else (1,)
-        return cls(centre, r, contact, rotation, axes, spec.impact.kind, cfg.kicking_toe_frame, toe_x)
+        toe_target, in_foot = contact, None
+        if spec.impact.contact == "surface":
+            # The toe frame is parallel to the sole frame: place the toe so that the box's
+            # support point along the normal sits on the contact point.
+            toe_local = sole_standing.T @ (toe_standing - sole_p)
+            box = kicking_sole_box(model)
+            in_foot = box_contact_point(box.centre_m, box.half_extents_m, rotation.T @ normal, toe_local)
+            if float((rotation.T @ normal)[0]) < -1e-9:
+                raise InputError("impact.contact_angle_deg", spec.impact.contact_angle_deg,
+                                 f"a contact the front of the foot can make at foot_angle_deg = "
+                                 f"{spec.impact.foot_angle_deg:g} (the foot's normal there points backward)")
+            toe_target = contact + rotation @ (toe_local - in_foot)
+        return cls(centre, r, toe_target, rotation, axes, spec.impact.kind, cfg.kicking_toe_frame, toe_x,
+                   heading, contact, normal, in_foot)
 
     # The toe frame and the sole frame are parallel (both fixed on the foot with
     # the same axes), so the toe frame's rotation is the sole's posture R.
@@ -71,7 +113,7 @@ class KickTask:
         p, rot = model.frame_pose(self.toe_frame, q)
         _, vel = model.frame_velocity(self.toe_frame, q, v)
         return np.concatenate([p - self.toe_position_m, rotation_error(rot, self.toe_rotation),
-                               vel[list(self.fixed_velocity_axes)]])
+                               (self.heading.T @ vel)[list(self.fixed_velocity_axes)]])
 
     @property
     def forward_axes(self) -> tuple[int, ...]:
@@ -81,7 +123,8 @@ class KickTask:
         return (0,) if self.kind == "ground" else (0, 2)
 
     def objective(self, velocity):
-        """The quantity to maximise from the toe velocity (m/s for ground; m for air)."""
+        """The quantity to maximise from the toe velocity (world axes; m/s for ground; m for air)."""
+        velocity = self.heading.T @ velocity
         if self.kind == "ground":
             return velocity[0]
         return 2.0 * velocity[0] * velocity[2] / GRAVITY_M_S2
