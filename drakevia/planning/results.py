@@ -363,7 +363,7 @@ def _impact_summary(problem: Problem, x: np.ndarray, target: np.ndarray | None) 
               "position_error_m": float(np.linalg.norm(p - task.toe_position_m)), "rotation_error_deg": angle_deg}
     if target is None:
         impact["fixed_velocity_axes"] = list(task.fixed_velocity_axes)
-        impact["velocity_error_m_s"] = float(np.abs(vel[list(task.fixed_velocity_axes)]).max())
+        impact["velocity_error_m_s"] = float(np.abs((task.heading.T @ vel)[list(task.fixed_velocity_axes)]).max())
         return impact, float(task.cost(model, q_imp, v_imp))
     impact["target_velocity_m_s"] = np.asarray(target).tolist()
     impact["velocity_error_m_s"] = float(np.abs(vel - target).max())
@@ -452,5 +452,7 @@ def build_plan(problem: Problem, result: SipResult, wall_s: float, replan: Repla
         via_velocities_rad_s=[x[param.velocity_slice(k)].tolist() for k in range(param.m)],
         impact=impact, cost=cost, max_violation={k: float(v) for k, v in result.verification.report.items()},
         limits=_limits_summary(problem),
-        ball={"centre_m": task.ball_centre_m.tolist(), "radius_m": task.ball_radius_m},
+        ball={"centre_m": task.ball_centre_m.tolist(), "radius_m": task.ball_radius_m,
+              **({} if task.contact_point_m is None else {"contact_point_m": task.contact_point_m.tolist(),
+                                                         "contact_normal": task.contact_normal.tolist()})},
         spec=json.loads(json.dumps(spec.to_dict())), samples=_samples(problem, x), replan=replan_dict, notes=notes)

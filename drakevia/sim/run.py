@@ -141,6 +141,33 @@ def _robot_bodies(plan, sim):
     return get(cfg.pelvis_body, sim.robot), get(cfg.torso_body, sim.robot)
 
 
+def _rolling_hook(plant, sim, settings: SimSettings):
+    """The applied-force port and a function (context, floor normal force) -> the ball's
+    rolling-resistance wrench list (``drakevia.sim.rolling``); (None, None) without it."""
+    if settings.ball_rolling_resistance <= 0:
+        return None, None
+    from pydrake.multibody.math import SpatialForce
+    from pydrake.multibody.plant import ExternallyAppliedSpatialForce
+
+    from drakevia.sim.rolling import rolling_resistance_moment
+
+    ball = sim.ball
+    mass = ball.default_mass()
+    radius = sim.ball_radius_m
+    inertia_ratio = float(ball.default_rotational_inertia().get_moments()[0]) / (mass * radius**2)
+
+    def force(pctx, normal_force_n: float) -> list:
+        omega = ball.EvalSpatialVelocityInWorld(pctx).rotational()
+        moment = rolling_resistance_moment(omega, float(normal_force_n), settings.ball_rolling_resistance,
+                                           radius, mass, inertia_ratio, settings.time_step_s)
+        applied = ExternallyAppliedSpatialForce()
+        applied.body_index = ball.index()
+        applied.p_BoBq_B = np.zeros(3)
+        applied.F_Bq_W = SpatialForce(moment, np.zeros(3))
+        return [applied]
+    return plant.get_applied_spatial_force_input_port(), force
+
+
 def _run(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettings,
          duration_s: float | None, trace: dict | None, meshcat=None) -> SimulationReport:
     import time as _time
@@ -192,6 +219,7 @@ def _run(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettings,
     touched_obstacle = False
     scratch = plant.CreateDefaultContext()  # the planned posture, support sole at the origin
     q_scratch = plant.GetPositions(pctx).copy()
+    roll_port, roll_force = _rolling_hook(plant, sim, settings)
     simulator = Simulator(sim.diagram, context)
     if sim.visualizer is not None:
         sim.visualizer.StartRecording(False)
@@ -200,6 +228,8 @@ def _run(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettings,
         if k > 0:
             desired_port.FixValue(pctx, np.r_[q_des[k, order], qd_des[k, order]])
             actuation_port.FixValue(pctx, tau_ff[k, order])
+            if roll_force is not None and tally is not None:
+                roll_port.FixValue(pctx, roll_force(pctx, tally.get("ball", "floor")[2]))
             simulator.AdvanceTo(times[k])
         else:
             desired_port.FixValue(pctx, np.r_[q_des[0, order], qd_des[0, order]])

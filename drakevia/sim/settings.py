@@ -43,6 +43,8 @@ class SimSettings:
     obstacle_stiffness_n_m / obstacle_dissipation_s_m: the obstacle is a padded barrier (soft and
         strongly dissipative: a blocked ball stops at it instead of bouncing back into the robot).
     restitution: e of the simple impact model that the report compares with.
+    ball_rolling_resistance: c_rr of the ball on the floor (``drakevia.sim.rolling``; 0: none,
+        as Drake's point contact alone); the default is ``drakevia.ball.BallModel``'s.
     settle_s: simulated time after the plan ends (robot standing still, ball rolling).
     cop_margin_m: the CoP counts as inside the support sole when at least this far from
         every edge (a CoP on an edge means the foot is rotating about it).
@@ -67,6 +69,7 @@ class SimSettings:
     obstacle_stiffness_n_m: float = 2.0e4
     obstacle_dissipation_s_m: float = 10.0
     restitution: float = 0.6
+    ball_rolling_resistance: float = 0.05
     settle_s: float = 0.5
     cop_margin_m: float = 1e-3
 
@@ -89,6 +92,8 @@ class SimSettings:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and 0 < value < 1e12):
                 raise InputError(name, value, "a finite positive number")
+        if not (isinstance(self.ball_rolling_resistance, (int, float)) and 0 <= self.ball_rolling_resistance < 1):
+            raise InputError("ball_rolling_resistance", self.ball_rolling_resistance, "a coefficient in [0, 1)")
         if not (isinstance(self.restitution, (int, float)) and 0 <= self.restitution <= 1):
             raise InputError("restitution", self.restitution, "a coefficient in [0, 1]")
 

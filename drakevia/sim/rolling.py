@@ -1,0 +1,29 @@
+"""Rolling resistance on the simulated ball: the moment c_rr N R that opposes its rolling.
+
+Drake's point contact has no rolling resistance: a ball rolling on a rigid
+floor would roll forever. A real ball's floor pressure sits c_rr R ahead of the
+contact point, a moment c_rr N R about the horizontal axis of its spin that
+decelerates the rolling ball at c_rr g / (1 + k) (I = k m R^2;
+``drakevia.ball.flight``, whose model the ground-kick targets are planned with).
+Applied each step as an external moment on the ball while the floor pushes on
+it (N: the previous step's floor force). Within one step the moment may not
+reverse the spin: it is capped at the one that stops the rolling motion
+(inertia about the contact point (1 + k) m R^2) in one step.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["rolling_resistance_moment"]
+
+
+def rolling_resistance_moment(omega_rad_s: np.ndarray, normal_force_n: float, c_rr: float, radius_m: float,
+                              mass_kg: float, inertia_ratio: float, dt_s: float) -> np.ndarray:
+    """The resisting moment (3,) in N m, world axes, on a ball with angular velocity ``omega_rad_s``."""
+    w = np.array([omega_rad_s[0], omega_rad_s[1], 0.0])
+    speed = float(np.linalg.norm(w))
+    if c_rr <= 0 or normal_force_n <= 0 or speed == 0.0:
+        return np.zeros(3)
+    cap = (1 + inertia_ratio) * mass_kg * radius_m**2 * speed / dt_s
+    return -min(c_rr * normal_force_n * radius_m, cap) * w / speed

@@ -1,0 +1,152 @@
+"""The ball in planning: the foot-ball rows, the surface contact, the kick direction (issue 15, phase 2)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from drakevia.errors import InputError
+from drakevia.planning.spec import ImpactSpec, KickSpec, LimitsSpec
+
+
+@pytest.fixture(scope="module")
+def problem_2a():
+    from drakevia.planning.experiments import experiment_spec
+    from drakevia.planning.problem import prepare_problem
+
+    return prepare_problem(experiment_spec("2-a"))
+
+
+@pytest.fixture(scope="module")
+def plan_2a():
+    from drakevia.planning.experiments import experiment_spec
+    from drakevia.planning.pipeline import plan
+
+    return plan(experiment_spec("2-a"))
+
+
+def _ball_col(cons) -> int:
+    return cons.row_family.index("ball_distance_m")
+
+
+def _near_ball_x(problem):
+    from drakevia.planning.guess import initial_guess
+
+    return initial_guess(problem)
+
+
+def test_ball_rows_match_the_per_sample_distance(problem_2a):
+    """The grid row equals the box-sphere distance computed pose by pose through Drake (sdf module)."""
+    from drakevia.ball.sdf import foot_ball_distance
+
+    cons, task = problem_2a.cons, problem_2a.task
+    x = _near_ball_x(problem_2a)
+    t = np.array([0.1, 0.6, 0.75, 0.79, 0.7995, 0.8, 0.9])
+    values = cons.evaluate(x, t, gradient=False).values[:, _ball_col(cons)]
+    q = cons.joint_values(x, t)
+    expected, _ = foot_ball_distance(cons.model, cons.ball.box, task.ball_centre_m, task.ball_radius_m, q,
+                                     with_gradient=False)
+    before = t < 0.8
+    np.testing.assert_allclose(values[before], expected[before], atol=1e-12)
+    assert np.all(values[~before] == 1.0)  # switched off at and after t_via
+
+
+def test_ball_rows_jacobian_against_finite_differences(problem_2a):
+    cons = problem_2a.cons
+    rng = np.random.default_rng(3)
+    x = _near_ball_x(problem_2a) + 1e-3 * rng.standard_normal(cons.n_x)
+    t = np.array([0.5, 0.72, 0.77, 0.795])
+    col = _ball_col(cons)
+    jac = cons.evaluate(x, t).jacobians[:, col]
+    h = 1e-6
+    fd = np.empty_like(jac)
+    for i in range(cons.n_x):
+        e = np.zeros(cons.n_x)
+        e[i] = h
+        fd[:, i] = (cons.evaluate(x + e, t, gradient=False).values[:, col]
+                    - cons.evaluate(x - e, t, gradient=False).values[:, col]) / (2 * h)
+    np.testing.assert_allclose(jac, fd, atol=1e-6 * max(1.0, np.abs(fd).max()))
+    assert np.abs(jac).max() > 1e-3  # the rows do depend on X
+
+
+def test_box_contact_point_touches_without_penetrating():
+    """A sphere placed along the normal at the support point touches the box (distance 0), checked
+    against sampled box surface points for random normals, faces and edges included."""
+    from drakevia.ball.sdf import box_point_distance
+    from drakevia.planning.task import box_contact_point
+
+    rng = np.random.default_rng(1)
+    centre, half = np.array([0.014, -0.005, 0.006]), np.array([0.054, 0.0365, 0.006])
+    normals = [np.array([1.0, 0, 0]), np.array([0, 0, 1.0]), np.array([1.0, 0, 1.0]) / np.sqrt(2)]
+    normals += [v / np.linalg.norm(v) for v in rng.standard_normal((20, 3))]
+    grid = np.stack(np.meshgrid(*[np.linspace(-1, 1, 21)] * 3), -1).reshape(-1, 3)
+    surface = centre + half * grid[np.abs(grid).max(axis=1) == 1]
+    for n in normals:
+        p = box_contact_point(centre, half, n, np.array([0.068, -0.005, 0.0]))
+        for radius in (0.035, 0.2):
+            ball = p + radius * n
+            dist = box_point_distance(ball[None], centre, half)[0][0] - radius
+            assert abs(dist) < 1e-12
+            assert np.linalg.norm(surface - ball, axis=1).min() >= radius - 1e-12
+
+
+def test_air_kick_meets_the_ball_at_t_via_with_the_planned_normal(plan_2a):
+    """2-a: no foot point inside the ball before t_via (dense check), first contact at t_via,
+    at the planned point, along the planned normal (before this family: 5.4 ms early, front edge)."""
+    from drakevia.ball.predict import first_contact
+    from drakevia.ball.sdf import foot_ball_distance, kicking_sole_box
+    from drakevia.model.loading import load_model
+
+    model = load_model()
+    box = kicking_sole_box(model)
+    t_via = plan_2a.t_via[0]
+    t = np.arange(0.0, t_via, 1e-4)
+    q = plan_2a.trajectory().value(t)
+    dist, _ = foot_ball_distance(model, box, plan_2a.ball["centre_m"], plan_2a.ball["radius_m"], q,
+                                 with_gradient=False)
+    assert dist.min() > -1e-6
+    contact = first_contact(plan_2a, model, box)
+    assert contact is not None and abs(contact.time_s - t_via) < 1e-4
+    theta_b = np.radians(45.0)
+    np.testing.assert_allclose(contact.normal, [np.cos(theta_b), 0.0, np.sin(theta_b)], atol=1e-4)
+    centre = np.asarray(plan_2a.ball["centre_m"])
+    np.testing.assert_allclose(contact.point_m, centre - plan_2a.ball["radius_m"] * contact.normal, atol=1e-5)
+    assert plan_2a.max_violation["ball_distance_m"] <= 1e-6
+
+
+def test_kick_direction_turns_the_impact_velocity():
+    from drakevia.planning.experiments import experiment_spec
+    from drakevia.planning.pipeline import plan
+
+    base = experiment_spec("1-a")
+    spec = base.replace(impact=ImpactSpec(kind="ground", direction_deg=15.0))
+    result = plan(spec)
+    v = np.asarray(result.impact["velocity_m_s"])
+    assert np.degrees(np.arctan2(v[1], v[0])) == pytest.approx(15.0, abs=1e-3)
+    assert abs(v[2]) < 1e-6 and v[0] > 0.5
+    normal = np.asarray(result.ball["contact_normal"])
+    assert np.degrees(np.arctan2(normal[1], normal[0])) == pytest.approx(15.0, abs=1e-9)
+
+
+def test_rolling_resistance_moment():
+    """Opposes the horizontal spin with c_rr N R, never more than stops the rolling in one step."""
+    from drakevia.sim.rolling import rolling_resistance_moment
+
+    m, r, k, dt = 0.05, 0.035, 2 / 3, 1e-3
+    w = np.array([3.0, -4.0, 7.0])
+    tau = rolling_resistance_moment(w, m * 9.81, 0.05, r, m, k, dt)
+    np.testing.assert_allclose(tau, -0.05 * m * 9.81 * r * np.array([0.6, -0.8, 0.0]))
+    slow = rolling_resistance_moment(np.array([1e-3, 0, 0]), m * 9.81, 0.05, r, m, k, dt)
+    assert slow[0] == pytest.approx(-(1 + k) * m * r**2 * 1e-3 / dt)
+    assert not rolling_resistance_moment(w, 0.0, 0.05, r, m, k, dt).any()
+
+
+def test_spec_fields_are_validated():
+    with pytest.raises(InputError, match="impact.direction_deg"):
+        ImpactSpec(direction_deg=90.0)
+    with pytest.raises(InputError, match="impact.contact"):
+        ImpactSpec(contact="heel")
+    with pytest.raises(InputError, match="limits.ball_clearance"):
+        LimitsSpec(ball_clearance="yes")  # type: ignore[arg-type]
+    spec = KickSpec.from_dict({"impact": {"direction_deg": -20, "contact": "toe"}})
+    assert spec.impact.direction_deg == -20 and KickSpec.from_dict(spec.to_dict()) == spec
