@@ -220,6 +220,7 @@ def _run(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettings,
     scratch = plant.CreateDefaultContext()  # the planned posture, support sole at the origin
     q_scratch = plant.GetPositions(pctx).copy()
     roll_port, roll_force = _rolling_hook(plant, sim, settings)
+    tally = None  # the previous step's contacts (the rolling resistance's floor force)
     simulator = Simulator(sim.diagram, context)
     if sim.visualizer is not None:
         sim.visualizer.StartRecording(False)
