@@ -94,7 +94,15 @@ def _cmd_plan(args: argparse.Namespace) -> int:
               f"max violation {max(spline.max_violation.values()):.1e}, {spline.status}")
         print(f"wrote {path}")
         return 0
-    result = plan(spec)
+    if spec.ball.target is not None:  # issue 15: where the ball should end
+        from drakevia.ball.target import plan_to_target
+
+        aimed = plan_to_target(spec, (spec.ball.target.x_m, spec.ball.target.y_m))
+        result = aimed.plan
+        print(f"ball predicted to end at ({aimed.path.end_m[0]:.3f}, {aimed.path.end_m[1]:.3f}) m "
+              f"(target ({spec.ball.target.x_m:.3f}, {spec.ball.target.y_m:.3f}) m)")
+    else:
+        result = plan(spec)
     code = _save_and_report(result, out / f"{name}.json")
     if args.html:
         from drakevia.viz.playback import export_html

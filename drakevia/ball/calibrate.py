@@ -93,10 +93,10 @@ def contact_restitution(settings=None, ball_mass_kg: float = 0.05, radius_m: flo
 
 
 def simulated_ball_model(settings=None, ball_mass_kg: float = 0.05, radius_m: float = 0.035,
-                         speed_m_s: float = 2.0, rolling_resistance: float = 0.0) -> BallModel:
+                         speed_m_s: float = 2.0, rolling_resistance: float | None = None) -> BallModel:
     """A BallModel with the simulation's contact: its series stiffness, the ball's friction and the
-    restitution measured by the throw test at ``speed_m_s``. The simulation has no rolling
-    resistance unless it is given one (``rolling_resistance``)."""
+    restitution measured by the throw test at ``speed_m_s``, and the simulation's rolling
+    resistance (``settings.ball_rolling_resistance`` unless ``rolling_resistance`` is given)."""
     from drakevia.sim.settings import SimSettings
 
     settings = settings or SimSettings()
@@ -104,5 +104,7 @@ def simulated_ball_model(settings=None, ball_mass_kg: float = 0.05, radius_m: fl
     stiffness = k1 * k2 / (k1 + k2)
     dissipation = (k2 * settings.ball_dissipation_s_m + k1 * settings.robot_dissipation_s_m) / (k1 + k2)
     e = contact_restitution(settings, ball_mass_kg, radius_m, speed_m_s)
+    if rolling_resistance is None:
+        rolling_resistance = settings.ball_rolling_resistance
     return BallModel(mass_kg=ball_mass_kg, radius_m=radius_m, restitution=e, friction=settings.ball_friction,
                      stiffness_n_m=stiffness, dissipation_s_m=dissipation, rolling_resistance=rolling_resistance)

@@ -20,7 +20,7 @@ import yaml
 from drakevia import _coerce as _c
 from drakevia.errors import InputError
 
-__all__ = ["BallSpec", "ImpactSpec", "KickSpec", "LimitsSpec", "SipSpec", "SolverSpec"]
+__all__ = ["BallSpec", "BallTarget", "ImpactSpec", "KickSpec", "LimitsSpec", "SipSpec", "SolverSpec"]
 
 KICKS = ("ground", "air")
 CONTACTS = ("surface", "toe")
@@ -119,6 +119,19 @@ def read_document(path: str | Path, field_name: str = "config", error: type[Inpu
 
 
 @dataclass(frozen=True)
+class BallTarget:
+    """Where the kicked ball should end (``drakevia.ball.target``): its stop (ground kick, rolling)
+    or first landing (air kick) at (x_m, y_m), in the support-sole world like the ball's centre."""
+
+    x_m: float
+    y_m: float = 0.0
+
+    def __post_init__(self) -> None:
+        _set(self, "x_m", _finite("ball.target.x_m", self.x_m, -20.0, 20.0))
+        _set(self, "y_m", _finite("ball.target.y_m", self.y_m, -20.0, 20.0))
+
+
+@dataclass(frozen=True)
 class BallSpec:
     """The ball (Fig. 2). Distances in metres.
 
@@ -126,12 +139,14 @@ class BallSpec:
     height_m: h, height of the ball centre.
     lateral_m: y of the ball centre; None = in line with the kicking toe.
     radius_m: None = ``height_m`` (a ball resting on the ground).
+    target: None (kick as hard as the objective asks) or where the ball should end (BallTarget).
     """
 
     distance_m: float = 0.065
     height_m: float = 0.035
     lateral_m: float | None = None
     radius_m: float | None = None
+    target: BallTarget | None = None
 
     def __post_init__(self) -> None:
         _set(self, "distance_m", _finite("ball.distance_m", self.distance_m, 0.0, 2.0))
@@ -139,6 +154,16 @@ class BallSpec:
         _set(self, "lateral_m", _c.optional(_c.number, "ball.lateral_m", self.lateral_m, -2.0, 2.0))
         _set(self, "radius_m", _c.optional(_c.number, "ball.radius_m", self.radius_m, 0.0, self.height_m,
                                            open_lo=True))
+        if isinstance(self.target, dict):
+            known = {f.name for f in dataclasses.fields(BallTarget)}
+            for key in self.target:
+                if key not in known:
+                    raise InputError(f"ball.target.{key}", self.target[key], "a known field: x_m, y_m")
+            if "x_m" not in self.target:
+                raise InputError("ball.target", self.target, "a mapping with x_m (and y_m)")
+            _set(self, "target", BallTarget(**self.target))
+        elif self.target is not None and not isinstance(self.target, BallTarget):
+            raise InputError("ball.target", self.target, "a mapping {x_m: ..., y_m: ...}")
 
     @property
     def radius(self) -> float:
