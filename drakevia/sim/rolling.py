@@ -6,7 +6,10 @@ contact point, a moment c_rr N R about the horizontal axis of its spin that
 decelerates the rolling ball at c_rr g / (1 + k) (I = k m R^2;
 ``drakevia.ball.flight``, whose model the ground-kick targets are planned with).
 Applied each step as an external moment on the ball while the floor pushes on
-it (N: the previous step's floor force). Within one step the moment may not
+it (N: the previous step's floor force) and the ball rolls, its contact point's
+slip below ``ROLLING_SLIP_M_S`` (as in the flight model: while the ball slides,
+kinetic friction dominates and the moment is not applied; the slip shrinks by
+about 0.01 m/s per 1 ms step, so this is within two steps of rolling). Within one step the moment may not
 reverse the spin: it is capped at the one that stops the rolling motion
 (inertia about the contact point (1 + k) m R^2) in one step.
 """
@@ -15,7 +18,17 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["rolling_resistance_moment"]
+__all__ = ["ROLLING_SLIP_M_S", "rolling_resistance_moment", "slip_velocity"]
+
+#: Below this contact-point slip speed (m/s) the ball counts as rolling.
+ROLLING_SLIP_M_S = 0.02
+
+
+def slip_velocity(v_m_s: np.ndarray, omega_rad_s: np.ndarray, radius_m: float) -> np.ndarray:
+    """The horizontal velocity (3,) of the ball's material point touching the floor: v - R w x e_z."""
+    vc = np.asarray(v_m_s, dtype=float) - radius_m * np.cross(np.asarray(omega_rad_s, dtype=float), [0.0, 0.0, 1.0])
+    vc[2] = 0.0
+    return vc
 
 
 def rolling_resistance_moment(omega_rad_s: np.ndarray, normal_force_n: float, c_rr: float, radius_m: float,

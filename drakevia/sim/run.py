@@ -149,7 +149,11 @@ def _rolling_hook(plant, sim, settings: SimSettings):
     from pydrake.multibody.math import SpatialForce
     from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 
-    from drakevia.sim.rolling import rolling_resistance_moment
+    from drakevia.sim.rolling import (
+        ROLLING_SLIP_M_S,
+        rolling_resistance_moment,
+        slip_velocity,
+    )
 
     ball = sim.ball
     mass = ball.default_mass()
@@ -157,9 +161,12 @@ def _rolling_hook(plant, sim, settings: SimSettings):
     inertia_ratio = float(ball.default_rotational_inertia().get_moments()[0]) / (mass * radius**2)
 
     def force(pctx, normal_force_n: float) -> list:
-        omega = ball.EvalSpatialVelocityInWorld(pctx).rotational()
-        moment = rolling_resistance_moment(omega, float(normal_force_n), settings.ball_rolling_resistance,
-                                           radius, mass, inertia_ratio, settings.time_step_s)
+        velocity = ball.EvalSpatialVelocityInWorld(pctx)
+        omega = velocity.rotational()
+        rolling = np.linalg.norm(slip_velocity(velocity.translational(), omega, radius)) < ROLLING_SLIP_M_S
+        moment = rolling_resistance_moment(omega, float(normal_force_n) if rolling else 0.0,
+                                           settings.ball_rolling_resistance, radius, mass, inertia_ratio,
+                                           settings.time_step_s)
         applied = ExternallyAppliedSpatialForce()
         applied.body_index = ball.index()
         applied.p_BoBq_B = np.zeros(3)

@@ -1,0 +1,71 @@
+"""The predicted ball path of a KickPlan (issue 15): top and side views, the target, a re-plan's original.
+
+The path is ``drakevia.ball.target.ball_path``: the impulse model's launch with
+the simulation's contact (``drakevia.ball.calibrate.simulated_ball_model``),
+then the ballistic flight (air kick, to its first landing) or the slide and
+roll to a stop (ground kick, rolling resistance c_rr). Lengths in cm, in the
+support-sole world. Importing this module does not import matplotlib.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from drakevia.errors import UnreachableError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.figure import Figure
+
+__all__ = ["ball_path_figure", "predicted_ball_path"]
+
+
+def predicted_ball_path(plan: Any, model: Any = None, settings: Any = None) -> Any:
+    """The predicted BallPath of ``plan`` (None if the foot never touches the ball)."""
+    from drakevia.ball.target import _path
+    from drakevia.model.loading import load_model
+    from drakevia.sim.settings import SimSettings
+
+    model = model or load_model(plan.kick_spec().robot)
+    try:
+        return _path(plan, model, settings or SimSettings())
+    except UnreachableError:
+        return None
+
+
+def _draw(axes: Any, path: Any, label: str, style: str) -> None:
+    cm = 100.0 * path.path_m
+    end = 100.0 * path.end_m
+    for ax, (i, j) in zip(axes, ((0, 1), (0, 2))):
+        ax.plot(cm[:, i], cm[:, j], style, lw=1.5, label=label)
+        ax.plot(end[i], end[j], "o", color=ax.lines[-1].get_color(), ms=5)
+
+
+def ball_path_figure(plan: Any, original: Any = None, model: Any = None, settings: Any = None) -> Figure:
+    """Top (x-y) and side (x-z) views of the predicted ball path, the target, and a re-plan's original."""
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Circle
+
+    fig = Figure(figsize=(9.0, 4.5), layout="constrained")
+    top, side = fig.subplots(1, 2)
+    centre, radius = 100.0 * np.asarray(plan.ball["centre_m"], dtype=float), 100.0 * float(plan.ball["radius_m"])
+    for ax, (i, j) in zip((top, side), ((0, 1), (0, 2))):
+        ax.add_patch(Circle((centre[i], centre[j]), radius, fc="orange", ec="k", alpha=0.5))
+    if original is not None:
+        first = predicted_ball_path(original, model, settings)
+        if first is not None:
+            _draw((top, side), first, f"original {original.experiment or ''}".strip(), "--")
+    path = predicted_ball_path(plan, model, settings)
+    if path is not None:
+        speed = float(np.linalg.norm(path.launch.impact.velocity_m_s))
+        _draw((top, side), path, f"{plan.experiment or 'kick'}: launch {speed:.2f} m/s", "-")
+    target = plan.kick_spec().ball.target
+    if target is not None:
+        top.plot(100.0 * target.x_m, 100.0 * target.y_m, "*", ms=12, color="red", label="target")
+        side.plot(100.0 * target.x_m, radius, "*", ms=12, color="red")
+    side.axhline(0.0, color="k", lw=0.8)
+    top.set(xlabel="x (cm)", ylabel="y (cm)", title="Predicted ball path, top view", aspect="equal")
+    side.set(xlabel="x (cm)", ylabel="z (cm)", title="side view")
+    top.legend(fontsize=8)
+    return fig
