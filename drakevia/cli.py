@@ -127,7 +127,7 @@ def _cmd_plot(args: argparse.Namespace) -> int:
     plan = KickPlan.load(args.plan)
     check_output_dir(args.out)
     original = KickPlan.load(args.original) if args.original else _original_of(plan, Path(args.plan))
-    for path in write_figures(plan, args.out, original=original).values():
+    for path in write_figures(plan, args.out, original=original, ball=args.ball).values():
         print(f"wrote {path}")
     return 0
 
@@ -313,6 +313,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("plan")
     p.add_argument("--out", default="out/figures")
     p.add_argument("--original", help="for a re-plan: its source plan (default: <source>.json beside it)")
+    p.add_argument("--ball", action="store_true", help="also ball_path.png: the predicted ball path and target")
     p.set_defaults(func=_cmd_plot)
     p = sub.add_parser("show", help="play a saved plan in Meshcat, or export it as HTML", parents=[common])
     p.add_argument("plan")

@@ -66,6 +66,30 @@ def ball_path_figure(plan: Any, original: Any = None, model: Any = None, setting
         side.plot(100.0 * target.x_m, radius, "*", ms=12, color="red")
     side.axhline(0.0, color="k", lw=0.8)
     top.set(xlabel="x (cm)", ylabel="y (cm)", title="Predicted ball path, top view", aspect="equal")
-    side.set(xlabel="x (cm)", ylabel="z (cm)", title="side view")
+    side.set(xlabel="x (cm)", ylabel="z (cm)", title="side view", aspect="equal")
     top.legend(fontsize=8)
     return fig
+
+
+def draw_ball_prediction(plan: Any, meshcat: Any, prefix: str, original: Any = None) -> None:
+    """Draw the predicted ball path (orange), a re-plan's original path (grey) and the target (red)
+    into a Meshcat scene under ``prefix``; a plan whose prediction fails draws none."""
+    from pydrake.geometry import Rgba, Sphere
+    from pydrake.math import RigidTransform
+
+    from drakevia.errors import DrakeviaError
+
+    for name, which, rgba in (("ball_prediction", plan, Rgba(1.0, 0.5, 0.0, 0.9)),
+                              ("ball_prediction_original", original, Rgba(0.5, 0.5, 0.5, 0.9))):
+        if which is None:
+            continue
+        try:
+            path = predicted_ball_path(which)
+        except DrakeviaError:
+            path = None
+        if path is not None:
+            meshcat.SetLine(f"{prefix}/{name}", path.path_m.T, 2.0, rgba)
+    target = plan.kick_spec().ball.target
+    if target is not None:
+        meshcat.SetObject(f"{prefix}/ball_target", Sphere(0.01), Rgba(0.9, 0.1, 0.1, 1.0))
+        meshcat.SetTransform(f"{prefix}/ball_target", RigidTransform([target.x_m, target.y_m, 0.005]))

@@ -206,8 +206,10 @@ def torques_figure(plan: KickPlan) -> Figure:
 
 
 # ------------------------------------------------------------------------ writing
-def write_figures(plan: KickPlan, out_dir: str | Path, original: KickPlan | None = None) -> dict[str, Path]:
-    """Write toe_path.png, zmp.png, joints.png and torques.png into ``out_dir`` (created if needed).
+def write_figures(plan: KickPlan, out_dir: str | Path, original: KickPlan | None = None,
+                  ball: bool = False) -> dict[str, Path]:
+    """Write toe_path.png, zmp.png, joints.png and torques.png into ``out_dir`` (created if needed);
+    with ``ball`` also ball_path.png (``drakevia.viz.ball_figure``: the predicted ball path, the target).
 
     Every figure is drawn before any file is written and each file is written to a
     temporary name and renamed, so a failure leaves no partial or missing-half output.
@@ -218,6 +220,10 @@ def write_figures(plan: KickPlan, out_dir: str | Path, original: KickPlan | None
         raise InputError("out_dir", str(out), "a directory (or a path where one can be created), not a file")
     figures = {"toe_path": toe_path_figure(plan, original), "zmp": zmp_figure(plan),
                "joints": joints_figure(plan), "torques": torques_figure(plan)}
+    if ball:
+        from drakevia.viz.ball_figure import ball_path_figure
+
+        figures["ball_path"] = ball_path_figure(plan, original)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:

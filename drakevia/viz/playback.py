@@ -162,6 +162,9 @@ def _scene_shapes(plan: KickPlan, scene: SceneSpec, meshcat: Any) -> None:
     toe = np.asarray(plan.samples.get("toe_position_m", []), dtype=float)
     if toe.ndim == 2 and toe.shape[1] == 3:
         meshcat.SetLine(f"{PREFIX}/toe_path", toe[::5].T, 2.0, Rgba(0.1, 0.3, 0.9, 1.0))
+    from drakevia.viz.ball_figure import draw_ball_prediction  # issue 15: predicted ball path, target
+
+    draw_ball_prediction(plan, meshcat, PREFIX)
     mid = gx / 2
     meshcat.SetCameraPose(np.array([mid, c[1] - 1.1, 0.45]), np.array([mid, c[1], 0.1]))
 
