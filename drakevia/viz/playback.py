@@ -138,6 +138,8 @@ def _scene_shapes(plan: KickPlan, scene: SceneSpec, meshcat: Any) -> None:
     from pydrake.geometry import Box, Cylinder, Rgba, Sphere
     from pydrake.math import RigidTransform, RollPitchYaw
 
+    from drakevia.viz.ball_figure import draw_ball_prediction
+
     c, r = np.asarray(plan.ball["centre_m"], dtype=float), float(plan.ball["radius_m"])
     gx, w, h, pr = c[0] + scene.goal_distance_m, scene.goal_width_m, scene.goal_height_m, GOAL_POST_RADIUS_M
 
@@ -162,9 +164,7 @@ def _scene_shapes(plan: KickPlan, scene: SceneSpec, meshcat: Any) -> None:
     toe = np.asarray(plan.samples.get("toe_position_m", []), dtype=float)
     if toe.ndim == 2 and toe.shape[1] == 3:
         meshcat.SetLine(f"{PREFIX}/toe_path", toe[::5].T, 2.0, Rgba(0.1, 0.3, 0.9, 1.0))
-    from drakevia.viz.ball_figure import draw_ball_prediction  # issue 15: predicted ball path, target
-
-    draw_ball_prediction(plan, meshcat, PREFIX)
+    draw_ball_prediction(plan, meshcat, PREFIX)  # issue 15: the predicted ball path and the target
     mid = gx / 2
     meshcat.SetCameraPose(np.array([mid, c[1] - 1.1, 0.45]), np.array([mid, c[1], 0.1]))
 
