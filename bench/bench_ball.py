@@ -53,9 +53,10 @@ def main() -> None:
     model = load_model()
     settings = SimSettings(time_step_s=args.dt)
     print(f"time step {args.dt * 1e3:g} ms")
-    print("| case | t_via (s) | contact predicted (s) | contact simulated (s) | feature | e | m_eff servo (kg) "
-          "| T (ms) | ball speed simulated (m/s) | predicted (m/s) | error | classic model (m/s) | error |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("| case | t_via (s) | contact predicted (s) | first touch simulated (s) | first force step (s) | feature "
+          "| e | m_eff servo (kg) | T (ms) | ball speed simulated (m/s) | predicted (m/s) | error "
+          "| classic model (m/s) | error |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     worst = 0.0
     for name in names:
         plan = plans[name]
@@ -66,12 +67,16 @@ def main() -> None:
         approach = float(launch.contact.normal @ launch.contact.foot_velocity_m_s)
         launch = predict_launch(plan, model, simulated_ball_model(settings, speed_m_s=approach), settings)
         assert launch is not None
-        report = simulate(plan, with_obstacle=False, settings=settings, duration_s=plan.t_via[0] + 0.1)
+        trace: dict = {}
+        report = simulate(plan, with_obstacle=False, settings=settings, duration_s=plan.t_via[0] + 0.1,
+                          trace=trace)
+        touch = simulated_first_touch(plan, trace, settings, model)
         simulated = float(np.linalg.norm(report.ball_velocity_after_impact_m_s))
         classic = float(np.linalg.norm(report.ball_velocity_model_m_s))
         err = launch.impact.speed_m_s / simulated - 1
         worst = max(worst, abs(err))
-        print(f"| {name} | {plan.t_via[0]:.3f} | {launch.contact.time_s:.4f} | {report.impact['time_s']:.4f} "
+        touch_s = "none" if touch is None else f"{touch:.4f}"
+        print(f"| {name} | {plan.t_via[0]:.3f} | {launch.contact.time_s:.4f} | {touch_s} | {report.impact['time_s']:.4f} "
               f"| {launch.contact.feature} | {launch.impact.restitution:.3f} | {launch.impact.effective_mass_kg:.3f} "
               f"| {launch.duration_s * 1e3:.1f} | {simulated:.3f} | {launch.impact.speed_m_s:.3f} | {err:+.1%} "
               f"| {classic:.3f} | {classic / simulated - 1:+.1%} |", flush=True)
@@ -82,6 +87,34 @@ def main() -> None:
 #: (ground, rolling at c_rr = 0.05) and 0.35-0.45 m (air, first landing) on HOAP-3.
 TARGETS = [("1-a", 0.5, 0.0), ("1-a", 1.0, 0.0), ("1-a", 0.5, 20.0), ("1-a", 0.5, -20.0),
            ("2-a", 0.3, 0.0), ("2-c", 0.3, 0.0)]
+
+
+def simulated_first_touch(plan, trace: dict, settings, model, window_s: float = 0.02) -> float | None:
+    """The first time (s) the simulated kicking sole box touches the simulated ball: the box-sphere
+    distance from the recorded states, its first zero crossing interpolated between steps. (The
+    report's contact time is the first step with a contact force, one step or two later.)"""
+    from drakevia.ball.sdf import box_point_distance, kicking_sole_box
+    from drakevia.sim.diagram import build_scene
+    from drakevia.sim.scene import SceneSpec
+
+    box = kicking_sole_box(model)
+    sim = build_scene(plan, SceneSpec(), False, settings)
+    plant = sim.plant
+    ctx = plant.CreateDefaultContext()
+    frame = plant.GetFrameByName(model.config.kicking_sole_frame, sim.robot)
+    t, x, ball = trace["t"], trace["x"], trace["ball_p"]
+    nq, r = plant.num_positions(), float(plan.ball["radius_m"])
+    prev = None
+    for k in np.flatnonzero(np.abs(t - plan.t_via[0]) <= window_s):
+        plant.SetPositions(ctx, x[k][:nq])
+        local = frame.CalcPoseInWorld(ctx).inverse().multiply(ball[k])
+        d = float(box_point_distance(local, box.centre_m, box.half_extents_m)[0][0] - r)
+        if d <= 0:
+            if prev is None:
+                return float(t[k])
+            return float(t[k - 1] + (t[k] - t[k - 1]) * prev / (prev - d))
+        prev = d
+    return None
 
 
 def simulated_end(report_trace: dict, kind: str, radius_m: float, contact_end_s: float) -> np.ndarray:
