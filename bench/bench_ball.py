@@ -133,6 +133,7 @@ def simulated_end(report_trace: dict, kind: str, radius_m: float, contact_end_s:
 
 def targets(dt: float, cases: list[str] | None) -> None:
     from drakevia.ball.target import plan_to_target
+    from drakevia.errors import DrakeviaError
     from drakevia.model.loading import load_model
     from drakevia.planning.experiments import experiment_spec
     from drakevia.planning.problem import prepare_problem
@@ -155,7 +156,13 @@ def targets(dt: float, cases: list[str] | None) -> None:
         psi = np.radians(direction)
         import time
         wall = time.perf_counter()
-        tp = plan_to_target(spec, centre[:2] + distance * np.array([np.cos(psi), np.sin(psi)]), settings, model)
+        try:
+            tp = plan_to_target(spec, centre[:2] + distance * np.array([np.cos(psi), np.sin(psi)]), settings,
+                                model)
+        except DrakeviaError as exc:
+            print(f"| {name} | {distance:.2f}, {direction:+.0f} | not planned: {str(exc).splitlines()[0][:160]} |",
+                  flush=True)
+            continue
         wall = time.perf_counter() - wall
         trace: dict = {}
         launch = tp.path.launch

@@ -42,6 +42,11 @@ def test_impact_pose_and_velocity(which, request, model):
     target = np.array([toe_x + spec.ball.distance_m - r * np.cos(tb),
                        model.frame_pose(result.toe_frame, np.array(result.start_positions_rad))[0][1],
                        spec.ball.height_m - r * np.sin(tb)])
+    if which == "air":  # issue 15: the instep (the sole box's top face, normal along the ball's) meets the ball
+        from drakevia.ball.sdf import kicking_sole_box
+
+        box = kicking_sole_box(model)
+        p = p + rot @ np.array([0.0, 0.0, box.centre_m[2] + box.half_extents_m[2]])
     assert np.linalg.norm(p - target) < 1e-4
     rel = rot_y(np.radians(spec.impact.foot_angle_deg)).T @ rot
     assert np.degrees(np.arccos(np.clip((np.trace(rel) - 1) / 2, -1, 1))) < 0.1
@@ -60,7 +65,8 @@ def test_constraints_hold_between_grid_points(which, request):
     assert result.success
     assert result.sip_rounds >= 1 and result.grid_points > 0
     report = result.check(verify_step_s=1e-4)  # 10x finer than the planner's verification grid
-    assert set(report) == {"joint_rad", "torque_nm", "zmp_m", "normal_force_n", "foot_height_m", "leg_clearance_m"}
+    assert set(report) == {"joint_rad", "torque_nm", "zmp_m", "normal_force_n", "foot_height_m", "leg_clearance_m",
+                           "ball_distance_m"}
     assert max(report.values()) <= 1e-6, report
     assert max(result.max_violation.values()) <= 1e-6
 
