@@ -150,3 +150,19 @@ def test_spec_fields_are_validated():
         LimitsSpec(ball_clearance="yes")  # type: ignore[arg-type]
     spec = KickSpec.from_dict({"impact": {"direction_deg": -20, "contact": "toe"}})
     assert spec.impact.direction_deg == -20 and KickSpec.from_dict(spec.to_dict()) == spec
+
+
+@pytest.mark.slow
+def test_simulated_air_kick_first_touch_within_1ms_of_t_via(plan_2a):
+    """Issue 15's acceptance on 2-a: in Drake the foot first touches the ball within 1 ms of t_via
+    (the box-sphere distance on the simulated states; before the foot-ball rows: 5 ms early)."""
+    from drakevia.ball.measure import simulated_first_touch
+    from drakevia.model.loading import load_model
+    from drakevia.sim.run import simulate
+    from drakevia.sim.settings import SimSettings
+
+    settings = SimSettings()
+    trace: dict = {}
+    simulate(plan_2a, with_obstacle=False, settings=settings, duration_s=plan_2a.t_via[0] + 0.02, trace=trace)
+    touch = simulated_first_touch(plan_2a, trace, settings, load_model())
+    assert touch is not None and abs(touch - plan_2a.t_via[0]) <= 1e-3
