@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from drakevia.ball.predict import Launch
 from drakevia.errors import UnreachableError
 
 __all__ = ["BallPath", "TargetPlan", "ball_path", "plan_to_target"]
@@ -37,7 +38,7 @@ __all__ = ["BallPath", "TargetPlan", "ball_path", "plan_to_target"]
 class BallPath:
     """A predicted ball path: the launch, the end point (landing or stop, m) and samples (N, 3) of it."""
 
-    launch: object
+    launch: Launch
     end_m: np.ndarray
     path_m: np.ndarray
     kind: str

@@ -75,7 +75,7 @@ def draw_ball_prediction(plan: Any, meshcat: Any, prefix: str, original: Any = N
     """Draw the predicted ball path (orange), a re-plan's original path (grey) and the target (red)
     into a Meshcat scene under ``prefix``; a plan whose prediction fails draws none."""
     from pydrake.geometry import Rgba, Sphere
-    from pydrake.math import RigidTransform
+    from pydrake.math import RigidTransform, RollPitchYaw
 
     from drakevia.errors import DrakeviaError
 
@@ -92,4 +92,6 @@ def draw_ball_prediction(plan: Any, meshcat: Any, prefix: str, original: Any = N
     target = plan.kick_spec().ball.target
     if target is not None:
         meshcat.SetObject(f"{prefix}/ball_target", Sphere(0.01), Rgba(0.9, 0.1, 0.1, 1.0))
-        meshcat.SetTransform(f"{prefix}/ball_target", RigidTransform([target.x_m, target.y_m, 0.005]))
+        meshcat.SetTransform(f"{prefix}/ball_target", RigidTransform(RollPitchYaw(0.0, 0.0, 0.0),
+                                                                   np.asarray([target.x_m, target.y_m, 0.005],
+                                                                              dtype=float)))
