@@ -46,6 +46,7 @@ def main() -> None:
         return
     names = args.cases or experiment_names()
     import importlib.util
+
     spec = importlib.util.spec_from_file_location("simulate_all", Path(__file__).with_name("simulate_all.py"))
     assert spec is not None and spec.loader is not None
     simulate_all = importlib.util.module_from_spec(spec)
@@ -54,9 +55,11 @@ def main() -> None:
     model = load_model()
     settings = SimSettings(time_step_s=args.dt)
     print(f"time step {args.dt * 1e3:g} ms")
-    print("| case | t_via (s) | contact predicted (s) | first touch simulated (s) | first force step (s) | feature "
-          "| e | m_eff servo (kg) | T (ms) | ball speed simulated (m/s) | predicted (m/s) | error "
-          "| classic model (m/s) | error |")
+    print(
+        "| case | t_via (s) | contact predicted (s) | first touch simulated (s) | first force step (s) "
+        "| feature | e | m_eff servo (kg) | T (ms) | ball speed simulated (m/s) | predicted (m/s) | error "
+        "| classic model (m/s) | error |"
+    )
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     worst = 0.0
     for name in names:
@@ -69,25 +72,36 @@ def main() -> None:
         launch = predict_launch(plan, model, simulated_ball_model(settings, speed_m_s=approach), settings)
         assert launch is not None
         trace: dict = {}
-        report = simulate(plan, with_obstacle=False, settings=settings, duration_s=plan.t_via[0] + 0.1,
-                          trace=trace)
+        report = simulate(
+            plan, with_obstacle=False, settings=settings, duration_s=plan.t_via[0] + 0.1, trace=trace
+        )
         touch = simulated_first_touch(plan, trace, settings, model)
         simulated = float(np.linalg.norm(report.ball_velocity_after_impact_m_s))
         classic = float(np.linalg.norm(report.ball_velocity_model_m_s))
         err = launch.impact.speed_m_s / simulated - 1
         worst = max(worst, abs(err))
         touch_s = "none" if touch is None else f"{touch:.4f}"
-        print(f"| {name} | {plan.t_via[0]:.3f} | {launch.contact.time_s:.4f} | {touch_s} | {report.impact['time_s']:.4f} "
-              f"| {launch.contact.feature} | {launch.impact.restitution:.3f} | {launch.impact.effective_mass_kg:.3f} "
-              f"| {launch.duration_s * 1e3:.1f} | {simulated:.3f} | {launch.impact.speed_m_s:.3f} | {err:+.1%} "
-              f"| {classic:.3f} | {classic / simulated - 1:+.1%} |", flush=True)
+        print(
+            f"| {name} | {plan.t_via[0]:.3f} | {launch.contact.time_s:.4f} | {touch_s} "
+            f"| {report.impact['time_s']:.4f} | {launch.contact.feature} | {launch.impact.restitution:.3f} "
+            f"| {launch.impact.effective_mass_kg:.3f} "
+            f"| {launch.duration_s * 1e3:.1f} | {simulated:.3f} | {launch.impact.speed_m_s:.3f} | {err:+.1%} "
+            f"| {classic:.3f} | {classic / simulated - 1:+.1%} |",
+            flush=True,
+        )
     print(f"largest |error| of the predicted speed: {worst:.1%} (target 10%)")
 
 
 #: (case, distance from the ball in m, direction in deg): the strongest kicks reach about 7 m
 #: (ground, rolling at c_rr = 0.05) and 0.35-0.45 m (air, first landing) on HOAP-3.
-TARGETS = [("1-a", 0.5, 0.0), ("1-a", 1.0, 0.0), ("1-a", 0.5, 20.0), ("1-a", 0.5, -20.0),
-           ("2-a", 0.3, 0.0), ("2-c", 0.3, 0.0)]
+TARGETS = [
+    ("1-a", 0.5, 0.0),
+    ("1-a", 1.0, 0.0),
+    ("1-a", 0.5, 20.0),
+    ("1-a", 0.5, -20.0),
+    ("2-a", 0.3, 0.0),
+    ("2-c", 0.3, 0.0),
+]
 
 
 def targets(dt: float, cases: list[str] | None) -> None:
@@ -105,8 +119,10 @@ def targets(dt: float, cases: list[str] | None) -> None:
     settings = SimSettings(time_step_s=dt)
     scene = SceneSpec(goal_distance_m=8.0, obstacle_distance_m=None)
     print(f"time step {dt * 1e3:g} ms, c_rr {settings.ball_rolling_resistance:g}")
-    print("| case | target (m, deg) | toe speed (m/s) | predicted end (m, deg) | simulated end (m, deg) "
-          "| distance error | direction error | plan (s) |")
+    print(
+        "| case | target (m, deg) | toe speed (m/s) | predicted end (m, deg) | simulated end (m, deg) "
+        "| distance error | direction error | plan (s) |"
+    )
     print("|---|---|---|---|---|---|---|---|")
     for name, distance, direction in TARGETS:
         if cases and name not in cases:
@@ -115,30 +131,48 @@ def targets(dt: float, cases: list[str] | None) -> None:
         centre = prepare_problem(spec, model).task.ball_centre_m
         psi = np.radians(direction)
         import time
+
         wall = time.perf_counter()
         try:
-            tp = plan_to_target(spec, centre[:2] + distance * np.array([np.cos(psi), np.sin(psi)]), settings,
-                                model)
+            tp = plan_to_target(
+                spec, centre[:2] + distance * np.array([np.cos(psi), np.sin(psi)]), settings, model
+            )
         except DrakeviaError as exc:
-            print(f"| {name} | {distance:.2f}, {direction:+.0f} | not planned: {str(exc).splitlines()[0][:160]} |",
-                  flush=True)
+            print(
+                f"| {name} | {distance:.2f}, {direction:+.0f} "
+                f"| not planned: {str(exc).splitlines()[0][:150]} |",
+                flush=True,
+            )
             continue
         wall = time.perf_counter() - wall
         trace: dict = {}
         launch = tp.path.launch
         horizon = 1.0 if spec.impact.kind == "air" else 4.0 * distance + 1.0
-        report = simulate(tp.plan, scene, with_obstacle=False, settings=settings, trace=trace,
-                          duration_s=float(tp.plan.t_via[0]) + horizon)
-        end = simulated_end(trace, spec.impact.kind, float(tp.plan.ball["radius_m"]),
-                            float(report.impact.get("contact_end_s", launch.contact.time_s)))
+        report = simulate(
+            tp.plan,
+            scene,
+            with_obstacle=False,
+            settings=settings,
+            trace=trace,
+            duration_s=float(tp.plan.t_via[0]) + horizon,
+        )
+        end = simulated_end(
+            trace,
+            spec.impact.kind,
+            float(tp.plan.ball["radius_m"]),
+            float(report.impact.get("contact_end_s", launch.contact.time_s)),
+        )
         d = end[:2] - centre[:2]
         sim_dist, sim_dir = float(np.linalg.norm(d)), float(np.degrees(np.arctan2(d[1], d[0])))
         moving = float(np.linalg.norm(trace["ball_v"][-1][:2]))
         note = "" if spec.impact.kind == "air" or moving < 0.02 else f" (still rolling at {moving:.2f} m/s)"
         toe = float(np.linalg.norm(tp.plan.impact["velocity_m_s"]))
-        print(f"| {name} | {distance:.2f}, {direction:+.0f} | {toe:.3f} | {tp.path.distance_m(centre):.3f}, "
-              f"{tp.path.direction_deg(centre):+.2f} | {sim_dist:.3f}, {sim_dir:+.2f}{note} "
-              f"| {sim_dist / distance - 1:+.1%} | {sim_dir - direction:+.2f} deg | {wall:.0f} |", flush=True)
+        print(
+            f"| {name} | {distance:.2f}, {direction:+.0f} | {toe:.3f} | {tp.path.distance_m(centre):.3f}, "
+            f"{tp.path.direction_deg(centre):+.2f} | {sim_dist:.3f}, {sim_dir:+.2f}{note} "
+            f"| {sim_dist / distance - 1:+.1%} | {sim_dir - direction:+.2f} deg | {wall:.0f} |",
+            flush=True,
+        )
 
 
 if __name__ == "__main__":

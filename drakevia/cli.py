@@ -313,7 +313,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("plan")
     p.add_argument("--out", default="out/figures")
     p.add_argument("--original", help="for a re-plan: its source plan (default: <source>.json beside it)")
-    p.add_argument("--ball", action="store_true", help="also ball_path.png: the predicted ball path and target")
+    p.add_argument("--ball", action="store_true", help="also ball_path.png: predicted ball path and target")
     p.set_defaults(func=_cmd_plot)
     p = sub.add_parser("show", help="play a saved plan in Meshcat, or export it as HTML", parents=[common])
     p.add_argument("plan")

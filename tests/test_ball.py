@@ -43,6 +43,7 @@ G = GRAVITY_M_S2
 @pytest.fixture(scope="module")
 def model():
     from drakevia.model.loading import load_model
+
     return load_model()
 
 
@@ -109,21 +110,26 @@ def test_servo_pulse_response_matches_integration(model, kick_posture):
         return np.r_[y[n:], np.linalg.solve(mass, g * phi - kd * y[n:] - kp * y[:n])]
 
     sol = solve_ivp(rhs, (0, duration), np.zeros(2 * n), method="Radau", rtol=1e-10, atol=1e-12)
-    np.testing.assert_allclose(_pulse_response(mass, kp, kd, duration) @ g, sol.y[n:, -1], rtol=1e-5, atol=1e-8)
-    np.testing.assert_allclose(_pulse_response(mass, 0 * kp, 0 * kd, duration), np.linalg.inv(mass),
-                               rtol=1e-8, atol=1e-8)
+    np.testing.assert_allclose(
+        _pulse_response(mass, kp, kd, duration) @ g, sol.y[n:, -1], rtol=1e-5, atol=1e-8
+    )
+    np.testing.assert_allclose(
+        _pulse_response(mass, 0 * kp, 0 * kd, duration), np.linalg.inv(mass), rtol=1e-8, atol=1e-8
+    )
 
 
 def test_servo_mobility_is_stiffer_than_free_joints(model, kick_posture):
     ball = BallModel()
     u = np.array([1.0, 0.0, 0.0])
     free = robot_mobility(model, kick_posture, "right_toe", np.zeros(3))
-    servo, duration = servo_mobility(model, kick_posture, "right_toe", np.zeros(3), u,
-                                     ServoGains.uniform(model.n, 300, 6), ball)
+    servo, duration = servo_mobility(
+        model, kick_posture, "right_toe", np.zeros(3), u, ServoGains.uniform(model.n, 300, 6), ball
+    )
     assert u @ servo @ u < u @ free @ u
     assert 3e-3 < duration < 6e-3
-    zero, _ = servo_mobility(model, kick_posture, "right_toe", np.zeros(3), u, ServoGains.uniform(model.n, 0, 0),
-                             ball)
+    zero, _ = servo_mobility(
+        model, kick_posture, "right_toe", np.zeros(3), u, ServoGains.uniform(model.n, 0, 0), ball
+    )
     np.testing.assert_allclose(zero, free, rtol=1e-7, atol=1e-9)
 
 
@@ -145,10 +151,10 @@ def test_impulse_matches_a_compliant_contact_integration(mu):
     (large mu) outcomes equal the rigid impulse model's."""
     ball = BallModel(restitution=0.5, friction=mu)
     m_f, e, k1 = 0.3, 0.5, 2e5
-    k2 = k1 / e ** 2
+    k2 = k1 / e**2
     n = np.array([1.0, 0.0, 0.0])
     v_foot = np.array([2.0, 0.0, -0.8])
-    I_b = ball.inertia_ratio * ball.mass_kg * ball.radius_m ** 2
+    I_b = ball.inertia_ratio * ball.mass_kg * ball.radius_m**2
     state = {"dmax": 0.0}
 
     def rhs(t, y):
@@ -200,6 +206,7 @@ def test_hunt_crossley_restitution_matches_integration():
 
     def ends(t, y):
         return y[0] if t > 1e-6 else 1.0
+
     ends.terminal, ends.direction = True, -1
     sol = solve_ivp(rhs, (0, 0.05), [0.0, v0], events=ends, rtol=1e-10, atol=1e-13)
     assert hunt_crossley_restitution(d * v0) == pytest.approx(-sol.y[1, -1] / v0, abs=2e-3)
@@ -250,8 +257,10 @@ def test_box_distance_matches_sampled_surface():
     for i in range(3):
         shift = np.zeros(3)
         shift[i] = eps
-        fd = (box_point_distance(points + shift, BOX.centre_m, BOX.half_extents_m)[0]
-              - box_point_distance(points - shift, BOX.centre_m, BOX.half_extents_m)[0]) / (2 * eps)
+        fd = (
+            box_point_distance(points + shift, BOX.centre_m, BOX.half_extents_m)[0]
+            - box_point_distance(points - shift, BOX.centre_m, BOX.half_extents_m)[0]
+        ) / (2 * eps)
         np.testing.assert_allclose(grad[:, i], fd, atol=1e-5)
 
 
@@ -281,15 +290,19 @@ def test_ballistic_landing_and_inverse_match_integration():
 
     def ground(t, y):
         return y[2] - r
+
     ground.terminal, ground.direction = True, -1
-    sol = solve_ivp(lambda t, y: np.r_[y[3:], 0, 0, -G], (0, 5), np.r_[p0, v0], events=ground, rtol=1e-11,
-                    atol=1e-12)
+    sol = solve_ivp(
+        lambda t, y: np.r_[y[3:], 0, 0, -G], (0, 5), np.r_[p0, v0], events=ground, rtol=1e-11, atol=1e-12
+    )
     t, land = ballistic_landing(p0, v0, r)
     assert t == pytest.approx(sol.t_events[0][0], rel=1e-8)
     np.testing.assert_allclose(land, sol.y_events[0][0][:3], atol=1e-8)
     elevation = math.radians(30)
     speed = launch_speed_for_landing(0.05, 0.5, elevation, r)
-    _, land = ballistic_landing([0, 0, 0.05], speed * np.array([math.cos(elevation), 0, math.sin(elevation)]), r)
+    _, land = ballistic_landing(
+        [0, 0, 0.05], speed * np.array([math.cos(elevation), 0, math.sin(elevation)]), r
+    )
     assert land[0] == pytest.approx(0.5, rel=1e-10)
 
 
@@ -300,14 +313,14 @@ def test_clearance_speed_is_the_least_that_clears():
     for s, ok in ((speed * 1.0001, True), (speed * 0.99, False)):
         vx, vz = s * math.cos(el), s * math.sin(el)
         t = xs / vx
-        lowest = z0 + vz * t - 0.5 * G * t ** 2 - r
+        lowest = z0 + vz * t - 0.5 * G * t**2 - r
         assert bool(np.all(lowest >= top + margin - 1e-12)) == ok
 
 
 def test_roll_matches_integration_with_regularised_friction():
     ball = BallModel(friction=0.4, rolling_resistance=0.05)
     k, r, m = ball.inertia_ratio, ball.radius_m, ball.mass_kg
-    I_b = k * m * r ** 2
+    I_b = k * m * r**2
     v0, w0 = np.array([2.0, 0.3, 0.0]), np.array([5.0, -20.0, 3.0])
     z = np.array([0.0, 0.0, 1.0])
 
@@ -318,19 +331,32 @@ def test_roll_matches_integration_with_regularised_friction():
         f = -ball.friction * m * G * np.tanh(s / 1e-5) * (vc / s if s > 0 else 0 * vc)
         speed = np.linalg.norm(v)
         rolling = 1.0 / (1.0 + (s / 1e-4) ** 2)  # the model's resistance acts once the ball rolls
-        torque_rr = rolling * ball.rolling_resistance * m * G * r * np.cross(v / speed, z) * np.tanh(speed / 1e-4)
+        torque_rr = (
+            rolling * ball.rolling_resistance * m * G * r * np.cross(v / speed, z) * np.tanh(speed / 1e-4)
+        )
         dw = (np.cross(-r * z, f) + torque_rr) / I_b
         dw[2] = 0.0  # no torsional moment: the spin about the vertical stays
         return np.r_[y[2:4], f[:2] / m, dw]
 
     def stopped(t, y):
         return np.linalg.norm(y[2:4]) - 1e-4
+
     stopped.terminal = True
-    sol = solve_ivp(rhs, (0, 30), np.r_[0.0, 0.0, v0[:2], w0], events=stopped, method="LSODA", rtol=1e-9,
-                    atol=1e-11, max_step=1e-2)
+    sol = solve_ivp(
+        rhs,
+        (0, 30),
+        np.r_[0.0, 0.0, v0[:2], w0],
+        events=stopped,
+        method="LSODA",
+        rtol=1e-9,
+        atol=1e-11,
+        max_step=1e-2,
+    )
     out = roll(np.zeros(3), v0, w0, ball)
     np.testing.assert_allclose(out.stop_m[:2], sol.y[:2, -1], atol=2e-3)
     assert out.stop_time_s == pytest.approx(sol.t[-1], rel=2e-3)
     direction = np.array([math.cos(0.3), math.sin(0.3), 0.0])
     speed = launch_speed_for_roll(0.8, direction, np.zeros(3), ball)
-    assert np.linalg.norm(roll(np.zeros(3), speed * direction, np.zeros(3), ball).stop_m[:2]) == pytest.approx(0.8)
+    assert np.linalg.norm(
+        roll(np.zeros(3), speed * direction, np.zeros(3), ball).stop_m[:2]
+    ) == pytest.approx(0.8)

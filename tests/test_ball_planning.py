@@ -44,8 +44,9 @@ def test_ball_rows_match_the_per_sample_distance(problem_2a):
     t = np.array([0.1, 0.6, 0.75, 0.79, 0.7995, 0.8, 0.9])
     values = cons.evaluate(x, t, gradient=False).values[:, _ball_col(cons)]
     q = cons.joint_values(x, t)
-    expected, _ = foot_ball_distance(cons.model, cons.ball.box, task.ball_centre_m, task.ball_radius_m, q,
-                                     with_gradient=False)
+    expected, _ = foot_ball_distance(
+        cons.model, cons.ball.box, task.ball_centre_m, task.ball_radius_m, q, with_gradient=False
+    )
     before = t < 0.8
     np.testing.assert_allclose(values[before], expected[before], atol=1e-12)
     assert np.all(values[~before] == 1.0)  # switched off at and after t_via
@@ -63,8 +64,10 @@ def test_ball_rows_jacobian_against_finite_differences(problem_2a):
     for i in range(cons.n_x):
         e = np.zeros(cons.n_x)
         e[i] = h
-        fd[:, i] = (cons.evaluate(x + e, t, gradient=False).values[:, col]
-                    - cons.evaluate(x - e, t, gradient=False).values[:, col]) / (2 * h)
+        fd[:, i] = (
+            cons.evaluate(x + e, t, gradient=False).values[:, col]
+            - cons.evaluate(x - e, t, gradient=False).values[:, col]
+        ) / (2 * h)
     np.testing.assert_allclose(jac, fd, atol=1e-6 * max(1.0, np.abs(fd).max()))
     assert np.abs(jac).max() > 1e-3  # the rows do depend on X
 
@@ -102,8 +105,9 @@ def test_air_kick_meets_the_ball_at_t_via_with_the_planned_normal(plan_2a):
     t_via = plan_2a.t_via[0]
     t = np.arange(0.0, t_via, 1e-4)
     q = plan_2a.trajectory().value(t)
-    dist, _ = foot_ball_distance(model, box, plan_2a.ball["centre_m"], plan_2a.ball["radius_m"], q,
-                                 with_gradient=False)
+    dist, _ = foot_ball_distance(
+        model, box, plan_2a.ball["centre_m"], plan_2a.ball["radius_m"], q, with_gradient=False
+    )
     assert dist.min() > -1e-6
     contact = first_contact(plan_2a, model, box)
     assert contact is not None and abs(contact.time_s - t_via) < 1e-4
@@ -153,8 +157,11 @@ def test_spec_fields_are_validated():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="measured 1.3 ms late (1 ms step; 1.9 ms at 0.25 ms): the kicking "
-                   "leg's PD servos lag the plan by ~2 mm at the impact; before the foot-ball rows 5 ms early")
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured 1.3 ms late (1 ms step; 1.9 ms at 0.25 ms): the kicking "
+    "leg's PD servos lag the plan by ~2 mm at the impact; before the foot-ball rows 5 ms early",
+)
 def test_simulated_air_kick_first_touch_within_1ms_of_t_via(plan_2a):
     """Issue 15's acceptance on 2-a: in Drake the foot first touches the ball within 1 ms of t_via
     (the box-sphere distance on the simulated states)."""

@@ -33,14 +33,19 @@ def _props(stiffness: float, dissipation: float, friction: float):
     from pydrake.multibody.plant import CoulombFriction
 
     props = ProximityProperties()
-    AddContactMaterial(dissipation=dissipation, point_stiffness=stiffness,
-                       friction=CoulombFriction(friction, friction), properties=props)
+    AddContactMaterial(
+        dissipation=dissipation,
+        point_stiffness=stiffness,
+        friction=CoulombFriction(friction, friction),
+        properties=props,
+    )
     return props
 
 
 @lru_cache(maxsize=64)
-def _throw(settings_items: tuple, ball_mass_kg: float, radius_m: float, speed_m_s: float,
-           block_mass_kg: float) -> float:
+def _throw(
+    settings_items: tuple, ball_mass_kg: float, radius_m: float, speed_m_s: float, block_mass_kg: float
+) -> float:
     from pydrake.geometry import Box, Sphere
     from pydrake.math import RigidTransform
     from pydrake.multibody.math import SpatialVelocity
@@ -56,23 +61,40 @@ def _throw(settings_items: tuple, ball_mass_kg: float, radius_m: float, speed_m_
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlantSceneGraph(builder, s["time_step_s"])
     plant.set_discrete_contact_approximation(
-        {"sap": DiscreteContactApproximation.kSap, "similar": DiscreteContactApproximation.kSimilar,
-         "lagged": DiscreteContactApproximation.kLagged}[s["discrete_contact_approximation"]])
+        {
+            "sap": DiscreteContactApproximation.kSap,
+            "similar": DiscreteContactApproximation.kSimilar,
+            "lagged": DiscreteContactApproximation.kLagged,
+        }[s["discrete_contact_approximation"]]
+    )
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
     ball = plant.AddRigidBody("ball", SpatialInertia.HollowSphereWithMass(ball_mass_kg, radius_m))
-    plant.RegisterCollisionGeometry(ball, RigidTransform(), Sphere(radius_m), "ball",
-                                    _props(s["ball_stiffness_n_m"], s["ball_dissipation_s_m"], s["ball_friction"]))
-    block = plant.AddRigidBody("block", SpatialInertia.SolidBoxWithMass(block_mass_kg, *(3 * [_BLOCK_SIZE_M])))
-    plant.RegisterCollisionGeometry(block, RigidTransform(), Box(*(3 * [_BLOCK_SIZE_M])), "block",
-                                    _props(s["robot_stiffness_n_m"], s["robot_dissipation_s_m"],
-                                           s["floor_friction"]))
+    plant.RegisterCollisionGeometry(
+        ball,
+        RigidTransform(),
+        Sphere(radius_m),
+        "ball",
+        _props(s["ball_stiffness_n_m"], s["ball_dissipation_s_m"], s["ball_friction"]),
+    )
+    block = plant.AddRigidBody(
+        "block", SpatialInertia.SolidBoxWithMass(block_mass_kg, *(3 * [_BLOCK_SIZE_M]))
+    )
+    plant.RegisterCollisionGeometry(
+        block,
+        RigidTransform(),
+        Box(*(3 * [_BLOCK_SIZE_M])),
+        "block",
+        _props(s["robot_stiffness_n_m"], s["robot_dissipation_s_m"], s["floor_friction"]),
+    )
     plant.Finalize()
     diagram = builder.Build()
     context = diagram.CreateDefaultContext()
     pctx = plant.GetMyMutableContextFromRoot(context)
     plant.SetFreeBodyPose(pctx, ball, RigidTransform())
     plant.SetFreeBodyPose(pctx, block, RigidTransform([-(radius_m + _BLOCK_SIZE_M / 2 + _GAP_M), 0.0, 0.0]))
-    plant.SetFreeBodySpatialVelocity(pctx, block, SpatialVelocity(np.zeros(3), np.array([speed_m_s, 0.0, 0.0])))
+    plant.SetFreeBodySpatialVelocity(
+        pctx, block, SpatialVelocity(np.zeros(3), np.array([speed_m_s, 0.0, 0.0]))
+    )
     simulator = Simulator(diagram, context)
     simulator.AdvanceTo(_GAP_M / speed_m_s + 40 * np.sqrt(ball_mass_kg / s["ball_stiffness_n_m"]))
     v_ball = plant.EvalBodySpatialVelocityInWorld(pctx, ball).translational()[0]
@@ -80,8 +102,13 @@ def _throw(settings_items: tuple, ball_mass_kg: float, radius_m: float, speed_m_
     return float((v_ball - v_block) / speed_m_s)
 
 
-def contact_restitution(settings=None, ball_mass_kg: float = 0.05, radius_m: float = 0.035,
-                        speed_m_s: float = 2.0, block_mass_kg: float = 0.5) -> float:
+def contact_restitution(
+    settings=None,
+    ball_mass_kg: float = 0.05,
+    radius_m: float = 0.035,
+    speed_m_s: float = 2.0,
+    block_mass_kg: float = 0.5,
+) -> float:
     """The restitution of the simulated foot-ball contact (throw test, module docstring).
 
     settings: a ``drakevia.sim.settings.SimSettings`` (None = its defaults)."""
@@ -89,11 +116,18 @@ def contact_restitution(settings=None, ball_mass_kg: float = 0.05, radius_m: flo
 
     settings = settings or SimSettings()
     items = tuple(sorted(settings.to_dict().items()))
-    return _throw(items, float(ball_mass_kg), float(radius_m), round(float(speed_m_s), 2), float(block_mass_kg))
+    return _throw(
+        items, float(ball_mass_kg), float(radius_m), round(float(speed_m_s), 2), float(block_mass_kg)
+    )
 
 
-def simulated_ball_model(settings=None, ball_mass_kg: float = 0.05, radius_m: float = 0.035,
-                         speed_m_s: float = 2.0, rolling_resistance: float | None = None) -> BallModel:
+def simulated_ball_model(
+    settings=None,
+    ball_mass_kg: float = 0.05,
+    radius_m: float = 0.035,
+    speed_m_s: float = 2.0,
+    rolling_resistance: float | None = None,
+) -> BallModel:
     """A BallModel with the simulation's contact: its series stiffness, the ball's friction and the
     restitution measured by the throw test at ``speed_m_s``, and the simulation's rolling
     resistance (``settings.ball_rolling_resistance`` unless ``rolling_resistance`` is given)."""
@@ -106,5 +140,12 @@ def simulated_ball_model(settings=None, ball_mass_kg: float = 0.05, radius_m: fl
     e = contact_restitution(settings, ball_mass_kg, radius_m, speed_m_s)
     if rolling_resistance is None:
         rolling_resistance = settings.ball_rolling_resistance
-    return BallModel(mass_kg=ball_mass_kg, radius_m=radius_m, restitution=e, friction=settings.ball_friction,
-                     stiffness_n_m=stiffness, dissipation_s_m=dissipation, rolling_resistance=rolling_resistance)
+    return BallModel(
+        mass_kg=ball_mass_kg,
+        radius_m=radius_m,
+        restitution=e,
+        friction=settings.ball_friction,
+        stiffness_n_m=stiffness,
+        dissipation_s_m=dissipation,
+        rolling_resistance=rolling_resistance,
+    )

@@ -37,8 +37,15 @@ from drakevia.ball.impulse import BallModel
 from drakevia.errors import UnreachableError
 from drakevia.model.humanoid import GRAVITY_M_S2
 
-__all__ = ["RollOutcome", "ballistic_landing", "ballistic_position", "launch_speed_for_clearance",
-           "launch_speed_for_landing", "launch_speed_for_roll", "roll"]
+__all__ = [
+    "RollOutcome",
+    "ballistic_landing",
+    "ballistic_position",
+    "launch_speed_for_clearance",
+    "launch_speed_for_landing",
+    "launch_speed_for_roll",
+    "roll",
+]
 
 _Z = np.array([0.0, 0.0, 1.0])
 
@@ -46,7 +53,7 @@ _Z = np.array([0.0, 0.0, 1.0])
 def ballistic_position(p0, v0, t) -> np.ndarray:
     """Centre positions (K, 3) at times t (K,) of a ball launched from p0 with velocity v0 (no drag)."""
     t = np.atleast_1d(np.asarray(t, dtype=float))[:, None]
-    return np.asarray(p0, dtype=float) + np.asarray(v0, dtype=float) * t - 0.5 * GRAVITY_M_S2 * t ** 2 * _Z
+    return np.asarray(p0, dtype=float) + np.asarray(v0, dtype=float) * t - 0.5 * GRAVITY_M_S2 * t**2 * _Z
 
 
 def ballistic_landing(p0, v0, radius_m: float) -> tuple[float, np.ndarray]:
@@ -56,17 +63,27 @@ def ballistic_landing(p0, v0, radius_m: float) -> tuple[float, np.ndarray]:
     return t, ballistic_position(p0, v0, [t])[0]
 
 
-def launch_speed_for_landing(height_m: float, distance_m: float, elevation_rad: float, radius_m: float) -> float:
+def launch_speed_for_landing(
+    height_m: float, distance_m: float, elevation_rad: float, radius_m: float
+) -> float:
     """Launch speed (m/s) that lands the ball ``distance_m`` away horizontally at this elevation."""
     denom = 2 * math.cos(elevation_rad) ** 2 * (height_m - radius_m + distance_m * math.tan(elevation_rad))
     if denom <= 0 or distance_m <= 0:
-        raise UnreachableError(f"a landing {distance_m:.3f} m away is unreachable at elevation "
-                               f"{math.degrees(elevation_rad):.1f} deg from height {height_m:.3f} m")
-    return math.sqrt(GRAVITY_M_S2 * distance_m ** 2 / denom)
+        raise UnreachableError(
+            f"a landing {distance_m:.3f} m away is unreachable at elevation "
+            f"{math.degrees(elevation_rad):.1f} deg from height {height_m:.3f} m"
+        )
+    return math.sqrt(GRAVITY_M_S2 * distance_m**2 / denom)
 
 
-def launch_speed_for_clearance(height_m: float, span_m: tuple[float, float], top_m: float, margin_m: float,
-                               elevation_rad: float, radius_m: float) -> float:
+def launch_speed_for_clearance(
+    height_m: float,
+    span_m: tuple[float, float],
+    top_m: float,
+    margin_m: float,
+    elevation_rad: float,
+    radius_m: float,
+) -> float:
     """Least launch speed (m/s) at this elevation whose ball clears a barrier of top ``top_m`` spanning
     horizontal distances ``span_m`` from the launch point, its lowest point ``margin_m`` above the top."""
     need = top_m + radius_m + margin_m
@@ -74,9 +91,11 @@ def launch_speed_for_clearance(height_m: float, span_m: tuple[float, float], top
     for dist in span_m:
         rise = height_m + dist * math.tan(elevation_rad) - need
         if rise <= 0:
-            raise UnreachableError(f"no launch at elevation {math.degrees(elevation_rad):.1f} deg clears "
-                                   f"{need:.3f} m at {dist:.3f} m: the launch line passes below it")
-        speeds.append(math.sqrt(GRAVITY_M_S2 * dist ** 2 / (2 * math.cos(elevation_rad) ** 2 * rise)))
+            raise UnreachableError(
+                f"no launch at elevation {math.degrees(elevation_rad):.1f} deg clears "
+                f"{need:.3f} m at {dist:.3f} m: the launch line passes below it"
+            )
+        speeds.append(math.sqrt(GRAVITY_M_S2 * dist**2 / (2 * math.cos(elevation_rad) ** 2 * rise)))
     return max(speeds)
 
 
@@ -106,7 +125,7 @@ def roll(p0, v0, w0, ball: BallModel) -> RollOutcome:
     else:
         t_s, c = 0.0, np.zeros(3)
     v1 = v - ball.friction * g * t_s * c
-    p1 = p0 + v * t_s - 0.5 * ball.friction * g * t_s ** 2 * c
+    p1 = p0 + v * t_s - 0.5 * ball.friction * g * t_s**2 * c
     speed = float(np.linalg.norm(v1))
     a = ball.rolling_resistance * g / (1 + k)
     if a <= 0:
@@ -118,9 +137,13 @@ def roll(p0, v0, w0, ball: BallModel) -> RollOutcome:
 def launch_speed_for_roll(distance_m: float, direction, spin_per_speed, ball: BallModel) -> float:
     """Launch speed (m/s) along ``direction`` (horizontal unit vector) that stops the ball ``distance_m``
     from its start, its spin being ``spin_per_speed`` (rad/s per m/s) times the speed."""
-    unit = roll(np.zeros(3), np.asarray(direction, dtype=float), np.asarray(spin_per_speed, dtype=float), ball)
+    unit = roll(
+        np.zeros(3), np.asarray(direction, dtype=float), np.asarray(spin_per_speed, dtype=float), ball
+    )
     reach = float(np.linalg.norm(unit.stop_m[:2]))
     if not math.isfinite(reach) or reach <= 0:
-        raise UnreachableError("without rolling resistance a rolling ball never stops: no launch speed "
-                               f"stops it {distance_m:.3f} m away")
+        raise UnreachableError(
+            "without rolling resistance a rolling ball never stops: no launch speed "
+            f"stops it {distance_m:.3f} m away"
+        )
     return math.sqrt(distance_m / reach)

@@ -160,11 +160,13 @@ class Impact:
 
     @property
     def speed_m_s(self) -> float:
+        """The launch speed (m/s)."""
         return float(np.linalg.norm(self.velocity_m_s))
 
 
-def impulse(robot_mobility: np.ndarray, normal: np.ndarray, foot_velocity_m_s: np.ndarray,
-            ball: BallModel) -> Impact:
+def impulse(
+    robot_mobility: np.ndarray, normal: np.ndarray, foot_velocity_m_s: np.ndarray, ball: BallModel
+) -> Impact:
     """The impact of a foot point moving at ``foot_velocity_m_s`` on a ball at rest (module docstring).
 
     Args:
@@ -197,5 +199,5 @@ def impulse(robot_mobility: np.ndarray, normal: np.ndarray, foot_velocity_m_s: n
         pn = float(-(1.0 + e) * un / (n @ w @ direction))
         p = pn * direction
     lever = -ball.radius_m * n
-    spin = np.cross(lever, p) / (ball.inertia_ratio * ball.mass_kg * ball.radius_m ** 2)
+    spin = np.cross(lever, p) / (ball.inertia_ratio * ball.mass_kg * ball.radius_m**2)
     return Impact(p / ball.mass_kg, spin, p, pn, bool(sticks), ratio, float(e), m_eff)

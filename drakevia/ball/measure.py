@@ -16,8 +16,9 @@ __all__ = ["simulated_end", "simulated_first_touch"]
 
 
 def simulated_first_touch(plan, trace: dict, settings, model, window_s: float = 0.02) -> float | None:
-    """The first time (s) the simulated kicking sole box touches the simulated ball: the box-sphere
-    distance from the recorded states, its first zero crossing interpolated between steps. (The
+    """The first time (s) the simulated kicking sole box touches the simulated ball.
+
+    The box-sphere distance from the recorded states, its first zero crossing interpolated between steps. (The
     report's contact time is the first step with a contact force, one step or two later.)"""
     from drakevia.ball.sdf import box_point_distance, kicking_sole_box
     from drakevia.sim.diagram import build_scene

@@ -34,8 +34,14 @@ import numpy as np
 
 from drakevia.errors import InputError
 
-__all__ = ["ServoGains", "contact_duration_s", "mass_matrix", "point_jacobian", "robot_mobility",
-           "servo_mobility"]
+__all__ = [
+    "ServoGains",
+    "contact_duration_s",
+    "mass_matrix",
+    "point_jacobian",
+    "robot_mobility",
+    "servo_mobility",
+]
 
 
 @dataclass(frozen=True)
@@ -47,6 +53,7 @@ class ServoGains:
 
     @classmethod
     def uniform(cls, n: int, kp: float, kd: float) -> ServoGains:
+        """The same gains on all ``n`` joints."""
         return cls((float(kp),) * n, (float(kd),) * n)
 
 
@@ -69,9 +76,14 @@ def point_jacobian(model, frame: str, point_in_frame_m, q) -> np.ndarray:
     from pydrake.multibody.tree import JacobianWrtVariable
 
     plant, ctx = _set(model, np.asarray(q, dtype=float))
-    jac = plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, plant.GetFrameByName(frame),
-                                                  np.asarray(point_in_frame_m, dtype=float), plant.world_frame(),
-                                                  plant.world_frame())
+    jac = plant.CalcJacobianTranslationalVelocity(
+        ctx,
+        JacobianWrtVariable.kV,
+        plant.GetFrameByName(frame),
+        np.asarray(point_in_frame_m, dtype=float),
+        plant.world_frame(),
+        plant.world_frame(),
+    )
     return jac[:, model.velocity_indices]
 
 
@@ -100,21 +112,22 @@ def _pulse_response(mass: np.ndarray, kp: np.ndarray, kd: np.ndarray, duration: 
     a[n:, n:] = -minv * kd[None, :]
     omega = np.pi / duration
     z = np.zeros((4 * n, 4 * n))
-    z[:2 * n, :2 * n] = a
-    z[n:2 * n, 2 * n:3 * n] = minv * (np.pi / (2 * duration))  # forcing by the sin(omega t) channel
-    z[2 * n:3 * n, 3 * n:] = omega * np.eye(n)                  # (sin)' = omega cos
-    z[3 * n:, 2 * n:3 * n] = -omega * np.eye(n)                 # (cos)' = -omega sin
+    z[: 2 * n, : 2 * n] = a
+    z[n : 2 * n, 2 * n : 3 * n] = minv * (np.pi / (2 * duration))  # forcing by the sin(omega t) channel
+    z[2 * n : 3 * n, 3 * n :] = omega * np.eye(n)  # (sin)' = omega cos
+    z[3 * n :, 2 * n : 3 * n] = -omega * np.eye(n)  # (cos)' = -omega sin
     phi = expm(z * duration)
-    return phi[n:2 * n, 3 * n:]                                # start: sin = 0, cos = 1 (x g)
+    return phi[n : 2 * n, 3 * n :]  # start: sin = 0, cos = 1 (x g)
 
 
 def contact_duration_s(mobility_along_normal: float, ball) -> float:
-    """pi sqrt(m_red / k) with 1 / m_red = 1 / m_ball + n^T W n."""
+    """The half period pi sqrt(m_red / k) with 1 / m_red = 1 / m_ball + n^T W n."""
     return ball.contact_duration_s(1.0 / (1.0 / ball.mass_kg + mobility_along_normal))
 
 
-def servo_mobility(model, q, frame: str, point_in_frame_m, normal, gains: ServoGains, ball,
-                   saturated: tuple[int, ...] = ()) -> tuple[np.ndarray, float]:
+def servo_mobility(
+    model, q, frame: str, point_in_frame_m, normal, gains: ServoGains, ball, saturated: tuple[int, ...] = ()
+) -> tuple[np.ndarray, float]:
     """W_s(T) (3 x 3, 1/kg) with the servos acting over the contact, and the contact duration T (s).
 
     T and W_s are found together: T = pi sqrt(m_red / k) with 1 / m_red = 1 / m_b + n^T W_s(T) n
@@ -123,7 +136,9 @@ def servo_mobility(model, q, frame: str, point_in_frame_m, normal, gains: ServoG
     kp = np.asarray(gains.kp_nm_rad, dtype=float)
     kd = np.asarray(gains.kd_nm_s_rad, dtype=float)
     if kp.shape != (n_joints,) or kd.shape != (n_joints,):
-        raise InputError("gains", f"{kp.shape}, {kd.shape}", f"{n_joints} gains each (one per controlled joint)")
+        raise InputError(
+            "gains", f"{kp.shape}, {kd.shape}", f"{n_joints} gains each (one per controlled joint)"
+        )
     for j in saturated:
         kp[j] = kd[j] = 0.0
     jac = point_jacobian(model, frame, point_in_frame_m, q)

@@ -66,9 +66,14 @@ def _distance(model, box: SoleBox, centre: np.ndarray, radius: float, q: np.ndar
     return float(dist[0] - radius), local, grad[0], int(feature[0]), p, rot
 
 
-def first_contact(plan, model, box: SoleBox | None = None, scan_step_s: float = 2e-4,
-                  window_s: tuple[float, float] = (0.1, 0.02)) -> Contact | None:
-    """The first time in [t_via - window[0], t_via + window[1]] the sole box touches the ball; None if never."""
+def first_contact(
+    plan,
+    model,
+    box: SoleBox | None = None,
+    scan_step_s: float = 2e-4,
+    window_s: tuple[float, float] = (0.1, 0.02),
+) -> Contact | None:
+    """The first time in [t_via - window[0], t_via + window[1]] the sole box touches the ball, or None."""
     box = box or kicking_sole_box(model)
     traj = plan.trajectory()
     centre = np.asarray(plan.ball["centre_m"], dtype=float)
@@ -94,8 +99,16 @@ def first_contact(plan, model, box: SoleBox | None = None, scan_step_s: float = 
             _, local, grad, feature, p, rot = _distance(model, box, centre, radius, q_c)
             witness = local - grad * _depth(local, box)  # the box's closest point
             jac = point_jacobian(model, box.frame, witness, q_c)
-            return Contact(float(hi), p + rot @ witness, witness, rot @ grad, jac @ v_c,
-                           {1: "face", 2: "edge", 3: "corner"}.get(feature, "inside"), q_c, v_c)
+            return Contact(
+                float(hi),
+                p + rot @ witness,
+                witness,
+                rot @ grad,
+                jac @ v_c,
+                {1: "face", 2: "edge", 3: "corner"}.get(feature, "inside"),
+                q_c,
+                v_c,
+            )
         prev = t
     return None
 
@@ -119,8 +132,9 @@ def kicking_joints(model) -> tuple[int, ...]:
     return tuple(i for i, name in enumerate(model.joint_names) if name in names)
 
 
-def predict_launch(plan, model, ball: BallModel, settings=None, box: SoleBox | None = None,
-                   saturation_fraction: float = 0.9) -> Launch | None:
+def predict_launch(
+    plan, model, ball: BallModel, settings=None, box: SoleBox | None = None, saturation_fraction: float = 0.9
+) -> Launch | None:
     """The predicted ball launch of ``plan`` (module docstring); None if the foot never touches the ball.
 
     settings: the ``SimSettings`` whose PD gains the servos have (None = its defaults)."""
@@ -137,8 +151,18 @@ def predict_launch(plan, model, ball: BallModel, settings=None, box: SoleBox | N
     t_s = np.asarray(plan.samples["t_s"], dtype=float)
     tau = np.asarray(plan.samples["tau_nm"], dtype=float)
     tau_c = np.array([np.interp(contact.time_s, t_s, tau[:, j]) for j in range(model.n)])
-    saturated = tuple(int(j) for j in np.flatnonzero(np.abs(tau_c) >= saturation_fraction * model.effort_limits_nm))
-    mobility, duration = servo_mobility(model, contact.q_rad, box.frame, contact.point_in_frame_m, contact.normal,
-                                        ServoGains(tuple(kp), tuple(kd)), ball, saturated)
+    saturated = tuple(
+        int(j) for j in np.flatnonzero(np.abs(tau_c) >= saturation_fraction * model.effort_limits_nm)
+    )
+    mobility, duration = servo_mobility(
+        model,
+        contact.q_rad,
+        box.frame,
+        contact.point_in_frame_m,
+        contact.normal,
+        ServoGains(tuple(kp), tuple(kd)),
+        ball,
+        saturated,
+    )
     result = impulse(mobility, contact.normal, contact.foot_velocity_m_s, ball)
     return Launch(contact, result, mobility, duration, tuple(model.joint_names[j] for j in saturated))

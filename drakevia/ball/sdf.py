@@ -88,19 +88,24 @@ def kicking_sole_box(model) -> SoleBox:
             X_FG = sole.GetFixedPoseInBodyFrame().inverse().multiply(inspector.GetPoseInFrame(gid))
             boxes.append((X_FG, shape))
     if len(boxes) != 1:
-        raise ModelError(f"the kicking foot body {sole.body().name()!r} has {len(boxes)} collision boxes; "
-                         "the foot-ball distance needs exactly one")
+        raise ModelError(
+            f"the kicking foot body {sole.body().name()!r} has {len(boxes)} collision boxes; "
+            "the foot-ball distance needs exactly one"
+        )
     X_FG, shape = boxes[0]
     if not np.allclose(X_FG.rotation().matrix(), np.eye(3), atol=1e-9):
-        raise ModelError(f"the kicking foot's collision box is rotated in {cfg.kicking_sole_frame!r}; "
-                         "the foot-ball distance needs it aligned with the sole frame")
+        raise ModelError(
+            f"the kicking foot's collision box is rotated in {cfg.kicking_sole_frame!r}; "
+            "the foot-ball distance needs it aligned with the sole frame"
+        )
     half = (shape.width() / 2, shape.depth() / 2, shape.height() / 2)
     c = X_FG.translation()
     return SoleBox(cfg.kicking_sole_frame, (float(c[0]), float(c[1]), float(c[2])), half)
 
 
-def foot_ball_distance(model, box: SoleBox, ball_centre_m, radius_m: float, q,
-                       with_gradient: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+def foot_ball_distance(
+    model, box: SoleBox, ball_centre_m, radius_m: float, q, with_gradient: bool = True
+) -> tuple[np.ndarray, np.ndarray | None]:
     """Signed distance (K,) in m from the sole box to the ball at joint angles q ((n,) or (K, n)),
     and its exact gradient d/dq (K, n) (module docstring)."""
     from drakevia.ball.mobility import point_jacobian

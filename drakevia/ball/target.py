@@ -44,16 +44,18 @@ class BallPath:
     kind: str
 
     def distance_m(self, centre_m) -> float:
+        """Horizontal distance (m) from ``centre_m`` to the end point."""
         return float(np.linalg.norm((self.end_m - np.asarray(centre_m))[:2]))
 
     def direction_deg(self, centre_m) -> float:
+        """Bearing (deg, from x towards y) of the end point seen from ``centre_m``."""
         d = self.end_m - np.asarray(centre_m)
         return float(np.degrees(np.arctan2(d[1], d[0])))
 
 
 @dataclass(frozen=True)
 class TargetPlan:
-    """A kick planned to a target: the kick, its predicted ball path, the strongest kick it was scaled from."""
+    """A kick planned to a target: the kick, its predicted ball path, the strongest kick it scales."""
 
     plan: object
     path: BallPath
@@ -87,8 +89,9 @@ def ball_path(plan, model, ball, settings=None, samples: int = 60) -> BallPath |
 def _ball_model(settings, approach_m_s: float):
     from drakevia.ball.calibrate import simulated_ball_model
 
-    return simulated_ball_model(settings, speed_m_s=max(0.2, approach_m_s),
-                                rolling_resistance=settings.ball_rolling_resistance)
+    return simulated_ball_model(
+        settings, speed_m_s=max(0.2, approach_m_s), rolling_resistance=settings.ball_rolling_resistance
+    )
 
 
 def _path(plan, model, settings) -> BallPath:
@@ -102,9 +105,16 @@ def _path(plan, model, settings) -> BallPath:
     return path
 
 
-def plan_to_target(spec, target_xy_m, settings=None, model=None, tolerance: float = 0.01,
-                   max_iterations: int = 5, direction_tolerance_deg: float = 0.5) -> TargetPlan:
-    """Plan ``spec``'s kick so that the ball ends at ``target_xy_m`` (support-sole world, m; module docstring).
+def plan_to_target(
+    spec,
+    target_xy_m,
+    settings=None,
+    model=None,
+    tolerance: float = 0.01,
+    max_iterations: int = 5,
+    direction_tolerance_deg: float = 0.5,
+) -> TargetPlan:
+    """Plan ``spec``'s kick so that the ball ends at ``target_xy_m`` (support-sole world, m; see module).
 
     settings: the SimSettings of the simulation the ball model is matched to (None: defaults)."""
     from drakevia.model.loading import load_model
@@ -128,8 +138,10 @@ def plan_to_target(spec, target_xy_m, settings=None, model=None, tolerance: floa
         psi += error
     reach = full.distance_m(centre)
     if reach < distance:
-        raise UnreachableError(f"ball.target: {distance:.3f} m from the ball is beyond the strongest "
-                               f"{spec.impact.kind} kick towards {bearing:.1f} deg (it reaches {reach:.3f} m)")
+        raise UnreachableError(
+            f"ball.target: {distance:.3f} m from the ball is beyond the strongest "
+            f"{spec.impact.kind} kick towards {bearing:.1f} deg (it reaches {reach:.3f} m)"
+        )
     scale, path, kick, k = math.sqrt(distance / reach), full, strongest, 0
     for k in range(1, max_iterations + 1):
         kick = replan(strongest, scale=scale, model=model)

@@ -46,7 +46,9 @@ class BallClearance:
         s = self.scale_m
         return self.box.frame, np.array([[0.0, 0.0, 0.0], [s, 0.0, 0.0], [0.0, s, 0.0], [0.0, 0.0, s]])
 
-    def rows(self, t: np.ndarray, pts: np.ndarray, jac: np.ndarray | None) -> tuple[np.ndarray, np.ndarray | None]:
+    def rows(
+        self, t: np.ndarray, pts: np.ndarray, jac: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray | None]:
         """Values (K, 1) in m and, when ``jac`` ((K, 4, 3, 3n): the four points' Jacobians w.r.t.
         [q, qd, qdd]) is given, their Jacobians (K, 1, 3n). ``pts`` (K, 4, 3): the four points."""
         o = pts[:, 0]
@@ -71,5 +73,9 @@ def ball_clearance(spec, model, task) -> BallClearance | None:
     if not spec.limits.ball_clearance:
         return None
     centre = tuple(float(c) for c in task.ball_centre_m)
-    return BallClearance(kicking_sole_box(model), (centre[0], centre[1], centre[2]), float(task.ball_radius_m),
-                         float(spec.via_times_s[spec.impact_index]))
+    return BallClearance(
+        kicking_sole_box(model),
+        (centre[0], centre[1], centre[2]),
+        float(task.ball_radius_m),
+        float(spec.via_times_s[spec.impact_index]),
+    )

@@ -124,7 +124,8 @@ class GridConstraints:
         """Append the foot-ball row (its four frame points go last in the point list)."""
         self._points.append(ball.points())
         self.lb, self.ub = np.append(self.lb, 0.0), np.append(self.ub, np.inf)
-        self.row_family, self.row_names = self.row_family + ["ball_distance_m"], self.row_names + ["foot-ball"]
+        self.row_family = self.row_family + ["ball_distance_m"]
+        self.row_names = self.row_names + ["foot-ball"]
         self.r = len(self.lb)
         self.row_scale, self.active_band = np.append(self.row_scale, 1e-2), np.append(self.active_band, 1e-4)
 

@@ -363,7 +363,8 @@ def _impact_summary(problem: Problem, x: np.ndarray, target: np.ndarray | None) 
               "position_error_m": float(np.linalg.norm(p - task.toe_position_m)), "rotation_error_deg": angle_deg}
     if target is None:
         impact["fixed_velocity_axes"] = list(task.fixed_velocity_axes)
-        impact["velocity_error_m_s"] = float(np.abs((task.heading.T @ vel)[list(task.fixed_velocity_axes)]).max())
+        along_heading = task.heading.T @ vel
+        impact["velocity_error_m_s"] = float(np.abs(along_heading[list(task.fixed_velocity_axes)]).max())
         return impact, float(task.cost(model, q_imp, v_imp))
     impact["target_velocity_m_s"] = np.asarray(target).tolist()
     impact["velocity_error_m_s"] = float(np.abs(vel - target).max())

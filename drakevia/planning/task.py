@@ -18,6 +18,7 @@ __all__ = ["KickTask", "box_contact_point", "rot_y", "rot_z", "rotation_error"]
 
 
 def rot_z(angle_rad: float) -> np.ndarray:
+    """The rotation by ``angle_rad`` about z (yaw)."""
     c, s = np.cos(angle_rad), np.sin(angle_rad)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 

@@ -26,13 +26,22 @@ ROLLING_SLIP_M_S = 0.02
 
 def slip_velocity(v_m_s: np.ndarray, omega_rad_s: np.ndarray, radius_m: float) -> np.ndarray:
     """The horizontal velocity (3,) of the ball's material point touching the floor: v - R w x e_z."""
-    vc = np.asarray(v_m_s, dtype=float) - radius_m * np.cross(np.asarray(omega_rad_s, dtype=float), [0.0, 0.0, 1.0])
+    vc = np.asarray(v_m_s, dtype=float) - radius_m * np.cross(
+        np.asarray(omega_rad_s, dtype=float), [0.0, 0.0, 1.0]
+    )
     vc[2] = 0.0
     return vc
 
 
-def rolling_resistance_moment(omega_rad_s: np.ndarray, normal_force_n: float, c_rr: float, radius_m: float,
-                              mass_kg: float, inertia_ratio: float, dt_s: float) -> np.ndarray:
+def rolling_resistance_moment(
+    omega_rad_s: np.ndarray,
+    normal_force_n: float,
+    c_rr: float,
+    radius_m: float,
+    mass_kg: float,
+    inertia_ratio: float,
+    dt_s: float,
+) -> np.ndarray:
     """The resisting moment (3,) in N m, world axes, on a ball with angular velocity ``omega_rad_s``."""
     w = np.array([omega_rad_s[0], omega_rad_s[1], 0.0])
     speed = float(np.linalg.norm(w))

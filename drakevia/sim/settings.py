@@ -92,8 +92,9 @@ class SimSettings:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and 0 < value < 1e12):
                 raise InputError(name, value, "a finite positive number")
-        if not (isinstance(self.ball_rolling_resistance, (int, float)) and 0 <= self.ball_rolling_resistance < 1):
-            raise InputError("ball_rolling_resistance", self.ball_rolling_resistance, "a coefficient in [0, 1)")
+        c_rr = self.ball_rolling_resistance
+        if not (isinstance(c_rr, (int, float)) and 0 <= c_rr < 1):
+            raise InputError("ball_rolling_resistance", c_rr, "a coefficient in [0, 1)")
         if not (isinstance(self.restitution, (int, float)) and 0 <= self.restitution <= 1):
             raise InputError("restitution", self.restitution, "a coefficient in [0, 1]")
 

@@ -49,7 +49,10 @@ def ball_path_figure(plan: Any, original: Any = None, model: Any = None, setting
 
     fig = Figure(figsize=(9.0, 4.5), layout="constrained")
     top, side = fig.subplots(1, 2)
-    centre, radius = 100.0 * np.asarray(plan.ball["centre_m"], dtype=float), 100.0 * float(plan.ball["radius_m"])
+    centre, radius = (
+        100.0 * np.asarray(plan.ball["centre_m"], dtype=float),
+        100.0 * float(plan.ball["radius_m"]),
+    )
     for ax, (i, j) in zip((top, side), ((0, 1), (0, 2))):
         ax.add_patch(Circle((centre[i], centre[j]), radius, fc="orange", ec="k", alpha=0.5))
     if original is not None:
@@ -79,8 +82,10 @@ def draw_ball_prediction(plan: Any, meshcat: Any, prefix: str, original: Any = N
 
     from drakevia.errors import DrakeviaError
 
-    for name, which, rgba in (("ball_prediction", plan, Rgba(1.0, 0.5, 0.0, 0.9)),
-                              ("ball_prediction_original", original, Rgba(0.5, 0.5, 0.5, 0.9))):
+    for name, which, rgba in (
+        ("ball_prediction", plan, Rgba(1.0, 0.5, 0.0, 0.9)),
+        ("ball_prediction_original", original, Rgba(0.5, 0.5, 0.5, 0.9)),
+    ):
         if which is None:
             continue
         try:
@@ -92,6 +97,9 @@ def draw_ball_prediction(plan: Any, meshcat: Any, prefix: str, original: Any = N
     target = plan.kick_spec().ball.target
     if target is not None:
         meshcat.SetObject(f"{prefix}/ball_target", Sphere(0.01), Rgba(0.9, 0.1, 0.1, 1.0))
-        meshcat.SetTransform(f"{prefix}/ball_target", RigidTransform(RollPitchYaw(0.0, 0.0, 0.0),
-                                                                   np.asarray([target.x_m, target.y_m, 0.005],
-                                                                              dtype=float)))
+        meshcat.SetTransform(
+            f"{prefix}/ball_target",
+            RigidTransform(
+                RollPitchYaw(0.0, 0.0, 0.0), np.asarray([target.x_m, target.y_m, 0.005], dtype=float)
+            ),
+        )
