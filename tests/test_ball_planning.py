@@ -151,7 +151,7 @@ def test_spec_fields_are_validated():
     with pytest.raises(InputError, match="impact.contact"):
         ImpactSpec(contact="heel")
     with pytest.raises(InputError, match="limits.ball_clearance"):
-        LimitsSpec(ball_clearance="yes")  # type: ignore[arg-type]
+        LimitsSpec(ball_clearance=3)  # type: ignore[arg-type]
     spec = KickSpec.from_dict({"impact": {"direction_deg": -20, "contact": "toe"}})
     assert spec.impact.direction_deg == -20 and KickSpec.from_dict(spec.to_dict()) == spec
 

@@ -131,7 +131,8 @@ def test_grid_jacobian_matches_finite_differences(model):
         scale = max(1.0, float(np.abs(fd[:, cols]).max()))
         np.testing.assert_allclose(jac[:, cols], fd[:, cols], atol=2e-6 * scale, err_msg=family)
         checked.add(family)
-    assert checked == {"torque_nm", "zmp_m", "normal_force_n", "foot_height_m", "leg_clearance_m"}
+    assert checked == {"torque_nm", "zmp_m", "normal_force_n", "foot_height_m", "leg_clearance_m",
+                       "ball_distance_m"}
     # joint rows are linear in X: A X + c reproduces the trajectory exactly
     a, c = cons.joint_rows(t)
     np.testing.assert_allclose(a @ x + c, cons.joint_values(x, t).ravel(), atol=1e-12)

@@ -193,9 +193,12 @@ def validate_plan(data: dict[str, Any]) -> dict[str, Any]:
         data[key] = _array(key, data[key], (m, n)).tolist()
     spec = _spec(data)
     data["impact"] = _impact(data["impact"])
-    ball = _fields("ball", data["ball"], ("centre_m", "radius_m"))
+    ball = _fields("ball", data["ball"], ("centre_m", "radius_m"), ("contact_point_m", "contact_normal"))
     data["ball"] = {"centre_m": _array("ball.centre_m", ball["centre_m"], (3,)).tolist(),
                     "radius_m": _c.number("ball.radius_m", ball["radius_m"], 0.0, 2.0, open_lo=True, error=_E)}
+    for key in ("contact_point_m", "contact_normal"):  # issue 15: where and how the foot meets the ball
+        if key in ball:
+            data["ball"][key] = _array(f"ball.{key}", ball[key], (3,)).tolist()
     limits = _c.mapping("limits", data["limits"], error=_E)
     for key in ("joint_rad", "torque_nm", "zmp_m", "support_sole_m"):
         if not isinstance(limits.get(key), dict):
