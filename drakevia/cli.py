@@ -120,7 +120,15 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         print(f"wrote {path}")
         return 0
     _warn_ball_scale(spec)
-    result = plan(spec)
+    if spec.ball.target is not None:  # issue 15: where the ball should end
+        from drakevia.ball.target import plan_to_target
+
+        aimed = plan_to_target(spec, (spec.ball.target.x_m, spec.ball.target.y_m))
+        result = aimed.plan
+        print(f"ball predicted to end at ({aimed.path.end_m[0]:.3f}, {aimed.path.end_m[1]:.3f}) m "
+              f"(target ({spec.ball.target.x_m:.3f}, {spec.ball.target.y_m:.3f}) m)")
+    else:
+        result = plan(spec)
     code = _save_and_report(result, out / f"{name}.json")
     if args.html:
         from drakevia.viz.playback import export_html
@@ -156,7 +164,7 @@ def _cmd_plot(args: argparse.Namespace) -> int:
     plan = KickPlan.load(args.plan)
     check_output_dir(args.out)
     original = KickPlan.load(args.original) if args.original else _original_of(plan, Path(args.plan))
-    for path in write_figures(plan, args.out, original=original).values():
+    for path in write_figures(plan, args.out, original=original, ball=args.ball).values():
         print(f"wrote {path}")
     return 0
 
@@ -360,6 +368,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("plan")
     p.add_argument("--out", default="out/figures")
     p.add_argument("--original", help="for a re-plan: its source plan (default: <source>.json beside it)")
+    p.add_argument("--ball", action="store_true", help="also ball_path.png: predicted ball path and target")
     p.set_defaults(func=_cmd_plot)
     p = sub.add_parser("show", help="play a saved plan in Meshcat, or export it as HTML", parents=[common])
     p.add_argument("plan")

@@ -10,6 +10,8 @@ continuous-time maximum finds it. With the loop's grid margin m the optimum is
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -110,7 +112,10 @@ def test_sip_loop_grid_margin_keeps_the_true_limit():
 
 def test_grid_jacobian_matches_finite_differences(model):
     """Every family's rows of the via-point GridConstraints against central differences in X."""
-    problem = prepare_problem(experiment_spec("2-a"), model)
+    spec = experiment_spec("2-a")  # with the foot-ball rows (issue 15's surface contact) in the set
+    spec = spec.replace(impact=dataclasses.replace(spec.impact, contact="surface"),
+                        limits=dataclasses.replace(spec.limits, ball_clearance=True))
+    problem = prepare_problem(spec, model)
     cons = problem.cons
     rng = np.random.default_rng(11)
     x = np.concatenate([problem.start_q + 0.1 * rng.standard_normal(model.n), 0.5 * rng.standard_normal(model.n)])
@@ -131,7 +136,8 @@ def test_grid_jacobian_matches_finite_differences(model):
         scale = max(1.0, float(np.abs(fd[:, cols]).max()))
         np.testing.assert_allclose(jac[:, cols], fd[:, cols], atol=2e-6 * scale, err_msg=family)
         checked.add(family)
-    assert checked == {"torque_nm", "zmp_m", "normal_force_n", "foot_height_m", "leg_clearance_m"}
+    assert checked == {"torque_nm", "zmp_m", "normal_force_n", "foot_height_m", "leg_clearance_m",
+                       "ball_distance_m"}
     # joint rows are linear in X: A X + c reproduces the trajectory exactly
     a, c = cons.joint_rows(t)
     np.testing.assert_allclose(a @ x + c, cons.joint_values(x, t).ravel(), atol=1e-12)

@@ -251,11 +251,15 @@ class KickPlan:
         """Re-evaluate every constraint from X on a grid of ``verify_step_s`` (finer than the
         planner's) and the joint limits exactly; returns the largest violation per family."""
         from drakevia.model.loading import load_model
+        from drakevia.planning.ball_rows import ball_clearance
         from drakevia.planning.constraints import GridConstraints
+        from drakevia.planning.task import KickTask
 
         spec = self.kick_spec()
         model = model or load_model(spec.robot)
-        cons = GridConstraints(model, self.parameterisation(), spec.limits, dynamics="drake")
+        task = KickTask.from_spec(spec, model, np.asarray(self.start_positions_rad))
+        cons = GridConstraints(model, self.parameterisation(), spec.limits, dynamics="drake",
+                               ball=ball_clearance(spec, model, task))
         t = np.linspace(0.0, self.tf, round(self.tf / verify_step_s) + 1)
         return cons.verify(self.x(), t).report
 
@@ -385,7 +389,8 @@ def _impact_summary(problem: Problem, x: np.ndarray,
               "rotation_error_deg": angle_deg}
     if target is None:
         impact["fixed_velocity_axes"] = list(task.fixed_velocity_axes)
-        impact["velocity_error_m_s"] = float(np.abs(vel[list(task.fixed_velocity_axes)]).max())
+        along_heading = task.heading.T @ vel
+        impact["velocity_error_m_s"] = float(np.abs(along_heading[list(task.fixed_velocity_axes)]).max())
         return impact, float(task.cost(model, q_imp, v_imp))
     impact["target_velocity_m_s"] = np.asarray(target).tolist()
     impact["velocity_error_m_s"] = float(np.abs(vel - target).max())
@@ -477,6 +482,8 @@ def build_plan(problem: Problem, result: SipResult, wall_s: float,
         via_velocities_rad_s=[x[param.velocity_slice(k)].tolist() for k in range(param.m)],
         impact=impact, cost=cost, max_violation={k: float(v) for k, v in result.verification.report.items()},
         limits=_limits_summary(problem),
-        ball={"centre_m": task.ball_centre_m.tolist(), "radius_m": task.ball_radius_m},
+        ball={"centre_m": task.ball_centre_m.tolist(), "radius_m": task.ball_radius_m,
+              **({} if task.contact_point_m is None else {"contact_point_m": task.contact_point_m.tolist(),
+                                                         "contact_normal": task.contact_normal.tolist()})},
         spec=json.loads(json.dumps(spec.to_dict())), samples=_samples(problem, x), replan=replan_dict,
         notes=notes)

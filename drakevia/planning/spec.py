@@ -20,9 +20,10 @@ import yaml
 from drakevia import _coerce as _c
 from drakevia.errors import InputError
 
-__all__ = ["BallSpec", "ImpactSpec", "KickSpec", "LimitsSpec", "SipSpec", "SolverSpec"]
+__all__ = ["BallSpec", "BallTarget", "ImpactSpec", "KickSpec", "LimitsSpec", "SipSpec", "SolverSpec"]
 
 KICKS = ("ground", "air")
+CONTACTS = ("surface", "toe")
 SOLVERS = ("snopt", "ipopt")
 SIP_MODES = ("adaptive", "fixed")
 MAX_VIA_POINTS = 20
@@ -117,6 +118,19 @@ def read_document(path: str | Path, field_name: str = "config", error: type[Inpu
 
 
 @dataclass(frozen=True)
+class BallTarget:
+    """Where the kicked ball should end (``drakevia.ball.target``): its stop (ground kick, rolling)
+    or first landing (air kick) at (x_m, y_m), in the support-sole world like the ball's centre."""
+
+    x_m: float
+    y_m: float = 0.0
+
+    def __post_init__(self) -> None:
+        _set(self, "x_m", _finite("ball.target.x_m", self.x_m, -20.0, 20.0))
+        _set(self, "y_m", _finite("ball.target.y_m", self.y_m, -20.0, 20.0))
+
+
+@dataclass(frozen=True)
 class BallSpec:
     """The ball (Fig. 2). Distances in metres.
 
@@ -124,12 +138,14 @@ class BallSpec:
     height_m: h, height of the ball centre.
     lateral_m: y of the ball centre; None = in line with the kicking toe.
     radius_m: None = ``height_m`` (a ball resting on the ground).
+    target: None (kick as hard as the objective asks) or where the ball should end (BallTarget).
     """
 
     distance_m: float = 0.065
     height_m: float = 0.035
     lateral_m: float | None = None
     radius_m: float | None = None
+    target: BallTarget | None = None
 
     def __post_init__(self) -> None:
         _set(self, "distance_m", _finite("ball.distance_m", self.distance_m, 0.0, 2.0))
@@ -137,6 +153,16 @@ class BallSpec:
         _set(self, "lateral_m", _c.optional(_c.number, "ball.lateral_m", self.lateral_m, -2.0, 2.0))
         _set(self, "radius_m", _c.optional(_c.number, "ball.radius_m", self.radius_m, 0.0, self.height_m,
                                            open_lo=True))
+        if isinstance(self.target, dict):
+            known = {f.name for f in dataclasses.fields(BallTarget)}
+            for key in self.target:
+                if key not in known:
+                    raise InputError(f"ball.target.{key}", self.target[key], "a known field: x_m, y_m")
+            if "x_m" not in self.target:
+                raise InputError("ball.target", self.target, "a mapping with x_m (and y_m)")
+            _set(self, "target", BallTarget(**self.target))
+        elif self.target is not None and not isinstance(self.target, BallTarget):
+            raise InputError("ball.target", self.target, "a mapping {x_m: ..., y_m: ...}")
 
     @property
     def radius(self) -> float:
@@ -152,17 +178,28 @@ class ImpactSpec:
     contact_angle_deg: theta_b, the angle below the horizontal of the line from
         the ball centre to the contact point (0 = the ball's equator).
     kind: "ground" (V_y = V_z = 0, maximise V_x) or "air" (V_y = 0, maximise 2 V_x V_z / g).
+    direction_deg: psi, the kick direction (yaw in the ground plane, + = to the left):
+        it turns the foot's posture, the contact normal and the velocity axes
+        (V_x forward along psi, V_y across it).
+    contact: "toe" (the paper's toe point, whatever else of the foot touches the ball
+        first; the default, which Tables 1 and 2 reproduce) or "surface" (the point of the
+        foot's collision box whose surface normal is the ball's normal at the contact meets
+        the ball there; with ``limits.ball_clearance`` no part of the foot touches earlier).
     """
 
     kind: str = "ground"
     foot_angle_deg: float = 0.0
     contact_angle_deg: float = 0.0
+    direction_deg: float = 0.0
+    contact: str = "toe"
 
     def __post_init__(self) -> None:
         _choice("impact.kind", self.kind, KICKS)
         _set(self, "foot_angle_deg", _finite("impact.foot_angle_deg", self.foot_angle_deg, -80.0, 80.0))
         _set(self, "contact_angle_deg",
              _finite("impact.contact_angle_deg", self.contact_angle_deg, -80.0, 80.0))
+        _set(self, "direction_deg", _finite("impact.direction_deg", self.direction_deg, -45.0, 45.0))
+        _choice("impact.contact", self.contact, CONTACTS)
 
 
 @dataclass(frozen=True)
@@ -176,8 +213,12 @@ class LimitsSpec:
     foot_clearance_m: the flying sole's corners and toe stay at least this high away
         from lift-off and touch-down (where the sole stands on the floor).
     clearance_ramp_s: the clearance rises from 0 at t = 0 to ``foot_clearance_m`` over
-        this time, and falls back to 0 over the same time before tf (a C2 quintic ramp).
+        this time, and falls back to 0 over the same time before tf (a C3 septic ramp).
     leg_clearance: enforce the robot config's leg-to-leg clearance pairs.
+    ball_clearance: the kicking foot's collision box keeps a signed distance >= 0
+        to the ball on [0, t_via) (no early contact). Off by default: with the paper's
+        toe contact at theta_f = theta_b = 45 deg the box's front edge is 12 mm inside
+        the ball at t_via, so Table 1's air kicks need ``impact.contact: surface`` with it.
     """
 
     torque_fraction: float = 1.0
@@ -186,6 +227,7 @@ class LimitsSpec:
     foot_clearance_m: float = 0.0
     clearance_ramp_s: float = 0.2
     leg_clearance: bool = True
+    ball_clearance: bool = False
 
     def __post_init__(self) -> None:
         _set(self, "torque_fraction", _finite("limits.torque_fraction", self.torque_fraction, 0.0, 10.0,
@@ -197,6 +239,7 @@ class LimitsSpec:
         _set(self, "clearance_ramp_s", _finite("limits.clearance_ramp_s", self.clearance_ramp_s, 0.0, 100.0,
                                                open_lo=True))
         _set(self, "leg_clearance", _c.boolean("limits.leg_clearance", self.leg_clearance))
+        _set(self, "ball_clearance", _c.boolean("limits.ball_clearance", self.ball_clearance))
 
 
 @dataclass(frozen=True)
