@@ -119,25 +119,13 @@ def _chain_joints(plant, body) -> set[str]:
     return names
 
 
-def build_scene(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettings, meshcat=None) -> SimScene:
-    """Build the diagram for ``plan`` (a KickPlan) in ``scene``; finalized, not yet simulated.
-
-    With a ``meshcat``, a MeshcatVisualizer (illustration geometry, 60 Hz) is added to the diagram.
-    """
-    from pydrake.geometry import Box, HalfSpace, RoleAssign, Sphere
-    from pydrake.math import RigidTransform
+def _add_robot(plant, plan):
+    """The plan's robot in ``plant``: through its config (frames, actuators, held joints, mesh
+    fallbacks) or, for a plan that names none, its URDF with the held joints welded."""
     from pydrake.multibody.parsing import Parser
-    from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
-    from pydrake.multibody.tree import PdControllerGains, SpatialInertia
-    from pydrake.systems.framework import DiagramBuilder
 
-    builder = DiagramBuilder()
-    config = MultibodyPlantConfig(time_step=settings.time_step_s, contact_model="point",
-                                  discrete_contact_approximation=settings.discrete_contact_approximation)
-    plant, scene_graph = AddMultibodyPlant(config, builder)
     config = plan_config(plan)
-    controlled = list(plan.joint_names)
-    if config is not None:  # frames, actuators, held joints and mesh fallbacks from the robot config
+    if config is not None:
         from drakevia.model.meshes import MeshFilter
         from drakevia.model.robot_plant import add_robot
 
@@ -149,13 +137,19 @@ def build_scene(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettin
             (robot,) = Parser(plant).AddModels(str(plan.urdf))
         except RuntimeError as exc:  # Drake's parser message
             raise ModelError(f"cannot load URDF {plan.urdf!r} named by the plan: {exc}") from None
-        _weld_held_joints(plant, controlled, plan.held_joint_positions_rad)
+        _weld_held_joints(plant, list(plan.joint_names), plan.held_joint_positions_rad)
     for frame in (plan.support_frame, plan.toe_frame):
         if not plant.HasFrameNamed(frame, robot):
             raise ModelError(f"frame {frame!r} named by the plan is not in {plan.urdf}")
+    return robot, config
 
-    # Robot geometry: point-contact properties everywhere; each foot's sole box stands on a grid of
-    # small spheres (its floor contact), the box itself touches the ball but not the floor.
+
+def _robot_contacts(plant, scene_graph, robot, plan, config, settings: SimSettings) -> dict[str, set]:
+    """Point-contact properties on every robot geometry; each foot's sole stands on a grid of small
+    spheres (its floor contact), the foot's own shapes touch the ball but not the floor."""
+    from pydrake.geometry import RoleAssign, Sphere
+    from pydrake.math import RigidTransform
+
     inspector = scene_graph.model_inspector()
     source = plant.get_source_id()
     support_body = plant.GetFrameByName(plan.support_frame, robot).body()
@@ -173,9 +167,9 @@ def build_scene(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettin
     for count, (index, point) in enumerate(soles):
         plant.RegisterCollisionGeometry(plant.get_body(index), RigidTransform(point),
                                         Sphere(SOLE_POINT_RADIUS_M), f"sole_point_{count}", sphere_props)
-    # Pass 2: roles and point-contact properties for every robot geometry.
     geometry: dict[str, set] = {"support_foot": set(), "kicking_foot": set(), "robot": set(), "sole_points": set(),
                                 "sole_boxes": set()}
+    robot_props = _point_props(settings.robot_stiffness_n_m, settings.robot_dissipation_s_m, settings.floor_friction)
     for body_index in plant.GetBodyIndices(robot):
         for gid in plant.GetCollisionGeometriesForBody(plant.get_body(body_index)):
             geometry["robot"].add(gid)
@@ -186,26 +180,30 @@ def build_scene(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettin
                 continue
             if body_index in feet:  # a foot's own shapes touch the ball, not the floor (its sole points do)
                 geometry["sole_boxes"].add(gid)
-            scene_graph.AssignRole(source, gid, _point_props(settings.robot_stiffness_n_m,
-                                                             settings.robot_dissipation_s_m, settings.floor_friction),
-                                   RoleAssign.kReplace)
+            scene_graph.AssignRole(source, gid, robot_props, RoleAssign.kReplace)
+    return geometry
+
+
+def _add_world(plant, plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettings,
+               geometry: dict[str, set]) -> tuple[Any, np.ndarray, float, float, float, tuple[float, float] | None]:
+    """The floor, the ball (a free hollow sphere resting on the floor), the goal (two posts and a bar)
+    and the obstacle, along x from the ball: (ball, centre, radius, goal x, goal y, obstacle x range)."""
+    from pydrake.geometry import Box, HalfSpace, Sphere
+    from pydrake.math import RigidTransform
+    from pydrake.multibody.tree import SpatialInertia
 
     world = plant.world_body()
     floor_props = _point_props(settings.floor_stiffness_n_m, settings.robot_dissipation_s_m, settings.floor_friction)
     geometry["floor"] = {plant.RegisterCollisionGeometry(world, RigidTransform(), HalfSpace(), "floor",
                                                          floor_props)}
-
-    # The ball: a free hollow sphere resting on the floor.
     centre = np.asarray(plan.ball["centre_m"], dtype=float)
     radius = float(plan.ball["radius_m"])
-    ball_instance = plant.AddModelInstance("ball")
-    ball = plant.AddRigidBody("ball", ball_instance,
+    ball = plant.AddRigidBody("ball", plant.AddModelInstance("ball"),
                               SpatialInertia.HollowSphereWithMass(scene.ball_mass_kg, radius))
     ball_props = _point_props(settings.ball_stiffness_n_m, settings.ball_dissipation_s_m, settings.ball_friction)
     geometry["ball"] = {plant.RegisterCollisionGeometry(ball, RigidTransform(), Sphere(radius), "ball", ball_props)}
     plant.RegisterVisualGeometry(ball, RigidTransform(), Sphere(radius), "ball", [0.9, 0.5, 0.1, 1.0])
 
-    # Goal (two posts and a bar) and the obstacle, fixed to the world, along x from the ball.
     def static_box(name: str, size, centre_xyz, role: str) -> None:
         if role == "obstacle":
             props = _point_props(settings.obstacle_stiffness_n_m, settings.obstacle_dissipation_s_m,
@@ -218,10 +216,8 @@ def build_scene(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettin
             plant.RegisterCollisionGeometry(world, pose, Box(*size), name, props))
         plant.RegisterVisualGeometry(world, pose, Box(*size), name, [0.9, 0.9, 0.9, 1.0])
 
-    goal_x = centre[0] + scene.goal_distance_m
-    goal_y = centre[1]
-    post = GOAL_POST_M
-    half_w = scene.goal_width_m / 2
+    goal_x, goal_y = centre[0] + scene.goal_distance_m, centre[1]
+    post, half_w = GOAL_POST_M, scene.goal_width_m / 2
     for side in (-1, 1):
         static_box(f"goal_post_{side:+d}", (post, post, scene.goal_height_m),
                    (goal_x + post / 2, goal_y + side * (half_w + post / 2), scene.goal_height_m / 2), "goal")
@@ -235,8 +231,16 @@ def build_scene(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettin
         obstacle_x = (x0, x0 + scene.obstacle_thickness_m)
         static_box("obstacle", (scene.obstacle_thickness_m, scene.obstacle_width_m, scene.obstacle_height_m),
                    (x0 + scene.obstacle_thickness_m / 2, goal_y, scene.obstacle_height_m / 2), "obstacle")
+    return ball, centre, radius, float(goal_x), float(goal_y), obstacle_x
 
-    # PD-controlled actuators on the plan's joints.
+
+def _pd_actuators(plant, robot, plan, settings: SimSettings) -> tuple[list[str], list[int], list[float]]:
+    """PD gains on the plan's actuated joints (the kicking leg's own): (names, plan order, effort limits)."""
+    from pydrake.multibody.tree import PdControllerGains
+
+    controlled = list(plan.joint_names)
+    support_body = plant.GetFrameByName(plan.support_frame, robot).body()
+    toe_body = plant.GetFrameByName(plan.toe_frame, robot).body()
     actuated, order, limits = [], [], []
     kicking = _chain_joints(plant, toe_body) - _chain_joints(plant, support_body)
     gains = PdControllerGains(p=settings.kp_nm_rad, d=settings.kd_nm_s_rad)
@@ -252,7 +256,12 @@ def build_scene(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettin
         actuator.set_controller_gains(kick_gains if name in kicking else gains)
     if sorted(actuated) != sorted(controlled):
         raise ModelError(f"the URDF actuates {sorted(actuated)}, the plan controls {sorted(controlled)}")
-    plant.Finalize()
+    return actuated, order, limits
+
+
+def _filter_collisions(plant, scene_graph, robot, plan, config, geometry: dict[str, set]) -> None:
+    """Sole boxes never touch the floor, sole points never the ball, goal or obstacle; self-collision
+    is filtered from the SRDF, shapes touching while standing and chain neighbours."""
     from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
 
     manager = scene_graph.collision_filter_manager()
@@ -269,6 +278,27 @@ def build_scene(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettin
         set_b = plant.GetCollisionGeometriesForBody(plant.GetBodyByName(body_b, robot))
         if set_a and set_b:
             manager.Apply(CollisionFilterDeclaration().ExcludeBetween(GeometrySet(set_a), GeometrySet(set_b)))
+
+
+def build_scene(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettings, meshcat=None) -> SimScene:
+    """Build the diagram for ``plan`` (a KickPlan) in ``scene``; finalized, not yet simulated.
+
+    With a ``meshcat``, a MeshcatVisualizer (illustration geometry, 60 Hz) is added to the diagram.
+    """
+    from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+    from pydrake.systems.framework import DiagramBuilder
+
+    builder = DiagramBuilder()
+    config = MultibodyPlantConfig(time_step=settings.time_step_s, contact_model="point",
+                                  discrete_contact_approximation=settings.discrete_contact_approximation)
+    plant, scene_graph = AddMultibodyPlant(config, builder)
+    robot, robot_config = _add_robot(plant, plan)
+    geometry = _robot_contacts(plant, scene_graph, robot, plan, robot_config, settings)
+    ball, centre, radius, goal_x, goal_y, obstacle_x = _add_world(plant, plan, scene, with_obstacle, settings,
+                                                                   geometry)
+    actuated, order, limits = _pd_actuators(plant, robot, plan, settings)
+    plant.Finalize()
+    _filter_collisions(plant, scene_graph, robot, plan, robot_config, geometry)
     visualizer = None
     if meshcat is not None:
         from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams
@@ -278,8 +308,8 @@ def build_scene(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettin
     diagram = builder.Build()
     return SimScene(visualizer=visualizer, diagram=diagram, plant=plant, scene_graph=scene_graph, robot=robot, ball=ball,
                     actuated_joints=actuated, plan_to_actuator=np.array(order), effort_limits_nm=np.array(limits),
-                    geometry=geometry, ball_centre_m=centre, ball_radius_m=radius, goal_x_m=float(goal_x),
-                    goal_y_m=float(goal_y), obstacle_x_m=obstacle_x, with_obstacle=with_obstacle)
+                    geometry=geometry, ball_centre_m=centre, ball_radius_m=radius, goal_x_m=goal_x,
+                    goal_y_m=goal_y, obstacle_x_m=obstacle_x, with_obstacle=with_obstacle)
 
 
 def set_initial_state(sim: SimScene, context, q_plan: np.ndarray, plan) -> None:
