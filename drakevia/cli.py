@@ -87,7 +87,7 @@ def _cmd_info(args: argparse.Namespace) -> int:
 
 def _cmd_robots(args: argparse.Namespace) -> int:
     from drakevia.model.config import RobotConfig
-    from drakevia.robots import shipped_robots
+    from drakevia.model.loading import shipped_robots
 
     for name, path in shipped_robots().items():
         try:

@@ -168,10 +168,10 @@ def replan_from_spline_state(original: KickPlan, spline: BsplinePlan, target: np
                              name: str) -> KickPlan:
     """The via-point all-X re-plan of ``original`` for ``target`` (m/s), least jerk, started from
     X = the B-spline plan ``spline``'s q, qdot at impact instead of the original's X."""
+    from drakevia.planning.build import ReplanInfo, build_plan
     from drakevia.planning.pipeline import Pipeline, run_pipeline
     from drakevia.planning.problem import Problem
     from drakevia.planning.program import ViaPointProgram
-    from drakevia.planning.results import ReplanInfo, build_plan
     from drakevia.planning.sip import SipResult
 
     spec = original.kick_spec().replace(start_q_rad=tuple(original.start_positions_rad),

@@ -29,12 +29,13 @@ import numpy as np
 
 from drakevia.errors import InputError
 from drakevia.model.humanoid import HumanoidModel
+from drakevia.planning.build import ReplanInfo, build_plan
 from drakevia.planning.constraints import GridConstraints
 from drakevia.planning.guess import initial_guess
 from drakevia.planning.pipeline import Pipeline, check_scale, replan_spec, run_pipeline
 from drakevia.planning.problem import Problem
 from drakevia.planning.program import ProgramOutcome
-from drakevia.planning.results import KickPlan, ReplanInfo, build_plan
+from drakevia.planning.results import KickPlan
 from drakevia.planning.sip import SipResult
 from drakevia.planning.spec import KickSpec
 from drakevia.planning.task import KickTask

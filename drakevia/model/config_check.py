@@ -13,7 +13,7 @@ from typing import Any
 
 from drakevia.errors import InputError, ModelError
 from drakevia.model import fields as F
-from drakevia.model.config import _KNOWN, ClearancePair, FrameSpec, SoleRectangle, resolve_config_path
+from drakevia.model.config_parts import _KNOWN, ClearancePair, FrameSpec, SoleRectangle, resolve_config_path
 from drakevia.model.urdf import MOVING_TYPES, UrdfInfo, read_urdf
 
 __all__ = ["parse_config"]

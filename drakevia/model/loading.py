@@ -16,14 +16,22 @@ from drakevia.errors import InputError
 from drakevia.model.config import default_robot_config_path
 from drakevia.model.humanoid import HumanoidModel
 
-__all__ = ["load_model", "resolve_robot", "robot_reference"]
+__all__ = ["SHIPPED_DIR", "load_model", "resolve_robot", "robot_reference", "shipped_robots"]
+
+
+SHIPPED_DIR = Path(__file__).resolve().parents[1] / "robots"  # the shipped robot configs (package data)
+
+
+def shipped_robots() -> dict[str, Path]:
+    """Shipped config name -> config path (HOAP-3 first, then the others by name)."""
+    out = {"hoap3": default_robot_config_path()}
+    out.update({p.stem: p for p in sorted(SHIPPED_DIR.glob("*.yaml"))})
+    return out
 
 
 def resolve_robot(ref: str | Path | None, base_dir: Path | None = None) -> Path:
     """The config path of a robot reference: None = HOAP-3; a shipped name; or a path,
     relative to ``base_dir`` (the folder of the spec that names it) or else the working directory."""
-    from drakevia.robots import shipped_robots
-
     if ref is None:
         return default_robot_config_path()
     if not isinstance(ref, (str, Path)) or not str(ref).strip():
@@ -42,8 +50,6 @@ def resolve_robot(ref: str | Path | None, base_dir: Path | None = None) -> Path:
 
 def robot_reference(path: str | Path) -> str:
     """The stable reference to store for a config path: its shipped name, or its absolute path."""
-    from drakevia.robots import shipped_robots
-
     resolved = Path(path).resolve()
     for name, shipped in shipped_robots().items():
         if shipped.resolve() == resolved:

@@ -22,6 +22,7 @@ import numpy as np
 
 from drakevia.errors import InputError, PlanningError
 from drakevia.model.humanoid import HumanoidModel
+from drakevia.planning.build import ReplanInfo, build_plan
 from drakevia.planning.guess import initial_guess
 from drakevia.planning.problem import (
     ParameterisationFactory,
@@ -30,7 +31,7 @@ from drakevia.planning.problem import (
     via_points,
 )
 from drakevia.planning.program import ViaPointProgram
-from drakevia.planning.results import KickPlan, ReplanInfo, build_plan
+from drakevia.planning.results import KickPlan
 from drakevia.planning.sip import SipLoop, SipResult
 from drakevia.planning.spec import KickSpec, SipSpec, SolverSpec
 

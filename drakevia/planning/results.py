@@ -6,10 +6,7 @@ the floor), x forward, y left, z up. Units are in the field names (SI).
 
 from __future__ import annotations
 
-import hashlib
 import json
-import os
-import re
 from dataclasses import MISSING, asdict, dataclass, field, fields
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -18,84 +15,20 @@ import numpy as np
 
 from drakevia._io import atomic_write
 from drakevia.errors import PlanningError, SchemaError
-from drakevia.model.humanoid import zmp_from_wrench
+from drakevia.planning.diagnosis import solver_failure, violation_items
+from drakevia.planning.plan_refs import resolve_robot_reference, robot_reference, shipped_name
 from drakevia.trajectory.parameterisation import ViaPointParameterisation
 
 if TYPE_CHECKING:
     from drakevia.model.humanoid import HumanoidModel
     from drakevia.planning.constraints import GridConstraints
-    from drakevia.planning.problem import Problem
-    from drakevia.planning.sip import SipResult
     from drakevia.planning.spec import KickSpec
     from drakevia.trajectory.minjerk import ViaPointTrajectory
 
-__all__ = ["SCHEMA_VERSION", "KickPlan", "ReplanInfo", "build_plan", "resolve_robot_reference",
-           "robot_reference"]
+__all__ = ["EQUALITY_TOLERANCE", "SCHEMA_VERSION", "KickPlan"]
 
 SCHEMA_VERSION = 1
 EQUALITY_TOLERANCE = 1e-6  # m, sin(rad), m/s at the impact
-
-
-def _sha256(path: str | Path) -> str | None:
-    try:
-        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
-    except OSError:
-        return None
-
-
-def _shipped_name(config: str | Path) -> str | None:
-    """The shipped robot's name whose config this is, or None."""
-    from drakevia.robots import shipped_robots
-
-    try:
-        resolved = Path(config).resolve()
-        return next((name for name, path in shipped_robots().items() if path.resolve() == resolved), None)
-    except (OSError, RuntimeError):  # a missing shipped model is simply "not shipped"
-        return None
-
-
-def robot_reference(config: str, urdf: str, base_dir: Path) -> tuple[str, str, str | None]:
-    """Portable (robot_config, urdf, sha256) of a plan saved in ``base_dir``: a shipped robot's
-    name (its files are found through the installed package), else paths relative to
-    ``base_dir`` and the config file's SHA-256."""
-    name = _shipped_name(config) if config else "hoap3"
-    if name is not None:
-        return name, name, None
-
-    def rel(p: str) -> str:
-        return os.path.relpath(Path(p).resolve(), base_dir) if p else p
-
-    return rel(config), rel(urdf), _sha256(config)
-
-
-def resolve_robot_reference(data: dict[str, Any], base_dir: Path) -> tuple[str, str]:
-    """Absolute (robot_config, urdf) paths of a plan document's references (see ``robot_reference``).
-
-    Plans written before portable references held absolute paths: when such a path no
-    longer exists and names the shipped robot's file, the shipped robot is used.
-    """
-    from drakevia.model.config import RobotConfig, default_robot_config_path
-    from drakevia.robots import shipped_robots
-
-    ref, urdf = data["robot_config"], data["urdf"]
-    robots = shipped_robots()
-    if isinstance(ref, str) and ref in robots:
-        return str(robots[ref]), str(RobotConfig.from_yaml(robots[ref]).urdf)
-    shipped = default_robot_config_path()
-    if ref == "" or (Path(ref).is_absolute() and not Path(ref).is_file() and Path(ref).name == shipped.name):
-        return str(shipped), str(RobotConfig.from_yaml(shipped).urdf)
-    config = Path(ref) if Path(ref).is_absolute() else (base_dir / ref).resolve()
-    if not config.is_file():
-        raise SchemaError("robot_config", ref, f"the robot config the plan was made for, at {config} "
-                          "(relative paths are read from the plan's folder)")
-    digest = data.get("robot_sha256")
-    if digest is not None and _sha256(config) != digest:
-        raise SchemaError("robot_config", ref, f"the robot config the plan was made for (SHA-256 "
-                          f"{digest[:12]}...); {config} has changed since")
-    path = Path(urdf) if Path(urdf).is_absolute() else (base_dir / urdf).resolve()
-    if not path.is_file():
-        path = RobotConfig.from_yaml(config).urdf
-    return str(config), str(path)
 
 
 @dataclass(frozen=True)
@@ -224,7 +157,7 @@ class KickPlan:
         data = validate_plan(data)
         base = Path(base_dir) if base_dir is not None else Path.cwd()
         data["robot_config"], data["urdf"] = resolve_robot_reference(data, base)
-        shipped = _shipped_name(data["robot_config"])
+        shipped = shipped_name(data["robot_config"])
         data["spec"] = {**data["spec"],
                         "robot": None if shipped == "hoap3" else (shipped or data["robot_config"])}
         plan = cls(**data)
@@ -268,7 +201,7 @@ class KickPlan:
         not converge, then every violation beyond its family's tolerance, most significant first
         (violation / tolerance), with its size, unit and the times it is violated."""
         tol = self.kick_spec().sip.tolerance
-        items = _violation_items(cons, viol, np.asarray(self.samples["t_s"]), tol)
+        items = violation_items(cons, viol, np.asarray(self.samples["t_s"]), tol)
         if self.max_violation.get("joint_rad", 0) > tol:
             items.append((self.max_violation["joint_rad"] / tol,
                           f"joint limits exceeded by {self.max_violation['joint_rad']:.3g} rad"))
@@ -293,197 +226,3 @@ class KickPlan:
             lead = "no constraint is violated beyond its tolerance (an unexplained failure)"
         return PlanningError(f"planning {self.experiment or 'the kick'} failed: {lead}", self.max_violation,
                              lines)
-
-
-_SNOPT_INFO = {3: "could not reach the requested accuracy", 11: "found the linear constraints infeasible",
-               12: "found the linear equalities infeasible", 13: "found no point meeting every constraint "
-               "(nonlinear infeasibilities minimised)", 14: "found no point meeting every constraint "
-               "(infeasibilities minimised)", 31: "reached its iteration limit", 32: "reached its major "
-               "iteration limit (solver.max_iterations)", 33: "hit its superbasics limit",
-               41: "could not improve the current point", 42: "met a singular basis",
-               43: "could not satisfy the general constraints", 44: "met an ill-conditioned null-space basis"}
-_RESULTS = {"kInfeasibleConstraints": "found no point meeting every constraint",
-            "kIterationLimit": "reached its iteration limit (solver.max_iterations)",
-            "kUnbounded": "found the problem unbounded", "kInfeasibleOrUnbounded": "found the problem "
-            "infeasible or unbounded", "kSolverSpecificError": "stopped without converging",
-            "kDualInfeasible": "found the dual infeasible"}
-# SNOPT ends that leave a feasible, locally best point: trusted when every constraint verifies.
-TRUSTED_SNOPT_INFO = (3, 41)
-
-
-def _info(status: str) -> int | None:
-    found = re.search(r"\(info (-?\d+)\)", status)
-    return int(found.group(1)) if found else None
-
-
-def solver_failure(status: str, solver: str = "snopt") -> str | None:
-    """Why the solver did not converge, from its status text; None if it converged."""
-    info = _info(status) if solver == "snopt" else None
-    if status.startswith("kSolutionFound"):  # Drake maps SNOPT's info 3 (accuracy not reached) here too
-        return _SNOPT_INFO[3] if info == 3 else None
-    if info is not None and info in _SNOPT_INFO:
-        return _SNOPT_INFO[info]
-    return _RESULTS.get(status.split(" ")[0], f"ended with {status.split(' ')[0]}")
-
-
-def _spans(t: np.ndarray, bad: np.ndarray, limit: int = 3) -> str:
-    """The time intervals where ``bad`` holds, e.g. "0.512..0.560 s, 1.202 s"."""
-    idx = np.nonzero(bad)[0]
-    runs = np.split(idx, np.nonzero(np.diff(idx) > 1)[0] + 1) if len(idx) else []
-    parts = [f"{t[r[0]]:.3f} s" if len(r) == 1 else f"{t[r[0]]:.3f}..{t[r[-1]]:.3f} s" for r in runs[:limit]]
-    return ", ".join(parts) + (f" and {len(runs) - limit} more" if len(runs) > limit else "")
-
-
-_UNITS = {"torque_nm": "N m", "zmp_m": "m", "normal_force_n": "N", "foot_height_m": "m",
-          "leg_clearance_m": "m"}
-
-
-def _violation_items(cons: GridConstraints, viol: np.ndarray, t: np.ndarray,
-                     tol: float) -> list[tuple[float, str]]:
-    """(significance, line) of every grid row violated beyond ``tol`` on the verification grid."""
-    items: list[tuple[float, str]] = []
-    if viol.ndim != 2 or viol.shape[0] != len(t):
-        return items
-    for col in range(viol.shape[1]):
-        worst = float(viol[:, col].max())
-        if worst <= tol:
-            continue
-        k = int(np.argmax(viol[:, col]))
-        unit = _UNITS.get(cons.row_family[col], "")
-        line = (f"{cons.row_names[col]} exceeded by {worst:.3g} {unit} at t = {t[k]:.3f} s "
-                f"(beyond tolerance on {_spans(t, viol[:, col] > tol)})")
-        items.append((worst / tol, line))
-    return items
-
-
-@dataclass(frozen=True)
-class ReplanInfo:
-    """What a re-plan adds to ``build_plan``: the plan it re-plans and what it asked for.
-
-    Attributes:
-        of: the original plan.
-        scale: the impact velocity asked, as a factor of the original's.
-        target_velocity_m_s: the toe velocity asked at the impact.
-        free: the mask over X of the re-optimised entries.
-    """
-
-    of: KickPlan
-    scale: float
-    target_velocity_m_s: np.ndarray
-    free: np.ndarray
-
-
-def _impact_summary(problem: Problem, x: np.ndarray,
-                    target: np.ndarray | None) -> tuple[dict[str, Any], float]:
-    """The toe's pose and velocity at the impact against the task, and the cost of X."""
-    model, task = problem.model, problem.task
-    q_imp, v_imp = problem.param.impact_state(x)
-    p, rot = model.frame_pose(task.toe_frame, q_imp)
-    _, vel = model.frame_velocity(task.toe_frame, q_imp, v_imp)
-    rel = task.toe_rotation.T @ rot
-    angle_deg = float(np.degrees(np.arccos(np.clip((np.trace(rel) - 1) / 2, -1, 1))))
-    impact = {"position_m": p.tolist(), "rotation": rot.tolist(), "velocity_m_s": vel.tolist(),
-              "target_position_m": task.toe_position_m.tolist(),
-              "target_rotation": task.toe_rotation.tolist(),
-              "position_error_m": float(np.linalg.norm(p - task.toe_position_m)),
-              "rotation_error_deg": angle_deg}
-    if target is None:
-        impact["fixed_velocity_axes"] = list(task.fixed_velocity_axes)
-        along_heading = task.heading.T @ vel
-        impact["velocity_error_m_s"] = float(np.abs(along_heading[list(task.fixed_velocity_axes)]).max())
-        return impact, float(task.cost(model, q_imp, v_imp))
-    impact["target_velocity_m_s"] = np.asarray(target).tolist()
-    impact["velocity_error_m_s"] = float(np.abs(vel - target).max())
-    hess, lin = problem.param.jerk_quadratic()
-    return impact, float(0.5 * x @ hess @ x + lin @ x)
-
-
-def _samples(problem: Problem, x: np.ndarray) -> dict[str, list]:
-    """The motion on the verification grid, rounded to 1e-10 for the JSON."""
-    spec, cons, model = problem.spec, problem.cons, problem.model
-    t = np.linspace(0.0, spec.tf_s, int(round(spec.tf_s / spec.sip.verify_step_s)) + 1)
-    gv = cons.evaluate(x, t, gradient=False)
-    samples = {"t_s": t, "q_rad": gv.q_rad, "qd_rad_s": gv.qd_rad_s, "qdd_rad_s2": gv.qdd_rad_s2,
-               "tau_nm": gv.values[:, :model.n], "zmp_m": zmp_from_wrench(gv.wrench),
-               "com_m": model.com(gv.q_rad), "toe_position_m": gv.points_m[:, cons.n_height - 1],
-               "ground_force_n": gv.wrench[:, 3:]}
-    return {k: np.round(np.asarray(v), 10).tolist() for k, v in samples.items()}
-
-
-def _limits_summary(problem: Problem) -> dict[str, Any]:
-    spec, cons, model = problem.spec, problem.cons, problem.model
-    cfg, rect = model.config, cons.zmp_rect
-    return {"joint_rad": {j: model.position_limits_rad[k].tolist() for k, j in enumerate(model.joint_names)},
-            "torque_nm": {j: [-cons.torque_limit_nm[k], cons.torque_limit_nm[k]]
-                          for k, j in enumerate(model.joint_names)},
-            "zmp_m": {"x": list(rect.x_m), "y": list(rect.y_m)},
-            "support_sole_m": {"x": list(cfg.support_rectangle.x_m), "y": list(cfg.support_rectangle.y_m)},
-            "zmp_margin_m": spec.limits.zmp_margin_m, "min_normal_force_n": cons.min_normal_force_n,
-            "foot_height_min_m": spec.limits.foot_clearance_m,
-            "leg_clearance_m": {pair.name: pair.min_gap_m for pair in cons.pairs}}
-
-
-def _verdict(problem: Problem, result: SipResult, impact: dict[str, Any]) -> tuple[bool, list[str]]:
-    """Success, and the notes that explain it."""
-    spec, report = problem.spec, result.verification.report
-    last, tol, criterion = result.outcomes[-1], spec.sip.tolerance, result.criterion
-    notes = []
-    if spec.sip.mode == "fixed":
-        notes.append(f"fixed {spec.sip.fixed_step_s * 1000:g} ms grid: feasible on its points to "
-                     f"{criterion:.1e}; between them the largest violation is "
-                     f"{max(report.values()):.1e} (max_violation)")
-    verified = bool(criterion <= tol and impact["position_error_m"] <= EQUALITY_TOLERANCE
-                    and np.radians(impact["rotation_error_deg"]) <= EQUALITY_TOLERANCE
-                    and impact["velocity_error_m_s"] <= EQUALITY_TOLERANCE)
-    # Success: the solver converged (or ended at a point it could not improve, which is then
-    # trusted only because it verifies; the note says so) AND every constraint verifies.
-    cause, info = solver_failure(last.status, spec.solver.name), _info(last.status)
-    trusted = cause is None or (spec.solver.name == "snopt" and info in TRUSTED_SNOPT_INFO)
-    if cause is not None and trusted and verified:
-        notes.append(f"the solver ended with {last.status} (it {cause} at its own tolerance 1e-9); the point "
-                     f"is trusted because every constraint verifies within sip.tolerance = {tol:g} on the "
-                     f"{spec.sip.verify_step_s * 1000:g} ms verification grid with refined maxima (largest "
-                     f"violation {criterion:.1e}) and the impact equalities hold to {EQUALITY_TOLERANCE:g}")
-    return bool(trusted and verified), notes
-
-
-def build_plan(problem: Problem, result: SipResult, wall_s: float,
-               replan: ReplanInfo | None = None) -> KickPlan:
-    """Assemble a KickPlan from a solved problem, sampling it on the verification grid.
-
-    ``result.criterion`` is the SIP loop's own measure of feasibility: the continuous-time
-    violation (adaptive) or the violation on the fixed grid's points (fixed);
-    ``max_violation`` always reports the verification grid with refined maxima.
-    """
-    spec, model, param, task, x = problem.spec, problem.model, problem.param, problem.task, result.x
-    assert isinstance(param, ViaPointParameterisation), "a KickPlan holds via-point parameters"
-    cfg, outcomes = model.config, result.outcomes
-    impact, cost = _impact_summary(problem, x, None if replan is None else replan.target_velocity_m_s)
-    success, notes = _verdict(problem, result, impact)
-    replan_dict = None
-    if replan is not None:
-        replan_dict = {"of": replan.of.experiment, "scale": replan.scale,
-                       "original_velocity_m_s": list(replan.of.impact["velocity_m_s"]),
-                       "free": "all" if replan.free.all() else "velocities"}
-    return KickPlan(
-        schema_version=SCHEMA_VERSION, experiment=spec.experiment, success=success, solver=spec.solver.name,
-        status=outcomes[-1].status, solve_time_s=float(wall_s),
-        iterations=int(sum(o.iterations for o in outcomes)),
-        grid_points=int(result.grid_points), sip_rounds=int(result.rounds), sip_mode=spec.sip.mode,
-        evaluations={"constraint": int(sum(o.constraint_evaluations for o in outcomes)),
-                     "gradient": int(sum(o.gradient_evaluations for o in outcomes))},
-        decision_variables=int(x.size if replan is None else np.count_nonzero(replan.free)),
-        tf=spec.tf_s, t_via=list(spec.via_times_s), joint_names=list(model.joint_names),
-        urdf=str(cfg.urdf), robot_config=str(cfg.source) if cfg.source else "",
-        support_frame=cfg.support_sole_frame, toe_frame=task.toe_frame,
-        held_joint_positions_rad=dict(cfg.held_joint_positions_rad),
-        start_positions_rad=param.start_q.tolist(), end_positions_rad=param.end_q.tolist(),
-        via_positions_rad=[x[param.angle_slice(k)].tolist() for k in range(param.m)],
-        via_velocities_rad_s=[x[param.velocity_slice(k)].tolist() for k in range(param.m)],
-        impact=impact, cost=cost, max_violation={k: float(v) for k, v in result.verification.report.items()},
-        limits=_limits_summary(problem),
-        ball={"centre_m": task.ball_centre_m.tolist(), "radius_m": task.ball_radius_m,
-              **({} if task.contact_point_m is None else {"contact_point_m": task.contact_point_m.tolist(),
-                                                         "contact_normal": task.contact_normal.tolist()})},
-        spec=json.loads(json.dumps(spec.to_dict())), samples=_samples(problem, x), replan=replan_dict,
-        notes=notes)

@@ -7,21 +7,9 @@ the installed package; HOAP-3 (``hoap3``) ships in ``models/hoap3_urdf``.
 
 from __future__ import annotations
 
-from pathlib import Path
+from drakevia.model.loading import SHIPPED_DIR, shipped_robots
 
 __all__ = ["EXAMPLE_BALLS", "EXAMPLE_LIMITS", "SHIPPED_DIR", "example_kick", "shipped_robots"]
-
-SHIPPED_DIR = Path(__file__).resolve().parent
-
-
-def shipped_robots() -> dict[str, Path]:
-    """Shipped config name -> config path (HOAP-3 first, then the others by name)."""
-    from drakevia.model.config import default_robot_config_path
-
-    out = {"hoap3": default_robot_config_path()}
-    out.update({p.stem: p for p in sorted(SHIPPED_DIR.glob("*.yaml"))})
-    return out
-
 
 # A ball of about 0.14 leg lengths (HOAP-3: 3.5 cm at 0.25 m) ahead of the support toe:
 # (distance_m, radius_m). And the limits the simulation shows an air kick needs (torque

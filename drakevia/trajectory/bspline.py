@@ -23,11 +23,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from drakevia.errors import InputError
-from drakevia.trajectory.minjerk import Extrema
+from drakevia.trajectory.base import Extrema
 from drakevia.trajectory.polynomials import critical_points_unit, falling, horner
 
 if TYPE_CHECKING:
-    from drakevia.trajectory.parameterisation import JointTrajectory
+    from drakevia.trajectory.base import JointTrajectory
 
 __all__ = ["BsplineBasis", "SplineTrajectory", "peak_abs_jerk"]
 

@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from drakevia.errors import InputError
+from drakevia.trajectory.base import Extrema
 from drakevia.trajectory.polynomials import (
     critical_points_unit,
     falling,
@@ -244,16 +245,6 @@ def condition_vector(basis: MinJerkBasis, start_pos: ArrayLike, end_pos: ArrayLi
     out[:, :6] = np.stack(cols, axis=1)
     out[:, 6::2], out[:, 7::2] = vias[0].T, vias[1].T
     return out
-
-
-@dataclass(frozen=True)
-class Extrema:
-    """Per-joint extrema over [0, tf]: times in s, values in rad/s^derivative, each (n,)."""
-
-    t_min_s: np.ndarray
-    min: np.ndarray
-    t_max_s: np.ndarray
-    max: np.ndarray
 
 
 @dataclass(frozen=True, eq=False)

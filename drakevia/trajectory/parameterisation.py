@@ -19,38 +19,17 @@ points that the standing start and end do not fix).
 
 from __future__ import annotations
 
-from typing import Any, Protocol, runtime_checkable
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
 from drakevia.errors import InputError
+from drakevia.trajectory.base import JointTrajectory
 from drakevia.trajectory.bspline import FIXED_PER_END, BsplineBasis, SplineTrajectory
-from drakevia.trajectory.minjerk import Extrema, MinJerkBasis, ViaPointTrajectory
+from drakevia.trajectory.minjerk import MinJerkBasis, ViaPointTrajectory
 
 __all__ = ["BsplineParameterisation", "JointTrajectory", "LinearParameterisation", "Parameterisation",
            "ViaPointParameterisation"]
-
-
-@runtime_checkable
-class JointTrajectory(Protocol):
-    """An exact joint trajectory (n joints on [0, tf])."""
-
-    @property
-    def tf(self) -> float:
-        """Duration in s."""
-        ...
-
-    def value(self, t: Any, derivative: int = 0) -> np.ndarray:
-        """(K, n) joint values of the given time derivative on times ``t`` (s)."""
-        ...
-
-    def extrema(self, derivative: int = 0) -> Extrema:
-        """Exact min and max over [0, tf] of every joint's ``derivative``-th derivative."""
-        ...
-
-    def jerk_cost(self) -> np.ndarray:
-        """Exact Eq. A1 jerk cost per joint, (n,)."""
-        ...
 
 
 @runtime_checkable
