@@ -30,6 +30,8 @@ _LAZY = {
     # planning
     "plan": "planning.pipeline",
     "replan": "planning.pipeline",
+    "replan_from_state": "planning.online",
+    "JoinedKickPlan": "planning.joined",
     "prepare_problem": "planning.problem",
     "Problem": "planning.problem",
     "KickSpec": "planning.spec",

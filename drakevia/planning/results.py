@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 from dataclasses import MISSING, asdict, dataclass, field, fields
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
@@ -32,6 +32,7 @@ EQUALITY_TOLERANCE = 1e-6  # m, sin(rad), m/s at the impact
 class KickPlan:
     """A planned (or re-planned) kick; see the module docstring for the frame."""
 
+    SCHEMA: ClassVar[int] = SCHEMA_VERSION  # a motion re-planned mid-kick is version 2 (planning.joined)
     schema_version: int
     experiment: str | None
     success: bool
@@ -122,8 +123,11 @@ class KickPlan:
         if not isinstance(data, dict):
             raise SchemaError("plan", type(data).__name__, "a JSON object")
         version = data.get("schema_version")
-        if version != SCHEMA_VERSION:
-            raise SchemaError("schema_version", version, f"{SCHEMA_VERSION} (this drakevia's KickPlan format)")
+        if cls is KickPlan and version == 2:  # re-planned from the state at t0: two pieces
+            from drakevia.planning.joined import JoinedKickPlan
+            return JoinedKickPlan.from_dict(data)
+        if version != cls.SCHEMA:
+            raise SchemaError("schema_version", version, f"{cls.SCHEMA} (this drakevia's KickPlan format)")
         names = set(cls.__dataclass_fields__)
         required = {f.name for f in fields(cls) if f.default is MISSING and f.default_factory is MISSING}
         missing = sorted(required - set(data))
