@@ -81,6 +81,7 @@ class SimulationReport:
     settings: dict[str, Any]
     plan: dict[str, Any]
     notes: list[str] = field(default_factory=list)
+    online: dict[str, Any] | None = None  # the ball moved during the run: drakevia.sim.online
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)

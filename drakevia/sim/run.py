@@ -49,7 +49,7 @@ def simulate_file(path: str | Path, **kwargs: Any) -> SimulationReport:
 
 def simulate(plan, scene: SceneSpec = DEFAULT_SCENE, with_obstacle: bool = True, time_step_s: float | None = None,
              duration_s: float | None = None, settings: SimSettings | None = None,
-             trace: dict | None = None, meshcat=None) -> SimulationReport:
+             trace: dict | None = None, meshcat=None, ball_shift=None) -> SimulationReport:
     """Simulate ``plan`` (a KickPlan) in ``scene``; see the module docstring.
 
     Args:
@@ -63,6 +63,8 @@ def simulate(plan, scene: SceneSpec = DEFAULT_SCENE, with_obstacle: bool = True,
         trace: if a dict is given, it is filled with the per-step records (numpy arrays keyed by
             name: "t", "sole_p", "ball_p", "q_err", "support_w", ...), for plots and debugging.
         meshcat: a pydrake Meshcat: the run is recorded there as an animation (see export_html).
+        ball_shift: a ``drakevia.sim.online.BallShift``: the ball moves during the run and the
+            controller re-plans on-line (or, with ``replan=False``, keeps the plan); see that module.
     """
     from dataclasses import replace
 
@@ -90,7 +92,11 @@ def simulate(plan, scene: SceneSpec = DEFAULT_SCENE, with_obstacle: bool = True,
             or abs(t_s[-1] - plan.tf) > 1e-9 or np.any(np.diff(t_s) <= 0) or not np.all(np.isfinite(tau))):
         raise SchemaError("plan.samples", f"t_s {t_s.shape}, tau_nm {tau.shape}",
                           f"increasing times from 0 to tf = {plan.tf} s and finite (K, {len(plan.joint_names)}) torques")
-    return _run(plan, scene, with_obstacle, settings, duration_s, trace, meshcat)
+    from drakevia.sim.online import BallShift
+
+    if ball_shift is not None and not isinstance(ball_shift, BallShift):
+        raise InputError("ball_shift", type(ball_shift).__name__, "a BallShift or None")
+    return _run(plan, scene, with_obstacle, settings, duration_s, trace, meshcat, ball_shift)
 
 
 def export_html(plan, path: str | Path, **kwargs: Any) -> tuple[SimulationReport, Path]:
@@ -142,7 +148,7 @@ def _robot_bodies(plan, sim):
 
 
 def _run(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettings,
-         duration_s: float | None, trace: dict | None, meshcat=None) -> SimulationReport:
+         duration_s: float | None, trace: dict | None, meshcat=None, ball_shift=None) -> SimulationReport:
     import time as _time
 
     from pydrake.systems.analysis import Simulator
@@ -173,6 +179,11 @@ def _run(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettings,
     contact_port = plant.get_contact_results_output_port()
     joints = [plant.GetJointByName(j, sim.robot) for j in plan.joint_names]
     q_index = np.array([j.position_start() for j in joints])
+    # On-line re-planning (drakevia.sim.online): the ball moves at ball_shift.t_s.
+    original, events, shift_model = plan, [], None
+    if ball_shift is not None and ball_shift.replan:
+        from drakevia.model.loading import load_model
+        shift_model = load_model(plan.kick_spec().robot)
 
     sole = plant.GetFrameByName(plan.support_frame, sim.robot)
     toe = plant.GetFrameByName(plan.toe_frame, sim.robot)
@@ -197,6 +208,14 @@ def _run(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettings,
         sim.visualizer.StartRecording(False)
     simulator.Initialize()
     for k in range(n_steps + 1):
+        if ball_shift is not None and not events and k > 0 and times[k - 1] >= ball_shift.t_s - 1e-12:
+            from drakevia.sim.online import apply_ball_shift
+            v_index = np.array([j.velocity_start() for j in joints])
+            plan, event = apply_ball_shift(ball_shift, sim, pctx, plan, times[k - 1], (q_index, v_index), shift_model)
+            events.append(event)
+            q_des[k:], qd_des[k:], tau_ff[k:] = _references(plan, times[k:])
+            if settings.feedforward == "none":
+                tau_ff[k:] = 0.0
         if k > 0:
             desired_port.FixValue(pctx, np.r_[q_des[k, order], qd_des[k, order]])
             actuation_port.FixValue(pctx, tau_ff[k, order])
@@ -276,6 +295,12 @@ def _run(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettings,
     if sim.visualizer is not None:
         sim.visualizer.StopRecording()
         sim.visualizer.PublishRecording()
-    return build_report(plan, scene, with_obstacle, settings, sim, arrays, first_contact, fall_time, outcome,
-                        crossing, touched_obstacle, (x0, x1, y0, y1), r_ball, effective_mass_kg, pctx,
-                        _time.perf_counter() - wall0)
+    report = build_report(plan, scene, with_obstacle, settings, sim, arrays, first_contact, fall_time, outcome,
+                          crossing, touched_obstacle, (x0, x1, y0, y1), r_ball, effective_mass_kg, pctx,
+                          _time.perf_counter() - wall0)
+    if ball_shift is None:
+        return report
+    from dataclasses import replace as _replace
+
+    from drakevia.sim.online import online_summary
+    return _replace(report, online=online_summary(ball_shift, original, events, arrays, report.impact))
