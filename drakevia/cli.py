@@ -135,9 +135,28 @@ def _cmd_replan(args: argparse.Namespace) -> int:
     if is_replan(name):
         case = replan_case(name)
         name, scale = case.source, scale if scale is not None else case.scale
+    if args.at is None and (args.ball_dx or args.ball_dy):
+        raise InputError("--ball-dx/--ball-dy", [args.ball_dx, args.ball_dy], "used with --at t0 (a re-plan in mid-kick)")
+    if args.at is not None:  # issue 17: re-plan the rest from the state at t0 toward the moved ball
+        return _replan_at(args, KickPlan.load(args.original) if args.original else plan(experiment_spec(name)), scale)
     scale = 0.5 if scale is None else scale
     original = KickPlan.load(args.original) if args.original else plan(experiment_spec(name))
     return _save_and_report(replan(original, scale=scale), Path(args.out) / f"{original.experiment or 'kick'}'.json")
+
+
+def _replan_at(args: argparse.Namespace, original, scale: float | None) -> int:
+    """``drakevia replan CASE --at t0 --ball-dx dx``: a JoinedKickPlan, or the original as the fallback (exit 1)."""
+    from drakevia.planning.online import OnlineOptions, replan_from_state
+
+    options = OnlineOptions() if scale is None else OnlineOptions(speed_scale=scale)
+    result = replan_from_state(original, args.at, (args.ball_dx, args.ball_dy), options=options)
+    out = Path(args.out) / f"{result.experiment}.json"
+    code = _save_and_report(result, out)
+    if not result.success:
+        print("re-plan blocked by: " + "; ".join(result.replan["blocking"]))
+        print(f"{out} holds the fallback: the original plan, kept (it misses the moved ball)")
+        return 1
+    return code
 
 
 def _cmd_table1(args: argparse.Namespace) -> int:
@@ -155,6 +174,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
     plan = KickPlan.load(args.plan)
     options = {"with_obstacle": not args.no_obstacle, "time_step_s": args.step}
+    if args.ball_shift:
+        return _simulate_shift(args, plan, options)
     if args.html:
         report, path = export_html(plan, args.html, **options)
         print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB, self-contained)")
@@ -163,6 +184,35 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     out = report.save(Path(args.out) / f"{Path(args.plan).stem}.sim.json")
     row = report.summary_row()
     print(", ".join(f"{k} {v}" for k, v in row.items()))
+    print(f"wrote {out}")
+    return 0
+
+
+def _simulate_shift(args: argparse.Namespace, plan, options: dict) -> int:
+    """``--ball-shift dx,dy@t``: the run with on-line re-planning, and the same run without, side by side."""
+    from dataclasses import replace
+
+    from drakevia.sim.online import parse_ball_shift
+    from drakevia.sim.run import simulate
+
+    shift = parse_ball_shift(args.ball_shift)
+    runs = {}
+    for label, replan in (("with re-planning", True), ("without re-planning", False)):
+        rep = simulate(plan, ball_shift=replace(shift, replan=replan), **options)
+        runs[label] = rep
+        o = rep.online or {}
+        times = ", ".join(f"{e['wall_time_s'] * 1e3:.0f} ms ({'ok' if e['success'] else 'fallback'})"
+                          for e in o.get("replans", []) if e.get("replanned"))
+        print(f"{label}: outcome {rep.ball_outcome}, toe {1e3 * o['impact_position_error_m']:.2f} mm from the "
+              f"moved contact point, ball velocity {rep.ball_velocity_after_impact_m_s}, fell {rep.fell}"
+              + (f", re-plan {times}" if times else ""))
+    with_run, without = runs["with re-planning"], runs["without re-planning"]
+    assert with_run.online is not None and without.online is not None
+    summary = {k: without.online.get(k) for k in ("impact_position_error_m", "contact_point_error_m")}
+    summary.update(ball_outcome=without.ball_outcome, ball_velocity_after_impact_m_s=without.ball_velocity_after_impact_m_s,
+                   fell=without.fell)
+    report = replace(with_run, online={**with_run.online, "without_replanning": summary})
+    out = report.save(Path(args.out) / f"{Path(args.plan).stem}.sim.json")
     print(f"wrote {out}")
     return 0
 
@@ -211,6 +261,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("experiment", help="Table 1 case (1-a) or Table 2 case (1-a')")
     p.add_argument("--scale", type=float, help="impact velocity factor (default 0.5; the paper's for 1-a' ...)")
     p.add_argument("--from", dest="original", help="a saved plan JSON to re-plan instead of planning anew")
+    p.add_argument("--at", type=float, help="re-plan the rest of the kick from its state at this time (s)")
+    p.add_argument("--ball-dx", type=float, default=0.0, help="with --at: the ball moved this far forward (m)")
+    p.add_argument("--ball-dy", type=float, default=0.0, help="with --at: the ball moved this far left (m)")
     p.add_argument("--out", default="out")
     p.set_defaults(func=_cmd_replan)
     p = sub.add_parser("table1", help="run all 12 experiments of Tables 1 and 2 and print the comparison")
@@ -233,6 +286,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--html", help="also write the simulated run as a self-contained Meshcat HTML file")
     p.add_argument("--no-obstacle", action="store_true", help="leave the obstacle out")
     p.add_argument("--step", type=float, default=None, help="simulation time step in s (default 1 ms)")
+    p.add_argument("--ball-shift", help="dx,dy@t: the ball moves (m) at t (s); runs with on-line re-planning "
+                                        "and without, side by side")
     p.set_defaults(func=_cmd_simulate)
     p = sub.add_parser("compare", help="via-points vs B-splines vs the paper's SLSQP pipeline, one table")
     p.add_argument("--cases", default="1-a,2-a,1-a'", help="comma-separated cases (default 1-a,2-a,1-a')")
