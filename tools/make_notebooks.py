@@ -112,6 +112,42 @@ fig"""))
                                                               "language": "python"}})
 
 
+def _online_cells() -> list:
+    """Issue 17: the ball moves +1 cm at 0.3 s of 1-a; the simulated run with on-line re-planning and without."""
+    return [new_markdown_cell(
+        "## Re-planning in mid-kick (the ball moves)\n\n"
+        "In Drake's contact simulation of 1-a the ball moves 1 cm forward at t = 0.3 s. With on-line "
+        "re-planning the controller plans the rest of the kick from the state it measures at 0.3 s "
+        "(`replan_from_state`: minimum-jerk from q, qdot, qddot through the moved contact point) and "
+        "switches to it; without, it plays the original plan."), new_code_cell("""\
+import matplotlib.pyplot as plt
+from drakevia.sim.online import BallShift
+from drakevia.sim.run import simulate
+kick = plan(experiment_spec("1-a"), model)
+runs = {}
+for label, on in (("with on-line re-planning", True), ("without re-planning", False)):
+    tr = {}
+    rep = simulate(kick, ball_shift=BallShift(0.01, 0.0, 0.3, replan=on), trace=tr)
+    runs[label] = (rep, tr)
+    o = rep.online
+    ms = [round(e["wall_time_s"] * 1e3) for e in o["replans"] if e["replanned"]]
+    print(f"{label}: toe {1e3 * o['impact_position_error_m']:.2f} mm from the moved contact point at "
+          f"{o['planned_impact_time_s']} s; ball velocity {np.round(rep.ball_velocity_after_impact_m_s, 2)}; "
+          f"outcome {rep.ball_outcome}; re-plan wall time {ms} ms")
+fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.5))
+target_x = runs["without re-planning"][0].online["intended_contact_point_m"][0]
+for label, (rep, tr) in runs.items():
+    near = (tr["t"] > 0.6) & (tr["t"] < 1.0)
+    a.plot(tr["t"][near], 1e3 * (tr["toe_p"][near, 0] - target_x), label=label)
+    b.plot(tr["t"], tr["ball_p"][:, 0], label=label)
+a.axvline(0.8, color="grey", ls=":"); a.axhline(0.0, color="grey", ls=":")
+a.set_xlabel("t (s)"); a.set_ylabel("toe x - moved contact point x (mm)"); a.legend(fontsize=7)
+b.set_xlabel("t (s)"); b.set_ylabel("ball x (m)"); b.legend(fontsize=7)
+with_run, without = runs["with on-line re-planning"][0], runs["without re-planning"][0]
+assert with_run.online["impact_position_error_m"] < 2e-3 < without.online["impact_position_error_m"]
+fig""")]
+
+
 def _replan_notebook() -> nbformat.NotebookNode:
     cells = [new_markdown_cell(
         "# Re-planning study (Section 2.3, Eq. 10)\n\n"
@@ -166,7 +202,8 @@ for name, rows in study.items():
         new_markdown_cell(
             "Re-optimising only the velocities is faster at every scale, as the paper claims; the full "
             "re-plan, with the angles free as well, finds a smoother motion (lower total jerk) for the same "
-            "impact velocity, which is the price of keeping the via-point angles.")]
+            "impact velocity, which is the price of keeping the via-point angles."),
+        *_online_cells()]
     return new_notebook(cells=cells, metadata={"kernelspec": {"name": "python3", "display_name": "Python 3",
                                                               "language": "python"}})
 

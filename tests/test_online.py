@@ -1,0 +1,151 @@
+"""Re-planning in mid-kick (issue 17, parts 2 and 3): from the state at t0, toward a moved ball.
+
+One fresh 1-a plan and one re-plan at t0 = 0.3 s with the ball +1 cm forward serve
+most tests; the fail-fast cases and the simulated loop (with and without
+re-planning) follow. No timed asserts: bench/bench_online.py prints the times.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from drakevia import InputError
+from drakevia.model.loading import load_model
+from drakevia.planning.constraints import GridConstraints
+from drakevia.planning.experiments import experiment_spec
+from drakevia.planning.joined import JoinedKickPlan
+from drakevia.planning.online import OnlineOptions, replan_from_state
+from drakevia.planning.pipeline import plan
+from drakevia.planning.results import KickPlan
+
+T0, DX = 0.3, 0.01
+
+
+@pytest.fixture(scope="module")
+def model():
+    return load_model()
+
+
+@pytest.fixture(scope="module")
+def original(model):
+    return plan(experiment_spec("1-a"), model)
+
+
+@pytest.fixture(scope="module")
+def joined(original, model):
+    result = replan_from_state(original, T0, (DX, 0.0), model=model)
+    assert isinstance(result, JoinedKickPlan), result.replan
+    assert result.success
+    return result
+
+
+def test_keeps_the_executed_part_and_joins_c2(original, joined):
+    """Before t0 the motion is the original's; at t0 q, qdot, qddot are continuous (the closed form's
+    start conditions), while the jerk may jump (the re-plan is a new decision)."""
+    old, new = original.trajectory(), joined.trajectory()
+    t = np.linspace(0.0, T0, 301)[:-1]
+    for d in range(3):
+        assert np.allclose(new.value(t, d), old.value(t, d), atol=1e-12)
+        left = new.value(T0 - 1e-7, d)[0]
+        right = new.value(T0, d)[0]
+        assert np.abs(right - old.value(T0, d)[0]).max() < 1e-9
+        assert np.abs(right - left).max() < 1e-4 * (1 + np.abs(right).max())
+    assert joined.trajectory().join_gap().max() < 1e-9
+    # the new piece ends at the same posture, at rest
+    tf = joined.tf
+    assert np.allclose(new.value(tf, 0)[0], original.end_positions_rad, atol=1e-12)
+    assert np.abs(new.value(tf, 1)[0]).max() < 1e-9 and np.abs(new.value(tf, 2)[0]).max() < 1e-8
+
+
+def test_new_impact_conditions(original, joined, model):
+    """At the impact the toe is at the moved ball's contact point, in the planned posture, with the
+    asked velocity (0.9 of the original's), recomputed by forward kinematics from the trajectory."""
+    traj = joined.trajectory()
+    t_imp = joined.t_via[0]
+    assert t_imp == pytest.approx(original.t_via[0])
+    q, qd = traj.value(t_imp, 0)[0], traj.value(t_imp, 1)[0]
+    target = np.asarray(original.impact["target_position_m"]) + [DX, 0.0, 0.0]
+    p, rot = model.frame_pose(joined.toe_frame, q)
+    assert np.abs(p - target).max() < 1e-6
+    assert np.abs(rot - np.asarray(original.impact["rotation"])).max() < 1e-6
+    _, v = model.frame_velocity(joined.toe_frame, q, qd)
+    assert np.abs(v - 0.9 * original.impact_velocity_m_s).max() < 1e-6
+    assert joined.ball["centre_m"][0] == pytest.approx(original.ball["centre_m"][0] + DX)
+
+
+def test_constraints_hold_on_a_fine_grid(joined, model):
+    """Every constraint on [t0, tf] on a 0.25 ms grid with Drake's own inverse dynamics (not the
+    planner's), and both pieces through the plan's own check."""
+    spec = joined.kick_spec()
+    cons = GridConstraints(model, joined.parameterisation(), spec.limits, dynamics="drake")
+    t = np.linspace(0.0, joined.tf - T0, round((joined.tf - T0) / 2.5e-4) + 1)
+    values = cons.evaluate(joined.x(), t, gradient=False).values
+    assert cons.violation(values).max() <= spec.sip.tolerance
+    q = joined.trajectory().value(t + T0)
+    lo, hi = model.position_limits_rad.T
+    assert (q >= lo - 1e-9).all() and (q <= hi + 1e-9).all()
+    report = joined.check(verify_step_s=5e-4, model=model)
+    assert max(report.values()) <= spec.sip.tolerance, report
+
+
+def test_json_round_trip(joined, tmp_path):
+    path = joined.save(tmp_path / "j.json")
+    back = KickPlan.load(path)
+    assert isinstance(back, JoinedKickPlan) and back.schema_version == 2
+    t = np.linspace(0.0, joined.tf, 97)
+    assert np.allclose(back.trajectory().value(t), joined.trajectory().value(t), atol=1e-12)
+    s = back.samples
+    assert s["t_s"][0] == 0.0 and s["t_s"][-1] == pytest.approx(joined.tf)
+    assert np.all(np.diff(s["t_s"]) > 0)
+    assert np.allclose(s["q_rad"], back.trajectory().value(np.asarray(s["t_s"])), atol=1e-8)
+
+
+def test_too_late_fails_fast_with_the_original(original, model):
+    result = replan_from_state(original, 0.78, (DX, 0.0), model=model)
+    assert not result.success and not isinstance(result, JoinedKickPlan)
+    assert result.replan["fallback"] == "kept the original plan"
+    assert "impact" in result.replan["blocking"][0]
+    assert result.x().tolist() == original.x().tolist()
+
+
+def test_unreachable_ball_names_the_blocking_constraint(original, model):
+    """A ball 8 cm farther: no motion meets it from t0 = 0.5 s; the caller gets the original plan."""
+    result = replan_from_state(original, 0.5, (0.08, 0.0), model=model, options=OnlineOptions(max_rounds=2))
+    assert not result.success
+    assert result.replan["blocking"] and all(isinstance(b, str) for b in result.replan["blocking"])
+    assert np.allclose(result.trajectory().value([0.9]), original.trajectory().value([0.9]))
+    assert max(result.max_violation.values()) <= original.kick_spec().sip.tolerance
+
+
+def test_bad_input(original):
+    with pytest.raises(InputError, match="t0_s"):
+        replan_from_state(original, 2.0)
+    with pytest.raises(InputError, match="ball_dx_m"):
+        replan_from_state(original, 0.3, (float("nan"), 0.0))
+    out = subprocess.run([sys.executable, "-m", "drakevia", "replan", "1-a", "--ball-dx", "0.01"],
+                         check=False, capture_output=True, text=True)
+    assert out.returncode == 2 and "--at" in out.stderr and "Traceback" not in out.stderr
+
+
+@pytest.mark.slow
+def test_simulated_loop_replans_onto_the_moved_ball(original):
+    """1-a, ball +1 cm at 0.3 s, Drake contact simulation: with on-line re-planning from the measured
+    state the toe is within 2 mm of the moved contact point at the impact and the ball goes forward;
+    without, the toe is where the ball was (about 1 cm off)."""
+    from drakevia.sim.online import BallShift
+    from drakevia.sim.run import simulate
+
+    shift = BallShift(DX, 0.0, T0)
+    with_replan = simulate(original, ball_shift=shift)
+    without = simulate(original, ball_shift=BallShift(DX, 0.0, T0, replan=False))
+    on, off = with_replan.online, without.online
+    assert on is not None and off is not None
+    assert on["replans"][0]["replanned"] and on["replans"][0]["success"]
+    assert on["impact_position_error_m"] < 2e-3
+    assert with_replan.impact["detected"] and with_replan.ball_velocity_after_impact_m_s[0] > 1.0
+    assert not with_replan.fell
+    assert off["impact_position_error_m"] > 5e-3 > on["impact_position_error_m"]
