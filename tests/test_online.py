@@ -149,3 +149,17 @@ def test_simulated_loop_replans_onto_the_moved_ball(original):
     assert with_replan.impact["detected"] and with_replan.ball_velocity_after_impact_m_s[0] > 1.0
     assert not with_replan.fell
     assert off["impact_position_error_m"] > 5e-3 > on["impact_position_error_m"]
+
+
+def test_cli_replan_at_writes_a_plan_that_checks(original, tmp_path):
+    """``drakevia replan 1-a --from plan.json --at 0.3 --ball-dx 0.01``, then ``drakevia check`` on it."""
+    src = original.save(tmp_path / "1-a.json")
+    run = [sys.executable, "-m", "drakevia"]
+    out = subprocess.run([*run, "replan", "1-a", "--from", str(src), "--at", str(T0), "--ball-dx", str(DX),
+                          "--out", str(tmp_path)], check=False, capture_output=True, text=True)
+    assert out.returncode == 0, out.stdout + out.stderr
+    written = tmp_path / "1-a@0.3.json"
+    assert isinstance(KickPlan.load(written), JoinedKickPlan)
+    check = subprocess.run([*run, "check", str(written), "--step", "0.0005"], check=False, capture_output=True,
+                           text=True)
+    assert check.returncode == 0 and "join_c2" in check.stdout, check.stdout + check.stderr

@@ -60,14 +60,15 @@ class OnlineOptions:
             original's speed is the largest under the limits (Eq. 9), so the same speed at a
             moved ball is at (or past) the edge of feasibility: 0.9 by default.
         max_rounds: SIP rounds before it gives up (fail fast).
-        time_limit_s: wall-time budget of the loop (checked between rounds; None: none).
+        time_limit_s: wall-time budget of the loop (checked between rounds; None: none, the rounds
+            bound it: a wall-time limit makes the result depend on the load of the machine).
         min_lead_s: the impact must be at least this long after t0.
         name: the experiment name of the result (None: the original's with "@t0").
     """
 
     speed_scale: float = 0.9
     max_rounds: int = 6
-    time_limit_s: float | None = 2.0
+    time_limit_s: float | None = None
     min_lead_s: float = 0.05
     name: str | None = None
 
