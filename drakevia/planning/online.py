@@ -143,6 +143,44 @@ def _warm_start(problem: Problem, x: np.ndarray, target_v: np.ndarray) -> np.nda
     return x
 
 
+class _Infeasible(Exception):
+    """The solver proved a grid problem infeasible: the semi-infinite one is too (it has more rows)."""
+
+    def __init__(self, outcome: Any) -> None:
+        super().__init__(outcome.status)
+        self.outcome = outcome
+
+
+class _FailFast:
+    """A program that stops the loop at the first round the solver finds infeasible with the limits
+    untightened (a sound test: the grid problem is a relaxation of Eq. 9 on [t0, tf])."""
+
+    def __init__(self, program: Any) -> None:
+        self.program, self.outcomes = program, []  # type: list[Any]
+
+    def solve(self, *args: Any, **kwargs: Any) -> Any:
+        out = self.program.solve(*args, **kwargs)
+        self.outcomes.append(out)
+        margin = args[4] if len(args) > 4 else kwargs.get("margin", 0.0)
+        if margin == 0.0 and "Infeasible" in out.status:
+            raise _Infeasible(out)
+        return out
+
+
+def _run_loop(problem: Problem, program: Any, x0: np.ndarray, x_orig: np.ndarray) -> tuple[SipResult, str]:
+    """The SIP loop from the original's active set; (its result, why it failed or "")."""
+    guard = _FailFast(program)
+    loop = SipLoop(guard, problem.cons, problem.spec.sip, problem.spec.solver)  # type: ignore[arg-type]
+    loop.grid = _seed_grid(problem, loop, x_orig)
+    try:
+        return loop.run(x0), ""
+    except _Infeasible as stop:
+        x = stop.outcome.x
+        ver = problem.cons.verify(x, loop.verify_t)
+        return (SipResult(x, len(guard.outcomes), guard.outcomes, ver, max(ver.report.values()), len(loop.grid)),
+                f"infeasible: {stop.outcome.status}")
+
+
 def _seed_grid(problem: Problem, loop: SipLoop, x_orig: np.ndarray) -> np.ndarray:
     """The coarse grid plus the peaks of the original motion's nearly active rows on [t0, tf]: the
     original plan's active set, so that the first round already holds the rows that bind."""
@@ -265,11 +303,9 @@ def replan_from_state(plan: KickPlan, t0: float, ball: BallSpec | tuple[float, f
     x0 = _warm_start(problem, x_orig, target)
     free = np.ones(problem.param.n_x, bool)
     program = ViaPointProgram(problem.cons, problem.task, x0, free, target_velocity_m_s=target)
-    loop = SipLoop(program, problem.cons, problem.spec.sip, problem.spec.solver)
-    loop.grid = _seed_grid(problem, loop, x_orig)
-    result = loop.run(x0)
+    result, why = _run_loop(problem, program, x0, x_orig)
     local = build_plan(problem, result, time.perf_counter() - wall, ReplanInfo(plan, options.speed_scale, target, free))
     if not local.success:
-        return _fallback(plan, info, "no feasible re-plan", _blocking(problem, result, local, t0),
+        return _fallback(plan, info, why or "no feasible re-plan", _blocking(problem, result, local, t0),
                          time.perf_counter() - wall)
     return _join(plan, local, t0, new_spec, switch, info, time.perf_counter() - wall)
