@@ -163,3 +163,19 @@ def test_cli_replan_at_writes_a_plan_that_checks(original, tmp_path):
     check = subprocess.run([*run, "check", str(written), "--step", "0.0005"], check=False, capture_output=True,
                            text=True)
     assert check.returncode == 0 and "join_c2" in check.stdout, check.stdout + check.stderr
+
+
+def test_schema_2_without_its_pieces_is_refused(original, tmp_path):
+    import json
+
+    from drakevia import SchemaError
+
+    data = original.to_dict()
+    data["schema_version"] = 2
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps(data))
+    with pytest.raises(SchemaError, match="t0_s"):
+        KickPlan.load(path)
+    out = subprocess.run([sys.executable, "-m", "drakevia", "check", str(path)], check=False, capture_output=True,
+                         text=True)
+    assert out.returncode == 2 and "Traceback" not in out.stderr

@@ -140,6 +140,23 @@ class JoinedKickPlan(KickPlan):
     switch_state: dict[str, Any] = field(default_factory=dict)
     executed: dict[str, Any] = field(default_factory=dict)
 
+    def __post_init__(self) -> None:
+        from drakevia.errors import SchemaError
+
+        t0 = self.t0_s
+        if isinstance(t0, bool) or not isinstance(t0, (int, float)) or not 0.0 < t0 < self.tf:
+            raise SchemaError("t0_s", t0, f"the switch time, in (0, tf = {self.tf}) s")
+        n = len(self.joint_names)
+        for key in ("q_rad", "qd_rad_s", "qdd_rad_s2"):
+            value = self.switch_state.get(key) if isinstance(self.switch_state, dict) else None
+            if not isinstance(value, list) or len(value) != n:
+                raise SchemaError(f"switch_state.{key}", value, f"{n} numbers, the new piece's start state")
+        need = ("tf", "t_via", "start_positions_rad", "end_positions_rad", "via_positions_rad",
+                "via_velocities_rad_s", "impact_index")
+        missing = [k for k in need if not isinstance(self.executed, dict) or k not in self.executed]
+        if missing:
+            raise SchemaError("executed", f"missing {missing}", "the executed piece's trajectory fields")
+
     def new_piece(self) -> dict[str, Any]:
         """The new piece as a piece dict, in its own clock (t - t0)."""
         return {"tf": self.tf - self.t0_s, "t_via": [t - self.t0_s for t in self.t_via],
