@@ -79,6 +79,9 @@ def apply_ball_shift(shift: BallShift, sim: Any, pctx: Any, plan: Any, t_s: floa
     event: dict[str, Any] = {"t_s": float(t_s), "replanned": False}
     if not shift.replan:
         return plan, event
+    if t_s >= plan.tf:
+        event["note"] = "the ball moved after the motion ended: nothing to re-plan"
+        return plan, event
     from drakevia.planning.online import OnlineOptions, replan_from_state
 
     q_index, v_index = joint_index
