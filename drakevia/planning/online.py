@@ -156,7 +156,8 @@ class _FailFast:
     untightened (a sound test: the grid problem is a relaxation of Eq. 9 on [t0, tf])."""
 
     def __init__(self, program: Any) -> None:
-        self.program, self.outcomes = program, []  # type: list[Any]
+        self.program = program
+        self.outcomes: list[Any] = []
 
     def solve(self, *args: Any, **kwargs: Any) -> Any:
         out = self.program.solve(*args, **kwargs)
