@@ -67,7 +67,7 @@ class OnlineOptions:
     """
 
     speed_scale: float = 0.9
-    max_rounds: int = 6
+    max_rounds: int = 8
     time_limit_s: float | None = None
     min_lead_s: float = 0.05
     name: str | None = None
