@@ -96,3 +96,18 @@ def test_top_level_holds_only_the_entry_points():
     allowed = {"__init__.py", "__main__.py", "cli.py", "errors.py", "_io.py", "_coerce.py", "_interrupt.py",
                "progress.py"}
     assert set(top) <= allowed, sorted(set(top) - allowed)
+
+
+def test_every_module_imports():
+    """A moved name breaks the module that imports it at import time: import every module once."""
+    import importlib
+
+    broken = []
+    for name in _modules():
+        if name.endswith("__main__"):
+            continue
+        try:
+            importlib.import_module(name)
+        except Exception as exc:  # noqa: BLE001 - every failure is reported by name
+            broken.append(f"{name}: {type(exc).__name__}: {exc}")
+    assert not broken, broken

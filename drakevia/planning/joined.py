@@ -156,6 +156,15 @@ class JoinedKickPlan(KickPlan):
         missing = [k for k in need if not isinstance(self.executed, dict) or k not in self.executed]
         if missing:
             raise SchemaError("executed", f"missing {missing}", "the executed piece's trajectory fields")
+        # the stored samples must be the joined trajectory that both pieces define
+        t = np.asarray(self.samples["t_s"], float)
+        want = self.trajectory().value(t, 0)
+        err = np.abs(np.asarray(self.samples["q_rad"], float) - want)
+        if err.size and err.max() > 1e-6:
+            i, j = np.unravel_index(int(np.argmax(err)), err.shape)
+            raise SchemaError(f"samples.q_rad[{i}][{j}]", float(self.samples["q_rad"][i][j]),
+                              f"{want[i, j]:.9g}, the value of the trajectory its two pieces define "
+                              f"(t = {t[i]:.4f} s): the plan was edited")
 
     def new_piece(self) -> dict[str, Any]:
         """The new piece as a piece dict, in its own clock (t - t0)."""

@@ -129,11 +129,11 @@ def _trajectory_matches(data: dict, arrays: dict) -> None:
                      f"(t = {arrays['t_s'][i]:.4f} s, joint {data['joint_names'][j]}): the plan was edited")
 
 
-def _scalars(data: dict) -> None:
+def _scalars(data: dict, schema: int) -> None:
     from drakevia.planning.spec import SIP_MODES, SOLVERS
 
-    if data["schema_version"] is True or data["schema_version"] != 1:
-        raise _E("schema_version", data["schema_version"], "1 (this drakevia's KickPlan format)")
+    if isinstance(data["schema_version"], bool) or data["schema_version"] != schema:
+        raise _E("schema_version", data["schema_version"], f"{schema} (this drakevia's KickPlan format)")
     data["experiment"] = _c.optional(_c.text, "experiment", data["experiment"], 100, error=_E)
     if not isinstance(data["success"], bool):
         raise _E("success", data["success"], "true or false")
@@ -170,20 +170,40 @@ def _scalars(data: dict) -> None:
 def _replan(value: Any) -> dict | None:
     if value is None:
         return None
-    rp = _fields("replan", value, ("of", "scale", "original_velocity_m_s"), ("free",))
+    rp = _fields("replan", value, ("of", "scale", "original_velocity_m_s"),
+                 ("free", "from_state", "t0_s", "name", "ball_shift_m", "target_velocity_m_s", "fallback",
+                  "blocking"))
     rp["of"] = _c.optional(_c.text, "replan.of", rp["of"], 100, error=_E)
     rp["scale"] = _c.number("replan.scale", rp["scale"], 0.0, 2.0, open_lo=True, error=_E)
     rp["original_velocity_m_s"] = _array("replan.original_velocity_m_s", rp["original_velocity_m_s"],
                                          (3,)).tolist()
     if "free" in rp:
         rp["free"] = _c.choice("replan.free", rp["free"], ("all", "velocities"), error=_E)
+    # a re-plan from the state at t0 (planning.online) says from when, for which ball, and what blocked
+    if "from_state" in rp:
+        rp["from_state"] = _c.boolean("replan.from_state", rp["from_state"], error=_E)
+    if "t0_s" in rp:
+        rp["t0_s"] = _c.number("replan.t0_s", rp["t0_s"], 0.0, 100.0, open_lo=True, error=_E)
+    for key in ("name", "fallback"):
+        if key in rp:
+            rp[key] = _c.optional(_c.text, f"replan.{key}", rp[key], 200, error=_E)
+    for key, size in (("ball_shift_m", 2), ("target_velocity_m_s", 3)):
+        if key in rp:
+            rp[key] = _array(f"replan.{key}", rp[key], (size,)).tolist()
+    if "blocking" in rp:
+        if not isinstance(rp["blocking"], list) or not all(isinstance(b, str) for b in rp["blocking"]):
+            raise _E("replan.blocking", rp["blocking"], "a list of the constraints that blocked, as text")
     return rp
 
 
-def validate_plan(data: dict[str, Any]) -> dict[str, Any]:
-    """A checked, coerced copy of a KickPlan document (see the module docstring)."""
+def validate_plan(data: dict[str, Any], schema: int = 1) -> dict[str, Any]:
+    """A checked, coerced copy of a KickPlan document (see the module docstring).
+
+    ``schema`` 2 (a motion re-planned at t0) has two pieces: its samples are checked
+    against the joined trajectory by ``JoinedKickPlan`` itself.
+    """
     data = dict(data)
-    _scalars(data)
+    _scalars(data, schema)
     names = data["joint_names"]
     if (not isinstance(names, list) or not names or len(set(map(str, names))) != len(names)
             or not all(isinstance(j, str) and j for j in names)):
@@ -219,6 +239,7 @@ def validate_plan(data: dict[str, Any]) -> dict[str, Any]:
         _array(f"limits.zmp_m.{key}", limits["zmp_m"].get(key), (2,))
     data["replan"] = _replan(data["replan"])
     arrays = _samples(data, spec, n)
-    _trajectory_matches(data, arrays)
+    if schema == 1:
+        _trajectory_matches(data, arrays)
     data["samples"] = {k: v.tolist() for k, v in arrays.items()}
     return data

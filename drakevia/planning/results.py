@@ -144,10 +144,12 @@ class KickPlan:
         if not isinstance(data, dict):
             raise SchemaError("plan", type(data).__name__, "a JSON object with the KickPlan fields")
         version = data.get("schema_version")
-        if cls is KickPlan and version == 2 and not isinstance(version, bool):  # re-planned at t0: two pieces
-            from drakevia.planning.joined import JoinedKickPlan
-
-            return JoinedKickPlan.from_dict(data, base_dir)
+        # A plan's schema version names its class: 2 is a motion re-planned at t0 (planning.joined,
+        # loaded with the planning package).
+        later = next((c for c in cls.__subclasses__() if c.SCHEMA == version and not isinstance(version, bool)),
+                     None)
+        if later is not None:
+            return later.from_dict(data, base_dir)
         if version != cls.SCHEMA or isinstance(version, bool):
             raise SchemaError("schema_version", version, f"{cls.SCHEMA} (this drakevia's KickPlan format)")
         names = set(cls.__dataclass_fields__)
@@ -158,7 +160,7 @@ class KickPlan:
         unknown = sorted(set(data) - names)
         if unknown:
             raise SchemaError("plan", f"unknown fields {unknown}", "only KickPlan fields")
-        data = validate_plan(data)
+        data = validate_plan(data, cls.SCHEMA)
         base = Path(base_dir) if base_dir is not None else Path.cwd()
         data["robot_config"], data["urdf"] = resolve_robot_reference(data, base)
         shipped = shipped_name(data["robot_config"])
