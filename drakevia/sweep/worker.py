@@ -1,0 +1,127 @@
+"""What a Dask worker runs: plain cases in, plain result rows out.
+
+A worker process receives PlanCases (dicts and strings only: a Drake
+MathematicalProgram does not pickle), builds its model once (``load_model`` is cached
+per robot path in each process) and returns one row per plan and re-plan. A case that
+fails to plan, or raises, is a row with its reason; it never stops the sweep.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import socket
+import time
+import zlib
+from dataclasses import dataclass
+from typing import Any
+
+from drakevia.sweep.cases import PlanCase
+
+__all__ = ["Task", "objective", "run_task"]
+
+GRAVITY_M_S2 = 9.81
+
+
+@dataclass(frozen=True)
+class Task:
+    """One case to run: ``todo`` the keys still missing from the store; ``source_plan`` the
+    stored plan (zlib-compressed JSON) when only its re-plans are missing."""
+
+    case: PlanCase
+    todo: frozenset[str]
+    source_plan: bytes | None = None
+
+
+class _Skipped(Exception):
+    def __str__(self) -> str:
+        return "not re-planned: the plan failed"
+
+
+def objective(kind: str, velocity: list[float]) -> float:
+    """Eq. 23 / 24: V_x of a ground kick (m/s), 2 V_x V_z / g of an air kick (m)."""
+    return float(velocity[0]) if kind == "ground" else 2.0 * velocity[0] * velocity[2] / GRAVITY_M_S2
+
+
+def _pack(plan_dict: dict[str, Any], keep_samples: bool) -> bytes:
+    if not keep_samples:
+        plan_dict = {**plan_dict, "samples": {}}
+    return zlib.compress(json.dumps(plan_dict, separators=(",", ":"), allow_nan=False).encode(), 6)
+
+
+def _reason(kick) -> str | None:
+    if kick.success:
+        return None
+    worst = {k: f"{v:.2g}" for k, v in kick.max_violation.items() if v > kick.kick_spec().sip.tolerance}
+    impact = {k: f"{kick.impact[k]:.2g}" for k in ("position_error_m", "rotation_error_deg", "velocity_error_m_s")
+              if kick.impact.get(k, 0.0) > 1e-6}
+    parts = [f"solver {kick.status}"]
+    if worst:
+        parts.append(f"violations {worst}")
+    if impact:
+        parts.append(f"impact errors {impact}")
+    return "; ".join(parts)
+
+
+def _row(key: str, case: PlanCase, scale: float | None, kick, wall_s: float, keep: bool,
+         error: BaseException | None = None) -> dict[str, Any]:
+    row: dict[str, Any] = {"key": key, "case_index": case.index, "stage": "plan" if scale is None else "replan",
+                           "parent": None if scale is None else case.key, "scale": scale,
+                           "kind": case.spec["impact"]["kind"], "inputs": dict(case.inputs),
+                           "wall_s": wall_s, "worker": f"{socket.gethostname()}:{os.getpid()}"}
+    if error is not None:
+        row.update(success=False, status=type(error).__name__, reason=str(error).splitlines()[0][:500])
+        return row
+    v = [float(c) for c in kick.impact_velocity_m_s]
+    row.update(success=bool(kick.success), vx=v[0], vy=v[1], vz=v[2], objective=objective(row["kind"], v),
+               cost=float(kick.cost), max_violation=float(max(kick.max_violation.values())),
+               violations=dict(kick.max_violation), solve_time_s=float(kick.solve_time_s),
+               sip_rounds=int(kick.sip_rounds), status=kick.status, reason=_reason(kick),
+               plan=_pack(kick.to_dict(), keep))
+    return row
+
+
+def _replan_rows(task: Task, kick, keep: bool) -> list[dict[str, Any]]:
+    from drakevia import replan
+
+    rows = []
+    for rp in task.case.replans:
+        if rp.key not in task.todo:
+            continue
+        if kick is None or not kick.success:
+            rows.append({**_row(rp.key, task.case, rp.scale, None, 0.0, keep, _Skipped()),
+                         "status": "skipped"})
+            continue
+        t0 = time.perf_counter()
+        try:
+            again = replan(kick, scale=rp.scale, raise_on_failure=False)
+            rows.append(_row(rp.key, task.case, rp.scale, again, time.perf_counter() - t0, keep))
+        except Exception as exc:  # noqa: BLE001 - a failed case is a row with its reason, not a crash
+            rows.append(_row(rp.key, task.case, rp.scale, None, time.perf_counter() - t0, keep, exc))
+    return rows
+
+
+def run_task(task: Task, keep_samples: bool = True) -> list[dict[str, Any]]:
+    """Plan one case (if its plan is missing) and its missing re-plans; one row each."""
+    from drakevia import KickPlan, KickSpec, load_model, plan
+
+    case, rows, kick = task.case, [], None
+    if task.source_plan is not None:
+        kick = KickPlan.from_dict(json.loads(zlib.decompress(task.source_plan)))
+    elif case.key in task.todo:
+        t0 = time.perf_counter()
+        try:
+            spec = KickSpec.from_dict(case.spec)
+            kick = plan(spec, load_model(spec.robot), raise_on_failure=False)
+            rows.append(_row(case.key, case, None, kick, time.perf_counter() - t0, keep_samples))
+        except Exception as exc:  # noqa: BLE001 - a failed case is a row with its reason, not a crash
+            rows.append(_row(case.key, case, None, None, time.perf_counter() - t0, keep_samples, exc))
+    return rows + _replan_rows(task, kick, keep_samples)
+
+
+def run_chunk(tasks: list[Task], keep_samples: bool = True) -> list[dict[str, Any]]:
+    """The unit submitted to Dask: several tasks, so that the scheduler's cost per case stays small."""
+    rows: list[dict[str, Any]] = []
+    for task in tasks:
+        rows += run_task(task, keep_samples)
+    return rows
