@@ -21,7 +21,7 @@ from typing import Any
 from drakevia.errors import InputError
 from drakevia.sweep.cases import expand, sweep_id
 from drakevia.sweep.spec import SweepSpec
-from drakevia.sweep.store import Store, _read_meta
+from drakevia.sweep.store import Store
 from drakevia.sweep.worker import Task, run_chunk
 
 __all__ = ["RunOptions", "SweepReport", "run_sweep"]
@@ -72,6 +72,8 @@ class SweepReport:
         return (self.wall_s * self.threads - self.busy_s) / max(self.written, 1)
 
     def summary(self) -> str:
+        if not self.written and not self.lost:
+            return f"sweep {self.sweep}: all {self.cases} cases already stored, nothing to compute"
         return (f"sweep {self.sweep}: {self.cases} cases, {self.already_done} already stored, {self.written} "
                 f"computed ({self.failed} failed) in {self.wall_s:.1f} s on {self.threads} worker threads, "
                 f"chunks of {self.chunk_size}" + (f"; {self.lost} lost to worker failures, rerun to complete"
@@ -132,14 +134,16 @@ def run_sweep(sweep: SweepSpec, store_path: str | Path, options: RunOptions | No
     cases = expand(sweep)
     sid = sweep_id(cases)
     path = Path(store_path)
-    if path.exists():  # refuse another sweep's store before starting any worker
-        _read_meta(path)
+    have = Store.check(path, sid, options.append) if path.exists() else set()
+    report = SweepReport(path, sid, sum(len(c.keys) for c in cases), 0)
+    if all(k in have for c in cases for k in c.keys):  # nothing to do: no cluster, no write
+        report.already_done = report.cases
+        return report
     t0 = time.perf_counter()
     with _client(options) as client:
         store = Store.open(path, sid, sweep.to_dict(), sweep.columns, append=options.append)
         try:
-            tasks, done = _pending(cases, store)
-            report = SweepReport(path, sid, sum(len(c.keys) for c in cases), done)
+            tasks, report.already_done = _pending(cases, store)
             report.threads = sum(client.nthreads().values())
             report.startup_s = time.perf_counter() - t0
             if tasks:
@@ -178,8 +182,9 @@ def _submit_and_store(client, store: Store, chunks: list[list[Task]], keep: bool
             report.failed += sum(not r["success"] for r in rows)
             report.busy_s += sum(r["wall_s"] for r in rows)
             remaining -= len(rows)
+            bar.set_postfix(done=report.written, failed=report.failed, running=min(remaining, report.threads),
+                            refresh=False)
             bar.update(len(rows))
-            bar.set_postfix(done=report.written, failed=report.failed, running=min(remaining, report.threads))
     finally:
         bar.close()
         for future in futures:

@@ -80,11 +80,7 @@ class Store:
         """
         path = Path(path)
         if path.exists():
-            meta = _read_meta(path)
-            known = json.loads(meta["sweeps"])
-            if sweep not in known and not append:
-                raise InputError("--store", str(path), f"a store of this sweep (it holds sweep {', '.join(known)}, "
-                                 f"this file is sweep {sweep}); pass --append to add this sweep's cases to it")
+            cls.check(path, sweep, append)
         else:
             path.parent.mkdir(parents=True, exist_ok=True)
         con = sqlite3.connect(path, timeout=60.0, isolation_level=None)
@@ -93,6 +89,24 @@ class Store:
         store = cls(path, con)
         store._setup(sweep, definition, columns)
         return store
+
+    @staticmethod
+    def check(path: str | Path, sweep: str, append: bool = False) -> set[str]:
+        """Check, read-only, that an existing ``path`` may take sweep ``sweep``; returns its row keys.
+
+        Raises:
+            InputError: not a sweep store, or another sweep's store and ``append`` is False.
+        """
+        path = Path(path)
+        known = json.loads(_read_meta(path)["sweeps"])
+        if sweep not in known and not append:
+            raise InputError("--store", str(path), f"a store of this sweep (it holds sweep {', '.join(known)}, "
+                             f"this file is sweep {sweep}); pass --append to add this sweep's cases to it")
+        con = sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True)
+        try:
+            return {r[0] for r in con.execute("SELECT key FROM results")}
+        finally:
+            con.close()
 
     def _setup(self, sweep: str, definition: dict[str, Any], columns: list[str]) -> None:
         con = self._con
