@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import os
 import socket
+import threading
 import time
 import zlib
 from dataclasses import dataclass
@@ -21,6 +22,9 @@ from drakevia.sweep.cases import PlanCase
 __all__ = ["Task", "objective", "run_task"]
 
 GRAVITY_M_S2 = 9.81
+# The cached model (Drake contexts) is shared by a process's threads: a worker started with
+# several threads plans one case at a time. Start workers with --nthreads 1 and scale by processes.
+_ONE_AT_A_TIME = threading.Lock()
 
 
 @dataclass(frozen=True)
@@ -123,5 +127,6 @@ def run_chunk(tasks: list[Task], keep_samples: bool = True) -> list[dict[str, An
     """The unit submitted to Dask: several tasks, so that the scheduler's cost per case stays small."""
     rows: list[dict[str, Any]] = []
     for task in tasks:
-        rows += run_task(task, keep_samples)
+        with _ONE_AT_A_TIME:
+            rows += run_task(task, keep_samples)
     return rows
