@@ -231,9 +231,21 @@ def test_sigkill_part_way_then_resume(tmp_path):
     assert 2 <= len(first) < 6
     with sqlite3.connect(store) as con:  # the killed run left a valid database
         assert con.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
-    again = cli("sweep", str(sweep), "--store", str(store), "--workers", "1", "--no-progress")
-    assert again.returncode == 0, again.stderr
-    assert f"{len(first)} already stored, {6 - len(first)} computed" in again.stdout
+    # the rerun: SIGKILL its worker process part-way too; Dask reruns the lost task on the restarted worker
+    again = subprocess.Popen([sys.executable, "-m", "drakevia", "sweep", str(sweep), "--store", str(store),
+                              "--workers", "1", "--chunk", "1", "--no-progress"],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 300
+    while _count(store) < len(first) + 1 and again.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert again.poll() is None, "the rerun ended before its worker could be killed"
+    new = [r for k, r in rows(store).items() if k not in first]
+    victim = int(new[0]["worker"].split(":")[1])
+    assert victim in _children(again.pid)
+    os.kill(victim, signal.SIGKILL)
+    out, err = again.communicate(timeout=400)
+    assert again.returncode == 0, err
+    assert f"{len(first)} already stored, {6 - len(first)} computed" in out
     final = rows(store)
     keys = [c.key for c in expand(SweepSpec.load(sweep))]
     assert sorted(final) == sorted(keys)
@@ -241,6 +253,8 @@ def test_sigkill_part_way_then_resume(tmp_path):
         assert con.execute("SELECT COUNT(*), COUNT(DISTINCT key) FROM results").fetchone() == (6, 6)
     for key, row in first.items():  # finished rows unchanged by the rerun
         assert final[key]["finished_at"] == row["finished_at"] and final[key]["vx"] == row["vx"]
+    resumed = {r["worker"] for k, r in final.items() if k not in first}
+    assert len(resumed) == 2 and f"{socket.gethostname()}:{victim}" in resumed  # the killed worker, restarted
 
 
 # ------------------------------------------------------------------ bad input
