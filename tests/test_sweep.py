@@ -33,7 +33,7 @@ COMPARED = ("key", "stage", "scale", "kind", "success", "vx", "vy", "vz", "objec
 
 def cli(*args: str, timeout: float = 600) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "drakevia", *args], capture_output=True, text=True,
-                          timeout=timeout)
+                          timeout=timeout, check=False)
 
 
 def write(path: Path, data: dict) -> Path:
@@ -223,7 +223,7 @@ def test_sigkill_part_way_then_resume(tmp_path):
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait(timeout=30)
     # the LocalCluster's nanny and worker notice their parent is gone and exit
-    gone, alive = psutil.wait_procs([psutil.Process(p) for p in children if psutil.pid_exists(p)], timeout=60)
+    _, alive = psutil.wait_procs([psutil.Process(p) for p in children if psutil.pid_exists(p)], timeout=60)
     for p in alive:
         p.kill()
     assert not alive, f"worker processes outlived the killed client: {alive}"

@@ -30,7 +30,7 @@ _COLUMNS = (("key", "TEXT PRIMARY KEY"), ("sweep", "TEXT NOT NULL"), ("case_inde
             ("inputs", "TEXT NOT NULL"), ("success", "INTEGER NOT NULL"), ("vx", "REAL"), ("vy", "REAL"),
             ("vz", "REAL"), ("objective", "REAL"), ("cost", "REAL"), ("max_violation", "REAL"),
             ("violations", "TEXT"), ("solve_time_s", "REAL"), ("sip_rounds", "INTEGER"), ("status", "TEXT"),
-            ("reason", "TEXT"), ("wall_s", "REAL"), ("worker", "TEXT"), ("drakevia_version", "TEXT"),
+            ("reason", "TEXT"), ("wall_s", "REAL"), ("ended_at", "REAL"), ("worker", "TEXT"), ("drakevia_version", "TEXT"),
             ("finished_at", "REAL"), ("plan", "BLOB"))
 _FIXED = tuple(name for name, _ in _COLUMNS)
 
@@ -168,6 +168,10 @@ class Store:
 
 def load(store: str | Path, plans: bool = False):
     """The rows of a sweep store as a pandas DataFrame, one row per case.
+
+    ``wall_s`` is the case's time on its worker (plan or re-plan, model loading included),
+    ``ended_at`` the worker's clock when it finished, ``finished_at`` the client's when
+    the row was stored (epoch seconds).
 
     Columns: the inputs (one per axis, by dotted name), then key, stage, parent, scale,
     kind, success, vx, vy, vz, objective, cost, max_violation, solve_time_s, sip_rounds,

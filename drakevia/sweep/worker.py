@@ -8,6 +8,7 @@ fails to plan, or raises, is a row with its reason; it never stops the sweep.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import socket
@@ -48,9 +49,15 @@ def objective(kind: str, velocity: list[float]) -> float:
 
 
 def _pack(plan_dict: dict[str, Any], keep_samples: bool) -> bytes:
+    """The plan JSON, zlib level 1 (a tenth of level 6's time for 7% more bytes)."""
     if not keep_samples:
         plan_dict = {**plan_dict, "samples": {}}
-    return zlib.compress(json.dumps(plan_dict, separators=(",", ":"), allow_nan=False).encode(), 6)
+    return zlib.compress(json.dumps(plan_dict, separators=(",", ":"), allow_nan=False).encode(), 1)
+
+
+def _plan_dict(kick) -> dict[str, Any]:
+    """KickPlan.to_dict without its deep copy: the fields already hold plain JSON values."""
+    return {f.name: getattr(kick, f.name) for f in dataclasses.fields(kick)}
 
 
 def _reason(kick) -> str | None:
@@ -72,7 +79,8 @@ def _row(key: str, case: PlanCase, scale: float | None, kick, wall_s: float, kee
     row: dict[str, Any] = {"key": key, "case_index": case.index, "stage": "plan" if scale is None else "replan",
                            "parent": None if scale is None else case.key, "scale": scale,
                            "kind": case.spec["impact"]["kind"], "inputs": dict(case.inputs),
-                           "wall_s": wall_s, "worker": f"{socket.gethostname()}:{os.getpid()}"}
+                           "wall_s": wall_s, "ended_at": time.time(),
+                           "worker": f"{socket.gethostname()}:{os.getpid()}"}
     if error is not None:
         row.update(success=False, status=type(error).__name__, reason=str(error).splitlines()[0][:500])
         return row
@@ -81,7 +89,7 @@ def _row(key: str, case: PlanCase, scale: float | None, kick, wall_s: float, kee
                cost=float(kick.cost), max_violation=float(max(kick.max_violation.values())),
                violations=dict(kick.max_violation), solve_time_s=float(kick.solve_time_s),
                sip_rounds=int(kick.sip_rounds), status=kick.status, reason=_reason(kick),
-               plan=_pack(kick.to_dict(), keep))
+               plan=_pack(_plan_dict(kick), keep))
     return row
 
 
