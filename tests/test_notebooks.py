@@ -20,8 +20,9 @@ def test_notebooks_match_their_generator():
         import make_notebooks
     finally:
         sys.path.pop(0)
-    assert len(NOTEBOOKS) == 3
-    built = {"01_ground_kicks.ipynb", "02_air_kicks.ipynb", "03_replanning_study.ipynb"}
+    assert len(NOTEBOOKS) == 4
+    built = {"01_ground_kicks.ipynb", "02_air_kicks.ipynb", "03_replanning_study.ipynb",
+             "04_capability_map.ipynb"}
     assert {p.name for p in NOTEBOOKS} == built
     for path in NOTEBOOKS:
         book = nbformat.read(path, as_version=4)

@@ -171,6 +171,81 @@ for name, rows in study.items():
                                                               "language": "python"}})
 
 
+def _capability_notebook() -> nbformat.NotebookNode:
+    cells = [new_markdown_cell(
+        "# A HOAP-3 capability map\n\n"
+        "Where can the robot kick from, and how hard? A sweep plans every case of a grid of ball "
+        "positions, for both kick kinds, on Dask (here an embedded cluster of two single-threaded worker "
+        "processes), into a resumable SQLite store; each feasible plan is then re-planned at half its impact "
+        "velocity (Eq. 10). 5 distances x 5 lateral positions x 2 kinds = 50 plans and 50 re-plans, the size "
+        "CI can afford; `examples/hoap3_capability.yaml` is the full map "
+        "(`drakevia sweep examples/hoap3_capability.yaml --store hoap3.sqlite`)."),
+        new_code_cell("""\
+import numpy as np
+from IPython.display import Image, Markdown, display
+from drakevia.sweep import RunOptions, SweepSpec, load, load_plan, run_sweep, write_maps
+
+sweep = SweepSpec.from_dict({
+    "base": {"experiment": "1-a"},
+    "axes": {
+        "ball.distance_m": {"from": 0.03, "to": 0.11, "num": 5},
+        # the kicking toe stands at y = -8.3 cm: -3 to +3 cm about its line
+        "ball.lateral_m": {"from": -0.113, "to": -0.053, "num": 5},
+        "impact.kind": {"values": ["ground", "air"],
+                        "with": {"impact.foot_angle_deg": [0, 45], "impact.contact_angle_deg": [0, 45]}},
+    },
+    "replan": {"scale": [0.5]},
+    "keep_samples": False,
+})
+report = run_sweep(sweep, "capability.sqlite", RunOptions(workers=2, progress=False))
+print(report.summary())"""),
+        new_markdown_cell("Every case is a row; `drakevia.sweep.load` returns them as a pandas DataFrame:"),
+        new_code_cell("""\
+rows = load("capability.sqlite")
+assert len(rows) == 100 and rows["key"].is_unique
+rows[["ball.distance_m", "ball.lateral_m", "kind", "stage", "success", "vx", "vz", "objective",
+      "solve_time_s", "sip_rounds", "status"]].head(12)"""),
+        new_markdown_cell(
+            "The maps: the kick's objective (V_x for a ground kick, the flight distance 2 V_x V_z / g for an "
+            "air kick) over ball distance and lateral position, infeasible cases hatched; then the plan time."),
+        new_code_cell("""\
+paths = write_maps("capability.sqlite", "map")
+display(Image(filename=str(paths["capability"])))
+display(Image(filename=str(paths["plan_time"])))
+display(Markdown(paths["summary"].read_text()))"""),
+        new_markdown_cell(
+            "What the rows must satisfy: the kick's fixed velocity components are zero, every re-plan "
+            "reaches exactly half its plan's impact velocity with the via-point angles kept (Eq. 10), and "
+            "the best plan re-verifies on a grid five times finer than the planner's."),
+        new_code_cell("""\
+plans = rows[rows["stage"] == "plan"].set_index("key")
+ok = plans[plans["success"]]
+assert len(ok) > 0
+assert np.all(np.abs(ok["vy"]) < 1e-6)
+assert np.all(np.abs(ok.loc[ok["kind"] == "ground", "vz"]) < 1e-6)
+for _, rp in rows[(rows["stage"] == "replan") & rows["success"]].iterrows():
+    parent = plans.loc[rp["parent"]]
+    assert np.allclose([rp["vx"], rp["vy"], rp["vz"]], 0.5 * parent[["vx", "vy", "vz"]].to_numpy(float), atol=1e-6)
+    assert np.allclose(load_plan("capability.sqlite", rp["key"]).via_positions_rad,
+                       load_plan("capability.sqlite", rp["parent"]).via_positions_rad)
+skipped = rows[rows["status"] == "skipped"]
+assert set(skipped["parent"]) == set(plans.index[~plans["success"]])  # failed plans are not re-planned
+best = ok[ok["kind"] == "ground"]["objective"].idxmax()
+report = load_plan("capability.sqlite", best).check(verify_step_s=2e-4)
+print("best ground kick", ok.loc[best, ["ball.distance_m", "ball.lateral_m", "vx"]].to_dict(),
+      "largest violation on a 0.2 ms grid", f"{max(report.values()):.1e}")
+assert max(report.values()) <= 1e-6"""),
+        new_markdown_cell(
+            "Run it again and nothing is planned: the store already holds every case (a sweep killed part-way "
+            "resumes the same way, computing only what is missing)."),
+        new_code_cell("""\
+again = run_sweep(sweep, "capability.sqlite", RunOptions(workers=2, progress=False))
+print(again.summary())
+assert again.written == 0 and again.already_done == 100""")]
+    return new_notebook(cells=cells, metadata={"kernelspec": {"name": "python3", "display_name": "Python 3",
+                                                              "language": "python"}})
+
+
 def main() -> None:
     out = ROOT / "notebooks"
     out.mkdir(exist_ok=True)
@@ -184,6 +259,7 @@ def main() -> None:
             "The foot pitched 45 degrees toe-down meets the ball 45 degrees below its equator; the cost "
             "maximises the flight distance 2 V_x V_z / g (Eq. 24) with V_y = 0.", ["2-a", "2-b", "2-c"], air=True),
         "03_replanning_study.ipynb": _replan_notebook(),
+        "04_capability_map.ipynb": _capability_notebook(),
     }
     for name, book in books.items():
         nbformat.write(book, out / name)

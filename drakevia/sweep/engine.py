@@ -100,7 +100,7 @@ def _client(options: RunOptions) -> Iterator[Any]:
     if not isinstance(n, int) or n < 1:
         raise InputError("--workers", n, "a whole number >= 1")
     with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                      dashboard_address=None, silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
+                      dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
         yield client
 
 
