@@ -361,3 +361,28 @@ def test_stored_plan_round_trips(tmp_path):
     plan_dict = {"a": 1, "samples": {"t_s": [0.0, 1.0]}}
     assert json.loads(zlib.decompress(_pack(plan_dict, True))) == plan_dict
     assert json.loads(zlib.decompress(_pack(plan_dict, False))) == {"a": 1, "samples": {}}
+
+
+def test_map_of_a_missing_or_foreign_store_is_a_clear_error(tmp_path):
+    _clean_failure(cli("map", str(tmp_path / "none.sqlite"), "--out", str(tmp_path / "m")), "an existing")
+    (tmp_path / "x.sqlite").write_text("not sqlite")
+    _clean_failure(cli("map", str(tmp_path / "x.sqlite"), "--out", str(tmp_path / "m")), "a drakevia sweep store")
+    assert not (tmp_path / "m").exists()
+
+
+@pytest.mark.slow
+def test_ctrl_c_exits_130_and_keeps_the_finished_rows(tmp_path):
+    sweep = write(tmp_path / "c.yaml", {"base": "1-c", "axes": {"ball.distance_m": [0.04, 0.05, 0.06, 0.07]},
+                                         "keep_samples": False})
+    store = tmp_path / "c.sqlite"
+    proc = subprocess.Popen([sys.executable, "-m", "drakevia", "sweep", str(sweep), "--store", str(store),
+                             "--workers", "1", "--chunk", "1", "--no-progress"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 300
+    while _count(store) < 1 and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert proc.poll() is None
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130 and "drakevia: interrupted" in err and "Traceback" not in err, err
+    assert 1 <= _count(store) < 4

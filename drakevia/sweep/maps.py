@@ -11,8 +11,9 @@ from __future__ import annotations
 
 import json
 import sqlite3
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import numpy as np
 
@@ -118,6 +119,10 @@ def _figure(n_panels: int) -> Any:
     return Figure(figsize=(5.2 * cols, 3.8 * rows), layout="constrained")
 
 
+def _saver(fig: Any) -> Callable[[IO], None]:
+    return lambda fh: fig.savefig(fh, format="png", dpi=110)
+
+
 def _meta_columns(store: Path) -> list[str]:
     con = sqlite3.connect(f"{store.resolve().as_uri()}?mode=ro", uri=True)
     try:
@@ -152,9 +157,8 @@ def write_maps(store: str | Path, out_dir: str | Path) -> dict[str, Path]:
     timing.suptitle("Plan time (s), every case (hatched = infeasible)")
     text = summary_markdown(frame, axes)
     out.mkdir(parents=True, exist_ok=True)
-    paths = {}
+    paths: dict[str, Path] = {}
     for name, fig in (("capability", capability), ("plan_time", timing)):
-        paths[name] = atomic_write(out / f"{name}.png", lambda fh, f=fig: f.savefig(fh, format="png", dpi=110),
-                                   binary=True)
+        paths[name] = atomic_write(out / f"{name}.png", _saver(fig), binary=True)
     paths["summary"] = atomic_write_text(out / "summary.md", text)
     return paths
