@@ -386,3 +386,16 @@ def test_ctrl_c_exits_130_and_keeps_the_finished_rows(tmp_path):
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130 and "drakevia: interrupted" in err and "Traceback" not in err, err
     assert 1 <= _count(store) < 4
+
+
+def test_an_unreachable_scheduler_is_a_clear_error_and_no_store(tmp_path):
+    from drakevia.errors import InputError
+    from drakevia.sweep import RunOptions, SweepSpec, run_sweep
+
+    sweep = SweepSpec.from_dict({"base": "1-a", "axes": {"ball.distance_m": [0.5]}})
+    address = f"tcp://127.0.0.1:{_free_port()}"
+    with pytest.raises(InputError, match="a reachable Dask scheduler"):
+        run_sweep(sweep, tmp_path / "s.sqlite", RunOptions(scheduler=address, connect_timeout_s=3))
+    with pytest.raises(InputError, match="no --workers with --scheduler"):
+        run_sweep(sweep, tmp_path / "s.sqlite", RunOptions(scheduler=address, workers=2))
+    assert not (tmp_path / "s.sqlite").exists()
