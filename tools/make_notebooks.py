@@ -186,7 +186,8 @@ from IPython.display import Image, Markdown, display
 from drakevia.sweep import RunOptions, SweepSpec, load, load_plan, run_sweep, write_maps
 
 sweep = SweepSpec.from_dict({
-    "base": {"experiment": "1-a"},
+    # an infeasible case can take a minute to prove so: no new SIP round after 8 s (its row says so)
+    "base": {"experiment": "1-a", "solver": {"time_limit_s": 8.0}},
     "axes": {
         "ball.distance_m": {"from": 0.03, "to": 0.11, "num": 5},
         # the kicking toe stands at y = -8.3 cm: -3 to +3 cm about its line

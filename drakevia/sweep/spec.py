@@ -2,7 +2,8 @@
 
 A sweep file (YAML or JSON) reads::
 
-    base: {experiment: 1-a}          # or a KickSpec mapping, or {config: kick.yaml}
+    base: {experiment: 1-a}          # or a KickSpec mapping, or {config: kick.yaml};
+                                     # {experiment: 2-a, solver: {time_limit_s: 20}} overrides fields
     axes:                            # the cases are the Cartesian product of the axes
       ball.distance_m: {from: 0.03, to: 0.12, num: 10}
       ball.lateral_m: [-0.113, -0.083, -0.053]
@@ -209,11 +210,19 @@ def _base(raw: Any, root: Path | None) -> dict[str, Any]:
         raw = {"experiment": raw}
     if not isinstance(raw, dict):
         raise InputError("base", raw, "an experiment name, {experiment: NAME}, {config: FILE} or a KickSpec mapping")
-    if set(raw) == {"experiment"}:
-        spec = experiment_spec(str(raw["experiment"]))
-    elif set(raw) == {"config"}:
+    if "config" in raw:
+        if set(raw) != {"config"}:
+            raise InputError("base", raw, "{config: FILE} alone (put changes in the file, or vary them on an axis)")
         path = Path(str(raw["config"]))
         spec = KickSpec.load(path if path.is_absolute() or root is None else root / path)
+    elif "experiment" in raw and raw["experiment"] is not None:
+        # an experiment, with any other keys overriding its fields: {experiment: 2-a, solver: {...}}
+        data = experiment_spec(str(raw["experiment"])).to_dict()
+        for key, value in raw.items():
+            if key != "experiment":
+                data[key] = {**data[key], **value} if isinstance(data.get(key), dict) and isinstance(value, dict) \
+                    else value
+        spec = KickSpec.from_dict(data)
     else:
         spec = KickSpec.from_dict(raw)
     # Every case is a different kick: the base's experiment name would mislabel it.

@@ -67,6 +67,9 @@ def _reason(kick) -> str | None:
     impact = {k: f"{kick.impact[k]:.2g}" for k in ("position_error_m", "rotation_error_deg", "velocity_error_m_s")
               if kick.impact.get(k, 0.0) > 1e-6}
     parts = [f"solver {kick.status}"]
+    limit = kick.spec.get("solver", {}).get("time_limit_s")
+    if limit is not None and kick.solve_time_s > limit:
+        parts.append(f"stopped by solver.time_limit_s = {limit:g} s after {kick.sip_rounds} SIP rounds")
     if worst:
         parts.append(f"violations {worst}")
     if impact:
