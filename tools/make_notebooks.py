@@ -186,12 +186,13 @@ from IPython.display import Image, Markdown, display
 from drakevia.sweep import RunOptions, SweepSpec, load, load_plan, run_sweep, write_maps
 
 sweep = SweepSpec.from_dict({
-    # an infeasible case can take a minute to prove so: no new SIP round after 8 s (its row says so)
-    "base": {"experiment": "1-a", "solver": {"time_limit_s": 8.0}},
+    # No solver.time_limit_s here: it would make which cases succeed depend on the machine's load.
+    "base": {"experiment": "1-a"},
     "axes": {
-        "ball.distance_m": {"from": 0.03, "to": 0.11, "num": 5},
-        # the kicking toe stands at y = -8.3 cm: -3 to +3 cm about its line
-        "ball.lateral_m": {"from": -0.113, "to": -0.053, "num": 5},
+        "ball.distance_m": {"from": 0.03, "to": 0.07, "num": 5},
+        # the kicking toe stands at y = -8.3 cm: from 3 cm outside its line to 1 cm inside, where
+        # the ball comes close enough to the support foot for the kick to become infeasible
+        "ball.lateral_m": {"from": -0.113, "to": -0.073, "num": 5},
         "impact.kind": {"values": ["ground", "air"],
                         "with": {"impact.foot_angle_deg": [0, 45], "impact.contact_angle_deg": [0, 45]}},
     },
