@@ -1,0 +1,50 @@
+"""Argument types of the command line: one-line errors, and numbers checked where they are parsed."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+__all__ = ["ROBOT_HELP", "Parser", "number", "positive", "whole"]
+
+ROBOT_HELP = "a shipped robot (drakevia robots: hoap3, g1, talos, icub) or a robot config YAML (default: HOAP-3)"
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (``drakevia: error: ...``, exit 2) instead of usage dumps."""
+
+    def error(self, message: str):  # type: ignore[override]
+        self.exit(2, f"drakevia: error: {message} (see drakevia {self.prog.split(' ', 1)[-1]} --help)\n")
+
+def positive(lo: float, hi: float, unit: str):
+    def parse(text: str) -> float:
+        try:
+            x = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number (expected {unit} in [{lo:g}, {hi:g}])")
+        if not (math.isfinite(x) and lo <= x <= hi and x > 0):
+            raise argparse.ArgumentTypeError(f"{text!r} is outside [{lo:g}, {hi:g}] {unit} (or not finite)")
+        return x
+    return parse
+
+def number(lo: float, hi: float, unit: str):
+    def parse(text: str) -> float:
+        try:
+            x = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number (expected {unit} in [{lo:g}, {hi:g}])")
+        if not (math.isfinite(x) and lo <= x <= hi):
+            raise argparse.ArgumentTypeError(f"{text!r} is outside [{lo:g}, {hi:g}] {unit} (or not finite)")
+        return x
+    return parse
+
+def whole(lo: int, hi: int):
+    def parse(text: str) -> int:
+        try:
+            k = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a whole number in [{lo}, {hi}]")
+        if not lo <= k <= hi:
+            raise argparse.ArgumentTypeError(f"{text!r} is outside [{lo}, {hi}]")
+        return k
+    return parse
