@@ -1,0 +1,184 @@
+"""Branch and bound over [0, tf]: prove every constraint row of a plan for all t.
+
+``certify(cons, x)`` partitions [0, tf] into intervals inside the trajectory's
+polynomial segments, encloses every row over every interval at once
+(drakevia.certify.enclosure), samples every row at the midpoints, and subdivides
+only the intervals that still matter for some row: those whose upper bound of the
+signed slack is above zero while no sample violates the row (not yet proven), or
+more than ``tolerance`` of the row's scale above the best sample (not yet tight).
+The other intervals retire with their bound, which is final. The bound of a row is
+the maximum over the leaves' enclosures, so it is sound whatever the budget.
+"""
+
+from __future__ import annotations
+
+import time
+import weakref
+from dataclasses import dataclass
+
+import numpy as np
+
+from drakevia.certify.enclosure import enclose_rows
+from drakevia.certify.result import Certificate, FamilyBound
+from drakevia.errors import InputError
+
+__all__ = ["CertifyOptions", "certify", "certify_plan"]
+
+UNITS = {"joint_rad": "rad", "torque_nm": "N m", "zmp_m": "m", "normal_force_n": "N",
+         "foot_height_m": "m", "leg_clearance_m": "m"}
+_DYNAMICS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+@dataclass(frozen=True)
+class CertifyOptions:
+    """Parameters of the search.
+
+    Attributes:
+        degree: degree in t of the Taylor models (1 or 2).
+        initial_intervals: intervals of the first pass over [0, tf] (split at the via times).
+        split: pieces each refined interval is cut into.
+        tolerance: refine until each row's bound is within this fraction of its scale
+            (limit span, or |limit| for a one-sided row) of its best sample.
+        feasibility: a row is proven when its bound is at most this (in the row's unit): the
+            plan's own success tolerance (``SipSpec.tolerance``, 1e-6); 0 proves the exact limits.
+        max_rounds: enclosure passes at most.
+        max_intervals: intervals enclosed in one pass at most (the search stops before).
+    """
+
+    degree: int = 2
+    initial_intervals: int = 24
+    split: int = 4
+    tolerance: float = 5e-3
+    feasibility: float = 1e-6
+    max_rounds: int = 12
+    max_intervals: int = 4096
+
+    def __post_init__(self) -> None:
+        checks = (("degree", self.degree in (1, 2), "1 or 2"),
+                  ("initial_intervals", int(self.initial_intervals) >= 1, "an integer >= 1"),
+                  ("split", int(self.split) >= 2, "an integer >= 2"),
+                  ("tolerance", 0 < float(self.tolerance) < 1, "a fraction in (0, 1)"),
+                  ("feasibility", 0 <= float(self.feasibility) < 1, "a tolerance in [0, 1) in each row's unit"),
+                  ("max_rounds", int(self.max_rounds) >= 1, "an integer >= 1"),
+                  ("max_intervals", int(self.max_intervals) >= 1, "an integer >= 1"))
+        for name, ok, expected in checks:
+            if not ok:
+                raise InputError(f"certify.{name}", getattr(self, name), expected)
+
+
+def _rows(cons: object) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str], list[str]]:
+    """lb, ub, scale, family and name of every row: joints first, then cons' rows."""
+    lim = np.asarray(cons.model.position_limits_rad, dtype=float)
+    lb = np.concatenate([lim[:, 0], cons.lb])
+    ub = np.concatenate([lim[:, 1], cons.ub])
+    scale = np.concatenate([lim[:, 1] - lim[:, 0], cons.row_scale])
+    fams = ["joint_rad"] * len(lim) + list(cons.row_family)
+    names = [f"joint {j}" for j in cons.model.joint_names] + list(cons.row_names)
+    return lb, ub, scale, fams, names
+
+
+def _initial(breaks: np.ndarray, count: int) -> tuple[np.ndarray, np.ndarray]:
+    """About ``count`` equal intervals over [0, tf], none straddling a break."""
+    lo, hi, step = [], [], breaks[-1] / count
+    for a, b in zip(breaks[:-1], breaks[1:]):
+        e = np.linspace(a, b, max(1, int(np.ceil((b - a) / step - 1e-9))) + 1)
+        e[-1] = b
+        lo.append(e[:-1])
+        hi.append(e[1:])
+    return np.concatenate(lo), np.concatenate(hi)
+
+
+def _slack_upper(lo: np.ndarray, hi: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray:
+    """(K, R) upper bound of max(lb - g, g - ub) from enclosures [lo, hi] (inf-safe)."""
+    below = np.where(np.isfinite(lb), lb - lo, -np.inf)
+    above = np.where(np.isfinite(ub), hi - ub, -np.inf)
+    return np.nan_to_num(np.maximum(below, above), nan=np.inf)
+
+
+def certify(cons: object, x: np.ndarray, options: CertifyOptions | None = None) -> Certificate:
+    """Prove (or fail to prove) every limit of ``cons`` for all t in [0, tf] along parameters ``x``.
+
+    Args:
+        cons: the plan's GridConstraints (drakevia.planning.constraints).
+        x: the full parameter vector X.
+        options: search parameters (CertifyOptions()).
+
+    Returns:
+        A Certificate: per family the proven upper bound of the signed slack, the best
+        sample, the intervals used and whether it is proven; the midpoints of the
+        intervals that remain unproven.
+    """
+    from drakevia.model.batch_dynamics import BatchDynamics
+
+    opt = options or CertifyOptions()
+    wall = time.perf_counter()
+    x = np.asarray(x, dtype=float)
+    if x.shape != (cons.n_x,) or not np.all(np.isfinite(x)):
+        raise InputError("x", f"array of shape {x.shape}", f"{cons.n_x} finite parameters")
+    bd = _DYNAMICS.get(cons.model)
+    if bd is None:  # the model's tree is read once per model
+        bd = _DYNAMICS[cons.model] = BatchDynamics(cons.model)
+    traj = cons.trajectory(x)
+    seg_coef = traj._segment_coefficients
+    lb, ub, scale, fams, names = _rows(cons)
+    fam_arr = np.array(fams)
+    order = [f for f in UNITS if f in fams]
+    t_lo, t_hi = _initial(cons.basis.breaks, opt.initial_intervals)
+    best = np.full(len(lb), -np.inf)  # best sampled slack per row (unit)
+    retired = np.full(len(lb), -np.inf)  # bound over retired leaves per row (unit)
+    used = {f: len(t_lo) for f in order}
+    leaves, rounds, notes = 0, 0, []
+    su = np.zeros((0, len(lb)))
+    while True:
+        rounds += 1
+        enc = enclose_rows(cons, bd, seg_coef, t_lo, t_hi, opt.degree)
+        su = _slack_upper(np.hstack([enc.q_lo, enc.lo]), np.hstack([enc.q_hi, enc.hi]), lb, ub)
+        mid = 0.5 * (t_lo + t_hi)
+        vals = np.hstack([traj.value(mid), cons.evaluate(x, mid, gradient=False).values])
+        best = np.maximum(best, np.max(np.maximum(lb - vals, vals - ub), axis=0))
+        feas = opt.feasibility
+        need = (su > best + opt.tolerance * scale) | ((su > feas) & (best <= feas))
+        flag = need.any(axis=1)
+        done = ~flag
+        if done.any():
+            retired = np.maximum(retired, su[done].max(axis=0))
+        leaves += int(done.sum())
+        t_lo, t_hi, su = t_lo[flag], t_hi[flag], su[flag]
+        if not flag.any():
+            break
+        if rounds >= opt.max_rounds or flag.sum() * opt.split > opt.max_intervals:
+            notes.append(f"search budget reached with {int(flag.sum())} intervals still open "
+                         f"(rounds {rounds}, max_intervals {opt.max_intervals}); their bounds stand")
+            break
+        for f in order:
+            used[f] += (opt.split - 1) * int(need[flag][:, fam_arr == f].any(axis=1).sum())
+        frac = np.linspace(0.0, 1.0, opt.split + 1)
+        edges = t_lo[:, None] + (t_hi - t_lo)[:, None] * frac[None]
+        edges[:, -1] = t_hi
+        t_lo, t_hi = edges[:, :-1].ravel(), edges[:, 1:].ravel()
+    leaves += len(t_lo)
+    bound = np.maximum(retired, su.max(axis=0) if len(su) else -np.inf)
+    unproven = (su > opt.feasibility).any(axis=1) if len(su) else np.zeros(0, bool)
+    failed = tuple(sorted(float(t) for t in 0.5 * (t_lo + t_hi)[unproven]))
+    families = []
+    for f in order:
+        cols = np.flatnonzero(fam_arr == f)
+        k = cols[int(np.argmax(bound[cols]))]
+        b = float(bound[k])
+        families.append(FamilyBound(family=f, unit=UNITS[f], bound=b, sampled=float(best[cols].max()),
+                                    worst_row=names[k], intervals=used[f], proven=bool(b <= opt.feasibility)))
+    return Certificate(families=tuple(families), proven=all(f.proven for f in families),
+                       feasibility=opt.feasibility, intervals=leaves,
+                       rounds=rounds, degree=opt.degree, wall_s=time.perf_counter() - wall,
+                       failed_t_s=failed, notes=tuple(notes))
+
+
+def certify_plan(plan: object, options: CertifyOptions | None = None, cons: object | None = None) -> Certificate:
+    """The certificate of a saved KickPlan (its constraints are rebuilt from its spec unless given)."""
+    if cons is None:
+        from drakevia.planning.pipeline import prepare_problem
+
+        cons = prepare_problem(plan.kick_spec())[1]  # the lead's Problem dataclass: .cons
+    if options is None:
+        options = CertifyOptions(feasibility=plan.kick_spec().sip.tolerance)
+    return certify(cons, plan.x(), options)

@@ -1,0 +1,208 @@
+"""Enclosures of every constraint row of a GridConstraints over K time intervals at once.
+
+The joint trajectories are piecewise quintics, so over an interval [t_lo, t_hi]
+inside one segment q, qdot and qddot are exact polynomials in tau in [-1, 1]; they
+become degree-D Taylor models (drakevia.certify.taylor) whose remainders hold the
+truncated terms. These are propagated through the same recursive Newton-Euler
+algorithm and forward kinematics as ``BatchDynamics`` (drakevia.model.batch_dynamics;
+its tree, frames and inertias are reused as read), with the K intervals as a numpy
+axis and Python loops over bodies only. The floor wrench, the ZMP quotient, the
+sole-corner and toe heights and the leg clearances follow as in
+``GridConstraints.evaluate``. The result is, per interval and row, an interval
+that contains the row's value at every t of the interval.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from drakevia.certify.taylor import ROUND, TM, const, lin, matmul
+from drakevia.model.batch_dynamics import _CRM_Z, BatchDynamics
+
+__all__ = ["RowEnclosures", "enclose_rows", "joint_models"]
+
+_CROSS_A, _CROSS_B = [1, 2, 0], [2, 0, 1]
+
+
+class RowEnclosures:
+    """Per-interval enclosures: ``lo``, ``hi`` (K, r) of the constraint rows, ``q_lo``, ``q_hi`` (K, n)."""
+
+    def __init__(self, lo: np.ndarray, hi: np.ndarray, q_lo: np.ndarray, q_hi: np.ndarray) -> None:
+        self.lo, self.hi, self.q_lo, self.q_hi = lo, hi, q_lo, q_hi
+
+
+def joint_models(seg_coef: np.ndarray, breaks: np.ndarray, t_lo: np.ndarray, t_hi: np.ndarray,
+                 degree: int) -> list[TM]:
+    """Taylor models (K, n) of q, qdot, qddot over each [t_lo, t_hi] (inside one segment).
+
+    seg_coef: (S, n, 6) local coefficients per segment in x = (t - t_j) / h_j in [0, 1].
+    The interval is widened by a few ulp so that the union of the intervals, as
+    rounded, still covers [0, tf].
+    """
+    h = np.diff(breaks)
+    mid = 0.5 * (t_lo + t_hi)
+    seg = np.clip(np.searchsorted(breaks, mid, side="right") - 1, 0, len(h) - 1)
+    hs = h[seg]
+    xm = (mid - breaks[seg]) / hs
+    w = 0.5 * (t_hi - t_lo) / hs
+    w = w * (1 + 8 * ROUND) + 8 * ROUND
+    p = seg_coef[seg]  # (K, n, 6)
+    out = []
+    i = np.arange(6)
+    for d in range(3):
+        fall = np.ones(6 - d)
+        for s in range(d):
+            fall = fall * (i[d:] - s)
+        pd = p[..., d:] * fall / hs[:, None, None] ** d  # coefficients of q^(d) in x, degree 5 - d
+        L = 6 - d
+        # tau coefficients b_k = w^k sum_i C(i, k) xm^(i - k) p_i (Taylor shift to xm, scale w)
+        binom = np.array([[float(math.comb(ii, k)) if ii >= k else 0.0 for ii in range(L)]
+                          for k in range(L)])
+        powers = xm[:, None, None] ** np.maximum(np.arange(L)[None, :] - np.arange(L)[:, None], 0)
+        shift = binom[None] * powers * (w[:, None] ** np.arange(L))[:, :, None]  # (K, k, i)
+        b = np.einsum("kli,kni->knl", shift, pd)
+        absum = (np.abs(pd) * ((np.abs(xm) + w)[:, None, None] ** np.arange(L))).sum(-1)
+        c = np.zeros(b.shape[:2] + (degree + 1,))
+        keep = min(degree + 1, L)
+        c[..., :keep] = b[..., :keep]
+        r = np.abs(b[..., keep:]).sum(-1) + 4 * ROUND * absum
+        out.append(TM(c, r))
+    return out
+
+
+def _trig_combo(cos: TM, sin: TM, basis: np.ndarray) -> TM:
+    """cos * basis[0] + sin * basis[1] + basis[2] for (K,) Taylor models and a (3, a, b) basis."""
+    c = (cos.c[:, None, None, :] * basis[0][None, :, :, None] + sin.c[:, None, None, :] * basis[1][None, :, :, None])
+    c[..., 0] += basis[2]
+    mag = np.abs(basis[0]) * cos.mag()[:, None, None] + np.abs(basis[1]) * sin.mag()[:, None, None]
+    r = (np.abs(basis[0]) * cos.r[:, None, None] + np.abs(basis[1]) * sin.r[:, None, None]) * (1 + ROUND)
+    return TM(c, r + ROUND * (mag + np.abs(basis[2])))
+
+
+def _axis_z(x: TM, width: int = 6, at: int = 2) -> TM:
+    """The (K, width) Taylor model with x (K,) in entry ``at`` and zeros elsewhere."""
+    c = np.zeros(x.c.shape[:1] + (width,) + x.c.shape[1:])
+    r = np.zeros(x.r.shape + (width,))
+    c[:, at], r[:, at] = x.c, x.r
+    return TM(c, r)
+
+
+def _cross(a: TM, b: TM) -> TM:
+    """Cross product of (K, 3) Taylor models."""
+    return a[:, _CROSS_A] * b[:, _CROSS_B] - a[:, _CROSS_B] * b[:, _CROSS_A]
+
+
+def _vec(m: TM) -> TM:
+    """(K, a, 1) -> (K, a)."""
+    return TM(m.c[:, :, 0], m.r[:, :, 0])
+
+
+def _col(v: TM) -> TM:
+    """(K, a) -> (K, a, 1)."""
+    return TM(v.c[:, :, None], v.r[:, :, None])
+
+
+def _transpose(m: TM) -> TM:
+    return TM(m.c.swapaxes(1, 2), m.r.swapaxes(1, 2))
+
+
+def _cat(parts: list[TM]) -> TM:
+    return TM(np.concatenate([p.c for p in parts], axis=1), np.concatenate([p.r for p in parts], axis=1))
+
+
+def inverse_dynamics(bd: BatchDynamics, cos: list[TM], sin: list[TM], qd: TM, qdd: TM) -> tuple[TM, TM]:
+    """Torques (K, n) and floor wrench (K, 6) of BatchDynamics' Newton-Euler pass on Taylor models."""
+    n, kk, deg = bd.n, qd.c.shape[0], qd.degree
+    xb = bd._xbasis.reshape(n, 3, 6, 6)
+    xs = [_trig_combo(cos[j], sin[j], xb[j]) for j in range(n)]
+    vel: dict[int, TM | None] = {-1: None}
+    acc: dict[int, TM] = {-1: const(np.broadcast_to(bd._a_root, (kk, 6)), deg)}
+    force: dict[int, TM] = {}
+    for j in bd._order:
+        p = int(bd.parent[j])
+        qdj, qddj = qd[:, j], qdd[:, j]
+        xa = _vec(matmul(xs[j], _col(acc[p])))
+        if vel[p] is None:
+            v = _axis_z(qdj)
+            a = xa + _axis_z(qddj)
+        else:
+            xv = _vec(matmul(xs[j], _col(vel[p])))
+            v = xv + _axis_z(qdj)
+            a = xa + lin(_CRM_Z, xv, "ab,kb->ka") * qdj[:, None] + _axis_z(qddj)
+        vel[j], acc[j] = v, a
+        inertia = bd._inertia[j]
+        hv = lin(inertia, v, "ab,kb->ka")
+        w, u = v[:, :3], v[:, 3:]
+        bias = _cat([_cross(w, hv[:, :3]) + _cross(u, hv[:, 3:]), _cross(w, hv[:, 3:])])
+        force[j] = lin(inertia, a, "ab,kb->ka") + bias
+    root = const(np.broadcast_to(bd._a_root @ bd._root_inertia.T, (kk, 6)), deg)
+    tau_c, tau_r = np.zeros(qd.c.shape), np.zeros(qd.r.shape)
+    for j in reversed(bd._order):
+        p, fj = int(bd.parent[j]), force[j]
+        tau_c[:, j], tau_r[:, j] = fj.c[:, 2], fj.r[:, 2]
+        up = _vec(matmul(_transpose(xs[j]), _col(fj)))
+        if p < 0:
+            root = root + up
+        else:
+            force[p] = force[p] + up
+    tau = TM(tau_c, tau_r) + qd * bd._damping + qdd * bd._reflected
+    return tau, root
+
+
+def world_points(bd: BatchDynamics, cos: list[TM], sin: list[TM], nodes: np.ndarray,
+                 local: np.ndarray) -> list[TM]:
+    """World positions (K, 3) of each point (tree body ``nodes[i]``, position ``local[i]`` in its frame)."""
+    n, kk, deg = bd.n, cos[0].c.shape[0], cos[0].degree
+    rb = bd._rbasis.reshape(n, 3, 3, 3)
+    needed: set[int] = set()
+    for k in nodes:
+        k = int(k)
+        while k >= 0 and k not in needed:
+            needed.add(k)
+            k = int(bd.parent[k])
+    rot: dict[int, TM | None] = {-1: None}
+    org: dict[int, TM | None] = {-1: None}
+    for j in bd._order:
+        if j not in needed:
+            continue
+        p = int(bd.parent[j])
+        rel = _trig_combo(cos[j], sin[j], rb[j])
+        if rot[p] is None:
+            rot[j], org[j] = rel, const(np.broadcast_to(bd._r[j], (kk, 3)), deg)
+        else:
+            rot[j] = matmul(rot[p], rel)
+            org[j] = org[p] + lin(bd._r[j], rot[p], "b,kab->ka")
+    out = []
+    for i, k in enumerate(nodes):
+        rk, ok = rot[int(k)], org[int(k)]
+        if rk is None or ok is None:  # a point on the root (support foot): fixed in the world
+            out.append(const(np.broadcast_to(local[i], (kk, 3)), deg))
+        else:
+            out.append(ok + lin(local[i], rk, "b,kab->ka"))
+    return out
+
+
+def enclose_rows(cons: object, bd: BatchDynamics, seg_coef: np.ndarray, t_lo: np.ndarray,
+                 t_hi: np.ndarray, degree: int) -> RowEnclosures:
+    """Enclosures (K, r) of every row of ``cons.evaluate`` over each interval [t_lo[k], t_hi[k]]."""
+    q, qd, qdd = joint_models(seg_coef, cons.basis.breaks, t_lo, t_hi, degree)
+    n = bd.n
+    trig = [q[:, j].cos_sin() for j in range(n)]
+    cos, sin = [c for c, _ in trig], [s for _, s in trig]
+    tau, wrench = inverse_dynamics(bd, cos, sin, qd, qdd)
+    inv_fz = wrench[:, 5].reciprocal()
+    zmp = [-(wrench[:, 1] * inv_fz), wrench[:, 0] * inv_fz]
+    nodes, local = bd._groups(cons._points)
+    pts = world_points(bd, cos, sin, nodes, local)
+    rows = [tau.bounds()] + [z.bounds() for z in zmp] + [wrench[:, 5].bounds()]
+    rows += [pts[i][:, 2].bounds() for i in range(cons.n_height)]
+    base = cons.n_height
+    for i in range(len(cons.pairs)):
+        gap = (pts[base + 2 * i][:, 1] - pts[base + 2 * i + 1][:, 1]) * float(cons.side)
+        rows.append(gap.bounds())
+    lo = np.column_stack([b[0] for b in rows])
+    hi = np.column_stack([b[1] for b in rows])
+    q_lo, q_hi = q.bounds()
+    return RowEnclosures(lo, hi, q_lo, q_hi)
