@@ -36,7 +36,9 @@ class CertifyOptions:
     Attributes:
         degree: degree in t of the Taylor models (1 or 2).
         initial_intervals: intervals of the first pass over [0, tf] (split at the via times).
-        split: pieces each refined interval is cut into.
+        split: pieces each refined interval is cut into, at least; more when few are refined, so
+            that a pass encloses about ``batch`` intervals (a pass costs a fixed ~10 ms).
+        batch: intervals per pass aimed at when splitting.
         tolerance: refine until each row's bound is within this fraction of its scale
             (limit span, or |limit| for a one-sided row) of its best sample.
         feasibility: a row is proven when its bound is at most this (in the row's unit): the
@@ -46,8 +48,9 @@ class CertifyOptions:
     """
 
     degree: int = 2
-    initial_intervals: int = 24
+    initial_intervals: int = 64
     split: int = 4
+    batch: int = 64
     tolerance: float = 5e-3
     feasibility: float = 1e-6
     max_rounds: int = 12
@@ -57,6 +60,7 @@ class CertifyOptions:
         checks = (("degree", self.degree in (1, 2), "1 or 2"),
                   ("initial_intervals", int(self.initial_intervals) >= 1, "an integer >= 1"),
                   ("split", int(self.split) >= 2, "an integer >= 2"),
+                  ("batch", int(self.batch) >= 1, "an integer >= 1"),
                   ("tolerance", 0 < float(self.tolerance) < 1, "a fraction in (0, 1)"),
                   ("feasibility", 0 <= float(self.feasibility) < 1, "a tolerance in [0, 1) in each row's unit"),
                   ("max_rounds", int(self.max_rounds) >= 1, "an integer >= 1"),
@@ -118,6 +122,7 @@ def certify(cons: object, x: np.ndarray, options: CertifyOptions | None = None) 
     bd = _DYNAMICS.get(cons.model)
     if bd is None:  # the model's tree is read once per model
         bd = _DYNAMICS[cons.model] = BatchDynamics(cons.model)
+    points = bd._groups(cons._points)
     traj = cons.trajectory(x)
     seg_coef = traj._segment_coefficients
     lb, ub, scale, fams, names = _rows(cons)
@@ -131,7 +136,7 @@ def certify(cons: object, x: np.ndarray, options: CertifyOptions | None = None) 
     su = np.zeros((0, len(lb)))
     while True:
         rounds += 1
-        enc = enclose_rows(cons, bd, seg_coef, t_lo, t_hi, opt.degree)
+        enc = enclose_rows(cons, bd, points, seg_coef, t_lo, t_hi, opt.degree)
         su = _slack_upper(np.hstack([enc.q_lo, enc.lo]), np.hstack([enc.q_hi, enc.hi]), lb, ub)
         mid = 0.5 * (t_lo + t_hi)
         vals = np.hstack([traj.value(mid), cons.evaluate(x, mid, gradient=False).values])
@@ -150,9 +155,10 @@ def certify(cons: object, x: np.ndarray, options: CertifyOptions | None = None) 
             notes.append(f"search budget reached with {int(flag.sum())} intervals still open "
                          f"(rounds {rounds}, max_intervals {opt.max_intervals}); their bounds stand")
             break
+        pieces = int(np.clip(np.ceil(opt.batch / flag.sum()), opt.split, 32))
         for f in order:
-            used[f] += (opt.split - 1) * int(need[flag][:, fam_arr == f].any(axis=1).sum())
-        frac = np.linspace(0.0, 1.0, opt.split + 1)
+            used[f] += (pieces - 1) * int(need[flag][:, fam_arr == f].any(axis=1).sum())
+        frac = np.linspace(0.0, 1.0, pieces + 1)
         edges = t_lo[:, None] + (t_hi - t_lo)[:, None] * frac[None]
         edges[:, -1] = t_hi
         t_lo, t_hi = edges[:, :-1].ravel(), edges[:, 1:].ravel()

@@ -23,7 +23,6 @@ from drakevia.model.batch_dynamics import _CRM_Z, BatchDynamics
 
 __all__ = ["RowEnclosures", "enclose_rows", "joint_models"]
 
-_CROSS_A, _CROSS_B = [1, 2, 0], [2, 0, 1]
 
 
 class RowEnclosures:
@@ -89,11 +88,6 @@ def _axis_z(x: TM, width: int = 6, at: int = 2) -> TM:
     return TM(c, r)
 
 
-def _cross(a: TM, b: TM) -> TM:
-    """Cross product of (K, 3) Taylor models."""
-    return a[:, _CROSS_A] * b[:, _CROSS_B] - a[:, _CROSS_B] * b[:, _CROSS_A]
-
-
 def _vec(m: TM) -> TM:
     """(K, a, 1) -> (K, a)."""
     return TM(m.c[:, :, 0], m.r[:, :, 0])
@@ -108,8 +102,21 @@ def _transpose(m: TM) -> TM:
     return TM(m.c.swapaxes(1, 2), m.r.swapaxes(1, 2))
 
 
-def _cat(parts: list[TM]) -> TM:
-    return TM(np.concatenate([p.c for p in parts], axis=1), np.concatenate([p.r for p in parts], axis=1))
+_BIAS: dict[int, np.ndarray] = {}
+
+
+def _bias_maps(bd: BatchDynamics) -> np.ndarray:
+    """(n, 6, 36) G_j with v x* (I_j v) = G_j @ vec(v v^T), per body (read once per BatchDynamics)."""
+    key = id(bd)
+    if key not in _BIAS:
+        from drakevia.model.batch_dynamics import _crf
+
+        g = np.zeros((bd.n, 6, 6, 6))
+        for j in range(bd.n):
+            for a, e in enumerate(np.eye(6)):
+                g[j, :, a, :] = _crf(e) @ bd._inertia[j]  # G[:, a, b] = crf(e_a) I e_b
+        _BIAS[key] = g.reshape(bd.n, 6, 36)
+    return _BIAS[key]
 
 
 def inverse_dynamics(bd: BatchDynamics, cos: list[TM], sin: list[TM], qd: TM, qdd: TM) -> tuple[TM, TM]:
@@ -120,23 +127,24 @@ def inverse_dynamics(bd: BatchDynamics, cos: list[TM], sin: list[TM], qd: TM, qd
     vel: dict[int, TM | None] = {-1: None}
     acc: dict[int, TM] = {-1: const(np.broadcast_to(bd._a_root, (kk, 6)), deg)}
     force: dict[int, TM] = {}
+    bias_maps = _bias_maps(bd)
     for j in bd._order:
         p = int(bd.parent[j])
         qdj, qddj = qd[:, j], qdd[:, j]
-        xa = _vec(matmul(xs[j], _col(acc[p])))
         if vel[p] is None:
+            xa = _vec(matmul(xs[j], _col(acc[p])))
             v = _axis_z(qdj)
             a = xa + _axis_z(qddj)
-        else:
-            xv = _vec(matmul(xs[j], _col(vel[p])))
+        else:  # X [v_p, a_p] in one product
+            xva = matmul(xs[j], TM(np.stack([vel[p].c, acc[p].c], axis=2), np.stack([vel[p].r, acc[p].r], 2)))
+            xv, xa = TM(xva.c[:, :, 0], xva.r[:, :, 0]), TM(xva.c[:, :, 1], xva.r[:, :, 1])
             v = xv + _axis_z(qdj)
             a = xa + lin(_CRM_Z, xv, "ab,kb->ka") * qdj[:, None] + _axis_z(qddj)
         vel[j], acc[j] = v, a
-        inertia = bd._inertia[j]
-        hv = lin(inertia, v, "ab,kb->ka")
-        w, u = v[:, :3], v[:, 3:]
-        bias = _cat([_cross(w, hv[:, :3]) + _cross(u, hv[:, 3:]), _cross(w, hv[:, 3:])])
-        force[j] = lin(inertia, a, "ab,kb->ka") + bias
+        # f = I a + v x* I v, the bias a quadratic form in v: sum_ab G[i, a, b] v_a v_b
+        vv = v[:, :, None] * v[:, None, :]
+        vv = TM(vv.c.reshape(kk, 36, deg + 1), vv.r.reshape(kk, 36))
+        force[j] = lin(bd._inertia[j], a, "ab,kb->ka") + lin(bias_maps[j], vv, "ab,kb->ka")
     root = const(np.broadcast_to(bd._a_root @ bd._root_inertia.T, (kk, 6)), deg)
     tau_c, tau_r = np.zeros(qd.c.shape), np.zeros(qd.r.shape)
     for j in reversed(bd._order):
@@ -184,9 +192,12 @@ def world_points(bd: BatchDynamics, cos: list[TM], sin: list[TM], nodes: np.ndar
     return out
 
 
-def enclose_rows(cons: object, bd: BatchDynamics, seg_coef: np.ndarray, t_lo: np.ndarray,
-                 t_hi: np.ndarray, degree: int) -> RowEnclosures:
-    """Enclosures (K, r) of every row of ``cons.evaluate`` over each interval [t_lo[k], t_hi[k]]."""
+def enclose_rows(cons: object, bd: BatchDynamics, points: tuple[np.ndarray, np.ndarray], seg_coef: np.ndarray,
+                 t_lo: np.ndarray, t_hi: np.ndarray, degree: int) -> RowEnclosures:
+    """Enclosures (K, r) of every row of ``cons.evaluate`` over each interval [t_lo[k], t_hi[k]].
+
+    points: ``bd._groups(cons._points)``, the tree body and local position of each point row.
+    """
     q, qd, qdd = joint_models(seg_coef, cons.basis.breaks, t_lo, t_hi, degree)
     n = bd.n
     trig = [q[:, j].cos_sin() for j in range(n)]
@@ -194,7 +205,7 @@ def enclose_rows(cons: object, bd: BatchDynamics, seg_coef: np.ndarray, t_lo: np
     tau, wrench = inverse_dynamics(bd, cos, sin, qd, qdd)
     inv_fz = wrench[:, 5].reciprocal()
     zmp = [-(wrench[:, 1] * inv_fz), wrench[:, 0] * inv_fz]
-    nodes, local = bd._groups(cons._points)
+    nodes, local = points
     pts = world_points(bd, cos, sin, nodes, local)
     rows = [tau.bounds()] + [z.bounds() for z in zmp] + [wrench[:, 5].bounds()]
     rows += [pts[i][:, 2].bounds() for i in range(cons.n_height)]

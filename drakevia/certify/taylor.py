@@ -34,10 +34,10 @@ _UP = 1.0 + ROUND
 class TM:
     """Taylor model: coefficients ``c`` (..., D+1) in tau in [-1, 1] and remainder radius ``r`` (...)."""
 
-    __slots__ = ("c", "r")
+    __slots__ = ("c", "r", "_pmag")
 
     def __init__(self, c: np.ndarray, r: np.ndarray) -> None:
-        self.c, self.r = c, r
+        self.c, self.r, self._pmag = c, r, None
 
     @property
     def degree(self) -> int:
@@ -49,11 +49,13 @@ class TM:
 
     def mag(self) -> np.ndarray:
         """Upper bound of |g| over the interval, (...)."""
-        return np.abs(self.c).sum(-1) + self.r
+        return self.pmag() + self.r
 
     def pmag(self) -> np.ndarray:
-        """Upper bound of |polynomial part| over the interval, (...)."""
-        return np.abs(self.c).sum(-1)
+        """Upper bound of |polynomial part| over the interval, (...) (cached: a TM is not mutated)."""
+        if self._pmag is None:
+            self._pmag = np.abs(self.c) @ np.ones(self.c.shape[-1])
+        return self._pmag
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """(lower, upper) enclosure of g over tau in [-1, 1], each (...): exact range of the polynomial
@@ -107,11 +109,10 @@ class TM:
             k = np.asarray(other, dtype=float)
             return TM(self.c * k[..., None], (np.abs(k) * self.r) * _UP + ROUND * np.abs(k) * self.mag())
         d = self.degree
-        full = np.zeros(np.broadcast_shapes(self.c.shape[:-1], other.c.shape[:-1]) + (2 * d + 1,))
-        for p in range(d + 1):
-            full[..., p:p + d + 1] += self.c[..., p, None] * other.c
+        outer = self.c[..., :, None] * other.c[..., None, :]  # (..., D+1, D+1): c_p * c_q
+        full = outer.reshape(outer.shape[:-2] + (-1,)) @ _conv(d)  # (..., 2D+1) by degree p + q
         pa, pb = self.pmag(), other.pmag()
-        r = (np.abs(full[..., d + 1:]).sum(-1) + pa * other.r + pb * self.r + self.r * other.r
+        r = (np.abs(full[..., d + 1:]) @ np.ones(d) + pa * other.r + pb * self.r + self.r * other.r
              + ROUND * (pa + self.r) * (pb + other.r))
         return TM(full[..., :d + 1], r * _UP)
 
@@ -186,23 +187,45 @@ def lin(m: np.ndarray, x: TM, axes: str) -> TM:
 
     ``axes`` names the leading axes only, e.g. ``"ij,kj->ki"``; the coefficient axis is added.
     """
-    left, out = axes.split("->")
-    a, b = left.split(",")
-    c = np.einsum(f"{a},{b}z->{out}z", m, x.c)
     am = np.abs(m)
-    r = np.einsum(axes, am, x.r) * _UP + ROUND * np.einsum(axes, am, x.mag())
+    if axes == "ab,kb->ka":  # matrix times a (K, b) vector model
+        c = m @ x.c
+        r = x.r @ am.T * _UP + ROUND * (x.mag() @ am.T)
+    elif axes == "b,kab->ka":  # a (K, a, b) matrix model times a vector
+        c = np.swapaxes(x.c, -1, -2) @ m
+        r = x.r @ am * _UP + ROUND * (x.mag() @ am)
+    else:
+        left, out = axes.split("->")
+        a, b = left.split(",")
+        c = np.einsum(f"{a},{b}z->{out}z", m, x.c)
+        r = np.einsum(axes, am, x.r) * _UP + ROUND * np.einsum(axes, am, x.mag())
     return TM(c, r)
 
 
 def matmul(a: TM, b: TM) -> TM:
     """Batched matrix product of Taylor models: a (..., m, k), b (..., k, p) -> (..., m, p)."""
     d = a.degree
-    shape = np.broadcast_shapes(a.r.shape[:-2], b.r.shape[:-2]) + (a.r.shape[-2], b.r.shape[-1])
-    full = np.zeros(shape + (2 * d + 1,))
-    for p in range(d + 1):
-        for q in range(d + 1):
-            full[..., p + q] += a.c[..., p] @ b.c[..., q]
+    ac, bc = a.c, b.c
+    mm, kk, nn, p1 = ac.shape[-3], ac.shape[-2], bc.shape[-2], d + 1
+    lhs = np.swapaxes(ac, -1, -2).reshape(ac.shape[:-3] + (mm * p1, kk))  # rows (m, p)
+    rhs = bc.reshape(bc.shape[:-3] + (kk, nn * p1))  # columns (n, q)
+    outer = (lhs @ rhs).reshape(np.broadcast_shapes(ac.shape[:-3], bc.shape[:-3]) + (mm, p1, nn, p1))
+    full = np.swapaxes(outer, -2, -3).reshape(outer.shape[:-4] + (mm, nn, p1 * p1)) @ _conv(d)
     pa, pb = a.pmag(), b.pmag()
-    r = (np.abs(full[..., d + 1:]).sum(-1) + pa @ b.r + a.r @ pb + a.r @ b.r
+    r = (np.abs(full[..., d + 1:]) @ np.ones(d) + pa @ b.r + a.r @ pb + a.r @ b.r
          + ROUND * ((pa + a.r) @ (pb + b.r)))
     return TM(full[..., :d + 1], r * _UP)
+
+
+_CONV: dict[int, np.ndarray] = {}
+
+
+def _conv(d: int) -> np.ndarray:
+    """((D+1)^2, 2D+1) 0/1 matrix summing the products c_p c_q of an outer product by degree p + q."""
+    if d not in _CONV:
+        m = np.zeros(((d + 1) ** 2, 2 * d + 1))
+        for p in range(d + 1):
+            for q in range(d + 1):
+                m[p * (d + 1) + q, p + q] = 1.0
+        _CONV[d] = m
+    return _CONV[d]
