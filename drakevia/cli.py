@@ -267,6 +267,17 @@ def _whole(lo: int, hi: int):
     return parse
 
 
+def _cmd_certify(args: argparse.Namespace) -> int:
+    from drakevia.certify import CertifyOptions, certify_plan
+    from drakevia.planning.results import KickPlan
+
+    plan = KickPlan.load(args.plan)
+    tol = plan.kick_spec().sip.tolerance if args.feasibility is None else args.feasibility
+    cert = certify_plan(plan, CertifyOptions(feasibility=tol))
+    print(cert.summary())
+    return 0 if cert.proven else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     common = _Parser(add_help=False)
     common.add_argument("-q", "--quiet", action="store_true",
@@ -329,6 +340,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--step", type=_positive(1e-6, 100.0, "s"), default=1e-4,
                    help="check grid step in s (default 0.1 ms); at most half the motion")
     p.set_defaults(func=_cmd_check)
+    p = sub.add_parser("certify", help="prove a saved plan's limits for all t (exit 1 where one is not proven)")
+    p.add_argument("plan")
+    p.add_argument("--feasibility", type=float, default=None,
+                   help="tolerance of 'proven' in each row's unit (default: the plan's sip.tolerance; 0: exact)")
+    p.set_defaults(func=_cmd_certify)
     return parser
 
 

@@ -12,6 +12,7 @@ the maximum over the leaves' enclosures, so it is sound whatever the budget.
 
 from __future__ import annotations
 
+import itertools
 import time
 import weakref
 from dataclasses import dataclass
@@ -84,7 +85,7 @@ def _rows(cons: object) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str], 
 def _initial(breaks: np.ndarray, count: int) -> tuple[np.ndarray, np.ndarray]:
     """About ``count`` equal intervals over [0, tf], none straddling a break."""
     lo, hi, step = [], [], breaks[-1] / count
-    for a, b in zip(breaks[:-1], breaks[1:]):
+    for a, b in itertools.pairwise(breaks):
         e = np.linspace(a, b, max(1, int(np.ceil((b - a) / step - 1e-9))) + 1)
         e[-1] = b
         lo.append(e[:-1])

@@ -75,11 +75,11 @@ class Certificate:
 
     def __post_init__(self) -> None:
         if self.proven != all(f.proven for f in self.families):
-            raise SchemaError("certificate.proven disagrees with its families")
+            raise SchemaError("certificate.proven", self.proven, "the conjunction of its families' proven")
         for f in self.families:
             if f.proven != (f.bound <= self.feasibility) or f.bound < f.sampled:
-                raise SchemaError(f"certificate family {f.family!r} is inconsistent: bound {f.bound!r}, "
-                                  f"sampled {f.sampled!r}, proven {f.proven!r}")
+                raise SchemaError(f"certificate.{f.family}", (f.bound, f.sampled, f.proven),
+                                  "bound >= sampled and proven == (bound <= feasibility)")
 
     def family(self, name: str) -> FamilyBound:
         """The FamilyBound of family ``name``."""
@@ -107,12 +107,12 @@ class Certificate:
                        failed_t_s=tuple(float(t) for t in data.get("failed_t_s", ())),
                        notes=tuple(str(s) for s in data.get("notes", ())))
         except (KeyError, TypeError, ValueError) as exc:
-            raise SchemaError(f"certificate: malformed ({exc})") from None
+            raise SchemaError("certificate", f"malformed ({exc!r})", "a Certificate.to_dict() object") from None
 
     def summary(self) -> str:
         """A plain-text table, one line per family."""
-        lines = [f"{'family':16s} {'bound':>12s} {'sampled':>12s} {'margin':>12s} {'unit':5s} "
-                 f"{'intervals':>9s}  {'':10s} worst row"]
+        lines = [(f"{'family':16s} {'bound':>12s} {'sampled':>12s} {'margin':>12s} {'unit':5s} "
+                 f"{'intervals':>9s}  {'':10s} worst row")]
         for f in self.families:
             lines.append(f"{f.family:16s} {f.bound:12.4e} {f.sampled:12.4e} {f.margin:12.4e} {f.unit:5s} "
                          f"{f.intervals:9d}  {'proven' if f.proven else 'NOT PROVEN':10s} {f.worst_row}")

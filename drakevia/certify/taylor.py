@@ -23,7 +23,7 @@ import math
 
 import numpy as np
 
-__all__ = ["TM", "ROUND", "const", "lin", "matmul"]
+__all__ = ["ROUND", "TM", "const", "lin", "matmul"]
 
 _U = 2.0 ** -53
 _N_MAX = 64
@@ -34,7 +34,7 @@ _UP = 1.0 + ROUND
 class TM:
     """Taylor model: coefficients ``c`` (..., D+1) in tau in [-1, 1] and remainder radius ``r`` (...)."""
 
-    __slots__ = ("c", "r", "_pmag")
+    __slots__ = ("_pmag", "c", "r")
 
     def __init__(self, c: np.ndarray, r: np.ndarray) -> None:
         self.c, self.r, self._pmag = c, r, None

@@ -125,6 +125,7 @@ class KickPlan:
     replan: dict[str, Any] | None = None
     notes: list[str] = field(default_factory=list)
     robot_sha256: str | None = None
+    certificate: Any = None  # drakevia.certify.Certificate (proof for all t), or None when not certified
 
     # ------------------------------------------------------------ accessors
     def kick_spec(self):
@@ -204,6 +205,9 @@ class KickPlan:
         if unknown:
             raise SchemaError("plan", f"unknown fields {unknown}", "only KickPlan fields")
         data = validate_plan(data)
+        if data.get("certificate") is not None:
+            from drakevia.certify.result import Certificate
+            data = {**data, "certificate": Certificate.from_dict(data["certificate"])}
         base = Path(base_dir) if base_dir is not None else Path.cwd()
         data["robot_config"], data["urdf"] = resolve_robot_reference(data, base)
         data["spec"] = {**data["spec"], "robot": None if _is_shipped(data["robot_config"]) else data["robot_config"]}
