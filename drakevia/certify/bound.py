@@ -133,7 +133,7 @@ def certify(cons: object, x: np.ndarray, options: CertifyOptions | None = None) 
     best = np.full(len(lb), -np.inf)  # best sampled slack per row (unit)
     retired = np.full(len(lb), -np.inf)  # bound over retired leaves per row (unit)
     used = {f: len(t_lo) for f in order}
-    leaves, rounds, notes = 0, 0, []
+    leaves, rounds, notes, failed = 0, 0, [], []
     su = np.zeros((0, len(lb)))
     while True:
         rounds += 1
@@ -148,6 +148,8 @@ def certify(cons: object, x: np.ndarray, options: CertifyOptions | None = None) 
         done = ~flag
         if done.any():
             retired = np.maximum(retired, su[done].max(axis=0))
+            bad = done & (su > opt.feasibility).any(axis=1)
+            failed += list(mid[bad])
         leaves += int(done.sum())
         t_lo, t_hi, su = t_lo[flag], t_hi[flag], su[flag]
         if not flag.any():
@@ -166,7 +168,7 @@ def certify(cons: object, x: np.ndarray, options: CertifyOptions | None = None) 
     leaves += len(t_lo)
     bound = np.maximum(retired, su.max(axis=0) if len(su) else -np.inf)
     unproven = (su > opt.feasibility).any(axis=1) if len(su) else np.zeros(0, bool)
-    failed = tuple(sorted(float(t) for t in 0.5 * (t_lo + t_hi)[unproven]))
+    failed += list(0.5 * (t_lo + t_hi)[unproven])
     families = []
     for f in order:
         cols = np.flatnonzero(fam_arr == f)
@@ -177,7 +179,7 @@ def certify(cons: object, x: np.ndarray, options: CertifyOptions | None = None) 
     return Certificate(families=tuple(families), proven=all(f.proven for f in families),
                        feasibility=opt.feasibility, intervals=leaves,
                        rounds=rounds, degree=opt.degree, wall_s=time.perf_counter() - wall,
-                       failed_t_s=failed, notes=tuple(notes))
+                       failed_t_s=tuple(sorted(float(t) for t in failed)), notes=tuple(notes))
 
 
 def certify_plan(plan: object, options: CertifyOptions | None = None, cons: object | None = None) -> Certificate:
