@@ -16,13 +16,13 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from _timing import median_time  # noqa: E402
+from _timing import median_time
 
-from drakevia.certify import CertifyOptions, certify  # noqa: E402
-from drakevia.model.loading import load_model  # noqa: E402
-from drakevia.planning.experiments import is_replan  # noqa: E402
-from drakevia.planning.pipeline import prepare_problem  # noqa: E402
-from drakevia.planning.results import KickPlan  # noqa: E402
+from drakevia.certify import CertifyOptions, certify
+from drakevia.model.loading import load_model
+from drakevia.planning.experiments import is_replan
+from drakevia.planning.pipeline import prepare_problem
+from drakevia.planning.results import KickPlan
 
 
 def main() -> None:
@@ -42,12 +42,12 @@ def main() -> None:
         opt = CertifyOptions(degree=args.degree, initial_intervals=args.initial,
                              feasibility=kick.kick_spec().sip.tolerance)
         cert = certify(cons, kick.x(), opt)
-        wall = median_time(lambda: certify(cons, kick.x(), opt), repeats=args.repeats)
+        wall = median_time(lambda c=cons, x=kick.x(), o=opt: certify(c, x, o), repeats=args.repeats)
         kind = "re-plan" if is_replan(kick.experiment or path.stem) else "plan"
         times[kind].append(wall)
         rows.append(wall)
         print(f"{path.stem:6s} {kind:8s} {1e3 * wall:10.1f} {cert.intervals:9d} {cert.rounds:6d} "
-              f"{str(cert.proven):>6s} {kick.solve_time_s:7.2f} {wall / kick.solve_time_s:6.1%}")
+              f"{cert.proven!s:>6s} {kick.solve_time_s:7.2f} {wall / kick.solve_time_s:6.1%}")
     for kind, ts in times.items():
         if ts:
             print(f"median per {kind}: {1e3 * statistics.median(ts):.1f} ms (max {1e3 * max(ts):.1f} ms)")

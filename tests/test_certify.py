@@ -46,7 +46,7 @@ def _fine_slack(cons, x, step=FINE_S):
     """Signed slack (K, R) of every row (joints first, as the certificate orders them) on a fine grid."""
     lb, ub, *_ = _rows(cons)
     tf = cons.basis.tf
-    t = np.linspace(0.0, tf, int(round(tf / step)) + 1)
+    t = np.linspace(0.0, tf, round(tf / step) + 1)
     out = []
     for chunk in np.array_split(t, max(1, len(t) // 20000)):
         vals = np.hstack([cons.trajectory(x).value(chunk), cons.evaluate(x, chunk, gradient=False).values])
@@ -62,7 +62,7 @@ def _family_max(cons, slack):
 def _check_sound(cert, cons, x, tight=True, slack=None):
     slack = _fine_slack(cons, x)[1] if slack is None else slack
     fine = _family_max(cons, slack)
-    lb, ub, scale, fams, _ = _rows(cons)
+    _, _, scale, fams, _ = _rows(cons)
     for fb in cert.families:
         assert fb.bound >= fine[fb.family], (fb.family, fb.bound, fine[fb.family])
         if tight:  # within 1% of the family's row scales (limit span, or |limit| for one-sided rows)
@@ -115,7 +115,7 @@ def test_catches_a_violation_between_samples(kick, cons, fine):
     x = kick.x()
     t, slack = fine
     coarse = t[::100]  # the 1 ms grid (t has 10 us steps)
-    lb, ub, scale, fams, names = _rows(cons)
+    _, _, scale, fams, names = _rows(cons)
     nj = cons.model.n
     # the row (not a joint) whose 10 us peak most exceeds its 1 ms samples, relative to its scale
     on_coarse = slack[::100]
@@ -170,8 +170,9 @@ def test_certificate_round_trip(kick, tmp_path, cons):
 
 def test_cli_certify(kick, tmp_path):
     path = kick.save(tmp_path / "kick.json")
-    run = lambda *a: subprocess.run([sys.executable, "-m", "drakevia", "certify", *a],  # noqa: E731
-                                    capture_output=True, text=True)
+    def run(*a: str) -> subprocess.CompletedProcess:
+        return subprocess.run([sys.executable, "-m", "drakevia", "certify", *a],
+                              capture_output=True, text=True, check=False)
     ok = run(str(path))
     assert ok.returncode == 0, ok.stderr
     assert "certified" in ok.stdout and "torque_nm" in ok.stdout
