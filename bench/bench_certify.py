@@ -41,8 +41,9 @@ def main() -> None:
         cons = prepare_problem(kick.kick_spec(), model)[1]
         opt = CertifyOptions(degree=args.degree, initial_intervals=args.initial,
                              feasibility=kick.kick_spec().sip.tolerance)
-        cert = certify(cons, kick.x(), opt)
-        wall = median_time(lambda c=cons, x=kick.x(), o=opt: certify(c, x, o), repeats=args.repeats)
+        x = kick.x()
+        cert = certify(cons, x, opt)
+        wall = median_time(lambda c=cons, x=x, o=opt: certify(c, x, o), repeats=args.repeats)
         kind = "re-plan" if is_replan(kick.experiment or path.stem) else "plan"
         times[kind].append(wall)
         rows.append(wall)
