@@ -38,7 +38,7 @@ def main() -> None:
           f"{'plan s':>7s} {'ratio':>6s}")
     for path in sorted(Path(args.plans).glob("*.json")):
         kick = KickPlan.load(path)
-        cons = prepare_problem(kick.kick_spec(), model)[1]
+        cons = prepare_problem(kick.kick_spec(), model).cons
         opt = CertifyOptions(degree=args.degree, initial_intervals=args.initial,
                              feasibility=kick.kick_spec().sip.tolerance)
         x = kick.x()

@@ -33,7 +33,7 @@ def kick(model):
 
 @pytest.fixture(scope="module")
 def cons(kick, model):
-    return prepare_problem(kick.kick_spec(), model)[1]
+    return prepare_problem(kick.kick_spec(), model).cons
 
 
 @pytest.fixture(scope="module")
@@ -45,7 +45,7 @@ def fine(kick, cons):
 def _fine_slack(cons, x, step=FINE_S):
     """Signed slack (K, R) of every row (joints first, as the certificate orders them) on a fine grid."""
     lb, ub, *_ = _rows(cons)
-    tf = cons.basis.tf
+    tf = cons.tf
     t = np.linspace(0.0, tf, round(tf / step) + 1)
     out = []
     for chunk in np.array_split(t, max(1, len(t) // 20000)):
@@ -77,7 +77,7 @@ def test_enclosures_contain_the_float_values(cons, kick):
     bd = BatchDynamics(cons.model)
     traj = cons.trajectory(x)
     for degree, count in ((1, 40), (2, 13)):
-        t_lo, t_hi = _initial(cons.basis.breaks, count)
+        t_lo, t_hi = _initial(cons.param.basis.breaks, count)
         enc = enclose_rows(cons, bd, bd._groups(cons._points), traj._segment_coefficients, t_lo, t_hi, degree)
         u = rng.random((len(t_lo), 6))
         u[:, 0], u[:, 1] = 0.0, 1.0  # the ends too
@@ -202,7 +202,7 @@ def test_all_twelve_cases_certified_and_sound(model):
         case = replan_case(name + "'")
         plans[name + "'"] = replan(plans[name], scale=case.scale, model=model, name=name + "'")
     for name, p in plans.items():
-        cons = prepare_problem(p.kick_spec(), model)[1]
+        cons = prepare_problem(p.kick_spec(), model).cons
         cert = certify_plan(p, cons=cons)
         assert cert.proven, (name, cert.summary())
         _check_sound(cert, cons, p.x())

@@ -16,12 +16,18 @@ import itertools
 import time
 import weakref
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from drakevia.certify.enclosure import enclose_rows
 from drakevia.certify.result import Certificate, FamilyBound
 from drakevia.errors import InputError
+
+if TYPE_CHECKING:
+    from drakevia.model.humanoid import HumanoidModel
+    from drakevia.planning.constraints import GridConstraints
+    from drakevia.planning.results import KickPlan
 
 __all__ = ["CertifyOptions", "certify", "certify_plan"]
 
@@ -71,7 +77,7 @@ class CertifyOptions:
                 raise InputError(f"certify.{name}", getattr(self, name), expected)
 
 
-def _rows(cons: object) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str], list[str]]:
+def _rows(cons: GridConstraints) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str], list[str]]:
     """lb, ub, scale, family and name of every row: joints first, then cons' rows."""
     lim = np.asarray(cons.model.position_limits_rad, dtype=float)
     lb = np.concatenate([lim[:, 0], cons.lb])
@@ -100,7 +106,7 @@ def _slack_upper(lo: np.ndarray, hi: np.ndarray, lb: np.ndarray, ub: np.ndarray)
     return np.nan_to_num(np.maximum(below, above), nan=np.inf)
 
 
-def certify(cons: object, x: np.ndarray, options: CertifyOptions | None = None) -> Certificate:
+def certify(cons: GridConstraints, x: np.ndarray, options: CertifyOptions | None = None) -> Certificate:
     """Prove (or fail to prove) every limit of ``cons`` for all t in [0, tf] along parameters ``x``.
 
     Args:
@@ -125,12 +131,12 @@ def certify(cons: object, x: np.ndarray, options: CertifyOptions | None = None) 
         bd = _DYNAMICS[cons.model] = BatchDynamics(cons.model)
     points = bd._groups(cons._points)
     traj = cons.trajectory(x)
-    seg_coef = traj._segment_coefficients
+    seg_coef = traj._segment_coefficients  # type: ignore[attr-defined]
     lb, ub, scale, fams, names = _rows(cons)
     fam_arr = np.array(fams)
     order = [f for f in UNITS if f in fams]
-    t_lo, t_hi = _initial(cons.basis.breaks, opt.initial_intervals)
-    best = np.full(len(lb), -np.inf)  # best sampled slack per row (unit)
+    t_lo, t_hi = _initial(cons.param.basis.breaks, opt.initial_intervals)  # type: ignore[attr-defined]
+    best = np.full(len(lb), -np.inf)  # a value of the slack that is provably reached, per row (unit)
     retired = np.full(len(lb), -np.inf)  # bound over retired leaves per row (unit)
     used = {f: len(t_lo) for f in order}
     leaves, rounds, notes, failed = 0, 0, [], []
@@ -140,8 +146,10 @@ def certify(cons: object, x: np.ndarray, options: CertifyOptions | None = None) 
         enc = enclose_rows(cons, bd, points, seg_coef, t_lo, t_hi, opt.degree)
         su = _slack_upper(np.hstack([enc.q_lo, enc.lo]), np.hstack([enc.q_hi, enc.hi]), lb, ub)
         mid = 0.5 * (t_lo + t_hi)
-        vals = np.hstack([traj.value(mid), cons.evaluate(x, mid, gradient=False).values])
-        best = np.maximum(best, np.max(np.maximum(lb - vals, vals - ub), axis=0))
+        # the enclosures' inner side: each row reaches these values somewhere in its interval
+        reach = _slack_upper(np.hstack([enc.q_reach_lo, enc.reach_lo]), np.hstack([enc.q_reach_hi, enc.reach_hi]),
+                             lb, ub)
+        best = np.maximum(best, np.where(np.isfinite(reach), reach, -np.inf).max(axis=0))
         feas = opt.feasibility
         need = (su > best + opt.tolerance * scale) | ((su > feas) & (best <= feas))
         flag = need.any(axis=1)
@@ -182,12 +190,22 @@ def certify(cons: object, x: np.ndarray, options: CertifyOptions | None = None) 
                        failed_t_s=tuple(sorted(float(t) for t in failed)), notes=tuple(notes))
 
 
-def certify_plan(plan: object, options: CertifyOptions | None = None, cons: object | None = None) -> Certificate:
-    """The certificate of a saved KickPlan (its constraints are rebuilt from its spec unless given)."""
-    if cons is None:
-        from drakevia.planning.pipeline import prepare_problem
+def certify_plan(plan: KickPlan, options: CertifyOptions | None = None,
+                 cons: GridConstraints | None = None, model: HumanoidModel | None = None) -> Certificate:
+    """The certificate of a KickPlan: its rows are rebuilt from its spec and parameterisation unless given.
 
-        cons = prepare_problem(plan.kick_spec())[1]  # the lead's Problem dataclass: .cons
+    Args:
+        plan: a planned or loaded KickPlan.
+        options: search parameters (default: ``feasibility`` = the plan's ``sip.tolerance``).
+        cons: the plan's GridConstraints, when at hand.
+        model: the robot (default: the spec's, loaded).
+    """
+    spec = plan.kick_spec()
+    if cons is None:
+        from drakevia.model.loading import load_model
+        from drakevia.planning.constraints import GridConstraints as _Grid
+
+        cons = _Grid(model or load_model(spec.robot), plan.parameterisation(), spec.limits)
     if options is None:
-        options = CertifyOptions(feasibility=plan.kick_spec().sip.tolerance)
+        options = CertifyOptions(feasibility=spec.sip.tolerance)
     return certify(cons, plan.x(), options)

@@ -15,21 +15,37 @@ that contains the row's value at every t of the interval.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from drakevia.certify.taylor import ROUND, TM, const, lin, matmul
 from drakevia.model.batch_dynamics import _CRM_Z, BatchDynamics
 
+if TYPE_CHECKING:
+    from drakevia.planning.constraints import GridConstraints
+
 __all__ = ["RowEnclosures", "enclose_rows", "joint_models"]
 
 
-
 class RowEnclosures:
-    """Per-interval enclosures: ``lo``, ``hi`` (K, r) of the constraint rows, ``q_lo``, ``q_hi`` (K, n)."""
+    """Per-interval enclosures and reaches of the rows (K, r) and of the joint angles (K, n).
 
-    def __init__(self, lo: np.ndarray, hi: np.ndarray, q_lo: np.ndarray, q_hi: np.ndarray) -> None:
-        self.lo, self.hi, self.q_lo, self.q_hi = lo, hi, q_lo, q_hi
+    ``lo``/``hi`` enclose the row over the interval; the row provably reaches a value
+    >= ``reach_hi`` and one <= ``reach_lo`` inside it (so these bound the true extremes
+    from the inside). ``q_*`` are the same for the joint angles.
+    """
+
+    def __init__(self, rows: list[TM], q: TM) -> None:
+        kk = q.r.shape[0]
+        c = np.concatenate([m.c.reshape(m.c.shape[0], kk, -1) for m in rows], axis=-1)
+        r = np.concatenate([m.r.reshape(kk, -1) for m in rows], axis=-1)
+        plo, phi, pad = TM(c, r).ranges()
+        self.lo, self.hi = plo - pad, phi + pad
+        self.reach_lo, self.reach_hi = plo + pad, phi - pad
+        qlo, qhi, qpad = q.ranges()
+        self.q_lo, self.q_hi = qlo - qpad, qhi + qpad
+        self.q_reach_lo, self.q_reach_hi = qlo + qpad, qhi - qpad
 
 
 def joint_models(seg_coef: np.ndarray, breaks: np.ndarray, t_lo: np.ndarray, t_hi: np.ndarray,
@@ -61,45 +77,47 @@ def joint_models(seg_coef: np.ndarray, breaks: np.ndarray, t_lo: np.ndarray, t_h
                           for k in range(L)])
         powers = xm[:, None, None] ** np.maximum(np.arange(L)[None, :] - np.arange(L)[:, None], 0)
         shift = binom[None] * powers * (w[:, None] ** np.arange(L))[:, :, None]  # (K, k, i)
-        b = np.einsum("kli,kni->knl", shift, pd)
+        b = np.einsum("kli,kni->lkn", shift, pd)  # (L, K, n): coefficient axis first
         absum = (np.abs(pd) * ((np.abs(xm) + w)[:, None, None] ** np.arange(L))).sum(-1)
-        c = np.zeros(b.shape[:2] + (degree + 1,))
         keep = min(degree + 1, L)
-        c[..., :keep] = b[..., :keep]
-        r = np.abs(b[..., keep:]).sum(-1) + 4 * ROUND * absum
+        c = np.zeros((degree + 1,) + b.shape[1:])
+        c[:keep] = b[:keep]
+        r = np.abs(b[keep:]).sum(0) + 4 * ROUND * absum
         out.append(TM(c, r))
     return out
 
 
 def _trig_combo(cos: TM, sin: TM, basis: np.ndarray) -> TM:
-    """cos * basis[0] + sin * basis[1] + basis[2] for (K,) Taylor models and a (3, a, b) basis."""
-    c = (cos.c[:, None, None, :] * basis[0][None, :, :, None] + sin.c[:, None, None, :] * basis[1][None, :, :, None])
-    c[..., 0] += basis[2]
-    mag = np.abs(basis[0]) * cos.mag()[:, None, None] + np.abs(basis[1]) * sin.mag()[:, None, None]
-    r = (np.abs(basis[0]) * cos.r[:, None, None] + np.abs(basis[1]) * sin.r[:, None, None]) * (1 + ROUND)
-    return TM(c, r + ROUND * (mag + np.abs(basis[2])))
+    """cos * basis[:, 0] + sin * basis[:, 1] + basis[:, 2]: (K, n) models, an (n, 3, a, b) basis -> (K, n, a, b)."""
+    b0, b1, b2 = basis[:, 0], basis[:, 1], basis[:, 2]
+    c = cos.c[..., None, None] * b0 + sin.c[..., None, None] * b1
+    c[0] += b2
+    a0, a1 = np.abs(b0), np.abs(b1)
+    mag = a0 * cos.mag()[..., None, None] + a1 * sin.mag()[..., None, None]
+    r = (a0 * cos.r[..., None, None] + a1 * sin.r[..., None, None]) * (1 + ROUND)
+    return TM(c, r + ROUND * (mag + np.abs(b2)))
 
 
 def _axis_z(x: TM, width: int = 6, at: int = 2) -> TM:
     """The (K, width) Taylor model with x (K,) in entry ``at`` and zeros elsewhere."""
-    c = np.zeros(x.c.shape[:1] + (width,) + x.c.shape[1:])
+    c = np.zeros(x.c.shape + (width,))
     r = np.zeros(x.r.shape + (width,))
-    c[:, at], r[:, at] = x.c, x.r
+    c[..., at], r[..., at] = x.c, x.r
     return TM(c, r)
 
 
 def _vec(m: TM) -> TM:
     """(K, a, 1) -> (K, a)."""
-    return TM(m.c[:, :, 0], m.r[:, :, 0])
+    return TM(m.c[..., 0], m.r[..., 0])
 
 
 def _col(v: TM) -> TM:
     """(K, a) -> (K, a, 1)."""
-    return TM(v.c[:, :, None], v.r[:, :, None])
+    return TM(v.c[..., None], v.r[..., None])
 
 
 def _transpose(m: TM) -> TM:
-    return TM(m.c.swapaxes(1, 2), m.r.swapaxes(1, 2))
+    return TM(m.c.swapaxes(-1, -2), m.r.swapaxes(-1, -2))
 
 
 _BIAS: dict[int, np.ndarray] = {}
@@ -119,37 +137,43 @@ def _bias_maps(bd: BatchDynamics) -> np.ndarray:
     return _BIAS[key]
 
 
-def inverse_dynamics(bd: BatchDynamics, cos: list[TM], sin: list[TM], qd: TM, qdd: TM) -> tuple[TM, TM]:
-    """Torques (K, n) and floor wrench (K, 6) of BatchDynamics' Newton-Euler pass on Taylor models."""
-    n, kk, deg = bd.n, qd.c.shape[0], qd.degree
-    xb = bd._xbasis.reshape(n, 3, 6, 6)
-    xs = [_trig_combo(cos[j], sin[j], xb[j]) for j in range(n)]
+def inverse_dynamics(bd: BatchDynamics, cos: TM, sin: TM, qd: TM, qdd: TM) -> tuple[TM, TM]:
+    """Torques (K, n) and floor wrench (K, 6) of BatchDynamics' Newton-Euler pass on Taylor models.
+
+    cos, sin: (K, n) models of the joint angles' cosines and sines.
+    """
+    n, kk, deg = bd.n, qd.c.shape[1], qd.degree
+    xs_all = _trig_combo(cos, sin, bd._xbasis.reshape(n, 3, 6, 6))  # (K, n, 6, 6), all bodies at once
     vel: dict[int, TM | None] = {-1: None}
     acc: dict[int, TM] = {-1: const(np.broadcast_to(bd._a_root, (kk, 6)), deg)}
     force: dict[int, TM] = {}
+    xs: dict[int, TM] = {}
     bias_maps = _bias_maps(bd)
     for j in bd._order:
         p = int(bd.parent[j])
         qdj, qddj = qd[:, j], qdd[:, j]
-        if vel[p] is None:
-            xa = _vec(matmul(xs[j], _col(acc[p])))
+        xs[j] = xj = xs_all[:, j]
+        vp = vel[p]
+        if vp is None:
+            xa = _vec(matmul(xj, _col(acc[p])))
             v = _axis_z(qdj)
             a = xa + _axis_z(qddj)
         else:  # X [v_p, a_p] in one product
-            xva = matmul(xs[j], TM(np.stack([vel[p].c, acc[p].c], axis=2), np.stack([vel[p].r, acc[p].r], 2)))
-            xv, xa = TM(xva.c[:, :, 0], xva.r[:, :, 0]), TM(xva.c[:, :, 1], xva.r[:, :, 1])
+            ap = acc[p]
+            xva = matmul(xj, TM(np.stack([vp.c, ap.c], axis=-1), np.stack([vp.r, ap.r], -1)))
+            xv, xa = xva[..., 0], xva[..., 1]
             v = xv + _axis_z(qdj)
             a = xa + lin(_CRM_Z, xv, "ab,kb->ka") * qdj[:, None] + _axis_z(qddj)
         vel[j], acc[j] = v, a
         # f = I a + v x* I v, the bias a quadratic form in v: sum_ab G[i, a, b] v_a v_b
         vv = v[:, :, None] * v[:, None, :]
-        vv = TM(vv.c.reshape(kk, 36, deg + 1), vv.r.reshape(kk, 36))
+        vv = TM(vv.c.reshape(deg + 1, kk, 36), vv.r.reshape(kk, 36))
         force[j] = lin(bd._inertia[j], a, "ab,kb->ka") + lin(bias_maps[j], vv, "ab,kb->ka")
     root = const(np.broadcast_to(bd._a_root @ bd._root_inertia.T, (kk, 6)), deg)
     tau_c, tau_r = np.zeros(qd.c.shape), np.zeros(qd.r.shape)
     for j in reversed(bd._order):
         p, fj = int(bd.parent[j]), force[j]
-        tau_c[:, j], tau_r[:, j] = fj.c[:, 2], fj.r[:, 2]
+        tau_c[:, :, j], tau_r[:, j] = fj.c[:, :, 2], fj.r[:, 2]
         up = _vec(matmul(_transpose(xs[j]), _col(fj)))
         if p < 0:
             root = root + up
@@ -159,29 +183,31 @@ def inverse_dynamics(bd: BatchDynamics, cos: list[TM], sin: list[TM], qd: TM, qd
     return tau, root
 
 
-def world_points(bd: BatchDynamics, cos: list[TM], sin: list[TM], nodes: np.ndarray,
-                 local: np.ndarray) -> list[TM]:
+def world_points(bd: BatchDynamics, cos: TM, sin: TM, nodes: np.ndarray, local: np.ndarray) -> list[TM]:
     """World positions (K, 3) of each point (tree body ``nodes[i]``, position ``local[i]`` in its frame)."""
-    n, kk, deg = bd.n, cos[0].c.shape[0], cos[0].degree
-    rb = bd._rbasis.reshape(n, 3, 3, 3)
+    n, kk, deg = bd.n, cos.c.shape[1], cos.degree
     needed: set[int] = set()
     for k in nodes:
         k = int(k)
         while k >= 0 and k not in needed:
             needed.add(k)
             k = int(bd.parent[k])
+    sel = np.array(sorted(needed), dtype=int)
+    rel_all = _trig_combo(cos[:, sel], sin[:, sel], bd._rbasis.reshape(n, 3, 3, 3)[sel])  # (K, |sel|, 3, 3)
+    col = {int(j): i for i, j in enumerate(sel)}
     rot: dict[int, TM | None] = {-1: None}
     org: dict[int, TM | None] = {-1: None}
     for j in bd._order:
         if j not in needed:
             continue
         p = int(bd.parent[j])
-        rel = _trig_combo(cos[j], sin[j], rb[j])
-        if rot[p] is None:
+        rel = rel_all[:, col[j]]
+        rp, op = rot[p], org[p]
+        if rp is None or op is None:
             rot[j], org[j] = rel, const(np.broadcast_to(bd._r[j], (kk, 3)), deg)
         else:
-            rot[j] = matmul(rot[p], rel)
-            org[j] = org[p] + lin(bd._r[j], rot[p], "b,kab->ka")
+            rot[j] = matmul(rp, rel)
+            org[j] = op + lin(bd._r[j], rp, "b,kab->ka")
     out = []
     for i, k in enumerate(nodes):
         rk, ok = rot[int(k)], org[int(k)]
@@ -192,28 +218,22 @@ def world_points(bd: BatchDynamics, cos: list[TM], sin: list[TM], nodes: np.ndar
     return out
 
 
-def enclose_rows(cons: object, bd: BatchDynamics, points: tuple[np.ndarray, np.ndarray], seg_coef: np.ndarray,
-                 t_lo: np.ndarray, t_hi: np.ndarray, degree: int) -> RowEnclosures:
+def enclose_rows(cons: GridConstraints, bd: BatchDynamics, points: tuple[np.ndarray, np.ndarray],
+                 seg_coef: np.ndarray, t_lo: np.ndarray, t_hi: np.ndarray, degree: int) -> RowEnclosures:
     """Enclosures (K, r) of every row of ``cons.evaluate`` over each interval [t_lo[k], t_hi[k]].
 
     points: ``bd._groups(cons._points)``, the tree body and local position of each point row.
     """
-    q, qd, qdd = joint_models(seg_coef, cons.basis.breaks, t_lo, t_hi, degree)
-    n = bd.n
-    trig = [q[:, j].cos_sin() for j in range(n)]
-    cos, sin = [c for c, _ in trig], [s for _, s in trig]
+    q, qd, qdd = joint_models(seg_coef, cons.param.basis.breaks, t_lo, t_hi, degree)  # type: ignore[attr-defined]
+    cos, sin = q.cos_sin()
     tau, wrench = inverse_dynamics(bd, cos, sin, qd, qdd)
     inv_fz = wrench[:, 5].reciprocal()
     zmp = [-(wrench[:, 1] * inv_fz), wrench[:, 0] * inv_fz]
     nodes, local = points
     pts = world_points(bd, cos, sin, nodes, local)
-    rows = [tau.bounds()] + [z.bounds() for z in zmp] + [wrench[:, 5].bounds()]
-    rows += [pts[i][:, 2].bounds() for i in range(cons.n_height)]
+    rows = [tau, *zmp, wrench[:, 5]]
+    rows += [pts[i][:, 2] for i in range(cons.n_height)]
     base = cons.n_height
     for i in range(len(cons.pairs)):
-        gap = (pts[base + 2 * i][:, 1] - pts[base + 2 * i + 1][:, 1]) * float(cons.side)
-        rows.append(gap.bounds())
-    lo = np.column_stack([b[0] for b in rows])
-    hi = np.column_stack([b[1] for b in rows])
-    q_lo, q_hi = q.bounds()
-    return RowEnclosures(lo, hi, q_lo, q_hi)
+        rows.append((pts[base + 2 * i][:, 1] - pts[base + 2 * i + 1][:, 1]) * float(cons.side))
+    return RowEnclosures(rows, q)

@@ -1,6 +1,7 @@
 """Taylor models in one variable, vectorised: a polynomial in tau in [-1, 1] plus an interval remainder.
 
-A ``TM`` holds arrays ``c`` (..., D+1) (coefficients of tau^0..tau^D) and ``r`` (...,) >= 0.
+A ``TM`` holds arrays ``c`` (D+1, ...) (coefficients of tau^0..tau^D, coefficient axis
+first, so that products of models are elementwise on contiguous arrays) and ``r`` (...) >= 0.
 It encloses a function g on the sub-interval tau in [-1, 1] when
 ``|g(tau) - sum_k c_k tau^k| <= r`` for every tau. The leading axes are free (intervals,
 rows of a spatial matrix, ...), so one operation acts on every interval at once.
@@ -13,8 +14,10 @@ gamma(N) = N u / (1 - N u) (u = 2^-53) times the sum of the magnitudes of the te
 (Higham, Accuracy and Stability, Eq. 3.5); each operation adds gamma(N_MAX) times
 the product of its operands' magnitudes (an upper bound of that sum) to the
 remainder, with N_MAX = 64 >= the longest sum used here (a 6 x 6 product with
-D = 2: 6 * 9 terms for one coefficient of the untruncated product is 54). The
-remainder itself is then rounded upward by the factor (1 + gamma(N_MAX)).
+D = 2: 6 * 3 terms for one coefficient; a 36-term quadratic form). A sum of two
+models rounds each coefficient by at most u |result| (round to nearest), so it adds
+gamma(N_MAX) times the magnitude of the result's polynomial. The remainder itself
+is then rounded upward by the factor (1 + gamma(N_MAX)).
 """
 
 from __future__ import annotations
@@ -32,19 +35,22 @@ _UP = 1.0 + ROUND
 
 
 class TM:
-    """Taylor model: coefficients ``c`` (..., D+1) in tau in [-1, 1] and remainder radius ``r`` (...)."""
+    """Taylor model: coefficients ``c`` (D+1, ...) in tau in [-1, 1] and remainder radius ``r`` (...)."""
 
     __slots__ = ("_pmag", "c", "r")
 
-    def __init__(self, c: np.ndarray, r: np.ndarray) -> None:
-        self.c, self.r, self._pmag = c, r, None
+    def __init__(self, c: np.ndarray, r: np.ndarray | None) -> None:
+        self.c, self._pmag = c, None
+        self.r = r if r is not None else np.zeros(c.shape[1:])
 
     @property
     def degree(self) -> int:
-        return self.c.shape[-1] - 1
+        """D, the degree of the polynomial part."""
+        return self.c.shape[0] - 1
 
     @property
     def shape(self) -> tuple[int, ...]:
+        """The leading (non-coefficient) shape."""
         return self.r.shape
 
     def mag(self) -> np.ndarray:
@@ -54,35 +60,47 @@ class TM:
     def pmag(self) -> np.ndarray:
         """Upper bound of |polynomial part| over the interval, (...) (cached: a TM is not mutated)."""
         if self._pmag is None:
-            self._pmag = np.abs(self.c) @ np.ones(self.c.shape[-1])
+            self._pmag = np.abs(self.c).sum(0)
         return self._pmag
 
-    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """(lower, upper) enclosure of g over tau in [-1, 1], each (...): exact range of the polynomial
-        part for D <= 2 (endpoints and vertex), a coefficient bound above, widened by r and rounding."""
+    def ranges(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(low, high, pad): g lies in [low - pad, high + pad] over tau in [-1, 1], and g provably
+        reaches at least ``high - pad`` and at most ``low + pad`` somewhere in it.
+
+        For D <= 2, [low, high] is the exact range of the polynomial part (endpoints and
+        vertex); above, the value at tau = 0 plus or minus the sum of the other coefficients
+        (then only the enclosure, not the reach, is meaningful: low = high = c_0 for the reach).
+        """
         c = self.c
         if self.degree == 0:
-            lo = hi = c[..., 0]
+            lo = hi = c[0]
         elif self.degree == 1:
-            lo, hi = c[..., 0] - np.abs(c[..., 1]), c[..., 0] + np.abs(c[..., 1])
+            lo, hi = c[0] - np.abs(c[1]), c[0] + np.abs(c[1])
         elif self.degree == 2:
-            a0, a1, a2 = c[..., 0], c[..., 1], c[..., 2]
-            ends = np.stack([a0 - a1 + a2, a0 + a1 + a2], -1)
+            a0, a1, a2 = c[0], c[1], c[2]
+            e0, e1 = a0 - a1 + a2, a0 + a1 + a2
             safe = np.where(a2 != 0, a2, 1.0)
             tv = np.where(a2 != 0, -a1 / (2 * safe), 2.0)
-            inside = np.abs(tv) < 1
-            vert = np.where(inside, a0 + tv * (a1 + a2 * tv), ends[..., 0])
-            lo = np.minimum(ends.min(-1), vert)
-            hi = np.maximum(ends.max(-1), vert)
+            vert = np.where(np.abs(tv) < 1, a0 + tv * (a1 + a2 * tv), e0)
+            lo = np.minimum(np.minimum(e0, e1), vert)
+            hi = np.maximum(np.maximum(e0, e1), vert)
         else:
-            spread = np.abs(c[..., 1:]).sum(-1)
-            lo, hi = c[..., 0] - spread, c[..., 0] + spread
+            lo = hi = c[0]
         pad = np.nan_to_num(self.r * _UP + ROUND * self.pmag(), nan=np.inf)  # inf * 0 -> unbounded
+        return lo, hi, pad
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """(lower, upper) enclosure of g over tau in [-1, 1], each (...), widened by r and rounding."""
+        lo, hi, pad = self.ranges()
+        if self.degree > 2:
+            spread = np.abs(self.c[1:]).sum(0)
+            lo, hi = lo - spread, hi + spread
         return lo - pad, hi + pad
 
     def __getitem__(self, key: object) -> TM:
         """Index the leading axes (never the coefficient axis)."""
-        return TM(self.c[key], self.r[key])
+        k = key if isinstance(key, tuple) else (key,)
+        return TM(self.c[(slice(None), *k)], self.r[key])  # type: ignore[index]
 
     def __neg__(self) -> TM:
         return TM(-self.c, self.r)
@@ -90,10 +108,13 @@ class TM:
     def __add__(self, other: TM | float | np.ndarray) -> TM:
         if not isinstance(other, TM):
             c = self.c.copy()
-            c[..., 0] = c[..., 0] + other
-            return TM(c, self.r * _UP + ROUND * (np.abs(c[..., 0]) + self.mag()))
-        c = self.c + other.c
-        return TM(c, (self.r + other.r) * _UP + ROUND * (self.mag() + other.mag()))
+            c[0] = c[0] + other
+            out = TM(c, None)
+            out.r = self.r * _UP + ROUND * out.pmag()
+            return out
+        out = TM(self.c + other.c, None)
+        out.r = (self.r + other.r) * _UP + ROUND * out.pmag()
+        return out
 
     __radd__ = __add__
 
@@ -107,14 +128,19 @@ class TM:
         """Elementwise product with broadcasting of the leading axes (a float or array: a constant)."""
         if not isinstance(other, TM):
             k = np.asarray(other, dtype=float)
-            return TM(self.c * k[..., None], (np.abs(k) * self.r) * _UP + ROUND * np.abs(k) * self.mag())
-        d = self.degree
-        outer = self.c[..., :, None] * other.c[..., None, :]  # (..., D+1, D+1): c_p * c_q
-        full = outer.reshape(outer.shape[:-2] + (-1,)) @ _conv(d)  # (..., 2D+1) by degree p + q
+            out = TM(self.c * k, None)
+            out.r = (np.abs(k) * self.r) * _UP + ROUND * out.pmag()
+            return out
+        d, a, b = self.degree, self.c, other.c
+        full: list[np.ndarray] = [a[0] * b[0]]
+        for s in range(1, 2 * d + 1):
+            terms = [a[p] * b[s - p] for p in range(max(0, s - d), min(s, d) + 1)]
+            full.append(terms[0] if len(terms) == 1 else sum(terms[1:], terms[0]))
         pa, pb = self.pmag(), other.pmag()
-        r = (np.abs(full[..., d + 1:]) @ np.ones(d) + pa * other.r + pb * self.r + self.r * other.r
-             + ROUND * (pa + self.r) * (pb + other.r))
-        return TM(full[..., :d + 1], r * _UP)
+        r = pa * other.r + pb * self.r + self.r * other.r + ROUND * (pa + self.r) * (pb + other.r)
+        for s in range(d + 1, 2 * d + 1):
+            r = r + np.abs(full[s])
+        return TM(np.stack(full[:d + 1]), r * _UP)
 
     __rmul__ = __mul__
 
@@ -125,22 +151,25 @@ class TM:
         delta = g - c_0, since every derivative of cos and sin is bounded by 1.
         """
         d = self.degree
-        q0 = self.c[..., 0]
-        delta = TM(self.c.copy(), self.r)
-        delta.c[..., 0] = 0.0
+        q0 = self.c[0]
+        dc = self.c.copy()
+        dc[0] = 0.0
+        delta = TM(dc, self.r)
         c0, s0 = np.cos(q0), np.sin(q0)
         # derivatives of cos at q0: c0, -s0, -c0, s0, ...; of sin: s0, c0, -s0, -c0, ...
         dcos, dsin = [c0, -s0, -c0, s0], [s0, c0, -s0, -c0]
         cos_c = np.zeros(self.c.shape)
         sin_c = np.zeros(self.c.shape)
-        cos_c[..., 0], sin_c[..., 0] = c0, s0
+        cos_c[0], sin_c[0] = c0, s0
         cos_r = sin_r = 4 * _U * np.ones(q0.shape)  # libm cos/sin are accurate to a few ulp
         power = delta
         for k in range(1, d + 1):
-            cos_c += (dcos[k % 4] / math.factorial(k))[..., None] * power.c
-            sin_c += (dsin[k % 4] / math.factorial(k))[..., None] * power.c
-            cos_r = cos_r + np.abs(dcos[k % 4]) / math.factorial(k) * (power.r + ROUND * power.mag())
-            sin_r = sin_r + np.abs(dsin[k % 4]) / math.factorial(k) * (power.r + ROUND * power.mag())
+            f = 1.0 / math.factorial(k)
+            cos_c += (dcos[k % 4] * f) * power.c
+            sin_c += (dsin[k % 4] * f) * power.c
+            err = power.r + ROUND * power.mag()
+            cos_r = cos_r + np.abs(dcos[k % 4]) * f * err
+            sin_r = sin_r + np.abs(dsin[k % 4]) * f * err
             if k < d:
                 power = power * delta
         tail = delta.mag() ** (d + 1) / math.factorial(d + 1)
@@ -154,19 +183,20 @@ class TM:
         |R| <= |delta|^(D+1) / min(g)^(D+2) (Lagrange form of the remainder).
         """
         d = self.degree
-        f0 = self.c[..., 0]
+        f0 = self.c[0]
         lo = self.bounds()[0]
         ok = (lo > 0) & (f0 > 0)
         f0s = np.where(ok, f0, 1.0)
         los = np.where(ok, lo, 1.0)
-        delta = TM(self.c.copy(), self.r)
-        delta.c[..., 0] = 0.0
-        out = TM(np.zeros(self.c.shape), 4 * _U / f0s)
-        out.c[..., 0] = 1.0 / f0s
+        dc = self.c.copy()
+        dc[0] = 0.0
+        delta = TM(dc, self.r)
+        oc = np.zeros(self.c.shape)
+        oc[0] = 1.0 / f0s
+        out = TM(oc, 4 * _U / f0s)
         power = delta
         for k in range(1, d + 1):
-            term = power * ((-1.0) ** k / f0s ** (k + 1))
-            out = out + term
+            out = out + power * ((-1.0) ** k / f0s ** (k + 1))
             if k < d:
                 power = power * delta
         tail = delta.mag() ** (d + 1) / los ** (d + 2)
@@ -177,8 +207,8 @@ class TM:
 def const(value: np.ndarray, degree: int) -> TM:
     """The constant (exact, zero remainder) Taylor model of an array of floats."""
     value = np.asarray(value, dtype=float)
-    c = np.zeros(value.shape + (degree + 1,))
-    c[..., 0] = value
+    c = np.zeros((degree + 1,) + value.shape)
+    c[0] = value
     return TM(c, np.zeros(value.shape))
 
 
@@ -189,43 +219,28 @@ def lin(m: np.ndarray, x: TM, axes: str) -> TM:
     """
     am = np.abs(m)
     if axes == "ab,kb->ka":  # matrix times a (K, b) vector model
-        c = m @ x.c
+        c = x.c @ m.T
         r = x.r @ am.T * _UP + ROUND * (x.mag() @ am.T)
     elif axes == "b,kab->ka":  # a (K, a, b) matrix model times a vector
-        c = np.swapaxes(x.c, -1, -2) @ m
+        c = x.c @ m
         r = x.r @ am * _UP + ROUND * (x.mag() @ am)
     else:
         left, out = axes.split("->")
         a, b = left.split(",")
-        c = np.einsum(f"{a},{b}z->{out}z", m, x.c)
+        c = np.einsum(f"{a},z{b}->z{out}", m, x.c)
         r = np.einsum(axes, am, x.r) * _UP + ROUND * np.einsum(axes, am, x.mag())
     return TM(c, r)
 
 
 def matmul(a: TM, b: TM) -> TM:
     """Batched matrix product of Taylor models: a (..., m, k), b (..., k, p) -> (..., m, p)."""
-    d = a.degree
-    ac, bc = a.c, b.c
-    mm, kk, nn, p1 = ac.shape[-3], ac.shape[-2], bc.shape[-2], d + 1
-    lhs = np.swapaxes(ac, -1, -2).reshape(ac.shape[:-3] + (mm * p1, kk))  # rows (m, p)
-    rhs = bc.reshape(bc.shape[:-3] + (kk, nn * p1))  # columns (n, q)
-    outer = (lhs @ rhs).reshape(np.broadcast_shapes(ac.shape[:-3], bc.shape[:-3]) + (mm, p1, nn, p1))
-    full = np.swapaxes(outer, -2, -3).reshape(outer.shape[:-4] + (mm, nn, p1 * p1)) @ _conv(d)
+    d, ac, bc = a.degree, a.c, b.c
+    full: list[np.ndarray] = []
+    for s in range(2 * d + 1):
+        terms = [ac[p] @ bc[s - p] for p in range(max(0, s - d), min(s, d) + 1)]
+        full.append(terms[0] if len(terms) == 1 else sum(terms[1:], terms[0]))
     pa, pb = a.pmag(), b.pmag()
-    r = (np.abs(full[..., d + 1:]) @ np.ones(d) + pa @ b.r + a.r @ pb + a.r @ b.r
-         + ROUND * ((pa + a.r) @ (pb + b.r)))
-    return TM(full[..., :d + 1], r * _UP)
-
-
-_CONV: dict[int, np.ndarray] = {}
-
-
-def _conv(d: int) -> np.ndarray:
-    """((D+1)^2, 2D+1) 0/1 matrix summing the products c_p c_q of an outer product by degree p + q."""
-    if d not in _CONV:
-        m = np.zeros(((d + 1) ** 2, 2 * d + 1))
-        for p in range(d + 1):
-            for q in range(d + 1):
-                m[p * (d + 1) + q, p + q] = 1.0
-        _CONV[d] = m
-    return _CONV[d]
+    r = pa @ b.r + a.r @ pb + a.r @ b.r + ROUND * ((pa + a.r) @ (pb + b.r))
+    for s in range(d + 1, 2 * d + 1):
+        r = r + np.abs(full[s])
+    return TM(np.stack(full[:d + 1]), r * _UP)
