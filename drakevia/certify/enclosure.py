@@ -137,31 +137,57 @@ def _bias_maps(bd: BatchDynamics) -> np.ndarray:
     return _BIAS[key]
 
 
-def inverse_dynamics(bd: BatchDynamics, cos: TM, sin: TM, qd: TM, qdd: TM) -> tuple[TM, TM]:
+def _skew(r: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
+
+
+def _split(m: TM) -> tuple[TM, TM]:
+    """(K, 6) spatial vector -> its angular and linear (K, 3) halves."""
+    return m[:, :3], m[:, 3:]
+
+
+def _join(top: TM, bottom: TM) -> TM:
+    return TM(np.concatenate([top.c, bottom.c], axis=-1), np.concatenate([top.r, bottom.r], axis=-1))
+
+
+def _cols(*vs: TM) -> TM:
+    """(K, 3) models as the columns of a (K, 3, m) model."""
+    return TM(np.stack([v.c for v in vs], axis=-1), np.stack([v.r for v in vs], axis=-1))
+
+
+def inverse_dynamics(bd: BatchDynamics, rel: TM, qd: TM, qdd: TM) -> tuple[TM, TM]:
     """Torques (K, n) and floor wrench (K, 6) of BatchDynamics' Newton-Euler pass on Taylor models.
 
-    cos, sin: (K, n) models of the joint angles' cosines and sines.
+    rel: (K, n, 3, 3) models of each body's axes in its parent's (R_j). BatchDynamics' motion
+    transform parent -> child is X_j = [[R^T, 0], [-R^T skew(r_j), R^T]] (r_j the child origin
+    in the parent, constant), so X m = [R^T w; R^T (u - r x w)] and X^T f = [R n + r x R f; R f]
+    for m = [w; u], f = [n; f]: 3 x 3 products only.
     """
-    n, kk, deg = bd.n, qd.c.shape[1], qd.degree
-    xs_all = _trig_combo(cos, sin, bd._xbasis.reshape(n, 3, 6, 6))  # (K, n, 6, 6), all bodies at once
+    kk, deg = qd.c.shape[1], qd.degree
     vel: dict[int, TM | None] = {-1: None}
     acc: dict[int, TM] = {-1: const(np.broadcast_to(bd._a_root, (kk, 6)), deg)}
     force: dict[int, TM] = {}
-    xs: dict[int, TM] = {}
+    rot: dict[int, TM] = {}
+    skews = [_skew(r) for r in bd._r]
     bias_maps = _bias_maps(bd)
     for j in bd._order:
         p = int(bd.parent[j])
         qdj, qddj = qd[:, j], qdd[:, j]
-        xs[j] = xj = xs_all[:, j]
+        rot[j] = rj = rel[:, j]
+        rt = _transpose(rj)
         vp = vel[p]
+        aw, au = _split(acc[p])
+        au = au - lin(skews[j], aw, "ab,kb->ka")
         if vp is None:
-            xa = _vec(matmul(xj, _col(acc[p])))
+            prod = matmul(rt, _cols(aw, au))
+            xa = _join(prod[..., 0], prod[..., 1])
             v = _axis_z(qdj)
             a = xa + _axis_z(qddj)
         else:  # X [v_p, a_p] in one product
-            ap = acc[p]
-            xva = matmul(xj, TM(np.stack([vp.c, ap.c], axis=-1), np.stack([vp.r, ap.r], -1)))
-            xv, xa = xva[..., 0], xva[..., 1]
+            vw, vu = _split(vp)
+            vu = vu - lin(skews[j], vw, "ab,kb->ka")
+            prod = matmul(rt, _cols(vw, vu, aw, au))
+            xv, xa = _join(prod[..., 0], prod[..., 1]), _join(prod[..., 2], prod[..., 3])
             v = xv + _axis_z(qdj)
             a = xa + lin(_CRM_Z, xv, "ab,kb->ka") * qdj[:, None] + _axis_z(qddj)
         vel[j], acc[j] = v, a
@@ -174,7 +200,10 @@ def inverse_dynamics(bd: BatchDynamics, cos: TM, sin: TM, qd: TM, qdd: TM) -> tu
     for j in reversed(bd._order):
         p, fj = int(bd.parent[j]), force[j]
         tau_c[:, :, j], tau_r[:, j] = fj.c[:, :, 2], fj.r[:, 2]
-        up = _vec(matmul(_transpose(xs[j]), _col(fj)))
+        fn, fl = _split(fj)
+        prod = matmul(rot[j], _cols(fn, fl))
+        rf = prod[..., 1]
+        up = _join(prod[..., 0] + lin(skews[j], rf, "ab,kb->ka"), rf)
         if p < 0:
             root = root + up
         else:
@@ -183,25 +212,25 @@ def inverse_dynamics(bd: BatchDynamics, cos: TM, sin: TM, qd: TM, qdd: TM) -> tu
     return tau, root
 
 
-def world_points(bd: BatchDynamics, cos: TM, sin: TM, nodes: np.ndarray, local: np.ndarray) -> list[TM]:
-    """World positions (K, 3) of each point (tree body ``nodes[i]``, position ``local[i]`` in its frame)."""
-    n, kk, deg = bd.n, cos.c.shape[1], cos.degree
+def world_points(bd: BatchDynamics, rel_all: TM, nodes: np.ndarray, local: np.ndarray) -> list[TM]:
+    """World positions (K, 3) of each point (tree body ``nodes[i]``, position ``local[i]`` in its frame).
+
+    rel_all: (K, n, 3, 3) models of each body's axes in its parent's.
+    """
+    kk, deg = rel_all.c.shape[1], rel_all.degree
     needed: set[int] = set()
     for k in nodes:
         k = int(k)
         while k >= 0 and k not in needed:
             needed.add(k)
             k = int(bd.parent[k])
-    sel = np.array(sorted(needed), dtype=int)
-    rel_all = _trig_combo(cos[:, sel], sin[:, sel], bd._rbasis.reshape(n, 3, 3, 3)[sel])  # (K, |sel|, 3, 3)
-    col = {int(j): i for i, j in enumerate(sel)}
     rot: dict[int, TM | None] = {-1: None}
     org: dict[int, TM | None] = {-1: None}
     for j in bd._order:
         if j not in needed:
             continue
         p = int(bd.parent[j])
-        rel = rel_all[:, col[j]]
+        rel = rel_all[:, j]
         rp, op = rot[p], org[p]
         if rp is None or op is None:
             rot[j], org[j] = rel, const(np.broadcast_to(bd._r[j], (kk, 3)), deg)
@@ -226,11 +255,12 @@ def enclose_rows(cons: GridConstraints, bd: BatchDynamics, points: tuple[np.ndar
     """
     q, qd, qdd = joint_models(seg_coef, cons.param.basis.breaks, t_lo, t_hi, degree)  # type: ignore[attr-defined]
     cos, sin = q.cos_sin()
-    tau, wrench = inverse_dynamics(bd, cos, sin, qd, qdd)
+    rel = _trig_combo(cos, sin, bd._rbasis.reshape(bd.n, 3, 3, 3))  # (K, n, 3, 3): all bodies at once
+    tau, wrench = inverse_dynamics(bd, rel, qd, qdd)
     inv_fz = wrench[:, 5].reciprocal()
     zmp = [-(wrench[:, 1] * inv_fz), wrench[:, 0] * inv_fz]
     nodes, local = points
-    pts = world_points(bd, cos, sin, nodes, local)
+    pts = world_points(bd, rel, nodes, local)
     rows = [tau, *zmp, wrench[:, 5]]
     rows += [pts[i][:, 2] for i in range(cons.n_height)]
     base = cons.n_height

@@ -136,8 +136,7 @@ class TM:
         for s in range(1, 2 * d + 1):
             terms = [a[p] * b[s - p] for p in range(max(0, s - d), min(s, d) + 1)]
             full.append(terms[0] if len(terms) == 1 else sum(terms[1:], terms[0]))
-        pa, pb = self.pmag(), other.pmag()
-        r = pa * other.r + pb * self.r + self.r * other.r + ROUND * (pa + self.r) * (pb + other.r)
+        r = self.mag() * other.mag() * (1 + 2 * ROUND) - self.pmag() * other.pmag()  # as in matmul
         for s in range(d + 1, 2 * d + 1):
             r = r + np.abs(full[s])
         return TM(np.stack(full[:d + 1]), r * _UP)
@@ -239,8 +238,10 @@ def matmul(a: TM, b: TM) -> TM:
     for s in range(2 * d + 1):
         terms = [ac[p] @ bc[s - p] for p in range(max(0, s - d), min(s, d) + 1)]
         full.append(terms[0] if len(terms) == 1 else sum(terms[1:], terms[0]))
-    pa, pb = a.pmag(), b.pmag()
-    r = pa @ b.r + a.r @ pb + a.r @ b.r + ROUND * ((pa + a.r) @ (pb + b.r))
+    # pa @ rb + ra @ pb + ra @ rb = ma @ mb - pa @ pb (m = p + r); the extra ROUND * ma @ mb
+    # covers the rounding of these two products of non-negative terms and of the difference
+    pa = a.pmag()
+    r = (a.mag() @ b.mag()) * (1 + 2 * ROUND) - pa @ b.pmag()
     for s in range(d + 1, 2 * d + 1):
         r = r + np.abs(full[s])
     return TM(np.stack(full[:d + 1]), r * _UP)
