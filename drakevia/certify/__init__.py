@@ -6,7 +6,12 @@ t propagated through the Newton-Euler dynamics, and subdivides where a bound doe
 yet prove its limit (branch and bound). See docs/certificate.md.
 """
 
-from drakevia.certify.bound import CertifyOptions, certify, certify_plan
+from drakevia.certify.bound import (
+    CertifyOptions,
+    certify,
+    certify_plan,
+    problem_certifier,
+)
 from drakevia.certify.result import Certificate, FamilyBound
 
-__all__ = ["Certificate", "CertifyOptions", "FamilyBound", "certify", "certify_plan"]
+__all__ = ["Certificate", "CertifyOptions", "FamilyBound", "certify", "certify_plan", "problem_certifier"]

@@ -25,11 +25,14 @@ from drakevia.certify.result import Certificate, FamilyBound
 from drakevia.errors import InputError
 
 if TYPE_CHECKING:
+    from collections.abc import Callable
+
     from drakevia.model.humanoid import HumanoidModel
     from drakevia.planning.constraints import GridConstraints
+    from drakevia.planning.problem import Problem
     from drakevia.planning.results import KickPlan
 
-__all__ = ["CertifyOptions", "certify", "certify_plan"]
+__all__ = ["CertifyOptions", "certify", "certify_plan", "problem_certifier"]
 
 UNITS = {"joint_rad": "rad", "torque_nm": "N m", "zmp_m": "m", "normal_force_n": "N",
          "foot_height_m": "m", "leg_clearance_m": "m"}
@@ -209,3 +212,15 @@ def certify_plan(plan: KickPlan, options: CertifyOptions | None = None,
     if options is None:
         options = CertifyOptions(feasibility=spec.sip.tolerance)
     return certify(cons, plan.x(), options)
+
+
+def problem_certifier(problem: Problem, options: CertifyOptions | None = None) -> Callable[[np.ndarray], Certificate] | None:
+    """x -> the certificate of X on a planning problem (None unless it is parameterised by via-points:
+    the certificate reads the exact piecewise quintics of ``ViaPointParameterisation``)."""
+    from drakevia.trajectory.parameterisation import ViaPointParameterisation
+
+    if not isinstance(problem.param, ViaPointParameterisation):
+        return None
+    opt = options or CertifyOptions(feasibility=problem.spec.sip.tolerance)
+    cons = problem.cons
+    return lambda x: certify(cons, x, opt)

@@ -25,7 +25,8 @@ class FamilyBound:
         family: family name (``drakevia.planning.constraints.FAMILIES``).
         unit: the rows' unit (rad, N m, m, N).
         bound: proven upper bound of the signed slack over the family's rows and [0, tf].
-        sampled: largest slack at sample points (a lower bound of the true maximum).
+        sampled: a slack value the row provably reaches (the inner side of the enclosures): a lower
+            bound of the true maximum.
         worst_row: name of the row holding ``bound``.
         intervals: sub-intervals of [0, tf] whose enclosures make the bound (leaves of the search).
         proven: ``bound <= feasibility`` (the certificate's): every limit of the family holds for
@@ -117,7 +118,8 @@ class Certificate:
             lines.append(f"{f.family:16s} {f.bound:12.4e} {f.sampled:12.4e} {f.margin:12.4e} {f.unit:5s} "
                          f"{f.intervals:9d}  {'proven' if f.proven else 'NOT PROVEN':10s} {f.worst_row}")
         verdict = "certified" if self.proven else "NOT certified"
-        lines.append(f"{verdict} (limits to {self.feasibility:g}): {self.intervals} intervals, {self.rounds} rounds, Taylor degree "
+        lines.append(f"{verdict} for all t in [0, tf] (proven: bound <= {self.feasibility:g} in each row's unit, the "
+                     f"plan's sip.tolerance): {self.intervals} intervals, {self.rounds} rounds, Taylor degree "
                      f"{self.degree}, {1e3 * self.wall_s:.1f} ms")
         if self.failed_t_s:
             shown = ", ".join(f"{t:.4f}" for t in self.failed_t_s[:8])

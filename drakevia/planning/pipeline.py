@@ -74,7 +74,10 @@ class Loop(Protocol):
 
 def sip_loop(program: ViaPointProgram, problem: Problem) -> Loop:
     """The default solve stage: the semi-infinite loop of the spec's ``sip`` and ``solver``."""
-    return SipLoop(program, problem.cons, problem.spec.sip, problem.spec.solver)
+    from drakevia.certify import problem_certifier
+
+    return SipLoop(program, problem.cons, problem.spec.sip, problem.spec.solver,
+                   certifier=problem_certifier(problem))  # proves the limits for all t before it stops
 
 
 @dataclass(frozen=True)

@@ -259,6 +259,9 @@ class KickPlan:
             value = float(self.impact.get(key, 0.0))
             if value * si > EQUALITY_TOLERANCE:  # the task itself fails: these block the kick, so they lead
                 items.append((np.inf, f"{text} {value:.3g} {unit} (tolerance {EQUALITY_TOLERANCE:g})"))
+        if self.certificate is not None and not self.certificate.proven:  # the proof for all t failed
+            items += [(max(f.bound / tol, 1.0), f"{f.family} not proven for all t: bound {f.bound:.3g} {f.unit} "
+                       f"({f.worst_row})") for f in self.certificate.families if not f.proven]
         items.sort(key=lambda it: -it[0])
         cause = solver_failure(self.status, self.solver)
         lines = [text for _, text in items[:8]]
@@ -416,7 +419,13 @@ def _verdict(problem: Problem, result: SipResult, impact: dict[str, Any]) -> tup
                      f"trusted because every constraint verifies within sip.tolerance = {tol:g} on the "
                      f"{spec.sip.verify_step_s * 1000:g} ms verification grid with refined maxima (largest "
                      f"violation {criterion:.1e}) and the impact equalities hold to {EQUALITY_TOLERANCE:g}")
-    return bool(trusted and verified), notes
+    success = bool(trusted and verified)
+    cert = result.certificate
+    if cert is not None and not cert.proven:  # success needs the proof for all t (adaptive mode)
+        unproven = [f"{f.family} (bound {f.bound:.2e} {f.unit})" for f in cert.families if not f.proven]
+        notes.append(f"not certified for all t: {', '.join(unproven)}")
+        success = success and spec.sip.mode == "fixed"  # the fixed grid promises its points only
+    return success, notes
 
 
 def build_plan(problem: Problem, result: SipResult, wall_s: float, replan: ReplanInfo | None = None) -> KickPlan:
@@ -453,4 +462,5 @@ def build_plan(problem: Problem, result: SipResult, wall_s: float, replan: Repla
         impact=impact, cost=cost, max_violation={k: float(v) for k, v in result.verification.report.items()},
         limits=_limits_summary(problem),
         ball={"centre_m": task.ball_centre_m.tolist(), "radius_m": task.ball_radius_m},
-        spec=json.loads(json.dumps(spec.to_dict())), samples=_samples(problem, x), replan=replan_dict, notes=notes)
+        spec=json.loads(json.dumps(spec.to_dict())), samples=_samples(problem, x), replan=replan_dict, notes=notes,
+        certificate=result.certificate)

@@ -15,7 +15,9 @@ Semi-infinite handling:
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -39,6 +41,8 @@ class SipResult:
         criterion: the loop's own feasibility measure (the continuous-time violation,
             or the violation on a fixed grid's points).
         grid_points: the size of the last round's grid.
+        certificate: the proof for all t of ``x`` (``drakevia.certify.Certificate``), when the
+            loop was given a certifier.
     """
 
     x: np.ndarray
@@ -47,6 +51,7 @@ class SipResult:
     verification: Verification
     criterion: float
     grid_points: int
+    certificate: Any = None
 
 
 def _local_maxima(slack: np.ndarray, floor: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -71,8 +76,10 @@ class SipLoop:
     ``run(x0)`` returns a :class:`SipResult`; ``grid`` holds the grid of the last round.
     """
 
-    def __init__(self, prog: ViaPointProgram, cons: GridConstraints, sip: SipSpec, solver: SolverSpec) -> None:
+    def __init__(self, prog: ViaPointProgram, cons: GridConstraints, sip: SipSpec, solver: SolverSpec,
+                 certifier: Callable[[np.ndarray], Any] | None = None) -> None:
         self.prog, self.cons, self.sip, self.solver = prog, cons, sip, solver
+        self.certifier = certifier  # x -> Certificate (drakevia.certify), run when the loop would stop
         tf = cons.tf
         self.verify_t = uniform_grid(tf, sip.verify_step_s, interior=False)
         self.fixed = sip.mode == "fixed"
@@ -190,7 +197,13 @@ class SipLoop:
             if worst <= self.sip.tolerance or rounds >= self.sip.max_rounds or out_of_time or stalled:
                 if self.fixed:  # report what happens between the fixed grid's points
                     ver = self.cons.verify(x, self.verify_t)
-                return SipResult(x, rounds, outcomes, ver, worst, len(self.grid))
+                cert = self.certifier(x) if self.certifier is not None else None
+                # Where the proof for all t fails, its failing intervals' times join the grid (adaptive).
+                retry = bool(cert is not None and not cert.proven and cert.failed_t_s and not self.fixed
+                         and worst <= self.sip.tolerance and rounds < self.sip.max_rounds and not out_of_time)
+                if not retry:
+                    return SipResult(x, rounds, outcomes, ver, worst, len(self.grid), cert)
+                peaks = np.concatenate([peaks, cert.failed_t_s])
             tf = self.cons.tf
             self.grid = self._merge(self.grid, peaks, tf)
             t_new, j_new = joint_times
