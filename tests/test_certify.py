@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -90,6 +91,7 @@ def test_enclosures_contain_the_float_values(cons, kick):
 
 
 def test_plan_certified_sound_and_tight(kick, cons, fine):
+    assert kick.success and kick.certificate is not None and kick.certificate.proven  # plan() attached it
     cert = certify(cons, kick.x())
     assert cert.proven, cert.summary()
     _check_sound(cert, cons, kick.x(), slack=fine[1])
@@ -109,48 +111,66 @@ def test_random_trajectories_near_the_limits(kick, cons):
             assert not (fb.proven and worst[fb.family] > 0)
 
 
-def test_catches_a_violation_between_samples(kick, cons, fine):
-    """Tighten one limit to just below a peak that falls between 1 ms samples: the 1 ms check passes,
-    the certificate does not."""
-    x = kick.x()
-    t, slack = fine
-    coarse = t[::100]  # the 1 ms grid (t has 10 us steps)
-    _, _, scale, fams, names = _rows(cons)
-    nj = cons.model.n
-    # the row (not a joint) whose 10 us peak most exceeds its 1 ms samples, relative to its scale
-    on_coarse = slack[::100]
-    gap = (slack.max(0) - on_coarse.max(0)) / scale
-    gap[:nj] = -np.inf
-    row = int(np.argmax(gap))
-    assert gap[row] > 0
-    peak, sampled = slack[:, row].max(), on_coarse[:, row].max()
-    delta = -0.5 * (peak + sampled)  # moved inward by this, the limit lies between the two maxima
-    assert delta > 0
-    k = row - nj
-    t_peak = t[slack[:, row].argmax()]
-    g = cons.evaluate(x, np.array([t_peak]), gradient=False).values[0, k]
-    cons.lb, cons.ub = cons.lb.copy(), cons.ub.copy()
-    old = cons.lb[k], cons.ub[k]
-    try:
-        if g - cons.ub[k] > cons.lb[k] - g:
-            cons.ub[k] -= delta
-        else:
-            cons.lb[k] += delta
-        coarse_slack = cons.slack(cons.evaluate(x, coarse, gradient=False).values)
-        assert coarse_slack[:, k].max() < 0  # every 1 ms sample passes
-        near = t[np.abs(t - t_peak) < 2e-3]
-        assert cons.slack(cons.evaluate(x, near, gradient=False).values)[:, k].max() > 0  # violated between
-        ver = cons.verify(x, coarse)  # the 1 ms check with its local refinement of near-active maxima
-        missed = ver.report[fams[row]] <= 0
-        cert = certify(cons, x, CertifyOptions(feasibility=0.0))
-        fb = cert.family(fams[row])
-        assert not fb.proven and not cert.proven
-        assert fb.bound >= 0
-        assert cert.failed_t_s and min(abs(np.array(cert.failed_t_s) - t_peak)) < 0.05
-        print(f"row {names[row]}: peak {peak:.3e} between samples (1 ms max {sampled:.3e}); "
-              f"refinement {'missed' if missed else 'found'} it; certificate bound {fb.bound:.3e}")
-    finally:
-        cons.lb[k], cons.ub[k] = old
+def _close_via_points(kick, model, seed, gaps=(6e-4, 1.2e-3), sigma=0.05):
+    """Constraints and X of a trajectory with three via points 0.6 ms apart (velocities drawn near the
+    plan's): its torques have features narrower than the 1 ms check's spacing."""
+    from drakevia.planning.constraints import GridConstraints
+    from drakevia.trajectory.minjerk import MinJerkBasis
+    from drakevia.trajectory.parameterisation import ViaPointParameterisation
+
+    t0 = kick.t_via[0]
+    times = (t0, *(t0 + g for g in gaps))
+    param = ViaPointParameterisation(MinJerkBasis(kick.tf, times), np.array(kick.start_positions_rad),
+                                     np.array(kick.end_positions_rad), 0)
+    cons = GridConstraints(model, param, kick.kick_spec().limits)
+    rng = np.random.default_rng(seed)
+    q, v = np.array(kick.via_positions_rad[0]), np.array(kick.via_velocities_rad_s[0])
+    parts, prev = [q, v], t0
+    for t in times[1:]:
+        vn = np.array(kick.via_velocities_rad_s[0]) + sigma * rng.standard_normal(model.n)
+        q, v, prev = q + (t - prev) * 0.5 * (v + vn), vn, t
+        parts += [q, v]
+    return cons, np.concatenate(parts)
+
+
+def test_catches_a_violation_between_samples(kick, model):
+    """A torque peak between 1 ms samples that the 1 ms check and its refinement of local maxima miss:
+    the limit is set just below it (every other row's limit opened); the certificate does not prove it."""
+    nj = model.n
+    for seed in range(6):
+        cons, x = _close_via_points(kick, model, seed)
+        t = np.linspace(0.0, cons.tf, round(cons.tf / FINE_S) + 1)
+        vals = np.vstack([cons.evaluate(x, c, gradient=False).values for c in np.array_split(t, 10)])
+        coarse = t[::100]  # the 1 ms grid (t has 10 us steps)
+        tau = vals[:, :nj]
+        # each torque row's upper limit just below its 10 us maximum: what does the 1 ms check find?
+        cons.lb, cons.ub = np.full(cons.r, -np.inf), np.full(cons.r, np.inf)
+        cons.ub[:nj] = tau.max(0) - 1e-12
+        ver = cons.verify(x, coarse)
+        found = tau[::100].max(0) - cons.ub[:nj]
+        for c, ps in zip(ver.peak_rows, ver.peak_slack):
+            if c < nj:
+                found[c] = max(found[c], ps)
+        k = int(np.argmax(-found / cons.row_scale[:nj]))
+        if -found[k] > 1e-3 * cons.row_scale[k]:  # missed by more than 0.1% of the limit span
+            break
+    else:
+        pytest.fail("no torque peak missed by the 1 ms check in the drawn trajectories")
+    peak, checked = tau[:, k].max(), tau[:, k].max() + found[k]
+    t_peak = t[int(np.argmax(tau[:, k]))]
+    cons.ub = np.full(cons.r, np.inf)
+    cons.ub[k] = 0.5 * (peak + checked)  # between what the check sees and the true peak
+    assert cons.slack(cons.evaluate(x, coarse, gradient=False).values)[:, k].max() < 0  # 1 ms samples pass
+    ver = cons.verify(x, coarse)  # ... and so does the refinement of the near-active local maxima
+    assert ver.report["torque_nm"] <= 0, ver.report
+    assert peak - cons.ub[k] > 0  # but the 10 us grid shows the violation
+    cert = certify(cons, x, CertifyOptions(feasibility=0.0))
+    fb = cert.family("torque_nm")
+    assert not fb.proven and not cert.proven
+    assert fb.bound >= peak - cons.ub[k]  # sound: at least the violation the fine grid sees
+    assert cert.failed_t_s and min(abs(np.array(cert.failed_t_s) - t_peak)) < 2e-3
+    print(f"seed {seed}, {cons.row_names[k]}: peak {peak:.4f} N m at {t_peak:.5f} s, 1 ms check + refinement "
+          f"{checked:.4f}, limit {cons.ub[k]:.4f}; certificate bound {fb.bound:.3e} N m, not proven")
 
 
 def test_certificate_round_trip(kick, tmp_path, cons):
@@ -158,7 +178,6 @@ def test_certificate_round_trip(kick, tmp_path, cons):
     again = Certificate.from_dict(json.loads(json.dumps(cert.to_dict())))
     assert again == cert
     withcert = KickPlan.from_dict({**kick.to_dict(), "certificate": None})
-    from dataclasses import replace
     path = replace(withcert, certificate=cert).save(tmp_path / "p.json")
     loaded = KickPlan.load(path)
     assert loaded.certificate == cert and loaded.certificate.proven
@@ -189,20 +208,55 @@ def test_cli_certify(kick, tmp_path):
     assert neg.returncode == 2 and "feasibility" in neg.stderr
 
 
-@pytest.mark.slow
-def test_all_twelve_cases_certified_and_sound(model):
-    """Regression: every plan and re-plan of Tables 1 and 2 is certified, soundly and tightly."""
+@pytest.fixture(scope="session")
+def twelve():
+    """The twelve plans and re-plans of Tables 1 and 2, as plan() and replan() return them."""
     from drakevia.planning.experiments import EXPERIMENTS
 
-    plans = {}
-    for name in EXPERIMENTS:
-        if not is_replan(name):
-            plans[name] = plan(experiment_spec(name), model)
+    model = load_model()
+    plans = {name: plan(experiment_spec(name), model) for name in EXPERIMENTS if not is_replan(name)}
     for name in list(plans):
-        case = replan_case(name + "'")
-        plans[name + "'"] = replan(plans[name], scale=case.scale, model=model, name=name + "'")
+        plans[name + "'"] = replan(plans[name], scale=replan_case(name + "'").scale, model=model, name=name + "'")
+    return model, plans
+
+
+@pytest.mark.slow
+def test_all_twelve_cases_certified_sound_and_tight(twelve):
+    """Regression: every plan and re-plan of Tables 1 and 2 succeeds certified (plan()/replan() attach
+    the certificate); each family's bound is >= its 10 us maximum and within 1% of its limit span."""
+    model, plans = twelve
+    assert len(plans) == 12
     for name, p in plans.items():
+        assert p.success and p.certificate is not None and p.certificate.proven, (name, p.notes)
         cons = prepare_problem(p.kick_spec(), model).cons
-        cert = certify_plan(p, cons=cons)
-        assert cert.proven, (name, cert.summary())
-        _check_sound(cert, cons, p.x())
+        again = certify_plan(p, cons=cons)
+        assert [f.bound for f in again.families] == [f.bound for f in p.certificate.families]  # deterministic
+        _check_sound(p.certificate, cons, p.x())
+
+
+def test_sip_loop_adds_the_certificate_failures_to_its_grid(kick, model):
+    """Where the certificate fails, the loop adds the failing times to its grid and solves again."""
+    from drakevia.certify import problem_certifier
+    from drakevia.planning.guess import initial_guess
+    from drakevia.planning.program import ViaPointProgram
+    from drakevia.planning.sip import SipLoop
+
+    problem = prepare_problem(kick.kick_spec(), model)
+    real = problem_certifier(problem)
+    calls: list = []
+
+    def certifier(x):
+        cert = real(x)
+        if calls:
+            return cert
+        calls.append(cert)  # the first time: as if torque were unproven near t = 0.4321 s
+        fams = tuple(replace(f, bound=1.0, proven=False) if f.family == "torque_nm" else f for f in cert.families)
+        return replace(cert, families=fams, proven=False, failed_t_s=(0.4321,))
+
+    x0 = initial_guess(problem)
+    prog = ViaPointProgram(problem.cons, problem.task, x0, np.ones(problem.param.n_x, bool))
+    loop = SipLoop(prog, problem.cons, problem.spec.sip, problem.spec.solver, certifier=certifier)
+    result = loop.run(x0)
+    assert len(calls) == 1 and result.certificate.proven
+    assert np.min(np.abs(loop.grid - 0.4321)) < 1e-9  # the failing time joined the grid
+    assert result.rounds >= 2
