@@ -77,7 +77,7 @@ def test_enclosures_contain_the_float_values(cons, kick):
     x = kick.x() + 0.02 * rng.standard_normal(len(kick.x()))  # also off the optimum
     bd = BatchDynamics(cons.model)
     traj = cons.trajectory(x)
-    for degree, count in ((1, 40), (2, 13)):
+    for degree, count in ((1, 40), (2, 13), (3, 13)):
         t_lo, t_hi = _initial(cons.param.basis.breaks, count)
         enc = enclose_rows(cons, bd, bd._groups(cons._points), traj._segment_coefficients, t_lo, t_hi, degree)
         u = rng.random((len(t_lo), 6))

@@ -44,7 +44,8 @@ class CertifyOptions:
     """Parameters of the search.
 
     Attributes:
-        degree: degree in t of the Taylor models (1 or 2).
+        degree: degree in t of the Taylor models (1, 2 or 3; 3 needs ~40% fewer intervals at ~1.5x
+            the cost of each, about the same time).
         initial_intervals: intervals of the first pass over [0, tf] (split at the via times).
         split: pieces each refined interval is cut into, at least; more when few are refined, so
             that a pass encloses about ``batch`` intervals (a pass costs a fixed ~10 ms).
@@ -67,7 +68,7 @@ class CertifyOptions:
     max_intervals: int = 4096
 
     def __post_init__(self) -> None:
-        checks = (("degree", self.degree in (1, 2), "1 or 2"),
+        checks = (("degree", self.degree in (1, 2, 3), "1, 2 or 3"),
                   ("initial_intervals", int(self.initial_intervals) >= 1, "an integer >= 1"),
                   ("split", int(self.split) >= 2, "an integer >= 2"),
                   ("batch", int(self.batch) >= 1, "an integer >= 1"),

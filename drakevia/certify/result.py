@@ -118,8 +118,8 @@ class Certificate:
             lines.append(f"{f.family:16s} {f.bound:12.4e} {f.sampled:12.4e} {f.margin:12.4e} {f.unit:5s} "
                          f"{f.intervals:9d}  {'proven' if f.proven else 'NOT PROVEN':10s} {f.worst_row}")
         verdict = "certified" if self.proven else "NOT certified"
-        lines.append(f"{verdict} for all t in [0, tf] (proven: bound <= {self.feasibility:g} in each row's unit, the "
-                     f"plan's sip.tolerance): {self.intervals} intervals, {self.rounds} rounds, Taylor degree "
+        lines.append(f"{verdict} for all t in [0, tf] (proven: bound <= {self.feasibility:g} in each row's unit; "
+                     f"default the plan's sip.tolerance): {self.intervals} intervals, {self.rounds} rounds, Taylor degree "
                      f"{self.degree}, {1e3 * self.wall_s:.1f} ms")
         if self.failed_t_s:
             shown = ", ".join(f"{t:.4f}" for t in self.failed_t_s[:8])

@@ -67,8 +67,8 @@ class TM:
         """(low, high, pad): g lies in [low - pad, high + pad] over tau in [-1, 1], and g provably
         reaches at least ``high - pad`` and at most ``low + pad`` somewhere in it.
 
-        For D <= 2, [low, high] is the exact range of the polynomial part (endpoints and
-        vertex); above, the value at tau = 0 plus or minus the sum of the other coefficients
+        For D <= 3, [low, high] is the exact range of the polynomial part (endpoints and
+        stationary points); above, the value at tau = 0 plus or minus the sum of the other coefficients
         (then only the enclosure, not the reach, is meaningful: low = high = c_0 for the reach).
         """
         c = self.c
@@ -84,6 +84,8 @@ class TM:
             vert = np.where(np.abs(tv) < 1, a0 + tv * (a1 + a2 * tv), e0)
             lo = np.minimum(np.minimum(e0, e1), vert)
             hi = np.maximum(np.maximum(e0, e1), vert)
+        elif self.degree == 3:
+            lo, hi = _cubic_range(c)
         else:
             lo = hi = c[0]
         pad = np.nan_to_num(self.r * _UP + ROUND * self.pmag(), nan=np.inf)  # inf * 0 -> unbounded
@@ -92,7 +94,7 @@ class TM:
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """(lower, upper) enclosure of g over tau in [-1, 1], each (...), widened by r and rounding."""
         lo, hi, pad = self.ranges()
-        if self.degree > 2:
+        if self.degree > 3:
             spread = np.abs(self.c[1:]).sum(0)
             lo, hi = lo - spread, hi + spread
         return lo - pad, hi + pad
@@ -245,3 +247,28 @@ def matmul(a: TM, b: TM) -> TM:
     for s in range(d + 1, 2 * d + 1):
         r = r + np.abs(full[s])
     return TM(np.stack(full[:d + 1]), r * _UP)
+
+
+def _cubic_range(c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Range over tau in [-1, 1] of a0 + a1 tau + a2 tau^2 + a3 tau^3 (c (4, ...)): ends and the roots of
+    the derivative inside (a3 = 0: the quadratic's vertex). The float error of these evaluations is
+    covered by the ROUND * pmag widening of ``ranges``."""
+    a0, a1, a2, a3 = c
+
+    def at(t: np.ndarray) -> np.ndarray:
+        return a0 + t * (a1 + t * (a2 + t * a3))
+
+    lo, hi = np.minimum(at(-1.0), at(1.0)), np.maximum(at(-1.0), at(1.0))
+    disc = 4 * a2 * a2 - 12 * a1 * a3
+    root = np.sqrt(np.maximum(disc, 0.0))
+    cubic = a3 != 0
+    den = np.where(cubic, 6 * a3, 1.0)
+    quad_den = np.where(a2 != 0, 2 * a2, 1.0)
+    cands = [np.where(cubic, (-2 * a2 + root) / den, -a1 / quad_den),
+             np.where(cubic, (-2 * a2 - root) / den, -a1 / quad_den)]
+    ok_any = np.where(cubic, disc >= 0, a2 != 0)
+    for t in cands:
+        inside = ok_any & (np.abs(t) < 1)
+        v = at(np.where(inside, t, 1.0))
+        lo, hi = np.where(inside, np.minimum(lo, v), lo), np.where(inside, np.maximum(hi, v), hi)
+    return lo, hi
