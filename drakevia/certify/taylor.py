@@ -23,6 +23,7 @@ is then rounded upward by the factor (1 + gamma(N_MAX)).
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -40,7 +41,8 @@ class TM:
     __slots__ = ("_pmag", "c", "r")
 
     def __init__(self, c: np.ndarray, r: np.ndarray | None) -> None:
-        self.c, self._pmag = c, None
+        self.c = c
+        self._pmag: np.ndarray | None = None
         self.r = r if r is not None else np.zeros(c.shape[1:])
 
     @property
@@ -61,7 +63,7 @@ class TM:
         """Upper bound of |polynomial part| over the interval, (...) (cached: a TM is not mutated)."""
         if self._pmag is None:
             self._pmag = np.abs(self.c).sum(0)
-        return self._pmag
+        return self._pmag  # type: ignore[return-value]
 
     def ranges(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(low, high, pad): g lies in [low - pad, high + pad] over tau in [-1, 1], and g provably
@@ -99,10 +101,10 @@ class TM:
             lo, hi = lo - spread, hi + spread
         return lo - pad, hi + pad
 
-    def __getitem__(self, key: object) -> TM:
+    def __getitem__(self, key: Any) -> TM:
         """Index the leading axes (never the coefficient axis)."""
         k = key if isinstance(key, tuple) else (key,)
-        return TM(self.c[(slice(None), *k)], self.r[key])  # type: ignore[index]
+        return TM(self.c[(slice(None), *k)], self.r[key])
 
     def __neg__(self) -> TM:
         return TM(-self.c, self.r)
@@ -255,7 +257,7 @@ def _cubic_range(c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     covered by the ROUND * pmag widening of ``ranges``."""
     a0, a1, a2, a3 = c
 
-    def at(t: np.ndarray) -> np.ndarray:
+    def at(t: np.ndarray | float) -> np.ndarray:
         return a0 + t * (a1 + t * (a2 + t * a3))
 
     lo, hi = np.minimum(at(-1.0), at(1.0)), np.maximum(at(-1.0), at(1.0))
