@@ -39,8 +39,8 @@ def main() -> None:
     model = load_model()
     rows, times, cpus = [], {"plan": [], "re-plan": []}, {"plan": [], "re-plan": []}
     print("load average (1, 5, 15 min): {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()))
-    print(f"{'case':6s} {'kind':8s} {'wall ms':>8s} {'cpu ms':>7s} {'intervals':>9s} {'passes':>6s} {'proven':>6s} "
-          f"{'plan s':>7s} {'ratio':>6s}")
+    print(f"{'case':6s} {'kind':8s} {'wall ms':>8s} {'cpu ms':>7s} {'intervals':>9s} {'passes':>6s} "
+          f"{'proven':>6s} {'plan s':>7s} {'ratio':>6s}")
     for path in sorted(Path(args.plans).glob("*.json")):
         kick = KickPlan.load(path)
         cons = prepare_problem(kick.kick_spec(), model).cons
@@ -58,12 +58,14 @@ def main() -> None:
         times[kind].append(wall)
         cpus[kind].append(statistics.median(cpu))
         rows.append(wall)
-        print(f"{path.stem:6s} {kind:8s} {1e3 * wall:8.1f} {1e3 * statistics.median(cpu):7.1f} {cert.intervals:9d} "
-              f"{cert.rounds:6d} {cert.proven!s:>6s} {kick.solve_time_s:7.2f} {wall / kick.solve_time_s:6.1%}")
+        print(f"{path.stem:6s} {kind:8s} {1e3 * wall:8.1f} {1e3 * statistics.median(cpu):7.1f} "
+              f"{cert.intervals:9d} {cert.rounds:6d} {cert.proven!s:>6s} {kick.solve_time_s:7.2f} "
+              f"{wall / kick.solve_time_s:6.1%}")
     for kind, ts in times.items():
         if ts:
-            print(f"median per {kind}: wall {1e3 * statistics.median(ts):.1f} ms (max {1e3 * max(ts):.1f} ms), "
-                  f"cpu {1e3 * statistics.median(cpus[kind]):.1f} ms (max {1e3 * max(cpus[kind]):.1f} ms)")
+            print(f"median per {kind}: wall {1e3 * statistics.median(ts):.1f} ms "
+                  f"(max {1e3 * max(ts):.1f} ms), cpu {1e3 * statistics.median(cpus[kind]):.1f} ms "
+                  f"(max {1e3 * max(cpus[kind]):.1f} ms)")
     print(f"largest wall: {1e3 * max(rows):.1f} ms")
     print("load average (1, 5, 15 min): {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()))
 

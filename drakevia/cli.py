@@ -340,10 +340,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--step", type=_positive(1e-6, 100.0, "s"), default=1e-4,
                    help="check grid step in s (default 0.1 ms); at most half the motion")
     p.set_defaults(func=_cmd_check)
-    p = sub.add_parser("certify", help="prove a saved plan's limits for all t (exit 1 where one is not proven)")
+    p = sub.add_parser("certify", parents=[common],
+                       help="prove a saved plan's limits for all t (exit 1 where one is not proven)")
     p.add_argument("plan")
     p.add_argument("--feasibility", type=float, default=None,
-                   help="tolerance of 'proven' in each row's unit (default: the plan's sip.tolerance; 0: exact)")
+                   help="tolerance of 'proven' in each row's unit (default: the plan's sip.tolerance; "
+                        "0: exact)")
     p.set_defaults(func=_cmd_certify)
     return parser
 

@@ -14,7 +14,6 @@ from drakevia.certify import Certificate, CertifyOptions, certify, certify_plan
 from drakevia.certify.bound import _initial, _rows
 from drakevia.certify.enclosure import enclose_rows
 from drakevia.model.batch_dynamics import BatchDynamics
-from drakevia.model.loading import load_model
 from drakevia.planning.experiments import experiment_spec, is_replan, replan_case
 from drakevia.planning.pipeline import plan, prepare_problem, replan
 from drakevia.planning.results import KickPlan
@@ -23,13 +22,9 @@ FINE_S = 1e-5  # the 10 us grid of the issue
 
 
 @pytest.fixture(scope="module")
-def model():
-    return load_model()
-
-
-@pytest.fixture(scope="module")
-def kick(model):
-    return plan(experiment_spec("1-a"), model)
+def kick(ground):
+    """Table 1's 1-a, as plan() returns it (the session's)."""
+    return ground
 
 
 @pytest.fixture(scope="module")
@@ -209,14 +204,18 @@ def test_cli_certify(kick, tmp_path):
 
 
 @pytest.fixture(scope="session")
-def twelve():
+def twelve(model, ground, air, half):
     """The twelve plans and re-plans of Tables 1 and 2, as plan() and replan() return them."""
     from drakevia.planning.experiments import EXPERIMENTS
 
-    model = load_model()
-    plans = {name: plan(experiment_spec(name), model) for name in EXPERIMENTS if not is_replan(name)}
-    for name in list(plans):
-        plans[name + "'"] = replan(plans[name], scale=replan_case(name + "'").scale, model=model, name=name + "'")
+    plans = {"1-a": ground, "2-a": air, "1-a'": half}
+    for name in EXPERIMENTS:
+        if not is_replan(name) and name not in plans:
+            plans[name] = plan(experiment_spec(name), model)
+    for name in [n for n in plans if not is_replan(n)]:
+        if name + "'" not in plans:
+            case = replan_case(name + "'")
+            plans[name + "'"] = replan(plans[name], scale=case.scale, model=model, name=name + "'")
     return model, plans
 
 
@@ -250,7 +249,8 @@ def test_sip_loop_adds_the_certificate_failures_to_its_grid(kick, model):
         if calls:
             return cert
         calls.append(cert)  # the first time: as if torque were unproven near t = 0.4321 s
-        fams = tuple(replace(f, bound=1.0, proven=False) if f.family == "torque_nm" else f for f in cert.families)
+        fams = tuple(replace(f, bound=1.0, proven=False) if f.family == "torque_nm" else f
+                     for f in cert.families)
         return replace(cert, families=fams, proven=False, failed_t_s=(0.4321,))
 
     x0 = initial_guess(problem)

@@ -73,7 +73,8 @@ class CertifyOptions:
                   ("split", int(self.split) >= 2, "an integer >= 2"),
                   ("batch", int(self.batch) >= 1, "an integer >= 1"),
                   ("tolerance", 0 < float(self.tolerance) < 1, "a fraction in (0, 1)"),
-                  ("feasibility", 0 <= float(self.feasibility) < 1, "a tolerance in [0, 1) in each row's unit"),
+                  ("feasibility", 0 <= float(self.feasibility) < 1,
+                   "a tolerance in [0, 1) in each row's unit"),
                   ("max_rounds", int(self.max_rounds) >= 1, "an integer >= 1"),
                   ("max_intervals", int(self.max_intervals) >= 1, "an integer >= 1"))
         for name, ok, expected in checks:
@@ -151,8 +152,8 @@ def certify(cons: GridConstraints, x: np.ndarray, options: CertifyOptions | None
         su = _slack_upper(np.hstack([enc.q_lo, enc.lo]), np.hstack([enc.q_hi, enc.hi]), lb, ub)
         mid = 0.5 * (t_lo + t_hi)
         # the enclosures' inner side: each row reaches these values somewhere in its interval
-        reach = _slack_upper(np.hstack([enc.q_reach_lo, enc.reach_lo]), np.hstack([enc.q_reach_hi, enc.reach_hi]),
-                             lb, ub)
+        reach = _slack_upper(np.hstack([enc.q_reach_lo, enc.reach_lo]),
+                             np.hstack([enc.q_reach_hi, enc.reach_hi]), lb, ub)
         best = np.maximum(best, np.where(np.isfinite(reach), reach, -np.inf).max(axis=0))
         feas = opt.feasibility
         need = (su > best + opt.tolerance * scale) | ((su > feas) & (best <= feas))
@@ -215,9 +216,13 @@ def certify_plan(plan: KickPlan, options: CertifyOptions | None = None,
     return certify(cons, plan.x(), options)
 
 
-def problem_certifier(problem: Problem, options: CertifyOptions | None = None) -> Callable[[np.ndarray], Certificate] | None:
-    """x -> the certificate of X on a planning problem (None unless it is parameterised by via-points:
-    the certificate reads the exact piecewise quintics of ``ViaPointParameterisation``)."""
+def problem_certifier(problem: Problem, options: CertifyOptions | None = None
+                      ) -> Callable[[np.ndarray], Certificate] | None:
+    """The function X -> certificate of a planning problem.
+
+    None unless the problem is parameterised by via-points: the certificate reads the exact
+    piecewise quintics of ``ViaPointParameterisation``.
+    """
     from drakevia.trajectory.parameterisation import ViaPointParameterisation
 
     if not isinstance(problem.param, ViaPointParameterisation):

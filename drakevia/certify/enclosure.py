@@ -88,7 +88,10 @@ def joint_models(seg_coef: np.ndarray, breaks: np.ndarray, t_lo: np.ndarray, t_h
 
 
 def _trig_combo(cos: TM, sin: TM, basis: np.ndarray) -> TM:
-    """cos * basis[:, 0] + sin * basis[:, 1] + basis[:, 2]: (K, n) models, an (n, 3, a, b) basis -> (K, n, a, b)."""
+    """The models cos * basis[:, 0] + sin * basis[:, 1] + basis[:, 2].
+
+    cos, sin: (K, n) models; basis: (n, 3, a, b); the result is (K, n, a, b).
+    """
     b0, b1, b2 = basis[:, 0], basis[:, 1], basis[:, 2]
     c = cos.c[..., None, None] * b0 + sin.c[..., None, None] * b1
     c[0] += b2

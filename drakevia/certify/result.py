@@ -108,7 +108,8 @@ class Certificate:
                        failed_t_s=tuple(float(t) for t in data.get("failed_t_s", ())),
                        notes=tuple(str(s) for s in data.get("notes", ())))
         except (KeyError, TypeError, ValueError) as exc:
-            raise SchemaError("certificate", f"malformed ({exc!r})", "a Certificate.to_dict() object") from None
+            raise SchemaError("certificate", f"malformed ({exc!r})",
+                              "a Certificate.to_dict() object") from None
 
     def summary(self) -> str:
         """A plain-text table, one line per family."""
@@ -118,9 +119,9 @@ class Certificate:
             lines.append(f"{f.family:16s} {f.bound:12.4e} {f.sampled:12.4e} {f.margin:12.4e} {f.unit:5s} "
                          f"{f.intervals:9d}  {'proven' if f.proven else 'NOT PROVEN':10s} {f.worst_row}")
         verdict = "certified" if self.proven else "NOT certified"
-        lines.append(f"{verdict} for all t in [0, tf] (proven: bound <= {self.feasibility:g} in each row's unit; "
-                     f"default the plan's sip.tolerance): {self.intervals} intervals, {self.rounds} rounds, Taylor degree "
-                     f"{self.degree}, {1e3 * self.wall_s:.1f} ms")
+        lines.append(f"{verdict} for all t in [0, tf] (proven: bound <= {self.feasibility:g} in each row's "
+                     f"unit; default the plan's sip.tolerance): {self.intervals} intervals, {self.rounds} "
+                     f"rounds, Taylor degree {self.degree}, {1e3 * self.wall_s:.1f} ms")
         if self.failed_t_s:
             shown = ", ".join(f"{t:.4f}" for t in self.failed_t_s[:8])
             more = f" (+{len(self.failed_t_s) - 8} more)" if len(self.failed_t_s) > 8 else ""

@@ -63,7 +63,7 @@ class TM:
         """Upper bound of |polynomial part| over the interval, (...) (cached: a TM is not mutated)."""
         if self._pmag is None:
             self._pmag = np.abs(self.c).sum(0)
-        return self._pmag  # type: ignore[return-value]
+        return self._pmag
 
     def ranges(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(low, high, pad): g lies in [low - pad, high + pad] over tau in [-1, 1], and g provably

@@ -260,8 +260,8 @@ class KickPlan:
             if value * si > EQUALITY_TOLERANCE:  # the task itself fails: these block the kick, so they lead
                 items.append((np.inf, f"{text} {value:.3g} {unit} (tolerance {EQUALITY_TOLERANCE:g})"))
         if self.certificate is not None and not self.certificate.proven:  # the proof for all t failed
-            items += [(max(f.bound / tol, 1.0), f"{f.family} not proven for all t: bound {f.bound:.3g} {f.unit} "
-                       f"({f.worst_row})") for f in self.certificate.families if not f.proven]
+            items += [(max(f.bound / tol, 1.0), f"{f.family} not proven for all t: bound {f.bound:.3g} "
+                       f"{f.unit} ({f.worst_row})") for f in self.certificate.families if not f.proven]
         items.sort(key=lambda it: -it[0])
         cause = solver_failure(self.status, self.solver)
         lines = [text for _, text in items[:8]]
@@ -462,5 +462,5 @@ def build_plan(problem: Problem, result: SipResult, wall_s: float, replan: Repla
         impact=impact, cost=cost, max_violation={k: float(v) for k, v in result.verification.report.items()},
         limits=_limits_summary(problem),
         ball={"centre_m": task.ball_centre_m.tolist(), "radius_m": task.ball_radius_m},
-        spec=json.loads(json.dumps(spec.to_dict())), samples=_samples(problem, x), replan=replan_dict, notes=notes,
-        certificate=result.certificate)
+        spec=json.loads(json.dumps(spec.to_dict())), samples=_samples(problem, x), replan=replan_dict,
+        notes=notes, certificate=result.certificate)

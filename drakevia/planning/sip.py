@@ -200,7 +200,8 @@ class SipLoop:
                 cert = self.certifier(x) if self.certifier is not None else None
                 # Where the proof for all t fails, its failing intervals' times join the grid (adaptive).
                 retry = bool(cert is not None and not cert.proven and cert.failed_t_s and not self.fixed
-                         and worst <= self.sip.tolerance and rounds < self.sip.max_rounds and not out_of_time)
+                             and worst <= self.sip.tolerance and rounds < self.sip.max_rounds
+                             and not out_of_time and not stalled)
                 if not retry:
                     return SipResult(x, rounds, outcomes, ver, worst, len(self.grid), cert)
                 peaks = np.concatenate([peaks, cert.failed_t_s])
