@@ -206,11 +206,11 @@ def test_cli_certify(kick, tmp_path):
 @pytest.fixture(scope="session")
 def twelve(model, ground, air, half):
     """The twelve plans and re-plans of Tables 1 and 2, as plan() and replan() return them."""
-    from drakevia.planning.experiments import EXPERIMENTS
+    from drakevia.planning.experiments import experiment_names
 
     plans = {"1-a": ground, "2-a": air, "1-a'": half}
-    for name in EXPERIMENTS:
-        if not is_replan(name) and name not in plans:
+    for name in experiment_names(include_replans=False):
+        if name not in plans:
             plans[name] = plan(experiment_spec(name), model)
     for name in [n for n in plans if not is_replan(n)]:
         if name + "'" not in plans:
