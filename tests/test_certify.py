@@ -85,6 +85,26 @@ def test_enclosures_contain_the_float_values(cons, kick):
         assert np.all(np.isfinite(enc.hi[:, :cons.n]))  # the torques are bounded, not just unbounded
 
 
+def test_enclosures_hold_the_foot_clearance_relief(kick, model):
+    """With a foot clearance, the height rows add clearance x (1 - ramp(t)): enclosed too, at every t."""
+    from drakevia.certify.enclosure import relief_breaks
+    from drakevia.planning.constraints import GridConstraints
+
+    limits = replace(kick.kick_spec().limits, foot_clearance_m=0.01, clearance_ramp_s=0.2)
+    cons = GridConstraints(model, kick.parameterisation(), limits)
+    x, bd, rng = kick.x(), BatchDynamics(model), np.random.default_rng(3)
+    t_lo, t_hi = _initial(np.union1d(cons.param.basis.breaks, relief_breaks(cons)), 64)
+    enc = enclose_rows(cons, bd, bd._groups(cons._points), cons.trajectory(x)._segment_coefficients,
+                       t_lo, t_hi, 2)
+    u = rng.random((len(t_lo), 20))
+    u[:, 0], u[:, 1] = 0.0, 1.0
+    ts = (t_lo[:, None] + u * (t_hi - t_lo)[:, None]).ravel()
+    vals = cons.evaluate(x, ts, gradient=False).values.reshape(len(t_lo), 20, -1)
+    assert np.all(vals >= enc.lo[:, None]) and np.all(vals <= enc.hi[:, None])
+    cert = certify(cons, x, CertifyOptions(feasibility=0.0))  # 1-a was planned without the clearance
+    assert not cert.family("foot_height_m").proven and cert.family("foot_height_m").sampled > 0
+
+
 def test_plan_certified_sound_and_tight(kick, cons, fine):
     assert kick.success and kick.certificate is not None and kick.certificate.proven  # plan() attached it
     cert = certify(cons, kick.x())

@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from drakevia.certify.enclosure import enclose_rows
+from drakevia.certify.enclosure import enclose_rows, relief_breaks
 from drakevia.certify.result import Certificate, FamilyBound
 from drakevia.errors import InputError
 
@@ -140,7 +140,8 @@ def certify(cons: GridConstraints, x: np.ndarray, options: CertifyOptions | None
     lb, ub, scale, fams, names = _rows(cons)
     fam_arr = np.array(fams)
     order = [f for f in UNITS if f in fams]
-    t_lo, t_hi = _initial(cons.param.basis.breaks, opt.initial_intervals)  # type: ignore[attr-defined]
+    breaks = np.union1d(cons.param.basis.breaks, relief_breaks(cons))  # type: ignore[attr-defined]
+    t_lo, t_hi = _initial(breaks, opt.initial_intervals)
     best = np.full(len(lb), -np.inf)  # a value of the slack that is provably reached, per row (unit)
     retired = np.full(len(lb), -np.inf)  # bound over retired leaves per row (unit)
     used = {f: len(t_lo) for f in order}

@@ -87,6 +87,57 @@ def joint_models(seg_coef: np.ndarray, breaks: np.ndarray, t_lo: np.ndarray, t_h
     return out
 
 
+def relief_breaks(cons: GridConstraints) -> np.ndarray:
+    """Times where the foot-height rows' relief (``GridConstraints.height_relief``) changes polynomial."""
+    lim = cons.limits
+    if lim.foot_clearance_m == 0.0:
+        return np.zeros(0)
+    ramp = min(lim.clearance_ramp_s, 0.5 * cons.tf)
+    return np.array([ramp, cons.tf - ramp])
+
+
+def relief_models(cons: GridConstraints, t_lo: np.ndarray, t_hi: np.ndarray, degree: int) -> TM | None:
+    """(K,) models of the relief c (1 - S(u)), u = clip(min(t, tf - t) / ramp, 0, 1), S the septic
+    smoothstep, over intervals that do not straddle ``relief_breaks`` (None when c = 0).
+
+    On each piece the relief is a polynomial of degree 7 in t (0 in the middle), so its
+    model is exact up to the truncated terms, which go to the remainder. An interval that
+    straddles a break (never made by ``certify``) gets the relief's range as a constant model
+    (the relief decreases in u and u is concave in t, so its maximum is at an end).
+    """
+    c = cons.limits.foot_clearance_m
+    if c == 0.0:
+        return None
+    tf = cons.tf
+    ramp = min(cons.limits.clearance_ramp_s, 0.5 * tf)
+    p = c * np.array([1.0, 0, 0, 0, -35.0, 84.0, -70.0, 20.0])  # c (1 - S(u)) in powers of u
+    mid, half = 0.5 * (t_lo + t_hi), 0.5 * (t_hi - t_lo)
+    left, right = t_hi <= ramp, t_lo >= tf - ramp
+    um = np.where(left, mid / ramp, (tf - mid) / ramp)
+    wu = (half / ramp) * (1 + 8 * ROUND) + 8 * ROUND
+    L = len(p)
+    binom = np.array([[float(math.comb(i, k)) if i >= k else 0.0 for i in range(L)] for k in range(L)])
+    powers = um[:, None, None] ** np.maximum(np.arange(L)[None, None, :] - np.arange(L)[None, :, None], 0)
+    b = np.einsum("kli,i->lk", binom[None] * powers * (wu[:, None] ** np.arange(L))[:, :, None], p)
+    b = b * np.where(left, 1.0, -1.0)[None, :] ** np.arange(L)[:, None]  # right piece: u = um - wu tau
+    absum = (np.abs(p)[None, :] * ((np.abs(um) + wu)[:, None] ** np.arange(L))).sum(-1)
+    keep = degree + 1
+    coef = np.zeros((keep, len(t_lo)))
+    coef[:keep] = b[:keep]
+    r = np.abs(b[keep:]).sum(0) + 4 * ROUND * absum
+    piece = left | right
+    r = np.where(piece, r, 4 * ROUND * c)  # the middle: 0, up to the float noise of evaluating c (1 - S(1))
+    coef[:, ~piece] = 0.0  # (straddling intervals: the constant model below)
+    odd = ~piece & ~((t_lo >= ramp) & (t_hi <= tf - ramp))
+    if odd.any():
+        ends = np.stack([cons.height_relief(t_lo[odd]), cons.height_relief(t_hi[odd])])
+        low = cons.height_relief(np.clip(0.5 * tf, t_lo[odd], t_hi[odd]))
+        top = ends.max(0)
+        coef[0, odd] = 0.5 * (low + top)
+        r[odd] = (0.5 * (top - low) + 4 * ROUND * c) * (1 + ROUND)
+    return TM(coef, r)
+
+
 def _trig_combo(cos: TM, sin: TM, basis: np.ndarray) -> TM:
     """The models cos * basis[:, 0] + sin * basis[:, 1] + basis[:, 2].
 
@@ -265,7 +316,8 @@ def enclose_rows(cons: GridConstraints, bd: BatchDynamics, points: tuple[np.ndar
     nodes, local = points
     pts = world_points(bd, rel, nodes, local)
     rows = [tau, *zmp, wrench[:, 5]]
-    rows += [pts[i][:, 2] for i in range(cons.n_height)]
+    relief = relief_models(cons, t_lo, t_hi, degree)
+    rows += [pts[i][:, 2] if relief is None else pts[i][:, 2] + relief for i in range(cons.n_height)]
     base = cons.n_height
     for i in range(len(cons.pairs)):
         rows.append((pts[base + 2 * i][:, 1] - pts[base + 2 * i + 1][:, 1]) * float(cons.side))
