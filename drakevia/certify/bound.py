@@ -44,8 +44,8 @@ class CertifyOptions:
     """Parameters of the search.
 
     Attributes:
-        degree: degree in t of the Taylor models (1, 2 or 3; 3 needs ~40% fewer intervals at ~1.5x
-            the cost of each, about the same time).
+        degree: degree in t of the Taylor models (1, 2 or 3; 3 needs about half the intervals of 2
+            at ~1.5x the cost of each: 25-30% less time on the Table 1/2 plans).
         initial_intervals: intervals of the first pass over [0, tf] (split at the via times).
         split: pieces each refined interval is cut into, at least; more when few are refined, so
             that a pass encloses about ``batch`` intervals (a pass costs a fixed ~10 ms).
@@ -58,10 +58,10 @@ class CertifyOptions:
         max_intervals: intervals enclosed in one pass at most (the search stops before).
     """
 
-    degree: int = 2
-    initial_intervals: int = 64
+    degree: int = 3
+    initial_intervals: int = 40
     split: int = 4
-    batch: int = 64
+    batch: int = 40
     tolerance: float = 5e-3
     feasibility: float = 1e-6
     max_rounds: int = 12
@@ -140,6 +140,8 @@ def certify(cons: GridConstraints, x: np.ndarray, options: CertifyOptions | None
     lb, ub, scale, fams, names = _rows(cons)
     fam_arr = np.array(fams)
     order = [f for f in UNITS if f in fams]
+    fams_order = sorted(set(fams))
+    fam_idx = np.array([fams_order.index(f) for f in fams])
     breaks = np.union1d(cons.param.basis.breaks, relief_breaks(cons))  # type: ignore[attr-defined]
     t_lo, t_hi = _initial(breaks, opt.initial_intervals)
     best = np.full(len(lb), -np.inf)  # a value of the slack that is provably reached, per row (unit)
@@ -157,7 +159,10 @@ def certify(cons: GridConstraints, x: np.ndarray, options: CertifyOptions | None
                              np.hstack([enc.q_reach_hi, enc.reach_hi]), lb, ub)
         best = np.maximum(best, np.where(np.isfinite(reach), reach, -np.inf).max(axis=0))
         feas = opt.feasibility
-        need = (su > best + opt.tolerance * scale) | ((su > feas) & (best <= feas))
+        # tight: only what could hold a family's bound must come within tolerance of the family's
+        # best reached value (a row far below its family's maximum needs no tighter bound)
+        fam_best = np.array([best[fam_arr == f].max() for f in fams_order])[fam_idx]
+        need = (su > fam_best + opt.tolerance * scale) | ((su > feas) & (best <= feas))
         flag = need.any(axis=1)
         done = ~flag
         if done.any():
