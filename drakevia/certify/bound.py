@@ -48,7 +48,7 @@ class CertifyOptions:
             at ~1.5x the cost of each: 25-30% less time on the Table 1/2 plans).
         initial_intervals: intervals of the first pass over [0, tf] (split at the via times).
         split: pieces each refined interval is cut into, at least; more when few are refined, so
-            that a pass encloses about ``batch`` intervals (a pass costs a fixed ~10 ms).
+            that a pass encloses about ``batch`` intervals (a pass costs a fixed ~7 ms CPU).
         batch: intervals per pass aimed at when splitting.
         tolerance: refine until each row's bound is within this fraction of its scale
             (limit span, or |limit| for a one-sided row) of its best sample.
