@@ -188,6 +188,24 @@ def test_catches_a_violation_between_samples(kick, model):
           f"{checked:.4f}, limit {cons.ub[k]:.4f}; certificate bound {fb.bound:.3e} N m, not proven")
 
 
+def test_rows_without_an_enclosure_are_never_proven(kick, model):
+    """A row family the certificate cannot enclose (e.g. rows added to GridConstraints later) is
+    reported not proven, with a note, and does not send the search down to its budget."""
+    from drakevia.planning.constraints import GridConstraints
+
+    cons = GridConstraints(model, kick.parameterisation(), kick.kick_spec().limits)
+    cons.lb, cons.ub = np.append(cons.lb, 0.0), np.append(cons.ub, np.inf)
+    cons.row_family = [*cons.row_family, "ball_distance_m"]
+    cons.row_names = [*cons.row_names, "ball distance"]
+    cons.row_scale = np.append(cons.row_scale, 1e-2)
+    cert = certify(cons, kick.x())
+    assert not cert.proven and not cert.family("ball_distance_m").proven
+    assert all(f.proven for f in cert.families if f.family != "ball_distance_m")
+    assert cert.rounds < CertifyOptions().max_rounds and any("no enclosure" in n for n in cert.notes)
+    assert cert.failed_t_s == ()  # nothing a grid point could fix
+    Certificate.from_dict(json.loads(json.dumps(cert.to_dict(), allow_nan=False)))
+
+
 def test_certificate_round_trip(kick, tmp_path, cons):
     cert = certify(cons, kick.x())
     again = Certificate.from_dict(json.loads(json.dumps(cert.to_dict())))

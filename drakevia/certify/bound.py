@@ -35,7 +35,7 @@ if TYPE_CHECKING:
 __all__ = ["CertifyOptions", "certify", "certify_plan", "problem_certifier"]
 
 UNITS = {"joint_rad": "rad", "torque_nm": "N m", "zmp_m": "m", "normal_force_n": "N",
-         "foot_height_m": "m", "leg_clearance_m": "m"}
+         "foot_height_m": "m", "leg_clearance_m": "m", "ball_distance_m": "m"}
 _DYNAMICS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
@@ -152,6 +152,14 @@ def certify(cons: GridConstraints, x: np.ndarray, options: CertifyOptions | None
     while True:
         rounds += 1
         enc = enclose_rows(cons, bd, points, seg_coef, t_lo, t_hi, opt.degree)
+        missing = len(cons.lb) - enc.lo.shape[1]
+        if missing > 0:  # rows this certificate has no enclosure for: unbounded, so never proven
+            inf = np.full((len(t_lo), missing), np.inf)
+            enc.lo, enc.hi = np.hstack([enc.lo, -inf]), np.hstack([enc.hi, inf])
+            enc.reach_lo, enc.reach_hi = np.hstack([enc.reach_lo, inf]), np.hstack([enc.reach_hi, -inf])
+            if rounds == 1:
+                notes.append(f"no enclosure for {sorted(set(fams[-missing:]))} (rows added after the "
+                             f"certificate's families): not proven")
         su = _slack_upper(np.hstack([enc.q_lo, enc.lo]), np.hstack([enc.q_hi, enc.hi]), lb, ub)
         mid = 0.5 * (t_lo + t_hi)
         # the enclosures' inner side: each row reaches these values somewhere in its interval
@@ -162,12 +170,13 @@ def certify(cons: GridConstraints, x: np.ndarray, options: CertifyOptions | None
         # tight: only what could hold a family's bound must come within tolerance of the family's
         # best reached value (a row far below its family's maximum needs no tighter bound)
         fam_best = np.array([best[fam_arr == f].max() for f in fams_order])[fam_idx]
-        need = (su > fam_best + opt.tolerance * scale) | ((su > feas) & (best <= feas))
+        known = np.arange(len(lb)) < len(lb) - max(missing, 0)  # rows with an enclosure
+        need = ((su > fam_best + opt.tolerance * scale) | ((su > feas) & (best <= feas))) & known
         flag = need.any(axis=1)
         done = ~flag
         if done.any():
             retired = np.maximum(retired, su[done].max(axis=0))
-            bad = done & (su > opt.feasibility).any(axis=1)
+            bad = done & (su[:, known] > opt.feasibility).any(axis=1)
             failed += list(mid[bad])
         leaves += int(done.sum())
         t_lo, t_hi, su = t_lo[flag], t_hi[flag], su[flag]
@@ -186,13 +195,13 @@ def certify(cons: GridConstraints, x: np.ndarray, options: CertifyOptions | None
         t_lo, t_hi = edges[:, :-1].ravel(), edges[:, 1:].ravel()
     leaves += len(t_lo)
     bound = np.maximum(retired, su.max(axis=0) if len(su) else -np.inf)
-    unproven = (su > opt.feasibility).any(axis=1) if len(su) else np.zeros(0, bool)
+    unproven = (su[:, known] > opt.feasibility).any(axis=1) if len(su) else np.zeros(0, bool)
     failed += list(0.5 * (t_lo + t_hi)[unproven])
     families = []
     for f in order:
         cols = np.flatnonzero(fam_arr == f)
         k = cols[int(np.argmax(bound[cols]))]
-        b = float(bound[k])
+        b = min(float(bound[k]), float(np.finfo(float).max))  # no enclosure: the largest float (JSON)
         families.append(FamilyBound(family=f, unit=UNITS[f], bound=b, sampled=float(best[cols].max()),
                                     worst_row=names[k], intervals=used[f], proven=bool(b <= opt.feasibility)))
     return Certificate(families=tuple(families), proven=all(f.proven for f in families),
