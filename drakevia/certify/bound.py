@@ -106,8 +106,9 @@ def _initial(breaks: np.ndarray, count: int) -> tuple[np.ndarray, np.ndarray]:
 
 def _slack_upper(lo: np.ndarray, hi: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray:
     """(K, R) upper bound of max(lb - g, g - ub) from enclosures [lo, hi] (inf-safe)."""
-    below = np.where(np.isfinite(lb), lb - lo, -np.inf)
-    above = np.where(np.isfinite(ub), hi - ub, -np.inf)
+    with np.errstate(invalid="ignore"):  # inf - inf of a one-sided row's open side: masked just below
+        below = np.where(np.isfinite(lb), lb - lo, -np.inf)
+        above = np.where(np.isfinite(ub), hi - ub, -np.inf)
     return np.nan_to_num(np.maximum(below, above), nan=np.inf)
 
 
