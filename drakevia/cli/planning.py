@@ -228,8 +228,19 @@ def _cmd_check(args: argparse.Namespace) -> int:
     return 0 if worst <= tol else 1
 
 
+def _cmd_certify(args: argparse.Namespace) -> int:
+    from drakevia.certify import CertifyOptions, certify_plan
+    from drakevia.planning.results import KickPlan
+
+    plan = KickPlan.load(args.plan)
+    tol = plan.kick_spec().sip.tolerance if args.feasibility is None else args.feasibility
+    cert = certify_plan(plan, CertifyOptions(feasibility=tol))
+    print(cert.summary())
+    return 0 if cert.proven else 1
+
+
 def add_commands(sub: Any, common: argparse.ArgumentParser) -> None:
-    """Add the info, robots, plan, replan, table1, check subcommands to ``sub`` (their parsers share ``common``)."""
+    """Add the info, robots, plan, replan, table1, check, certify subcommands to ``sub`` (their parsers share ``common``)."""
     p = sub.add_parser("info", help="summarise the robot model and its standing posture", parents=[common])
     p.add_argument("--robot", help=ROBOT_HELP)
     p.set_defaults(func=_cmd_info)
@@ -273,3 +284,10 @@ def add_commands(sub: Any, common: argparse.ArgumentParser) -> None:
     p.add_argument("--step", type=positive(1e-6, 100.0, "s"), default=1e-4,
                    help="check grid step in s (default 0.1 ms); at most half the motion")
     p.set_defaults(func=_cmd_check)
+    p = sub.add_parser("certify", parents=[common],
+                       help="prove a saved plan's limits for all t (exit 1 where one is not proven)")
+    p.add_argument("plan")
+    p.add_argument("--feasibility", type=number(0.0, 1.0, "in each row's unit"), default=None,
+                   help="tolerance of 'proven' in each row's unit (default: the plan's sip.tolerance; "
+                        "0: exact)")
+    p.set_defaults(func=_cmd_certify)

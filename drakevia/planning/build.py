@@ -108,7 +108,13 @@ def _verdict(problem: Problem, result: SipResult, impact: dict[str, Any]) -> tup
                      f"is trusted because every constraint verifies within sip.tolerance = {tol:g} on the "
                      f"{spec.sip.verify_step_s * 1000:g} ms verification grid with refined maxima (largest "
                      f"violation {criterion:.1e}) and the impact equalities hold to {EQUALITY_TOLERANCE:g}")
-    return bool(trusted and verified), notes
+    success = bool(trusted and verified)
+    cert = result.certificate
+    if cert is not None and not cert.proven:  # success needs the proof for all t (adaptive mode)
+        unproven = [f"{f.family} (bound {f.bound:.2e} {f.unit})" for f in cert.families if not f.proven]
+        notes.append(f"not certified for all t: {', '.join(unproven)}")
+        success = success and spec.sip.mode == "fixed"  # the fixed grid promises its points only
+    return success, notes
 
 
 def build_plan(problem: Problem, result: SipResult, wall_s: float,
@@ -150,4 +156,4 @@ def build_plan(problem: Problem, result: SipResult, wall_s: float,
               **({} if task.contact_point_m is None else {"contact_point_m": task.contact_point_m.tolist(),
                                                          "contact_normal": task.contact_normal.tolist()})},
         spec=json.loads(json.dumps(spec.to_dict())), samples=_samples(problem, x), replan=replan_dict,
-        notes=notes)
+        notes=notes, certificate=result.certificate)

@@ -69,6 +69,7 @@ class KickPlan:
     samples: dict[str, list]
     replan: dict[str, Any] | None = None
     notes: list[str] = field(default_factory=list)
+    certificate: Any = None  # drakevia.certify.Certificate (proof for all t), or None when not certified
     robot_sha256: str | None = None
 
     # ------------------------------------------------------------ accessors
@@ -161,6 +162,10 @@ class KickPlan:
         if unknown:
             raise SchemaError("plan", f"unknown fields {unknown}", "only KickPlan fields")
         data = validate_plan(data, cls.SCHEMA)
+        if data.get("certificate") is not None:
+            from drakevia.certify.result import Certificate
+
+            data = {**data, "certificate": Certificate.from_dict(data["certificate"])}
         base = Path(base_dir) if base_dir is not None else Path.cwd()
         data["robot_config"], data["urdf"] = resolve_robot_reference(data, base)
         shipped = shipped_name(data["robot_config"])
@@ -208,6 +213,9 @@ class KickPlan:
         (violation / tolerance), with its size, unit and the times it is violated."""
         tol = self.kick_spec().sip.tolerance
         items = violation_items(cons, viol, np.asarray(self.samples["t_s"]), tol)
+        if self.certificate is not None and not self.certificate.proven:  # the proof for all t failed
+            items += [(max(f.bound / tol, 1.0), f"{f.family} not proven for all t: bound {f.bound:.3g} "
+                       f"{f.unit} ({f.worst_row})") for f in self.certificate.families if not f.proven]
         if self.max_violation.get("joint_rad", 0) > tol:
             items.append((self.max_violation["joint_rad"] / tol,
                           f"joint limits exceeded by {self.max_violation['joint_rad']:.3g} rad"))

@@ -1,0 +1,248 @@
+"""Branch and bound over [0, tf]: prove every constraint row of a plan for all t.
+
+``certify(cons, x)`` partitions [0, tf] into intervals inside the trajectory's
+polynomial segments, encloses every row over every interval at once
+(drakevia.certify.enclosure), samples every row at the midpoints, and subdivides
+only the intervals that still matter for some row: those whose upper bound of the
+signed slack is above zero while no sample violates the row (not yet proven), or
+more than ``tolerance`` of the row's scale above the best sample (not yet tight).
+The other intervals retire with their bound, which is final. The bound of a row is
+the maximum over the leaves' enclosures, so it is sound whatever the budget.
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+import weakref
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from drakevia.certify.enclosure import enclose_rows, relief_breaks
+from drakevia.certify.result import Certificate, FamilyBound
+from drakevia.errors import InputError
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    from drakevia.model.humanoid import HumanoidModel
+    from drakevia.planning.constraints import GridConstraints
+    from drakevia.planning.problem import Problem
+    from drakevia.planning.results import KickPlan
+
+__all__ = ["CertifyOptions", "certify", "certify_plan", "problem_certifier"]
+
+UNITS = {"joint_rad": "rad", "torque_nm": "N m", "zmp_m": "m", "normal_force_n": "N",
+         "foot_height_m": "m", "leg_clearance_m": "m", "ball_distance_m": "m"}
+_DYNAMICS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+@dataclass(frozen=True)
+class CertifyOptions:
+    """Parameters of the search.
+
+    Attributes:
+        degree: degree in t of the Taylor models (1, 2 or 3; 3 needs about half the intervals of 2
+            at ~1.5x the cost of each: 25-30% less time on the Table 1/2 plans).
+        initial_intervals: intervals of the first pass over [0, tf] (split at the via times).
+        split: pieces each refined interval is cut into, at least; more when few are refined, so
+            that a pass encloses about ``batch`` intervals (a pass costs a fixed ~7 ms CPU).
+        batch: intervals per pass aimed at when splitting.
+        tolerance: refine until each row's bound is within this fraction of its scale
+            (limit span, or |limit| for a one-sided row) of its best sample.
+        feasibility: a row is proven when its bound is at most this (in the row's unit): the
+            plan's own success tolerance (``SipSpec.tolerance``, 1e-6); 0 proves the exact limits.
+        max_rounds: enclosure passes at most.
+        max_intervals: intervals enclosed in one pass at most (the search stops before).
+    """
+
+    degree: int = 3
+    initial_intervals: int = 40
+    split: int = 4
+    batch: int = 40
+    tolerance: float = 5e-3
+    feasibility: float = 1e-6
+    max_rounds: int = 12
+    max_intervals: int = 4096
+
+    def __post_init__(self) -> None:
+        checks = (("degree", self.degree in (1, 2, 3), "1, 2 or 3"),
+                  ("initial_intervals", int(self.initial_intervals) >= 1, "an integer >= 1"),
+                  ("split", int(self.split) >= 2, "an integer >= 2"),
+                  ("batch", int(self.batch) >= 1, "an integer >= 1"),
+                  ("tolerance", 0 < float(self.tolerance) < 1, "a fraction in (0, 1)"),
+                  ("feasibility", 0 <= float(self.feasibility) < 1,
+                   "a tolerance in [0, 1) in each row's unit"),
+                  ("max_rounds", int(self.max_rounds) >= 1, "an integer >= 1"),
+                  ("max_intervals", int(self.max_intervals) >= 1, "an integer >= 1"))
+        for name, ok, expected in checks:
+            if not ok:
+                raise InputError(f"certify.{name}", getattr(self, name), expected)
+
+
+def _rows(cons: GridConstraints) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str], list[str]]:
+    """lb, ub, scale, family and name of every row: joints first, then cons' rows."""
+    lim = np.asarray(cons.model.position_limits_rad, dtype=float)
+    lb = np.concatenate([lim[:, 0], cons.lb])
+    ub = np.concatenate([lim[:, 1], cons.ub])
+    scale = np.concatenate([lim[:, 1] - lim[:, 0], cons.row_scale])
+    fams = ["joint_rad"] * len(lim) + list(cons.row_family)
+    names = [f"joint {j}" for j in cons.model.joint_names] + list(cons.row_names)
+    return lb, ub, scale, fams, names
+
+
+def _initial(breaks: np.ndarray, count: int) -> tuple[np.ndarray, np.ndarray]:
+    """About ``count`` equal intervals over [0, tf], none straddling a break."""
+    lo, hi, step = [], [], breaks[-1] / count
+    for a, b in itertools.pairwise(breaks):
+        e = np.linspace(a, b, max(1, int(np.ceil((b - a) / step - 1e-9))) + 1)
+        e[-1] = b
+        lo.append(e[:-1])
+        hi.append(e[1:])
+    return np.concatenate(lo), np.concatenate(hi)
+
+
+def _slack_upper(lo: np.ndarray, hi: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray:
+    """(K, R) upper bound of max(lb - g, g - ub) from enclosures [lo, hi] (inf-safe)."""
+    with np.errstate(invalid="ignore"):  # inf - inf of a one-sided row's open side: masked just below
+        below = np.where(np.isfinite(lb), lb - lo, -np.inf)
+        above = np.where(np.isfinite(ub), hi - ub, -np.inf)
+    return np.nan_to_num(np.maximum(below, above), nan=np.inf)
+
+
+def certify(cons: GridConstraints, x: np.ndarray, options: CertifyOptions | None = None) -> Certificate:
+    """Prove (or fail to prove) every limit of ``cons`` for all t in [0, tf] along parameters ``x``.
+
+    Args:
+        cons: the plan's GridConstraints (drakevia.planning.constraints).
+        x: the full parameter vector X.
+        options: search parameters (CertifyOptions()).
+
+    Returns:
+        A Certificate: per family the proven upper bound of the signed slack, the best
+        sample, the intervals used and whether it is proven; the midpoints of the
+        intervals that remain unproven.
+    """
+    from drakevia.model.batch_dynamics import BatchDynamics
+
+    opt = options or CertifyOptions()
+    wall = time.perf_counter()
+    x = np.asarray(x, dtype=float)
+    if x.shape != (cons.n_x,) or not np.all(np.isfinite(x)):
+        raise InputError("x", f"array of shape {x.shape}", f"{cons.n_x} finite parameters")
+    bd = _DYNAMICS.get(cons.model)
+    if bd is None:  # the model's tree is read once per model
+        bd = _DYNAMICS[cons.model] = BatchDynamics(cons.model)
+    points = bd._groups(cons._points)
+    traj = cons.trajectory(x)
+    seg_coef = traj._segment_coefficients  # type: ignore[attr-defined]
+    lb, ub, scale, fams, names = _rows(cons)
+    fam_arr = np.array(fams)
+    order = [f for f in UNITS if f in fams]
+    fams_order = sorted(set(fams))
+    fam_idx = np.array([fams_order.index(f) for f in fams])
+    breaks = np.union1d(cons.param.basis.breaks, relief_breaks(cons))  # type: ignore[attr-defined]
+    t_lo, t_hi = _initial(breaks, opt.initial_intervals)
+    best = np.full(len(lb), -np.inf)  # a value of the slack that is provably reached, per row (unit)
+    retired = np.full(len(lb), -np.inf)  # bound over retired leaves per row (unit)
+    used = {f: len(t_lo) for f in order}
+    leaves, rounds, notes, failed = 0, 0, [], []
+    su = np.zeros((0, len(lb)))
+    while True:
+        rounds += 1
+        enc = enclose_rows(cons, bd, points, seg_coef, t_lo, t_hi, opt.degree)
+        missing = len(cons.lb) - enc.lo.shape[1]
+        if missing > 0:  # rows this certificate has no enclosure for: unbounded, so never proven
+            inf = np.full((len(t_lo), missing), np.inf)
+            enc.lo, enc.hi = np.hstack([enc.lo, -inf]), np.hstack([enc.hi, inf])
+            enc.reach_lo, enc.reach_hi = np.hstack([enc.reach_lo, inf]), np.hstack([enc.reach_hi, -inf])
+            if rounds == 1:
+                notes.append(f"no enclosure for {sorted(set(fams[-missing:]))} (rows added after the "
+                             f"certificate's families): not proven")
+        su = _slack_upper(np.hstack([enc.q_lo, enc.lo]), np.hstack([enc.q_hi, enc.hi]), lb, ub)
+        mid = 0.5 * (t_lo + t_hi)
+        # the enclosures' inner side: each row reaches these values somewhere in its interval
+        reach = _slack_upper(np.hstack([enc.q_reach_lo, enc.reach_lo]),
+                             np.hstack([enc.q_reach_hi, enc.reach_hi]), lb, ub)
+        best = np.maximum(best, np.where(np.isfinite(reach), reach, -np.inf).max(axis=0))
+        feas = opt.feasibility
+        # tight: only what could hold a family's bound must come within tolerance of the family's
+        # best reached value (a row far below its family's maximum needs no tighter bound)
+        fam_best = np.array([best[fam_arr == f].max() for f in fams_order])[fam_idx]
+        known = np.arange(len(lb)) < len(lb) - max(missing, 0)  # rows with an enclosure
+        need = ((su > fam_best + opt.tolerance * scale) | ((su > feas) & (best <= feas))) & known
+        flag = need.any(axis=1)
+        done = ~flag
+        if done.any():
+            retired = np.maximum(retired, su[done].max(axis=0))
+            bad = done & (su[:, known] > opt.feasibility).any(axis=1)
+            failed += list(mid[bad])
+        leaves += int(done.sum())
+        t_lo, t_hi, su = t_lo[flag], t_hi[flag], su[flag]
+        if not flag.any():
+            break
+        if rounds >= opt.max_rounds or flag.sum() * opt.split > opt.max_intervals:
+            notes.append(f"search budget reached with {int(flag.sum())} intervals still open "
+                         f"(rounds {rounds}, max_intervals {opt.max_intervals}); their bounds stand")
+            break
+        pieces = int(np.clip(np.ceil(opt.batch / flag.sum()), opt.split, 32))
+        for f in order:
+            used[f] += (pieces - 1) * int(need[flag][:, fam_arr == f].any(axis=1).sum())
+        frac = np.linspace(0.0, 1.0, pieces + 1)
+        edges = t_lo[:, None] + (t_hi - t_lo)[:, None] * frac[None]
+        edges[:, -1] = t_hi
+        t_lo, t_hi = edges[:, :-1].ravel(), edges[:, 1:].ravel()
+    leaves += len(t_lo)
+    bound = np.maximum(retired, su.max(axis=0) if len(su) else -np.inf)
+    unproven = (su[:, known] > opt.feasibility).any(axis=1) if len(su) else np.zeros(0, bool)
+    failed += list(0.5 * (t_lo + t_hi)[unproven])
+    families = []
+    for f in order:
+        cols = np.flatnonzero(fam_arr == f)
+        k = cols[int(np.argmax(bound[cols]))]
+        b = min(float(bound[k]), float(np.finfo(float).max))  # no enclosure: the largest float (JSON)
+        families.append(FamilyBound(family=f, unit=UNITS[f], bound=b, sampled=float(best[cols].max()),
+                                    worst_row=names[k], intervals=used[f], proven=bool(b <= opt.feasibility)))
+    return Certificate(families=tuple(families), proven=all(f.proven for f in families),
+                       feasibility=opt.feasibility, intervals=leaves,
+                       rounds=rounds, degree=opt.degree, wall_s=time.perf_counter() - wall,
+                       failed_t_s=tuple(sorted(float(t) for t in failed)), notes=tuple(notes))
+
+
+def certify_plan(plan: KickPlan, options: CertifyOptions | None = None,
+                 cons: GridConstraints | None = None, model: HumanoidModel | None = None) -> Certificate:
+    """The certificate of a KickPlan: its rows are rebuilt from its spec and parameterisation unless given.
+
+    Args:
+        plan: a planned or loaded KickPlan.
+        options: search parameters (default: ``feasibility`` = the plan's ``sip.tolerance``).
+        cons: the plan's GridConstraints, when at hand.
+        model: the robot (default: the spec's, loaded).
+    """
+    spec = plan.kick_spec()
+    if cons is None:
+        from drakevia.model.loading import load_model
+        from drakevia.planning.constraints import GridConstraints as _Grid
+
+        cons = _Grid(model or load_model(spec.robot), plan.parameterisation(), spec.limits)  # type: ignore[arg-type]
+    if options is None:
+        options = CertifyOptions(feasibility=spec.sip.tolerance)
+    return certify(cons, plan.x(), options)
+
+
+def problem_certifier(problem: Problem, options: CertifyOptions | None = None
+                      ) -> Callable[[np.ndarray], Certificate] | None:
+    """The function X -> certificate of a planning problem.
+
+    None unless the problem is parameterised by via-points: the certificate reads the exact
+    piecewise quintics of ``ViaPointParameterisation``.
+    """
+    from drakevia.trajectory.parameterisation import ViaPointParameterisation
+
+    if not isinstance(problem.param, ViaPointParameterisation):
+        return None
+    opt = options or CertifyOptions(feasibility=problem.spec.sip.tolerance)
+    cons = problem.cons
+    return lambda x: certify(cons, x, opt)
