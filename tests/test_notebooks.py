@@ -30,6 +30,7 @@ def test_notebooks_match_their_generator():
     assert callable(make_notebooks.main)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
 def test_notebook_runs(path, tmp_path):
     import nbformat

@@ -24,6 +24,7 @@ def test_minibot_urdf_is_up_to_date():
     assert module.build() == (ROOT / "tests" / "models" / "minibot.urdf").read_text()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["ground", "air"])
 def test_minibot_kicks_with_its_left_foot(kind):
     model = load_model(MINIBOT)

@@ -21,6 +21,8 @@ from drakevia.planning.experiments import (
 from drakevia.planning.results import KickPlan
 from drakevia.planning.table import run_table
 
+pytestmark = pytest.mark.slow  # all twelve cases with both solvers: minutes
+
 PLANS = experiment_names(include_replans=False)
 
 
