@@ -16,9 +16,16 @@ reverse the spin: it is capped at the one that stops the rolling motion
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 
-__all__ = ["ROLLING_SLIP_M_S", "rolling_resistance_moment", "slip_velocity"]
+if TYPE_CHECKING:
+    from drakevia.sim.diagram import SimScene
+    from drakevia.sim.settings import SimSettings
+
+__all__ = ["ROLLING_SLIP_M_S", "rolling_hook", "rolling_resistance_moment", "slip_velocity"]
 
 #: Below this contact-point slip speed (m/s) the ball counts as rolling.
 ROLLING_SLIP_M_S = 0.02
@@ -49,3 +56,38 @@ def rolling_resistance_moment(
         return np.zeros(3)
     cap = (1 + inertia_ratio) * mass_kg * radius_m**2 * speed / dt_s
     return -min(c_rr * normal_force_n * radius_m, cap) * w / speed
+
+
+def rolling_hook(plant: Any, sim: SimScene, settings: SimSettings) -> tuple[Any, Callable[[Any, float], list] | None]:
+    """The applied-force port and a function (context, floor normal force) -> the ball's
+    rolling-resistance wrench list; (None, None) without rolling resistance.
+
+    Args:
+        plant: the scene's MultibodyPlant (Any: pydrake's stubs do not type its ports).
+        sim: the built scene (its ball body and radius).
+        settings: the run's settings (``ball_rolling_resistance``, ``time_step_s``).
+    """
+    if settings.ball_rolling_resistance <= 0:
+        return None, None
+    from pydrake.multibody.math import SpatialForce
+    from pydrake.multibody.plant import ExternallyAppliedSpatialForce
+
+    ball = sim.ball
+    mass = ball.default_mass()
+    radius = sim.ball_radius_m
+    inertia_ratio = float(ball.default_rotational_inertia().get_moments()[0]) / (mass * radius**2)
+
+    def force(pctx: Any, normal_force_n: float) -> list:
+        velocity = ball.EvalSpatialVelocityInWorld(pctx)
+        omega = velocity.rotational()
+        rolling = np.linalg.norm(slip_velocity(velocity.translational(), omega, radius)) < ROLLING_SLIP_M_S
+        moment: Any = rolling_resistance_moment(omega, float(normal_force_n) if rolling else 0.0,
+                                                settings.ball_rolling_resistance, radius, mass, inertia_ratio,
+                                                settings.time_step_s)
+        applied = ExternallyAppliedSpatialForce()
+        applied.body_index = ball.index()
+        applied.p_BoBq_B = np.zeros(3)
+        zero: Any = np.zeros(3)  # Any: the stubs want ndarray[float64], numpy's shapes differ
+        applied.F_Bq_W = SpatialForce(moment, zero)
+        return [applied]
+    return plant.get_applied_spatial_force_input_port(), force
