@@ -15,7 +15,8 @@ from typing import Any
 
 from drakevia.errors import InputError
 
-__all__ = ["boolean", "choice", "integer", "mapping", "number", "numbers", "optional", "text", "type_name"]
+__all__ = ["boolean", "choice", "integer", "mapping", "number", "numbers", "option_value", "optional",
+           "set_field", "text", "type_name"]
 
 _TRUE, _FALSE = ("true", "yes", "on"), ("false", "no", "off")
 
@@ -117,3 +118,26 @@ def type_name(value: Any) -> str:
     names = {dict: "a mapping", list: "a list", str: "a string", bool: "a boolean", int: "an integer",
              float: "a number", type(None): "nothing (null or an empty document)"}
     return names.get(type(value), type(value).__name__)
+
+
+def set_field(obj: Any, name: str, value: Any) -> None:
+    """Store a coerced value on a frozen dataclass (in its __post_init__)."""
+    object.__setattr__(obj, name, value)
+
+
+def option_value(name: str, value: Any) -> int | float | str:
+    """A solver option value: an int, a float or a string (a numeric string becomes a number)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+        raise InputError(name, value, "a number or a string (the solver's option value)")
+    if isinstance(value, str):
+        try:
+            return int(value.strip())
+        except ValueError:
+            pass
+        try:
+            return number(name, value)
+        except InputError:
+            return text(name, value, 200)
+    if isinstance(value, float) and not math.isfinite(value):
+        raise InputError(name, value, "a finite number or a string (the solver's option value)")
+    return value

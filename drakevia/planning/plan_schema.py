@@ -130,7 +130,7 @@ def _trajectory_matches(data: dict, arrays: dict) -> None:
 
 
 def _scalars(data: dict, schema: int) -> None:
-    from drakevia.planning.spec import SIP_MODES, SOLVERS
+    from drakevia.planning.solve_spec import SIP_MODES, SOLVERS
 
     if isinstance(data["schema_version"], bool) or data["schema_version"] != schema:
         raise _E("schema_version", data["schema_version"], f"{schema} (this drakevia's KickPlan format)")

@@ -9,32 +9,26 @@ names the offending one; ``to_dict`` writes the same format back.
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from drakevia import _coerce as _c
 from drakevia.errors import InputError
+from drakevia.planning.documents import read_document, resolve_robot
+from drakevia.planning.solve_spec import MAX_SAMPLES, SipSpec, SolverSpec
 
-__all__ = ["BallSpec", "BallTarget", "ImpactSpec", "KickSpec", "LimitsSpec", "SipSpec", "SolverSpec"]
+__all__ = ["MAX_SAMPLES", "BallSpec", "BallTarget", "ImpactSpec", "KickSpec", "LimitsSpec", "SipSpec",
+           "SolverSpec", "read_document"]
+
 
 KICKS = ("ground", "air")
 CONTACTS = ("surface", "toe")
-SOLVERS = ("snopt", "ipopt")
-SIP_MODES = ("adaptive", "fixed")
 MAX_VIA_POINTS = 20
-MAX_SAMPLES = 200_000  # verification samples over [0, tf]; beyond this a check takes hours
-MAX_GRID_POINTS = 20_000  # points of a coarse or fixed SIP grid
-MAX_FILE_BYTES = 10_000_000
 
 
-def _set(obj: Any, name: str, value: Any) -> None:
-    """Store a coerced value on a frozen dataclass (in __post_init__)."""
-    object.__setattr__(obj, name, value)
+_set = _c.set_field
 
 
 def _finite(name: str, value: Any, lo: float = -math.inf, hi: float = math.inf,
@@ -45,76 +39,6 @@ def _finite(name: str, value: Any, lo: float = -math.inf, hi: float = math.inf,
 
 def _choice(name: str, value: Any, options: tuple[str, ...]) -> str:
     return _c.choice(name, value, options)
-
-
-def _option_value(name: str, value: Any) -> int | float | str:
-    """A solver option value: an int, a float or a string (a numeric string becomes a number)."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, str)):
-        raise InputError(name, value, "a number or a string (the solver's option value)")
-    if isinstance(value, str):
-        try:
-            return int(value.strip())
-        except ValueError:
-            pass
-        try:
-            return _c.number(name, value)
-        except InputError:
-            return _c.text(name, value, 200)
-    if isinstance(value, float) and not math.isfinite(value):
-        raise InputError(name, value, "a finite number or a string (the solver's option value)")
-    return value
-
-
-def resolve_robot(ref: str | None, base_dir: Path | None) -> str | None:
-    """A spec's ``robot`` as a stable reference: None for HOAP-3, a shipped robot's name, or the
-    absolute path of a config (a relative path is read from ``base_dir``, the folder of the file
-    that names it)."""
-    from drakevia.model.config import default_robot_config_path
-    from drakevia.model.loading import resolve_robot as resolve_path
-    from drakevia.model.loading import robot_reference
-
-    if ref is None:
-        return None
-    path = resolve_path(ref, base_dir)
-    if path.resolve() == default_robot_config_path().resolve():
-        return None
-    return robot_reference(path)
-
-
-def read_document(path: str | Path, field_name: str = "config", error: type[InputError] = InputError,
-                  what: str = "") -> Any:
-    """The parsed YAML or JSON document of a file (JSON for ``.json``, YAML otherwise), or a
-    clear ``error`` naming ``field_name`` for a missing, unreadable, binary, huge or malformed file."""
-    path = Path(path)
-    kind = "JSON" if path.suffix.lower() == ".json" else "YAML"
-    label = kind if kind == "JSON" else (path.suffix[1:] or kind)  # "valid yaml" for a .yaml file
-    if not path.is_file():
-        raise error(field_name, str(path), f"an existing {what or kind} file")
-    try:
-        raw = path.read_bytes()
-    except OSError as exc:
-        raise error(field_name, str(path), f"a readable file ({exc.strerror})") from None
-    if len(raw) > MAX_FILE_BYTES:
-        raise error(field_name, str(path), f"a file under {MAX_FILE_BYTES // 1_000_000} MB")
-    try:
-        text = raw.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise error(field_name, str(path),
-                    f"a UTF-8 text {kind} file (byte {exc.start} is not text)") from None
-    if "\x00" in text:
-        raise error(field_name, str(path), f"a text {kind} file (it contains NUL bytes)")
-    try:
-        return json.loads(text) if kind == "JSON" else yaml.safe_load(text)
-    except json.JSONDecodeError as exc:
-        raise error(field_name, str(path), f"valid {label} ({exc.msg} at line {exc.lineno}, "
-                    f"column {exc.colno})") from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        problem = getattr(exc, "problem", None) or type(exc).__name__
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
-        raise error(field_name, str(path), f"valid {label} ({problem}{where})") from None
-    except (RecursionError, ValueError, OverflowError) as exc:
-        raise error(field_name, str(path), f"valid {kind} ({type(exc).__name__})") from None
 
 
 @dataclass(frozen=True)
@@ -240,82 +164,6 @@ class LimitsSpec:
                                                open_lo=True))
         _set(self, "leg_clearance", _c.boolean("limits.leg_clearance", self.leg_clearance))
         _set(self, "ball_clearance", _c.boolean("limits.ball_clearance", self.ball_clearance))
-
-
-@dataclass(frozen=True)
-class SipSpec:
-    """Semi-infinite handling. Times in seconds, violations in each family's unit.
-
-    mode: "adaptive" (coarse grid, then add the verification grid's worst
-        points until the violation is within tolerance) or "fixed" (one grid).
-    grid_margin: on the optimiser's grid every limit is tightened by this much
-        (in each family's unit: N m, m, N, rad), so that the small moves of a
-        maximum between rounds stay inside the true limit, which is what the
-        verification checks.
-    """
-
-    mode: str = "adaptive"
-    coarse_step_s: float = 0.05
-    fixed_step_s: float = 0.005
-    verify_step_s: float = 0.001
-    tolerance: float = 1e-6
-    max_rounds: int = 12
-    grid_margin: float = 1e-4
-
-    def __post_init__(self) -> None:
-        _choice("sip.mode", self.mode, SIP_MODES)
-        _set(self, "coarse_step_s", _finite("sip.coarse_step_s", self.coarse_step_s, 1e-4, 10.0))
-        _set(self, "fixed_step_s", _finite("sip.fixed_step_s", self.fixed_step_s, 1e-4, 10.0))
-        _set(self, "verify_step_s", _finite("sip.verify_step_s", self.verify_step_s, 1e-5, 1.0))
-        _set(self, "tolerance", _finite("sip.tolerance", self.tolerance, 0.0, 1.0, open_lo=True))
-        _set(self, "grid_margin", _finite("sip.grid_margin", self.grid_margin, 0.0, 1.0))
-        _set(self, "max_rounds", _c.integer("sip.max_rounds", self.max_rounds, 1, 100))
-
-    def check_against(self, tf: float) -> None:
-        """Refuse grids that cannot work for a motion of ``tf`` seconds (no interior point, or so
-        many points that a round never ends)."""
-        for name, step, most in (("sip.coarse_step_s", self.coarse_step_s, MAX_GRID_POINTS),
-                                 ("sip.fixed_step_s", self.fixed_step_s, MAX_GRID_POINTS),
-                                 ("sip.verify_step_s", self.verify_step_s, MAX_SAMPLES)):
-            if step > tf / 2:
-                raise InputError(name, step, f"a step of at most tf_s / 2 = {tf / 2:g} s (the grid needs "
-                                 "points inside the motion)")
-            if tf / step > most:
-                raise InputError(name, step, f"a step of at least tf_s / {most} = {tf / most:.3g} s "
-                                 f"(at most {most} grid points)")
-
-
-@dataclass(frozen=True)
-class SolverSpec:
-    """Solver choice. ``options`` are passed to the solver verbatim (SNOPT or Ipopt names)
-    and override drakevia's defaults (for Ipopt: SR1 quasi-Newton updates, SPRAL with
-    METIS ordering, no matching scaling, spral_nemin 1; rows scaled by their limit span).
-
-    time_limit_s: wall-clock budget of the whole semi-infinite loop: no new
-        round starts after it (the SNOPT of the pip wheel has no time-limit
-        option; Ipopt also gets it as max_wall_time per solve).
-    dynamics: "fast" evaluates the grid with drakevia's vectorised Newton-Euler
-        pass over all samples (BatchDynamics, checked against Drake to 1e-10 by
-        the tests); "drake" calls Drake's AutoDiff inverse dynamics per sample
-        (DrakeGridDynamics).
-    """
-
-    name: str = "snopt"
-    max_iterations: int = 500
-    time_limit_s: float | None = None
-    options: dict[str, Any] = field(default_factory=dict)
-    dynamics: str = "fast"
-
-    def __post_init__(self) -> None:
-        _choice("solver.name", self.name, SOLVERS)
-        _choice("solver.dynamics", self.dynamics, ("fast", "drake"))
-        _set(self, "max_iterations", _c.integer("solver.max_iterations", self.max_iterations, 1, 100_000))
-        _set(self, "time_limit_s", _c.optional(_c.number, "solver.time_limit_s", self.time_limit_s, 0.0, 1e6,
-                                               open_lo=True))
-        options = _c.mapping("solver.options", self.options)
-        for key in options:
-            _c.text(f"solver.options key {key!r}", key, 200)
-        _set(self, "options", {k: _option_value(f"solver.options[{k!r}]", v) for k, v in options.items()})
 
 
 @dataclass(frozen=True)

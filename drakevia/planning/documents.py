@@ -1,0 +1,72 @@
+"""Reading spec and plan files: the parsed document of a YAML or JSON file, and a spec's robot reference.
+
+A file that cannot be read (missing, unreadable, binary, over ``MAX_FILE_BYTES``,
+malformed) is refused with one clear error naming the field, the path and what
+was expected.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from drakevia.errors import InputError
+
+__all__ = ["MAX_FILE_BYTES", "read_document", "resolve_robot"]
+
+MAX_FILE_BYTES = 10_000_000
+
+
+def resolve_robot(ref: str | None, base_dir: Path | None) -> str | None:
+    """A spec's ``robot`` as a stable reference: None for HOAP-3, a shipped robot's name, or the
+    absolute path of a config (a relative path is read from ``base_dir``, the folder of the file
+    that names it)."""
+    from drakevia.model.config import default_robot_config_path
+    from drakevia.model.loading import resolve_robot as resolve_path
+    from drakevia.model.loading import robot_reference
+
+    if ref is None:
+        return None
+    path = resolve_path(ref, base_dir)
+    if path.resolve() == default_robot_config_path().resolve():
+        return None
+    return robot_reference(path)
+
+
+def read_document(path: str | Path, field_name: str = "config", error: type[InputError] = InputError,
+                  what: str = "") -> Any:
+    """The parsed YAML or JSON document of a file (JSON for ``.json``, YAML otherwise), or a
+    clear ``error`` naming ``field_name`` for a missing, unreadable, binary, huge or malformed file."""
+    path = Path(path)
+    kind = "JSON" if path.suffix.lower() == ".json" else "YAML"
+    label = kind if kind == "JSON" else (path.suffix[1:] or kind)  # "valid yaml" for a .yaml file
+    if not path.is_file():
+        raise error(field_name, str(path), f"an existing {what or kind} file")
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise error(field_name, str(path), f"a readable file ({exc.strerror})") from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise error(field_name, str(path), f"a file under {MAX_FILE_BYTES // 1_000_000} MB")
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise error(field_name, str(path),
+                    f"a UTF-8 text {kind} file (byte {exc.start} is not text)") from None
+    if "\x00" in text:
+        raise error(field_name, str(path), f"a text {kind} file (it contains NUL bytes)")
+    try:
+        return json.loads(text) if kind == "JSON" else yaml.safe_load(text)
+    except json.JSONDecodeError as exc:
+        raise error(field_name, str(path), f"valid {label} ({exc.msg} at line {exc.lineno}, "
+                    f"column {exc.colno})") from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        problem = getattr(exc, "problem", None) or type(exc).__name__
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        raise error(field_name, str(path), f"valid {label} ({problem}{where})") from None
+    except (RecursionError, ValueError, OverflowError) as exc:
+        raise error(field_name, str(path), f"valid {kind} ({type(exc).__name__})") from None
