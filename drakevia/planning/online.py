@@ -41,7 +41,7 @@ from drakevia.planning.results import EQUALITY_TOLERANCE, KickPlan
 from drakevia.planning.sip import SipLoop, SipResult, uniform_grid
 from drakevia.planning.spec import BallSpec, KickSpec
 from drakevia.planning.task import KickTask, rotation_error
-from drakevia.trajectory.minjerk import MinJerkBasis
+from drakevia.trajectory.minjerk_basis import MinJerkBasis
 from drakevia.trajectory.parameterisation import ViaPointParameterisation
 
 __all__ = ["OnlineOptions", "moved_ball", "replan_from_state"]

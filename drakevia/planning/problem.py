@@ -21,7 +21,7 @@ from drakevia.planning.ball_rows import ball_clearance
 from drakevia.planning.constraints import GridConstraints
 from drakevia.planning.spec import KickSpec
 from drakevia.planning.task import KickTask
-from drakevia.trajectory.minjerk import MinJerkBasis
+from drakevia.trajectory.minjerk_basis import MinJerkBasis
 from drakevia.trajectory.parameterisation import (
     Parameterisation,
     ViaPointParameterisation,
