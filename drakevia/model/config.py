@@ -65,10 +65,12 @@ class RobotConfig:
 
     @property
     def support_rectangle(self) -> SoleRectangle:
+        """The support sole's rectangle (m, sole frame)."""
         return self.sole_rectangles_m[self.support_sole_frame]
 
     @property
     def kicking_rectangle(self) -> SoleRectangle:
+        """The kicking sole's rectangle (m, sole frame)."""
         return self.sole_rectangles_m[self.kicking_sole_frame]
 
     @property

@@ -22,6 +22,7 @@ class SoleRectangle:
 
     @property
     def centre_m(self) -> tuple[float, float]:
+        """The rectangle's centre (x, y) in m."""
         return ((self.x_m[0] + self.x_m[1]) / 2, (self.y_m[0] + self.y_m[1]) / 2)
 
     def corners_m(self) -> list[tuple[float, float, float]]:

@@ -51,6 +51,7 @@ class InverseDynamics:
 
     @property
     def force_n(self) -> np.ndarray:
+        """The wrenches' force parts (K, 3) in N."""
         return self.wrench[:, 3:]
 
     @property
@@ -106,6 +107,7 @@ class HumanoidModel:
 
     @property
     def n(self) -> int:
+        """The number of joints."""
         return len(self.joint_names)
 
     @property

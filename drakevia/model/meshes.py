@@ -75,6 +75,7 @@ class MeshFilter:
     dropped: list[str] = field(default_factory=list)
 
     def __call__(self, element: ET.Element, mesh: ET.Element, path: Path, kind: str) -> bool:
+        """Whether to keep ``mesh`` (at ``path``) of a visual or collision ``element`` (``kind``)."""
         suffix = path.suffix.lower()
         if kind == "collision":
             if suffix in DRAKE_COLLISION and path.is_file():

@@ -53,9 +53,11 @@ class UrdfInfo:
 
     @property
     def moving_joints(self) -> tuple[str, ...]:
+        """The names of the joints that move (not fixed), in file order."""
         return tuple(n for n, j in self.joints.items() if j.type in MOVING_TYPES)
 
     def parent_joint_of(self, link: str) -> JointInfo | None:
+        """The joint whose child is ``link``; None for the root."""
         for joint in self.joints.values():
             if joint.child == link:
                 return joint

@@ -31,6 +31,7 @@ TRUSTED_SNOPT_INFO = (3, 41)
 
 
 def solver_info(status: str) -> int | None:
+    """The solver's info code in a status text ("... (info 41)"), None without one."""
     found = re.search(r"\(info (-?\d+)\)", status)
     return int(found.group(1)) if found else None
 

@@ -34,6 +34,7 @@ def box_contact_point(centre_m, half_extents_m, normal, near_m, tol: float = 1e-
 
 
 def rot_y(angle_rad: float) -> np.ndarray:
+    """The rotation matrix (3, 3) about y by ``angle_rad``."""
     c, s = np.cos(angle_rad), np.sin(angle_rad)
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
@@ -76,6 +77,7 @@ class KickTask:
 
     @classmethod
     def from_spec(cls, spec: KickSpec, model: HumanoidModel, standing_q: np.ndarray) -> "KickTask":
+        """The task of ``spec`` for ``model`` standing at ``standing_q`` (rad)."""
         from drakevia.ball.sdf import kicking_sole_box
 
         cfg = model.config

@@ -46,9 +46,11 @@ class ContactTally:
     ball_robot_normals: list
 
     def get(self, a: str, b: str) -> np.ndarray:
+        """The wrench (6,) role ``b`` applies to role ``a`` (zeros without contact)."""
         return self.wrench.get((a, b), np.zeros(6))
 
     def force_on_ball_from_robot(self) -> np.ndarray:
+        """The force (3,) in N of all robot parts on the ball."""
         return sum((self.get("ball", r)[:3] for r in ("kicking_foot", "support_foot", "robot")), np.zeros(3))
 
 

@@ -60,6 +60,7 @@ class SceneSpec:
                                  f"None or a distance in (0, goal_distance_m = {self.goal_distance_m}) m")
 
     def without_obstacle(self) -> SceneSpec:
+        """A copy without the obstacle."""
         from dataclasses import replace
         return replace(self, obstacle_distance_m=None)
 

@@ -99,6 +99,7 @@ class SimSettings:
             raise InputError("restitution", self.restitution, "a coefficient in [0, 1]")
 
     def to_dict(self) -> dict[str, Any]:
+        """Every field as plain data."""
         return asdict(self)
 
 

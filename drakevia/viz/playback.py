@@ -64,6 +64,7 @@ class BallFlight:
 
     @classmethod
     def from_plan(cls, plan: KickPlan, scene: SceneSpec | None = None) -> BallFlight:
+        """The ball's flight after the impact of ``plan`` in ``scene`` (None: scaled to the plan)."""
         scene = scene or scene_for_plan(plan)
         spec = plan.kick_spec()
         v = np.asarray(plan.impact["velocity_m_s"], dtype=float)
@@ -113,6 +114,7 @@ class KickScene:
         self.plant.SetPositions(self.plant_context, q)
 
     def publish(self) -> None:
+        """Publish the current state to Meshcat."""
         self.visualizer.ForcedPublish(self.visualizer.GetMyContextFromRoot(self.context))
 
 
@@ -233,8 +235,12 @@ def animate(plan: KickPlan, meshcat: Any, fps: float = 60.0, ball_flight: bool =
     recording lasts until it reaches the goal line; otherwise it ends at tf.
 
     Args:
+        plan: the kick to show.
         meshcat: a :class:`KickScene` from :func:`build_scene` (built with the same
             fps), or a Meshcat on which one is built with ``scene``.
+        fps: frames per second of the recording.
+        ball_flight: move the ball after impact (see above).
+        scene: the scene when ``meshcat`` is a Meshcat (None: scaled to the plan).
     """
     from pydrake.math import RigidTransform
 
