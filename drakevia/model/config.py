@@ -20,7 +20,10 @@ __all__ = ["ClearancePair", "FrameSpec", "RobotConfig", "SoleRectangle", "defaul
 
 # The models live at the top of the repository (``models/``); a wheel installs the
 # same files as data under ``<prefix>/share/drakevia/models`` (pyproject data-files).
-_MODEL_DIRS = (Path(__file__).resolve().parents[2] / "models", Path(sys.prefix) / "share" / "drakevia" / "models")
+_MODEL_DIRS = (
+    Path(__file__).resolve().parents[2] / "models",
+    Path(sys.prefix) / "share" / "drakevia" / "models",
+)
 
 
 def default_robot_config_path() -> Path:

@@ -59,15 +59,22 @@ def _check_joints(controlled: tuple[str, ...], held: dict[str, float], info: Urd
         if joint.type not in MOVING_TYPES:
             raise InputError(f"controlled_joints[{i}]", name, f"a moving joint (it is {joint.type!r})")
         if name in held:
-            raise InputError(f"held_joint_positions_rad[{name!r}]", held[name],
-                             "no entry: the joint is in controlled_joints (a joint is either controlled or held)")
+            raise InputError(
+                f"held_joint_positions_rad[{name!r}]",
+                held[name],
+                "no entry: the joint is in controlled_joints (a joint is either controlled or held)",
+            )
         if joint.mimic is not None:
-            raise ModelError(f"controlled_joints[{i}] = {name!r} is a <mimic> joint of {joint.mimic[0]!r}, which "
-                             "drakevia does not couple: control its parent joint or leave it out (held)")
+            raise ModelError(
+                f"controlled_joints[{i}] = {name!r} is a <mimic> joint of {joint.mimic[0]!r}, which "
+                "drakevia does not couple: control its parent joint or leave it out (held)"
+            )
     for name, joint in info.joints.items():
         if joint.mimic is not None and joint.mimic[0] in controlled:
-            raise ModelError(f"joint {name!r} of {info.path.name} mimics the controlled joint {joint.mimic[0]!r}: "
-                             "drakevia does not couple joints; leave that joint out of controlled_joints")
+            raise ModelError(
+                f"joint {name!r} of {info.path.name} mimics the controlled joint {joint.mimic[0]!r}: "
+                "drakevia does not couple joints; leave that joint out of controlled_joints"
+            )
 
 
 def _rectangles(data: Any, frames: set[str]) -> dict[str, SoleRectangle]:
@@ -145,7 +152,9 @@ def parse_config(cls, data: dict[str, Any], base_dir: Path, source: Path | None)
             raise ModelError(f"{key} = {roles[key]!r} is neither a link of {info.path.name} nor one of the "
                              "config's frames")
     if roles["support_sole_frame"] == roles["kicking_sole_frame"]:
-        raise InputError("kicking_sole_frame", roles["kicking_sole_frame"], "a frame other than support_sole_frame")
+        raise InputError(
+            "kicking_sole_frame", roles["kicking_sole_frame"], "a frame other than support_sole_frame"
+        )
     controlled = F.string_list("controlled_joints", need("controlled_joints"))
     held = _joint_values("held_joint_positions_rad", data.get("held_joint_positions_rad"),
                          set(info.moving_joints), "a moving joint (revolute, continuous or prismatic)",

@@ -87,8 +87,16 @@ def default_clearance(model, spacing_m: float) -> tuple[ClearancePair, ...]:
     if kick_leg and support_leg:
         k_knee = _knee(model, kick_leg, scale.leg_length_m)
         s_knee = _knee(model, support_leg, scale.leg_length_m)
-        pairs.append(ClearancePair("knees", k_knee.body_frame().name(), (0.0, 0.0, 0.0),
-                                   s_knee.body_frame().name(), (0.0, 0.0, 0.0), KNEE_GAP_PER_SPACING * spacing_m))
+        pairs.append(
+            ClearancePair(
+                "knees",
+                k_knee.body_frame().name(),
+                (0.0, 0.0, 0.0),
+                s_knee.body_frame().name(),
+                (0.0, 0.0, 0.0),
+                KNEE_GAP_PER_SPACING * spacing_m,
+            )
+        )
     return tuple(pairs)
 
 

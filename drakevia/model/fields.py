@@ -39,7 +39,9 @@ def number(field: str, value: Any, lo: float = -math.inf, hi: float = math.inf, 
     out = float(value)
     if not math.isfinite(out) or out > hi or out < lo or (open_lo and out == lo):
         left = "(" if open_lo else "["
-        raise InputError(field, value, f"a finite number in {left}{lo:g}, {hi:g}]{' ' + unit if unit else ''}")
+        raise InputError(
+            field, value, f"a finite number in {left}{lo:g}, {hi:g}]{' ' + unit if unit else ''}"
+        )
     return out
 
 

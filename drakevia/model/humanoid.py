@@ -138,7 +138,9 @@ class HumanoidModel:
         single = arr.ndim == 1
         arr = np.atleast_2d(arr)
         if arr.ndim != 2 or arr.shape[1] != self.n:
-            raise InputError(name, f"array of shape {np.shape(value)}", f"shape (n,) or (K, n) with n = {self.n}")
+            raise InputError(
+                name, f"array of shape {np.shape(value)}", f"shape (n,) or (K, n) with n = {self.n}"
+            )
         if arr.dtype != object and not np.all(np.isfinite(arr)):
             raise InputError(name, "non-finite entries", "finite joint values")
         return arr, single
@@ -209,8 +211,14 @@ class HumanoidModel:
         from pydrake.multibody.tree import JacobianWrtVariable
 
         plant, ctx = self._context(np.asarray(q, dtype=float))
-        jac = plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, plant.GetFrameByName(frame),
-                                                      np.zeros(3), plant.world_frame(), plant.world_frame())
+        jac = plant.CalcJacobianTranslationalVelocity(
+            ctx,
+            JacobianWrtVariable.kV,
+            plant.GetFrameByName(frame),
+            np.zeros(3),
+            plant.world_frame(),
+            plant.world_frame(),
+        )
         return jac[:, self._vi]
 
     def com(self, q) -> np.ndarray:

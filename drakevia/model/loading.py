@@ -63,5 +63,6 @@ def _cached_model(path: str) -> HumanoidModel:
 
 
 def load_model(robot: str | Path | None = None, base_dir: Path | None = None) -> HumanoidModel:
-    """The HumanoidModel of a robot reference (None: HOAP-3; a shipped name; a config path), cached per path."""
+    """The HumanoidModel of a robot reference (None: HOAP-3; a shipped name; a config path),
+    cached per path."""
     return _cached_model(str(resolve_robot(robot, base_dir)))

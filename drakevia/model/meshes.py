@@ -95,7 +95,9 @@ class MeshFilter:
         lo, hi = mesh.bounds[0] * scale, mesh.bounds[1] * scale
         lo, hi = np.minimum(lo, hi), np.maximum(lo, hi)  # a negative scale mirrors
         origin = element.find("origin")
-        xyz = np.array([float(v) for v in (origin.get("xyz", "0 0 0") if origin is not None else "0 0 0").split()])
+        xyz = np.array(
+            [float(v) for v in (origin.get("xyz", "0 0 0") if origin is not None else "0 0 0").split()]
+        )
         rpy = [float(v) for v in (origin.get("rpy", "0 0 0") if origin is not None else "0 0 0").split()]
         centre = xyz + _rpy_matrix(rpy) @ ((lo + hi) / 2)
         if origin is None:

@@ -44,7 +44,9 @@ def held_angles(config: RobotConfig, info: UrdfInfo) -> dict[str, float]:
 
 def effort_limits(config: RobotConfig, info: UrdfInfo) -> np.ndarray:
     """Controlled joints' torque limits (N m): the config's override, else the URDF's ``<limit effort>``."""
-    return np.array([config.effort_limits_nm.get(j, info.joints[j].effort or 0.0) for j in config.controlled_joints])
+    return np.array(
+        [config.effort_limits_nm.get(j, info.joints[j].effort or 0.0) for j in config.controlled_joints]
+    )
 
 
 def velocity_limits(config: RobotConfig, info: UrdfInfo) -> np.ndarray:
@@ -70,7 +72,9 @@ def _weld(plant, robot, angles: dict[str, float]) -> None:
         if joint.type_name() == "prismatic":
             pose = RigidTransform(np.asarray(joint.translation_axis(), dtype=float) * angle)
         else:
-            pose = RigidTransform(RotationMatrix(AngleAxis(angle, np.asarray(joint.revolute_axis(), dtype=float))))
+            pose = RigidTransform(
+                RotationMatrix(AngleAxis(angle, np.asarray(joint.revolute_axis(), dtype=float)))
+            )
         plant.RemoveJoint(joint)
         plant.WeldFrames(parent, child, pose)
 
@@ -138,5 +142,7 @@ def add_plan_robot(plant, plan, with_geometry: bool = True) -> Any:
     try:
         (robot,) = Parser(plant).AddModels(str(plan.urdf))
     except RuntimeError as exc:  # Drake's parser message names the problem
-        raise SchemaError("plan.urdf", plan.urdf, f"a URDF that Drake can parse ({str(exc).splitlines()[0]})") from None
+        raise SchemaError(
+            "plan.urdf", plan.urdf, f"a URDF that Drake can parse ({str(exc).splitlines()[0]})"
+        ) from None
     return robot

@@ -74,9 +74,10 @@ def _check_axes(model: HumanoidModel) -> None:
         if abs(z_axis[2]) < np.cos(np.radians(30)):
             raise PostureError(
                 f"{role} {frame!r} does not follow the axis convention: at q = 0 its z axis points "
-                f"{z_axis.round(3).tolist()} in the support sole's frame, but the standing conditions take it as "
-                "up (vertical); add a frame on that body with the rpy that turns its z axis up (robot config "
-                "'frames') and name that frame instead")
+                f"{z_axis.round(3).tolist()} in the support sole's frame, but the standing conditions take it "
+                "as up (vertical); add a frame on that body with the rpy that turns its z axis up (robot config "
+                "'frames') and name that frame instead"
+            )
 
 
 def _check_clearance(model: HumanoidModel, q: np.ndarray) -> None:
@@ -88,9 +89,11 @@ def _check_clearance(model: HumanoidModel, q: np.ndarray) -> None:
         s = model.points_in_world(pair.support_frame, [pair.support_point_m], q)[0]
         gap = sign * (k[1] - s[1])
         if gap < pair.min_gap_m - 1e-9:
-            raise PostureError(f"the standing posture breaks clearance {pair.name!r}: the kicking point is "
-                               f"{gap:.4f} m to the kicking side of the support point, at least {pair.min_gap_m:.4f} m "
-                               "expected (widen standing.kicking_sole_position_m or lower the pair's min_gap_m)")
+            raise PostureError(
+                f"the standing posture breaks clearance {pair.name!r}: the kicking point is "
+                f"{gap:.4f} m to the kicking side of the support point, at least {pair.min_gap_m:.4f} m "
+                "expected (widen standing.kicking_sole_position_m or lower the pair's min_gap_m)"
+            )
 
 
 def standing_posture(model: HumanoidModel, pelvis_drop_m: float | None = None,

@@ -114,7 +114,8 @@ class JoinedTrajectory:
                        np.where(hi, a.t_max_s, b.t_max_s + self.t0_s), np.maximum(a.max, b.max))
 
     def jerk_cost(self) -> np.ndarray:
-        """Exact ``1/2 int_0^tf (q''')^2 dt`` per joint (rad^2/s^5): the first piece up to t0 plus the second."""
+        """Exact ``1/2 int_0^tf (q''')^2 dt`` per joint (rad^2/s^5): the first piece up to t0
+        plus the second."""
         x, w = np.polynomial.legendre.leggauss(3)
         br = self.first.basis.breaks
         br = np.unique(np.r_[br[br < self.t0_s], self.t0_s])
@@ -177,7 +178,9 @@ class JoinedKickPlan(KickPlan):
 
     @cached_property
     def _joined(self) -> JoinedTrajectory:
-        return JoinedTrajectory(piece_trajectory(self.executed), piece_trajectory(self.new_piece()), self.t0_s)
+        return JoinedTrajectory(
+            piece_trajectory(self.executed), piece_trajectory(self.new_piece()), self.t0_s
+        )
 
     def trajectory(self) -> JoinedTrajectory:  # type: ignore[override]
         """The whole motion in global time: the executed piece, then the new one."""
@@ -197,8 +200,12 @@ class JoinedKickPlan(KickPlan):
         e = self.executed
         basis = MinJerkBasis(float(e["tf"]), tuple(e["t_via"]))
         x = np.concatenate([np.r_[q, v] for q, v in zip(e["via_positions_rad"], e["via_velocities_rad_s"])])
-        return ViaPointParameterisation(basis, np.array(e["start_positions_rad"]), np.array(e["end_positions_rad"]),
-                                        int(e["impact_index"])), x
+        return ViaPointParameterisation(
+            basis,
+            np.array(e["start_positions_rad"]),
+            np.array(e["end_positions_rad"]),
+            int(e["impact_index"]),
+        ), x
 
     def check(self, verify_step_s: float = 1e-4, model=None) -> dict[str, float]:
         """Every constraint of both pieces on a ``verify_step_s`` grid (refined maxima, exact joint

@@ -167,9 +167,16 @@ def _robot_contacts(plant, scene_graph, robot, plan, config, settings: SimSettin
     for count, (index, point) in enumerate(soles):
         plant.RegisterCollisionGeometry(plant.get_body(index), RigidTransform(point),
                                         Sphere(SOLE_POINT_RADIUS_M), f"sole_point_{count}", sphere_props)
-    geometry: dict[str, set] = {"support_foot": set(), "kicking_foot": set(), "robot": set(), "sole_points": set(),
-                                "sole_boxes": set()}
-    robot_props = _point_props(settings.robot_stiffness_n_m, settings.robot_dissipation_s_m, settings.floor_friction)
+    geometry: dict[str, set] = {
+        "support_foot": set(),
+        "kicking_foot": set(),
+        "robot": set(),
+        "sole_points": set(),
+        "sole_boxes": set(),
+    }
+    robot_props = _point_props(
+        settings.robot_stiffness_n_m, settings.robot_dissipation_s_m, settings.floor_friction
+    )
     for body_index in plant.GetBodyIndices(robot):
         for gid in plant.GetCollisionGeometriesForBody(plant.get_body(body_index)):
             geometry["robot"].add(gid)
@@ -184,8 +191,9 @@ def _robot_contacts(plant, scene_graph, robot, plan, config, settings: SimSettin
     return geometry
 
 
-def _add_world(plant, plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettings,
-               geometry: dict[str, set]) -> tuple[Any, np.ndarray, float, float, float, tuple[float, float] | None]:
+def _add_world(
+    plant, plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettings, geometry: dict[str, set]
+) -> tuple[Any, np.ndarray, float, float, float, tuple[float, float] | None]:
     """The floor, the ball (a free hollow sphere resting on the floor), the goal (two posts and a bar)
     and the obstacle, along x from the ball: (ball, centre, radius, goal x, goal y, obstacle x range)."""
     from pydrake.geometry import Box, HalfSpace, Sphere
@@ -193,15 +201,21 @@ def _add_world(plant, plan, scene: SceneSpec, with_obstacle: bool, settings: Sim
     from pydrake.multibody.tree import SpatialInertia
 
     world = plant.world_body()
-    floor_props = _point_props(settings.floor_stiffness_n_m, settings.robot_dissipation_s_m, settings.floor_friction)
+    floor_props = _point_props(
+        settings.floor_stiffness_n_m, settings.robot_dissipation_s_m, settings.floor_friction
+    )
     geometry["floor"] = {plant.RegisterCollisionGeometry(world, RigidTransform(), HalfSpace(), "floor",
                                                          floor_props)}
     centre = np.asarray(plan.ball["centre_m"], dtype=float)
     radius = float(plan.ball["radius_m"])
     ball = plant.AddRigidBody("ball", plant.AddModelInstance("ball"),
                               SpatialInertia.HollowSphereWithMass(scene.ball_mass_kg, radius))
-    ball_props = _point_props(settings.ball_stiffness_n_m, settings.ball_dissipation_s_m, settings.ball_friction)
-    geometry["ball"] = {plant.RegisterCollisionGeometry(ball, RigidTransform(), Sphere(radius), "ball", ball_props)}
+    ball_props = _point_props(
+        settings.ball_stiffness_n_m, settings.ball_dissipation_s_m, settings.ball_friction
+    )
+    geometry["ball"] = {
+        plant.RegisterCollisionGeometry(ball, RigidTransform(), Sphere(radius), "ball", ball_props)
+    }
     plant.RegisterVisualGeometry(ball, RigidTransform(), Sphere(radius), "ball", [0.9, 0.5, 0.1, 1.0])
 
     def static_box(name: str, size, centre_xyz, role: str) -> None:
@@ -270,7 +284,9 @@ def _filter_collisions(plant, scene_graph, robot, plan, config, geometry: dict[s
     manager.Apply(CollisionFilterDeclaration().ExcludeBetween(
         GeometrySet(list(geometry["sole_points"])),
         GeometrySet(list(geometry["ball"] | geometry.get("goal", set()) | geometry.get("obstacle", set())))))
-    filtered = self_collision_pairs(plan, config) | (chain_neighbours(plant, robot) if config is not None else set())
+    filtered = self_collision_pairs(plan, config) | (
+        chain_neighbours(plant, robot) if config is not None else set()
+    )
     for body_a, body_b in sorted(filtered):
         if not (plant.HasBodyNamed(body_a, robot) and plant.HasBodyNamed(body_b, robot)):
             continue  # an SRDF may name links of a fuller model
@@ -306,10 +322,24 @@ def build_scene(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettin
         visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat,
                                                     MeshcatVisualizerParams(publish_period=1 / 60))
     diagram = builder.Build()
-    return SimScene(visualizer=visualizer, diagram=diagram, plant=plant, scene_graph=scene_graph, robot=robot, ball=ball,
-                    actuated_joints=actuated, plan_to_actuator=np.array(order), effort_limits_nm=np.array(limits),
-                    geometry=geometry, ball_centre_m=centre, ball_radius_m=radius, goal_x_m=goal_x,
-                    goal_y_m=goal_y, obstacle_x_m=obstacle_x, with_obstacle=with_obstacle)
+    return SimScene(
+        visualizer=visualizer,
+        diagram=diagram,
+        plant=plant,
+        scene_graph=scene_graph,
+        robot=robot,
+        ball=ball,
+        actuated_joints=actuated,
+        plan_to_actuator=np.array(order),
+        effort_limits_nm=np.array(limits),
+        geometry=geometry,
+        ball_centre_m=centre,
+        ball_radius_m=radius,
+        goal_x_m=goal_x,
+        goal_y_m=goal_y,
+        obstacle_x_m=obstacle_x,
+        with_obstacle=with_obstacle,
+    )
 
 
 def set_initial_state(sim: SimScene, context, q_plan: np.ndarray, plan) -> None:

@@ -42,7 +42,9 @@ def apply_overrides(base: T, data: Any, section: str) -> T:
         raise InputError(section, data, f"values of the right types ({exc})") from None
 
 
-def load_overrides(path: str | Path, scene: SceneSpec, settings: SimSettings) -> tuple[SceneSpec, SimSettings]:
+def load_overrides(
+    path: str | Path, scene: SceneSpec, settings: SimSettings
+) -> tuple[SceneSpec, SimSettings]:
     """Apply the ``scene:`` and ``sim:`` sections of a YAML file to the defaults."""
     import yaml
 
@@ -55,4 +57,6 @@ def load_overrides(path: str | Path, scene: SceneSpec, settings: SimSettings) ->
         raise ModelError(f"{str(path)!r} is not valid YAML: {str(exc).splitlines()[0]}") from None
     if not isinstance(data, dict) or set(data) - {"scene", "sim"}:
         raise InputError(path.name, data, "a mapping with scene: and/or sim: sections")
-    return apply_overrides(scene, data.get("scene"), "scene"), apply_overrides(settings, data.get("sim"), "sim")
+    return apply_overrides(scene, data.get("scene"), "scene"), apply_overrides(
+        settings, data.get("sim"), "sim"
+    )

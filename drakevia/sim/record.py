@@ -27,9 +27,30 @@ if TYPE_CHECKING:
 __all__ = ["RECORD_KEYS", "StepProbes", "record_contacts", "record_step", "tilt_deg", "update_events"]
 
 RECORD_KEYS = (
-    "t", "sole_p", "sole_R", "sole_tilt", "sole_yaw", "pelvis_p", "pelvis_tilt", "pelvis_dev", "pelvis_plan_z",
-    "torso_tilt", "toe_p", "toe_v", "ball_p", "ball_v", "support_w", "kick_floor_fz", "ball_robot_f",
-    "ball_obstacle", "ball_goal", "other_floor", "q_err", "u", "x")
+    "t",
+    "sole_p",
+    "sole_R",
+    "sole_tilt",
+    "sole_yaw",
+    "pelvis_p",
+    "pelvis_tilt",
+    "pelvis_dev",
+    "pelvis_plan_z",
+    "torso_tilt",
+    "toe_p",
+    "toe_v",
+    "ball_p",
+    "ball_v",
+    "support_w",
+    "kick_floor_fz",
+    "ball_robot_f",
+    "ball_obstacle",
+    "ball_goal",
+    "other_floor",
+    "q_err",
+    "u",
+    "x",
+)
 _CONTACT_KEYS = ("support_w", "kick_floor_fz", "ball_robot_f", "ball_obstacle", "ball_goal", "other_floor")
 
 
@@ -96,10 +117,12 @@ def record_step(probes: StepProbes, pctx: Any, rec: dict[str, list], k: int, t: 
 
 
 def record_contacts(rec: dict[str, list], tally: ContactTally | None, k: int, events: RunEvents) -> None:
-    """Append step ``k``'s contact forces by role to ``rec`` (zeros at k = 0) and note the first ball contact."""
+    """Append step ``k``'s contact forces by role to ``rec`` (zeros at k = 0); note the first ball contact."""
     if tally is None:
         for key in _CONTACT_KEYS:
-            rec[key].append(np.zeros(6) if key == "support_w" else np.zeros(3) if key == "ball_robot_f" else 0.0)
+            rec[key].append(
+                np.zeros(6) if key == "support_w" else np.zeros(3) if key == "ball_robot_f" else 0.0
+            )
         return
     rec["support_w"].append(tally.get("support_foot", "floor"))
     rec["kick_floor_fz"].append(tally.get("kicking_foot", "floor")[2])

@@ -98,20 +98,35 @@ class SimulationReport:
         except (OSError, json.JSONDecodeError, UnicodeDecodeError) as exc:
             raise SchemaError("simulation report", str(path), f"a readable JSON file ({exc})") from None
         if not isinstance(data, dict) or data.get("schema_version") != REPORT_SCHEMA_VERSION:
-            raise SchemaError("schema_version", data.get("schema_version") if isinstance(data, dict) else None,
-                              f"{REPORT_SCHEMA_VERSION} (this drakevia's SimulationReport format)")
+            raise SchemaError(
+                "schema_version",
+                data.get("schema_version") if isinstance(data, dict) else None,
+                f"{REPORT_SCHEMA_VERSION} (this drakevia's SimulationReport format)",
+            )
         try:
             return cls(**data)
         except TypeError as exc:
-            raise SchemaError("simulation report", str(path), f"every SimulationReport field ({exc})") from None
+            raise SchemaError(
+                "simulation report", str(path), f"every SimulationReport field ({exc})"
+            ) from None
 
     def summary_row(self) -> dict[str, Any]:
         """The headline numbers (for tables)."""
         def speed(v: list[float] | None) -> float | None:
             return None if v is None else float(np.linalg.norm(v))
-        return {"experiment": self.experiment, "kick": self.kick_kind, "obstacle": self.with_obstacle,
-                "fell": self.fell, "tilt_deg": self.support_tilt_deg_max, "slip_mm": 1e3 * self.support_slip_m_max,
-                "cop_inside": self.cop_inside_sole, "cop_margin_mm": 1e3 * self.cop["min_margin_m"],
-                "toe_v": self.toe_velocity_at_impact_m_s, "ball_v": self.ball_velocity_after_impact_m_s,
-                "model_v": self.ball_velocity_model_m_s, "ball_speed": speed(self.ball_velocity_after_impact_m_s),
-                "model_speed": speed(self.ball_velocity_model_m_s), "outcome": self.ball_outcome}
+        return {
+            "experiment": self.experiment,
+            "kick": self.kick_kind,
+            "obstacle": self.with_obstacle,
+            "fell": self.fell,
+            "tilt_deg": self.support_tilt_deg_max,
+            "slip_mm": 1e3 * self.support_slip_m_max,
+            "cop_inside": self.cop_inside_sole,
+            "cop_margin_mm": 1e3 * self.cop["min_margin_m"],
+            "toe_v": self.toe_velocity_at_impact_m_s,
+            "ball_v": self.ball_velocity_after_impact_m_s,
+            "model_v": self.ball_velocity_model_m_s,
+            "ball_speed": speed(self.ball_velocity_after_impact_m_s),
+            "model_speed": speed(self.ball_velocity_model_m_s),
+            "outcome": self.ball_outcome,
+        }

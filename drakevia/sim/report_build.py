@@ -43,7 +43,8 @@ class RunEvents:
     """What happened during a run, updated step by step (``drakevia.sim.record``).
 
     Attributes:
-        first_contact: {"k": step, "normals": [(normal, point), ...]} of the first foot-ball contact; {} without.
+        first_contact: {"k": step, "normals": [(normal, point), ...]} of the first foot-ball contact;
+            {} without.
         fall_time: when the fall rule first held (s), None if the robot stayed up.
         outcome: "goal", "missed" or "blocked_by_obstacle" once decided, else None.
         crossing: where and when the ball crossed the goal line ({"t_s", "y_m", "z_m"}); {} if it did not.
@@ -109,19 +110,30 @@ def _cop_summary(inp: ReportInputs) -> tuple[dict[str, Any], float]:
         "frame": f"{inp.plan.support_frame} (the moving sole frame)",
         "rectangle_m": {"x": [x0, x1], "y": [y0, y1]},
         "criterion": "single support (the kicking foot off the floor): CoP at least required_margin_m "
-                     "inside the support rectangle",
-        "min_margin_m": min_margin, "min_margin_time_s": float(t[k_min]),
+        "inside the support rectangle",
+        "min_margin_m": min_margin,
+        "min_margin_time_s": float(t[k_min]),
         "required_margin_m": settings.cop_margin_m,
         "single_support_fraction": float(single.mean()),
-        "double_support_min_margin_m": float(margin_double[k_dbl]) if np.isfinite(margin_double[k_dbl]) else None,
+        "double_support_min_margin_m": float(margin_double[k_dbl])
+        if np.isfinite(margin_double[k_dbl])
+        else None,
         "double_support_min_margin_time_s": float(t[k_dbl]) if np.isfinite(margin_double[k_dbl]) else None,
         "x_m": _stats(cop[loaded, 0]) if loaded.any() else None,
         "y_m": _stats(cop[loaded, 1]) if loaded.any() else None,
-        "loaded_fraction": float(loaded.mean()), "normal_force_n": _stats(w[:, 2]),
+        "loaded_fraction": float(loaded.mean()),
+        "normal_force_n": _stats(w[:, 2]),
         "trace_step_s": every * settings.time_step_s,
-        "trace": [[round(float(t[k]), 4), *(np.round(cop[k], 5).tolist() if loaded[k] else [None, None]),
-                   round(float(w[k, 2]), 3)] for k in range(0, len(t), every)],
-        "trace_columns": ["t_s", "x_m", "y_m", "normal_force_n"]}
+        "trace": [
+            [
+                round(float(t[k]), 4),
+                *(np.round(cop[k], 5).tolist() if loaded[k] else [None, None]),
+                round(float(w[k, 2]), 3),
+            ]
+            for k in range(0, len(t), every)
+        ],
+        "trace_columns": ["t_s", "x_m", "y_m", "normal_force_n"],
+    }
     return summary, min_margin
 
 
@@ -205,25 +217,31 @@ def _robot_summary(inp: ReportInputs) -> tuple[dict[str, Any], dict[str, Any], d
     tracking = {"max_abs_error_rad": dict(zip(plan.joint_names, err.max(axis=0).round(6).tolist())),
                 "max_abs_error_until_tf_rad": float(err[t <= plan.tf].max()),
                 "saturated_fraction": dict(zip(sim.actuated_joints, saturated.round(4).tolist()))}
-    pelvis = {"height_m": {**_stats(r["pelvis_p"][:, 2]), "start": float(r["pelvis_p"][0, 2])},
-              "tilt_deg": _stats(r["pelvis_tilt"]),
-              "deviation_from_plan_deg_max": float(r["pelvis_dev"].max()),
-              "height_below_plan_m_max": float((r["pelvis_plan_z"] - r["pelvis_p"][:, 2]).max()),
-              "fall_rule": f"pelvis orientation > {FALL_DEVIATION_DEG:g} deg from the plan's, support sole tilt > "
-                           f"{FALL_SOLE_TILT_DEG:g} deg, pelvis below {FALL_HEIGHT_RATIO:g} x the plan's height, "
-                           f"or a robot part other than the feet on the floor"}
+    pelvis = {
+        "height_m": {**_stats(r["pelvis_p"][:, 2]), "start": float(r["pelvis_p"][0, 2])},
+        "tilt_deg": _stats(r["pelvis_tilt"]),
+        "deviation_from_plan_deg_max": float(r["pelvis_dev"].max()),
+        "height_below_plan_m_max": float((r["pelvis_plan_z"] - r["pelvis_p"][:, 2]).max()),
+        "fall_rule": f"pelvis orientation > {FALL_DEVIATION_DEG:g} deg from the plan's, support sole tilt > "
+        f"{FALL_SOLE_TILT_DEG:g} deg, pelvis below {FALL_HEIGHT_RATIO:g} x the plan's height, "
+        f"or a robot part other than the feet on the floor",
+    }
     return tracking, pelvis, {"tilt_deg": _stats(r["torso_tilt"])}
 
 
 def _settings_summary(inp: ReportInputs) -> dict[str, Any]:
     """The run's settings with the contact and controller models spelled out."""
-    return {**inp.settings.to_dict(), "solver": "SAP", "contact_model": "point",
-            "contact_pairs": f"soles on the floor through a {SOLE_GRID[0]} x {SOLE_GRID[1]} grid of contact "
-                             "points per sole; the sole boxes, shank/thigh cylinders, ball, goal and obstacle "
-                             "boxes with point contact",
-            "controller": "Drake PD-controlled joint actuators, u = clamp(-kp (q - q_plan) - kd (v - v_plan) "
-                          "+ tau_plan, -effort, effort)",
-            "effort_limits_nm": dict(zip(inp.sim.actuated_joints, inp.sim.effort_limits_nm.tolist()))}
+    return {
+        **inp.settings.to_dict(),
+        "solver": "SAP",
+        "contact_model": "point",
+        "contact_pairs": f"soles on the floor through a {SOLE_GRID[0]} x {SOLE_GRID[1]} grid of contact "
+        "points per sole; the sole boxes, shank/thigh cylinders, ball, goal and obstacle "
+        "boxes with point contact",
+        "controller": "Drake PD-controlled joint actuators, u = clamp(-kp (q - q_plan) - kd (v - v_plan) "
+        "+ tau_plan, -effort, effort)",
+        "effort_limits_nm": dict(zip(inp.sim.actuated_joints, inp.sim.effort_limits_nm.tolist())),
+    }
 
 
 def _as_list(v: Any) -> list[float] | None:
@@ -241,17 +259,40 @@ def build_report(inp: ReportInputs) -> SimulationReport:
     ball, outcome = _ball_summary(inp)
     tracking, pelvis, torso = _robot_summary(inp)
     return SimulationReport(
-        schema_version=REPORT_SCHEMA_VERSION, experiment=plan.experiment, kick_kind=plan.kick_spec().impact.kind,
-        with_obstacle=inp.with_obstacle, duration_s=float(t[-1]), wall_time_s=float(inp.wall_s),
-        fell=inp.events.fall_time is not None, fall_time_s=inp.events.fall_time,
-        support_tilt_deg_max=float(r["sole_tilt"].max()), support_slip_m_max=float(slip.max()),
+        schema_version=REPORT_SCHEMA_VERSION,
+        experiment=plan.experiment,
+        kick_kind=plan.kick_spec().impact.kind,
+        with_obstacle=inp.with_obstacle,
+        duration_s=float(t[-1]),
+        wall_time_s=float(inp.wall_s),
+        fell=inp.events.fall_time is not None,
+        fall_time_s=inp.events.fall_time,
+        support_tilt_deg_max=float(r["sole_tilt"].max()),
+        support_slip_m_max=float(slip.max()),
         cop_inside_sole=bool(np.isfinite(min_margin) and min_margin >= settings.cop_margin_m),
-        toe_velocity_at_impact_m_s=_as_list(toe_v), ball_velocity_after_impact_m_s=_as_list(ball_after),
+        toe_velocity_at_impact_m_s=_as_list(toe_v),
+        ball_velocity_after_impact_m_s=_as_list(ball_after),
         ball_velocity_model_m_s=_as_list(model_v),
-        ball_outcome=outcome, impact=impact, pelvis=pelvis, torso=torso, cop=cop_summary, tracking=tracking,
-        ball=ball, scene={**asdict(scene), "with_obstacle": inp.with_obstacle, "ball_radius_m": inp.sim.ball_radius_m,
-                          "ball_centre_m": inp.sim.ball_centre_m.tolist()},
+        ball_outcome=outcome,
+        impact=impact,
+        pelvis=pelvis,
+        torso=torso,
+        cop=cop_summary,
+        tracking=tracking,
+        ball=ball,
+        scene={
+            **asdict(scene),
+            "with_obstacle": inp.with_obstacle,
+            "ball_radius_m": inp.sim.ball_radius_m,
+            "ball_centre_m": inp.sim.ball_centre_m.tolist(),
+        },
         settings=_settings_summary(inp),
-        plan={"experiment": plan.experiment, "tf_s": plan.tf, "t_via_s": list(plan.t_via),
-              "impact_velocity_m_s": list(plan.impact["velocity_m_s"]), "success": plan.success},
-        notes=notes)
+        plan={
+            "experiment": plan.experiment,
+            "tf_s": plan.tf,
+            "t_via_s": list(plan.t_via),
+            "impact_velocity_m_s": list(plan.impact["velocity_m_s"]),
+            "success": plan.success,
+        },
+        notes=notes,
+    )

@@ -21,8 +21,15 @@ import numpy as np
 
 from drakevia.errors import ModelError
 
-__all__ = ["SOLE_GRID", "box_points", "chain_neighbours", "plan_config", "rectangle_points", "self_collision_pairs",
-           "welded_group"]
+__all__ = [
+    "SOLE_GRID",
+    "box_points",
+    "chain_neighbours",
+    "plan_config",
+    "rectangle_points",
+    "self_collision_pairs",
+    "welded_group",
+]
 
 SOLE_GRID = (4, 3)  # contact points along x and y of each sole, corners included
 

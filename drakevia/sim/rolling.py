@@ -58,7 +58,9 @@ def rolling_resistance_moment(
     return -min(c_rr * normal_force_n * radius_m, cap) * w / speed
 
 
-def rolling_hook(plant: Any, sim: SimScene, settings: SimSettings) -> tuple[Any, Callable[[Any, float], list] | None]:
+def rolling_hook(
+    plant: Any, sim: SimScene, settings: SimSettings
+) -> tuple[Any, Callable[[Any, float], list] | None]:
     """The applied-force port and a function (context, floor normal force) -> the ball's
     rolling-resistance wrench list; (None, None) without rolling resistance.
 

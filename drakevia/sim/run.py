@@ -48,9 +48,17 @@ def simulate_file(path: str | Path, **kwargs: Any) -> SimulationReport:
     return simulate(KickPlan.load(path), **kwargs)
 
 
-def simulate(plan, scene: SceneSpec | None = None, with_obstacle: bool = True, time_step_s: float | None = None,
-             duration_s: float | None = None, settings: SimSettings | None = None,
-             trace: dict | None = None, meshcat=None, ball_shift=None) -> SimulationReport:
+def simulate(
+    plan,
+    scene: SceneSpec | None = None,
+    with_obstacle: bool = True,
+    time_step_s: float | None = None,
+    duration_s: float | None = None,
+    settings: SimSettings | None = None,
+    trace: dict | None = None,
+    meshcat=None,
+    ball_shift=None,
+) -> SimulationReport:
     """Simulate ``plan`` (a KickPlan) in ``scene``; see the module docstring.
 
     Args:
@@ -100,8 +108,11 @@ def simulate(plan, scene: SceneSpec | None = None, with_obstacle: bool = True, t
     t_s, tau = np.asarray(samples["t_s"], dtype=float), np.asarray(samples["tau_nm"], dtype=float)
     if (t_s.ndim != 1 or len(t_s) < 2 or tau.shape != (len(t_s), len(plan.joint_names))
             or abs(t_s[-1] - plan.tf) > 1e-9 or np.any(np.diff(t_s) <= 0) or not np.all(np.isfinite(tau))):
-        raise SchemaError("plan.samples", f"t_s {t_s.shape}, tau_nm {tau.shape}",
-                          f"increasing times from 0 to tf = {plan.tf} s and finite (K, {len(plan.joint_names)}) torques")
+        raise SchemaError(
+            "plan.samples",
+            f"t_s {t_s.shape}, tau_nm {tau.shape}",
+            f"increasing times from 0 to tf = {plan.tf} s and finite (K, {len(plan.joint_names)}) torques",
+        )
     from drakevia.sim.online import BallShift
 
     if ball_shift is not None and not isinstance(ball_shift, BallShift):
@@ -134,7 +145,9 @@ def _robot_bodies(plan: Any, sim: SimScene) -> tuple[Any, Any]:
         cfg = None
     if cfg is None:
         return base.body_frame(), base.body_frame()
-    get = sim.plant.GetFrameByName  # a config's pelvis and torso may be frames (with its own axes), not bodies
+    get = (
+        sim.plant.GetFrameByName
+    )  # a config's pelvis and torso may be frames (with its own axes), not bodies
     return get(cfg.pelvis_body, sim.robot), get(cfg.torso_body, sim.robot)
 
 

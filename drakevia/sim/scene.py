@@ -79,12 +79,16 @@ def scene_for_robot(leg_length_m: float, ball_radius_m: float) -> SceneSpec:
     s = leg_length_m / HOAP3_LEG_M
     b = ball_radius_m / HOAP3_BALL_M
     base = SceneSpec()
-    return SceneSpec(ball_mass_kg=base.ball_mass_kg * b * b, goal_distance_m=base.goal_distance_m * s,
-                     goal_width_m=max(base.goal_width_m * s, 6 * ball_radius_m),
-                     goal_height_m=max(base.goal_height_m * s, 3 * ball_radius_m),
-                     obstacle_distance_m=base.obstacle_distance_m * s if base.obstacle_distance_m else None,
-                     obstacle_height_m=base.obstacle_height_m * b, obstacle_thickness_m=base.obstacle_thickness_m * s,
-                     obstacle_width_m=max(base.obstacle_width_m * s, 6 * ball_radius_m))
+    return SceneSpec(
+        ball_mass_kg=base.ball_mass_kg * b * b,
+        goal_distance_m=base.goal_distance_m * s,
+        goal_width_m=max(base.goal_width_m * s, 6 * ball_radius_m),
+        goal_height_m=max(base.goal_height_m * s, 3 * ball_radius_m),
+        obstacle_distance_m=base.obstacle_distance_m * s if base.obstacle_distance_m else None,
+        obstacle_height_m=base.obstacle_height_m * b,
+        obstacle_thickness_m=base.obstacle_thickness_m * s,
+        obstacle_width_m=max(base.obstacle_width_m * s, 6 * ball_radius_m),
+    )
 
 
 def scene_for_plan(plan) -> SceneSpec:

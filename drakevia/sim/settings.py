@@ -81,14 +81,30 @@ class SimSettings:
                              "'sap', 'similar' or 'lagged' (PD actuators need the SAP solver)")
         if self.feedforward not in ("plan", "none"):
             raise InputError("feedforward", self.feedforward, "'plan' or 'none'")
-        for name in ("kp_nm_rad", "kd_nm_s_rad", "kick_kp_nm_rad", "kick_kd_nm_s_rad", "ball_dissipation_s_m", "robot_dissipation_s_m", "sole_dissipation_s_m", "settle_s",
-                     "obstacle_dissipation_s_m",
-                     "cop_margin_m"):
+        for name in (
+            "kp_nm_rad",
+            "kd_nm_s_rad",
+            "kick_kp_nm_rad",
+            "kick_kd_nm_s_rad",
+            "ball_dissipation_s_m",
+            "robot_dissipation_s_m",
+            "sole_dissipation_s_m",
+            "settle_s",
+            "obstacle_dissipation_s_m",
+            "cop_margin_m",
+        ):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and 0 <= value < 1e9):
                 raise InputError(name, value, "a finite non-negative number")
-        for name in ("floor_friction", "ball_friction", "sole_stiffness_n_m", "floor_stiffness_n_m", "obstacle_stiffness_n_m", "ball_stiffness_n_m",
-                     "robot_stiffness_n_m"):
+        for name in (
+            "floor_friction",
+            "ball_friction",
+            "sole_stiffness_n_m",
+            "floor_stiffness_n_m",
+            "obstacle_stiffness_n_m",
+            "ball_stiffness_n_m",
+            "robot_stiffness_n_m",
+        ):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and 0 < value < 1e12):
                 raise InputError(name, value, "a finite positive number")
@@ -115,10 +131,16 @@ def settings_for_robot(mass_kg: float, leg_length_m: float, ball_mass_kg: float 
     k = (mass_kg * leg_length_m) / (HOAP3_MASS_KG * HOAP3_LEG_M)
     t = (leg_length_m / HOAP3_LEG_M) ** 0.5
     m = mass_kg / HOAP3_MASS_KG
-    return replace(base, kp_nm_rad=base.kp_nm_rad * k, kd_nm_s_rad=base.kd_nm_s_rad * k * t,
-                   kick_kp_nm_rad=base.kick_kp_nm_rad * k, kick_kd_nm_s_rad=base.kick_kd_nm_s_rad * k * t,
-                   sole_stiffness_n_m=base.sole_stiffness_n_m * m, robot_stiffness_n_m=base.robot_stiffness_n_m * m,
-                   ball_stiffness_n_m=base.ball_stiffness_n_m * ball_mass_kg / 0.05)
+    return replace(
+        base,
+        kp_nm_rad=base.kp_nm_rad * k,
+        kd_nm_s_rad=base.kd_nm_s_rad * k * t,
+        kick_kp_nm_rad=base.kick_kp_nm_rad * k,
+        kick_kd_nm_s_rad=base.kick_kd_nm_s_rad * k * t,
+        sole_stiffness_n_m=base.sole_stiffness_n_m * m,
+        robot_stiffness_n_m=base.robot_stiffness_n_m * m,
+        ball_stiffness_n_m=base.ball_stiffness_n_m * ball_mass_kg / 0.05,
+    )
 
 
 def settings_for_plan(plan, ball_mass_kg: float) -> SimSettings:

@@ -50,7 +50,9 @@ def _samples(plan: KickPlan, keys: tuple[str, ...]) -> dict[str, np.ndarray]:
         raise SchemaError("plan.samples.t_s", f"shape {k}", "a 1-D time grid of at least 2 samples (s)")
     for key in keys:
         if out[key].ndim != 2 or out[key].shape[0] != k[0]:
-            raise SchemaError(f"plan.samples.{key}", f"shape {out[key].shape}", f"shape ({k[0]}, ...) like t_s")
+            raise SchemaError(
+                f"plan.samples.{key}", f"shape {out[key].shape}", f"shape ({k[0]}, ...) like t_s"
+            )
     return out
 
 
@@ -59,7 +61,12 @@ def _title(plan: KickPlan, what: str) -> str:
     kind = ""
     try:
         kind = f" ({plan.kick_spec().impact.kind} kick)"
-    except (AttributeError, KeyError, TypeError, ValueError):  # a plan without a readable spec keeps a plain title
+    except (
+        AttributeError,
+        KeyError,
+        TypeError,
+        ValueError,
+    ):  # a plan without a readable spec keeps a plain title
         kind = ""
     return f"{what}: experiment {name}{kind}"
 
@@ -86,9 +93,13 @@ def _foot_in_toe_frame(plan: KickPlan) -> tuple[np.ndarray, np.ndarray | None]:
         visual = link.find("visual")
         size = np.array([float(v) for v in visual.find("geometry/box").get("size").split()])
         origin = visual.find("origin")
-        centre = np.array([float(v) for v in (origin.get("xyz", "0 0 0") if origin is not None else "0 0 0").split()])
+        centre = np.array(
+            [float(v) for v in (origin.get("xyz", "0 0 0") if origin is not None else "0 0 0").split()]
+        )
         lo, hi = centre - size / 2 - toe, centre + size / 2 - toe
-        outline = np.array([[lo[0], lo[1], lo[2]], [hi[0], lo[1], lo[2]], [hi[0], lo[1], hi[2]], [lo[0], lo[1], hi[2]]])
+        outline = np.array(
+            [[lo[0], lo[1], lo[2]], [hi[0], lo[1], lo[2]], [hi[0], lo[1], hi[2]], [lo[0], lo[1], hi[2]]]
+        )
         return np.array([[lo[0], 0.0, lo[2]], [hi[0], 0.0, lo[2]]]), outline
     except (OSError, ET.ParseError, StopIteration, AttributeError, TypeError, ValueError):
         x_lo, x_hi = plan.limits["support_sole_m"]["x"]
@@ -147,7 +158,8 @@ def toe_path_figure(plan: KickPlan, original: KickPlan | None = None) -> Figure:
 
 # ---------------------------------------------------------------------------- ZMP
 def zmp_figure(plan: KickPlan) -> Figure:
-    """ZMP x and y (cm) against time (s) with the sole's limits (dash-dot) and the margin limits (dashed), Fig. 5."""
+    """ZMP x and y (cm) against time (s) with the sole's limits (dash-dot) and the margin limits (dashed),
+    Fig. 5."""
     s = _samples(plan, ("zmp_m",))
     if s["zmp_m"].shape[1] != 2:
         raise SchemaError("plan.samples.zmp_m", f"shape {s['zmp_m'].shape}", "shape (K, 2) in m")
@@ -173,7 +185,9 @@ def _joint_grid(plan: KickPlan, key: str, limits_key: str, scale: float, unit: s
     s = _samples(plan, (key,))
     names = list(plan.joint_names)
     if s[key].shape[1] != len(names):
-        raise SchemaError(f"plan.samples.{key}", f"shape {s[key].shape}", f"one column per joint ({len(names)})")
+        raise SchemaError(
+            f"plan.samples.{key}", f"shape {s[key].shape}", f"one column per joint ({len(names)})"
+        )
     cols = 4
     rows = -(-len(names) // cols)
     fig, axes = _figure(rows, cols, (12.0, 2.2 * rows + 0.6))

@@ -84,7 +84,9 @@ class BallFlight:
 
     def positions(self, t_s: Any) -> np.ndarray:
         """Ball centre (K, 3) in m at times t_s (s): at rest before impact, held at the goal line after."""
-        dt = np.clip(np.asarray(t_s, dtype=float).reshape(-1) - self.t_impact_s, 0.0, self.t_goal_s - self.t_impact_s)
+        dt = np.clip(
+            np.asarray(t_s, dtype=float).reshape(-1) - self.t_impact_s, 0.0, self.t_goal_s - self.t_impact_s
+        )
         p = self.start_m + dt[:, None] * self.velocity_m_s
         if self.kind == "air":
             p[:, 2] = np.maximum(p[:, 2] - 0.5 * GRAVITY_M_S2 * dt ** 2, self.radius_m)
@@ -147,17 +149,28 @@ def _scene_shapes(plan: KickPlan, scene: SceneSpec, meshcat: Any) -> None:
 
     def put(name: str, shape: Any, rgba: Any, xyz: Any, rpy: Any = (0.0, 0.0, 0.0)) -> None:
         meshcat.SetObject(f"{PREFIX}/{name}", shape, rgba)
-        meshcat.SetTransform(f"{PREFIX}/{name}", RigidTransform(RollPitchYaw(*rpy), np.asarray(xyz, dtype=float)))
+        meshcat.SetTransform(
+            f"{PREFIX}/{name}", RigidTransform(RollPitchYaw(*rpy), np.asarray(xyz, dtype=float))
+        )
 
     k = scene.goal_distance_m / SceneSpec().goal_distance_m  # the scene's scale (1 for HOAP-3's)
     meshcat.SetProperty("/Grid", "visible", False)
     x0, x1 = -0.3 * k, gx + 0.3 * k
     put("pitch", Box(x1 - x0, 1.2 * k, 0.002), Rgba(0.35, 0.62, 0.35, 1.0), [(x0 + x1) / 2, c[1], -0.0015])
-    meshcat.SetLine(f"{PREFIX}/goal/line", np.array([[gx, c[1] - w / 2, 0.0005], [gx, c[1] + w / 2, 0.0005]]).T,
-                    3.0, Rgba(1, 1, 1, 1))
+    meshcat.SetLine(
+        f"{PREFIX}/goal/line",
+        np.array([[gx, c[1] - w / 2, 0.0005], [gx, c[1] + w / 2, 0.0005]]).T,
+        3.0,
+        Rgba(1, 1, 1, 1),
+    )
     white = Rgba(0.95, 0.95, 0.95, 1.0)
     for side, sign in (("left", 1.0), ("right", -1.0)):
-        put(f"goal/{side}_post", Cylinder(pr, h + 2 * pr), white, [gx, c[1] + sign * (w / 2 + pr), (h + 2 * pr) / 2])
+        put(
+            f"goal/{side}_post",
+            Cylinder(pr, h + 2 * pr),
+            white,
+            [gx, c[1] + sign * (w / 2 + pr), (h + 2 * pr) / 2],
+        )
     put("goal/crossbar", Cylinder(pr, w + 4 * pr), white, [gx, c[1], h + pr], (math.pi / 2, 0.0, 0.0))
     if plan.kick_spec().impact.kind == "air" and scene.obstacle_distance_m is not None:
         t = scene.obstacle_thickness_m
@@ -247,7 +260,9 @@ def animate(plan: KickPlan, meshcat: Any, fps: float = 60.0, ball_flight: bool =
     fps = _check_fps(fps)
     kick = meshcat if isinstance(meshcat, KickScene) else build_scene(plan, scene, meshcat, fps)
     if kick.fps != fps:
-        raise InputError("fps", fps, f"the frame rate the scene was built with ({kick.fps:g}, build_scene(fps=...))")
+        raise InputError(
+            "fps", fps, f"the frame rate the scene was built with ({kick.fps:g}, build_scene(fps=...))"
+        )
     flight = BallFlight.from_plan(plan, kick.scene) if ball_flight else None
     t_end = max(plan.tf, flight.t_goal_s) if flight else plan.tf
     times = np.arange(math.ceil(t_end * fps - 1e-9) + 1) / fps
@@ -266,12 +281,16 @@ def animate(plan: KickPlan, meshcat: Any, fps: float = 60.0, ball_flight: bool =
     vis.PublishRecording()
     if flight is not None:
         from pydrake.geometry import Rgba
-        kick.meshcat.SetLine(f"{PREFIX}/ball_path", ball[times >= flight.t_impact_s].T, 2.0, Rgba(1, 0.5, 0, 0.8))
+
+        kick.meshcat.SetLine(
+            f"{PREFIX}/ball_path", ball[times >= flight.t_impact_s].T, 2.0, Rgba(1, 0.5, 0, 0.8)
+        )
     return KickAnimation(times, q, ball, fps, flight)
 
 
 def export_html(plan: KickPlan, path: str | Path, scene: SceneSpec | None = None, fps: float = 60.0) -> Path:
-    """Build, animate and write a self-contained HTML (``meshcat.StaticHtml()``) atomically; returns its path."""
+    """Build, animate and write a self-contained HTML (``meshcat.StaticHtml()``) atomically;
+    returns its path."""
     from pydrake.geometry import Meshcat
 
     path = Path(path)
