@@ -74,9 +74,9 @@ def _check_axes(model: HumanoidModel) -> None:
         if abs(z_axis[2]) < np.cos(np.radians(30)):
             raise PostureError(
                 f"{role} {frame!r} does not follow the axis convention: at q = 0 its z axis points "
-                f"{z_axis.round(3).tolist()} in the support sole's frame, but the standing conditions take it "
-                "as up (vertical); add a frame on that body with the rpy that turns its z axis up (robot config "
-                "'frames') and name that frame instead"
+                f"{z_axis.round(3).tolist()} in the support sole's frame, but the standing conditions take "
+                "it as up (vertical); add a frame on that body with the rpy that turns its z axis up (robot "
+                "config 'frames') and name that frame instead"
             )
 
 
