@@ -21,6 +21,7 @@ from functools import lru_cache
 import numpy as np
 
 from drakevia.ball.impulse import BallModel
+from drakevia.model.eigen import eigen
 
 __all__ = ["contact_restitution", "simulated_ball_model"]
 
@@ -91,9 +92,10 @@ def _throw(
     context = diagram.CreateDefaultContext()
     pctx = plant.GetMyMutableContextFromRoot(context)
     plant.SetFreeBodyPose(pctx, ball, RigidTransform())
-    plant.SetFreeBodyPose(pctx, block, RigidTransform([-(radius_m + _BLOCK_SIZE_M / 2 + _GAP_M), 0.0, 0.0]))
+    block_x_m = -(radius_m + _BLOCK_SIZE_M / 2 + _GAP_M)
+    plant.SetFreeBodyPose(pctx, block, RigidTransform(eigen([block_x_m, 0.0, 0.0])))
     plant.SetFreeBodySpatialVelocity(
-        pctx, block, SpatialVelocity(np.zeros(3), np.array([speed_m_s, 0.0, 0.0]))
+        pctx, block, SpatialVelocity(eigen(np.zeros(3)), eigen(np.array([speed_m_s, 0.0, 0.0])))
     )
     simulator = Simulator(diagram, context)
     simulator.AdvanceTo(_GAP_M / speed_m_s + 40 * np.sqrt(ball_mass_kg / s["ball_stiffness_n_m"]))

@@ -19,11 +19,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from drakevia.errors import InputError
 from drakevia.model.config import RobotConfig
+from drakevia.model.eigen import eigen
 
 __all__ = ["GRAVITY_M_S2", "HumanoidModel", "InverseDynamics", "zmp_from_wrench"]
 
@@ -71,7 +73,7 @@ class HumanoidModel:
         from drakevia.model.urdf import read_urdf
 
         plant = MultibodyPlant(0.0)
-        plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, -GRAVITY_M_S2])
+        plant.mutable_gravity_field().set_gravity_vector(eigen([0.0, 0.0, -GRAVITY_M_S2]))
         add_robot(plant, config)
         info = read_urdf(config.urdf)
         self.held_joint_positions_rad: dict[str, float] = held_angles(config, info)
@@ -154,16 +156,18 @@ class HumanoidModel:
         out[index] = values
         return out
 
-    def _context(self, q: np.ndarray, v: np.ndarray | None = None):
+    def _context(self, q: np.ndarray, v: np.ndarray | None = None) -> tuple[Any, Any]:
         ad = q.dtype == object or (v is not None and v.dtype == object)
+        plant: Any  # the float or the AutoDiffXd plant (their stubs share no SetPositions)
+        ctx: Any
         plant, ctx = (self.plant_ad, self._ctx_ad) if ad else (self.plant, self._ctx)
         if ad and q.dtype != object:
             q = q.astype(object)
-        plant.SetPositions(ctx, self._full(q, self._qi, self.nq))
+        plant.SetPositions(ctx, eigen(self._full(q, self._qi, self.nq)))
         if v is not None:
             if ad and v.dtype != object:
                 v = v.astype(object)
-            plant.SetVelocities(ctx, self._full(v, self._vi, self.nv))
+            plant.SetVelocities(ctx, eigen(self._full(v, self._vi, self.nv)))
         return plant, ctx
 
     @staticmethod

@@ -16,6 +16,7 @@ import numpy as np
 
 from drakevia.errors import ModelError
 from drakevia.model.config import RobotConfig
+from drakevia.model.eigen import eigen
 from drakevia.model.urdf import UrdfInfo, drake_urdf_text, read_urdf
 
 __all__ = ["add_plan_robot", "add_robot", "effort_limits", "held_angles", "velocity_limits"]
@@ -70,10 +71,10 @@ def _weld(plant, robot, angles: dict[str, float]) -> None:
                 plant.RemoveJointActuator(plant.get_joint_actuator(index))
         parent, child = joint.frame_on_parent(), joint.frame_on_child()
         if joint.type_name() == "prismatic":
-            pose = RigidTransform(np.asarray(joint.translation_axis(), dtype=float) * angle)
+            pose = RigidTransform(eigen(np.asarray(joint.translation_axis(), dtype=float) * angle))
         else:
             pose = RigidTransform(
-                RotationMatrix(AngleAxis(angle, np.asarray(joint.revolute_axis(), dtype=float)))
+                RotationMatrix(AngleAxis(angle, eigen(np.asarray(joint.revolute_axis(), dtype=float))))
             )
         plant.RemoveJoint(joint)
         plant.WeldFrames(parent, child, pose)
@@ -104,7 +105,7 @@ def add_robot(plant, config: RobotConfig, mesh_filter=None) -> Any:
             if parent in pending:
                 continue
             base = plant.GetFrameByName(parent, robot)
-            pose = RigidTransform(RollPitchYaw(np.asarray(rpy)), np.asarray(xyz))
+            pose = RigidTransform(RollPitchYaw(eigen(np.asarray(rpy))), eigen(np.asarray(xyz)))
             plant.AddFrame(FixedOffsetFrame(name, base, pose))
             del pending[name]
     efforts = effort_limits(config, info)
@@ -140,7 +141,7 @@ def add_plan_robot(plant, plan, with_geometry: bool = True) -> Any:
     if not Path(plan.urdf).is_file():
         raise SchemaError("plan.urdf", plan.urdf, "an existing URDF file (the robot the plan was made for)")
     try:
-        (robot,) = Parser(plant).AddModels(str(plan.urdf))
+        (robot,) = Parser(plant).AddModels(eigen(str(plan.urdf)))
     except RuntimeError as exc:  # Drake's parser message names the problem
         raise SchemaError(
             "plan.urdf", plan.urdf, f"a URDF that Drake can parse ({str(exc).splitlines()[0]})"

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from drakevia.errors import InputError, PostureError
+from drakevia.model.eigen import eigen
 from drakevia.model.humanoid import HumanoidModel
 
 __all__ = ["StandingPosture", "standing_posture"]
@@ -110,7 +111,10 @@ def standing_posture(model: HumanoidModel, pelvis_drop_m: float | None = None,
     from pydrake.solvers import MathematicalProgram, SnoptSolver, SolverOptions
 
     cfg = model.config
-    drop = cfg.pelvis_drop_m if pelvis_drop_m is None else float(pelvis_drop_m)
+    raw_drop = cfg.pelvis_drop_m if pelvis_drop_m is None else pelvis_drop_m
+    if raw_drop is None:
+        raise InputError("pelvis_drop_m", None, "a depth in m below straight legs (the config names none)")
+    drop = float(raw_drop)
     zero = np.zeros(model.n)
     straight_z = float(model.frame_pose(cfg.pelvis_body, zero)[0][2])
     if not np.isfinite(drop) or drop < 0 or drop >= straight_z:
@@ -131,8 +135,8 @@ def standing_posture(model: HumanoidModel, pelvis_drop_m: float | None = None,
     for name in names:
         size = len(_conditions(model, zero, sole, com_target, pelvis_z)[name])
         prog.AddConstraint(lambda x, name=name: _conditions(model, x, sole, com_target, pelvis_z)[name],
-                           np.zeros(size), np.zeros(size), q, description=name)
-    prog.AddQuadraticCost(np.eye(model.n), np.zeros(model.n), q)
+                           eigen(np.zeros(size)), eigen(np.zeros(size)), q, description=name)
+    prog.AddQuadraticCost(eigen(np.eye(model.n)), eigen(np.zeros(model.n)), q)
     options = SolverOptions()
     for key, value in (("Major feasibility tolerance", 1e-12), ("Major optimality tolerance", 1e-9),
                        ("Major iterations limit", 500)):
@@ -143,7 +147,7 @@ def standing_posture(model: HumanoidModel, pelvis_drop_m: float | None = None,
     starts = [np.clip(zero, lo + 0.1, hi - 0.1)]
     starts += [np.clip(starts[0] + rng.uniform(-0.3, 0.3, model.n), lo, hi) for _ in range(3)]
     for start in starts:
-        result = SnoptSolver().Solve(prog, start, options)
+        result = SnoptSolver().Solve(prog, eigen(start), options)
         q_sol = np.clip(result.GetSolution(q), lo, hi)
         residuals = {k: float(np.max(np.abs(v))) for k, v in
                      _conditions(model, q_sol, sole, com_target, pelvis_z).items()}

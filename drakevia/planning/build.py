@@ -147,7 +147,8 @@ def build_plan(problem: Problem, result: SipResult, wall_s: float,
         impact=impact, cost=cost, max_violation={k: float(v) for k, v in result.verification.report.items()},
         limits=_limits_summary(problem),
         ball={"centre_m": task.ball_centre_m.tolist(), "radius_m": task.ball_radius_m,
-              **({} if task.contact_point_m is None else {"contact_point_m": task.contact_point_m.tolist(),
-                                                         "contact_normal": task.contact_normal.tolist()})},
+              **({} if task.contact_point_m is None else {
+                  "contact_point_m": task.contact_point_m.tolist(),
+                  "contact_normal": np.asarray(task.contact_normal).tolist()})},
         spec=json.loads(json.dumps(spec.to_dict())), samples=_samples(problem, x), replan=replan_dict,
         notes=notes)

@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from drakevia.errors import InputError, ModelError
+from drakevia.model.eigen import eigen
 from drakevia.sim.robot_geometry import (
     SOLE_GRID,
     box_points,
@@ -102,7 +103,7 @@ def _weld_held_joints(plant, controlled: list[str], held: dict[str, float]) -> N
             if plant.get_joint_actuator(actuator_index).joint().index() == index:
                 plant.RemoveJointActuator(plant.get_joint_actuator(actuator_index))
         plant.RemoveJoint(joint)
-        plant.WeldFrames(parent, child, RigidTransform(RotationMatrix(AngleAxis(angle, axis))))
+        plant.WeldFrames(parent, child, RigidTransform(RotationMatrix(AngleAxis(angle, eigen(axis)))))
 
 
 def _chain_joints(plant, body) -> set[str]:
@@ -134,7 +135,7 @@ def _add_robot(plant, plan):
         meshes.warn(f"robot {config.name}")
     else:
         try:
-            (robot,) = Parser(plant).AddModels(str(plan.urdf))
+            (robot,) = Parser(plant).AddModels(eigen(str(plan.urdf)))
         except RuntimeError as exc:  # Drake's parser message
             raise ModelError(f"cannot load URDF {plan.urdf!r} named by the plan: {exc}") from None
         _weld_held_joints(plant, list(plan.joint_names), plan.held_joint_positions_rad)
@@ -225,7 +226,7 @@ def _add_world(
         else:
             props = _point_props(settings.robot_stiffness_n_m, settings.robot_dissipation_s_m,
                                  settings.ball_friction)
-        pose = RigidTransform(np.asarray(centre_xyz, dtype=float))
+        pose = RigidTransform(eigen(np.asarray(centre_xyz, dtype=float)))
         geometry.setdefault(role, set()).add(
             plant.RegisterCollisionGeometry(world, pose, Box(*size), name, props))
         plant.RegisterVisualGeometry(world, pose, Box(*size), name, [0.9, 0.9, 0.9, 1.0])
@@ -355,7 +356,7 @@ def set_initial_state(sim: SimScene, context, q_plan: np.ndarray, plan) -> None:
     plant.SetFreeBodyPose(pctx, base, RigidTransform())
     X_WS = plant.GetFrameByName(plan.support_frame, sim.robot).CalcPoseInWorld(pctx)
     plant.SetFreeBodyPose(pctx, base, X_WS.inverse())
-    plant.SetFreeBodyPose(pctx, sim.ball, RigidTransform(sim.ball_centre_m))
+    plant.SetFreeBodyPose(pctx, sim.ball, RigidTransform(eigen(sim.ball_centre_m)))
     plant.SetVelocities(pctx, np.zeros(plant.num_velocities()))
 
 

@@ -21,6 +21,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from drakevia.model.eigen import eigen
+
 if TYPE_CHECKING:
     from drakevia.sim.diagram import SimScene
     from drakevia.sim.settings import SimSettings
@@ -88,8 +90,7 @@ def rolling_hook(
                                                 settings.time_step_s)
         applied = ExternallyAppliedSpatialForce()
         applied.body_index = ball.index()
-        applied.p_BoBq_B = np.zeros(3)
-        zero: Any = np.zeros(3)  # Any: the stubs want ndarray[float64], numpy's shapes differ
-        applied.F_Bq_W = SpatialForce(moment, zero)
+        applied.p_BoBq_B = eigen(np.zeros(3))
+        applied.F_Bq_W = SpatialForce(moment, eigen(np.zeros(3)))
         return [applied]
     return plant.get_applied_spatial_force_input_port(), force

@@ -189,7 +189,7 @@ def _probes(plan: Any, sim: SimScene, pctx: Any) -> StepProbes:
 
 
 def _shift_ball(ball_shift: Any, sim: SimScene, pctx: Any, controls: _Controls, k: int,
-                shift_model: Any) -> Any:
+                shift_model: Any) -> dict[str, Any]:
     """Move the ball (``drakevia.sim.online``) before step ``k`` and track the re-plan from there on."""
     from drakevia.sim.online import apply_ball_shift
 
@@ -243,7 +243,7 @@ def _run(plan: Any, scene: SceneSpec, with_obstacle: bool, settings: SimSettings
 
 def _step_loop(sim: SimScene, context: Any, controls: _Controls, settings: SimSettings,
                stop_when_decided: tuple[bool, float], shift: tuple[Any, Any],
-               goal: tuple[float, float]) -> tuple[dict[str, list], RunEvents, list]:
+               goal: tuple[float, float]) -> tuple[dict[str, list], RunEvents, list[dict[str, Any]]]:
     """Step the simulation, recording each step: (records, events, ball-shift events).
 
     ``stop_when_decided`` = (no fixed duration, the time from which the run stops once the ball's
@@ -265,7 +265,8 @@ def _step_loop(sim: SimScene, context: Any, controls: _Controls, settings: SimSe
     probes = _probes(controls.plan, sim, pctx)
     ball_shift, shift_model = shift
     rec: dict[str, list] = {k: [] for k in RECORD_KEYS}
-    events, shifts = RunEvents(), []
+    events = RunEvents()
+    shifts: list[dict[str, Any]] = []  # the ball-shift events (drakevia.sim.online.apply_ball_shift)
     roll_port, roll_force = rolling_hook(plant, sim, settings)
     tally = None  # the previous step's contacts (the rolling resistance's floor force)
     simulator = Simulator(sim.diagram, context)

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from drakevia.errors import UnreachableError
+from drakevia.model.eigen import eigen
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
@@ -100,6 +101,6 @@ def draw_ball_prediction(plan: Any, meshcat: Any, prefix: str, original: Any = N
         meshcat.SetTransform(
             f"{prefix}/ball_target",
             RigidTransform(
-                RollPitchYaw(0.0, 0.0, 0.0), np.asarray([target.x_m, target.y_m, 0.005], dtype=float)
+                RollPitchYaw(0.0, 0.0, 0.0), eigen(np.asarray([target.x_m, target.y_m, 0.005], dtype=float))
             ),
         )

@@ -91,7 +91,10 @@ def _foot_in_toe_frame(plan: KickPlan) -> tuple[np.ndarray, np.ndarray | None]:
         toe = np.array([float(v) for v in frame.get("xyz", "0 0 0").split()])
         link = next(x for x in root.iter("link") if x.get("name") == frame.get("link"))
         visual = link.find("visual")
-        size = np.array([float(v) for v in visual.find("geometry/box").get("size").split()])
+        box = visual.find("geometry/box") if visual is not None else None
+        if visual is None or box is None:  # no visual box: the fallback below
+            raise ValueError("no visual box")
+        size = np.array([float(v) for v in box.get("size", "").split()])
         origin = visual.find("origin")
         centre = np.array(
             [float(v) for v in (origin.get("xyz", "0 0 0") if origin is not None else "0 0 0").split()]

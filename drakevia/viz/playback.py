@@ -20,6 +20,7 @@ import numpy as np
 
 from drakevia._io import atomic_write_text
 from drakevia.errors import InputError, SchemaError
+from drakevia.model.eigen import eigen
 from drakevia.planning.results import KickPlan
 from drakevia.sim.scene import SceneSpec, scene_for_plan
 
@@ -150,7 +151,7 @@ def _scene_shapes(plan: KickPlan, scene: SceneSpec, meshcat: Any) -> None:
     def put(name: str, shape: Any, rgba: Any, xyz: Any, rpy: Any = (0.0, 0.0, 0.0)) -> None:
         meshcat.SetObject(f"{PREFIX}/{name}", shape, rgba)
         meshcat.SetTransform(
-            f"{PREFIX}/{name}", RigidTransform(RollPitchYaw(*rpy), np.asarray(xyz, dtype=float))
+            f"{PREFIX}/{name}", RigidTransform(RollPitchYaw(*rpy), eigen(np.asarray(xyz, dtype=float)))
         )
 
     k = scene.goal_distance_m / SceneSpec().goal_distance_m  # the scene's scale (1 for HOAP-3's)
