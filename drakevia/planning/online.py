@@ -72,17 +72,13 @@ class OnlineOptions:
 def moved_ball(plan: KickPlan, dx_m: float, dy_m: float) -> BallSpec:
     """The plan's ball moved by (dx, dy) m on the floor (x forward, y left)."""
     for name, value in (("ball_dx_m", dx_m), ("ball_dy_m", dy_m)):
-        if (
-            isinstance(value, bool)
-            or not isinstance(value, (int, float, np.floating))
-            or not np.isfinite(value)
-        ):
+        if (isinstance(value, bool) or not isinstance(value, (int, float, np.floating))
+                or not np.isfinite(value)):
             raise InputError(name, value, "a finite shift in m")
     ball = plan.kick_spec().ball
     lateral = float(plan.ball["centre_m"][1]) if ball.lateral_m is None else ball.lateral_m
-    return dataclasses.replace(
-        ball, distance_m=ball.distance_m + float(dx_m), lateral_m=lateral + float(dy_m)
-    )
+    return dataclasses.replace(ball, distance_m=ball.distance_m + float(dx_m),
+                               lateral_m=lateral + float(dy_m))
 
 
 def _start_state(plan: KickPlan, t0: float, state: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
@@ -113,14 +109,9 @@ def _remainder(plan: KickPlan, t0: float, new_spec: KickSpec, state: Any,
                                      start_qd=qd0, start_qdd=qdd0)
     sip = dataclasses.replace(spec.sip, max_rounds=options.max_rounds)
     solver = dataclasses.replace(spec.solver, time_limit_s=options.time_limit_s)
-    local = new_spec.replace(
-        tf_s=span,
-        via_times_s=tuple(t_via[keep] - t0),
-        impact_index=spec.impact_index - dropped,
-        sip=sip,
-        solver=solver,
-        start_q_rad=tuple(q0),
-    )
+    local = new_spec.replace(tf_s=span, via_times_s=tuple(t_via[keep] - t0),
+                             impact_index=spec.impact_index - dropped, sip=sip, solver=solver,
+                             start_q_rad=tuple(q0))
     cons = GridConstraints(model, param, local.limits, local.solver.dynamics)
     # The toe posture target comes from the standing start posture, as in the original.
     task = KickTask.from_spec(new_spec, model, np.array(plan.start_positions_rad))
@@ -186,10 +177,9 @@ def _run_loop(problem: Problem, program: Any, x0: np.ndarray, x_orig: np.ndarray
     except _Infeasible as stop:
         x = stop.outcome.x
         ver = problem.cons.verify(x, loop.verify_t)
-        return (
-            SipResult(x, len(guard.outcomes), guard.outcomes, ver, max(ver.report.values()), len(loop.grid)),
-            f"infeasible: {stop.outcome.status}",
-        )
+        worst = max(ver.report.values())
+        return (SipResult(x, len(guard.outcomes), guard.outcomes, ver, worst, len(loop.grid)),
+                f"infeasible: {stop.outcome.status}")
 
 
 def _seed_grid(problem: Problem, loop: SipLoop, x_orig: np.ndarray) -> np.ndarray:
@@ -231,9 +221,8 @@ def _blocking(problem: Problem, result: SipResult, local: KickPlan, t0: float) -
     return lines
 
 
-def _fallback(
-    plan: KickPlan, info: dict[str, Any], reason: str, blocking: list[str], wall_s: float
-) -> KickPlan:
+def _fallback(plan: KickPlan, info: dict[str, Any], reason: str, blocking: list[str],
+              wall_s: float) -> KickPlan:
     """The original plan unchanged (executable from t0 on), marked as the fallback of a failed re-plan."""
     return dataclasses.replace(
         plan, success=False, status=f"fallback: kept the original plan ({reason})", solve_time_s=wall_s,
@@ -255,28 +244,18 @@ def _join(plan: KickPlan, local: KickPlan, t0: float, new_spec: KickSpec, switch
             late = np.round(late + t0, 10)
         samples[key] = np.asarray(plan.samples[key])[before].tolist() + late.tolist()
     dropped = len(plan.t_via) - len(local.t_via)
-    executed = {
-        "tf": plan.tf,
-        "t_via": list(plan.t_via),
-        "start_positions_rad": list(plan.start_positions_rad),
-        "end_positions_rad": list(plan.end_positions_rad),
-        "via_positions_rad": plan.via_positions_rad,
-        "via_velocities_rad_s": plan.via_velocities_rad_s,
-        "impact_index": plan.kick_spec().impact_index,
-        "dropped_via_points": dropped,
-    }
+    executed = {"tf": plan.tf, "t_via": list(plan.t_via),
+                "start_positions_rad": list(plan.start_positions_rad),
+                "end_positions_rad": list(plan.end_positions_rad),
+                "via_positions_rad": plan.via_positions_rad,
+                "via_velocities_rad_s": plan.via_velocities_rad_s,
+                "impact_index": plan.kick_spec().impact_index, "dropped_via_points": dropped}
     fields = {f.name: getattr(local, f.name) for f in dataclasses.fields(KickPlan)}
-    fields.update(
-        schema_version=JOINED_SCHEMA_VERSION,
-        experiment=info["name"],
-        solve_time_s=wall_s,
-        tf=plan.tf,
-        t_via=[t + t0 for t in local.t_via],
-        start_positions_rad=list(plan.start_positions_rad),
-        spec=json.loads(json.dumps(new_spec.to_dict())),
-        samples=samples,
-        replan={**info, "fallback": None, "blocking": []},
-    )
+    fields.update(schema_version=JOINED_SCHEMA_VERSION, experiment=info["name"], solve_time_s=wall_s,
+                  tf=plan.tf, t_via=[t + t0 for t in local.t_via],
+                  start_positions_rad=list(plan.start_positions_rad),
+                  spec=json.loads(json.dumps(new_spec.to_dict())), samples=samples,
+                  replan={**info, "fallback": None, "blocking": []})
     return JoinedKickPlan(**fields, t0_s=t0, switch_state=switch, executed=executed)
 
 
@@ -305,9 +284,8 @@ def replan_from_state(plan: KickPlan, t0: float, ball: BallSpec | tuple[float, f
     wall = time.perf_counter()
     options = options or OnlineOptions()
     if not isinstance(plan, KickPlan) or isinstance(plan, JoinedKickPlan):
-        raise InputError(
-            "plan", type(plan).__name__, "a single-piece KickPlan (not one already re-planned at t0)"
-        )
+        raise InputError("plan", type(plan).__name__,
+                         "a single-piece KickPlan (not one already re-planned at t0)")
     if isinstance(t0, bool) or not isinstance(t0, (int, float, np.floating)) or not 0.0 < t0 < plan.tf:
         raise InputError("t0_s", t0, f"a time in (0, {plan.tf:g}) s")
     t0 = float(t0)
@@ -332,9 +310,8 @@ def replan_from_state(plan: KickPlan, t0: float, ball: BallSpec | tuple[float, f
     free = np.ones(problem.param.n_x, bool)
     program = ViaPointProgram(problem.cons, problem.task, x0, free, target_velocity_m_s=target)
     result, why = _run_loop(problem, program, x0, x_orig)
-    local = build_plan(
-        problem, result, time.perf_counter() - wall, ReplanInfo(plan, options.speed_scale, target, free)
-    )
+    local = build_plan(problem, result, time.perf_counter() - wall,
+                       ReplanInfo(plan, options.speed_scale, target, free))
     if not local.success:
         return _fallback(plan, info, why or "no feasible re-plan", _blocking(problem, result, local, t0),
                          time.perf_counter() - wall)

@@ -38,7 +38,7 @@ from drakevia.sim.robot_geometry import (
 from drakevia.sim.scene import SceneSpec
 from drakevia.sim.settings import SimSettings
 
-__all__ = ["GOAL_POST_M", "SOLE_GRID", "SimScene", "build_scene", "set_initial_state"]
+__all__ = ["GOAL_POST_M", "SOLE_GRID", "SimScene", "build_scene"]
 
 GOAL_POST_M = 0.02  # square section of the goal posts and bar (m)
 SOLE_POINT_RADIUS_M = 1e-4  # radius of those contact spheres (lowest points on the sole; tiny, so a tilted
@@ -168,16 +168,10 @@ def _robot_contacts(plant, scene_graph, robot, plan, config, settings: SimSettin
     for count, (index, point) in enumerate(soles):
         plant.RegisterCollisionGeometry(plant.get_body(index), RigidTransform(point),
                                         Sphere(SOLE_POINT_RADIUS_M), f"sole_point_{count}", sphere_props)
-    geometry: dict[str, set] = {
-        "support_foot": set(),
-        "kicking_foot": set(),
-        "robot": set(),
-        "sole_points": set(),
-        "sole_boxes": set(),
-    }
-    robot_props = _point_props(
-        settings.robot_stiffness_n_m, settings.robot_dissipation_s_m, settings.floor_friction
-    )
+    geometry: dict[str, set] = {"support_foot": set(), "kicking_foot": set(), "robot": set(),
+                                "sole_points": set(), "sole_boxes": set()}
+    robot_props = _point_props(settings.robot_stiffness_n_m, settings.robot_dissipation_s_m,
+                               settings.floor_friction)
     for body_index in plant.GetBodyIndices(robot):
         for gid in plant.GetCollisionGeometriesForBody(plant.get_body(body_index)):
             geometry["robot"].add(gid)
@@ -192,9 +186,9 @@ def _robot_contacts(plant, scene_graph, robot, plan, config, settings: SimSettin
     return geometry
 
 
-def _add_world(
-    plant, plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettings, geometry: dict[str, set]
-) -> tuple[Any, np.ndarray, float, float, float, tuple[float, float] | None]:
+def _add_world(plant, plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettings,
+               geometry: dict[str, set]
+               ) -> tuple[Any, np.ndarray, float, float, float, tuple[float, float] | None]:
     """The floor, the ball (a free hollow sphere resting on the floor), the goal (two posts and a bar)
     and the obstacle, along x from the ball: (ball, centre, radius, goal x, goal y, obstacle x range)."""
     from pydrake.geometry import Box, HalfSpace, Sphere
@@ -202,21 +196,18 @@ def _add_world(
     from pydrake.multibody.tree import SpatialInertia
 
     world = plant.world_body()
-    floor_props = _point_props(
-        settings.floor_stiffness_n_m, settings.robot_dissipation_s_m, settings.floor_friction
-    )
+    floor_props = _point_props(settings.floor_stiffness_n_m, settings.robot_dissipation_s_m,
+                               settings.floor_friction)
     geometry["floor"] = {plant.RegisterCollisionGeometry(world, RigidTransform(), HalfSpace(), "floor",
                                                          floor_props)}
     centre = np.asarray(plan.ball["centre_m"], dtype=float)
     radius = float(plan.ball["radius_m"])
     ball = plant.AddRigidBody("ball", plant.AddModelInstance("ball"),
                               SpatialInertia.HollowSphereWithMass(scene.ball_mass_kg, radius))
-    ball_props = _point_props(
-        settings.ball_stiffness_n_m, settings.ball_dissipation_s_m, settings.ball_friction
-    )
-    geometry["ball"] = {
-        plant.RegisterCollisionGeometry(ball, RigidTransform(), Sphere(radius), "ball", ball_props)
-    }
+    ball_props = _point_props(settings.ball_stiffness_n_m, settings.ball_dissipation_s_m,
+                              settings.ball_friction)
+    geometry["ball"] = {plant.RegisterCollisionGeometry(ball, RigidTransform(), Sphere(radius), "ball",
+                                                        ball_props)}
     plant.RegisterVisualGeometry(ball, RigidTransform(), Sphere(radius), "ball", [0.9, 0.5, 0.1, 1.0])
 
     def static_box(name: str, size, centre_xyz, role: str) -> None:
@@ -285,9 +276,8 @@ def _filter_collisions(plant, scene_graph, robot, plan, config, geometry: dict[s
     manager.Apply(CollisionFilterDeclaration().ExcludeBetween(
         GeometrySet(list(geometry["sole_points"])),
         GeometrySet(list(geometry["ball"] | geometry.get("goal", set()) | geometry.get("obstacle", set())))))
-    filtered = self_collision_pairs(plan, config) | (
-        chain_neighbours(plant, robot) if config is not None else set()
-    )
+    neighbours = chain_neighbours(plant, robot) if config is not None else set()
+    filtered = self_collision_pairs(plan, config) | neighbours
     for body_a, body_b in sorted(filtered):
         if not (plant.HasBodyNamed(body_a, robot) and plant.HasBodyNamed(body_b, robot)):
             continue  # an SRDF may name links of a fuller model
@@ -323,47 +313,8 @@ def build_scene(plan, scene: SceneSpec, with_obstacle: bool, settings: SimSettin
         visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat,
                                                     MeshcatVisualizerParams(publish_period=1 / 60))
     diagram = builder.Build()
-    return SimScene(
-        visualizer=visualizer,
-        diagram=diagram,
-        plant=plant,
-        scene_graph=scene_graph,
-        robot=robot,
-        ball=ball,
-        actuated_joints=actuated,
-        plan_to_actuator=np.array(order),
-        effort_limits_nm=np.array(limits),
-        geometry=geometry,
-        ball_centre_m=centre,
-        ball_radius_m=radius,
-        goal_x_m=goal_x,
-        goal_y_m=goal_y,
-        obstacle_x_m=obstacle_x,
-        with_obstacle=with_obstacle,
-    )
-
-
-def set_initial_state(sim: SimScene, context, q_plan: np.ndarray, plan) -> None:
-    """Joints at ``q_plan`` (plan order), the floating base placed so the support sole is at the origin, flat;
-    the ball at its centre; everything at rest."""
-    from pydrake.math import RigidTransform
-
-    plant = sim.plant
-    pctx = plant.GetMyMutableContextFromRoot(context)
-    for k, name in enumerate(plan.joint_names):
-        plant.GetJointByName(name, sim.robot).set_angle(pctx, float(q_plan[k]))
-    base = _floating_base(plant, sim.robot)
-    plant.SetFreeBodyPose(pctx, base, RigidTransform())
-    X_WS = plant.GetFrameByName(plan.support_frame, sim.robot).CalcPoseInWorld(pctx)
-    plant.SetFreeBodyPose(pctx, base, X_WS.inverse())
-    plant.SetFreeBodyPose(pctx, sim.ball, RigidTransform(eigen(sim.ball_centre_m)))
-    plant.SetVelocities(pctx, np.zeros(plant.num_velocities()))
-
-
-def _floating_base(plant, robot):
-    bodies = [plant.get_body(i) for i in plant.GetFloatingBaseBodies()]
-    for body in bodies:
-        if body.model_instance() == robot:
-            return body
-    raise ModelError("the robot has no floating base body")
-
+    return SimScene(visualizer=visualizer, diagram=diagram, plant=plant, scene_graph=scene_graph, robot=robot,
+                    ball=ball, actuated_joints=actuated, plan_to_actuator=np.array(order),
+                    effort_limits_nm=np.array(limits),
+                    geometry=geometry, ball_centre_m=centre, ball_radius_m=radius, goal_x_m=goal_x,
+                    goal_y_m=goal_y, obstacle_x_m=obstacle_x, with_obstacle=with_obstacle)

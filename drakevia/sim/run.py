@@ -135,9 +135,9 @@ def export_html(plan, path: str | Path, **kwargs: Any) -> tuple[SimulationReport
 
 def _robot_bodies(plan: Any, sim: SimScene) -> tuple[Any, Any]:
     """(pelvis, torso) frames from the plan's robot config; the floating base's frame twice without one."""
-    from drakevia.sim.diagram import _floating_base
+    from drakevia.sim.initial_state import floating_base
 
-    base = _floating_base(sim.plant, sim.robot)
+    base = floating_base(sim.plant, sim.robot)
     try:
         from drakevia.model.config import RobotConfig
         cfg = RobotConfig.from_yaml(plan.robot_config) if plan.robot_config else None
@@ -206,7 +206,8 @@ def _run(plan: Any, scene: SceneSpec, with_obstacle: bool, settings: SimSettings
          trace: dict | None, meshcat: Any = None, ball_shift: Any = None) -> SimulationReport:
     import time as _time
 
-    from drakevia.sim.diagram import build_scene, set_initial_state
+    from drakevia.sim.diagram import build_scene
+    from drakevia.sim.initial_state import set_initial_state
 
     wall0 = _time.perf_counter()
     sim = build_scene(plan, scene, with_obstacle, settings, meshcat=meshcat)
