@@ -20,7 +20,10 @@ __all__ = ["ClearancePair", "FrameSpec", "RobotConfig", "SoleRectangle", "defaul
 
 # The models live at the top of the repository (``models/``); a wheel installs the
 # same files as data under ``<prefix>/share/drakevia/models`` (pyproject data-files).
-_MODEL_DIRS = (Path(__file__).resolve().parents[2] / "models", Path(sys.prefix) / "share" / "drakevia" / "models")
+_MODEL_DIRS = (
+    Path(__file__).resolve().parents[2] / "models",
+    Path(sys.prefix) / "share" / "drakevia" / "models",
+)
 
 
 def default_robot_config_path() -> Path:
@@ -65,10 +68,12 @@ class RobotConfig:
 
     @property
     def support_rectangle(self) -> SoleRectangle:
+        """The support sole's rectangle (m, sole frame)."""
         return self.sole_rectangles_m[self.support_sole_frame]
 
     @property
     def kicking_rectangle(self) -> SoleRectangle:
+        """The kicking sole's rectangle (m, sole frame)."""
         return self.sole_rectangles_m[self.kicking_sole_frame]
 
     @property

@@ -75,6 +75,7 @@ class MeshFilter:
     dropped: list[str] = field(default_factory=list)
 
     def __call__(self, element: ET.Element, mesh: ET.Element, path: Path, kind: str) -> bool:
+        """Whether to keep ``mesh`` (at ``path``) of a visual or collision ``element`` (``kind``)."""
         suffix = path.suffix.lower()
         if kind == "collision":
             if suffix in DRAKE_COLLISION and path.is_file():
@@ -94,7 +95,9 @@ class MeshFilter:
         lo, hi = mesh.bounds[0] * scale, mesh.bounds[1] * scale
         lo, hi = np.minimum(lo, hi), np.maximum(lo, hi)  # a negative scale mirrors
         origin = element.find("origin")
-        xyz = np.array([float(v) for v in (origin.get("xyz", "0 0 0") if origin is not None else "0 0 0").split()])
+        xyz = np.array(
+            [float(v) for v in (origin.get("xyz", "0 0 0") if origin is not None else "0 0 0").split()]
+        )
         rpy = [float(v) for v in (origin.get("rpy", "0 0 0") if origin is not None else "0 0 0").split()]
         centre = xyz + _rpy_matrix(rpy) @ ((lo + hi) / 2)
         if origin is None:

@@ -16,6 +16,7 @@ import numpy as np
 
 from drakevia.errors import ModelError
 from drakevia.model.config import RobotConfig
+from drakevia.model.eigen import eigen
 from drakevia.model.urdf import UrdfInfo, drake_urdf_text, read_urdf
 
 __all__ = ["add_plan_robot", "add_robot", "effort_limits", "held_angles", "velocity_limits"]
@@ -44,7 +45,9 @@ def held_angles(config: RobotConfig, info: UrdfInfo) -> dict[str, float]:
 
 def effort_limits(config: RobotConfig, info: UrdfInfo) -> np.ndarray:
     """Controlled joints' torque limits (N m): the config's override, else the URDF's ``<limit effort>``."""
-    return np.array([config.effort_limits_nm.get(j, info.joints[j].effort or 0.0) for j in config.controlled_joints])
+    return np.array(
+        [config.effort_limits_nm.get(j, info.joints[j].effort or 0.0) for j in config.controlled_joints]
+    )
 
 
 def velocity_limits(config: RobotConfig, info: UrdfInfo) -> np.ndarray:
@@ -68,9 +71,11 @@ def _weld(plant, robot, angles: dict[str, float]) -> None:
                 plant.RemoveJointActuator(plant.get_joint_actuator(index))
         parent, child = joint.frame_on_parent(), joint.frame_on_child()
         if joint.type_name() == "prismatic":
-            pose = RigidTransform(np.asarray(joint.translation_axis(), dtype=float) * angle)
+            pose = RigidTransform(eigen(np.asarray(joint.translation_axis(), dtype=float) * angle))
         else:
-            pose = RigidTransform(RotationMatrix(AngleAxis(angle, np.asarray(joint.revolute_axis(), dtype=float))))
+            pose = RigidTransform(
+                RotationMatrix(AngleAxis(angle, eigen(np.asarray(joint.revolute_axis(), dtype=float))))
+            )
         plant.RemoveJoint(joint)
         plant.WeldFrames(parent, child, pose)
 
@@ -100,7 +105,7 @@ def add_robot(plant, config: RobotConfig, mesh_filter=None) -> Any:
             if parent in pending:
                 continue
             base = plant.GetFrameByName(parent, robot)
-            pose = RigidTransform(RollPitchYaw(np.asarray(rpy)), np.asarray(xyz))
+            pose = RigidTransform(RollPitchYaw(eigen(np.asarray(rpy))), eigen(np.asarray(xyz)))
             plant.AddFrame(FixedOffsetFrame(name, base, pose))
             del pending[name]
     efforts = effort_limits(config, info)
@@ -136,7 +141,9 @@ def add_plan_robot(plant, plan, with_geometry: bool = True) -> Any:
     if not Path(plan.urdf).is_file():
         raise SchemaError("plan.urdf", plan.urdf, "an existing URDF file (the robot the plan was made for)")
     try:
-        (robot,) = Parser(plant).AddModels(str(plan.urdf))
+        (robot,) = Parser(plant).AddModels(eigen(str(plan.urdf)))
     except RuntimeError as exc:  # Drake's parser message names the problem
-        raise SchemaError("plan.urdf", plan.urdf, f"a URDF that Drake can parse ({str(exc).splitlines()[0]})") from None
+        raise SchemaError(
+            "plan.urdf", plan.urdf, f"a URDF that Drake can parse ({str(exc).splitlines()[0]})"
+        ) from None
     return robot

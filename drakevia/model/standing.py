@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from drakevia.errors import InputError, PostureError
+from drakevia.model.eigen import eigen
 from drakevia.model.humanoid import HumanoidModel
 
 __all__ = ["StandingPosture", "standing_posture"]
@@ -74,9 +75,10 @@ def _check_axes(model: HumanoidModel) -> None:
         if abs(z_axis[2]) < np.cos(np.radians(30)):
             raise PostureError(
                 f"{role} {frame!r} does not follow the axis convention: at q = 0 its z axis points "
-                f"{z_axis.round(3).tolist()} in the support sole's frame, but the standing conditions take it as "
-                "up (vertical); add a frame on that body with the rpy that turns its z axis up (robot config "
-                "'frames') and name that frame instead")
+                f"{z_axis.round(3).tolist()} in the support sole's frame, but the standing conditions take "
+                "it as up (vertical); add a frame on that body with the rpy that turns its z axis up (robot "
+                "config 'frames') and name that frame instead"
+            )
 
 
 def _check_clearance(model: HumanoidModel, q: np.ndarray) -> None:
@@ -88,9 +90,11 @@ def _check_clearance(model: HumanoidModel, q: np.ndarray) -> None:
         s = model.points_in_world(pair.support_frame, [pair.support_point_m], q)[0]
         gap = sign * (k[1] - s[1])
         if gap < pair.min_gap_m - 1e-9:
-            raise PostureError(f"the standing posture breaks clearance {pair.name!r}: the kicking point is "
-                               f"{gap:.4f} m to the kicking side of the support point, at least {pair.min_gap_m:.4f} m "
-                               "expected (widen standing.kicking_sole_position_m or lower the pair's min_gap_m)")
+            raise PostureError(
+                f"the standing posture breaks clearance {pair.name!r}: the kicking point is "
+                f"{gap:.4f} m to the kicking side of the support point, at least {pair.min_gap_m:.4f} m "
+                "expected (widen standing.kicking_sole_position_m or lower the pair's min_gap_m)"
+            )
 
 
 def standing_posture(model: HumanoidModel, pelvis_drop_m: float | None = None,
@@ -107,7 +111,10 @@ def standing_posture(model: HumanoidModel, pelvis_drop_m: float | None = None,
     from pydrake.solvers import MathematicalProgram, SnoptSolver, SolverOptions
 
     cfg = model.config
-    drop = cfg.pelvis_drop_m if pelvis_drop_m is None else float(pelvis_drop_m)
+    raw_drop = cfg.pelvis_drop_m if pelvis_drop_m is None else pelvis_drop_m
+    if raw_drop is None:
+        raise InputError("pelvis_drop_m", None, "a depth in m below straight legs (the config names none)")
+    drop = float(raw_drop)
     zero = np.zeros(model.n)
     straight_z = float(model.frame_pose(cfg.pelvis_body, zero)[0][2])
     if not np.isfinite(drop) or drop < 0 or drop >= straight_z:
@@ -128,8 +135,8 @@ def standing_posture(model: HumanoidModel, pelvis_drop_m: float | None = None,
     for name in names:
         size = len(_conditions(model, zero, sole, com_target, pelvis_z)[name])
         prog.AddConstraint(lambda x, name=name: _conditions(model, x, sole, com_target, pelvis_z)[name],
-                           np.zeros(size), np.zeros(size), q, description=name)
-    prog.AddQuadraticCost(np.eye(model.n), np.zeros(model.n), q)
+                           eigen(np.zeros(size)), eigen(np.zeros(size)), q, description=name)
+    prog.AddQuadraticCost(eigen(np.eye(model.n)), eigen(np.zeros(model.n)), q)
     options = SolverOptions()
     for key, value in (("Major feasibility tolerance", 1e-12), ("Major optimality tolerance", 1e-9),
                        ("Major iterations limit", 500)):
@@ -140,7 +147,7 @@ def standing_posture(model: HumanoidModel, pelvis_drop_m: float | None = None,
     starts = [np.clip(zero, lo + 0.1, hi - 0.1)]
     starts += [np.clip(starts[0] + rng.uniform(-0.3, 0.3, model.n), lo, hi) for _ in range(3)]
     for start in starts:
-        result = SnoptSolver().Solve(prog, start, options)
+        result = SnoptSolver().Solve(prog, eigen(start), options)
         q_sol = np.clip(result.GetSolution(q), lo, hi)
         residuals = {k: float(np.max(np.abs(v))) for k, v in
                      _conditions(model, q_sol, sole, com_target, pelvis_z).items()}
