@@ -4,41 +4,84 @@ from __future__ import annotations
 
 import argparse
 import math
+from collections.abc import Callable
+from typing import NoReturn
 
 __all__ = ["ROBOT_HELP", "Parser", "number", "positive", "whole"]
 
-ROBOT_HELP = "a shipped robot (drakevia robots: hoap3, g1, talos, icub) or a robot config YAML (default: HOAP-3)"
+ROBOT_HELP = ("a shipped robot (drakevia robots: hoap3, g1, talos, icub) or a robot config YAML "
+              "(default: HOAP-3)")
 
 
 class Parser(argparse.ArgumentParser):
     """argparse with one-line errors (``drakevia: error: ...``, exit 2) instead of usage dumps."""
 
-    def error(self, message: str):  # type: ignore[override]
-        self.exit(2, f"drakevia: error: {message} (see drakevia {self.prog.split(' ', 1)[-1]} --help)\n")
+    def error(self, message: str) -> NoReturn:
+        """Print ``message`` on one line with a pointer to the verb's ``--help`` and exit 2.
 
-def positive(lo: float, hi: float, unit: str):
+        Args:
+            message: argparse's description of what is wrong with the command line.
+        """
+        self.exit(2, f"drakevia: error: {message} "
+                     f"(see drakevia {self.prog.split(' ', 1)[-1]} --help)\n")
+
+def positive(lo: float, hi: float, unit: str) -> Callable[[str], float]:
+    """An argparse ``type`` for a finite number in ``[lo, hi]`` that is also strictly positive.
+
+    Args:
+        lo: smallest accepted value.
+        hi: largest accepted value.
+        unit: unit named in the error message.
+
+    Returns:
+        A parser from text to float that raises ``argparse.ArgumentTypeError`` (a one-line
+        error) on anything else.
+    """
     def parse(text: str) -> float:
         try:
             x = float(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a number (expected {unit} in [{lo:g}, {hi:g}])")
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number "
+                                             f"(expected {unit} in [{lo:g}, {hi:g}])")
         if not (math.isfinite(x) and lo <= x <= hi and x > 0):
             raise argparse.ArgumentTypeError(f"{text!r} is outside [{lo:g}, {hi:g}] {unit} (or not finite)")
         return x
     return parse
 
-def number(lo: float, hi: float, unit: str):
+def number(lo: float, hi: float, unit: str) -> Callable[[str], float]:
+    """An argparse ``type`` for a finite number in ``[lo, hi]``.
+
+    Args:
+        lo: smallest accepted value.
+        hi: largest accepted value.
+        unit: unit named in the error message.
+
+    Returns:
+        A parser from text to float that raises ``argparse.ArgumentTypeError`` (a one-line
+        error) on anything else.
+    """
     def parse(text: str) -> float:
         try:
             x = float(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a number (expected {unit} in [{lo:g}, {hi:g}])")
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number "
+                                             f"(expected {unit} in [{lo:g}, {hi:g}])")
         if not (math.isfinite(x) and lo <= x <= hi):
             raise argparse.ArgumentTypeError(f"{text!r} is outside [{lo:g}, {hi:g}] {unit} (or not finite)")
         return x
     return parse
 
-def whole(lo: int, hi: int):
+def whole(lo: int, hi: int) -> Callable[[str], int]:
+    """An argparse ``type`` for a whole number in ``[lo, hi]``.
+
+    Args:
+        lo: smallest accepted value.
+        hi: largest accepted value.
+
+    Returns:
+        A parser from text to int that raises ``argparse.ArgumentTypeError`` (a one-line error)
+        on anything else.
+    """
     def parse(text: str) -> int:
         try:
             k = int(text)
