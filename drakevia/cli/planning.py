@@ -5,16 +5,20 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 from drakevia._io import check_output_dir, check_output_file, safe_name
 from drakevia.cli.args import ROBOT_HELP, number, positive, whole
 from drakevia.errors import DrakeviaError, InputError
 
+if TYPE_CHECKING:
+    from drakevia.planning.results import KickPlan
+    from drakevia.planning.spec import KickSpec
+
 __all__ = ["add_commands"]
 
 
-def _spec_from_args(args: argparse.Namespace):
+def _spec_from_args(args: argparse.Namespace) -> KickSpec:
     from drakevia.planning.experiments import experiment_spec, is_replan
     from drakevia.planning.spec import KickSpec
 
@@ -24,7 +28,8 @@ def _spec_from_args(args: argparse.Namespace):
         spec = KickSpec.load(args.config)
     elif args.experiment:
         if is_replan(args.experiment):
-            raise InputError("experiment", args.experiment, "a Table 1 case (use 'drakevia replan' for re-plans)")
+            raise InputError("experiment", args.experiment,
+                             "a Table 1 case (use 'drakevia replan' for re-plans)")
         spec = experiment_spec(args.experiment)
     else:
         raise InputError("experiment", None, "a Table 1 case such as 1-a, or --config FILE")
@@ -39,7 +44,7 @@ def _spec_from_args(args: argparse.Namespace):
     return spec
 
 
-def _summary(plan) -> str:
+def _summary(plan: KickPlan) -> str:
     v = plan.impact_velocity_m_s
     worst = max(plan.max_violation.values())
     return (f"{plan.experiment or 'kick'}: V = ({v[0]:.3f}, {v[1]:.3f}, {v[2]:.3f}) m/s, "
@@ -48,7 +53,7 @@ def _summary(plan) -> str:
             f"solver {plan.solver}: {plan.status}")
 
 
-def _save_and_report(result, out: Path) -> int:
+def _save_and_report(result: KickPlan, out: Path) -> int:
     result.save(out)
     print(_summary(result))
     print(f"wrote {out}")
@@ -70,8 +75,8 @@ def _cmd_info(args: argparse.Namespace) -> int:
     print(f"  support sole {cfg.support_sole_frame!r}, kicking toe {cfg.kicking_toe_frame!r}, "
           f"{len(cfg.clearance)} clearance pairs")
     print(f"  standing CoM {stand.com_m.round(4).tolist()} m, pelvis {stand.pelvis_height_m:.4f} m")
-    for name, (lo, hi), eff, vel, q in zip(model.joint_names, model.position_limits_rad, model.effort_limits_nm,
-                                           model.velocity_limits_rad_s, stand.q_rad):
+    for name, (lo, hi), eff, vel, q in zip(model.joint_names, model.position_limits_rad,
+                                           model.effort_limits_nm, model.velocity_limits_rad_s, stand.q_rad):
         print(f"  {name:22s} [{lo:+.3f}, {hi:+.3f}] rad  |tau| <= {eff:.2f} N m  |qdot| <= {vel:.2f} rad/s  "
               f"standing {q:+.4f} rad")
     return 0
@@ -116,7 +121,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         from drakevia.ball.target import plan_to_target
 
         aimed = plan_to_target(spec, (spec.ball.target.x_m, spec.ball.target.y_m))
-        result = aimed.plan
+        result = cast("KickPlan", aimed.plan)  # TargetPlan.plan is typed object; it holds a KickPlan
         print(f"ball predicted to end at ({aimed.path.end_m[0]:.3f}, {aimed.path.end_m[1]:.3f}) m "
               f"(target ({spec.ball.target.x_m:.3f}, {spec.ball.target.y_m:.3f}) m)")
     else:
@@ -128,7 +133,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     return code
 
 
-def _warn_ball_scale(spec) -> None:
+def _warn_ball_scale(spec: KickSpec) -> None:
     """One warning line on stderr when the spec's ball is far from the robot's scale."""
     from drakevia.model.defaults import robot_scale
     from drakevia.model.loading import load_model
@@ -139,7 +144,7 @@ def _warn_ball_scale(spec) -> None:
         print(f"drakevia: warning: {text}", file=sys.stderr)
 
 
-def _replan_source(name: str, original) -> None:
+def _replan_source(name: str, original: KickPlan) -> None:
     """Refuse a case name that is not a re-plan of the loaded plan (2-b' --from 1-a.json)."""
     from drakevia.planning.experiments import is_replan, replan_case
 
@@ -166,14 +171,17 @@ def _cmd_replan(args: argparse.Namespace) -> int:
         original = KickPlan.load(args.original)
         _replan_source(name, original)
     elif name not in experiment_names():
-        raise InputError("experiment", name, "one of " + ", ".join(experiment_names()) + " (or give --from PLAN)")
+        raise InputError("experiment", name,
+                         "one of " + ", ".join(experiment_names()) + " (or give --from PLAN)")
     if is_replan(name):
         case = replan_case(name)
         name, scale = case.source, scale if scale is not None else case.scale
     if args.at is None and (args.ball_dx or args.ball_dy):
-        raise InputError("--ball-dx/--ball-dy", [args.ball_dx, args.ball_dy], "used with --at t0 (a re-plan in mid-kick)")
+        raise InputError("--ball-dx/--ball-dy", [args.ball_dx, args.ball_dy],
+                         "used with --at t0 (a re-plan in mid-kick)")
     if args.at is not None:  # issue 17: re-plan the rest from the state at t0 toward the moved ball
-        return _replan_at(args, KickPlan.load(args.original) if args.original else plan(experiment_spec(name)), scale)
+        source = KickPlan.load(args.original) if args.original else plan(experiment_spec(name))
+        return _replan_at(args, source, scale)
     scale = 0.5 if scale is None else scale
     if not args.original:
         spec = experiment_spec(name)
@@ -186,8 +194,9 @@ def _cmd_replan(args: argparse.Namespace) -> int:
     return _save_and_report(result, out / f"{safe_name((original.experiment or 'kick') + chr(39))}.json")
 
 
-def _replan_at(args: argparse.Namespace, original, scale: float | None) -> int:
-    """``drakevia replan CASE --at t0 --ball-dx dx``: a JoinedKickPlan, or the original as the fallback (exit 1)."""
+def _replan_at(args: argparse.Namespace, original: KickPlan, scale: float | None) -> int:
+    """``drakevia replan CASE --at t0 --ball-dx dx``: a JoinedKickPlan, or the original as the fallback
+    (exit 1)."""
     from drakevia.planning.online import OnlineOptions, replan_from_state
 
     options = OnlineOptions() if scale is None else OnlineOptions(speed_scale=scale)
@@ -195,6 +204,7 @@ def _replan_at(args: argparse.Namespace, original, scale: float | None) -> int:
     out = Path(args.out) / f"{result.experiment}.json"
     code = _save_and_report(result, out)
     if not result.success:
+        assert result.replan is not None  # a mid-kick re-plan always records why it was blocked
         print("re-plan blocked by: " + "; ".join(result.replan["blocking"]))
         print(f"{out} holds the fallback: the original plan, kept (it misses the moved ball)")
         return 1
@@ -216,7 +226,8 @@ def _cmd_check(args: argparse.Namespace) -> int:
 
     plan = KickPlan.load(args.plan)
     if args.step > plan.tf / 2 or plan.tf / args.step > MAX_SAMPLES:
-        raise InputError("--step", args.step, f"a grid step in [{plan.tf / MAX_SAMPLES:.3g}, {plan.tf / 2:g}] s "
+        raise InputError("--step", args.step,
+                         f"a grid step in [{plan.tf / MAX_SAMPLES:.3g}, {plan.tf / 2:g}] s "
                          f"for this {plan.tf:g} s motion")
     report = plan.check(verify_step_s=args.step)
     for family, value in report.items():
@@ -229,7 +240,14 @@ def _cmd_check(args: argparse.Namespace) -> int:
 
 
 def add_commands(sub: Any, common: argparse.ArgumentParser) -> None:
-    """Add the info, robots, plan, replan, table1, check subcommands to ``sub`` (their parsers share ``common``)."""
+    """Add the info, robots, plan, replan, table1, check subcommands to ``sub`` (their parsers share
+    ``common``).
+
+    Args:
+        sub: the ``argparse._SubParsersAction`` of the top-level parser (``Any``: that class is
+            private to argparse).
+        common: parent parser with the options every verb shares.
+    """
     p = sub.add_parser("info", help="summarise the robot model and its standing posture", parents=[common])
     p.add_argument("--robot", help=ROBOT_HELP)
     p.set_defaults(func=_cmd_info)
@@ -246,7 +264,8 @@ def add_commands(sub: Any, common: argparse.ArgumentParser) -> None:
     p.add_argument("--html", help="also export the motion as a self-contained Meshcat HTML file")
     p.add_argument("--param", choices=("viapoint", "bspline"), default="viapoint",
                    help="trajectory parameterisation (default: the paper's via-points)")
-    p.add_argument("--control-points", type=whole(4, 60), default=10, help="B-spline control points per joint")
+    p.add_argument("--control-points", type=whole(4, 60), default=10,
+                   help="B-spline control points per joint")
     p.set_defaults(func=_cmd_plan)
     p = sub.add_parser("replan", help="re-plan the impact velocity only (Eq. 10)", parents=[common])
     p.add_argument("experiment", help="Table 1 case (1-a) or Table 2 case (1-a')")

@@ -34,14 +34,24 @@ def _cmd_map(args: argparse.Namespace) -> int:
 
 
 def add_commands(sub: Any, common: argparse.ArgumentParser) -> None:
-    """Add the sweep, map subcommands to ``sub`` (their parsers share ``common``)."""
+    """Add the sweep, map subcommands to ``sub`` (their parsers share ``common``).
+
+    Args:
+        sub: the ``argparse._SubParsersAction`` of the top-level parser (``Any``: that class is
+            private to argparse).
+        common: parent parser with the options every verb shares.
+    """
     p = sub.add_parser("sweep", help="plan every case of a sweep file on Dask into a resumable SQLite store",
                        parents=[common])
     p.add_argument("sweep", help="sweep YAML/JSON: a base KickSpec, its axes, an optional re-plan stage")
-    p.add_argument("--store", required=True, help="SQLite store (created, or resumed: only missing cases run)")
-    p.add_argument("--scheduler", help="tcp://HOST:PORT of an existing Dask scheduler (default: a LocalCluster)")
-    p.add_argument("--workers", type=whole(1, 256), help="LocalCluster worker processes (default: one per core)")
-    p.add_argument("--chunk", type=whole(1, 10000), help="cases per Dask task (default: automatic, at most 8)")
+    p.add_argument("--store", required=True,
+                   help="SQLite store (created, or resumed: only missing cases run)")
+    p.add_argument("--scheduler",
+                   help="tcp://HOST:PORT of an existing Dask scheduler (default: a LocalCluster)")
+    p.add_argument("--workers", type=whole(1, 256),
+                   help="LocalCluster worker processes (default: one per core)")
+    p.add_argument("--chunk", type=whole(1, 10000),
+                   help="cases per Dask task (default: automatic, at most 8)")
     p.add_argument("--append", action="store_true", help="add to a store made by another sweep file")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_sweep)

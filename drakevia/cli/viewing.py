@@ -4,16 +4,19 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from drakevia._io import check_output_dir, check_output_file, safe_name
 from drakevia.cli.args import positive
 from drakevia.errors import InputError
 
+if TYPE_CHECKING:
+    from drakevia.planning.results import KickPlan
+
 __all__ = ["add_commands"]
 
 
-def _original_of(plan, plan_path: Path):
+def _original_of(plan: KickPlan, plan_path: Path) -> KickPlan | None:
     """The source plan of a re-plan, looked up beside it as <source>.json (None if absent)."""
     from drakevia.planning.results import KickPlan
 
@@ -80,8 +83,9 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
-def _simulate_shift(args: argparse.Namespace, plan, options: dict) -> int:
-    """``--ball-shift dx,dy@t``: the run with on-line re-planning, and the same run without, side by side."""
+def _simulate_shift(args: argparse.Namespace, plan: KickPlan, options: dict[str, Any]) -> int:
+    """``--ball-shift dx,dy@t``: the run with on-line re-planning, and the same run without, side by
+    side."""
     from dataclasses import replace
 
     from drakevia.sim.online import parse_ball_shift
@@ -95,14 +99,15 @@ def _simulate_shift(args: argparse.Namespace, plan, options: dict) -> int:
         o = rep.online or {}
         times = ", ".join(f"{e['wall_time_s'] * 1e3:.0f} ms ({'ok' if e['success'] else 'fallback'})"
                           for e in o.get("replans", []) if e.get("replanned"))
-        print(f"{label}: outcome {rep.ball_outcome}, toe {1e3 * o['impact_position_error_m']:.2f} mm from the "
-              f"moved contact point, ball velocity {rep.ball_velocity_after_impact_m_s}, fell {rep.fell}"
+        print(f"{label}: outcome {rep.ball_outcome}, toe {1e3 * o['impact_position_error_m']:.2f} mm "
+              f"from the moved contact point, ball velocity {rep.ball_velocity_after_impact_m_s}, "
+              f"fell {rep.fell}"
               + (f", re-plan {times}" if times else ""))
     with_run, without = runs["with re-planning"], runs["without re-planning"]
     assert with_run.online is not None and without.online is not None
     summary = {k: without.online.get(k) for k in ("impact_position_error_m", "contact_point_error_m")}
-    summary.update(ball_outcome=without.ball_outcome, ball_velocity_after_impact_m_s=without.ball_velocity_after_impact_m_s,
-                   fell=without.fell)
+    summary.update(ball_outcome=without.ball_outcome,
+                   ball_velocity_after_impact_m_s=without.ball_velocity_after_impact_m_s, fell=without.fell)
     report = replace(with_run, online={**with_run.online, "without_replanning": summary})
     out = report.save(Path(args.out) / f"{Path(args.plan).stem}.sim.json")
     print(f"wrote {out}")
@@ -122,7 +127,13 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 
 def add_commands(sub: Any, common: argparse.ArgumentParser) -> None:
-    """Add the plot, show, simulate, compare subcommands to ``sub`` (their parsers share ``common``)."""
+    """Add the plot, show, simulate, compare subcommands to ``sub`` (their parsers share ``common``).
+
+    Args:
+        sub: the ``argparse._SubParsersAction`` of the top-level parser (``Any``: that class is
+            private to argparse).
+        common: parent parser with the options every verb shares.
+    """
     p = sub.add_parser("plot", help="write the figures of a saved plan (toe path, ZMP, joints, torques)",
                        parents=[common])
     p.add_argument("plan")
@@ -134,7 +145,8 @@ def add_commands(sub: Any, common: argparse.ArgumentParser) -> None:
     p.add_argument("plan")
     p.add_argument("--html", help="write a self-contained HTML file instead of serving")
     p.set_defaults(func=_cmd_show)
-    p = sub.add_parser("simulate", help="play a saved plan in Drake's contact simulation with ball, goal, obstacle",
+    p = sub.add_parser("simulate",
+                       help="play a saved plan in Drake's contact simulation with ball, goal, obstacle",
                        parents=[common])
     p.add_argument("plan")
     p.add_argument("--out", default="out", help="where <plan>.sim.json goes (default: out)")
