@@ -56,9 +56,11 @@ class PlanCase:
 
     @property
     def keys(self) -> tuple[str, ...]:
+        """The store keys of this case: its plan's, then its re-plans' in order."""
         return (self.key, *(r.key for r in self.replans))
 
     def label(self) -> str:
+        """The case's inputs as ``name=value, ...``, for error messages."""
         return ", ".join(f"{k}={v!r}" for k, v in self.inputs.items())
 
 
@@ -107,7 +109,8 @@ def expand(sweep: SweepSpec) -> list[PlanCase]:
         except InputError as exc:
             raise InputError(f"case {i} ({case.label()}): {exc.field}", exc.value, exc.expected) from None
         except TypeError as exc:  # e.g. a mapping where a number belongs
-            raise InputError(f"case {i} ({case.label()})", inputs, f"values the spec accepts ({exc})") from None
+            raise InputError(f"case {i} ({case.label()})", inputs,
+                             f"values the spec accepts ({exc})") from None
         spec = json.loads(_canonical(spec))  # tuples -> lists: the form a KickPlan stores
         key = case_key(spec)
         if key in seen:

@@ -49,7 +49,9 @@ def map_axes(frame: Any, columns: list[str]) -> MapAxes:
 
 def _edges(values: np.ndarray) -> np.ndarray:
     if len(values) == 1:
-        return np.array([values[0] - 0.5, values[0] + 0.5]) if values[0] == 0 else values[0] * np.array([0.95, 1.05])
+        if values[0] == 0:
+            return np.array([values[0] - 0.5, values[0] + 0.5])
+        return values[0] * np.array([0.95, 1.05])
     mid = (values[1:] + values[:-1]) / 2
     return np.r_[2 * values[0] - mid[0], mid, 2 * values[-1] - mid[-1]]
 
@@ -85,7 +87,7 @@ def _unit(column: str | None) -> tuple[float, str]:
     return (100.0, f"{column} (cm)") if column.endswith("_m") else (1.0, column)
 
 
-def _draw(fig: Any, frame: Any, axes: MapAxes, column: str, label_of) -> None:
+def _draw(fig: Any, frame: Any, axes: MapAxes, column: str, label_of: Callable[[Any], str]) -> None:
     from matplotlib.patches import Patch, Rectangle
 
     panels = _panels(frame, axes)

@@ -51,7 +51,8 @@ def field_names() -> list[str]:
 
 def _check_name(where: str, name: Any) -> str:
     if not isinstance(name, str) or name not in field_names():
-        raise InputError(where, name, "a KickSpec field by its dotted name, one of " + ", ".join(field_names()))
+        raise InputError(where, name,
+                         "a KickSpec field by its dotted name, one of " + ", ".join(field_names()))
     return name
 
 
@@ -71,7 +72,8 @@ def _values(where: str, raw: Any) -> tuple[Any, ...]:
             return (lo,)
         # Rounded to 12 digits so that 0.03 + k * step prints (and hashes) as the number meant.
         return tuple(round(lo + (hi - lo) * k / (num - 1), 12) for k in range(num))
-    raise InputError(where, raw, "a list of values, {from: A, to: B, num: N}, or {values: [...], with: {...}}")
+    raise InputError(where, raw,
+                     "a list of values, {from: A, to: B, num: N}, or {values: [...], with: {...}}")
 
 
 @dataclass(frozen=True)
@@ -86,6 +88,19 @@ class Axis:
 
     @classmethod
     def parse(cls, name: Any, raw: Any) -> Axis:
+        """Validate one entry of the sweep file's ``axes`` mapping.
+
+        Args:
+            name: the axis's key, a KickSpec field by its dotted name.
+            raw: its values: a list, ``{from, to, num}``, or ``{values: [...], with: {field: [...]}}``
+                (linked fields that follow the axis's values).
+
+        Returns:
+            The axis, one tuple of values per point.
+
+        Raises:
+            InputError: an unknown field, malformed values, or linked lists of another length.
+        """
         where = f"axes.{name}"
         name = _check_name(where, name)
         if isinstance(raw, dict) and "values" in raw:
@@ -101,7 +116,8 @@ class Axis:
                 names.append(_check_name(f"{where}.with.{other}", other))
                 col = _values(f"{where}.with.{other}", vals)
                 if len(col) != len(main):
-                    raise InputError(f"{where}.with.{other}", list(col), f"{len(main)} values, one per value of {name}")
+                    raise InputError(f"{where}.with.{other}", list(col),
+                                     f"{len(main)} values, one per value of {name}")
                 columns.append(col)
             if len(set(names)) != len(names):
                 raise InputError(f"{where}.with", names, "each field once")
@@ -149,7 +165,8 @@ class SweepSpec:
     def from_dict(cls, data: Any, root: Path | None = None) -> SweepSpec:
         """Validate a sweep file's mapping; ``root`` resolves a relative ``base.config`` path."""
         if not isinstance(data, dict):
-            raise InputError("sweep file", type(data).__name__, "a mapping with 'base' and 'axes' (or 'cases')")
+            raise InputError("sweep file", type(data).__name__,
+                             "a mapping with 'base' and 'axes' (or 'cases')")
         data = dict(data)
         if "replan.scale" in data:  # the issue's spelling: replan.scale: [...]
             data.setdefault("replan", {})
@@ -159,7 +176,8 @@ class SweepSpec:
             raise InputError(unknown[0], data[unknown[0]], "a sweep key: " + ", ".join(_TOP_KEYS))
         base = _base(data.get("base"), root)
         if "axes" in data and "cases" in data:
-            raise InputError("cases", "given with axes", "either 'axes' (a product) or 'cases' (a list), not both")
+            raise InputError("cases", "given with axes",
+                             "either 'axes' (a product) or 'cases' (a list), not both")
         axes: tuple[Axis, ...] = ()
         cases = None
         if "cases" in data:
@@ -209,10 +227,12 @@ def _base(raw: Any, root: Path | None) -> dict[str, Any]:
     if isinstance(raw, str):
         raw = {"experiment": raw}
     if not isinstance(raw, dict):
-        raise InputError("base", raw, "an experiment name, {experiment: NAME}, {config: FILE} or a KickSpec mapping")
+        raise InputError("base", raw,
+                         "an experiment name, {experiment: NAME}, {config: FILE} or a KickSpec mapping")
     if "config" in raw:
         if set(raw) != {"config"}:
-            raise InputError("base", raw, "{config: FILE} alone (put changes in the file, or vary them on an axis)")
+            raise InputError("base", raw,
+                             "{config: FILE} alone (put changes in the file, or vary them on an axis)")
         path = Path(str(raw["config"]))
         spec = KickSpec.load(path if path.is_absolute() or root is None else root / path)
     elif "experiment" in raw and raw["experiment"] is not None:
@@ -220,8 +240,8 @@ def _base(raw: Any, root: Path | None) -> dict[str, Any]:
         data = experiment_spec(str(raw["experiment"])).to_dict()
         for key, value in raw.items():
             if key != "experiment":
-                data[key] = {**data[key], **value} if isinstance(data.get(key), dict) and isinstance(value, dict) \
-                    else value
+                merge = isinstance(data.get(key), dict) and isinstance(value, dict)
+                data[key] = {**data[key], **value} if merge else value
         spec = KickSpec.from_dict(data)
     else:
         spec = KickSpec.from_dict(raw)

@@ -68,7 +68,8 @@ def _extremes(plans: Any, columns: list[str]) -> list[str]:
         best, worst = good.loc[good["objective"].idxmax()], good.loc[good["objective"].idxmin()]
         lines.append(f"- {kind}, best: {best['objective']:.3f} {unit} at {_inputs(best, columns)} "
                      f"(V = {best['vx']:.3f}, {best['vy']:.3f}, {best['vz']:.3f} m/s)")
-        lines.append(f"- {kind}, worst feasible: {worst['objective']:.3f} {unit} at {_inputs(worst, columns)}")
+        lines.append(f"- {kind}, worst feasible: {worst['objective']:.3f} {unit} "
+                     f"at {_inputs(worst, columns)}")
     return lines
 
 
@@ -82,8 +83,8 @@ def summary_markdown(frame: Any, axes: Any) -> str:
               f"({100 * plans['success'].mean():.0f}%)."), ""]
     for kind, part in plans.groupby("kind", sort=True):
         t = part["solve_time_s"].dropna()
-        lines.append(f"- {kind} kicks: {int(part['success'].sum())} of {len(part)} feasible; plan time median "
-                     f"{t.median():.2f} s, max {t.max():.2f} s")
+        lines.append(f"- {kind} kicks: {int(part['success'].sum())} of {len(part)} feasible; "
+                     f"plan time median {t.median():.2f} s, max {t.max():.2f} s")
     lines += ["", "## Best and worst case", "", *_extremes(plans, shown)]
     lines += ["", f"## Boundary of feasibility (along {axes.x})", "", *_boundary(plans, axes)]
     failed = frame[~frame["success"]]
@@ -96,5 +97,6 @@ def summary_markdown(frame: Any, axes: Any) -> str:
         for scale, part in replans.groupby("scale", sort=True):
             ran = part[part["status"] != "skipped"]
             lines.append(f"| {scale:g} | {int(part['success'].sum())} of {len(part)} "
-                         f"({len(part) - len(ran)} skipped: plan failed) | {ran['solve_time_s'].median():.2f} |")
+                         f"({len(part) - len(ran)} skipped: plan failed) | "
+                         f"{ran['solve_time_s'].median():.2f} |")
     return "\n".join(lines) + "\n"
