@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from drakevia.errors import InputError
-from drakevia.sweep.cases import expand, sweep_id
+from drakevia.sweep.cases import PlanCase, expand, sweep_id
 from drakevia.sweep.spec import SweepSpec
 from drakevia.sweep.store import Store
 from drakevia.sweep.worker import Task, run_chunk
@@ -72,12 +72,13 @@ class SweepReport:
         return (self.wall_s * self.threads - self.busy_s) / max(self.written, 1)
 
     def summary(self) -> str:
+        """One line for the terminal: cases stored, computed, failed and lost, wall time and chunking."""
         if not self.written and not self.lost:
             return f"sweep {self.sweep}: all {self.cases} cases already stored, nothing to compute"
-        return (f"sweep {self.sweep}: {self.cases} cases, {self.already_done} already stored, {self.written} "
-                f"computed ({self.failed} failed) in {self.wall_s:.1f} s on {self.threads} worker threads, "
-                f"chunks of {self.chunk_size}" + (f"; {self.lost} lost to worker failures, rerun to complete"
-                                                  if self.lost else ""))
+        return (f"sweep {self.sweep}: {self.cases} cases, {self.already_done} already stored, "
+                f"{self.written} computed ({self.failed} failed) in {self.wall_s:.1f} s on {self.threads} "
+                f"worker threads, chunks of {self.chunk_size}"
+                + (f"; {self.lost} lost to worker failures, rerun to complete" if self.lost else ""))
 
 
 @contextlib.contextmanager
@@ -86,7 +87,8 @@ def _client(options: RunOptions) -> Iterator[Any]:
 
     if options.scheduler:
         if options.workers is not None:
-            raise InputError("--workers", options.workers, "no --workers with --scheduler (the cluster has its own)")
+            raise InputError("--workers", options.workers,
+                             "no --workers with --scheduler (the cluster has its own)")
         try:
             client = Client(options.scheduler, timeout=options.connect_timeout_s)
         except (OSError, TimeoutError) as exc:
@@ -99,8 +101,9 @@ def _client(options: RunOptions) -> Iterator[Any]:
     n = options.workers if options.workers is not None else (os.cpu_count() or 1)
     if not isinstance(n, int) or n < 1:
         raise InputError("--workers", n, "a whole number >= 1")
-    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                      dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
+    with (LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                       dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR) as cluster,
+          Client(cluster) as client):
         yield client
 
 
@@ -108,7 +111,7 @@ def _chunks(tasks: list[Task], size: int) -> list[list[Task]]:
     return [tasks[i: i + size] for i in range(0, len(tasks), size)]
 
 
-def _pending(cases, store: Store) -> tuple[list[Task], int]:
+def _pending(cases: list[PlanCase], store: Store) -> tuple[list[Task], int]:
     have = store.keys()
     tasks, done = [], 0
     for case in cases:
@@ -149,20 +152,23 @@ def run_sweep(sweep: SweepSpec, store_path: str | Path, options: RunOptions | No
             if tasks:
                 size = options.chunk_size or max(1, min(8, math.ceil(len(tasks) / (16 * report.threads))))
                 report.chunk_size = size
-                _submit_and_store(client, store, _chunks(tasks, size), sweep.keep_samples, report, options.progress)
+                _submit_and_store(client, store, _chunks(tasks, size), sweep.keep_samples, report,
+                                  options.progress)
         finally:
             store.close()
     return report
 
 
-def _submit_and_store(client, store: Store, chunks: list[list[Task]], keep: bool, report: SweepReport,
+# ``client`` is a distributed.Client: Any, since dask is imported only inside the functions that use it.
+def _submit_and_store(client: Any, store: Store, chunks: list[list[Task]], keep: bool, report: SweepReport,
                       progress: bool) -> None:
     from distributed import as_completed
     from tqdm import tqdm
 
     todo = sum(len(t.todo) for chunk in chunks for t in chunk)
     start = time.perf_counter()
-    futures = {client.submit(run_chunk, chunk, keep, pure=False, key=f"drakevia-sweep-{report.sweep}-{i}"): chunk
+    futures = {client.submit(run_chunk, chunk, keep, pure=False,
+                             key=f"drakevia-sweep-{report.sweep}-{i}"): chunk
                for i, chunk in enumerate(chunks)}
     bar = tqdm(total=todo, unit="case", disable=not progress, dynamic_ncols=True, smoothing=0.1)
     try:

@@ -17,9 +17,14 @@ import time
 import zlib
 from collections.abc import Iterable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from drakevia.errors import InputError
+
+if TYPE_CHECKING:  # pandas is imported only inside load(): drakevia.sweep stays cheap to import
+    import pandas as pd
+
+    from drakevia.planning.results import KickPlan
 
 __all__ = ["FORMAT", "Store", "load", "load_plan"]
 
@@ -30,8 +35,8 @@ _COLUMNS = (("key", "TEXT PRIMARY KEY"), ("sweep", "TEXT NOT NULL"), ("case_inde
             ("inputs", "TEXT NOT NULL"), ("success", "INTEGER NOT NULL"), ("vx", "REAL"), ("vy", "REAL"),
             ("vz", "REAL"), ("objective", "REAL"), ("cost", "REAL"), ("max_violation", "REAL"),
             ("violations", "TEXT"), ("solve_time_s", "REAL"), ("sip_rounds", "INTEGER"), ("status", "TEXT"),
-            ("reason", "TEXT"), ("wall_s", "REAL"), ("ended_at", "REAL"), ("worker", "TEXT"), ("drakevia_version", "TEXT"),
-            ("finished_at", "REAL"), ("plan", "BLOB"))
+            ("reason", "TEXT"), ("wall_s", "REAL"), ("ended_at", "REAL"), ("worker", "TEXT"),
+            ("drakevia_version", "TEXT"), ("finished_at", "REAL"), ("plan", "BLOB"))
 _FIXED = tuple(name for name, _ in _COLUMNS)
 
 
@@ -58,7 +63,8 @@ def _read_meta(path: Path) -> dict[str, str]:
     except sqlite3.DatabaseError:
         meta = {}
     if meta.get("format") != FORMAT:
-        raise InputError("--store", str(path), f"a drakevia sweep store ({FORMAT}), or a path that does not exist yet")
+        raise InputError("--store", str(path),
+                         f"a drakevia sweep store ({FORMAT}), or a path that does not exist yet")
     return meta
 
 
@@ -100,7 +106,8 @@ class Store:
         path = Path(path)
         known = json.loads(_read_meta(path)["sweeps"])
         if sweep not in known and not append:
-            raise InputError("--store", str(path), f"a store of this sweep (it holds sweep {', '.join(known)}, "
+            raise InputError("--store", str(path),
+                             f"a store of this sweep (it holds sweep {', '.join(known)}, "
                              f"this file is sweep {sweep}); pass --append to add this sweep's cases to it")
         con = sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True)
         try:
@@ -124,7 +131,8 @@ class Store:
                     con.execute(f"ALTER TABLE results ADD COLUMN {_quote(name)}")
                     have.append(name)
             con.execute("UPDATE meta SET value = ? WHERE key = 'columns'", (json.dumps(have),))
-            con.execute("INSERT OR IGNORE INTO sweeps VALUES (?, ?, ?)", (sweep, json.dumps(definition), time.time()))
+            con.execute("INSERT OR IGNORE INTO sweeps VALUES (?, ?, ?)",
+                        (sweep, json.dumps(definition), time.time()))
             con.execute("COMMIT")
         except BaseException:
             con.execute("ROLLBACK")
@@ -136,6 +144,7 @@ class Store:
         return {r[0] for r in self._con.execute("SELECT key FROM results")}
 
     def plan_blob(self, key: str) -> bytes | None:
+        """The stored plan of ``key`` (zlib-compressed KickPlan JSON), or None if no such row."""
         row = self._con.execute("SELECT plan FROM results WHERE key = ?", (key,)).fetchone()
         return None if row is None else row[0]
 
@@ -163,10 +172,11 @@ class Store:
         return written
 
     def close(self) -> None:
+        """Close the connection to the store."""
         self._con.close()
 
 
-def load(store: str | Path, plans: bool = False):
+def load(store: str | Path, plans: bool = False) -> pd.DataFrame:
     """The rows of a sweep store as a pandas DataFrame, one row per case.
 
     ``wall_s`` is the case's time on its worker (plan or re-plan, model loading included),
@@ -197,7 +207,7 @@ def load(store: str | Path, plans: bool = False):
     return frame
 
 
-def load_plan(store: str | Path, key: str):
+def load_plan(store: str | Path, key: str) -> KickPlan:
     """The KickPlan stored under ``key`` (a row's ``key`` column)."""
     from drakevia.planning.results import KickPlan
 

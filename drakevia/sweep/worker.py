@@ -16,9 +16,12 @@ import threading
 import time
 import zlib
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from drakevia.sweep.cases import PlanCase
+
+if TYPE_CHECKING:
+    from drakevia.planning.results import KickPlan
 
 __all__ = ["Task", "objective", "run_task"]
 
@@ -55,16 +58,17 @@ def _pack(plan_dict: dict[str, Any], keep_samples: bool) -> bytes:
     return zlib.compress(json.dumps(plan_dict, separators=(",", ":"), allow_nan=False).encode(), 1)
 
 
-def _plan_dict(kick) -> dict[str, Any]:
+def _plan_dict(kick: KickPlan) -> dict[str, Any]:
     """KickPlan.to_dict without its deep copy: the fields already hold plain JSON values."""
     return {f.name: getattr(kick, f.name) for f in dataclasses.fields(kick)}
 
 
-def _reason(kick) -> str | None:
+def _reason(kick: KickPlan) -> str | None:
     if kick.success:
         return None
     worst = {k: f"{v:.2g}" for k, v in kick.max_violation.items() if v > kick.kick_spec().sip.tolerance}
-    impact = {k: f"{kick.impact[k]:.2g}" for k in ("position_error_m", "rotation_error_deg", "velocity_error_m_s")
+    impact = {k: f"{kick.impact[k]:.2g}"
+              for k in ("position_error_m", "rotation_error_deg", "velocity_error_m_s")
               if kick.impact.get(k, 0.0) > 1e-6}
     parts = [f"solver {kick.status}"]
     limit = kick.spec.get("solver", {}).get("time_limit_s")
@@ -77,9 +81,10 @@ def _reason(kick) -> str | None:
     return "; ".join(parts)
 
 
-def _row(key: str, case: PlanCase, scale: float | None, kick, wall_s: float, keep: bool,
+def _row(key: str, case: PlanCase, scale: float | None, kick: KickPlan | None, wall_s: float, keep: bool,
          error: BaseException | None = None) -> dict[str, Any]:
-    row: dict[str, Any] = {"key": key, "case_index": case.index, "stage": "plan" if scale is None else "replan",
+    row: dict[str, Any] = {"key": key, "case_index": case.index,
+                           "stage": "plan" if scale is None else "replan",
                            "parent": None if scale is None else case.key, "scale": scale,
                            "kind": case.spec["impact"]["kind"], "inputs": dict(case.inputs),
                            "wall_s": wall_s, "ended_at": time.time(),
@@ -87,6 +92,7 @@ def _row(key: str, case: PlanCase, scale: float | None, kick, wall_s: float, kee
     if error is not None:
         row.update(success=False, status=type(error).__name__, reason=str(error).splitlines()[0][:500])
         return row
+    assert kick is not None  # every caller passes an error when it has no plan
     v = [float(c) for c in kick.impact_velocity_m_s]
     row.update(success=bool(kick.success), vx=v[0], vy=v[1], vz=v[2], objective=objective(row["kind"], v),
                cost=float(kick.cost), max_violation=float(max(kick.max_violation.values())),
@@ -96,7 +102,7 @@ def _row(key: str, case: PlanCase, scale: float | None, kick, wall_s: float, kee
     return row
 
 
-def _replan_rows(task: Task, kick, keep: bool) -> list[dict[str, Any]]:
+def _replan_rows(task: Task, kick: KickPlan | None, keep: bool) -> list[dict[str, Any]]:
     from drakevia import replan
 
     rows = []
