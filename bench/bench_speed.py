@@ -1,0 +1,127 @@
+"""Plan and re-plan times side by side with the previous release, and their growth with m.
+
+Two long-lived workers (``bench/_plan_worker.py``) run in two Python
+environments: this checkout, and the previous release installed into its own
+virtual environment (``--prev-python``, default /work/venv-prev/bin/python; see
+docs/benchmarks.md). Every request goes to both, alternating which goes first,
+so each ratio is measured under the same machine load. Printed: per case the
+median (and worst) wall time of each, the ratio, V and the largest verified
+violation of each; then the medians over Tables 1 and 2; then plan time against
+the number of via-points m (the impact at the last via-point).
+Run: python bench/bench_speed.py [--runs 5] [--cases 1-a,1-a'] [--via 1,2,3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+HERE = Path(__file__).resolve().parent
+
+
+class Worker:
+    """One planning environment behind a pipe."""
+
+    def __init__(self, label: str, python: str, pythonpath: str | None) -> None:
+        env = dict(os.environ)
+        env.pop("PYTHONPATH", None)
+        if pythonpath:
+            env["PYTHONPATH"] = pythonpath
+        self.label = label
+        self.proc = subprocess.Popen([python, str(HERE / "_plan_worker.py")], stdin=subprocess.PIPE,
+                                     stdout=subprocess.PIPE, text=True, env=env)
+
+    def ask(self, request: str) -> dict[str, Any]:
+        assert self.proc.stdin is not None and self.proc.stdout is not None
+        self.proc.stdin.write(request + "\n")
+        self.proc.stdin.flush()
+        line = self.proc.stdout.readline()
+        return json.loads(line) if line else {"error": "worker exited"}
+
+    def close(self) -> None:
+        if self.proc.stdin is not None:
+            self.proc.stdin.write("quit\n")
+            self.proc.stdin.close()
+        self.proc.wait(timeout=60)
+
+
+def _measure(workers: list[Worker], request: str, runs: int) -> list[list[dict[str, Any]]]:
+    """``runs`` answers per worker, the order of the workers alternating from run to run."""
+    answers: list[list[dict[str, Any]]] = [[] for _ in workers]
+    for run in range(runs):
+        order = range(len(workers)) if run % 2 == 0 else reversed(range(len(workers)))
+        for i in order:
+            answers[i].append(workers[i].ask(request))
+    return answers
+
+
+def _cell(answers: list[dict[str, Any]]) -> tuple[str, float | None]:
+    times = [a["time_s"] for a in answers if "time_s" in a]
+    if not times:
+        return f"error: {answers[0].get('error', '?')[:60]}", None
+    last = answers[-1]
+    v = ", ".join(f"{c:.3f}" for c in last["v_m_s"])
+    med = statistics.median(times)
+    ok = "ok" if all(a.get("success") for a in answers) else "FAILED"
+    return (f"{med:.3f} | {max(times):.3f} | {last['rounds']} | ({v}) | {last['violation']:.1e} {ok}", med)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--runs", type=int, default=5)
+    parser.add_argument("--cases", default=None, help="comma-separated (default: all of Tables 1 and 2)")
+    parser.add_argument("--via", default="1,2,3", help="via-point counts of the scaling table ('' to skip)")
+    parser.add_argument("--via-case", default="1-a")
+    parser.add_argument("--prev-python", default="/work/venv-prev/bin/python")
+    args = parser.parse_args()
+    sys.path.insert(0, str(HERE.parent))
+    from drakevia.planning.experiments import experiment_names, is_replan, replan_case
+
+    workers = [Worker("this", sys.executable, str(HERE.parent))]
+    if Path(args.prev_python).exists():
+        workers.append(Worker("prev", args.prev_python, None))
+    for w in workers:
+        print(f"# {w.label}: {w.ask('where')['drakevia']}")
+    names = args.cases.split(",") if args.cases else experiment_names()
+    head = " | ".join(f"{w.label} median (s) | {w.label} worst (s) | {w.label} rounds | {w.label} V (m/s) | "
+                      f"{w.label} violation" for w in workers)
+    print(f"\n| case | {head} | prev / this |  (median of {args.runs}, alternating)")
+    print("|---" * (2 + 5 * len(workers)) + "|")
+    medians: dict[str, list[list[float]]] = {"plan": [[] for _ in workers], "replan": [[] for _ in workers]}
+    for name in names:
+        if is_replan(name) and replan_case(name).source not in names:
+            for w in workers:  # its source plan, untimed
+                w.ask(f"plan {replan_case(name).source}")
+        kind = "replan" if is_replan(name) else "plan"
+        cells = [_cell(a) for a in _measure(workers, f"{kind} {name}", args.runs)]
+        for i, (_, med) in enumerate(cells):
+            if med is not None:
+                medians[kind][i].append(med)
+        ratio = (f"{cells[1][1] / cells[0][1]:.2f}" if len(cells) > 1 and cells[0][1] and cells[1][1] else "-")
+        print(f"| {name} | " + " | ".join(c for c, _ in cells) + f" | {ratio} |", flush=True)
+    print("\n| over the cases | " + " | ".join(f"{w.label} median of medians (s) | {w.label} worst median (s)"
+                                         for w in workers) + " |")
+    print("|---" * (1 + 2 * len(workers)) + "|")
+    for kind, per in medians.items():
+        cells = [f"{statistics.median(m):.3f} | {max(m):.3f}" if m else "- | -" for m in per]
+        print(f"| {kind} | " + " | ".join(cells) + " |")
+    if args.via:
+        print(f"\n## Scaling: plan time of {args.via_case} against via-points m (impact at the last)\n")
+        print("| m | vars | " + " | ".join(f"{w.label} median (s) | {w.label} worst (s) | {w.label} rounds | "
+                                          f"{w.label} V (m/s) | {w.label} violation" for w in workers) + " |")
+        print("|---" * (2 + 5 * len(workers)) + "|")
+        for m in (int(s) for s in args.via.split(",")):
+            cells = [_cell(a) for a in _measure(workers, f"via {m} {args.via_case}", args.runs)]
+            print(f"| {m} | {26 * m} | " + " | ".join(c for c, _ in cells) + " |", flush=True)
+    for w in workers:
+        w.close()
+
+
+if __name__ == "__main__":
+    main()
