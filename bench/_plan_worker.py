@@ -49,7 +49,7 @@ def main() -> None:
             print(json.dumps({"drakevia": drakevia.__file__}), flush=True)
             continue
         try:
-            start = time.perf_counter()
+            start, cpu = time.perf_counter(), time.process_time()
             if words[0] == "plan":
                 result = plans[words[1]] = plan(experiment_spec(words[1]), model, raise_on_failure=False)
             elif words[0] == "replan":
@@ -58,6 +58,7 @@ def main() -> None:
             else:
                 result = plan(_via_spec(int(words[1]), words[2]), model, raise_on_failure=False)
             answer = _summary(result, time.perf_counter() - start)
+            answer["cpu_s"] = time.process_time() - cpu
         except Exception as exc:  # noqa: BLE001 - a bench reports every failure and goes on
             answer = {"error": f"{type(exc).__name__}: {exc}"}
         print(json.dumps(answer), flush=True)

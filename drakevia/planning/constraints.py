@@ -60,6 +60,36 @@ class Verification:
     joint_extrema: object
 
 
+def _memoise_maps(param: Parameterisation, size: int = 64) -> None:
+    """Remember ``param.maps(t, d)`` for the last ``size`` (grid, derivative) pairs.
+
+    A solve evaluates the same grid some 10-30 times and each evaluation asks for the
+    maps of q, qdot, qddot (and the chain rule again): they depend on the times only.
+    The cached arrays are read-only, so a caller that wrote into one would fail loudly
+    instead of corrupting later evaluations. Results are bit-identical.
+    """
+    maps = getattr(param, "maps", None)
+    if maps is None or getattr(maps, "_drakevia_memo", False):
+        return
+    cache: dict[tuple[bytes, int], tuple[np.ndarray, np.ndarray]] = {}
+
+    def memo(t: np.ndarray, derivative: int) -> tuple[np.ndarray, np.ndarray]:
+        arr = np.ascontiguousarray(t, dtype=float)
+        key = (arr.tobytes(), int(derivative))
+        hit = cache.get(key)
+        if hit is None:
+            fixed, w = maps(arr, derivative)
+            fixed, w = np.array(fixed), np.array(w)
+            fixed.flags.writeable = w.flags.writeable = False
+            if len(cache) >= size:
+                cache.pop(next(iter(cache)))
+            hit = cache[key] = (fixed, w)
+        return hit
+
+    memo._drakevia_memo = True  # type: ignore[attr-defined]
+    param.maps = memo  # type: ignore[method-assign]
+
+
 class GridConstraints:
     """Evaluates every per-sample constraint family of one kick problem.
 
@@ -80,6 +110,7 @@ class GridConstraints:
             from drakevia.model.drake_dynamics import DrakeGridDynamics
             self._evaluate_grid = DrakeGridDynamics(model).evaluate
         self.model, self.param, self.limits = model, param, limits
+        _memoise_maps(param)
         self.n, self.n_x, self.tf = n, param.n_x, param.tf
         self.zmp_rect: SoleRectangle = cfg.support_rectangle.shrunk(limits.zmp_margin_m)
         corners = np.array(cfg.kicking_rectangle.corners_m())
@@ -160,7 +191,7 @@ class GridConstraints:
         """(K, r) signed distance outside [lb, ub] in each row's unit: > 0 violated, < 0 inside."""
         return np.maximum(self.lb - values, values - self.ub)
 
-    def verify(self, x: np.ndarray, t: np.ndarray, refine_steps: int = 6) -> "Verification":
+    def verify(self, x: np.ndarray, t: np.ndarray, refine_steps: int = 6) -> Verification:
         """Check every family between grid points, not just on them.
 
         Evaluates the rows on the grid ``t``, takes every local maximum of a

@@ -82,6 +82,44 @@ def _drake_libgomp() -> Any:
         return None
 
 
+def _array_key(values: np.ndarray) -> bytes:
+    """Bytes that identify a float or AutoDiffXd array by value and derivatives."""
+    if values.dtype != object:
+        return np.ascontiguousarray(values, dtype=float).tobytes()
+    from pydrake.autodiffutils import ExtractGradient, ExtractValue
+
+    return ExtractValue(values).tobytes() + ExtractGradient(values).tobytes()
+
+
+class _KinematicsMemo:
+    """The model's ``frame_pose`` / ``frame_velocity`` remembered for the last few arguments.
+
+    SNOPT evaluates the impact residual, the forward-kick constraint and the cost at
+    the same point, and each asks Drake (in AutoDiffXd) for the toe's pose or velocity:
+    five AutoDiff kinematics calls per iterate become two. The key holds the values
+    and the derivatives of (q, v), so a hit returns exactly what the model would.
+    """
+
+    def __init__(self, model: Any, size: int = 8) -> None:
+        self.model, self.size = model, size
+        self.cache: dict[tuple[str, str, bytes, bytes], Any] = {}
+
+    def _get(self, kind: str, frame: str, q: np.ndarray, v: np.ndarray | None, fn: Callable[[], Any]) -> Any:
+        key = (kind, frame, _array_key(np.asarray(q)), b"" if v is None else _array_key(np.asarray(v)))
+        hit = self.cache.get(key)
+        if hit is None:
+            if len(self.cache) >= self.size:
+                self.cache.pop(next(iter(self.cache)))
+            hit = self.cache[key] = fn()
+        return hit
+
+    def frame_pose(self, frame: str, q: np.ndarray) -> Any:
+        return self._get("pose", frame, q, None, lambda: self.model.frame_pose(frame, q))
+
+    def frame_velocity(self, frame: str, q: np.ndarray, v: np.ndarray) -> Any:
+        return self._get("velocity", frame, q, v, lambda: self.model.frame_velocity(frame, q, v))
+
+
 @dataclass(frozen=True)
 class GridRequest:
     """What one solve puts on the program (times in s).
@@ -243,7 +281,7 @@ class ViaPointProgram:
 
     def _add_impact(self, prog: Any, xv: Any) -> None:
         """The impact equalities and the cost: Eq. 9's objective, or Eq. 10's target and total jerk."""
-        model, task = self.cons.model, self.task
+        model, task = _KinematicsMemo(self.cons.model), self.task
         if self.target_velocity is None:
             size = 6 + len(task.fixed_velocity_axes)
             prog.AddConstraint(lambda z: task.residual(model, *self.impact_state(z)),
