@@ -9,7 +9,8 @@ Methods: ``viapoint`` (drakevia.planning.pipeline.plan/replan: adaptive SIP, SNO
 re-plan is Eq. 10, velocities only, plus the all-X re-plan as a reference),
 ``viapoint-fixed`` (the same on the paper's fixed 5 ms grid), ``bspline``
 (B-spline control points, adaptive SIP, SNOPT; one row per control-point
-count), ``slsqp-fd`` / ``slsqp-exact`` (the paper's pipeline, drakevia.baselines.slsqp).
+count), ``slsqp-fd`` / ``slsqp-exact`` (the paper's pipeline, drakevia.baselines.slsqp),
+``kto`` (Drake's KinematicTrajectoryOptimization, drakevia.baselines.kto; plans only).
 Each timing is the wall time of the whole call (initial guess included).
 """
 
@@ -39,7 +40,7 @@ if TYPE_CHECKING:
 __all__ = ["METHODS", "equal_state_jerk", "machine_info", "replan_from_spline_state", "run_comparison",
            "through_state"]
 
-METHODS = ("viapoint", "viapoint-fixed", "bspline", "slsqp-fd", "slsqp-exact")
+METHODS = ("viapoint", "viapoint-fixed", "bspline", "slsqp-fd", "slsqp-exact", "kto")
 CHECK_STEP_S = 1e-4
 
 
@@ -257,6 +258,9 @@ def run_comparison(cases: Sequence[str] = ("1-a", "2-a", "1-a'"), out_dir: str |
                 result, wall = _timed(fn, (experiment_spec(case),), repeats)
                 sources[(key, case)] = result
                 rows.append(_row(key, label, case, result, wall, model))
+            if "kto" in methods:  # Drake's KinematicTrajectoryOptimization (plans only)
+                from drakevia.baselines.kto import kto_row
+                rows.append(kto_row(case, model, repeats))
             if "viapoint" in planners:
                 equal_state[case] = equal_state_jerk(sources[("viapoint", case)], model)
             continue
