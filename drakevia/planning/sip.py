@@ -23,7 +23,9 @@ from drakevia.planning.constraints import GridConstraints, Verification
 from drakevia.planning.program import ProgramOutcome, ViaPointProgram
 from drakevia.planning.spec import SipSpec, SolverSpec
 
-__all__ = ["SipLoop", "SipResult", "uniform_grid"]
+__all__ = ["SCAN_STRIDE", "SipLoop", "SipResult", "uniform_grid"]
+
+SCAN_STRIDE = 5  # the between-rounds scan's step, in verification steps (1 ms -> 5 ms)
 
 
 @dataclass(frozen=True)
@@ -59,7 +61,7 @@ def _local_maxima(slack: np.ndarray, floor: np.ndarray) -> tuple[np.ndarray, np.
 def uniform_grid(tf: float, step: float, interior: bool) -> np.ndarray:
     """Times (s) of a uniform grid over [0, tf] with about ``step`` spacing; without
     the end points when ``interior``."""
-    count = max(int(round(tf / step)), 1)
+    count = max(round(tf / step), 1)
     t = np.linspace(0.0, tf, count + 1)
     return t[1:-1] if interior else t
 
@@ -74,6 +76,10 @@ class SipLoop:
         self.prog, self.cons, self.sip, self.solver = prog, cons, sip, solver
         tf = cons.tf
         self.verify_t = uniform_grid(tf, sip.verify_step_s, interior=False)
+        # Between rounds a scan on a grid SCAN_STRIDE times coarser (plus the refined maxima)
+        # finds the next points to add; the full verification grid is evaluated only for a
+        # point that the scan finds feasible, and its answer is the one the loop reports.
+        self.scan_t = uniform_grid(tf, sip.verify_step_s * SCAN_STRIDE, interior=False)
         self.fixed = sip.mode == "fixed"
         self.grid = uniform_grid(tf, sip.coarse_step_s, interior=True)
         if self.fixed:
@@ -82,7 +88,7 @@ class SipLoop:
             # nearly active points until all of them hold), which gives the same
             # optimum as putting all points in at once, at a fraction of the cost.
             self.fixed_t = uniform_grid(tf, sip.fixed_step_s, interior=True)
-            stride = max(int(round(sip.coarse_step_s / sip.fixed_step_s)), 1)
+            stride = max(round(sip.coarse_step_s / sip.fixed_step_s), 1)
             self.grid = self.fixed_t[stride - 1::stride]
         self.joint_pairs = (np.zeros(0), np.zeros(0, dtype=int))
         self.joint_grid = self.grid.copy()
@@ -106,9 +112,10 @@ class SipLoop:
         k, j = _local_maxima(joint_slack, -1e-2 * (hi - lo))
         return worst, times, (self.fixed_t[k], j)
 
-    def violations(self, x: np.ndarray):
-        """Continuous-time check (grid + refined maxima) and the candidate times to add."""
-        ver = self.cons.verify(x, self.verify_t)
+    def violations(self, x: np.ndarray, scan: bool = False):
+        """Continuous-time check (grid + refined maxima) and the candidate times to add; on
+        the coarser scan grid when ``scan`` (a search for points, not a verification)."""
+        ver = self.cons.verify(x, self.scan_t if scan else self.verify_t)
         ext = ver.joint_extrema
         lo, hi = self.cons.model.position_limits_rad.T
         # Joint limits are cheap linear rows: around every nearly active exact
@@ -165,13 +172,17 @@ class SipLoop:
             outcomes.append(out)
             rounds += 1
             x = out.x
+            out_of_time = (self.solver.time_limit_s is not None
+                           and time.perf_counter() - started > self.solver.time_limit_s)
             if self.fixed:
                 worst, peaks, joint_times = self.fixed_grid_check(x)
             else:
-                ver, (peaks, joint_times) = self.violations(x)
+                ver, (peaks, joint_times) = self.violations(x, scan=True)
                 worst = max(ver.report.values())
-            out_of_time = (self.solver.time_limit_s is not None
-                           and time.perf_counter() - started > self.solver.time_limit_s)
+                if worst <= self.sip.tolerance or rounds >= self.sip.max_rounds or out_of_time:
+                    # What the loop reports is always the full verification grid.
+                    ver, (peaks, joint_times) = self.violations(x)
+                    worst = max(ver.report.values())
             if worst <= self.sip.tolerance or rounds >= self.sip.max_rounds or out_of_time:
                 if self.fixed:  # report what happens between the fixed grid's points
                     ver = self.cons.verify(x, self.verify_t)
