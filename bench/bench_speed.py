@@ -61,15 +61,24 @@ def _measure(workers: list[Worker], request: str, runs: int) -> list[list[dict[s
     return answers
 
 
-def _cell(answers: list[dict[str, Any]]) -> tuple[str, float | None]:
+def _cell(answers: list[dict[str, Any]]) -> tuple[str, float | None, float | None]:
+    """Table cells of one worker's answers, its median wall time and median CPU time."""
     times = [a["time_s"] for a in answers if "time_s" in a]
     if not times:
-        return f"error: {answers[0].get('error', '?')[:60]}", None
+        return f"error: {answers[0].get('error', '?')[:60]} | - | - | - | - | -", None, None
     last = answers[-1]
     v = ", ".join(f"{c:.3f}" for c in last["v_m_s"])
-    med = statistics.median(times)
+    med, cpu = statistics.median(times), statistics.median(a["cpu_s"] for a in answers if "cpu_s" in a)
     ok = "ok" if all(a.get("success") for a in answers) else "FAILED"
-    return (f"{med:.3f} | {max(times):.3f} | {last['rounds']} | ({v}) | {last['violation']:.1e} {ok}", med)
+    return (f"{med:.3f} | {max(times):.3f} | {cpu:.3f} | {last['rounds']} | ({v}) | {last['violation']:.1e} {ok}",
+            med, cpu)
+
+
+def _ratio(cells: list[tuple[str, float | None, float | None]], index: int) -> str:
+    """prev / this of the median wall (index 1) or CPU (index 2) time."""
+    if len(cells) < 2 or not cells[0][index] or not cells[1][index]:
+        return "-"
+    return f"{cells[1][index] / cells[0][index]:.2f}"  # type: ignore[operator]
 
 
 def main() -> None:
@@ -89,36 +98,42 @@ def main() -> None:
     for w in workers:
         print(f"# {w.label}: {w.ask('where')['drakevia']}")
     names = args.cases.split(",") if args.cases else experiment_names()
-    head = " | ".join(f"{w.label} median (s) | {w.label} worst (s) | {w.label} rounds | {w.label} V (m/s) | "
-                      f"{w.label} violation" for w in workers)
-    print(f"\n| case | {head} | prev / this |  (median of {args.runs}, alternating)")
-    print("|---" * (2 + 5 * len(workers)) + "|")
+    head = " | ".join(f"{w.label} median (s) | {w.label} worst (s) | {w.label} CPU (s) | {w.label} rounds | "
+                      f"{w.label} V (m/s) | {w.label} violation" for w in workers)
+    print(f"\n| case | {head} | prev / this wall | prev / this CPU |  (median of {args.runs}, alternating)")
+    print("|---" * (3 + 6 * len(workers)) + "|")
     medians: dict[str, list[list[float]]] = {"plan": [[] for _ in workers], "replan": [[] for _ in workers]}
+    cpus: dict[str, list[list[float]]] = {"plan": [[] for _ in workers], "replan": [[] for _ in workers]}
     for name in names:
         if is_replan(name) and replan_case(name).source not in names:
             for w in workers:  # its source plan, untimed
                 w.ask(f"plan {replan_case(name).source}")
         kind = "replan" if is_replan(name) else "plan"
         cells = [_cell(a) for a in _measure(workers, f"{kind} {name}", args.runs)]
-        for i, (_, med) in enumerate(cells):
-            if med is not None:
+        for i, (_, med, cpu) in enumerate(cells):
+            if med is not None and cpu is not None:
                 medians[kind][i].append(med)
-        ratio = (f"{cells[1][1] / cells[0][1]:.2f}" if len(cells) > 1 and cells[0][1] and cells[1][1] else "-")
-        print(f"| {name} | " + " | ".join(c for c, _ in cells) + f" | {ratio} |", flush=True)
-    print("\n| over the cases | " + " | ".join(f"{w.label} median of medians (s) | {w.label} worst median (s)"
+                cpus[kind][i].append(cpu)
+        print(f"| {name} | " + " | ".join(c for c, _, _ in cells) + f" | {_ratio(cells, 1)} | {_ratio(cells, 2)} |",
+              flush=True)
+    print("\n| over the cases | " + " | ".join(f"{w.label} median of medians (s) | {w.label} worst median (s) | "
+                                         f"{w.label} median CPU (s) | {w.label} worst CPU (s)"
                                          for w in workers) + " |")
-    print("|---" * (1 + 2 * len(workers)) + "|")
+    print("|---" * (1 + 4 * len(workers)) + "|")
     for kind, per in medians.items():
-        cells = [f"{statistics.median(m):.3f} | {max(m):.3f}" if m else "- | -" for m in per]
+        cells = [f"{statistics.median(m):.3f} | {max(m):.3f} | {statistics.median(c):.3f} | {max(c):.3f}"
+                 if m else "- | - | - | -" for m, c in zip(per, cpus[kind])]
         print(f"| {kind} | " + " | ".join(cells) + " |")
     if args.via:
         print(f"\n## Scaling: plan time of {args.via_case} against via-points m (impact at the last)\n")
-        print("| m | vars | " + " | ".join(f"{w.label} median (s) | {w.label} worst (s) | {w.label} rounds | "
-                                          f"{w.label} V (m/s) | {w.label} violation" for w in workers) + " |")
-        print("|---" * (2 + 5 * len(workers)) + "|")
+        print("| m | vars | " + " | ".join(f"{w.label} median (s) | {w.label} worst (s) | {w.label} CPU (s) | "
+                                          f"{w.label} rounds | {w.label} V (m/s) | {w.label} violation"
+                                          for w in workers) + " | prev / this CPU |")
+        print("|---" * (3 + 6 * len(workers)) + "|")
         for m in (int(s) for s in args.via.split(",")):
             cells = [_cell(a) for a in _measure(workers, f"via {m} {args.via_case}", args.runs)]
-            print(f"| {m} | {26 * m} | " + " | ".join(c for c, _ in cells) + " |", flush=True)
+            print(f"| {m} | {26 * m} | " + " | ".join(c for c, _, _ in cells) + f" | {_ratio(cells, 2)} |",
+                  flush=True)
     for w in workers:
         w.close()
 
