@@ -24,6 +24,7 @@ rad, s, kg, N, N m.
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Sequence
 
 import numpy as np
@@ -33,6 +34,8 @@ from drakevia.model.drake_dynamics import GridEvaluation
 from drakevia.model.humanoid import HumanoidModel
 
 __all__ = ["BatchDynamics"]
+
+_BUILT: weakref.WeakKeyDictionary[HumanoidModel, BatchDynamics] = weakref.WeakKeyDictionary()
 
 _ZC = np.diag([1.0, 1.0, 0.0])  # Rz(q) = cos q * _ZC + sin q * _ZS + _Z1
 _ZS = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
@@ -85,6 +88,16 @@ class BatchDynamics:
         parent: (n,) tree parent joint of each joint's child body (-1: the support-foot root).
         sign: (n,) +1 where the tree follows the URDF parent -> child direction, -1 where reversed.
     """
+
+    @classmethod
+    def of(cls, model: HumanoidModel) -> BatchDynamics:
+        """The model's BatchDynamics, built once per model (the tree walk and inertias cost
+        ~30 ms, a tenth of a re-plan) and shared like the model's own Drake contexts: not
+        re-entrant, one thread at a time."""
+        found = _BUILT.get(model)
+        if found is None:
+            found = _BUILT[model] = cls(model)
+        return found
 
     def __init__(self, model: HumanoidModel) -> None:
         from pydrake.multibody.tree import BodyIndex

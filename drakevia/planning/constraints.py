@@ -105,7 +105,7 @@ class GridConstraints:
             raise InputError("start_q_rad", param.n, f"{n} joint angles, one per controlled joint of the model")
         if dynamics == "fast":
             from drakevia.model.batch_dynamics import BatchDynamics
-            self._evaluate_grid = BatchDynamics(model).evaluate
+            self._evaluate_grid = BatchDynamics.of(model).evaluate
         else:
             from drakevia.model.drake_dynamics import DrakeGridDynamics
             self._evaluate_grid = DrakeGridDynamics(model).evaluate
