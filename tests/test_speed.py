@@ -87,3 +87,16 @@ def test_kto_maps_match_drakes_bspline(problem):
     for d in (0, 1, 2):
         want = np.array([traj.EvalDerivative(ti / tf, d)[:, 0] for ti in t]) / tf ** d
         np.testing.assert_allclose(maps.values(x, t, d), want, rtol=1e-10, atol=1e-10)
+
+
+@pytest.mark.slow
+def test_kto_plan_meets_its_samples_and_is_checked_between_them():
+    from drakevia.baselines.kto import plan_kto
+
+    model = load_model()
+    result = plan_kto(experiment_spec("1-a"), model, sample_step_s=0.02)
+    assert result.success
+    assert result.sample_violation <= 1e-5  # SNOPT's tolerance on the sampled rows
+    # The 0.1 ms check contains the samples' times' neighbourhoods, so it can only find more.
+    assert max(result.violation.values()) >= result.sample_violation - 1e-12
+    assert result.velocity_m_s[0] > 0.0 and abs(result.velocity_m_s[1]) < 1e-5
