@@ -32,6 +32,14 @@ def test_memoised_maps_equal_fresh_maps_and_are_read_only(problem):
     # Another grid is not confused with the first.
     t2 = t * 0.5
     np.testing.assert_array_equal(param.maps(t2, 1)[1], param.basis.maps(t2, 1)[:, 6:])
+    # Boundary conditions changed in place are seen (they are part of the key).
+    before = param.boundary.copy()
+    try:
+        param.boundary[:, 1] = 0.3
+        raw = param.basis.maps(t, 1)
+        np.testing.assert_array_equal(param.maps(t, 1)[0], raw[:, :6] @ param.boundary.T)
+    finally:
+        param.boundary[:] = before
 
 
 def test_memoised_kinematics_return_what_the_model_returns(problem):
