@@ -190,7 +190,7 @@ def plan_kto(spec: KickSpec, model: HumanoidModel | None = None, control_points:
     _add_samples(prog, z, cons, np.linspace(0.0, tf, count + 1)[1:-1], counts)
     _add_impact(prog, z, maps, model, problem.task)
     x0 = initial_guess(problem)
-    guess = _fit_guess(maps, lambda t: problem.param.values(x0, t, 0))
+    guess = _fit_guess(maps, lambda t: problem.cons.joint_values(x0, t))
     prog.SetInitialGuess(z, guess)
     prog.SetInitialGuess(kto.duration(), tf)
     options = SolverOptions()
