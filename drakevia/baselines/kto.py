@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -86,7 +86,7 @@ class _SplineMaps(LinearParameterisation):
 
         self.n, self.p, self.tf = n, basis.num_basis_functions(), tf
         self.start_q, self.end_q, self.impact_time_s = start_q, end_q, impact_time_s
-        unit = BsplineTrajectory(basis, [np.eye(self.p)[:, [i]] for i in range(self.p)])
+        unit = BsplineTrajectory(basis, [np.eye(self.p)[:, [i]] for i in range(self.p)])  # type: ignore[misc]
         self._curves = [unit] + [unit.MakeDerivative(d) for d in (1, 2, 3)]
 
     def maps(self, t: np.ndarray, derivative: int) -> tuple[np.ndarray, np.ndarray]:
@@ -175,7 +175,9 @@ def plan_kto(spec: KickSpec, model: HumanoidModel | None = None, control_points:
     model, n, tf = problem.model, problem.model.n, problem.param.tf
     kto = KinematicTrajectoryOptimization(n, control_points, order, tf)
     maps = _SplineMaps(kto.basis(), n, tf, problem.start_q, problem.end_q, problem.param.impact_time_s)
-    cons = GridConstraints(model, maps, spec.limits, spec.solver.dynamics)
+    # Only the maps-based evaluation is used (evaluate, joint_values, slack), never verify(), which
+    # would need the exact trajectory object of the protocol: the check is _check's dense grid.
+    cons = GridConstraints(model, cast(Any, maps), spec.limits, spec.solver.dynamics)
     prog = kto.get_mutable_prog()
     z = kto.control_points().reshape(-1, order="F")  # X[i * n + j] = control point i, joint j
     zero = np.zeros(n)
