@@ -46,8 +46,8 @@ def expected_outcome(kind: str, with_obstacle: bool) -> str:
 
 
 def main() -> None:
-    from drakevia.planning.experiments import experiment_names
     from drakevia import simulate
+    from drakevia.planning.experiments import experiment_names
 
     parser = argparse.ArgumentParser()
     parser.add_argument("--plans", type=Path, default=None, help="directory of <case>.json plans")

@@ -26,7 +26,9 @@ from drakevia.planning.constraints import GridConstraints, Verification
 from drakevia.planning.program import ProgramOutcome, ViaPointProgram
 from drakevia.planning.spec import SipSpec, SolverSpec
 
-__all__ = ["SipLoop", "SipResult", "uniform_grid"]
+__all__ = ["SCAN_STRIDE", "SipLoop", "SipResult", "uniform_grid"]
+
+SCAN_STRIDE = 5  # the between-rounds scan's step, in verification steps (1 ms -> 5 ms)
 
 
 @dataclass(frozen=True)
@@ -65,7 +67,7 @@ def _local_maxima(slack: np.ndarray, floor: np.ndarray) -> tuple[np.ndarray, np.
 def uniform_grid(tf: float, step: float, interior: bool) -> np.ndarray:
     """Times (s) of a uniform grid over [0, tf] with about ``step`` spacing; without
     the end points when ``interior``."""
-    count = max(int(round(tf / step)), 1)
+    count = max(round(tf / step), 1)
     t = np.linspace(0.0, tf, count + 1)
     return t[1:-1] if interior else t
 
@@ -82,6 +84,10 @@ class SipLoop:
         self.certifier = certifier  # x -> Certificate (drakevia.certify), run when the loop would stop
         tf = cons.tf
         self.verify_t = uniform_grid(tf, sip.verify_step_s, interior=False)
+        # Between rounds a scan on a grid SCAN_STRIDE times coarser (plus the refined maxima)
+        # finds the next points to add; the full verification grid is evaluated only for a
+        # point that the scan finds feasible, and its answer is the one the loop reports.
+        self.scan_t = uniform_grid(tf, sip.verify_step_s * SCAN_STRIDE, interior=False)
         self.fixed = sip.mode == "fixed"
         self.grid = uniform_grid(tf, sip.coarse_step_s, interior=True)
         if self.fixed:
@@ -90,7 +96,7 @@ class SipLoop:
             # nearly active points until all of them hold), which gives the same
             # optimum as putting all points in at once, at a fraction of the cost.
             self.fixed_t = uniform_grid(tf, sip.fixed_step_s, interior=True)
-            stride = max(int(round(sip.coarse_step_s / sip.fixed_step_s)), 1)
+            stride = max(round(sip.coarse_step_s / sip.fixed_step_s), 1)
             self.grid = self.fixed_t[stride - 1::stride]
         self.joint_pairs = (np.zeros(0), np.zeros(0, dtype=int))
         self.joint_grid = self.grid.copy()
@@ -118,9 +124,10 @@ class SipLoop:
         k, j = _local_maxima(joint_slack, -1e-2 * (hi - lo))
         return worst, times, (self.fixed_t[k], j)
 
-    def violations(self, x: np.ndarray):
-        """Continuous-time check (grid + refined maxima) and the candidate times to add."""
-        ver = self.cons.verify(x, self.verify_t)
+    def violations(self, x: np.ndarray, scan: bool = False):
+        """Continuous-time check (grid + refined maxima) and the candidate times to add; on
+        the coarser scan grid when ``scan`` (a search for points, not a verification)."""
+        ver = self.cons.verify(x, self.scan_t if scan else self.verify_t)
         ext = ver.joint_extrema
         lo, hi = self.cons.model.position_limits_rad.T
         # Joint limits are cheap linear rows: around every nearly active exact
@@ -183,17 +190,21 @@ class SipLoop:
             outcomes.append(out)
             rounds += 1
             x = out.x
-            if self.fixed:
-                worst, peaks, joint_times = self.fixed_grid_check(x)
-            else:
-                ver, (peaks, joint_times) = self.violations(x)
-                worst = max(ver.report.values())
             out_of_time = (self.solver.time_limit_s is not None
                            and time.perf_counter() - started > self.solver.time_limit_s)
-            progress.report(f"SIP round {rounds}: {len(self.grid)} grid points, largest violation {worst:.2e}, "
-                            f"{out.status}")
+            if self.fixed:
+                worst, peaks, joint_times = self.fixed_grid_check(x)
+            else:  # between rounds a 5 ms scan finds the new points; the last check is the full grid
+                ver, (peaks, joint_times) = self.violations(x, scan=True)
+                worst = max(ver.report.values())
             history.append(worst)  # early stop: the solver fails and 3 more rounds did not cut the violation
             stalled = not out.success and len(history) >= 4 and worst >= 0.9 * min(history[-4:-1])
+            done = worst <= self.sip.tolerance or rounds >= self.sip.max_rounds or out_of_time or stalled
+            if done and not self.fixed:  # what the loop reports is always the full verification grid
+                ver, (peaks, joint_times) = self.violations(x)
+                worst = max(ver.report.values())
+            progress.report(f"SIP round {rounds}: {len(self.grid)} grid points, largest violation {worst:.2e}, "
+                            f"{out.status}")
             if worst <= self.sip.tolerance or rounds >= self.sip.max_rounds or out_of_time or stalled:
                 if self.fixed:  # report what happens between the fixed grid's points
                     ver = self.cons.verify(x, self.verify_t)
