@@ -39,6 +39,10 @@ UNITS = {"joint_rad": "rad", "torque_nm": "N m", "zmp_m": "m", "normal_force_n":
 _DYNAMICS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
+#: Families this certificate has no enclosure for yet (the foot-ball distance of issue 15): they are
+#: reported NOT PROVEN, and a plan that has them stands on the sampled verification alone (noted).
+SAMPLED_ONLY_FAMILIES = ("ball_distance_m",)
+
 @dataclass(frozen=True)
 class CertifyOptions:
     """Parameters of the search.
