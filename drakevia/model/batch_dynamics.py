@@ -26,12 +26,19 @@ from __future__ import annotations
 
 import weakref
 from collections.abc import Sequence
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
+import numpy.typing as npt
 
 from drakevia.errors import InputError, ModelError
 from drakevia.model.drake_dynamics import GridEvaluation
+from drakevia.model.eigen import eigen
 from drakevia.model.humanoid import HumanoidModel
+
+if TYPE_CHECKING:
+    from pydrake.multibody.tree import RevoluteJoint
+    from pydrake.systems.framework import Context
 
 __all__ = ["BatchDynamics"]
 
@@ -105,13 +112,14 @@ class BatchDynamics:
         plant, n = model.plant, model.n
         self.model, self.n = model, n
         ctx = plant.CreateDefaultContext()
-        plant.SetPositions(ctx, np.zeros(plant.num_positions()))  # every controlled joint at 0
+        plant.SetPositions(ctx, eigen(np.zeros(plant.num_positions())))  # every controlled joint at 0
         bodies = [plant.get_body(BodyIndex(i)) for i in range(plant.num_bodies())]
         comp = self._tree(model, len(bodies))
         self._frames(model, ctx)
         self._inertias(bodies, comp, ctx)
         self._a_root = np.concatenate([np.zeros(3), -np.asarray(plant.gravity_field().gravity_vector())])
-        self._damping = np.array([plant.GetJointByName(j).default_damping() for j in model.joint_names])
+        joints = [cast("RevoluteJoint", plant.GetJointByName(j)) for j in model.joint_names]  # see _tree
+        self._damping = np.array([joint.default_damping() for joint in joints])
         self._reflected = np.zeros(n)
         self._work: dict[bool, tuple] = {}
         for ai in plant.GetJointActuatorIndices():
@@ -185,15 +193,17 @@ class BatchDynamics:
                 k = int(self.parent[k])
         return {b: node_of[find(b)] for b in range(n_bodies) if find(b) != world}
 
-    def _frames(self, model: HumanoidModel, ctx: object) -> None:
+    def _frames(self, model: HumanoidModel, ctx: Context) -> None:
         """Body frames at q = 0: origin on the joint axis, z the signed axis; joint transforms."""
         n = self.n
         self._rot0, self._org0 = np.zeros((n + 1, 3, 3)), np.zeros((n + 1, 3))  # row n: root = world
         self._rot0[n] = np.eye(3)
         for j, name in enumerate(model.joint_names):
-            joint = model.plant.GetJointByName(name)
+            # __init__ admitted only one-dof joints with a revolute axis
+            joint = cast("RevoluteJoint", model.plant.GetJointByName(name))
             x_wf = joint.frame_on_parent().CalcPoseInWorld(ctx)
-            self._rot0[j] = _frame_with_z(self.sign[j] * (x_wf.rotation().matrix() @ joint.revolute_axis()))
+            axis = np.asarray(joint.revolute_axis())
+            self._rot0[j] = _frame_with_z(self.sign[j] * (x_wf.rotation().matrix() @ axis))
             self._org0[j] = x_wf.translation()
         # X(q) = cos q Xc + sin q Xs + X1 (and the same for the rotation): bases (n, [c, s, 1], ...).
         xb, rb, self._r = np.zeros((n, 3, 6, 6)), np.zeros((n, 3, 3, 3)), np.zeros((n, 3))
@@ -205,7 +215,7 @@ class BatchDynamics:
                 xb[j, c] = _motion_xform(rb[j, c].T, self._r[j])
         self._xbasis, self._rbasis = xb.reshape(n, 3, 36), rb.reshape(n, 3, 9)
 
-    def _inertias(self, bodies: list, comp: dict[int, int], ctx: object) -> None:
+    def _inertias(self, bodies: list, comp: dict[int, int], ctx: Context) -> None:
         """Composite spatial inertias (kg, kg m, kg m^2) about each body frame origin, in its axes."""
         n = self.n
         inertia = np.zeros((n + 1, 6, 6))  # row n: the root
@@ -224,18 +234,19 @@ class BatchDynamics:
         self._inertia, self._root_inertia = inertia[:n], inertia[n]
         # L(v) = d(v x* I v)/dv = crf(v) I + B(I v) with B(f) a = a x* f is linear in v, and
         # v x* I v = L(v) v / 2: [L(v) | I] = (v @ G).reshape(6, 12) + [0 | I], G constant.
-        self._g, self._li0 = np.zeros((n, 6, 6, 12)), np.zeros((n, 6, 12))
+        self._g: np.ndarray = np.zeros((n, 6, 6, 12))
+        self._li0 = np.zeros((n, 6, 12))
         for j in range(n):
             self._li0[j, :, 6:] = self._inertia[j]
-            for c, e in enumerate(np.eye(6)):
+            for col, e in enumerate(np.eye(6)):
                 f = self._inertia[j] @ e
-                b = -np.block([[_skew(f[:3]), _skew(f[3:])], [_skew(f[3:]), np.zeros((3, 3))]])
-                self._g[j, c, :, :6] = _crf(e) @ self._inertia[j] + b
+                cross = -np.block([[_skew(f[:3]), _skew(f[3:])], [_skew(f[3:]), np.zeros((3, 3))]])
+                self._g[j, col, :, :6] = _crf(e) @ self._inertia[j] + cross
         self._g = self._g.reshape(n, 6, 72)
 
     # ------------------------------------------------------------------ inputs
-    def _batch(self, name: str, value: object) -> np.ndarray:
-        """value as a finite float (K, n) array; a single (n,) sample becomes K = 1."""
+    def _batch(self, name: str, value: npt.ArrayLike) -> np.ndarray:
+        """Value as a finite float (K, n) array; a single (n,) sample becomes K = 1."""
         try:
             arr = np.asarray(value, dtype=float)
         except (TypeError, ValueError):
@@ -295,7 +306,9 @@ class BatchDynamics:
         """Same contract and layout as ``DrakeGridDynamics.evaluate`` (drakevia.model.drake_dynamics).
 
         Args:
-            q, v, vd: (K, n) or (n,) joint positions (rad), rates (rad/s), accelerations (rad/s^2).
+            q: (K, n) or (n,) joint positions (rad).
+            v: (K, n) or (n,) joint rates (rad/s).
+            vd: (K, n) or (n,) joint accelerations (rad/s^2).
             points: (frame name, (P_i, 3) points in that frame in m) groups.
             gradient: also return the Jacobians (K, r, 3n) with respect to [q, v, vd].
 
@@ -354,6 +367,7 @@ class BatchDynamics:
         jac = np.zeros((kk, n + 6 + 3 * n_pts, 3 * n)) if gradient else None
         values[:, :n], values[:, n:n + 6] = tau[:, :, 0], force[-1][:, :, 0]
         if gradient:
+            assert jac is not None  # allocated above whenever gradient is set
             jac[:, :n], jac[:, n:n + 6] = tau[:, :, self._cols], force[-1][:, :, self._cols]
             jac[:, np.arange(n), n + np.arange(n)] += self._damping
             jac[:, np.arange(n), 2 * n + np.arange(n)] += self._reflected

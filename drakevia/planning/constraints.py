@@ -28,6 +28,7 @@ from drakevia.model.humanoid import GRAVITY_M_S2, HumanoidModel, zmp_from_wrench
 from drakevia.planning.ball_rows import BallClearance
 from drakevia.planning.refine import refine_maxima
 from drakevia.planning.spec import LimitsSpec
+from drakevia.trajectory.base import Extrema
 from drakevia.trajectory.parameterisation import JointTrajectory, Parameterisation
 
 __all__ = ["FAMILIES", "GridConstraints", "GridValues", "Verification"]
@@ -60,7 +61,7 @@ class Verification:
     peak_t_s: np.ndarray
     peak_rows: np.ndarray
     peak_slack: np.ndarray
-    joint_extrema: object
+    joint_extrema: Extrema
 
 
 def _memoise_maps(param: Parameterisation, size: int = 64) -> None:
@@ -80,7 +81,8 @@ def _memoise_maps(param: Parameterisation, size: int = 64) -> None:
     cache: dict[tuple[bytes, bytes, int], tuple[np.ndarray, np.ndarray]] = {}
 
     def state() -> bytes:
-        return b"".join(v.tobytes() for v in vars(param).values() if isinstance(v, np.ndarray) and v.size < 10000)
+        return b"".join(v.tobytes() for v in vars(param).values()
+                        if isinstance(v, np.ndarray) and v.size < 10000)
 
     def memo(t: np.ndarray, derivative: int) -> tuple[np.ndarray, np.ndarray]:
         arr = np.ascontiguousarray(t, dtype=float)
@@ -112,7 +114,8 @@ class GridConstraints:
                  dynamics: str = "fast", ball: BallClearance | None = None) -> None:
         cfg, n = model.config, model.n
         if param.n != n:
-            raise InputError("start_q_rad", param.n, f"{n} joint angles, one per controlled joint of the model")
+            raise InputError("start_q_rad", param.n,
+                             f"{n} joint angles, one per controlled joint of the model")
         if dynamics == "fast":
             from drakevia.model.batch_dynamics import BatchDynamics
             self._evaluate_grid = BatchDynamics.of(model).evaluate
@@ -205,6 +208,7 @@ class GridConstraints:
         jac = None
         if gradient:
             js = ev.jacobians  # (K, rows, 3n) w.r.t. [q, qd, qdd]
+            assert js is not None  # the grid was evaluated with gradient=True
             jw = js[:, n: n + 6]
             djz = np.stack([(-jw[:, 1] - zmp[:, :1] * jw[:, 5]) / fz[:, None],
                             (jw[:, 0] - zmp[:, 1:] * jw[:, 5]) / fz[:, None]], axis=1)
@@ -271,6 +275,7 @@ class GridConstraints:
         return np.maximum(np.maximum(self.lb - values, values - self.ub), 0.0)
 
     def family_max(self, values: np.ndarray) -> dict[str, float]:
+        """Largest violation of each constraint family over ``values`` (K, r), in its unit (0 if none)."""
         viol = self.violation(values)
         out = {}
         fam = np.array(self.row_family)

@@ -18,14 +18,18 @@ import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
 from drakevia._interrupt import solver_call
+from drakevia.model.eigen import eigen
 from drakevia.planning.constraints import GridConstraints
 from drakevia.planning.spec import SolverSpec
 from drakevia.planning.task import KickTask
+
+if TYPE_CHECKING:
+    from drakevia.model.humanoid import HumanoidModel
 
 __all__ = ["GridRequest", "ProgramOutcome", "ViaPointProgram"]
 
@@ -101,7 +105,7 @@ class _KinematicsMemo:
     and the derivatives of (q, v), so a hit returns exactly what the model would.
     """
 
-    def __init__(self, model: Any, size: int = 8) -> None:
+    def __init__(self, model: HumanoidModel, size: int = 8) -> None:
         self.model, self.size = model, size
         self.cache: dict[tuple[str, str, bytes, bytes], Any] = {}
 
@@ -144,7 +148,7 @@ class GridRequest:
 
 
 def _solver_settings(solver: SolverSpec, feasibility: float) -> dict[str, Any]:
-    """drakevia's options for the solver, overridden by ``solver.options``."""
+    """Drakevia's options for the solver, overridden by ``solver.options``."""
     if solver.name == "snopt":
         settings: dict[str, Any] = {
             "Major feasibility tolerance": feasibility, "Major optimality tolerance": 1e-7,
@@ -212,7 +216,7 @@ class ViaPointProgram:
         value = self.full_x(ExtractValue(x_free).ravel())
         grad = np.zeros((len(value), self.n_free))
         grad[self.free] = ExtractGradient(x_free)
-        return InitializeAutoDiff(value, grad).ravel()
+        return InitializeAutoDiff(eigen(value), eigen(grad)).ravel()
 
     def _grid_function(self, t: np.ndarray, rows: np.ndarray, scale: np.ndarray) -> Callable[[Any], Any]:
         """The grid rows selected by ``rows`` (K, r), each divided by its ``scale`` (r,)."""
@@ -282,7 +286,9 @@ class ViaPointProgram:
 
     def _add_impact(self, prog: Any, xv: Any) -> None:
         """The impact equalities and the cost: Eq. 9's objective, or Eq. 10's target and total jerk."""
-        model, task = _KinematicsMemo(self.cons.model), self.task
+        # KickTask reads only frame_pose and frame_velocity of its model, which the memo
+        # provides with the model's signatures and answers; it stands in for the model.
+        model, task = cast("HumanoidModel", _KinematicsMemo(self.cons.model)), self.task
         if self.target_velocity is None:
             size = 6 + len(task.fixed_velocity_axes)
             prog.AddConstraint(lambda z: task.residual(model, *self.impact_state(z)),
@@ -291,7 +297,8 @@ class ViaPointProgram:
             prog.AddConstraint(lambda z: model.frame_velocity(task.toe_frame, *self.impact_state(z))[1][axes],
                                np.zeros(len(axes)), np.full(len(axes), np.inf), xv,
                                description="kick forward (and up)")
-            prog.AddCost(lambda z: task.cost(model, *self.impact_state(z)), xv, description="impact objective")
+            prog.AddCost(lambda z: task.cost(model, *self.impact_state(z)), xv,
+                         description="impact objective")
             return
         target = self.target_velocity
         if (self.free & self.cons.param.impact_angle_mask()).any():  # angles free: the toe pose must hold
@@ -345,7 +352,8 @@ class ViaPointProgram:
         start = time.perf_counter()
         try:
             with _openmp_threads(1 if solver.name == "ipopt" else None):
-                result = solver_call(engine.Solve, prog, np.asarray(x_init, float)[self.free], options)
+                x0 = eigen(np.asarray(x_init, float)[self.free])
+                result = solver_call(lambda: engine.Solve(prog, x0, options))
             elapsed = time.perf_counter() - start
             iterations = _major_iterations(Path(log).read_text(errors="replace"))
         finally:

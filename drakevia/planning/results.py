@@ -147,8 +147,8 @@ class KickPlan:
         version = data.get("schema_version")
         # A plan's schema version names its class: 2 is a motion re-planned at t0 (planning.joined,
         # loaded with the planning package).
-        later = next((c for c in cls.__subclasses__() if c.SCHEMA == version and not isinstance(version, bool)),
-                     None)
+        later = next((c for c in cls.__subclasses__()
+                      if c.SCHEMA == version and not isinstance(version, bool)), None)
         if later is not None:
             return later.from_dict(data, base_dir)
         if version != cls.SCHEMA or isinstance(version, bool):

@@ -203,8 +203,8 @@ class SipLoop:
             if done and not self.fixed:  # what the loop reports is always the full verification grid
                 ver, (peaks, joint_times) = self.violations(x)
                 worst = max(ver.report.values())
-            progress.report(f"SIP round {rounds}: {len(self.grid)} grid points, largest violation {worst:.2e}, "
-                            f"{out.status}")
+            progress.report(f"SIP round {rounds}: {len(self.grid)} grid points, "
+                            f"largest violation {worst:.2e}, {out.status}")
             if worst <= self.sip.tolerance or rounds >= self.sip.max_rounds or out_of_time or stalled:
                 if self.fixed:  # report what happens between the fixed grid's points
                     ver = self.cons.verify(x, self.verify_t)
@@ -215,6 +215,7 @@ class SipLoop:
                              and not out_of_time and not stalled)
                 if not retry:
                     return SipResult(x, rounds, outcomes, ver, worst, len(self.grid), cert)
+                assert cert is not None  # retry holds only with a certificate
                 peaks = np.concatenate([peaks, cert.failed_t_s])
             tf = self.cons.tf
             self.grid = self._merge(self.grid, peaks, tf)
