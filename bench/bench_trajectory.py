@@ -33,7 +33,9 @@ def main() -> None:
                                       rng.normal(size=(m, n)), rng.normal(size=(m, n)))
         for d in (0, 1):
             # fresh object each call so the cached per-segment coefficients are included
-            fresh = lambda: ViaPointTrajectory(tr.basis, tr.conditions).extrema(d)
+            def fresh(tr: ViaPointTrajectory = tr, d: int = d) -> object:
+                return ViaPointTrajectory(tr.basis, tr.conditions).extrema(d)
+
             print(f"  extrema(deriv {d}), 13 joints, m={m}:   {median_time(fresh) * 1e3:9.3f} ms")
 
 

@@ -21,9 +21,9 @@ import json
 import os
 import platform
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
@@ -39,6 +39,15 @@ from drakevia.trajectory.parameterisation import (
 if TYPE_CHECKING:
     from drakevia.baselines.bspline import BsplinePlan
     from drakevia.planning.pipeline import PlanResult
+    from drakevia.planning.spec import KickSpec
+
+    class _Compared(PlanResult, Protocol):
+        """A plan of either method: KickPlan and BsplinePlan both record their re-plan (None for a plan)."""
+
+        @property
+        def replan(self) -> dict[str, Any] | None:
+            """The re-plan's source, scale and target (None for a plan from scratch)."""
+            ...
 
 __all__ = ["METHODS", "equal_state_jerk", "machine_info", "replan_from_spline_state", "run_comparison",
            "through_state"]
@@ -93,7 +102,7 @@ def _check(result: PlanResult, model: HumanoidModel) -> tuple[float, str, float,
     return report[family], family, float(traj.jerk_cost().sum()), peak_abs_jerk(traj, param.basis.breaks)
 
 
-def _row(method: str, label: str, case: str, result: PlanResult, wall: float, model: HumanoidModel) -> Row:
+def _row(method: str, label: str, case: str, result: _Compared, wall: float, model: HumanoidModel) -> Row:
     viol, family, jerk, peak = _check(result, model)
     imp = result.impact
     vel = list(imp["velocity_m_s"])
@@ -122,7 +131,7 @@ def _timed(fn: Any, args: tuple[Any, ...], repeats: int = 1) -> tuple[Any, float
 
 
 def _planners(model: Any, control_points: Sequence[int]) -> dict[str, tuple[str, Any]]:
-    """method key -> (label, plan function of a spec)."""
+    """Method key -> (label, plan function of a spec)."""
     from drakevia.baselines.bspline import plan_bspline
     from drakevia.baselines.slsqp import plan_slsqp
     from drakevia.planning.pipeline import plan
@@ -130,10 +139,15 @@ def _planners(model: Any, control_points: Sequence[int]) -> dict[str, tuple[str,
     def fixed(spec: Any) -> Any:
         return spec.replace(sip=dataclasses.replace(spec.sip, mode="fixed"))
 
-    out = {"viapoint": ("via-point, adaptive SIP, SNOPT", lambda s: plan(s, model, raise_on_failure=False)),
-           "viapoint-fixed": ("via-point, fixed 5 ms, SNOPT", lambda s: plan(fixed(s), model, raise_on_failure=False))}
+    out: dict[str, tuple[str, Callable[[KickSpec], _Compared]]] = {
+        "viapoint": ("via-point, adaptive SIP, SNOPT", lambda s: plan(s, model, raise_on_failure=False)),
+        "viapoint-fixed": ("via-point, fixed 5 ms, SNOPT",
+                           lambda s: plan(fixed(s), model, raise_on_failure=False))}
+    def spline(n: int) -> Callable[[KickSpec], _Compared]:
+        return lambda s: plan_bspline(s, n, model)
+
     for n in control_points:
-        out[f"bspline-{n}"] = (f"B-spline N={n}, adaptive SIP, SNOPT", lambda s, n=n: plan_bspline(s, n, model))
+        out[f"bspline-{n}"] = (f"B-spline N={n}, adaptive SIP, SNOPT", spline(n))
     out["slsqp-fd"] = ("via-point, fixed 5 ms, SLSQP FD", lambda s: plan_slsqp(s, "fd", model))
     out["slsqp-exact"] = ("via-point, fixed 5 ms, SLSQP exact", lambda s: plan_slsqp(s, "exact", model))
     return out
@@ -146,8 +160,8 @@ def _replanners(key: str, model: Any, target: np.ndarray | None) -> list[tuple[s
     from drakevia.planning.pipeline import replan
 
     if key == "viapoint":
-        return [(key, "via-point, adaptive, Eq. 10 (velocities)", lambda p, s, c: replan(p, s, model=model, name=c,
-                                                                                        raise_on_failure=False)),
+        return [(key, "via-point, adaptive, Eq. 10 (velocities)",
+                 lambda p, s, c: replan(p, s, model=model, name=c, raise_on_failure=False)),
                 ("viapoint-all", "via-point, adaptive, all X", lambda p, s, c: replan(
                     p, s, model=model, name=c, raise_on_failure=False, free_angles=True))]
     if key == "viapoint-fixed":
@@ -155,7 +169,8 @@ def _replanners(key: str, model: Any, target: np.ndarray | None) -> list[tuple[s
                                                                              raise_on_failure=False))]
     if key.startswith("bspline"):
         n = key.split("-")[1]
-        out = [(key, f"B-spline N={n}, all control points", lambda p, s, c: replan_bspline(p, s, model, name=c))]
+        out = [(key, f"B-spline N={n}, all control points",
+                lambda p, s, c: replan_bspline(p, s, model, name=c))]
         if target is not None:
             out.append((key + "-same", f"B-spline N={n}, via-point's target", lambda p, s, c: replan_bspline(
                 p, s, model, target_velocity_m_s=target, name=c)))
@@ -165,8 +180,8 @@ def _replanners(key: str, model: Any, target: np.ndarray | None) -> list[tuple[s
              lambda p, s, c: replan_slsqp(p, s, grads, model, name=c))]
 
 
-def replan_from_spline_state(original: KickPlan, spline: BsplinePlan, target: np.ndarray, model: HumanoidModel,
-                             name: str) -> KickPlan:
+def replan_from_spline_state(original: KickPlan, spline: BsplinePlan, target: np.ndarray,
+                             model: HumanoidModel, name: str) -> KickPlan:
     """The via-point all-X re-plan of ``original`` for ``target`` (m/s), least jerk, started from
     X = the B-spline plan ``spline``'s q, qdot at impact instead of the original's X."""
     from drakevia.planning.build import ReplanInfo, build_plan
@@ -186,9 +201,11 @@ def replan_from_spline_state(original: KickPlan, spline: BsplinePlan, target: np
                                target_velocity_m_s=target)
 
     def finish(problem: Problem, result: SipResult, wall_s: float) -> KickPlan:
-        return build_plan(problem, result, wall_s, ReplanInfo(original, scale, target, np.ones(x0.size, bool)))
+        info = ReplanInfo(original, scale, target, np.ones(x0.size, bool))
+        return build_plan(problem, result, wall_s, info)
 
-    return run_pipeline(Pipeline(spec, lambda problem: x0, program, finish, model=model, raise_on_failure=False))
+    return run_pipeline(Pipeline(spec, lambda problem: x0, program, finish, model=model,
+                                 raise_on_failure=False))
 
 
 def through_state(original: KickPlan, spline: BsplinePlan, model: HumanoidModel) -> tuple[float, float, str]:
@@ -205,7 +222,8 @@ def through_state(original: KickPlan, spline: BsplinePlan, model: HumanoidModel)
     return float(param.trajectory(x).jerk_cost().sum()), report[family], family
 
 
-def equal_state_jerk(result: Any, model: Any, control_points: Sequence[int] = (8, 10, 12, 16, 24)) -> dict[int, float]:
+def equal_state_jerk(result: Any, model: Any,
+                     control_points: Sequence[int] = (8, 10, 12, 16, 24)) -> dict[int, float]:
     """Least total jerk (Eq. A1) of a B-spline with the via-point plan's start, end and impact state
     q(t_via), qdot(t_via), per control-point count: an equality-constrained QP, solved exactly."""
     from drakevia.trajectory.bspline import BsplineBasis
@@ -276,12 +294,15 @@ def run_comparison(cases: Sequence[str] = ("1-a", "2-a", "1-a'"), out_dir: str |
             for rkey, label, fn in _replanners(key, model, target):
                 result, wall = _timed(fn, (src, rc.scale, case), repeats)
                 rows.append(_row(rkey, label, case, result, wall, model))
-                if rkey.endswith("-same"):  # the via-point all-X re-plan started from the spline's impact state
+                # the via-point all-X re-plan started from the spline's impact state
+                if rkey.endswith("-same"):
                     n = rkey.split("-")[1]
                     vsrc = source("viapoint", rc.source)
                     through[rkey] = through_state(vsrc, result, model)
-                    again, wall = _timed(replan_from_spline_state, (vsrc, result, target, model, case), repeats)
-                    rows.append(_row(f"viapoint-from-{n}", f"via-point, all X, from B-spline N={n}'s impact state",
+                    again, wall = _timed(replan_from_spline_state, (vsrc, result, target, model, case),
+                                         repeats)
+                    rows.append(_row(f"viapoint-from-{n}",
+                                     f"via-point, all X, from B-spline N={n}'s impact state",
                                      case, again, wall, model))
     doc = render(rows, equal_state, machine_info(), cases, control_points, repeats, through)
     if out_dir is not None:

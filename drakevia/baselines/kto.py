@@ -30,6 +30,7 @@ from typing import Any, cast
 
 import numpy as np
 
+from drakevia.model.eigen import eigen
 from drakevia.model.humanoid import GRAVITY_M_S2, HumanoidModel
 from drakevia.planning.spec import KickSpec
 from drakevia.trajectory.parameterisation import LinearParameterisation
@@ -184,20 +185,21 @@ def plan_kto(spec: KickSpec, model: HumanoidModel | None = None, control_points:
     kto.AddDurationConstraint(tf, tf)
     kto.AddPositionBounds(*model.position_limits_rad.T)
     for s, q in ((0.0, problem.start_q), (1.0, problem.end_q)):
-        kto.AddPathPositionConstraint(q, q, s)
-        kto.AddPathVelocityConstraint(zero, zero, s)
-        kto.AddPathAccelerationConstraint(zero, zero, s)
+        kto.AddPathPositionConstraint(eigen(q), eigen(q), s)
+        kto.AddPathVelocityConstraint(eigen(zero), eigen(zero), s)
+        kto.AddPathAccelerationConstraint(eigen(zero), eigen(zero), s)
     counts = {"gradient": 0}
     count = max(round(tf / sample_step_s), 1)
     _add_samples(prog, z, cons, np.linspace(0.0, tf, count + 1)[1:-1], counts)
     _add_impact(prog, z, maps, model, problem.task)
     x0 = initial_guess(problem)
     guess = _fit_guess(maps, lambda t: problem.cons.joint_values(x0, t))
-    prog.SetInitialGuess(z, guess)
+    prog.SetInitialGuess(z, eigen(guess))
     prog.SetInitialGuess(kto.duration(), tf)
     options = SolverOptions()
-    for key, value in {"Major feasibility tolerance": 1e-6, "Major optimality tolerance": 1e-6,
-                       "Major iterations limit": spec.solver.max_iterations, "Iterations limit": 100000}.items():
+    settings = {"Major feasibility tolerance": 1e-6, "Major optimality tolerance": 1e-6,
+                "Major iterations limit": spec.solver.max_iterations, "Iterations limit": 100000}
+    for key, value in settings.items():
         options.SetOption(SnoptSolver.id(), key, value)
     result = SnoptSolver().Solve(prog, None, options)
     wall = time.perf_counter() - start_wall

@@ -226,7 +226,7 @@ def certify_plan(plan: KickPlan, options: CertifyOptions | None = None,
         from drakevia.model.loading import load_model
         from drakevia.planning.constraints import GridConstraints as _Grid
 
-        cons = _Grid(model or load_model(spec.robot), plan.parameterisation(), spec.limits)  # type: ignore[arg-type]
+        cons = _Grid(model or load_model(spec.robot), plan.parameterisation(), spec.limits)
     if options is None:
         options = CertifyOptions(feasibility=spec.sip.tolerance)
     return certify(cons, plan.x(), options)
