@@ -85,11 +85,21 @@ def _foot_in_toe_frame(plan: KickPlan) -> tuple[np.ndarray, np.ndarray | None]:
     Read from the URDF: the toe frame's link and that link's visual box (its bottom
     face is the sole). Without them the sole is the support sole's length ending at the toe.
     """
+    from drakevia.errors import ModelError
+    from drakevia.model.urdf import drake_urdf_text, read_urdf
+
     try:
-        root = ET.parse(plan.urdf).getroot()
-        frame = next(f for f in root.iter("frame") if f.get("name") == plan.toe_frame)
-        toe = np.array([float(v) for v in frame.get("xyz", "0 0 0").split()])
-        link = next(x for x in root.iter("link") if x.get("name") == frame.get("link"))
+        # the toe frame as a plain-URDF marker link (folded back into a frame, as the model reads it)
+        # or as Drake's <frame> extension
+        text, markers = drake_urdf_text(read_urdf(Path(plan.urdf)), {}, None)
+        root = ET.fromstring(text)
+        if plan.toe_frame in markers:
+            link_name, xyz, _ = markers[plan.toe_frame]
+        else:
+            frame = next(f for f in root.iter("frame") if f.get("name") == plan.toe_frame)
+            link_name, xyz = frame.get("link", ""), tuple(float(v) for v in frame.get("xyz", "0 0 0").split())
+        toe = np.array(xyz, dtype=float)
+        link = next(x for x in root.iter("link") if x.get("name") == link_name)
         visual = link.find("visual")
         box = visual.find("geometry/box") if visual is not None else None
         if visual is None or box is None:  # no visual box: the fallback below
@@ -104,7 +114,7 @@ def _foot_in_toe_frame(plan: KickPlan) -> tuple[np.ndarray, np.ndarray | None]:
             [[lo[0], lo[1], lo[2]], [hi[0], lo[1], lo[2]], [hi[0], lo[1], hi[2]], [lo[0], lo[1], hi[2]]]
         )
         return np.array([[lo[0], 0.0, lo[2]], [hi[0], 0.0, lo[2]]]), outline
-    except (OSError, ET.ParseError, StopIteration, AttributeError, TypeError, ValueError):
+    except (OSError, ET.ParseError, StopIteration, AttributeError, TypeError, ValueError, ModelError):
         x_lo, x_hi = plan.limits["support_sole_m"]["x"]
         return np.array([[x_lo - x_hi, 0.0, 0.0], [0.0, 0.0, 0.0]]), None
 
