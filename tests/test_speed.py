@@ -45,7 +45,7 @@ def test_memoised_maps_equal_fresh_maps_and_are_read_only(problem):
 def test_memoised_kinematics_return_what_the_model_returns(problem):
     from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
 
-    from drakevia.planning.program import _KinematicsMemo
+    from drakevia.planning.kinematics_memo import KinematicsMemo as _KinematicsMemo
 
     model, toe = problem.model, problem.task.toe_frame
     memo = _KinematicsMemo(model)

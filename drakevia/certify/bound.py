@@ -14,9 +14,8 @@ from __future__ import annotations
 
 import itertools
 import time
-import weakref
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -36,7 +35,6 @@ __all__ = ["CertifyOptions", "certify", "certify_plan", "problem_certifier"]
 
 UNITS = {"joint_rad": "rad", "torque_nm": "N m", "zmp_m": "m", "normal_force_n": "N",
          "foot_height_m": "m", "leg_clearance_m": "m", "ball_distance_m": "m"}
-_DYNAMICS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 #: Families this certificate has no enclosure for yet (the foot-ball distance of issue 15): they are
@@ -116,6 +114,34 @@ def _slack_upper(lo: np.ndarray, hi: np.ndarray, lb: np.ndarray, ub: np.ndarray)
     return np.nan_to_num(np.maximum(below, above), nan=np.inf)
 
 
+def _pad_unenclosed(enc: Any, count: int, missing: int) -> None:
+    """Append ``missing`` unbounded rows (no enclosure) to the enclosures of ``count`` intervals."""
+    inf = np.full((count, missing), np.inf)
+    enc.lo, enc.hi = np.hstack([enc.lo, -inf]), np.hstack([enc.hi, inf])
+    enc.reach_lo, enc.reach_hi = np.hstack([enc.reach_lo, inf]), np.hstack([enc.reach_hi, -inf])
+
+
+def _subdivide(t_lo: np.ndarray, t_hi: np.ndarray, pieces: int) -> tuple[np.ndarray, np.ndarray]:
+    """Every interval [t_lo, t_hi] cut into ``pieces`` equal parts (the ends kept exactly)."""
+    frac = np.linspace(0.0, 1.0, pieces + 1)
+    edges = t_lo[:, None] + (t_hi - t_lo)[:, None] * frac[None]
+    edges[:, -1] = t_hi
+    return edges[:, :-1].ravel(), edges[:, 1:].ravel()
+
+
+def _family_bounds(order: list[str], fam_arr: np.ndarray, bound: np.ndarray, best: np.ndarray,
+                   names: list[str], used: dict[str, int], feasibility: float) -> list[FamilyBound]:
+    """Each family's proof: its worst row's bound, the best reached value, the intervals used."""
+    families = []
+    for f in order:
+        cols = np.flatnonzero(fam_arr == f)
+        k = cols[int(np.argmax(bound[cols]))]
+        b = min(float(bound[k]), float(np.finfo(float).max))  # no enclosure: the largest float (JSON)
+        families.append(FamilyBound(family=f, unit=UNITS[f], bound=b, sampled=float(best[cols].max()),
+                                    worst_row=names[k], intervals=used[f], proven=bool(b <= feasibility)))
+    return families
+
+
 def certify(cons: GridConstraints, x: np.ndarray, options: CertifyOptions | None = None) -> Certificate:
     """Prove (or fail to prove) every limit of ``cons`` for all t in [0, tf] along parameters ``x``.
 
@@ -125,32 +151,26 @@ def certify(cons: GridConstraints, x: np.ndarray, options: CertifyOptions | None
         options: search parameters (CertifyOptions()).
 
     Returns:
-        A Certificate: per family the proven upper bound of the signed slack, the best
-        sample, the intervals used and whether it is proven; the midpoints of the
-        intervals that remain unproven.
+        A Certificate: per family the proven upper bound of the signed slack, the best sample, the
+        intervals used and whether it is proven; the midpoints of the intervals left unproven.
     """
     from drakevia.model.batch_dynamics import BatchDynamics
 
-    opt = options or CertifyOptions()
-    wall = time.perf_counter()
-    x = np.asarray(x, dtype=float)
+    opt, wall, x = options or CertifyOptions(), time.perf_counter(), np.asarray(x, dtype=float)
     if x.shape != (cons.n_x,) or not np.all(np.isfinite(x)):
         raise InputError("x", f"array of shape {x.shape}", f"{cons.n_x} finite parameters")
-    bd = _DYNAMICS.get(cons.model)
-    if bd is None:  # the model's tree is read once per model
-        bd = _DYNAMICS[cons.model] = BatchDynamics(cons.model)
+    bd = BatchDynamics.of(cons.model)  # the model's tree is read once per model
     points = bd._groups(cons._points)
-    traj = cons.trajectory(x)
-    seg_coef = traj._segment_coefficients  # type: ignore[attr-defined]
+    seg_coef = cons.trajectory(x)._segment_coefficients  # type: ignore[attr-defined]
     lb, ub, scale, fams, names = _rows(cons)
     fam_arr = np.array(fams)
     order = [f for f in UNITS if f in fams]
     fams_order = sorted(set(fams))
-    fam_idx = np.array([fams_order.index(f) for f in fams])
+    fam_idx = np.array([fams_order.index(f) for f in fams])  # row -> its family's place in fams_order
     breaks = np.union1d(cons.param.basis.breaks, relief_breaks(cons))  # type: ignore[attr-defined]
     t_lo, t_hi = _initial(breaks, opt.initial_intervals)
-    best = np.full(len(lb), -np.inf)  # a value of the slack that is provably reached, per row (unit)
-    retired = np.full(len(lb), -np.inf)  # bound over retired leaves per row (unit)
+    # per row (unit): a value of the slack that is provably reached; the bound over retired leaves
+    best, retired = np.full(len(lb), -np.inf), np.full(len(lb), -np.inf)
     used = {f: len(t_lo) for f in order}
     leaves, rounds, notes, failed = 0, 0, [], []
     su = np.zeros((0, len(lb)))
@@ -159,9 +179,7 @@ def certify(cons: GridConstraints, x: np.ndarray, options: CertifyOptions | None
         enc = enclose_rows(cons, bd, points, seg_coef, t_lo, t_hi, opt.degree)
         missing = len(cons.lb) - enc.lo.shape[1]
         if missing > 0:  # rows this certificate has no enclosure for: unbounded, so never proven
-            inf = np.full((len(t_lo), missing), np.inf)
-            enc.lo, enc.hi = np.hstack([enc.lo, -inf]), np.hstack([enc.hi, inf])
-            enc.reach_lo, enc.reach_hi = np.hstack([enc.reach_lo, inf]), np.hstack([enc.reach_hi, -inf])
+            _pad_unenclosed(enc, len(t_lo), missing)
             if rounds == 1:
                 notes.append(f"no enclosure for {sorted(set(fams[-missing:]))} (rows added after the "
                              f"certificate's families): not proven")
@@ -194,21 +212,12 @@ def certify(cons: GridConstraints, x: np.ndarray, options: CertifyOptions | None
         pieces = int(np.clip(np.ceil(opt.batch / flag.sum()), opt.split, 32))
         for f in order:
             used[f] += (pieces - 1) * int(need[flag][:, fam_arr == f].any(axis=1).sum())
-        frac = np.linspace(0.0, 1.0, pieces + 1)
-        edges = t_lo[:, None] + (t_hi - t_lo)[:, None] * frac[None]
-        edges[:, -1] = t_hi
-        t_lo, t_hi = edges[:, :-1].ravel(), edges[:, 1:].ravel()
+        t_lo, t_hi = _subdivide(t_lo, t_hi, pieces)
     leaves += len(t_lo)
     bound = np.maximum(retired, su.max(axis=0) if len(su) else -np.inf)
     unproven = (su[:, known] > opt.feasibility).any(axis=1) if len(su) else np.zeros(0, bool)
     failed += list(0.5 * (t_lo + t_hi)[unproven])
-    families = []
-    for f in order:
-        cols = np.flatnonzero(fam_arr == f)
-        k = cols[int(np.argmax(bound[cols]))]
-        b = min(float(bound[k]), float(np.finfo(float).max))  # no enclosure: the largest float (JSON)
-        families.append(FamilyBound(family=f, unit=UNITS[f], bound=b, sampled=float(best[cols].max()),
-                                    worst_row=names[k], intervals=used[f], proven=bool(b <= opt.feasibility)))
+    families = _family_bounds(order, fam_arr, bound, best, names, used, opt.feasibility)
     return Certificate(families=tuple(families), proven=all(f.proven for f in families),
                        feasibility=opt.feasibility, intervals=leaves,
                        rounds=rounds, degree=opt.degree, wall_s=time.perf_counter() - wall,

@@ -20,7 +20,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from drakevia.certify.taylor import ROUND, TM, const, lin, matmul
-from drakevia.model.batch_dynamics import _CRM_Z, BatchDynamics
+from drakevia.model.batch_dynamics import BatchDynamics
+from drakevia.model.spatial import CRM_Z as _CRM_Z
 
 if TYPE_CHECKING:
     from drakevia.planning.constraints import GridConstraints
@@ -181,7 +182,7 @@ def _bias_maps(bd: BatchDynamics) -> np.ndarray:
     """(n, 6, 36) G_j with v x* (I_j v) = G_j @ vec(v v^T), per body (read once per BatchDynamics)."""
     key = id(bd)
     if key not in _BIAS:
-        from drakevia.model.batch_dynamics import _crf
+        from drakevia.model.spatial import crf as _crf
 
         g = np.zeros((bd.n, 6, 6, 6))
         for j in range(bd.n):

@@ -35,6 +35,8 @@ from drakevia.errors import InputError, ModelError
 from drakevia.model.drake_dynamics import GridEvaluation
 from drakevia.model.eigen import eigen
 from drakevia.model.humanoid import HumanoidModel
+from drakevia.model.spatial import CRM_Z, Z1, ZC, ZS, crf, frame_with_z, motion_xform, shift, skew
+from drakevia.model.tree_points import point_nodes, world_points
 
 if TYPE_CHECKING:
     from pydrake.multibody.tree import RevoluteJoint
@@ -43,48 +45,6 @@ if TYPE_CHECKING:
 __all__ = ["BatchDynamics"]
 
 _BUILT: weakref.WeakKeyDictionary[HumanoidModel, BatchDynamics] = weakref.WeakKeyDictionary()
-
-_ZC = np.diag([1.0, 1.0, 0.0])  # Rz(q) = cos q * _ZC + sin q * _ZS + _Z1
-_ZS = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
-_Z1 = np.diag([0.0, 0.0, 1.0])
-_CRM_Z = np.zeros((6, 6))  # v x [e_z; 0] = _CRM_Z @ v = (w_y, -w_x, 0, u_y, -u_x, 0)
-_CRM_Z[[0, 1, 3, 4], [1, 0, 4, 3]] = [1.0, -1.0, 1.0, -1.0]
-
-
-def _skew(x: np.ndarray) -> np.ndarray:
-    """(3, 3) matrix of the cross product x cross (.)."""
-    return np.array([[0.0, -x[2], x[1]], [x[2], 0.0, -x[0]], [-x[1], x[0], 0.0]])
-
-
-def _motion_xform(et: np.ndarray, r: np.ndarray) -> np.ndarray:
-    """(6, 6) motion transform parent -> child coordinates.
-
-    et: (3, 3) parent -> child coordinate rotation (the transpose of the child's axes in the
-    parent); r: child origin in the parent frame (m). Linear in et.
-    """
-    return np.block([[et, np.zeros((3, 3))], [-et @ _skew(r), et]])
-
-
-def _crf(v: np.ndarray) -> np.ndarray:
-    """(6, 6) spatial force cross product v ×* for v = [angular; linear]."""
-    w, u = _skew(v[:3]), _skew(v[3:])
-    return np.block([[w, u], [np.zeros((3, 3)), w]])
-
-
-def _shift(c: np.ndarray) -> np.ndarray:
-    """(3, 3) parallel-axis term |c|^2 I - c c^T per unit mass (m^2)."""
-    return c @ c * np.eye(3) - np.outer(c, c)
-
-
-def _frame_with_z(z: np.ndarray) -> np.ndarray:
-    """A rotation matrix whose third column is z / |z| (first column world x made orthogonal,
-    or the least aligned world axis when z is near x)."""
-    z = z / np.linalg.norm(z)
-    seed = np.eye(3)[int(np.argmin(np.abs(z)))] if abs(z[0]) > 0.9 else np.eye(3)[0]
-    x = seed - z * (seed @ z)
-    x /= np.linalg.norm(x)
-    return np.column_stack([x, np.cross(z, x), z])
-
 
 class BatchDynamics:
     """Torques, floor wrench and points of a HumanoidModel on K samples at once.
@@ -203,16 +163,16 @@ class BatchDynamics:
             joint = cast("RevoluteJoint", model.plant.GetJointByName(name))
             x_wf = joint.frame_on_parent().CalcPoseInWorld(ctx)
             axis = np.asarray(joint.revolute_axis())
-            self._rot0[j] = _frame_with_z(self.sign[j] * (x_wf.rotation().matrix() @ axis))
+            self._rot0[j] = frame_with_z(self.sign[j] * (x_wf.rotation().matrix() @ axis))
             self._org0[j] = x_wf.translation()
         # X(q) = cos q Xc + sin q Xs + X1 (and the same for the rotation): bases (n, [c, s, 1], ...).
         xb, rb, self._r = np.zeros((n, 3, 6, 6)), np.zeros((n, 3, 3, 3)), np.zeros((n, 3))
         for j in range(n):
             rp, op = self._rot0[self.parent[j]], self._org0[self.parent[j]]
             rel, self._r[j] = rp.T @ self._rot0[j], rp.T @ (self._org0[j] - op)  # child in parent
-            for c, z in enumerate((_ZC, _ZS, _Z1)):
+            for c, z in enumerate((ZC, ZS, Z1)):
                 rb[j, c] = rel @ z
-                xb[j, c] = _motion_xform(rb[j, c].T, self._r[j])
+                xb[j, c] = motion_xform(rb[j, c].T, self._r[j])
         self._xbasis, self._rbasis = xb.reshape(n, 3, 36), rb.reshape(n, 3, 9)
 
     def _inertias(self, bodies: list, comp: dict[int, int], ctx: Context) -> None:
@@ -227,10 +187,10 @@ class BatchDynamics:
             self._body_pose[b] = (k, r_kb, p_kb)
             spatial = bodies[b].CalcSpatialInertiaInBodyFrame(ctx)
             mass, com_b = spatial.get_mass(), np.asarray(spatial.get_com())
-            i_com = spatial.CalcRotationalInertia().CopyToFullMatrix3() - mass * _shift(com_b)
+            i_com = spatial.CalcRotationalInertia().CopyToFullMatrix3() - mass * shift(com_b)
             c, i_c = r_kb @ com_b + p_kb, r_kb @ i_com @ r_kb.T
-            h = _skew(mass * c)
-            inertia[k] += np.block([[i_c + mass * _shift(c), h], [h.T, mass * np.eye(3)]])
+            h = skew(mass * c)
+            inertia[k] += np.block([[i_c + mass * shift(c), h], [h.T, mass * np.eye(3)]])
         self._inertia, self._root_inertia = inertia[:n], inertia[n]
         # L(v) = d(v x* I v)/dv = crf(v) I + B(I v) with B(f) a = a x* f is linear in v, and
         # v x* I v = L(v) v / 2: [L(v) | I] = (v @ G).reshape(6, 12) + [0 | I], G constant.
@@ -240,8 +200,8 @@ class BatchDynamics:
             self._li0[j, :, 6:] = self._inertia[j]
             for col, e in enumerate(np.eye(6)):
                 f = self._inertia[j] @ e
-                cross = -np.block([[_skew(f[:3]), _skew(f[3:])], [_skew(f[3:]), np.zeros((3, 3))]])
-                self._g[j, col, :, :6] = _crf(e) @ self._inertia[j] + cross
+                cross = -np.block([[skew(f[:3]), skew(f[3:])], [skew(f[3:]), np.zeros((3, 3))]])
+                self._g[j, col, :, :6] = crf(e) @ self._inertia[j] + cross
         self._g = self._g.reshape(n, 6, 72)
 
     # ------------------------------------------------------------------ inputs
@@ -261,23 +221,7 @@ class BatchDynamics:
 
     def _groups(self, points: Sequence[tuple[str, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
         """Tree body (P,) and position (P, 3) in its frame (m) of every requested point, in order."""
-        plant, nodes, local = self.model.plant, [], []
-        for i, item in enumerate(points):
-            try:
-                name, pts = item
-                pts = np.asarray(pts, dtype=float).reshape(-1, 3)
-            except (TypeError, ValueError):
-                raise InputError(f"points[{i}]", item, "(frame name, (P, 3) array in m)") from None
-            if not isinstance(name, str) or not plant.HasFrameNamed(name) or not np.all(np.isfinite(pts)):
-                raise InputError(f"points[{i}]", item, "a frame of the plant and finite (P, 3) points")
-            frame = plant.GetFrameByName(name)
-            if int(frame.body().index()) not in self._body_pose:
-                raise InputError(f"points[{i}]", name, "a frame on a body of the robot")
-            k, r_kb, p_kb = self._body_pose[int(frame.body().index())]
-            x_bf = frame.GetFixedPoseInBodyFrame()
-            local.append((pts @ x_bf.rotation().matrix().T + x_bf.translation()) @ r_kb.T + p_kb)
-            nodes += [k] * len(pts)
-        return np.array(nodes, dtype=int), np.concatenate(local) if local else np.zeros((0, 3))
+        return point_nodes(self, points)
 
     def _workspace(self, kk: int, gradient: bool) -> tuple[dict, dict, np.ndarray, np.ndarray]:
         """(K, ...) views of reused scratch arrays: motions, forces, the step matrix, torques.
@@ -338,7 +282,7 @@ class BatchDynamics:
             x, sq, mp, qd = xs[j], self._slot[j], motion[int(self.parent[j])], vb[:, j, None, None]
             wf, wp = (self._width_fwd[j], mp.shape[2]) if gradient else (1, 1)
             # v_j = X v_p + S qd;  a_j = X a_p + qd P X v_p + S qdd  (P: v x S = P v, P S = 0).
-            px, mj = _CRM_Z @ x, motion[j]
+            px, mj = CRM_Z @ x, motion[j]
             step[:, :6, :6] = step[:, 6:, 6:] = x
             step[:, 6:, :6] = qd * px
             mj[:, :, :wp] = step @ mp
@@ -346,7 +290,7 @@ class BatchDynamics:
             mj[:, 8, 0] += ab[:, j]
             if gradient:
                 d = mp[:, :, 0].reshape(kk, 2, 6) @ dxs[j].transpose(0, 2, 1)  # dX v_p, dX a_p
-                d[:, 1] += qd[:, 0] * (d[:, 0] @ _CRM_Z.T)
+                d[:, 1] += qd[:, 0] * (d[:, 0] @ CRM_Z.T)
                 mj[:, :, sq] = d.reshape(kk, 12)
                 mj[:, 6:, sq + 1] = (px @ mp[:, :6, :1])[:, :, 0]
                 mj[:, 2, sq + 1] = mj[:, 8, sq + 2] = 1.0
@@ -377,26 +321,5 @@ class BatchDynamics:
 
     def _points(self, trig: np.ndarray, nodes: np.ndarray, local: np.ndarray,
                 values: np.ndarray, jac: np.ndarray | None) -> None:
-        """Write world point positions (m) and their q-derivatives into values / jac in place.
-
-        trig: (n, K, 3) [cos q, sin q, 1] per joint and sample.
-        """
-        n, kk = self.n, trig.shape[1]
-        rel = (trig @ self._rbasis).reshape(n, kk, 3, 3)  # child axes in parent axes
-        rot, org = np.zeros((kk, n + 1, 3, 3)), np.zeros((kk, n + 1, 3))  # index n (= -1): the root
-        rot[:, n] = np.eye(3)
-        for j in self._order:
-            p = int(self.parent[j])
-            org[:, j] = org[:, p] + rot[:, p] @ self._r[j]
-            rot[:, j] = rot[:, p] @ rel[j]
-        world = org[:, nodes] + (rot[:, nodes] @ local[:, :, None])[..., 0]  # (K, P, 3)
-        values[:, n + 6:] = world.reshape(kk, -1)
-        if jac is None:
-            return
-        # d(point)/dq_j = axis_j x (point - origin_j) for the joints between the root and the point.
-        a = rot[:, None, :n, :, 2]  # (K, 1, n, 3) world joint axes
-        d = world[:, :, None] - org[:, None, :n]  # (K, P, n, 3)
-        cross = np.stack([a[..., 1] * d[..., 2] - a[..., 2] * d[..., 1],
-                          a[..., 2] * d[..., 0] - a[..., 0] * d[..., 2],
-                          a[..., 0] * d[..., 1] - a[..., 1] * d[..., 0]], axis=2)  # (K, P, 3, n)
-        jac[:, n + 6:, :n] = (cross * self._mask[nodes][:, None]).reshape(kk, -1, n)
+        """Write world point positions (m) and their q-derivatives into values / jac in place."""
+        world_points(self, trig, nodes, local, values, jac)

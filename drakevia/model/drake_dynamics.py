@@ -116,7 +116,7 @@ class DrakeGridDynamics:
             ExtractValue,
             InitializeAutoDiff,
         )
-        from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces_
+        from pydrake.multibody.tree import MultibodyForces_
 
         # pydrake's stubs spell arrays ndarray[float64, ...] (a dtype where numpy has the shape), which
         # no numpy array matches: the AutoDiff helpers, the plants and the contexts are used untyped.
@@ -143,7 +143,7 @@ class DrakeGridDynamics:
         vd_full = np.zeros(nv)
         rows = np.concatenate([self._vi, self._gv])
         dplant: Any = self._plant
-        dctx, world = self._ctx, self._plant.world_frame()
+        dctx = self._ctx
         for k in range(k_count):
             x[self._qi], x[nq + self._vi], vd_full[self._vi] = qb[k], vb[k], ab[k]
             if gradient:
@@ -156,20 +156,33 @@ class DrakeGridDynamics:
             plant.CalcForceElementsContribution(ctx, forces)
             tau = plant.CalcInverseDynamics(ctx, accel, forces)
             dyn = np.concatenate([tau[self._vi], tau[self._gv]])
-            # Points: positions and Jacobians in double (one call per body).
-            dplant.SetPositions(dctx, x[:nq])
-            pos_parts = [dplant.CalcPointsPositions(dctx, frame, pts, world).T for frame, pts in groups]
-            pos = np.concatenate(pos_parts)[order].reshape(-1) if groups else np.zeros(0)
+            pos, jp = self._points_at(x[:nq], groups, order, jac is not None)
             if jac is not None:  # the gradient pass
                 out[k, : n + 6] = extract_value(dyn).reshape(-1)
                 jac[k, : n + 6, : 2 * n] = ExtractGradient(dyn)
                 jac[k, : n + 6, 2 * n:] = dplant.CalcMassMatrix(dctx)[np.ix_(rows, self._vi)]
-                if groups:
-                    jp = np.concatenate([dplant.CalcJacobianTranslationalVelocity(
-                        dctx, JacobianWrtVariable.kQDot, frame, pts, world, world).reshape(-1, 3, nq)
-                        for frame, pts in groups])[order]
+                if jp is not None:
                     jac[k, n + 6:, :n] = jp[:, :, self._qi].reshape(-1, n)
             else:
                 out[k, : n + 6] = dyn
             out[k, n + 6:] = pos
         return GridEvaluation(out, jac, n, n_pts)
+
+    def _points_at(self, q_full: np.ndarray, groups: list, order: np.ndarray,
+                   gradient: bool) -> tuple[np.ndarray, np.ndarray | None]:
+        """World positions (3P,) of the point groups at q (in double, one call per body) and, with
+        ``gradient``, their Jacobians (P, 3, nq) in the plant's q order."""
+        from pydrake.multibody.tree import JacobianWrtVariable
+
+        plant: Any = self._plant
+        ctx, world = self._ctx, plant.world_frame()
+        plant.SetPositions(ctx, q_full)
+        if not groups:
+            return np.zeros(0), None
+        pos = np.concatenate([plant.CalcPointsPositions(ctx, frame, pts, world).T for frame, pts in groups])
+        if not gradient:
+            return pos[order].reshape(-1), None
+        jp = np.concatenate([plant.CalcJacobianTranslationalVelocity(
+            ctx, JacobianWrtVariable.kQDot, frame, pts, world, world).reshape(-1, 3, self._nq)
+            for frame, pts in groups])[order]
+        return pos[order].reshape(-1), jp

@@ -9,13 +9,10 @@ family as one vector constraint over the grid whose exact Jacobian comes from
 
 from __future__ import annotations
 
-import contextlib
-import functools
 import os
-import re
 import tempfile
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, cast
@@ -25,6 +22,8 @@ import numpy as np
 from drakevia._interrupt import solver_call
 from drakevia.model.eigen import eigen
 from drakevia.planning.constraints import GridConstraints
+from drakevia.planning.kinematics_memo import KinematicsMemo
+from drakevia.planning.solver_setup import major_iterations, openmp_threads, solver_settings
 from drakevia.planning.spec import SolverSpec
 from drakevia.planning.task import KickTask
 
@@ -47,84 +46,6 @@ class ProgramOutcome:
     gradient_evaluations: int
 
 
-def _major_iterations(log: str) -> int:
-    """Major iterations (SNOPT) or iterations (Ipopt) from a solver print file; 0 if absent."""
-    found = re.findall(r"No\. of major iterations\s+(\d+)|Number of Iterations\.+:\s+(\d+)", log)
-    return int(next(a or b for a, b in reversed(found))) if found else 0
-
-
-@contextlib.contextmanager
-def _openmp_threads(count: int | None) -> Iterator[None]:
-    """Run the block with ``count`` OpenMP threads in Drake's own libgomp (None: unchanged).
-
-    SPRAL (Ipopt's linear solver in the pip wheel) opens an OpenMP team per
-    factorization; on these small systems a second thread only adds
-    synchronisation (1-b: 12.2 s with two threads, 10.3 s with one).
-    """
-    lib = _drake_libgomp() if count is not None else None
-    if lib is None:
-        yield
-        return
-    before = lib.omp_get_max_threads()
-    lib.omp_set_num_threads(count)
-    try:
-        yield
-    finally:
-        lib.omp_set_num_threads(before)
-
-
-@functools.lru_cache(maxsize=1)
-def _drake_libgomp() -> Any:
-    """The libgomp bundled with the drake wheel, or None (another build of Drake)."""
-    import ctypes
-
-    import pydrake
-
-    found = sorted(Path(pydrake.__file__).parent.parent.glob("drake.libs/libgomp*.so*"))
-    try:
-        return ctypes.CDLL(str(found[0])) if found else None
-    except OSError:
-        return None
-
-
-def _array_key(values: np.ndarray) -> bytes:
-    """Bytes that identify a float or AutoDiffXd array by value and derivatives."""
-    if values.dtype != object:
-        return np.ascontiguousarray(values, dtype=float).tobytes()
-    from pydrake.autodiffutils import ExtractGradient, ExtractValue
-
-    return ExtractValue(values).tobytes() + ExtractGradient(values).tobytes()
-
-
-class _KinematicsMemo:
-    """The model's ``frame_pose`` / ``frame_velocity`` remembered for the last few arguments.
-
-    SNOPT evaluates the impact residual, the forward-kick constraint and the cost at
-    the same point, and each asks Drake (in AutoDiffXd) for the toe's pose or velocity:
-    five AutoDiff kinematics calls per iterate become two. The key holds the values
-    and the derivatives of (q, v), so a hit returns exactly what the model would.
-    """
-
-    def __init__(self, model: HumanoidModel, size: int = 8) -> None:
-        self.model, self.size = model, size
-        self.cache: dict[tuple[str, str, bytes, bytes], Any] = {}
-
-    def _get(self, kind: str, frame: str, q: np.ndarray, v: np.ndarray | None, fn: Callable[[], Any]) -> Any:
-        key = (kind, frame, _array_key(np.asarray(q)), b"" if v is None else _array_key(np.asarray(v)))
-        hit = self.cache.get(key)
-        if hit is None:
-            if len(self.cache) >= self.size:
-                self.cache.pop(next(iter(self.cache)))
-            hit = self.cache[key] = fn()
-        return hit
-
-    def frame_pose(self, frame: str, q: np.ndarray) -> Any:
-        return self._get("pose", frame, q, None, lambda: self.model.frame_pose(frame, q))
-
-    def frame_velocity(self, frame: str, q: np.ndarray, v: np.ndarray) -> Any:
-        return self._get("velocity", frame, q, v, lambda: self.model.frame_velocity(frame, q, v))
-
-
 @dataclass(frozen=True)
 class GridRequest:
     """What one solve puts on the program (times in s).
@@ -145,28 +66,6 @@ class GridRequest:
     joint_grid_t: np.ndarray | None = None
     margin: float = 0.0
     feasibility: float = 1e-9
-
-
-def _solver_settings(solver: SolverSpec, feasibility: float) -> dict[str, Any]:
-    """Drakevia's options for the solver, overridden by ``solver.options``."""
-    if solver.name == "snopt":
-        settings: dict[str, Any] = {
-            "Major feasibility tolerance": feasibility, "Major optimality tolerance": 1e-7,
-            "Minor feasibility tolerance": feasibility,
-            "Major iterations limit": solver.max_iterations, "Iterations limit": 100000}
-    else:
-        # Drake gives Ipopt no Hessian, so it builds a quasi-Newton one: SR1 follows
-        # the indefinite curvature of this problem in far fewer iterations than the
-        # default L-BFGS (1-a: 130-500 iterations per round -> 25-140). The KKT systems
-        # are tiny (26 columns) with dense rows; SPRAL's METIS ordering without
-        # matching scaling or node amalgamation factors them 5-10x faster.
-        settings = {"tol": 1e-8, "constr_viol_tol": feasibility, "max_iter": solver.max_iterations,
-                    "print_level": 0, "limited_memory_update_type": "sr1",
-                    "spral_order": "metis", "spral_scaling": "none", "spral_nemin": 1}
-        if solver.time_limit_s is not None:
-            settings["max_wall_time"] = float(solver.time_limit_s)
-    settings.update(solver.options)
-    return settings
 
 
 class ViaPointProgram:
@@ -288,7 +187,7 @@ class ViaPointProgram:
         """The impact equalities and the cost: Eq. 9's objective, or Eq. 10's target and total jerk."""
         # KickTask reads only frame_pose and frame_velocity of its model, which the memo
         # provides with the model's signatures and answers; it stands in for the model.
-        model, task = cast("HumanoidModel", _KinematicsMemo(self.cons.model)), self.task
+        model, task = cast("HumanoidModel", KinematicsMemo(self.cons.model)), self.task
         if self.target_velocity is None:
             size = 6 + len(task.fixed_velocity_axes)
             prog.AddConstraint(lambda z: task.residual(model, *self.impact_state(z)),
@@ -342,7 +241,7 @@ class ViaPointProgram:
 
         engine = SnoptSolver() if solver.name == "snopt" else IpoptSolver()
         options = SolverOptions()
-        for key, value in _solver_settings(solver, feasibility).items():
+        for key, value in solver_settings(solver, feasibility).items():
             options.SetOption(engine.id(), key, value)
         self.counts = {"constraint": 0, "gradient": 0}
         # Neither solver's details carry an iteration count: read it from its print file.
@@ -351,11 +250,11 @@ class ViaPointProgram:
         options.SetOption(CommonSolverOption.kPrintFileName, log)
         start = time.perf_counter()
         try:
-            with _openmp_threads(1 if solver.name == "ipopt" else None):
+            with openmp_threads(1 if solver.name == "ipopt" else None):
                 x0 = eigen(np.asarray(x_init, float)[self.free])
                 result = solver_call(lambda: engine.Solve(prog, x0, options))
             elapsed = time.perf_counter() - start
-            iterations = _major_iterations(Path(log).read_text(errors="replace"))
+            iterations = major_iterations(Path(log).read_text(errors="replace"))
         finally:
             Path(log).unlink(missing_ok=True)
         details = result.get_solver_details()
