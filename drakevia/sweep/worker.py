@@ -18,6 +18,7 @@ import zlib
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+from drakevia.model.humanoid import GRAVITY_M_S2
 from drakevia.sweep.cases import PlanCase
 
 if TYPE_CHECKING:
@@ -25,7 +26,6 @@ if TYPE_CHECKING:
 
 __all__ = ["Task", "objective", "run_task"]
 
-GRAVITY_M_S2 = 9.81
 # The cached model (Drake contexts) is shared by a process's threads: a worker started with
 # several threads plans one case at a time. Start workers with --nthreads 1 and scale by processes.
 _ONE_AT_A_TIME = threading.Lock()

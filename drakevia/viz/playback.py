@@ -21,6 +21,7 @@ import numpy as np
 from drakevia._io import atomic_write_text
 from drakevia.errors import InputError, SchemaError
 from drakevia.model.eigen import eigen
+from drakevia.model.humanoid import GRAVITY_M_S2  # one gravity for the whole package
 from drakevia.planning.results import KickPlan
 from drakevia.sim.scene import SceneSpec, scene_for_plan
 
@@ -35,7 +36,6 @@ __all__ = [
     "serve",
 ]
 
-GRAVITY_M_S2 = 9.81
 PREFIX = "/drakevia"
 BALL_PATH = f"{PREFIX}/ball"
 GOAL_POST_RADIUS_M = 0.005  # chosen: the paper gives no goal dimensions
