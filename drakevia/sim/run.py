@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from drakevia import progress
 from drakevia._io import atomic_write_text
 from drakevia.errors import DrakeviaError, InputError, SchemaError
 from drakevia.sim.record import RECORD_KEYS, StepProbes, record_contacts, record_step, update_events
@@ -287,6 +288,8 @@ def _step_loop(sim: SimScene, context: Any, controls: _Controls, settings: SimSe
         record_step(probes, pctx, rec, k, times[k], controls.q[k])
         record_contacts(rec, tally, k, events)
         update_events(events, rec, sim, goal, k, times[k - 1], dt)
+        if k % 500 == 0:  # a line per 0.5 s of simulated time at the default 1 ms step (terminal only)
+            progress.report(f"simulated {times[k]:.2f} s of at most {times[-1]:.2f} s")
         if events.fall_time is not None and times[k] >= events.fall_time + 0.1:
             break
         if stop_when_decided[0] and times[k] >= stop_when_decided[1]:
