@@ -25,51 +25,36 @@ class Parser(argparse.ArgumentParser):
         self.exit(2, f"drakevia: error: {message} "
                      f"(see drakevia {self.prog.split(' ', 1)[-1]} --help)\n")
 
+
+def number(lo: float, hi: float, unit: str, positive: bool = False) -> Callable[[str], float]:
+    """An argparse ``type`` for a finite number in ``[lo, hi]`` (and > 0 with ``positive``).
+
+    Args:
+        lo: smallest accepted value.
+        hi: largest accepted value.
+        unit: unit named in the error message.
+        positive: also refuse 0 (and below).
+
+    Returns:
+        A parser from text to float that raises ``argparse.ArgumentTypeError`` (a one-line
+        error) on anything else.
+    """
+    def parse(text: str) -> float:
+        try:
+            x = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number "
+                                             f"(expected {unit} in [{lo:g}, {hi:g}])")
+        if not (math.isfinite(x) and lo <= x <= hi and (x > 0 or not positive)):
+            raise argparse.ArgumentTypeError(f"{text!r} is outside [{lo:g}, {hi:g}] {unit} (or not finite)")
+        return x
+    return parse
+
+
 def positive(lo: float, hi: float, unit: str) -> Callable[[str], float]:
-    """An argparse ``type`` for a finite number in ``[lo, hi]`` that is also strictly positive.
+    """An argparse ``type`` for a finite number in ``[lo, hi]`` that is also strictly positive."""
+    return number(lo, hi, unit, positive=True)
 
-    Args:
-        lo: smallest accepted value.
-        hi: largest accepted value.
-        unit: unit named in the error message.
-
-    Returns:
-        A parser from text to float that raises ``argparse.ArgumentTypeError`` (a one-line
-        error) on anything else.
-    """
-    def parse(text: str) -> float:
-        try:
-            x = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a number "
-                                             f"(expected {unit} in [{lo:g}, {hi:g}])")
-        if not (math.isfinite(x) and lo <= x <= hi and x > 0):
-            raise argparse.ArgumentTypeError(f"{text!r} is outside [{lo:g}, {hi:g}] {unit} (or not finite)")
-        return x
-    return parse
-
-def number(lo: float, hi: float, unit: str) -> Callable[[str], float]:
-    """An argparse ``type`` for a finite number in ``[lo, hi]``.
-
-    Args:
-        lo: smallest accepted value.
-        hi: largest accepted value.
-        unit: unit named in the error message.
-
-    Returns:
-        A parser from text to float that raises ``argparse.ArgumentTypeError`` (a one-line
-        error) on anything else.
-    """
-    def parse(text: str) -> float:
-        try:
-            x = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a number "
-                                             f"(expected {unit} in [{lo:g}, {hi:g}])")
-        if not (math.isfinite(x) and lo <= x <= hi):
-            raise argparse.ArgumentTypeError(f"{text!r} is outside [{lo:g}, {hi:g}] {unit} (or not finite)")
-        return x
-    return parse
 
 def whole(lo: int, hi: int) -> Callable[[str], int]:
     """An argparse ``type`` for a whole number in ``[lo, hi]``.
