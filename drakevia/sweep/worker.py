@@ -59,8 +59,12 @@ def _pack(plan_dict: dict[str, Any], keep_samples: bool) -> bytes:
 
 
 def _plan_dict(kick: KickPlan) -> dict[str, Any]:
-    """KickPlan.to_dict without its deep copy: the fields already hold plain JSON values."""
-    return {f.name: getattr(kick, f.name) for f in dataclasses.fields(kick)}
+    """KickPlan.to_dict without its deep copy: the fields already hold plain JSON values, but for the
+    certificate (a dataclass, written as KickPlan.to_dict writes it)."""
+    out = {f.name: getattr(kick, f.name) for f in dataclasses.fields(kick)}
+    if out.get("certificate") is not None:
+        out["certificate"] = dataclasses.asdict(out["certificate"])
+    return out
 
 
 def _reason(kick: KickPlan) -> str | None:
