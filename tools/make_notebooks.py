@@ -233,7 +233,7 @@ sweep = SweepSpec.from_dict({
                         "with": {"impact.foot_angle_deg": [0, 45], "impact.contact_angle_deg": [0, 45]}},
     },
     "replan": {"scale": [0.5]},
-    "keep_samples": False,
+    "keep_samples": True,
 })
 report = run_sweep(sweep, "capability.sqlite", RunOptions(workers=2, progress=False))
 print(report.summary())"""),

@@ -220,4 +220,8 @@ def load_plan(store: str | Path, key: str) -> KickPlan:
         con.close()
     if row is None or row[0] is None:
         raise InputError("key", key, f"the key of a row with a plan in {path}")
-    return KickPlan.from_dict(json.loads(zlib.decompress(row[0])))
+    data = json.loads(zlib.decompress(row[0]))
+    if not data.get("samples"):
+        raise InputError("key", key, "a row stored with its samples (this sweep had keep_samples: false; "
+                         "plan the row's spec again for the whole plan)")
+    return KickPlan.from_dict(data)
