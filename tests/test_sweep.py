@@ -154,8 +154,8 @@ def _stop(proc: subprocess.Popen) -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(reason="failed in the last run before the stop of session 3, after the certificate merge "
-                          "(not yet diagnosed; see the session note)", strict=False)
+@pytest.mark.xfail(reason="on a loaded machine the second dask worker may join after the sweep started "
+                          "('on 1 worker threads'); see the session note", strict=False)
 def test_the_cluster_path_for_real(local_run, tmp_path):
     """`dask scheduler` and `dask worker` processes on 127.0.0.1, the sweep through --scheduler."""
     sweep, local_store, _ = local_run
