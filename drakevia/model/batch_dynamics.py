@@ -82,6 +82,7 @@ class BatchDynamics:
         self._damping = np.array([joint.default_damping() for joint in joints])
         self._reflected = np.zeros(n)
         self._work: dict[bool, tuple] = {}
+        self._nodes: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
         for ai in plant.GetJointActuatorIndices():
             actuator = plant.get_joint_actuator(ai)
             if actuator.joint().name() in model.joint_names:
@@ -220,8 +221,16 @@ class BatchDynamics:
         return arr
 
     def _groups(self, points: Sequence[tuple[str, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
-        """Tree body (P,) and position (P, 3) in its frame (m) of every requested point, in order."""
-        return point_nodes(self, points)
+        """Tree body (P,) and position (P, 3) in its frame (m) of every requested point, in order
+        (memoised per request: the grid asks for the same points on every evaluation)."""
+        try:
+            key = tuple((name, np.asarray(pts, dtype=float).tobytes()) for name, pts in points)
+        except (TypeError, ValueError):
+            return point_nodes(self, points)  # point_nodes names what is wrong
+        found = self._nodes.get(key)
+        if found is None:
+            found = self._nodes[key] = point_nodes(self, points)
+        return found
 
     def _workspace(self, kk: int, gradient: bool) -> tuple[dict, dict, np.ndarray, np.ndarray]:
         """(K, ...) views of reused scratch arrays: motions, forces, the step matrix, torques.

@@ -15,7 +15,8 @@ clearance pairs are checked in the posture.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import weakref
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -23,7 +24,7 @@ from drakevia.errors import InputError, PostureError
 from drakevia.model.eigen import eigen
 from drakevia.model.humanoid import HumanoidModel
 
-__all__ = ["StandingPosture", "standing_posture"]
+__all__ = ["StandingPosture", "solve_standing_posture", "standing_posture"]
 
 _TOL = 1e-9
 
@@ -97,8 +98,33 @@ def _check_clearance(model: HumanoidModel, q: np.ndarray) -> None:
             )
 
 
+#: Solved postures per model, keyed by the inputs (drop, sole position): a plan needs its model's
+#: standing posture every time (70 ms of SNOPT, a twentieth of a plan), and it depends on nothing else.
+_SOLVED: weakref.WeakKeyDictionary[HumanoidModel, dict[tuple, StandingPosture]] = weakref.WeakKeyDictionary()
+
+
 def standing_posture(model: HumanoidModel, pelvis_drop_m: float | None = None,
                      kicking_sole_position_m=None) -> StandingPosture:
+    """The standing posture, solved once per model and inputs (see :func:`solve_standing_posture`);
+    each call returns its own copy of the arrays."""
+    try:
+        key = (pelvis_drop_m if pelvis_drop_m is None else float(pelvis_drop_m),
+               None if kicking_sole_position_m is None
+               else tuple(np.asarray(kicking_sole_position_m, dtype=float).ravel().tolist()))
+    except (TypeError, ValueError):
+        key = None  # not a number: the solver's own validation names it
+    solved = _SOLVED.setdefault(model, {})
+    found = solved.get(key) if key is not None else None
+    if found is None:
+        found = solve_standing_posture(model, pelvis_drop_m, kicking_sole_position_m)
+        if key is not None:
+            solved[key] = found
+    return replace(found, q_rad=found.q_rad.copy(), com_m=np.array(found.com_m, copy=True),
+                   residuals=dict(found.residuals))
+
+
+def solve_standing_posture(model: HumanoidModel, pelvis_drop_m: float | None = None,
+                           kicking_sole_position_m=None) -> StandingPosture:
     """Solve the standing posture; raises PostureError naming the condition that fails.
 
     Args:
