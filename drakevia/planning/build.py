@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from drakevia.model.humanoid import zmp_from_wrench
+from drakevia.planning.constraints import GridValues
 from drakevia.planning.diagnosis import TRUSTED_SNOPT_INFO, solver_failure, solver_info
 from drakevia.planning.results import EQUALITY_TOLERANCE, SCHEMA_VERSION, KickPlan
 from drakevia.trajectory.parameterisation import ViaPointParameterisation
@@ -62,11 +63,13 @@ def _impact_summary(problem: Problem, x: np.ndarray,
     return impact, float(0.5 * x @ hess @ x + lin @ x)
 
 
-def _samples(problem: Problem, x: np.ndarray) -> dict[str, list]:
-    """The motion on the verification grid, rounded to 1e-10 for the JSON."""
+def _samples(problem: Problem, x: np.ndarray, checked: GridValues | None = None) -> dict[str, list]:
+    """The motion on the verification grid, rounded to 1e-10 for the JSON (``checked``: the loop's
+    own evaluation of that grid for this X, reused when it is one)."""
     spec, cons, model = problem.spec, problem.cons, problem.model
     t = np.linspace(0.0, spec.tf_s, int(round(spec.tf_s / spec.sip.verify_step_s)) + 1)
-    gv = cons.evaluate(x, t, gradient=False)
+    same = checked is not None and checked.t_s.shape == t.shape and np.array_equal(checked.t_s, t)
+    gv = checked if same and checked is not None else cons.evaluate(x, t, gradient=False)
     samples = {"t_s": t, "q_rad": gv.q_rad, "qd_rad_s": gv.qd_rad_s, "qdd_rad_s2": gv.qdd_rad_s2,
                "tau_nm": gv.values[:, :model.n], "zmp_m": zmp_from_wrench(gv.wrench),
                "com_m": model.com(gv.q_rad), "toe_position_m": gv.points_m[:, cons.n_height - 1],
@@ -165,5 +168,5 @@ def build_plan(problem: Problem, result: SipResult, wall_s: float,
               **({} if task.contact_point_m is None else {
                   "contact_point_m": task.contact_point_m.tolist(),
                   "contact_normal": np.asarray(task.contact_normal).tolist()})},
-        spec=json.loads(json.dumps(spec.to_dict())), samples=_samples(problem, x), replan=replan_dict,
+        spec=json.loads(json.dumps(spec.to_dict())), samples=_samples(problem, x, result.verification.evaluation), replan=replan_dict,
         notes=notes, certificate=result.certificate)

@@ -54,7 +54,9 @@ class GridValues:
 @dataclass(frozen=True)
 class Verification:
     """Result of ``GridConstraints.verify``: per-family max violation (continuous time),
-    the grid violations (K, r), the refined local maxima (time, row, slack) and the joint extrema."""
+    the grid violations (K, r), the refined local maxima (time, row, slack) and the joint extrema;
+    ``evaluation`` is the grid's evaluation (values only, its times in ``t_s``), which a result
+    built from the same X reuses instead of evaluating the grid again."""
 
     report: dict[str, float]
     grid_violation: np.ndarray
@@ -62,6 +64,7 @@ class Verification:
     peak_rows: np.ndarray
     peak_slack: np.ndarray
     joint_extrema: Extrema
+    evaluation: GridValues | None = None
 
 
 def _memoise_maps(param: Parameterisation, size: int = 64) -> None:
@@ -252,7 +255,8 @@ class GridConstraints:
         exact extrema of the polynomials. Returns the largest violation per
         family over the grid and the refined maxima.
         """
-        values = self.evaluate(x, t, gradient=False).values
+        evaluation = self.evaluate(x, t, gradient=False)
+        values = evaluation.values
 
         def slack_of(times: np.ndarray) -> np.ndarray:
             return self.slack(self.evaluate(x, times, gradient=False).values)
@@ -268,7 +272,8 @@ class GridConstraints:
         ext = self.trajectory(x).extrema(0)
         lo, hi = self.model.position_limits_rad.T
         joint = float(np.maximum(np.maximum(lo - ext.min, ext.max - hi), 0.0).max())
-        return Verification({"joint_rad": joint, **report}, self.violation(values), peak_t, cols, peak_s, ext)
+        return Verification({"joint_rad": joint, **report}, self.violation(values), peak_t, cols, peak_s, ext,
+                            evaluation)
 
     def violation(self, values: np.ndarray) -> np.ndarray:
         """(K, r) amount by which each row is outside [lb, ub], in its unit (0 inside)."""
