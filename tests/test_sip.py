@@ -141,3 +141,23 @@ def test_grid_jacobian_matches_finite_differences(model):
     # joint rows are linear in X: A X + c reproduces the trajectory exactly
     a, c = cons.joint_rows(t)
     np.testing.assert_allclose(a @ x + c, cons.joint_values(x, t).ravel(), atol=1e-12)
+
+
+def test_seeded_jacobians_match_the_chain_rule(model):
+    """d/dX seeded with the parameterisation's weights (the fast path) equals Drake's d/d[q, qd, qdd]
+    chained through W_d, on every row; a re-plan's velocity-only columns match the full Jacobian's."""
+    spec = experiment_spec("1-a")
+    problem = prepare_problem(spec, model)
+    reference = prepare_problem(spec.replace(solver=dataclasses.replace(spec.solver, dynamics="drake")), model)
+    rng = np.random.default_rng(5)
+    x = np.concatenate([problem.start_q + 0.1 * rng.standard_normal(model.n), 0.5 * rng.standard_normal(model.n)])
+    t = np.array([0.12, 0.4, 0.9, 1.3])
+    seeded = problem.cons.evaluate(x, t, gradient=True).jacobians
+    chained = reference.cons.evaluate(x, t, gradient=True).jacobians
+    assert seeded is not None and chained is not None and seeded.shape == chained.shape
+    np.testing.assert_allclose(seeded, chained, rtol=1e-9, atol=1e-9 * float(np.abs(chained).max()))
+    free = problem.param.replan_mask()
+    free[: model.n] = False  # the velocities only (Eq. 10)
+    part = problem.cons.evaluate(x, t, gradient=True, free=free).jacobians
+    assert part is not None
+    np.testing.assert_allclose(part[:, :, free], seeded[:, :, free], rtol=1e-12, atol=1e-12)

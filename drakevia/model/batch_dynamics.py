@@ -35,7 +35,8 @@ from drakevia.errors import InputError, ModelError
 from drakevia.model.drake_dynamics import GridEvaluation
 from drakevia.model.eigen import eigen
 from drakevia.model.humanoid import HumanoidModel
-from drakevia.model.spatial import CRM_Z, Z1, ZC, ZS, crf, frame_with_z, motion_xform, shift, skew
+from drakevia.model.rnea_tangents import direction_seeds, newton_euler
+from drakevia.model.spatial import Z1, ZC, ZS, crf, frame_with_z, motion_xform, shift, skew
 from drakevia.model.tree_points import point_nodes, world_points
 
 if TYPE_CHECKING:
@@ -81,7 +82,7 @@ class BatchDynamics:
         joints = [cast("RevoluteJoint", plant.GetJointByName(j)) for j in model.joint_names]  # see _tree
         self._damping = np.array([joint.default_damping() for joint in joints])
         self._reflected = np.zeros(n)
-        self._work: dict[bool, tuple] = {}
+        self._work: dict[int, tuple] = {}
         self._nodes: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
         for ai in plant.GetJointActuatorIndices():
             actuator = plant.get_joint_actuator(ai)
@@ -143,9 +144,10 @@ class BatchDynamics:
             stack += sorted((j for j in order if self.parent[j] == k), key=lambda j: -size[j])
         pos = np.empty(n, dtype=int)
         pos[self._order] = np.arange(n)
-        self._slot = 1 + 3 * pos  # slots of d/dq_j, d/dv_j, d/dvd_j: slot, slot + 1, slot + 2
-        self._width_fwd, self._width_all = 1 + 3 * (pos + 1), 1 + 3 * (pos + size)
-        self._cols = np.concatenate([self._slot, self._slot + 1, self._slot + 2])
+        # With S tangent directions per joint, joint j's are slots 1 + S pos[j] + s (slot 0: the
+        # value), its motion's tangents stop at 1 + S (pos[j] + 1) and its force's at
+        # 1 + S (pos[j] + size[j]).
+        self._pos, self._size = pos, size
         self._mask = np.zeros((n + 1, n))  # row k: joints between the root and body k (row n: root)
         for j in range(n):
             k = j
@@ -232,30 +234,33 @@ class BatchDynamics:
             found = self._nodes[key] = point_nodes(self, points)
         return found
 
-    def _workspace(self, kk: int, gradient: bool) -> tuple[dict, dict, np.ndarray, np.ndarray]:
+    def _workspace(self, kk: int, slots: int) -> tuple[dict, dict, np.ndarray, np.ndarray]:
         """(K, ...) views of reused scratch arrays: motions, forces, the step matrix, torques.
 
-        evaluate writes the same entries on every call and never the others, which stay zero.
-        Reuse keeps the ~5 MB that a K = 60 gradient pass touches mapped (fresh arrays cost
-        some 1000 page faults, a fifth of the run time), so an instance is not re-entrant, like
-        the Drake contexts of a HumanoidModel.
+        ``slots``: tangents per joint (0: values only). evaluate writes the same entries on
+        every call with the same ``slots`` and never the others, which stay zero. Reuse keeps
+        the ~5 MB that a K = 60 gradient pass touches mapped (fresh arrays cost some 1000 page
+        faults, a fifth of the run time), so an instance is not re-entrant, like the Drake
+        contexts of a HumanoidModel.
         """
-        n, ws = self.n, self._work.get(gradient)
+        n, ws = self.n, self._work.get(slots)
         if ws is None or len(ws[2]) < kk:
             cap, one = max(kk, 0 if ws is None else len(ws[2])), np.ones(n + 1, dtype=int)
-            fwd = np.append(self._width_fwd, 1) if gradient else one  # index -1: the root
-            full = np.append(self._width_all, 1 + 3 * n) if gradient else one
+            pos = self._pos
+            fwd = np.append(1 + slots * (pos + 1), 1) if slots else one  # index -1: the root
+            full = np.append(1 + slots * (pos + self._size), 1 + slots * n) if slots else one
             ws = ({k: np.zeros((cap, 12, fwd[k])) for k in range(-1, n)},
                   {k: np.zeros((cap, 6, full[k])) for k in range(-1, n)},
                   np.zeros((cap, 12, 12)), np.zeros((cap, n, full[-1])))
-            self._work[gradient] = ws
+            self._work[slots] = ws
         motion, force = {k: a[:kk] for k, a in ws[0].items()}, {k: a[:kk] for k, a in ws[1].items()}
         force[-1].fill(0.0)  # the root accumulates every joint's force
         return motion, force, ws[2][:kk], ws[3][:kk]
 
     # ---------------------------------------------------------------- evaluate
     def evaluate(self, q: np.ndarray, v: np.ndarray, vd: np.ndarray,
-                 points: Sequence[tuple[str, np.ndarray]] = (), gradient: bool = True) -> GridEvaluation:
+                 points: Sequence[tuple[str, np.ndarray]] = (), gradient: bool = True,
+                 seeds: Sequence[np.ndarray] | None = None) -> GridEvaluation:
         """Same contract and layout as ``DrakeGridDynamics.evaluate`` (drakevia.model.drake_dynamics).
 
         Args:
@@ -264,6 +269,11 @@ class BatchDynamics:
             vd: (K, n) or (n,) joint accelerations (rad/s^2).
             points: (frame name, (P_i, 3) points in that frame in m) groups.
             gradient: also return the Jacobians (K, r, 3n) with respect to [q, v, vd].
+            seeds: with ``gradient``, derivatives along S directions per joint instead: three
+                (K, S) arrays (w_q, w_v, w_vd); direction s of joint j moves (q_j, v_j, vd_j) by
+                (w_q[k, s], w_v[k, s], w_vd[k, s]) at sample k. The Jacobians are then (K, r, S n),
+                column s n + j: for a shared-basis parameterisation (q^(d) = fixed + W_d X.reshape(p, n))
+                the W_d themselves give d/dX directly, with no chain rule afterwards.
 
         Returns:
             GridEvaluation with values (K, n + 6 + 3P): torques (N m), the floor's wrench on
@@ -272,6 +282,7 @@ class BatchDynamics:
         qb, vb, ab = self._batch("q_rad", q), self._batch("v_rad_s", v), self._batch("vd_rad_s2", vd)
         if not len(qb) == len(vb) == len(ab):
             raise InputError("q, v, vd", (len(qb), len(vb), len(ab)), "the same number of samples")
+        w = direction_seeds(seeds, len(qb)) if gradient else None
         nodes, local = self._groups(points)
         n, kk = self.n, len(qb)
         cos, sin = np.cos(qb.T), np.sin(qb.T)  # (n, K)
@@ -280,52 +291,23 @@ class BatchDynamics:
             trig = np.concatenate([trig, np.stack([-sin, cos, np.zeros_like(cos)], axis=2)], axis=1)
         xs = (trig @ self._xbasis).reshape(n, -1, 6, 6)  # (n, K or 2K, 6, 6) parent -> child
         xs, dxs, trig = xs[:, :kk], xs[:, kk:], trig[:, :kk]  # X_j (K, 6, 6) = xs[j], dX_j/dq_j
-        # Spatial vectors carry slots (last axis): slot 0 the value, then (d/dq_j, d/dv_j, d/dvd_j)
-        # per joint in preorder. A body's motion only depends on its ancestors' slots and its
-        # force also on its subtree's, so each array stops at its last nonzero slot. Velocity and
-        # acceleration travel together as motion[:, :6] and motion[:, 6:].
-        motion, force, step, tau = self._workspace(kk, gradient)
-        motion[-1][:, 6:, 0] = self._a_root  # gravity as an upward acceleration of the root
-        force[-1][:, :, 0] = self._a_root @ self._root_inertia.T
-        for j in self._order:
-            x, sq, mp, qd = xs[j], self._slot[j], motion[int(self.parent[j])], vb[:, j, None, None]
-            wf, wp = (self._width_fwd[j], mp.shape[2]) if gradient else (1, 1)
-            # v_j = X v_p + S qd;  a_j = X a_p + qd P X v_p + S qdd  (P: v x S = P v, P S = 0).
-            px, mj = CRM_Z @ x, motion[j]
-            step[:, :6, :6] = step[:, 6:, 6:] = x
-            step[:, 6:, :6] = qd * px
-            mj[:, :, :wp] = step @ mp
-            mj[:, 2, 0] += vb[:, j]
-            mj[:, 8, 0] += ab[:, j]
-            if gradient:
-                d = mp[:, :, 0].reshape(kk, 2, 6) @ dxs[j].transpose(0, 2, 1)  # dX v_p, dX a_p
-                d[:, 1] += qd[:, 0] * (d[:, 0] @ CRM_Z.T)
-                mj[:, :, sq] = d.reshape(kk, 12)
-                mj[:, 6:, sq + 1] = (px @ mp[:, :6, :1])[:, :, 0]
-                mj[:, 2, sq + 1] = mj[:, 8, sq + 2] = 1.0
-            # f_j = I a + v x* I v = [L(v) | I] [v; a] - L(v) v / 2 (tangents: [L(v) | I] [dv; da]).
-            fj = force[j]
-            li = (mj[:, :6, 0] @ self._g[j]).reshape(kk, 6, 12) + self._li0[j]
-            fj[:, :, :wf], fj[:, :, wf:] = li @ mj, 0.0
-            fj[:, :, 0] -= 0.5 * (li[:, :, :6] @ mj[:, :6, :1])[:, :, 0]
-        for j in reversed(self._order):
-            p, fj = int(self.parent[j]), force[j]
-            tau[:, j, :fj.shape[2]] = fj[:, 2]
-            force[p][:, :, :fj.shape[2]] += xs[j].transpose(0, 2, 1) @ fj
-            if gradient:
-                force[p][:, :, self._slot[j]] += np.einsum("kab,ka->kb", dxs[j], fj[:, :, 0])
-        tau[:, :, 0] += self._damping * vb + self._reflected * ab
+        tau, force = newton_euler(self, xs, dxs, vb, ab, w)
         n_pts = len(nodes)
         values = np.zeros((kk, n + 6 + 3 * n_pts))
-        jac = np.zeros((kk, n + 6 + 3 * n_pts, 3 * n)) if gradient else None
-        values[:, :n], values[:, n:n + 6] = tau[:, :, 0], force[-1][:, :, 0]
-        if gradient:
-            assert jac is not None  # allocated above whenever gradient is set
-            jac[:, :n], jac[:, n:n + 6] = tau[:, :, self._cols], force[-1][:, :, self._cols]
-            jac[:, np.arange(n), n + np.arange(n)] += self._damping
-            jac[:, np.arange(n), 2 * n + np.arange(n)] += self._reflected
+        values[:, :n], values[:, n:n + 6] = tau[:, :, 0], force[:, :, 0]
+        jac = None
+        if w is not None:
+            width = w[0].shape[1]
+            pos = self._pos[None, :] * width + np.arange(width)[:, None]  # (S, n): slot - 1 of (s, j)
+            cols = 1 + pos.ravel()  # column s n + j of the result
+            jac = np.zeros((kk, n + 6 + 3 * n_pts, width * n))
+            jac[:, :n], jac[:, n:n + 6] = tau[:, :, cols], force[:, :, cols]
         if n_pts:
-            self._points(trig, nodes, local, values, jac)
+            jq = None if jac is None else np.zeros((kk, n + 6 + 3 * n_pts, n))
+            self._points(trig, nodes, local, values, jq)
+            if jac is not None and jq is not None and w is not None:  # d/dq_j along each direction
+                rows = jq[:, n + 6:]
+                jac[:, n + 6:] = (rows[:, :, None, :] * w[0][:, None, :, None]).reshape(kk, len(rows[0]), -1)
         return GridEvaluation(values, jac, n, n_pts)
 
     def _points(self, trig: np.ndarray, nodes: np.ndarray, local: np.ndarray,

@@ -168,5 +168,6 @@ def build_plan(problem: Problem, result: SipResult, wall_s: float,
               **({} if task.contact_point_m is None else {
                   "contact_point_m": task.contact_point_m.tolist(),
                   "contact_normal": np.asarray(task.contact_normal).tolist()})},
-        spec=json.loads(json.dumps(spec.to_dict())), samples=_samples(problem, x, result.verification.evaluation), replan=replan_dict,
-        notes=notes, certificate=result.certificate)
+        spec=json.loads(json.dumps(spec.to_dict())), replan=replan_dict,
+        samples=_samples(problem, x, result.verification.evaluation), notes=notes,
+        certificate=result.certificate)

@@ -18,18 +18,20 @@ Per-sample rows (all inequalities lb <= value <= ub):
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from drakevia.errors import InputError
 from drakevia.model.config import SoleRectangle
+from drakevia.model.drake_dynamics import GridEvaluation
 from drakevia.model.humanoid import GRAVITY_M_S2, HumanoidModel, zmp_from_wrench
 from drakevia.planning.ball_rows import BallClearance
 from drakevia.planning.refine import refine_maxima
 from drakevia.planning.spec import LimitsSpec
 from drakevia.trajectory.base import Extrema
-from drakevia.trajectory.parameterisation import JointTrajectory, Parameterisation
+from drakevia.trajectory.parameterisation import JointTrajectory, LinearParameterisation, Parameterisation
 
 __all__ = ["FAMILIES", "GridConstraints", "GridValues", "Verification"]
 
@@ -119,6 +121,10 @@ class GridConstraints:
         if param.n != n:
             raise InputError("start_q_rad", param.n,
                              f"{n} joint angles, one per controlled joint of the model")
+        # The fast evaluator takes the parameterisation's own weights as tangent directions, so
+        # its Jacobians are d/dX at once (see _directions); Drake's gives d/d[q, qd, qdd].
+        self._seeded = dynamics == "fast" and isinstance(param, LinearParameterisation)
+        self._evaluate_grid: Callable[..., GridEvaluation]
         if dynamics == "fast":
             from drakevia.model.batch_dynamics import BatchDynamics
             self._evaluate_grid = BatchDynamics.of(model).evaluate
@@ -173,7 +179,7 @@ class GridConstraints:
         self.row_scale, self.active_band = np.append(self.row_scale, 1e-2), np.append(self.active_band, 1e-4)
 
     def _ball_block(self, t: np.ndarray, pts: np.ndarray, js: np.ndarray | None):
-        """The foot-ball rows' values (K, 0|1) and Jacobians (K, 0|1, 3n) w.r.t. [q, qd, qdd]."""
+        """The foot-ball rows' values (K, 0|1) and Jacobians (K, 0|1, columns of ``js``)."""
         if self.ball is None:
             return np.zeros((len(t), 0)), None if js is None else np.zeros((len(t), 0, js.shape[-1]))
         jp = None if js is None else js[:, -12:].reshape(len(t), 4, 3, -1)
@@ -193,11 +199,40 @@ class GridConstraints:
         return self.param.joint_rows(t, joints)
 
     # ------------------------------------------------------------- evaluate
-    def evaluate(self, x: np.ndarray, t: np.ndarray, gradient: bool = True) -> GridValues:
-        """All per-sample constraint values on ``t``, with d/dX when ``gradient``."""
+    def _directions(self, t: np.ndarray, free: np.ndarray | None) -> tuple[list[np.ndarray], np.ndarray]:
+        """The tangent directions (W_0, W_1, W_2 restricted to the slots in use) and those slots.
+
+        X.reshape(p, n)[s, j] moves joint j by W_d[:, s] in its d-th derivative, so these weights
+        seed the forward derivatives directly. With ``free`` (a mask over X) only the slots that
+        hold a free entry are carried (a re-plan's velocities: one slot in p).
+        """
+        p, n = self.n_x // self.n, self.n
+        slots = np.arange(p) if free is None else np.nonzero(np.reshape(free, (p, n)).any(axis=1))[0]
+        return [self.param.maps(t, d)[1][:, slots] for d in (0, 1, 2)], slots
+
+    def _x_columns(self, js: np.ndarray, slots: np.ndarray) -> np.ndarray:
+        """d/dX (K, r, len(X)) from the seeded Jacobians (K, r, len(slots) n): zeros off the slots."""
+        p, n = self.n_x // self.n, self.n
+        if len(slots) == p:
+            return js
+        out = np.zeros((len(js), js.shape[1], p, n))
+        out[:, :, slots] = js.reshape(len(js), js.shape[1], len(slots), n)
+        return out.reshape(len(js), js.shape[1], self.n_x)
+
+    def evaluate(self, x: np.ndarray, t: np.ndarray, gradient: bool = True,
+                 free: np.ndarray | None = None) -> GridValues:
+        """All per-sample constraint values on ``t``, with d/dX when ``gradient``.
+
+        ``free`` (a boolean mask over X): the caller needs only those columns of d/dX; the
+        others may then be returned as zeros.
+        """
         t = np.asarray(t, dtype=float)
         q, qd, qdd = (self.joint_values(x, t, d) for d in (0, 1, 2))
-        ev = self._evaluate_grid(q, qd, qdd, self._points, gradient=gradient)
+        seeds, slots = self._directions(t, free) if gradient and self._seeded else (None, np.zeros(0, int))
+        if seeds is not None:
+            ev = self._evaluate_grid(q, qd, qdd, self._points, gradient=True, seeds=seeds)
+        else:
+            ev = self._evaluate_grid(q, qd, qdd, self._points, gradient=gradient)
         n, k_count = self.n, len(t)
         wrench, pts = ev.wrench, ev.points_m
         fz = wrench[:, 5]
@@ -210,18 +245,18 @@ class GridConstraints:
         values = np.hstack([ev.tau_nm, zmp, fz[:, None], heights, clear, ball_v])
         jac = None
         if gradient:
-            js = ev.jacobians  # (K, rows, 3n) w.r.t. [q, qd, qdd]
+            js = ev.jacobians  # (K, rows, 3n) w.r.t. [q, qd, qdd], or (K, rows, S n) along the seeds
             assert js is not None  # the grid was evaluated with gradient=True
             jw = js[:, n: n + 6]
             djz = np.stack([(-jw[:, 1] - zmp[:, :1] * jw[:, 5]) / fz[:, None],
                             (jw[:, 0] - zmp[:, 1:] * jw[:, 5]) / fz[:, None]], axis=1)
-            jp = js[:, n + 6:].reshape(k_count, -1, 3, 3 * n)
+            jp = js[:, n + 6:].reshape(k_count, -1, 3, js.shape[-1])
             jh = jp[:, : self.n_height, 2]
             jc = (np.stack([self.side * (jp[:, base + 2 * i, 1] - jp[:, base + 2 * i + 1, 1])
                             for i in range(len(self.pairs))], axis=1)
-                  if self.pairs else np.zeros((k_count, 0, 3 * n)))
+                  if self.pairs else np.zeros((k_count, 0, js.shape[-1])))
             js_rows = np.concatenate([js[:, :n], djz, jw[:, 5:6], jh, jc, ball_j], axis=1)
-            jac = self.param.chain(js_rows, t)
+            jac = self._x_columns(js_rows, slots) if seeds is not None else self.param.chain(js_rows, t)
         return GridValues(t, values, jac, q, qd, qdd, wrench, pts)
 
     def height_relief(self, t: np.ndarray) -> np.ndarray:

@@ -132,7 +132,7 @@ class ViaPointProgram:
             if x_free.dtype == object:
                 self.counts["gradient"] += 1
                 xf = ExtractValue(x_free).ravel()
-                gv = self.cons.evaluate(self.full_x(xf), t, gradient=True)
+                gv = self.cons.evaluate(self.full_x(xf), t, gradient=True, free=self.free)
                 assert gv.jacobians is not None
                 jac = gv.jacobians.reshape(-1, self.cons.n_x)[keep][:, self.free]
                 return InitializeAutoDiff(gv.values.ravel()[keep] * inv,

@@ -100,6 +100,11 @@ class SipLoop:
             self.grid = self.fixed_t[stride - 1::stride]
         self.joint_pairs = (np.zeros(0), np.zeros(0, dtype=int))
         self.joint_grid = self.grid.copy()
+        # SNOPT stays near its warm start, so the coarse scan's peaks are the ones it needs next.
+        # Ipopt's barrier iterates roam: fed the scan's coarser peaks it wandered between rounds
+        # (re-plan 2-b': 500-iteration rounds, violation 1e-2 after 5 rounds); fed the full
+        # verification's it converges (3 rounds, 1e-8), and its own solves dwarf the check.
+        self.scan_between_rounds = solver.name == "snopt"
 
     def _rows(self, x: np.ndarray) -> np.ndarray:
         """After the first round only rows within 25% of their scale of a limit stay in the
@@ -195,7 +200,7 @@ class SipLoop:
             if self.fixed:
                 worst, peaks, joint_times = self.fixed_grid_check(x)
             else:  # between rounds a 5 ms scan finds the new points; the last check is the full grid
-                ver, (peaks, joint_times) = self.violations(x, scan=True)
+                ver, (peaks, joint_times) = self.violations(x, scan=self.scan_between_rounds)
                 worst = max(ver.report.values())
             history.append(worst)  # early stop: the solver fails and 3 more rounds did not cut the violation
             stalled = not out.success and len(history) >= 4 and worst >= 0.9 * min(history[-4:-1])
