@@ -46,9 +46,7 @@ def tables(tmp_path_factory):
     return get
 
 
-@pytest.fixture(params=("snopt", pytest.param("ipopt", marks=pytest.mark.xfail(
-    reason="known regression of this release: Ipopt's re-plan 2-b' stops at its iteration limit (the other 11 "
-           "Ipopt cases plan and verify); see the session note", strict=False))))
+@pytest.fixture(params=("snopt", "ipopt"))
 def table(request, tables):
     return tables(request.param)
 
@@ -104,8 +102,6 @@ def test_replans_hit_their_targets_and_keep_the_angles(table):
         assert result.replan["of"] == case.source and result.decision_variables == 13
 
 
-@pytest.mark.xfail(reason="Ipopt's re-plan 2-b' stops at its iteration limit in this release (see table)",
-                   strict=False)
 def test_solvers_reach_comparable_optima(tables):
     """SNOPT and Ipopt find local optima of the same program: their costs agree to a few per cent."""
     snopt, ipopt = tables("snopt")[3], tables("ipopt")[3]
