@@ -23,6 +23,7 @@ import numpy as np
 
 from drakevia.errors import InputError, PlanningError
 from drakevia.model.humanoid import HumanoidModel
+from drakevia.planning.build import impact_summary
 from drakevia.planning.pipeline import Pipeline, check_scale, run_pipeline
 from drakevia.planning.problem import ParameterisationFactory, Problem, via_points
 from drakevia.planning.program import ViaPointProgram
@@ -145,24 +146,6 @@ def fit_control_points(param: BsplineParameterisation, reference: JointTrajector
     return sol[: param.p].reshape(-1)
 
 
-def _impact(problem: Problem, x: np.ndarray, target: np.ndarray | None) -> dict[str, Any]:
-    model, task = problem.model, problem.task
-    q, v = problem.param.impact_state(x)
-    p, rot = model.frame_pose(task.toe_frame, q)
-    _, vel = model.frame_velocity(task.toe_frame, q, v)
-    rel = task.toe_rotation.T @ rot
-    angle = float(np.degrees(np.arccos(np.clip((np.trace(rel) - 1) / 2, -1, 1))))
-    out = {"position_m": p.tolist(), "velocity_m_s": vel.tolist(),
-           "target_position_m": task.toe_position_m.tolist(),
-           "position_error_m": float(np.linalg.norm(p - task.toe_position_m)), "rotation_error_deg": angle}
-    if target is None:
-        out["velocity_error_m_s"] = float(np.abs(vel[list(task.fixed_velocity_axes)]).max())
-    else:
-        out["target_velocity_m_s"] = np.asarray(target).tolist()
-        out["velocity_error_m_s"] = float(np.abs(vel - target).max())
-    return out
-
-
 def _finisher(guess: str, target: np.ndarray | None, replan: dict[str, Any] | None) -> Any:
     """The pipeline's last stage for a B-spline run: a BsplinePlan."""
     from drakevia.planning.results import EQUALITY_TOLERANCE
@@ -170,7 +153,7 @@ def _finisher(guess: str, target: np.ndarray | None, replan: dict[str, Any] | No
     def finish(problem: Problem, result: SipResult, wall_s: float) -> BsplinePlan:
         spec, model, param, x = problem.spec, problem.model, problem.param, result.x
         assert isinstance(param, BsplineParameterisation)
-        impact = _impact(problem, x, target)
+        impact = impact_summary(problem, x, target)
         _, vel = model.frame_velocity(problem.task.toe_frame, *param.impact_state(x))
         traj = param.trajectory(x)
         objective = float(problem.task.objective(vel))

@@ -18,7 +18,7 @@ if TYPE_CHECKING:
     from drakevia.planning.problem import Problem
     from drakevia.planning.sip import SipResult
 
-__all__ = ["ReplanInfo", "build_plan"]
+__all__ = ["ReplanInfo", "build_plan", "impact_summary"]
 
 
 @dataclass(frozen=True)
@@ -38,9 +38,12 @@ class ReplanInfo:
     free: np.ndarray
 
 
-def _impact_summary(problem: Problem, x: np.ndarray,
-                    target: np.ndarray | None) -> tuple[dict[str, Any], float]:
-    """The toe's pose and velocity at the impact against the task, and the cost of X."""
+def impact_summary(problem: Problem, x: np.ndarray, target: np.ndarray | None) -> dict[str, Any]:
+    """The toe's pose and velocity at the impact of X against the task (a plan's ``impact``).
+
+    ``target``: a re-plan's toe velocity (m/s); None for a plan, whose fixed velocity axes
+    (along the kick heading) are then what ``velocity_error_m_s`` measures.
+    """
     model, task = problem.model, problem.task
     q_imp, v_imp = problem.param.impact_state(x)
     p, rot = model.frame_pose(task.toe_frame, q_imp)
@@ -56,9 +59,18 @@ def _impact_summary(problem: Problem, x: np.ndarray,
         impact["fixed_velocity_axes"] = list(task.fixed_velocity_axes)
         along_heading = task.heading.T @ vel
         impact["velocity_error_m_s"] = float(np.abs(along_heading[list(task.fixed_velocity_axes)]).max())
-        return impact, float(task.cost(model, q_imp, v_imp))
-    impact["target_velocity_m_s"] = np.asarray(target).tolist()
-    impact["velocity_error_m_s"] = float(np.abs(vel - target).max())
+    else:
+        impact["target_velocity_m_s"] = np.asarray(target).tolist()
+        impact["velocity_error_m_s"] = float(np.abs(vel - target).max())
+    return impact
+
+
+def _impact_summary(problem: Problem, x: np.ndarray,
+                    target: np.ndarray | None) -> tuple[dict[str, Any], float]:
+    """The impact summary and the cost of X: Eq. 9's objective, or a re-plan's total jerk."""
+    impact = impact_summary(problem, x, target)
+    if target is None:
+        return impact, float(problem.task.cost(problem.model, *problem.param.impact_state(x)))
     hess, lin = problem.param.jerk_quadratic()
     return impact, float(0.5 * x @ hess @ x + lin @ x)
 
