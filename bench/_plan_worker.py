@@ -4,7 +4,8 @@ Run by ``bench/bench_speed.py`` once per Python environment (this checkout, and
 the previous release in its own virtual environment), so that both are timed
 case by case under the same machine load. Requests on stdin, one per line:
 ``plan NAME``, ``replan NAME`` (Table 2; its source plan must have been made),
-``via M NAME`` (NAME with M via-points, the impact at the last) and ``quit``.
+``via M NAME`` (NAME with M via-points, the impact at the last), ``robot NAME KIND`` (a
+shipped robot's example kick, ``drakevia.robots.example_kick``) and ``quit``.
 Only the planning call is timed (the model is loaded once, before the first).
 """
 
@@ -37,9 +38,17 @@ def _summary(result: Any, wall_s: float) -> dict[str, Any]:
             "grid_points": int(result.grid_points), "gradient_evaluations": int(result.evaluations["gradient"])}
 
 
+def _robot_plan(name: str, kind: str, models: dict[str, Any]) -> Any:
+    """A shipped robot's example kick, planned on its own model (loaded once, untimed)."""
+    from drakevia.robots import example_kick
+
+    return plan(example_kick(name, kind), models[name], raise_on_failure=False)
+
+
 def main() -> None:
     model = load_model()
     plans: dict[str, Any] = {}
+    models: dict[str, Any] = {}
     for line in sys.stdin:
         words = line.split()
         if not words or words[0] == "quit":
@@ -49,12 +58,16 @@ def main() -> None:
             print(json.dumps({"drakevia": drakevia.__file__}), flush=True)
             continue
         try:
+            if words[0] == "robot" and words[1] not in models:
+                models[words[1]] = load_model(words[1])
             start, cpu = time.perf_counter(), time.process_time()
             if words[0] == "plan":
                 result = plans[words[1]] = plan(experiment_spec(words[1]), model, raise_on_failure=False)
             elif words[0] == "replan":
                 case = replan_case(words[1])
                 result = replan(plans[case.source], scale=case.scale, model=model, name=words[1])
+            elif words[0] == "robot":
+                result = _robot_plan(words[1], words[2], models)
             else:
                 result = plan(_via_spec(int(words[1]), words[2]), model, raise_on_failure=False)
             answer = _summary(result, time.perf_counter() - start)

@@ -7,8 +7,9 @@ docs/benchmarks.md). Every request goes to both, alternating which goes first,
 so each ratio is measured under the same machine load. Printed: per case the
 median (and worst) wall time of each, the ratio, V and the largest verified
 violation of each; then the medians over Tables 1 and 2; then plan time against
-the number of via-points m (the impact at the last via-point).
-Run: python bench/bench_speed.py [--runs 5] [--cases 1-a,1-a'] [--via 1,2,3]
+the number of via-points m (the impact at the last via-point), and against the robot (the
+shipped robots' example kicks).
+Run: python bench/bench_speed.py [--runs 5] [--cases 1-a,1-a'] [--via 1,2,3] [--robots g1,talos,icub]
 """
 
 from __future__ import annotations
@@ -87,6 +88,7 @@ def main() -> None:
     parser.add_argument("--cases", default=None, help="comma-separated (default: all of Tables 1 and 2)")
     parser.add_argument("--via", default="1,2,3", help="via-point counts of the scaling table ('' to skip)")
     parser.add_argument("--via-case", default="1-a")
+    parser.add_argument("--robots", default="g1,talos,icub", help="shipped robots of the scaling table ('' to skip)")
     parser.add_argument("--prev-python", default="/work/venv-prev/bin/python")
     args = parser.parse_args()
     sys.path.insert(0, str(HERE.parent))
@@ -134,8 +136,24 @@ def main() -> None:
             cells = [_cell(a) for a in _measure(workers, f"via {m} {args.via_case}", args.runs)]
             print(f"| {m} | {26 * m} | " + " | ".join(c for c, _, _ in cells) + f" | {_ratio(cells, 2)} |",
                   flush=True)
+    if args.robots:
+        _robot_table(workers, args.robots.split(","), args.runs)
     for w in workers:
         w.close()
+
+
+def _robot_table(workers: list[Worker], robots: list[str], runs: int) -> None:
+    """Plan time of each shipped robot's example ground and air kick (its own n, limits, rows)."""
+    print("\n## Scaling: plan time against the robot (drakevia.robots.example_kick)\n")
+    print("| robot | kick | " + " | ".join(f"{w.label} median (s) | {w.label} worst (s) | {w.label} CPU (s) | "
+                                         f"{w.label} rounds | {w.label} V (m/s) | {w.label} violation"
+                                         for w in workers) + " | prev / this CPU |")
+    print("|---" * (3 + 6 * len(workers)) + "|")
+    for robot in robots:
+        for kind in ("ground", "air"):
+            cells = [_cell(a) for a in _measure(workers, f"robot {robot} {kind}", runs)]
+            print(f"| {robot} | {kind} | " + " | ".join(c for c, _, _ in cells) + f" | {_ratio(cells, 2)} |",
+                  flush=True)
 
 
 if __name__ == "__main__":
