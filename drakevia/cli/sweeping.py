@@ -16,7 +16,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     from drakevia.sweep.spec import SweepSpec
 
     options = RunOptions(scheduler=args.scheduler, workers=args.workers, chunk_size=args.chunk,
-                         append=args.append, progress=not args.no_progress)
+                         append=args.append, progress=not args.no_progress, wait_workers=args.wait_workers,
+                         connect_timeout_s=args.connect_timeout, warm_start=args.warm_start)
     report = run_sweep(SweepSpec.load(args.sweep), args.store, options)
     print(report.summary())
     for line in report.errors:
@@ -52,6 +53,13 @@ def add_commands(sub: Any, common: argparse.ArgumentParser) -> None:
                    help="LocalCluster worker processes (default: one per core)")
     p.add_argument("--chunk", type=whole(1, 10000),
                    help="cases per Dask task (default: automatic, at most 8)")
+    p.add_argument("--wait-workers", type=whole(1, 100000), default=1,
+                   help="with --scheduler: wait for this many workers before submitting (default: 1)")
+    p.add_argument("--connect-timeout", type=whole(1, 86400), default=60,
+                   help="seconds to wait for the scheduler and its workers (default: 60)")
+    p.add_argument("--warm-start", action="store_true",
+                   help="start each plan from its nearest solved neighbour's X (a failed warm start "
+                        "is re-run cold)")
     p.add_argument("--append", action="store_true", help="add to a store made by another sweep file")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_sweep)

@@ -10,6 +10,7 @@ the error says how far the toe can reach.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -21,7 +22,7 @@ from drakevia.planning.problem import Problem
 from drakevia.planning.task import KickTask, rotation_error
 from drakevia.trajectory.parameterisation import ViaPointParameterisation
 
-__all__ = ["impact_guess", "initial_guess", "reach_distance_m"]
+__all__ = ["given_guess", "impact_guess", "initial_guess", "reach_distance_m"]
 
 GUESS_TOE_SPEED_M_S = 0.5
 
@@ -116,3 +117,31 @@ def impact_guess(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
     jac = model.translational_jacobian(task.toe_frame, q_imp)
     qd_imp = np.linalg.pinv(jac) @ (GUESS_TOE_SPEED_M_S * direction / np.linalg.norm(direction))
     return q_imp, qd_imp
+
+
+def given_guess(initial_x: Any) -> Callable[[Problem], np.ndarray]:
+    """The guess stage of a warm start: X0 = ``initial_x`` (e.g. a neighbouring case's solution).
+
+    The returned stage checks ``initial_x`` against the problem's layout of X, and that the
+    ball is within reach (the inverse kinematics of :func:`impact_guess`, a few per cent of a
+    plan), so that an out-of-reach ball fails as it does from the automatic guess.
+
+    Raises:
+        InputError: (when the stage runs) ``initial_x`` is not ``param.n_x`` finite numbers.
+        UnreachableError: (when the stage runs) the toe cannot reach the contact pose.
+    """
+    try:
+        x0 = np.array(initial_x, dtype=float)
+    except (TypeError, ValueError):
+        x0 = np.full(0, np.nan)
+
+    def guess(problem: Problem) -> np.ndarray:
+        n = problem.param.n_x
+        if x0.shape != (n,) or not np.isfinite(x0).all():
+            shown = f"{x0.size} numbers" + ("" if np.isfinite(x0).all() else ", not all finite")
+            raise InputError("initial_x", shown, f"{n} finite numbers, X in this problem's layout "
+                             f"({len(problem.spec.via_times_s)} via-points x (angles, rates))")
+        impact_guess(problem)  # raises UnreachableError, naming the reach, for a ball out of reach
+        return x0.copy()
+
+    return guess

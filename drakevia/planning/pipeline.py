@@ -23,7 +23,7 @@ import numpy as np
 from drakevia.errors import InputError, PlanningError
 from drakevia.model.humanoid import HumanoidModel
 from drakevia.planning.build import ReplanInfo, build_plan
-from drakevia.planning.guess import initial_guess
+from drakevia.planning.guess import given_guess, initial_guess
 from drakevia.planning.problem import (
     ParameterisationFactory,
     Problem,
@@ -186,12 +186,18 @@ def check_scale(scale: Any) -> float:
     return float(scale)
 
 
-def plan(spec: KickSpec, model: HumanoidModel | None = None, raise_on_failure: bool = True) -> KickPlan:
-    """Plan a kick (Eq. 9): optimise X = {theta_via, thetadot_via} of every controlled joint."""
+def plan(spec: KickSpec, model: HumanoidModel | None = None, raise_on_failure: bool = True,
+         initial_x: Any = None) -> KickPlan:
+    """Plan a kick (Eq. 9): optimise X = {theta_via, thetadot_via} of every controlled joint.
+
+    ``initial_x`` warm-starts the solver from that X (e.g. a neighbouring kick's ``x()``)
+    instead of the automatic guess; it must have this spec's layout (InputError otherwise).
+    """
     def program(problem: Problem, x0: np.ndarray) -> ViaPointProgram:
         return ViaPointProgram(problem.cons, problem.task, x0, np.ones(problem.param.n_x, bool))
 
-    return run_pipeline(Pipeline(spec, initial_guess, program, build_plan, model=model,
+    guess = initial_guess if initial_x is None else given_guess(initial_x)
+    return run_pipeline(Pipeline(spec, guess, program, build_plan, model=model,
                                  raise_on_failure=raise_on_failure))
 
 

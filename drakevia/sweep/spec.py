@@ -11,6 +11,7 @@ A sweep file (YAML or JSON) reads::
         values: [ground, air]
         with: {impact.foot_angle_deg: [0, 45], impact.contact_angle_deg: [0, 45]}
     replan: {scale: [0.3, 0.5, 0.7]} # optional: re-plan each successful plan (Eq. 10)
+    warm_start: true                 # optional: start each plan from its nearest solved neighbour
 
 Instead of ``axes``, ``cases`` may list the cases, each a mapping of dotted names to
 values. Every name is a KickSpec field by its dotted name; a bad name or value is
@@ -32,7 +33,7 @@ from drakevia.errors import InputError
 __all__ = ["Axis", "SweepSpec", "field_names"]
 
 _PARTS = ("ball", "impact", "limits", "sip", "solver")
-_TOP_KEYS = ("base", "axes", "cases", "replan", "keep_samples")
+_TOP_KEYS = ("base", "axes", "cases", "replan", "keep_samples", "warm_start")
 
 
 def field_names() -> list[str]:
@@ -136,6 +137,8 @@ class SweepSpec:
         replan_scales: re-plan each successful plan at these impact velocity factors.
         keep_samples: store each plan with its verification-grid samples (about 0.5 MB
             compressed); False keeps X, the impact and the limits only.
+        warm_start: start each plan from the X of its nearest solved neighbour (the rows
+            record it; a failed warm start is re-run cold), as ``--warm-start`` does.
     """
 
     base: dict[str, Any]
@@ -143,6 +146,7 @@ class SweepSpec:
     cases: tuple[dict[str, Any], ...] | None = None
     replan_scales: tuple[float, ...] = ()
     keep_samples: bool = True
+    warm_start: bool = False
 
     @property
     def columns(self) -> list[str]:
@@ -159,7 +163,8 @@ class SweepSpec:
         return {"base": self.base, "axes": [{"names": list(a.names), "values": [list(v) for v in a.values]}
                                             for a in self.axes],
                 "cases": None if self.cases is None else [dict(c) for c in self.cases],
-                "replan_scales": list(self.replan_scales), "keep_samples": self.keep_samples}
+                "replan_scales": list(self.replan_scales), "keep_samples": self.keep_samples,
+                "warm_start": self.warm_start}
 
     @classmethod
     def from_dict(cls, data: Any, root: Path | None = None) -> SweepSpec:
@@ -202,7 +207,10 @@ class SweepSpec:
         keep = data.get("keep_samples", True)
         if not isinstance(keep, bool):
             raise InputError("keep_samples", keep, "true or false")
-        return cls(base, axes, cases, _scales(data.get("replan")), keep)
+        warm = data.get("warm_start", False)
+        if not isinstance(warm, bool):
+            raise InputError("warm_start", warm, "true or false")
+        return cls(base, axes, cases, _scales(data.get("replan")), keep, warm)
 
     @classmethod
     def load(cls, path: str | Path) -> SweepSpec:

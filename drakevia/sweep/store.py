@@ -36,7 +36,10 @@ _COLUMNS = (("key", "TEXT PRIMARY KEY"), ("sweep", "TEXT NOT NULL"), ("case_inde
             ("vz", "REAL"), ("objective", "REAL"), ("cost", "REAL"), ("max_violation", "REAL"),
             ("violations", "TEXT"), ("solve_time_s", "REAL"), ("sip_rounds", "INTEGER"), ("status", "TEXT"),
             ("reason", "TEXT"), ("wall_s", "REAL"), ("ended_at", "REAL"), ("worker", "TEXT"),
-            ("drakevia_version", "TEXT"), ("finished_at", "REAL"), ("plan", "BLOB"))
+            ("drakevia_version", "TEXT"), ("finished_at", "REAL"), ("plan", "BLOB"),
+            # added after the first stores were written (``_setup`` adds them to an older store)
+            ("iterations", "INTEGER"), ("warm", "TEXT"), ("warm_from", "TEXT"), ("warm_reason", "TEXT"),
+            ("warm_s", "REAL"))
 _FIXED = tuple(name for name, _ in _COLUMNS)
 
 
@@ -123,6 +126,10 @@ class Store:
             con.execute("CREATE TABLE IF NOT EXISTS sweeps (id TEXT PRIMARY KEY, definition TEXT NOT NULL, "
                         "added_at REAL NOT NULL)")
             con.execute(f"CREATE TABLE IF NOT EXISTS results ({', '.join(f'{n} {t}' for n, t in _COLUMNS)})")
+            present = {r[1] for r in con.execute("PRAGMA table_info(results)")}
+            for name, kind in _COLUMNS:
+                if name not in present:  # a store written by an earlier drakevia
+                    con.execute(f"ALTER TABLE results ADD COLUMN {name} {kind}")
             con.execute("INSERT OR IGNORE INTO meta VALUES ('format', ?)", (FORMAT,))
             con.execute("INSERT OR IGNORE INTO meta VALUES ('columns', '[]')")
             have = json.loads(con.execute("SELECT value FROM meta WHERE key = 'columns'").fetchone()[0])
@@ -147,6 +154,10 @@ class Store:
         """The stored plan of ``key`` (zlib-compressed KickPlan JSON), or None if no such row."""
         row = self._con.execute("SELECT plan FROM results WHERE key = ?", (key,)).fetchone()
         return None if row is None else row[0]
+
+    def succeeded(self) -> set[str]:
+        """The keys of the stored plans (not re-plans) that succeeded."""
+        return {r[0] for r in self._con.execute("SELECT key FROM results WHERE stage = 'plan' AND success")}
 
     def add(self, rows: Iterable[dict[str, Any]], sweep: str) -> int:
         """Write rows in one transaction; a key already stored is left as it is. Returns rows written."""
@@ -185,7 +196,10 @@ def load(store: str | Path, plans: bool = False) -> pd.DataFrame:
 
     Columns: the inputs (one per axis, by dotted name), then key, stage, parent, scale,
     kind, success, vx, vy, vz, objective, cost, max_violation, solve_time_s, sip_rounds,
-    status, reason, ... With ``plans=True`` also ``plan``: the plan JSON as a dict.
+    status, reason, ..., iterations, and the warm start: ``warm`` (None: a cold start;
+    "used": warm-started from the plan ``warm_from``; "failed": that warm start failed, after
+    ``warm_s`` s, for ``warm_reason``, and the row is the cold re-run). With ``plans=True`` also
+    ``plan``: the plan JSON as a dict.
     """
     import pandas as pd
 
@@ -196,7 +210,8 @@ def load(store: str | Path, plans: bool = False) -> pd.DataFrame:
     columns = json.loads(meta["columns"])
     con = sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True)
     try:
-        wanted = [*columns, *(n for n in _FIXED if plans or n != "plan")]
+        present = {r[1] for r in con.execute("PRAGMA table_info(results)")}  # older stores lack some
+        wanted = [*columns, *(n for n in _FIXED if (plans or n != "plan") and n in present)]
         frame = pd.read_sql_query(f"SELECT {', '.join(_quote(n) for n in wanted)} FROM results "
                                   "ORDER BY sweep, case_index, stage, scale", con)
     finally:

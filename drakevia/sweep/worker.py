@@ -34,11 +34,14 @@ _ONE_AT_A_TIME = threading.Lock()
 @dataclass(frozen=True)
 class Task:
     """One case to run: ``todo`` the keys still missing from the store; ``source_plan`` the
-    stored plan (zlib-compressed JSON) when only its re-plans are missing."""
+    stored plan (zlib-compressed JSON) when only its re-plans are missing; ``warm_from`` and
+    ``warm_x`` the key and X of the solved neighbour to warm-start the plan from (None: cold)."""
 
     case: PlanCase
     todo: frozenset[str]
     source_plan: bytes | None = None
+    warm_from: str | None = None
+    warm_x: tuple[float, ...] | None = None
 
 
 class _Skipped(Exception):
@@ -101,8 +104,10 @@ def _row(key: str, case: PlanCase, scale: float | None, kick: KickPlan | None, w
     row.update(success=bool(kick.success), vx=v[0], vy=v[1], vz=v[2], objective=objective(row["kind"], v),
                cost=float(kick.cost), max_violation=float(max(kick.max_violation.values())),
                violations=dict(kick.max_violation), solve_time_s=float(kick.solve_time_s),
-               sip_rounds=int(kick.sip_rounds), status=kick.status, reason=_reason(kick),
-               plan=_pack(_plan_dict(kick), keep))
+               sip_rounds=int(kick.sip_rounds), iterations=int(kick.iterations), status=kick.status,
+               reason=_reason(kick), plan=_pack(_plan_dict(kick), keep))
+    if scale is None and kick.success:  # X of a solved plan: what a warm start of its neighbours needs
+        row["x"] = [float(c) for c in kick.x()]
     return row
 
 
@@ -128,20 +133,40 @@ def _replan_rows(task: Task, kick: KickPlan | None, keep: bool) -> list[dict[str
 
 def run_task(task: Task, keep_samples: bool = True) -> list[dict[str, Any]]:
     """Plan one case (if its plan is missing) and its missing re-plans; one row each."""
-    from drakevia import KickPlan, KickSpec, load_model, plan
+    from drakevia import KickPlan
 
     case, rows, kick = task.case, [], None
     if task.source_plan is not None:
         kick = KickPlan.from_dict(json.loads(zlib.decompress(task.source_plan)))
     elif case.key in task.todo:
         t0 = time.perf_counter()
-        try:
-            spec = KickSpec.from_dict(case.spec)
-            kick = plan(spec, load_model(spec.robot), raise_on_failure=False)
-            rows.append(_row(case.key, case, None, kick, time.perf_counter() - t0, keep_samples))
-        except Exception as exc:  # noqa: BLE001 - a failed case is a row with its reason, not a crash
-            rows.append(_row(case.key, case, None, None, time.perf_counter() - t0, keep_samples, exc))
+        warm: dict[str, Any] = {}
+        if task.warm_x is not None:
+            kick, error = _attempt(case, task.warm_x)
+            if kick is not None and kick.success:
+                return [{**_row(case.key, case, None, kick, time.perf_counter() - t0, keep_samples),
+                         "warm": "used", "warm_from": task.warm_from},
+                        *_replan_rows(task, kick, keep_samples)]
+            # A warm start that fails is re-run cold: the stored outcome is the cold start's, and the
+            # row says that the warm start failed (and how), so that it never hides a feasible case.
+            reason = str(error).splitlines()[0][:500] if kick is None else _reason(kick)
+            warm = {"warm": "failed", "warm_from": task.warm_from, "warm_s": time.perf_counter() - t0,
+                    "warm_reason": f"{type(error).__name__ if kick is None else kick.status}: {reason}"}
+        kick, error = _attempt(case, None)
+        wall = time.perf_counter() - t0
+        rows.append({**_row(case.key, case, None, kick, wall, keep_samples, error), **warm})
     return rows + _replan_rows(task, kick, keep_samples)
+
+
+def _attempt(case: PlanCase, initial_x: tuple[float, ...] | None) -> tuple[KickPlan | None, Exception | None]:
+    """Plan a case (cold, or warm-started from ``initial_x``): the plan, or the exception it raised."""
+    from drakevia import KickSpec, load_model, plan
+
+    try:
+        spec = KickSpec.from_dict(case.spec)
+        return plan(spec, load_model(spec.robot), raise_on_failure=False, initial_x=initial_x), None
+    except Exception as exc:  # noqa: BLE001 - a failed case is a row with its reason, not a crash
+        return None, exc
 
 
 def run_chunk(tasks: list[Task], keep_samples: bool = True) -> list[dict[str, Any]]:
