@@ -13,8 +13,16 @@ throughput. Overheads:
 - scheduler round trip per task: Dask's own cost, from many empty tasks on the same
   cluster, divided by the chunk size it is per case.
 
+Warm starts (``--warm``): the ``--warm-sweep`` file (default: 40 ground kicks,
+``examples/hoap3_warm_start.yaml``) planned twice into fresh stores on the same workers,
+cold and ``--warm-start``; printed: the plan time and solver iterations saved, and every
+case whose success differs between the two runs (in either direction).
+
 With ``--doc`` the figures replace the sweep section of docs/benchmarks.md (between
-its markers) and the maps of the first run go to ``--maps``.
+its markers) and the maps of the first run go to ``--maps`` (``docs/figures`` puts the
+pictures the section shows there)::
+
+    python bench/bench_sweep.py --warm --maps docs/figures --doc docs/benchmarks.md
 """
 
 from __future__ import annotations
@@ -65,7 +73,8 @@ def gaps_s(frame) -> list[float]:
     return out
 
 
-def run(sweep_path: Path, workers: int, chunk: int | None, limit: int | None, store: Path):
+def run(sweep_path: Path, workers: int, chunk: int | None, limit: int | None, store: Path,
+        warm: bool = False):
     from drakevia.sweep import RunOptions, SweepSpec, run_sweep
 
     sweep = SweepSpec.load(sweep_path)
@@ -75,8 +84,48 @@ def run(sweep_path: Path, workers: int, chunk: int | None, limit: int | None, st
         sweep = SweepSpec(sweep.base, (), tuple(c.inputs for c in expand(sweep)[:limit]), sweep.replan_scales,
                           sweep.keep_samples)
     load = os.getloadavg()[0]
-    report = run_sweep(sweep, store, RunOptions(workers=workers, chunk_size=chunk, progress=True))
+    report = run_sweep(sweep, store, RunOptions(workers=workers, chunk_size=chunk, progress=True,
+                                                warm_start=warm))
     return report, load
+
+
+def _cases(frame) -> str:
+    return ", ".join(str(int(i)) for i in sorted(frame["case_index"])) or "none"
+
+
+def warm_comparison(sweep_path: Path, workers: int, tmp: Path) -> list[str]:
+    """Plan ``sweep_path`` cold, then warm-started, into fresh stores; the lines to print."""
+    from drakevia.sweep import load as load_rows
+
+    frames, reports = {}, {}
+    for mode in ("cold", "warm"):
+        store = tmp / f"{mode}.sqlite"
+        reports[mode], _ = run(sweep_path, workers, None, None, store, warm=mode == "warm")
+        frame = load_rows(store)
+        frames[mode] = frame[frame["stage"] == "plan"].set_index("key")
+    cold, warm = frames["cold"], frames["warm"].loc[frames["cold"].index]
+    t_cold, t_warm = cold["wall_s"].sum(), warm["wall_s"].sum()
+    it_cold, it_warm = cold["iterations"].sum(), warm["iterations"].sum()
+    both = cold["success"] & warm["success"]
+    rel = ((warm["objective"] - cold["objective"]).abs() / cold["objective"].abs().clip(lower=1e-9))[both]
+    failed = warm[warm["warm"] == "failed"]
+    label = sweep_path.relative_to(ROOT) if sweep_path.is_relative_to(ROOT) else sweep_path
+    return [
+        (f"warm starts (`{label}`, {len(cold)} plans, {workers} worker(s)): plan time (sum over the plans, "
+         f"failed warm attempts included) cold {t_cold:.1f} s, warm {t_warm:.1f} s: "
+         f"**{100 * (1 - t_warm / t_cold):.0f}% saved**; solver iterations cold {it_cold:.0f}, "
+         f"warm {it_warm:.0f} ({100 * (1 - it_warm / max(it_cold, 1)):.0f}% fewer); "
+         f"run wall time cold {reports['cold'].wall_s:.1f} s, warm {reports['warm'].wall_s:.1f} s; "
+         f"median plan cold {cold['wall_s'].median():.2f} s, warm {warm['wall_s'].median():.2f} s"),
+        (f"warm starts, outcomes: {int((warm['warm'] == 'used').sum())} plans warm-started and succeeded, "
+         f"{len(failed)} warm starts failed and were re-run cold ({int(failed['success'].sum())} of them "
+         f"then succeeded: cases {_cases(failed[failed['success']])}); feasible cold {int(cold['success'].sum())}, "
+         f"stored feasible warm {int(warm['success'].sum())}; success only cold: cases "
+         f"{_cases(cold[cold['success'] & ~warm['success']])}; only warm: cases "
+         f"{_cases(cold[~cold['success'] & warm['success']])}; objective differs by more than 1% in "
+         f"{int((rel > 0.01).sum())} of the {int(both.sum())} cases both solved "
+         f"(largest {100 * (rel.max() if len(rel) else 0.0):.1f}%: a different local optimum)"),
+    ]
 
 
 def main() -> None:
@@ -88,11 +137,15 @@ def main() -> None:
     parser.add_argument("--keep", help="keep the first run's store here")
     parser.add_argument("--maps", help="write the first run's maps into this directory")
     parser.add_argument("--doc", help="replace the sweep section of this Markdown file (docs/benchmarks.md)")
+    parser.add_argument("--warm", action="store_true", help="also compare cold and warm-started runs")
+    parser.add_argument("--warm-sweep", default=str(ROOT / "examples" / "hoap3_warm_start.yaml"))
+    parser.add_argument("--warm-workers", type=int, default=1, help="workers of the warm-start comparison")
+    parser.add_argument("--no-scaling", action="store_true", help="skip the 1- vs 2-worker runs")
     args = parser.parse_args()
 
-    lines, results = [], {}
+    lines, results, maps = [], {}, {}
     with tempfile.TemporaryDirectory() as tmp:
-        for k, n in enumerate(args.workers):
+        for k, n in enumerate([] if args.no_scaling else args.workers):
             store = Path(tmp) / f"w{n}.sqlite"
             report, load = run(Path(args.sweep), n, args.chunk, args.limit, store)
             rt = scheduler_round_trip_s(n)
@@ -100,7 +153,7 @@ def main() -> None:
 
             frame = load_rows(store)
             results[n] = report
-            gap = statistics.median(gaps_s(frame))
+            gap = statistics.median(gaps_s(frame) or [float("nan")])  # nan: no worker ran two cases
             case = frame[frame["status"] != "skipped"]["wall_s"]
             line = (f"{n} worker(s): {report.written} cases ({report.failed} failed) in {report.wall_s:.1f} s "
                     f"(+{report.startup_s:.1f} s cluster start), {report.written / report.wall_s:.3f} cases/s; "
@@ -120,17 +173,35 @@ def main() -> None:
                 if args.maps:
                     from drakevia.sweep import write_maps
 
-                    for path in write_maps(store, args.maps).values():
+                    maps = write_maps(store, args.maps)
+                    for path in maps.values():
                         print(f"wrote {path}")
-    if 1 in results and 2 in results:
-        speedup = (results[2].written / results[2].wall_s) / (results[1].written / results[1].wall_s)
-        lines.append(f"throughput 2 workers / 1 worker: {speedup:.2f}x")
-        print(lines[-1])
+        if 1 in results and 2 in results:
+            speedup = (results[2].written / results[2].wall_s) / (results[1].written / results[1].wall_s)
+            lines.append(f"throughput 2 workers / 1 worker: **{speedup:.2f}x** (the issue asks >= 1.7x)")
+            print(lines[-1])
+        if args.warm:
+            for line in warm_comparison(Path(args.warm_sweep), args.warm_workers, Path(tmp)):
+                print(line, flush=True)
+                lines.append(line)
     if args.doc:
-        _update_doc(Path(args.doc), lines, args)
+        _update_doc(Path(args.doc), lines, args, maps)
 
 
-def _update_doc(doc: Path, lines: list[str], args: argparse.Namespace) -> None:
+def _map_section(doc: Path, maps: dict) -> list[str]:
+    """The first run's maps as pictures (paths relative to the doc) and its summary, one level down."""
+    out = []
+    for name, path in maps.items():
+        path = Path(path).resolve()
+        if path.suffix == ".png":
+            out.append(f"![{name}]({os.path.relpath(path, doc.resolve().parent)})")
+        elif path.suffix == ".md":
+            out += ["", *(("##" + line) if line.startswith("#") else line
+                          for line in path.read_text().splitlines())]
+    return out
+
+
+def _update_doc(doc: Path, lines: list[str], args: argparse.Namespace, maps: dict) -> None:
     import drakevia
 
     text = doc.read_text() if doc.exists() else ""
@@ -139,9 +210,10 @@ def _update_doc(doc: Path, lines: list[str], args: argparse.Namespace) -> None:
              f"`{Path(args.sweep).relative_to(ROOT) if Path(args.sweep).is_relative_to(ROOT) else args.sweep}`, "
              f"each run into a fresh store on an embedded LocalCluster of single-threaded worker processes."), "",
             (f"Machine: nproc {os.cpu_count()}, {platform.processor() or platform.machine()}, python "
-             f"{platform.python_version()}, drakevia {drakevia.__version__}; shared with other engineers' jobs "
-             "while it ran (the load average is given per run)."), "",
-            *[f"- {line}" for line in lines], "", END]
+             f"{platform.python_version()}, drakevia {drakevia.__version__}, dask/distributed "
+             f"{_version('distributed')}; the load average before each run is given with it (other jobs "
+             "on the machine slow a run down)."), "",
+            *[f"- {line}" for line in lines], "", *_map_section(doc, maps), "", END]
     block = "\n".join(body)
     if BEGIN in text:
         text = re.sub(re.escape(BEGIN) + r".*?" + re.escape(END), lambda _: block, text, flags=re.DOTALL)
@@ -149,6 +221,12 @@ def _update_doc(doc: Path, lines: list[str], args: argparse.Namespace) -> None:
         text = text.rstrip("\n") + "\n\n" + block + "\n"
     doc.write_text(text)
     print(f"updated {doc}")
+
+
+def _version(name: str) -> str:
+    from importlib.metadata import version
+
+    return version(name)
 
 
 if __name__ == "__main__":

@@ -154,10 +154,11 @@ def _stop(proc: subprocess.Popen) -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(reason="on a loaded machine the second dask worker may join after the sweep started "
-                          "('on 1 worker threads'); see the session note", strict=False)
 def test_the_cluster_path_for_real(local_run, tmp_path):
-    """`dask scheduler` and `dask worker` processes on 127.0.0.1, the sweep through --scheduler."""
+    """`dask scheduler` and `dask worker` processes on 127.0.0.1, the sweep through --scheduler.
+
+    ``--wait-workers 2``: on a loaded machine the second worker process may join seconds after
+    the first; the sweep waits for both (up to --connect-timeout) before it submits."""
     sweep, local_store, _ = local_run
     port = _free_port()
     address = f"tcp://127.0.0.1:{port}"
@@ -172,9 +173,9 @@ def test_the_cluster_path_for_real(local_run, tmp_path):
                                   stdout=log, stderr=subprocess.STDOUT, env=os.environ.copy())
         store = tmp_path / "cluster.sqlite"
         proc = cli("sweep", str(sweep), "--store", str(store), "--scheduler", address, "--no-progress",
-                   timeout=420)
+                   "--wait-workers", "2", "--connect-timeout", "300", timeout=720)
         assert proc.returncode == 0, proc.stderr + (tmp_path / "dask.log").read_text()[-3000:]
-        assert "on 2 worker threads" in proc.stdout
+        assert "on 2 worker threads (2 worker processes ran cases)" in proc.stdout, proc.stdout
         same_rows(rows(local_store), rows(store))
         workers = {r["worker"] for r in rows(store).values() if r["status"] != "skipped"}
         assert len(workers) == 2 and all(w.split(":")[1] != str(os.getpid()) for w in workers)
@@ -392,6 +393,24 @@ def test_ctrl_c_exits_130_and_keeps_the_finished_rows(tmp_path):
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130 and "drakevia: interrupted" in err and "Traceback" not in err, err
     assert 1 <= _count(store) < 4
+
+
+@pytest.mark.slow
+def test_a_scheduler_without_enough_workers_is_a_clear_error_and_no_store(tmp_path):
+    """--wait-workers 1 on a scheduler with no worker: one clear line once --connect-timeout is up."""
+    sweep = write(tmp_path / "one.yaml", {"base": "1-a", "axes": {"ball.distance_m": [0.5]}})
+    port = _free_port()
+    log = (tmp_path / "dask.log").open("w")
+    scheduler = subprocess.Popen([sys.executable, "-m", "dask", "scheduler", "--host", "127.0.0.1", "--port",
+                                  str(port), "--no-dashboard"], stdout=log, stderr=subprocess.STDOUT)
+    try:
+        proc = cli("sweep", str(sweep), "--store", str(tmp_path / "s.sqlite"), "--scheduler",
+                   f"tcp://127.0.0.1:{port}", "--connect-timeout", "15", timeout=300)
+        _clean_failure(proc, "--wait-workers = 1", "the 0 worker(s) that joined")
+    finally:
+        _stop(scheduler)
+        log.close()
+    assert not (tmp_path / "s.sqlite").exists()
 
 
 def test_an_unreachable_scheduler_is_a_clear_error_and_no_store(tmp_path):

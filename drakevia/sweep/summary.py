@@ -73,6 +73,27 @@ def _extremes(plans: Any, columns: list[str]) -> list[str]:
     return lines
 
 
+def _warm_section(plans: Any, columns: list[str]) -> list[str]:
+    """What the warm starts did, and every case whose success a warm start alone would have changed."""
+    if "warm" not in plans or plans["warm"].isna().all():
+        return []
+    used, failed = plans[plans["warm"] == "used"], plans[plans["warm"] == "failed"]
+    rescued = failed[failed["success"]]
+    lines = ["", "## Warm starts", "",
+             (f"{len(used) + len(failed)} of {len(plans)} plans started from the X of their nearest solved "
+              f"neighbour; {len(used)} of them succeeded. {len(failed)} failed and were re-run cold: "
+              + (f"{len(rescued)} of these succeeded cold, so a warm start alone would have changed their "
+                 "success (the rows hold the cold plans):" if len(rescued) else
+                 "none of these succeeded cold, so no failure was caused by a warm start."))]
+    for _, row in rescued.iterrows():
+        lines.append(f"- case {row['case_index']} ({_inputs(row, columns)}): warm start failed "
+                     f"({row['warm_reason']}), cold start succeeded")
+    lines += ["", "The stored outcome of every failure is a cold start's. A warm-started success is a "
+              "verified plan, but whether a cold start would also succeed there is not checked in the sweep "
+              "(`python bench/bench_sweep.py --warm` compares whole cold and warm runs)."]
+    return lines
+
+
 def summary_markdown(frame: Any, axes: Any) -> str:
     """The summary of a store's rows (``drakevia.sweep.load``) for the map axes ``axes``."""
     plans, replans = frame[frame["stage"] == "plan"], frame[frame["stage"] == "replan"]
@@ -92,6 +113,7 @@ def summary_markdown(frame: Any, axes: Any) -> str:
         lines += ["", "## Why cases failed", "", "| stage | status | cases |", "|---|---|---|"]
         for (stage, status), n in failed.groupby(["stage", "status"]).size().items():
             lines.append(f"| {stage} | {status} | {n} |")
+    lines += _warm_section(plans, shown)
     if len(replans):
         lines += ["", "## Re-plans (Eq. 10)", "", "| scale | feasible | median time (s) |", "|---|---|---|"]
         for scale, part in replans.groupby("scale", sort=True):

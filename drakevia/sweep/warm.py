@@ -75,6 +75,7 @@ class Frontier:
         if not len(self.pending):
             return
         d = self._distances(case)
+        d[[t.case.key == case.key for t in self.pending]] = np.inf  # never a case's own source
         nearer = d < self._best
         self._best = np.where(nearer, d, self._best)
         self._claim = np.minimum(self._claim, d)
