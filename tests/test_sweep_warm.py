@@ -99,6 +99,8 @@ def test_a_failed_warm_start_is_rerun_cold_and_reported(tmp_path):
 def test_a_warm_started_sweep(tmp_path):
     """Warm starts through a LocalCluster: neighbours start from solved X, an out-of-reach ball still
     fails as unreachable, the rows agree with cold plans, and a rerun computes nothing."""
+    import pandas as pd
+
     from drakevia import KickSpec, load_model, plan
     from drakevia.sweep import RunOptions, load, run_sweep
     from drakevia.sweep.store import Store
@@ -109,7 +111,7 @@ def test_a_warm_started_sweep(tmp_path):
     report = run_sweep(spec, store, RunOptions(workers=1, progress=False))
     assert report.written == 3 and report.warm_used + report.warm_failed == 2
     frame = load(store).set_index("case_index")
-    assert frame.loc[0, "warm"] is None  # the first case has no solved neighbour
+    assert pd.isna(frame.loc[0, "warm"])  # the first case has no solved neighbour: a cold start
     assert frame.loc[1, "warm"] == "used" and frame.loc[1, "warm_from"] == cases[0].key
     far = frame.loc[2]  # d = 50 cm: the warm guess checks reach, like the automatic one
     assert not far["success"] and far["status"] == "UnreachableError" and far["warm"] == "failed"
