@@ -53,6 +53,7 @@ def test_the_nearest_solved_neighbour_in_normalised_space():
         assert (task.warm_x is None) == (task.case.inputs["impact.kind"] == "air")
 
 
+@pytest.mark.slow
 def test_plan_from_its_own_solution_stays_there_and_a_bad_x_is_named():
     from drakevia import experiment_spec, load_model, plan
 
@@ -70,6 +71,7 @@ def test_plan_from_its_own_solution_stays_there_and_a_bad_x_is_named():
             plan(spec, model, initial_x=bad)
 
 
+@pytest.mark.slow
 def test_a_failed_warm_start_is_rerun_cold_and_reported(tmp_path):
     """A warm start that cannot run (X of another layout) fails; the cold re-run plans the case,
     the row says so, and the summary names the case."""

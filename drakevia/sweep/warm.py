@@ -15,16 +15,14 @@ from __future__ import annotations
 import json
 import zlib
 from dataclasses import replace
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from drakevia.sweep.cases import PlanCase
+from drakevia.sweep.collect import Collector
 from drakevia.sweep.store import Store
 from drakevia.sweep.worker import Task
-
-if TYPE_CHECKING:
-    from drakevia.sweep.engine import _Collector
 
 __all__ = ["Frontier", "run_warm", "solved_in_store"]
 
@@ -114,7 +112,7 @@ def solved_in_store(store: Store, cases: list[PlanCase]) -> list[tuple[PlanCase,
     return out
 
 
-def run_warm(collector: _Collector, cases: list[PlanCase], tasks: list[Task]) -> None:
+def run_warm(collector: Collector, cases: list[PlanCase], tasks: list[Task]) -> None:
     """Run ``tasks`` one case per Dask task, as many at a time as the cluster has threads, each
     new plan warm-started from the nearest plan solved so far (in the store or in this run)."""
     later = [t for t in tasks if t.case.key not in t.todo]  # only re-plans missing: nothing to warm
