@@ -423,4 +423,6 @@ def test_an_unreachable_scheduler_is_a_clear_error_and_no_store(tmp_path):
         run_sweep(sweep, tmp_path / "s.sqlite", RunOptions(scheduler=address, connect_timeout_s=3))
     with pytest.raises(InputError, match="no --workers with --scheduler"):
         run_sweep(sweep, tmp_path / "s.sqlite", RunOptions(scheduler=address, workers=2))
+    with pytest.raises(InputError, match="--chunk = 4 is invalid: expected 1 or none with warm starts"):
+        run_sweep(sweep, tmp_path / "s.sqlite", RunOptions(chunk_size=4, warm_start=True))
     assert not (tmp_path / "s.sqlite").exists()

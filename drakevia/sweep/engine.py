@@ -119,6 +119,10 @@ def run_sweep(sweep: SweepSpec, store_path: str | Path, options: RunOptions | No
     options = options or RunOptions()
     if options.chunk_size is not None and (not isinstance(options.chunk_size, int) or options.chunk_size < 1):
         raise InputError("--chunk", options.chunk_size, "a whole number of cases per task >= 1")
+    warm = options.warm_start or sweep.warm_start
+    if warm and options.chunk_size not in (None, 1):
+        raise InputError("--chunk", options.chunk_size, "1 or none with warm starts (each plan is submitted "
+                         "alone, once its nearest neighbour may be solved)")
     cases = expand(sweep)
     sid = sweep_id(cases)
     path = Path(store_path)
@@ -134,7 +138,7 @@ def run_sweep(sweep: SweepSpec, store_path: str | Path, options: RunOptions | No
             tasks, report.already_done = _pending(cases, store)
             report.threads = sum(client.nthreads().values())
             report.startup_s = time.perf_counter() - t0
-            if tasks and (options.warm_start or sweep.warm_start):
+            if tasks and warm:
                 from drakevia.sweep.warm import run_warm
 
                 report.chunk_size = 1
