@@ -48,6 +48,7 @@ class Frontier:
         span = values.max(axis=0) - values.min(axis=0) if len(cases) else np.ones(0)
         self._scale = np.where(span > 0, span, 1.0)
         self.pending = list(tasks)
+        self._index = {t.case.key: k for k, t in enumerate(tasks)}
         self._xy = np.array([self._coords(t.case) for t in tasks]).reshape(len(tasks), len(self._numeric))
         self._groups: dict[str, int] = {}
         self._group = np.array([self._gid(t.case) for t in tasks], int)
@@ -73,7 +74,8 @@ class Frontier:
         if not len(self.pending):
             return
         d = self._distances(case)
-        d[[t.case.key == case.key for t in self.pending]] = np.inf  # never a case's own source
+        if case.key in self._index:  # never a case's own source
+            d[self._index[case.key]] = np.inf
         nearer = d < self._best
         self._best = np.where(nearer, d, self._best)
         self._claim = np.minimum(self._claim, d)
