@@ -93,13 +93,15 @@ def _cases(frame) -> str:
     return ", ".join(str(int(i)) for i in sorted(frame["case_index"])) or "none"
 
 
-def warm_comparison(sweep_path: Path, workers: int, tmp: Path) -> list[str]:
-    """Plan ``sweep_path`` cold, then warm-started, into fresh stores; the lines to print."""
+def warm_comparison(sweep_path: Path, workers: int, tmp: Path, keep: Path | None = None) -> list[str]:
+    """Plan ``sweep_path`` cold, then warm-started, into fresh stores (in ``keep`` if given); the lines
+    to print."""
     from drakevia.sweep import load as load_rows
 
     frames, reports = {}, {}
     for mode in ("cold", "warm"):
-        store = tmp / f"{mode}.sqlite"
+        store = (keep or tmp) / f"warm_comparison_{mode}.sqlite"
+        store.unlink(missing_ok=True)
         reports[mode], _ = run(sweep_path, workers, None, None, store, warm=mode == "warm")
         frame = load_rows(store)
         frames[mode] = frame[frame["stage"] == "plan"].set_index("key")
@@ -107,7 +109,10 @@ def warm_comparison(sweep_path: Path, workers: int, tmp: Path) -> list[str]:
     t_cold, t_warm = cold["wall_s"].sum(), warm["wall_s"].sum()
     it_cold, it_warm = cold["iterations"].sum(), warm["iterations"].sum()
     both = cold["success"] & warm["success"]
-    rel = ((warm["objective"] - cold["objective"]).abs() / cold["objective"].abs().clip(lower=1e-9))[both]
+    # signed: the objective (V_x, or 2 V_x V_z / g) is maximised, so > 0 is a better local optimum
+    signed = ((warm["objective"] - cold["objective"]) / cold["objective"].abs().clip(lower=1e-9))[both]
+    rel = signed.abs()
+    up, down = signed[signed > 0.01], signed[signed < -0.01]
     failed = warm[warm["warm"] == "failed"]
     label = sweep_path.relative_to(ROOT) if sweep_path.is_relative_to(ROOT) else sweep_path
     return [
@@ -123,8 +128,10 @@ def warm_comparison(sweep_path: Path, workers: int, tmp: Path) -> list[str]:
          f"stored feasible warm {int(warm['success'].sum())}; success only cold: cases "
          f"{_cases(cold[cold['success'] & ~warm['success']])}; only warm: cases "
          f"{_cases(cold[~cold['success'] & warm['success']])}; objective differs by more than 1% in "
-         f"{int((rel > 0.01).sum())} of the {int(both.sum())} cases both solved "
-         f"(largest {100 * (rel.max() if len(rel) else 0.0):.1f}%: a different local optimum)"),
+         f"{int((rel > 0.01).sum())} of the {int(both.sum())} cases both solved (a different local "
+         f"optimum): higher warm in {len(up)} (up to {100 * (up.max() if len(up) else 0.0):.1f}%), "
+         f"lower warm in {len(down)} (down to {100 * (down.min() if len(down) else 0.0):.1f}%; cases "
+         f"{_cases(cold.loc[down.index])}); median change {100 * signed.median():+.2f}%"),
     ]
 
 
@@ -140,6 +147,7 @@ def main() -> None:
     parser.add_argument("--warm", action="store_true", help="also compare cold and warm-started runs")
     parser.add_argument("--warm-sweep", default=str(ROOT / "examples" / "hoap3_warm_start.yaml"))
     parser.add_argument("--warm-workers", type=int, default=1, help="workers of the warm-start comparison")
+    parser.add_argument("--keep-warm", help="keep the comparison's two stores in this directory")
     parser.add_argument("--no-scaling", action="store_true", help="skip the 1- vs 2-worker runs")
     args = parser.parse_args()
 
@@ -181,7 +189,8 @@ def main() -> None:
             lines.append(f"throughput 2 workers / 1 worker: **{speedup:.2f}x** (the issue asks >= 1.7x)")
             print(lines[-1])
         if args.warm:
-            for line in warm_comparison(Path(args.warm_sweep), args.warm_workers, Path(tmp)):
+            keep = Path(args.keep_warm) if args.keep_warm else None
+            for line in warm_comparison(Path(args.warm_sweep), args.warm_workers, Path(tmp), keep):
                 print(line, flush=True)
                 lines.append(line)
     if args.doc:

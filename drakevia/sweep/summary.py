@@ -89,7 +89,8 @@ def _warm_section(plans: Any, columns: list[str]) -> list[str]:
         lines.append(f"- case {row['case_index']} ({_inputs(row, columns)}): warm start failed "
                      f"({row['warm_reason']}), cold start succeeded")
     lines += ["", "The stored outcome of every failure is a cold start's. A warm-started success is a "
-              "verified plan, but whether a cold start would also succeed there is not checked in the sweep "
+              "verified plan, but it may be another local optimum than a cold start's (a higher or lower "
+              "objective), and whether a cold start would also succeed there is not checked in the sweep "
               "(`python bench/bench_sweep.py --warm` compares whole cold and warm runs)."]
     return lines
 
