@@ -166,7 +166,7 @@ def main() -> None:
             line = (f"{n} worker(s): {report.written} cases ({report.failed} failed) in {report.wall_s:.1f} s "
                     f"(+{report.startup_s:.1f} s cluster start), {report.written / report.wall_s:.3f} cases/s; "
                     f"median case {case.median():.2f} s (mean {case.mean():.2f} s); "
-                    f"between two cases a worker idles {gap * 1000:.0f} ms (median; "
+                    f"per-case overhead: between two cases a worker idles {gap * 1000:.0f} ms (median; "
                     f"{100 * gap / case.mean():.1f}% of a mean case); "
                     f"all engine time (start-up imports, idle tail) {report.overhead_per_case_s * 1000:.0f} ms per case "
                     f"({100 * report.overhead_per_case_s / case.mean():.1f}%); "
