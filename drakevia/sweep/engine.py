@@ -14,15 +14,16 @@ import math
 import os
 import time
 from collections.abc import Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from drakevia.errors import InputError
 from drakevia.sweep.cases import PlanCase, expand, sweep_id
+from drakevia.sweep.collect import Collector, SweepReport
 from drakevia.sweep.spec import SweepSpec
 from drakevia.sweep.store import Store
-from drakevia.sweep.worker import Task, run_chunk
+from drakevia.sweep.worker import Task
 
 __all__ = ["RunOptions", "SweepReport", "run_sweep"]
 
@@ -36,7 +37,11 @@ class RunOptions:
     chunk_size: cases per Dask task (default: chosen from the cases per worker, at most 8).
     append: add this sweep's cases to a store made by another sweep.
     progress: show a progress bar on stderr.
-    connect_timeout_s: how long to wait for the scheduler and its first worker.
+    connect_timeout_s: how long to wait for the scheduler and its workers.
+    wait_workers: with ``scheduler``, wait (up to ``connect_timeout_s``) until this many
+        workers have joined before submitting (workers joining later still take cases).
+    warm_start: start each plan from the X of its nearest solved neighbour
+        (``drakevia.sweep.warm``); also set by the sweep file's ``warm_start: true``.
     """
 
     scheduler: str | None = None
@@ -45,40 +50,8 @@ class RunOptions:
     append: bool = False
     progress: bool = True
     connect_timeout_s: float = 60.0
-
-
-@dataclass
-class SweepReport:
-    """What a run did. ``busy_s`` sums the in-task time of the cases computed in this run,
-    so ``wall_s * threads - busy_s`` is what the engine cost beyond planning."""
-
-    store: Path
-    sweep: str
-    cases: int
-    already_done: int
-    written: int = 0
-    failed: int = 0
-    lost: int = 0
-    wall_s: float = 0.0
-    startup_s: float = 0.0
-    threads: int = 0
-    chunk_size: int = 0
-    busy_s: float = 0.0
-    errors: list[str] = field(default_factory=list)
-
-    @property
-    def overhead_per_case_s(self) -> float:
-        """Engine time per computed case: (wall x threads - busy) / cases, in s."""
-        return (self.wall_s * self.threads - self.busy_s) / max(self.written, 1)
-
-    def summary(self) -> str:
-        """One line for the terminal: cases stored, computed, failed and lost, wall time and chunking."""
-        if not self.written and not self.lost:
-            return f"sweep {self.sweep}: all {self.cases} cases already stored, nothing to compute"
-        return (f"sweep {self.sweep}: {self.cases} cases, {self.already_done} already stored, "
-                f"{self.written} computed ({self.failed} failed) in {self.wall_s:.1f} s on {self.threads} "
-                f"worker threads, chunks of {self.chunk_size}"
-                + (f"; {self.lost} lost to worker failures, rerun to complete" if self.lost else ""))
+    wait_workers: int = 1
+    warm_start: bool = False
 
 
 @contextlib.contextmanager
@@ -95,7 +68,7 @@ def _client(options: RunOptions) -> Iterator[Any]:
             raise InputError("--scheduler", options.scheduler,
                              f"a reachable Dask scheduler such as tcp://127.0.0.1:8786 ({exc})") from None
         with client:
-            client.wait_for_workers(1, timeout=options.connect_timeout_s)
+            _wait_for_workers(client, options)
             yield client
         return
     n = options.workers if options.workers is not None else (os.cpu_count() or 1)
@@ -105,6 +78,18 @@ def _client(options: RunOptions) -> Iterator[Any]:
                        dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR) as cluster,
           Client(cluster) as client):
         yield client
+
+
+def _wait_for_workers(client: Any, options: RunOptions) -> None:
+    n = options.wait_workers
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise InputError("--wait-workers", n, "a whole number of workers >= 1")
+    try:
+        client.wait_for_workers(n, timeout=options.connect_timeout_s)
+    except TimeoutError:
+        have = len(client.scheduler_info().get("workers", {}))
+        raise InputError("--wait-workers", n, f"at most the {have} worker(s) that joined {options.scheduler} "
+                         f"within {options.connect_timeout_s:g} s (or a longer --connect-timeout)") from None
 
 
 def _chunks(tasks: list[Task], size: int) -> list[list[Task]]:
@@ -134,6 +119,10 @@ def run_sweep(sweep: SweepSpec, store_path: str | Path, options: RunOptions | No
     options = options or RunOptions()
     if options.chunk_size is not None and (not isinstance(options.chunk_size, int) or options.chunk_size < 1):
         raise InputError("--chunk", options.chunk_size, "a whole number of cases per task >= 1")
+    warm = options.warm_start or sweep.warm_start
+    if warm and options.chunk_size not in (None, 1):
+        raise InputError("--chunk", options.chunk_size, "1 or none with warm starts (each plan is submitted "
+                         "alone, once its nearest neighbour may be solved)")
     cases = expand(sweep)
     sid = sweep_id(cases)
     path = Path(store_path)
@@ -149,50 +138,17 @@ def run_sweep(sweep: SweepSpec, store_path: str | Path, options: RunOptions | No
             tasks, report.already_done = _pending(cases, store)
             report.threads = sum(client.nthreads().values())
             report.startup_s = time.perf_counter() - t0
-            if tasks:
+            if tasks and warm:
+                from drakevia.sweep.warm import run_warm
+
+                report.chunk_size = 1
+                collector = Collector(client, store, sweep.keep_samples, report, options.progress)
+                run_warm(collector, cases, tasks)
+            elif tasks:
                 size = options.chunk_size or max(1, min(8, math.ceil(len(tasks) / (16 * report.threads))))
                 report.chunk_size = size
-                _submit_and_store(client, store, _chunks(tasks, size), sweep.keep_samples, report,
-                                  options.progress)
+                collector = Collector(client, store, sweep.keep_samples, report, options.progress)
+                collector.run([collector.submit(chunk) for chunk in _chunks(tasks, size)])
         finally:
             store.close()
     return report
-
-
-# ``client`` is a distributed.Client: Any, since dask is imported only inside the functions that use it.
-def _submit_and_store(client: Any, store: Store, chunks: list[list[Task]], keep: bool, report: SweepReport,
-                      progress: bool) -> None:
-    from distributed import as_completed
-    from tqdm import tqdm
-
-    todo = sum(len(t.todo) for chunk in chunks for t in chunk)
-    start = time.perf_counter()
-    futures = {client.submit(run_chunk, chunk, keep, pure=False,
-                             key=f"drakevia-sweep-{report.sweep}-{i}"): chunk
-               for i, chunk in enumerate(chunks)}
-    bar = tqdm(total=todo, unit="case", disable=not progress, dynamic_ncols=True, smoothing=0.1)
-    try:
-        remaining = todo
-        for future in as_completed(futures):
-            chunk = futures.pop(future)
-            try:
-                rows = future.result()
-            except Exception as exc:  # noqa: BLE001 - KilledWorker or a lost cluster: cases stay missing
-                n = sum(len(t.todo) for t in chunk)
-                report.lost += n
-                report.errors.append(f"{n} cases lost: {type(exc).__name__}: {exc}")
-                remaining -= n
-                bar.update(n)
-                continue
-            report.written += store.add(rows, report.sweep)
-            report.failed += sum(not r["success"] for r in rows)
-            report.busy_s += sum(r["wall_s"] for r in rows)
-            remaining -= len(rows)
-            bar.set_postfix(done=report.written, failed=report.failed, running=min(remaining, report.threads),
-                            refresh=False)
-            bar.update(len(rows))
-    finally:
-        bar.close()
-        for future in futures:
-            future.cancel()
-    report.wall_s = time.perf_counter() - start
