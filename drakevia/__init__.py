@@ -11,9 +11,7 @@ Drake, matplotlib and Meshcat only when a feature needs them.
 
 from __future__ import annotations
 
-from importlib import import_module
-from typing import Any
-
+from drakevia._lazy import lazy_attributes
 from drakevia.errors import (
     DrakeviaError,
     InputError,
@@ -66,14 +64,4 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str) -> Any:
-    """Load a public name on first access and keep it (so it keeps its type on every later access)."""
-    if name in _LAZY:
-        value = getattr(import_module(f"drakevia.{_LAZY[name]}"), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module 'drakevia' has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(__all__)
+__getattr__, __dir__ = lazy_attributes(__name__, _LAZY, __all__)

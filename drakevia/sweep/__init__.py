@@ -8,8 +8,7 @@ pandas nor Drake.
 
 from __future__ import annotations
 
-from importlib import import_module
-from typing import Any
+from drakevia._lazy import lazy_attributes
 
 __all__ = ["RunOptions", "SweepReport", "SweepSpec", "expand", "load", "load_plan", "run_sweep", "write_maps"]
 
@@ -17,13 +16,4 @@ _LAZY = {"RunOptions": "engine", "SweepReport": "engine", "run_sweep": "engine",
          "expand": "cases", "load": "store", "load_plan": "store", "write_maps": "maps"}
 
 
-def __getattr__(name: str) -> Any:
-    if name in _LAZY:
-        value = getattr(import_module(f"drakevia.sweep.{_LAZY[name]}"), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module 'drakevia.sweep' has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(__all__)
+__getattr__, __dir__ = lazy_attributes(__name__, _LAZY, __all__)
