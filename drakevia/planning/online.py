@@ -13,7 +13,11 @@ ball's contact point in the planned posture with the toe velocity asked (the
 original's, times ``speed_scale``), and among such motions the smoothest (least
 total jerk of the new piece) is chosen, under every constraint of Eq. 9 on
 [t0, tf] (the same semi-infinite loop, warm-started from the original's X with
-one pseudo-inverse step toward the moved contact point).
+Newton steps toward the moved contact point, started from the original's active
+set, on a small budget; ``drakevia.planning.online_loop``). It runs on
+``run_pipeline`` as plan() and replan() do, and like them the new piece carries the
+certificate for all t on [t0, tf] (``certificate``, in global time; the executed
+piece is the original plan's, certified with it): success needs it.
 
 When the re-plan is impossible (the ball moved too far, too late, or the loop
 does not verify within its small budget) it fails fast and returns the safe
@@ -35,14 +39,11 @@ import numpy as np
 from drakevia.errors import InputError
 from drakevia.model.humanoid import HumanoidModel
 from drakevia.planning.build import ReplanInfo, build_plan
-from drakevia.planning.constraints import GridConstraints
+from drakevia.planning.online_loop import FastLoop, blocking, remainder_problem, warm_start
 from drakevia.planning.problem import Problem
-from drakevia.planning.results import EQUALITY_TOLERANCE, KickPlan
-from drakevia.planning.sip import SipLoop, SipResult, uniform_grid
+from drakevia.planning.results import KickPlan
+from drakevia.planning.sip import SipResult
 from drakevia.planning.spec import BallSpec, KickSpec
-from drakevia.planning.task import KickTask, rotation_error
-from drakevia.trajectory.minjerk_basis import MinJerkBasis
-from drakevia.trajectory.parameterisation import ViaPointParameterisation
 
 __all__ = ["OnlineOptions", "moved_ball", "replan_from_state"]
 
@@ -56,6 +57,13 @@ class OnlineOptions:
             original's speed is the largest under the limits (Eq. 9), so the same speed at a
             moved ball is at (or past) the edge of feasibility: 0.9 by default.
         max_rounds: SIP rounds before it gives up (fail fast).
+        max_iterations: SNOPT major iterations per solve (fail fast: a solve at the true limits that
+            does not converge within them stops the loop; the fallback names what blocks).
+        grid_margin: the limits tightened on the solver's grid (each family's unit; the plan's
+            ``sip.grid_margin`` is 1e-4): 3e-3 lets the grid optimum hold between the grid points after
+            one or two rounds instead of four or five (1-a: 0.61 -> 0.35 s at t0 = 0.3 s, ball +1 cm),
+            for a slightly larger jerk; where the tightened limits conflict the round is re-solved at
+            the true ones, so what is feasible does not change.
         time_limit_s: wall-time budget of the loop (checked between rounds; None: none, the rounds
             bound it: a wall-time limit makes the result depend on the load of the machine).
         min_lead_s: the impact must be at least this long after t0.
@@ -63,7 +71,9 @@ class OnlineOptions:
     """
 
     speed_scale: float = 0.9
-    max_rounds: int = 8
+    max_rounds: int = 6
+    max_iterations: int = 40
+    grid_margin: float = 3e-3
     time_limit_s: float | None = None
     min_lead_s: float = 0.05
     name: str | None = None
@@ -81,146 +91,6 @@ def moved_ball(plan: KickPlan, dx_m: float, dy_m: float) -> BallSpec:
                                lateral_m=lateral + float(dy_m))
 
 
-def _start_state(plan: KickPlan, t0: float, state: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
-    """(q, qdot, qddot) at t0 of the plan, or the given (q, qdot[, qddot]) with the plan's qddot."""
-    traj = plan.trajectory()
-    planned = [traj.value(t0, d)[0] for d in range(3)]
-    if state is None:
-        return planned[0], planned[1], planned[2], "plan"
-    given = [np.asarray(s, dtype=float) for s in state]
-    n = len(plan.joint_names)
-    if not 2 <= len(given) <= 3 or any(s.shape != (n,) or not np.all(np.isfinite(s)) for s in given):
-        raise InputError("state", [s.shape for s in given], f"(q, qdot[, qddot]), each {n} finite values")
-    qdd = given[2] if len(given) == 3 else planned[2]
-    return given[0], given[1], qdd, "measured"
-
-
-def _remainder(plan: KickPlan, t0: float, new_spec: KickSpec, state: Any,
-               model: HumanoidModel, options: OnlineOptions) -> tuple[Problem, np.ndarray, dict[str, Any]]:
-    """The problem of the rest of the motion (own clock), the original's X for it, and the switch state."""
-    spec = plan.kick_spec()
-    t_via = np.asarray(plan.t_via)
-    keep = t_via > t0 + 1e-3
-    dropped = int(np.count_nonzero(~keep))
-    q0, qd0, qdd0, source = _start_state(plan, t0, state)
-    span = plan.tf - t0
-    basis = MinJerkBasis(span, tuple(t_via[keep] - t0))
-    param = ViaPointParameterisation(basis, q0, np.array(plan.end_positions_rad), spec.impact_index - dropped,
-                                     start_qd=qd0, start_qdd=qdd0)
-    sip = dataclasses.replace(spec.sip, max_rounds=options.max_rounds)
-    solver = dataclasses.replace(spec.solver, time_limit_s=options.time_limit_s)
-    local = new_spec.replace(tf_s=span, via_times_s=tuple(t_via[keep] - t0),
-                             impact_index=spec.impact_index - dropped, sip=sip, solver=solver,
-                             start_q_rad=tuple(q0))
-    cons = GridConstraints(model, param, local.limits, local.solver.dynamics)
-    # The toe posture target comes from the standing start posture, as in the original.
-    task = KickTask.from_spec(new_spec, model, np.array(plan.start_positions_rad))
-    x_orig = plan.x()[2 * len(q0) * dropped:]
-    switch = {"q_rad": q0.tolist(), "qd_rad_s": qd0.tolist(), "qdd_rad_s2": qdd0.tolist(), "source": source}
-    return Problem(local, model, param, cons, task), x_orig, switch
-
-
-def _warm_start(problem: Problem, x: np.ndarray, target_v: np.ndarray) -> np.ndarray:
-    """One damped pseudo-inverse step of the impact angles toward the moved contact point (posture kept),
-    then of the impact velocities toward the asked toe velocity."""
-    model, task, param = problem.model, problem.task, problem.param
-    assert isinstance(param, ViaPointParameterisation)
-    x = x.copy()
-    sa, sv = param.angle_slice(param.impact_index), param.velocity_slice(param.impact_index)
-    q = x[sa]
-
-    def pose_residual(qk: np.ndarray) -> np.ndarray:
-        p, rot = model.frame_pose(task.toe_frame, qk)
-        return np.r_[p - task.toe_position_m, rotation_error(rot, task.toe_rotation)]
-
-    r0, h = pose_residual(q), 1e-6
-    jac = np.stack([(pose_residual(q + h * e) - r0) / h for e in np.eye(len(q))], axis=1)
-    x[sa] = q - jac.T @ np.linalg.solve(jac @ jac.T + 1e-8 * np.eye(6), r0)
-    jv = model.translational_jacobian(task.toe_frame, x[sa])
-    _, v_now = model.frame_velocity(task.toe_frame, x[sa], x[sv])
-    x[sv] = x[sv] + jv.T @ np.linalg.solve(jv @ jv.T + 1e-8 * np.eye(3), target_v - v_now)
-    return x
-
-
-class _Infeasible(Exception):
-    """The solver proved a grid problem infeasible: the semi-infinite one is too (it has more rows)."""
-
-    def __init__(self, outcome: Any) -> None:
-        super().__init__(outcome.status)
-        self.outcome = outcome
-
-
-class _FailFast:
-    """A program that stops the loop at the first round the solver finds infeasible with the limits
-    untightened (a sound test: the grid problem is a relaxation of Eq. 9 on [t0, tf])."""
-
-    def __init__(self, program: Any) -> None:
-        self.program = program
-        self.outcomes: list[Any] = []
-
-    def solve(self, *args: Any, **kwargs: Any) -> Any:
-        out = self.program.solve(*args, **kwargs)
-        self.outcomes.append(out)
-        margin = args[4] if len(args) > 4 else kwargs.get("margin", 0.0)
-        if margin == 0.0 and "Infeasible" in out.status:
-            raise _Infeasible(out)
-        return out
-
-
-def _run_loop(problem: Problem, program: Any, x0: np.ndarray, x_orig: np.ndarray) -> tuple[SipResult, str]:
-    """The SIP loop from the original's active set; (its result, why it failed or "")."""
-    guard = _FailFast(program)
-    loop = SipLoop(guard, problem.cons, problem.spec.sip, problem.spec.solver)  # type: ignore[arg-type]
-    loop.grid = _seed_grid(problem, loop, x_orig)
-    try:
-        return loop.run(x0), ""
-    except _Infeasible as stop:
-        x = stop.outcome.x
-        ver = problem.cons.verify(x, loop.verify_t)
-        worst = max(ver.report.values())
-        return (SipResult(x, len(guard.outcomes), guard.outcomes, ver, worst, len(loop.grid)),
-                f"infeasible: {stop.outcome.status}")
-
-
-def _seed_grid(problem: Problem, loop: SipLoop, x_orig: np.ndarray) -> np.ndarray:
-    """The coarse grid plus the peaks of the original motion's nearly active rows on [t0, tf]: the
-    original plan's active set, so that the first round already holds the rows that bind."""
-    cons = problem.cons
-    t = loop.verify_t
-    slack = cons.slack(cons.evaluate(x_orig, t, gradient=False).values)
-    mid = slack[1:-1]
-    hit = (mid > -cons.active_band) & (mid >= slack[:-2]) & (mid >= slack[2:])
-    return loop._merge(loop.grid, t[1:-1][np.nonzero(hit)[0]], cons.tf)
-
-
-def _blocking(problem: Problem, result: SipResult, local: KickPlan, t0: float) -> list[str]:
-    """What keeps the re-plan from verifying, worst first, in global time."""
-    lines = []
-    imp = local.impact
-    if imp["position_error_m"] > EQUALITY_TOLERANCE:
-        lines.append(f"impact position: the toe ends {1e3 * imp['position_error_m']:.3g} mm "
-                     f"from the moved ball's contact point")
-    if np.radians(imp["rotation_error_deg"]) > EQUALITY_TOLERANCE:
-        lines.append(f"impact posture: {imp['rotation_error_deg']:.3g} deg from the planned foot posture")
-    if imp["velocity_error_m_s"] > EQUALITY_TOLERANCE:
-        lines.append(f"impact velocity: {imp['velocity_error_m_s']:.3g} m/s from the asked toe velocity")
-    cons, ver, tol = problem.cons, result.verification, problem.spec.sip.tolerance
-    t = t0 + uniform_grid(cons.tf, problem.spec.sip.verify_step_s, interior=False)
-    viol = ver.grid_violation
-    if viol.size:
-        for col in np.argsort(viol.max(axis=0))[::-1][:3]:
-            if viol[:, col].max() <= tol:
-                break
-            k = int(np.argmax(viol[:, col]))
-            lines.append(f"{cons.row_names[col]}: exceeded by {viol[k, col]:.3g} at t = {t[k]:.3f} s")
-    if ver.report.get("joint_rad", 0.0) > tol:
-        lines.append(f"joint limits: exceeded by {ver.report['joint_rad']:.3g} rad")
-    if not lines:
-        lines.append(f"the loop did not verify within {problem.spec.sip.max_rounds} rounds "
-                     f"({local.status}; largest violation {max(local.max_violation.values()):.3g})")
-    return lines
-
-
 def _fallback(plan: KickPlan, info: dict[str, Any], reason: str, blocking: list[str],
               wall_s: float) -> KickPlan:
     """The original plan unchanged (executable from t0 on), marked as the fallback of a failed re-plan."""
@@ -229,6 +99,15 @@ def _fallback(plan: KickPlan, info: dict[str, Any], reason: str, blocking: list[
         experiment=info["name"], replan={**info, "fallback": "kept the original plan", "blocking": blocking},
         notes=[*plan.notes, (f"re-plan at t0 = {info['t0_s']:g} s failed ({reason}): {'; '.join(blocking)}; "
                              "the original plan is kept, it misses the moved ball")])
+
+
+def _global_time(cert: Any, t0: float) -> Any:
+    """The new piece's certificate with its unproven times in global time (t = t0 + s)."""
+    if cert is None:
+        return None
+    return dataclasses.replace(cert, failed_t_s=tuple(t0 + t for t in cert.failed_t_s),
+                               notes=(*cert.notes, f"the new piece of a re-plan at t0 = {t0:g} s: proven on "
+                                      f"[t0, tf]; the executed piece [0, t0] is the original plan's"))
 
 
 def _join(plan: KickPlan, local: KickPlan, t0: float, new_spec: KickSpec, switch: dict[str, Any],
@@ -255,7 +134,8 @@ def _join(plan: KickPlan, local: KickPlan, t0: float, new_spec: KickSpec, switch
                   tf=plan.tf, t_via=[t + t0 for t in local.t_via],
                   start_positions_rad=list(plan.start_positions_rad),
                   spec=json.loads(json.dumps(new_spec.to_dict())), samples=samples,
-                  replan={**info, "fallback": None, "blocking": []})
+                  replan={**info, "fallback": None, "blocking": []},
+                  certificate=_global_time(local.certificate, t0))
     return JoinedKickPlan(**fields, t0_s=t0, switch_state=switch, executed=executed)
 
 
@@ -279,6 +159,7 @@ def replan_from_state(plan: KickPlan, t0: float, ball: BallSpec | tuple[float, f
     """
     from drakevia.model.loading import load_model
     from drakevia.planning.joined import JoinedKickPlan
+    from drakevia.planning.pipeline import Pipeline, run_pipeline
     from drakevia.planning.program import ViaPointProgram
 
     wall = time.perf_counter()
@@ -305,14 +186,32 @@ def replan_from_state(plan: KickPlan, t0: float, ball: BallSpec | tuple[float, f
     if t0 > t_impact - options.min_lead_s:
         late = f"the impact at {t_impact:g} s is less than {options.min_lead_s:g} s after t0 = {t0:g} s"
         return _fallback(plan, info, "too late", [late], time.perf_counter() - wall)
-    problem, x_orig, switch = _remainder(plan, t0, new_spec, state, model, options)
-    x0 = _warm_start(problem, x_orig, target)
-    free = np.ones(problem.param.n_x, bool)
-    program = ViaPointProgram(problem.cons, problem.task, x0, free, target_velocity_m_s=target)
-    result, why = _run_loop(problem, program, x0, x_orig)
-    local = build_plan(problem, result, time.perf_counter() - wall,
-                       ReplanInfo(plan, options.speed_scale, target, free))
-    if not local.success:
-        return _fallback(plan, info, why or "no feasible re-plan", _blocking(problem, result, local, t0),
-                         time.perf_counter() - wall)
-    return _join(plan, local, t0, new_spec, switch, info, time.perf_counter() - wall)
+    parts: dict[str, Any] = {}  # what the prepare stage hands to the later ones
+    loops: list[FastLoop] = []
+
+    def prepare(*_: Any) -> Problem:
+        problem, parts["x_orig"], parts["switch"] = remainder_problem(plan, t0, new_spec, state, model,
+                                                                      options)
+        return problem
+
+    def guess(prob: Problem) -> np.ndarray:
+        return warm_start(prob, parts["x_orig"], target)
+
+    def program(prob: Problem, x0: np.ndarray) -> ViaPointProgram:
+        free = np.ones(prob.param.n_x, bool)
+        return ViaPointProgram(prob.cons, prob.task, x0, free, target_velocity_m_s=target)
+
+    def loop(prog: Any, prob: Problem) -> FastLoop:
+        loops.append(FastLoop(prog, prob, parts["x_orig"]))
+        return loops[-1]
+
+    def finish(prob: Problem, result: SipResult, wall_s: float) -> KickPlan:
+        local = build_plan(prob, result, wall_s, ReplanInfo(plan, options.speed_scale, target,
+                                                            np.ones(prob.param.n_x, bool)))
+        if not local.success:
+            return _fallback(plan, info, loops[-1].why or "no feasible re-plan",
+                             blocking(prob, result, local, t0), time.perf_counter() - wall)
+        return _join(plan, local, t0, new_spec, parts["switch"], info, time.perf_counter() - wall)
+
+    return run_pipeline(Pipeline(new_spec, guess, program, finish, model=model, loop=loop,
+                                 raise_on_failure=False, prepare=prepare))

@@ -153,6 +153,8 @@ class Pipeline(Generic[R]):
         parameterisation: the layout of X (default: the paper's via-points).
         loop: the solve stage (default: the semi-infinite loop).
         raise_on_failure: raise the result's PlanningError when it did not succeed.
+        prepare: the first stage, (spec, model, parameterisation) -> Problem (default
+            ``prepare_problem``; a re-plan from the state at t0 builds the rest of the motion).
     """
 
     spec: KickSpec
@@ -163,12 +165,13 @@ class Pipeline(Generic[R]):
     parameterisation: ParameterisationFactory = via_points
     loop: Callable[[Any, Problem], Loop] = sip_loop
     raise_on_failure: bool = True
+    prepare: Callable[[KickSpec, HumanoidModel | None, ParameterisationFactory], Problem] = prepare_problem
 
 
 def run_pipeline(pipeline: Pipeline[R]) -> R:
     """Run the stages: prepare -> guess -> program -> loop -> result; the wall time covers all of it."""
     wall = time.perf_counter()
-    problem = prepare_problem(pipeline.spec, pipeline.model, pipeline.parameterisation)
+    problem = pipeline.prepare(pipeline.spec, pipeline.model, pipeline.parameterisation)
     x0 = pipeline.guess(problem)
     program = pipeline.program(problem, x0)
     outcome = pipeline.loop(program, problem).run(x0)

@@ -1,0 +1,221 @@
+"""The stages of a re-plan from the state at t0 (``drakevia.planning.online``) on the common pipeline.
+
+- :func:`remainder_problem`: the prepare stage, the problem of the rest of the motion
+  in its own clock s = t - t0 (general start conditions, the remaining via-points, the
+  moved ball's task, its foot-ball rows when the spec has them);
+- :func:`warm_start`: the guess stage, the original's X with Newton steps of the impact
+  angles onto the moved contact point (posture kept), then one least-norm step of the
+  impact velocities onto the asked toe velocity;
+- :class:`FastLoop`: the loop stage, the semi-infinite loop of ``drakevia.planning.sip``
+  (with the certificate for all t) started from the original's active set, with a
+  small budget and a fail-fast guard;
+- :func:`blocking`: what kept a failed re-plan from verifying, in global time.
+
+Fail fast: each solve gets few SNOPT major iterations (``OnlineOptions.max_iterations``);
+the first solve at the untightened limits that does not converge stops the loop (the
+solver found the grid problem infeasible, a relaxation of Eq. 9 on [t0, tf], or did not
+converge within the budget), unless its point already holds the grid rows to the
+tolerance.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from drakevia.errors import InputError
+from drakevia.planning.ball_rows import ball_clearance
+from drakevia.planning.constraints import GridConstraints
+from drakevia.planning.problem import Problem
+from drakevia.planning.results import EQUALITY_TOLERANCE, KickPlan
+from drakevia.planning.sip import SipLoop, SipResult, uniform_grid
+from drakevia.planning.task import KickTask, rotation_error
+from drakevia.trajectory.minjerk_basis import MinJerkBasis
+from drakevia.trajectory.parameterisation import ViaPointParameterisation
+
+if TYPE_CHECKING:
+    from drakevia.model.humanoid import HumanoidModel
+    from drakevia.planning.spec import KickSpec
+
+__all__ = ["FastLoop", "blocking", "remainder_problem", "warm_start"]
+
+#: Rows kept in the first solve: those within this many active bands of their limit at X0 (SipLoop
+#: keeps the same band from the second round on); the verification covers the rest.
+FIRST_ROUND_BAND = 25.0
+
+
+def _start_state(plan: KickPlan, t0: float, state: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
+    """(q, qdot, qddot) at t0 of the plan, or the given (q, qdot[, qddot]) with the plan's qddot."""
+    traj = plan.trajectory()
+    planned = [traj.value(t0, d)[0] for d in range(3)]
+    if state is None:
+        return planned[0], planned[1], planned[2], "plan"
+    given = [np.asarray(s, dtype=float) for s in state]
+    n = len(plan.joint_names)
+    if not 2 <= len(given) <= 3 or any(s.shape != (n,) or not np.all(np.isfinite(s)) for s in given):
+        raise InputError("state", [s.shape for s in given], f"(q, qdot[, qddot]), each {n} finite values")
+    qdd = given[2] if len(given) == 3 else planned[2]
+    return given[0], given[1], qdd, "measured"
+
+
+def remainder_problem(plan: KickPlan, t0: float, new_spec: KickSpec, state: Any, model: HumanoidModel,
+                      options: Any) -> tuple[Problem, np.ndarray, dict[str, Any]]:
+    """The problem of the rest of the motion (own clock; ``options``: an OnlineOptions' budget), the
+    original's X for it, and the switch state."""
+    spec = plan.kick_spec()
+    t_via = np.asarray(plan.t_via)
+    keep = t_via > t0 + 1e-3
+    dropped = int(np.count_nonzero(~keep))
+    q0, qd0, qdd0, source = _start_state(plan, t0, state)
+    span = plan.tf - t0
+    basis = MinJerkBasis(span, tuple(t_via[keep] - t0))
+    param = ViaPointParameterisation(basis, q0, np.array(plan.end_positions_rad), spec.impact_index - dropped,
+                                     start_qd=qd0, start_qdd=qdd0)
+    sip = dataclasses.replace(spec.sip, max_rounds=options.max_rounds, grid_margin=options.grid_margin)
+    solver = dataclasses.replace(spec.solver, max_iterations=options.max_iterations,
+                                 time_limit_s=options.time_limit_s)
+    local = new_spec.replace(tf_s=span, via_times_s=tuple(t_via[keep] - t0),
+                             impact_index=spec.impact_index - dropped, sip=sip, solver=solver,
+                             start_q_rad=tuple(q0))
+    # The toe posture target comes from the standing start posture, as in the original.
+    task = KickTask.from_spec(new_spec, model, np.array(plan.start_positions_rad))
+    cons = GridConstraints(model, param, local.limits, local.solver.dynamics,
+                           ball_clearance(local, model, task))
+    x_orig = plan.x()[2 * len(q0) * dropped:]
+    switch = {"q_rad": q0.tolist(), "qd_rad_s": qd0.tolist(), "qdd_rad_s2": qdd0.tolist(), "source": source}
+    return Problem(local, model, param, cons, task), x_orig, switch
+
+
+def warm_start(problem: Problem, x: np.ndarray, target_v: np.ndarray, newton_steps: int = 3) -> np.ndarray:
+    """Damped least-norm Newton steps of the impact angles onto the moved contact point (posture kept),
+    then one of the impact velocities onto the asked toe velocity."""
+    model, task, param = problem.model, problem.task, problem.param
+    assert isinstance(param, ViaPointParameterisation)
+    x = x.copy()
+    sa, sv = param.angle_slice(param.impact_index), param.velocity_slice(param.impact_index)
+
+    def pose_residual(qk: np.ndarray) -> np.ndarray:
+        p, rot = model.frame_pose(task.toe_frame, qk)
+        return np.r_[p - task.toe_position_m, rotation_error(rot, task.toe_rotation)]
+
+    for _ in range(newton_steps):
+        q = x[sa]
+        r0, h = pose_residual(q), 1e-6
+        if np.abs(r0).max() < 1e-10:
+            break
+        jac = np.stack([(pose_residual(q + h * e) - r0) / h for e in np.eye(len(q))], axis=1)
+        x[sa] = q - jac.T @ np.linalg.solve(jac @ jac.T + 1e-8 * np.eye(6), r0)
+    jv = model.translational_jacobian(task.toe_frame, x[sa])
+    _, v_now = model.frame_velocity(task.toe_frame, x[sa], x[sv])
+    x[sv] = x[sv] + jv.T @ np.linalg.solve(jv @ jv.T + 1e-8 * np.eye(3), target_v - v_now)
+    return x
+
+
+class _Stop(Exception):
+    """A solve at the untightened limits did not converge: the loop stops (fail fast)."""
+
+    def __init__(self, outcome: Any) -> None:
+        super().__init__(outcome.status)
+        self.outcome = outcome
+
+
+class _Guard:
+    """The program as the SIP loop sees it: its first solve keeps only the rows near their limits at X0,
+    and a solve at the untightened limits that fails stops the loop (module docstring)."""
+
+    def __init__(self, program: Any, cons: GridConstraints, tolerance: float) -> None:
+        self.program, self.cons, self.tolerance = program, cons, tolerance
+        self.outcomes: list[Any] = []
+
+    def _near_active(self, grid_t: np.ndarray, x: np.ndarray) -> np.ndarray:
+        slack = self.cons.slack(self.cons.evaluate(x, grid_t, gradient=False).values)
+        return slack > -FIRST_ROUND_BAND * self.cons.active_band
+
+    def solve(self, grid_t: np.ndarray, joint_pairs: Any, x_init: np.ndarray, solver: Any,
+              margin: float = 0.0, rows: np.ndarray | None = None, **kwargs: Any) -> Any:
+        """``ViaPointProgram.solve``, guarded (class docstring)."""
+        if rows is None and not self.outcomes and solver.name == "snopt":
+            rows = self._near_active(np.asarray(grid_t, float), x_init)
+        out = self.program.solve(grid_t, joint_pairs, x_init, solver, margin, rows=rows, **kwargs)
+        self.outcomes.append(out)
+        if margin == 0.0 and not out.success:
+            worst = float(self.cons.slack(self.cons.evaluate(out.x, grid_t, gradient=False).values).max())
+            if worst > self.tolerance:  # not a rounding-level failure that the loop re-solves
+                raise _Stop(out)
+        return out
+
+
+class FastLoop:
+    """The loop stage of a re-plan from the state at t0 (module docstring).
+
+    ``run(x0)`` returns the SipResult; ``why`` is "" when the loop ran to its end, else the reason it
+    stopped early (the solver's status).
+    """
+
+    def __init__(self, program: Any, problem: Problem, x_orig: np.ndarray) -> None:
+        from drakevia.certify import problem_certifier
+
+        self.problem, self.x_orig, self.why = problem, x_orig, ""
+        spec = problem.spec
+        self.guard = _Guard(program, problem.cons, spec.sip.tolerance)
+        self.loop = SipLoop(self.guard, problem.cons, spec.sip, spec.solver,  # type: ignore[arg-type]
+                            certifier=problem_certifier(problem))
+        self.loop.grid = self._seed_grid()
+
+    def _seed_grid(self) -> np.ndarray:
+        """The coarse grid plus the peaks of the original motion's nearly active rows on [t0, tf]: the
+        original plan's active set, so that the first round already holds the rows that bind."""
+        cons, loop = self.problem.cons, self.loop
+        t = loop.scan_t
+        slack = cons.slack(cons.evaluate(self.x_orig, t, gradient=False).values)
+        mid = slack[1:-1]
+        hit = (mid > -cons.active_band) & (mid >= slack[:-2]) & (mid >= slack[2:])
+        return loop._merge(loop.grid, t[1:-1][np.nonzero(hit)[0]], cons.tf)
+
+    def run(self, x0: np.ndarray) -> SipResult:
+        """The loop from X0; a stopped loop's result is its last point, verified."""
+        try:
+            return self.loop.run(x0)
+        except _Stop as stop:
+            self.why = f"stopped: {stop.outcome.status}"
+            x, outcomes = stop.outcome.x, self.guard.outcomes
+            ver = self.problem.cons.verify(x, self.loop.verify_t)
+            return SipResult(x, len(outcomes), outcomes, ver, max(ver.report.values()), len(self.loop.grid))
+
+
+def blocking(problem: Problem, result: SipResult, local: KickPlan, t0: float) -> list[str]:
+    """What keeps the re-plan from verifying, worst first, in global time."""
+    lines = []
+    imp = local.impact
+    if imp["position_error_m"] > EQUALITY_TOLERANCE:
+        lines.append(f"impact position: the toe ends {1e3 * imp['position_error_m']:.3g} mm "
+                     f"from the moved ball's contact point")
+    if np.radians(imp["rotation_error_deg"]) > EQUALITY_TOLERANCE:
+        lines.append(f"impact posture: {imp['rotation_error_deg']:.3g} deg from the planned foot posture")
+    if imp["velocity_error_m_s"] > EQUALITY_TOLERANCE:
+        lines.append(f"impact velocity: {imp['velocity_error_m_s']:.3g} m/s from the asked toe velocity")
+    cons, ver, tol = problem.cons, result.verification, problem.spec.sip.tolerance
+    t = t0 + uniform_grid(cons.tf, problem.spec.sip.verify_step_s, interior=False)
+    viol = ver.grid_violation
+    if viol.size:
+        for col in np.argsort(viol.max(axis=0))[::-1][:3]:
+            if viol[:, col].max() <= tol:
+                break
+            k = int(np.argmax(viol[:, col]))
+            lines.append(f"{cons.row_names[col]}: exceeded by {viol[k, col]:.3g} at t = {t[k]:.3f} s")
+    if ver.report.get("joint_rad", 0.0) > tol:
+        lines.append(f"joint limits: exceeded by {ver.report['joint_rad']:.3g} rad")
+    cert = result.certificate
+    if cert is not None and not cert.proven:
+        from drakevia.certify.bound import SAMPLED_ONLY_FAMILIES
+
+        for f in cert.families:
+            if not f.proven and f.family not in SAMPLED_ONLY_FAMILIES:
+                lines.append(f"{f.family}: not proven for all t (bound {f.bound:.3g} {f.unit}, "
+                             f"{f.worst_row})")
+    if not lines:
+        lines.append(f"the loop did not verify within {problem.spec.sip.max_rounds} rounds "
+                     f"({local.status}; largest violation {max(local.max_violation.values()):.3g})")
+    return lines
