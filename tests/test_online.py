@@ -179,3 +179,52 @@ def test_schema_2_without_its_pieces_is_refused(original, tmp_path):
     out = subprocess.run([sys.executable, "-m", "drakevia", "check", str(path)], check=False, capture_output=True,
                          text=True)
     assert out.returncode == 2 and "Traceback" not in out.stderr
+
+
+def test_new_piece_is_certified_and_the_certificate_is_sound(joined, model):
+    """Success needs the proof for all t on [t0, tf]: the joined plan carries it, and each family's
+    proven bound is at least the slack sampled densely (0.1 ms) along the new piece."""
+    from drakevia.certify import certify_plan
+
+    cert = joined.certificate
+    assert cert is not None and cert.proven
+    assert any("t0 = 0.3" in note for note in cert.notes)
+    spec = joined.kick_spec()
+    cons = GridConstraints(model, joined.parameterisation(), spec.limits)
+    t = np.linspace(0.0, joined.tf - T0, round((joined.tf - T0) / 1e-4) + 1)
+    slack = cons.slack(cons.evaluate(joined.x(), t, gradient=False).values)
+    families = np.array(cons.row_family)
+    for fam in cert.families:
+        if fam.family in set(families):
+            assert slack[:, families == fam.family].max() <= fam.bound + 1e-12, fam
+    again = certify_plan(joined, model=model)  # recomputed from the plan's own fields
+    assert again.proven and {f.family for f in again.families} == {f.family for f in cert.families}
+
+
+def test_cli_certify_schema_2_proves_both_pieces(joined, tmp_path):
+    path = joined.save(tmp_path / "j.json")
+    out = subprocess.run([sys.executable, "-m", "drakevia", "certify", str(path)], check=False,
+                         capture_output=True, text=True)
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert "executed piece" in out.stdout and "new piece" in out.stdout
+    assert out.stdout.count("certified for all t") == 2 and "NOT certified" not in out.stdout
+
+
+def test_runs_on_the_common_pipeline(original, model, monkeypatch):
+    """replan_from_state goes through run_pipeline's stages (prepare -> guess -> program -> loop ->
+    finish), with its own prepare stage: the rest of the motion from the state at t0."""
+    import drakevia.planning.pipeline as pipeline
+
+    seen = []
+    real = pipeline.run_pipeline
+
+    def spy(p):
+        seen.append(p)
+        return real(p)
+
+    monkeypatch.setattr(pipeline, "run_pipeline", spy)
+    result = replan_from_state(original, 0.4, (0.0, 0.0), model=model)
+    assert len(seen) == 1 and seen[0].prepare is not pipeline.prepare_problem
+    assert not seen[0].raise_on_failure
+    assert result.success and isinstance(result, JoinedKickPlan)
+    assert pipeline.Pipeline.__dataclass_fields__["prepare"].default is pipeline.prepare_problem

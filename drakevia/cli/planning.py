@@ -245,6 +245,13 @@ def _cmd_certify(args: argparse.Namespace) -> int:
 
     plan = KickPlan.load(args.plan)
     tol = plan.kick_spec().sip.tolerance if args.feasibility is None else args.feasibility
+    from drakevia.planning.joined import JoinedKickPlan, certify_pieces
+
+    if isinstance(plan, JoinedKickPlan):  # schema 2: both pieces of a motion re-planned at t0
+        pieces = certify_pieces(plan, CertifyOptions(feasibility=tol))
+        for label, piece in pieces:
+            print(f"{label}:\n{piece.summary()}")
+        return 0 if all(piece.proven for _, piece in pieces) else 1
     cert = certify_plan(plan, CertifyOptions(feasibility=tol))
     print(cert.summary())
     return 0 if cert.proven else 1

@@ -33,7 +33,8 @@ from drakevia.trajectory.minjerk import (
 from drakevia.trajectory.parameterisation import ViaPointParameterisation
 from drakevia.trajectory.polynomials import critical_points_unit, falling, horner
 
-__all__ = ["JOINED_SCHEMA_VERSION", "JoinedKickPlan", "JoinedTrajectory", "piece_trajectory"]
+__all__ = ["JOINED_SCHEMA_VERSION", "JoinedKickPlan", "JoinedTrajectory", "certify_pieces",
+           "piece_trajectory"]
 
 JOINED_SCHEMA_VERSION = 2
 
@@ -230,3 +231,24 @@ class JoinedKickPlan(KickPlan):
         report["joint_rad"] = float(np.maximum(np.maximum(lo - ext.min, ext.max - hi), 0.0).max())
         report["join_c2"] = float(self._joined.join_gap().max())
         return report
+
+
+def certify_pieces(plan: JoinedKickPlan, options: Any = None, model: Any = None) -> list[tuple[str, Any]]:
+    """The certificates for all t of both pieces of a re-planned motion: [(label, Certificate)].
+
+    The executed piece is proven on the whole original motion [0, tf] (which covers [0, t0], the part
+    followed); the new piece on [t0, tf] (its own clock, as ``plan.certificate``). ``options``: a
+    ``drakevia.certify.CertifyOptions`` (default: feasibility = the plan's ``sip.tolerance``).
+    """
+    from drakevia.certify import CertifyOptions, certify, certify_plan
+    from drakevia.model.loading import load_model
+    from drakevia.planning.constraints import GridConstraints
+
+    spec = plan.kick_spec()
+    model = model or load_model(spec.robot)
+    options = options or CertifyOptions(feasibility=spec.sip.tolerance)
+    first, x_first = plan.executed_parameterisation()
+    executed = certify(GridConstraints(model, first, spec.limits), x_first, options)
+    new = certify_plan(plan, options, model=model)
+    return [(f"executed piece (the original plan, followed on [0, {plan.t0_s:g}] s)", executed),
+            (f"new piece [{plan.t0_s:g}, {plan.tf:g}] s (clock t - t0)", new)]
