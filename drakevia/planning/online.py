@@ -202,7 +202,7 @@ def replan_from_state(plan: KickPlan, t0: float, ball: BallSpec | tuple[float, f
         return ViaPointProgram(prob.cons, prob.task, x0, free, target_velocity_m_s=target)
 
     def loop(prog: Any, prob: Problem) -> FastLoop:
-        loops.append(FastLoop(prog, prob, parts["x_orig"]))
+        loops.append(FastLoop(prog, prob, parts["x_orig"], spec.sip.grid_margin))
         return loops[-1]
 
     def finish(prob: Problem, result: SipResult, wall_s: float) -> KickPlan:

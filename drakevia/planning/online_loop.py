@@ -122,12 +122,16 @@ class _Stop(Exception):
 
 
 class _Guard:
-    """The program as the SIP loop sees it: its first solve keeps only the rows near their limits at X0,
-    and a solve at the untightened limits that fails stops the loop (module docstring)."""
+    """The program as the SIP loop sees it: its first solve keeps only the rows near their limits at X0;
+    once a solve at the tightened limits fails (they conflict: the loop re-solves at the true ones) the
+    later rounds tighten by the next of ``margins`` at once (then by 0); and a solve at the true limits
+    that fails stops the loop (module docstring)."""
 
-    def __init__(self, program: Any, cons: GridConstraints, tolerance: float) -> None:
-        self.program, self.cons, self.tolerance = program, cons, tolerance
+    def __init__(self, program: Any, cons: GridConstraints, tolerance: float,
+                 margins: tuple[float, ...]) -> None:
+        self.program, self.cons, self.tolerance, self.margins = program, cons, tolerance, margins
         self.outcomes: list[Any] = []
+        self.level = 0  # how many times the tightened limits conflicted
 
     def _near_active(self, grid_t: np.ndarray, x: np.ndarray) -> np.ndarray:
         slack = self.cons.slack(self.cons.evaluate(x, grid_t, gradient=False).values)
@@ -138,8 +142,11 @@ class _Guard:
         """``ViaPointProgram.solve``, guarded (class docstring)."""
         if rows is None and not self.outcomes and solver.name == "snopt":
             rows = self._near_active(np.asarray(grid_t, float), x_init)
+        if margin > 0.0 and self.level:  # the tightened limits conflicted: the later rounds tighten less
+            margin = self.margins[self.level - 1] if self.level <= len(self.margins) else 0.0
         out = self.program.solve(grid_t, joint_pairs, x_init, solver, margin, rows=rows, **kwargs)
         self.outcomes.append(out)
+        self.level += int(margin > 0.0 and not out.success)
         if margin == 0.0 and not out.success:
             worst = float(self.cons.slack(self.cons.evaluate(out.x, grid_t, gradient=False).values).max())
             if worst > self.tolerance:  # not a rounding-level failure that the loop re-solves
@@ -150,16 +157,18 @@ class _Guard:
 class FastLoop:
     """The loop stage of a re-plan from the state at t0 (module docstring).
 
-    ``run(x0)`` returns the SipResult; ``why`` is "" when the loop ran to its end, else the reason it
-    stopped early (the solver's status).
+    ``plan_margin``: the original plan's ``sip.grid_margin``, the tightening of the rounds after the
+    re-plan's larger one conflicted. ``run(x0)`` returns the SipResult; ``why`` is "" when the loop
+    ran to its end, else the reason it stopped early (the solver's status).
     """
 
-    def __init__(self, program: Any, problem: Problem, x_orig: np.ndarray) -> None:
+    def __init__(self, program: Any, problem: Problem, x_orig: np.ndarray, plan_margin: float) -> None:
         from drakevia.certify import problem_certifier
 
         self.problem, self.x_orig, self.why = problem, x_orig, ""
         spec = problem.spec
-        self.guard = _Guard(program, problem.cons, spec.sip.tolerance)
+        margins = (plan_margin,) if 0.0 < plan_margin < spec.sip.grid_margin else ()
+        self.guard = _Guard(program, problem.cons, spec.sip.tolerance, margins)
         self.loop = SipLoop(self.guard, problem.cons, spec.sip, spec.solver,  # type: ignore[arg-type]
                             certifier=problem_certifier(problem))
         self.loop.grid = self._seed_grid()
