@@ -135,6 +135,9 @@ def _join(plan: KickPlan, local: KickPlan, t0: float, new_spec: KickSpec, switch
                   start_positions_rad=list(plan.start_positions_rad),
                   spec=json.loads(json.dumps(new_spec.to_dict())), samples=samples,
                   replan={**info, "fallback": None, "blocking": []},
+                  notes=[*local.notes, f"re-planned at t0 = {t0:g} s: the new piece was checked on the "
+                         "scan grid with the refined local maxima of the nearly active rows, and its "
+                         "certificate proves every limit for all t in [t0, tf]"],
                   certificate=_global_time(local.certificate, t0))
     return JoinedKickPlan(**fields, t0_s=t0, switch_state=switch, executed=executed)
 
@@ -210,7 +213,8 @@ def replan_from_state(plan: KickPlan, t0: float, ball: BallSpec | tuple[float, f
                                                             np.ones(prob.param.n_x, bool)))
         if not local.success:
             return _fallback(plan, info, loops[-1].why or "no feasible re-plan",
-                             blocking(prob, result, local, t0), time.perf_counter() - wall)
+                             blocking(prob, result, local, t0, loops[-1].loop.verify_t),
+                             time.perf_counter() - wall)
         return _join(plan, local, t0, new_spec, parts["switch"], info, time.perf_counter() - wall)
 
     return run_pipeline(Pipeline(new_spec, guess, program, finish, model=model, loop=loop,

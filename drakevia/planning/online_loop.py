@@ -8,7 +8,9 @@
   impact velocities onto the asked toe velocity;
 - :class:`FastLoop`: the loop stage, the semi-infinite loop of ``drakevia.planning.sip``
   (with the certificate for all t) started from the original's active set, with a
-  small budget and a fail-fast guard;
+  small budget and a fail-fast guard; its sampled check is the 5 ms scan grid with the
+  refined local maxima of every nearly active row, since the certificate, which success
+  needs, proves every row between the samples;
 - :func:`blocking`: what kept a failed re-plan from verifying, in global time.
 
 Fail fast: each solve gets few SNOPT major iterations (``OnlineOptions.max_iterations``);
@@ -30,7 +32,7 @@ from drakevia.planning.ball_rows import ball_clearance
 from drakevia.planning.constraints import GridConstraints
 from drakevia.planning.problem import Problem
 from drakevia.planning.results import EQUALITY_TOLERANCE, KickPlan
-from drakevia.planning.sip import SipLoop, SipResult, uniform_grid
+from drakevia.planning.sip import SipLoop, SipResult
 from drakevia.planning.task import KickTask, rotation_error
 from drakevia.trajectory.minjerk_basis import MinJerkBasis
 from drakevia.trajectory.parameterisation import ViaPointParameterisation
@@ -169,9 +171,16 @@ class FastLoop:
         spec = problem.spec
         margins = (plan_margin,) if 0.0 < plan_margin < spec.sip.grid_margin else ()
         self.guard = _Guard(program, problem.cons, spec.sip.tolerance, margins)
+        certifier = problem_certifier(problem)
         self.loop = SipLoop(self.guard, problem.cons, spec.sip, spec.solver,  # type: ignore[arg-type]
-                            certifier=problem_certifier(problem))
+                            certifier=certifier)
         self.loop.grid = self._seed_grid()
+        from drakevia.certify.bound import SAMPLED_ONLY_FAMILIES
+
+        if certifier is not None and not set(SAMPLED_ONLY_FAMILIES) & set(problem.cons.row_family):
+            # The certificate proves every row for all t before the loop may stop: its sampled check
+            # is the scan grid with the refined maxima (near the peaks), not the 1 ms grid too.
+            self.loop.verify_t = self.loop.scan_t
 
     def _seed_grid(self) -> np.ndarray:
         """The coarse grid plus the peaks of the original motion's nearly active rows on [t0, tf]: the
@@ -194,8 +203,10 @@ class FastLoop:
             return SipResult(x, len(outcomes), outcomes, ver, max(ver.report.values()), len(self.loop.grid))
 
 
-def blocking(problem: Problem, result: SipResult, local: KickPlan, t0: float) -> list[str]:
-    """What keeps the re-plan from verifying, worst first, in global time."""
+def blocking(problem: Problem, result: SipResult, local: KickPlan, t0: float, grid_t: np.ndarray
+             ) -> list[str]:
+    """What keeps the re-plan from verifying, worst first, in global time (``grid_t``: the times of
+    the verification's grid, in the new piece's clock)."""
     lines = []
     imp = local.impact
     if imp["position_error_m"] > EQUALITY_TOLERANCE:
@@ -206,7 +217,7 @@ def blocking(problem: Problem, result: SipResult, local: KickPlan, t0: float) ->
     if imp["velocity_error_m_s"] > EQUALITY_TOLERANCE:
         lines.append(f"impact velocity: {imp['velocity_error_m_s']:.3g} m/s from the asked toe velocity")
     cons, ver, tol = problem.cons, result.verification, problem.spec.sip.tolerance
-    t = t0 + uniform_grid(cons.tf, problem.spec.sip.verify_step_s, interior=False)
+    t = t0 + np.asarray(grid_t)
     viol = ver.grid_violation
     if viol.size:
         for col in np.argsort(viol.max(axis=0))[::-1][:3]:
