@@ -117,6 +117,14 @@ def test_unreachable_ball_names_the_blocking_constraint(original, model):
     result = replan_from_state(original, 0.5, (0.08, 0.0), model=model, options=OnlineOptions(max_rounds=2))
     assert not result.success
     assert result.replan["blocking"] and all(isinstance(b, str) for b in result.replan["blocking"])
+    # a blocking row is named with by how much and when (global time, on [t0, tf])
+    import re
+
+    for line in result.replan["blocking"]:
+        found = re.search(r"exceeded by ([0-9.e+-]+) at t = ([0-9.]+) s", line)
+        if found:
+            assert float(found.group(1)) > original.kick_spec().sip.tolerance
+            assert 0.5 <= float(found.group(2)) <= original.tf
     assert np.allclose(result.trajectory().value([0.9]), original.trajectory().value([0.9]))
     assert max(result.max_violation.values()) <= original.kick_spec().sip.tolerance
 
