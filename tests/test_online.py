@@ -236,3 +236,14 @@ def test_runs_on_the_common_pipeline(original, model, monkeypatch):
     assert not seen[0].raise_on_failure
     assert result.success and isinstance(result, JoinedKickPlan)
     assert pipeline.Pipeline.__dataclass_fields__["prepare"].default is pipeline.prepare_problem
+
+
+def test_cli_simulate_bad_ball_shift(original, tmp_path):
+    """A malformed or too large --ball-shift: one line naming it, exit 2, nothing written."""
+    src = original.save(tmp_path / "1-a.json")
+    for text, field in (("0.01@0.3", "--ball-shift"), ("0.5,0@0.3", "ball_shift"), ("0.01,0@-1", "t_s")):
+        out = subprocess.run([sys.executable, "-m", "drakevia", "simulate", str(src), "--ball-shift", text,
+                              "--out", str(tmp_path / "sim")], check=False, capture_output=True, text=True)
+        assert out.returncode == 2 and field in out.stderr and "Traceback" not in out.stderr, out.stderr
+        assert len(out.stderr.strip().splitlines()) == 1
+        assert not (tmp_path / "sim").exists()
