@@ -8,7 +8,9 @@ default ``main``: its ``drakevia/planning/online.py`` loaded as a module beside
 the current one; ``--baseline none`` skips it). Prints per case and code the
 median and worst wall time, how many re-plans verified (the rest returned the
 fallback, the original plan), how many carry a proven certificate, the median SIP
-rounds, and the largest verified violation. Target (issue 17): median <= 50 ms on
+rounds, SNOPT major iterations and grid evaluations with the Jacobian of the
+verified ones (work that the load of the machine does not change), and the
+largest verified violation. Target (issue 17): median <= 50 ms on
 this 2-core machine.
 Run: python bench/bench_online.py [--cases 1-a 2-a] [--t0 0.1 0.3 0.5] [--baseline main]
 """
@@ -53,8 +55,15 @@ def _row(name: str, code: str, runs: list[tuple[float, object]]) -> str:
     certified = sum(1 for r in ok if r.certificate is not None and r.certificate.proven)  # type: ignore[attr-defined]
     rounds = statistics.median([r.sip_rounds for r in ok]) if ok else float("nan")  # type: ignore[attr-defined]
     worst = max((max(r.max_violation.values()) for r in ok), default=0.0)  # type: ignore[attr-defined]
+    # the work, which the load of the machine does not change: SNOPT major iterations and grid
+    # evaluations with the Jacobian, summed over a re-plan's solves (a fallback reports the original's)
+    work = [(r.iterations, r.evaluations["gradient"]) for _, r in runs if r.success]  # type: ignore[attr-defined]
+    its = statistics.median([w[0] for w in work]) if work else float("nan")
+    grads = statistics.median([w[1] for w in work]) if work else float("nan")
+    fail = [t for t, r in runs if not r.success]  # type: ignore[attr-defined]
+    fail_ms = f"{1e3 * statistics.median(fail):.0f}" if fail else "-"
     return (f"| {name} | {code} | {len(times)} | {len(ok)} | {certified} | {1e3 * statistics.median(times):.0f} "
-            f"| {1e3 * max(times):.0f} | {rounds} | {worst:.1e} |")
+            f"| {1e3 * max(times):.0f} | {fail_ms} | {rounds} | {its} | {grads} | {worst:.1e} |")
 
 
 def main() -> None:
@@ -87,9 +96,10 @@ def main() -> None:
         rows.append(_row(name, "new", new_runs))
         if old_runs:
             rows.append(_row(name, f"old ({args.baseline})", old_runs))
-    print("| case | code | re-plans | verified | certified | median (ms) | worst (ms) | median SIP rounds "
+    print("| case | code | re-plans | verified | certified | median (ms) | worst (ms) | median of the "
+          "fallbacks (ms) | median SIP rounds | median SNOPT iterations | median gradient evaluations "
           "| largest violation |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     print("\n".join(rows))
 
 

@@ -71,7 +71,7 @@ class OnlineOptions:
     """
 
     speed_scale: float = 0.9
-    max_rounds: int = 6
+    max_rounds: int = 4
     max_iterations: int = 40
     grid_margin: float = 3e-3
     time_limit_s: float | None = None
