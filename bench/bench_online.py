@@ -30,7 +30,7 @@ from types import ModuleType
 
 from drakevia.model.loading import load_model
 from drakevia.planning.experiments import experiment_spec
-from drakevia.planning.online import replan_from_state
+from drakevia.planning.online import OnlineOptions, replan_from_state
 from drakevia.planning.pipeline import plan
 
 
@@ -72,7 +72,12 @@ def main() -> None:
     parser.add_argument("--t0", nargs="+", type=float, default=[0.1, 0.3, 0.5])
     parser.add_argument("--shifts", nargs="+", type=float, default=[-0.01, 0.0, 0.01])
     parser.add_argument("--baseline", default="main", help="git ref of the old code, or 'none'")
+    parser.add_argument("--max-iterations", type=int, default=None, help="OnlineOptions.max_iterations")
+    parser.add_argument("--max-rounds", type=int, default=None, help="OnlineOptions.max_rounds")
     args = parser.parse_args()
+    budget = {k: v for k, v in (("max_iterations", args.max_iterations), ("max_rounds", args.max_rounds))
+              if v is not None}
+    options = OnlineOptions(**budget)
     old = None if args.baseline == "none" else baseline_module(args.baseline)
     model = load_model()
     rows = []
@@ -85,8 +90,9 @@ def main() -> None:
             for runs, fn in ((new_runs, replan_from_state), (old_runs, old and old.replan_from_state)):
                 if fn is None:
                     continue
+                extra = {"options": options} if fn is replan_from_state else {}
                 start = time.perf_counter()
-                result = fn(original, t0, (dx, dy), model=model)
+                result = fn(original, t0, (dx, dy), model=model, **extra)
                 runs.append((time.perf_counter() - start, result))
             result = new_runs[-1][1]
             if not result.success:  # type: ignore[attr-defined]
