@@ -117,6 +117,14 @@ def test_unreachable_ball_names_the_blocking_constraint(original, model):
     result = replan_from_state(original, 0.5, (0.08, 0.0), model=model, options=OnlineOptions(max_rounds=2))
     assert not result.success
     assert result.replan["blocking"] and all(isinstance(b, str) for b in result.replan["blocking"])
+    # a blocking row is named with by how much and when (global time, on [t0, tf])
+    import re
+
+    for line in result.replan["blocking"]:
+        found = re.search(r"exceeded by ([0-9.e+-]+) at t = ([0-9.]+) s", line)
+        if found:
+            assert float(found.group(1)) > original.kick_spec().sip.tolerance
+            assert 0.5 <= float(found.group(2)) <= original.tf
     assert np.allclose(result.trajectory().value([0.9]), original.trajectory().value([0.9]))
     assert max(result.max_violation.values()) <= original.kick_spec().sip.tolerance
 
@@ -179,3 +187,63 @@ def test_schema_2_without_its_pieces_is_refused(original, tmp_path):
     out = subprocess.run([sys.executable, "-m", "drakevia", "check", str(path)], check=False, capture_output=True,
                          text=True)
     assert out.returncode == 2 and "Traceback" not in out.stderr
+
+
+def test_new_piece_is_certified_and_the_certificate_is_sound(joined, model):
+    """Success needs the proof for all t on [t0, tf]: the joined plan carries it, and each family's
+    proven bound is at least the slack sampled densely (0.1 ms) along the new piece."""
+    from drakevia.certify import certify_plan
+
+    cert = joined.certificate
+    assert cert is not None and cert.proven
+    assert any("t0 = 0.3" in note for note in cert.notes)
+    spec = joined.kick_spec()
+    cons = GridConstraints(model, joined.parameterisation(), spec.limits)
+    t = np.linspace(0.0, joined.tf - T0, round((joined.tf - T0) / 1e-4) + 1)
+    slack = cons.slack(cons.evaluate(joined.x(), t, gradient=False).values)
+    families = np.array(cons.row_family)
+    for fam in cert.families:
+        if fam.family in set(families):
+            assert slack[:, families == fam.family].max() <= fam.bound + 1e-12, fam
+    again = certify_plan(joined, model=model)  # recomputed from the plan's own fields
+    assert again.proven and {f.family for f in again.families} == {f.family for f in cert.families}
+
+
+def test_cli_certify_schema_2_proves_both_pieces(joined, tmp_path):
+    path = joined.save(tmp_path / "j.json")
+    out = subprocess.run([sys.executable, "-m", "drakevia", "certify", str(path)], check=False,
+                         capture_output=True, text=True)
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert "executed piece" in out.stdout and "new piece" in out.stdout
+    assert out.stdout.count("certified for all t") == 2 and "NOT certified" not in out.stdout
+
+
+def test_runs_on_the_common_pipeline(original, model, monkeypatch):
+    """replan_from_state goes through run_pipeline's stages (prepare -> guess -> program -> loop ->
+    finish), with its own prepare stage: the rest of the motion from the state at t0."""
+    import drakevia.planning.pipeline as pipeline
+
+    seen = []
+    real = pipeline.run_pipeline
+
+    def spy(p):
+        seen.append(p)
+        return real(p)
+
+    monkeypatch.setattr(pipeline, "run_pipeline", spy)
+    result = replan_from_state(original, 0.4, (0.0, 0.0), model=model)
+    assert len(seen) == 1 and seen[0].prepare is not pipeline.prepare_problem
+    assert not seen[0].raise_on_failure
+    assert result.success and isinstance(result, JoinedKickPlan)
+    assert pipeline.Pipeline.__dataclass_fields__["prepare"].default is pipeline.prepare_problem
+
+
+def test_cli_simulate_bad_ball_shift(original, tmp_path):
+    """A malformed or too large --ball-shift: one line naming it, exit 2, nothing written."""
+    src = original.save(tmp_path / "1-a.json")
+    for text, field in (("0.01@0.3", "--ball-shift"), ("0.5,0@0.3", "ball_shift"), ("0.01,0@-1", "t_s")):
+        out = subprocess.run([sys.executable, "-m", "drakevia", "simulate", str(src), "--ball-shift", text,
+                              "--out", str(tmp_path / "sim")], check=False, capture_output=True, text=True)
+        assert out.returncode == 2 and field in out.stderr and "Traceback" not in out.stderr, out.stderr
+        assert len(out.stderr.strip().splitlines()) == 1
+        assert not (tmp_path / "sim").exists()
