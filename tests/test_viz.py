@@ -209,7 +209,7 @@ def test_ball_flight_reaches_the_goal_line(plans, commands, kind):
     before = frames / FPS <= p.t_via[0]
     np.testing.assert_array_equal(xyz[before], np.tile(c, (before.sum(), 1)))
     dt = frames / FPS - p.t_via[0]
-    flying = (dt > 0) & (xyz[:, 0] < goal_x)
+    flying = (dt > 0) & (xyz[:, 0] < goal_x - 1e-9)  # frames held at the goal line may sit 1 ulp short of it
     np.testing.assert_allclose(xyz[flying, :2], c[:2] + dt[flying, None] * v[:2], atol=1e-12)
     if kind == "ground":
         np.testing.assert_array_equal(xyz[:, 2], c[2])
