@@ -135,15 +135,10 @@ class TM:
             out = TM(self.c * k, None)
             out.r = (np.abs(k) * self.r) * _UP + ROUND * out.pmag()
             return out
-        d, a, b = self.degree, self.c, other.c
-        full: list[np.ndarray] = [a[0] * b[0]]
-        for s in range(1, 2 * d + 1):
-            terms = [a[p] * b[s - p] for p in range(max(0, s - d), min(s, d) + 1)]
-            full.append(terms[0] if len(terms) == 1 else sum(terms[1:], terms[0]))
+        d = self.degree
+        full = _convolve(self.c[:, None] * other.c[None, :], d)
         r = self.mag() * other.mag() * (1 + 2 * ROUND) - self.pmag() * other.pmag()  # as in matmul
-        for s in range(d + 1, 2 * d + 1):
-            r = r + np.abs(full[s])
-        return TM(np.stack(full[:d + 1]), r * _UP)
+        return TM(full[:d + 1], (r + np.abs(full[d + 1:]).sum(0)) * _UP)
 
     __rmul__ = __mul__
 
@@ -237,18 +232,29 @@ def lin(m: np.ndarray, x: TM, axes: str) -> TM:
 
 def matmul(a: TM, b: TM) -> TM:
     """Batched matrix product of Taylor models: a (..., m, k), b (..., k, p) -> (..., m, p)."""
-    d, ac, bc = a.degree, a.c, b.c
-    full: list[np.ndarray] = []
-    for s in range(2 * d + 1):
-        terms = [ac[p] @ bc[s - p] for p in range(max(0, s - d), min(s, d) + 1)]
-        full.append(terms[0] if len(terms) == 1 else sum(terms[1:], terms[0]))
+    d = a.degree
+    full = _convolve(a.c[:, None] @ b.c[None, :], d)  # all (D+1)^2 coefficient products in one call
     # pa @ rb + ra @ pb + ra @ rb = ma @ mb - pa @ pb (m = p + r); the extra ROUND * ma @ mb
     # covers the rounding of these two products of non-negative terms and of the difference
-    pa = a.pmag()
-    r = (a.mag() @ b.mag()) * (1 + 2 * ROUND) - pa @ b.pmag()
-    for s in range(d + 1, 2 * d + 1):
-        r = r + np.abs(full[s])
-    return TM(np.stack(full[:d + 1]), r * _UP)
+    r = (a.mag() @ b.mag()) * (1 + 2 * ROUND) - a.pmag() @ b.pmag()
+    return TM(full[:d + 1], (r + np.abs(full[d + 1:]).sum(0)) * _UP)
+
+
+def _convolve(prod: np.ndarray, d: int) -> np.ndarray:
+    """Coefficients (2D+1, ...) of a product from the table ``prod`` (D+1, D+1, ...) of a_p b_q: the sums
+    over p + q = s (their rounding is covered by the callers' ROUND * |a| |b| term: at most (D+1) k <=
+    N_MAX terms, k the inner dimension). Plain slices and adds: a 0/1-matrix product would go to BLAS,
+    whose thread pool costs more than the sums on this shared machine."""
+    out = np.empty((2 * d + 1, *prod.shape[2:]))
+    for s in range(2 * d + 1):
+        lo, hi = max(0, s - d), min(s, d)
+        if lo == hi:
+            out[s] = prod[lo, s - lo]
+        else:
+            np.add(prod[lo, s - lo], prod[lo + 1, s - lo - 1], out=out[s])
+            for p in range(lo + 2, hi + 1):
+                out[s] += prod[p, s - p]
+    return out
 
 
 def _cubic_range(c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
