@@ -42,6 +42,8 @@ if TYPE_CHECKING:
     from pydrake.multibody.tree import RevoluteJoint
     from pydrake.systems.framework import Context
 
+    from drakevia.model.dynamics_tree import DynamicsTree
+
 __all__ = ["BatchDynamics"]
 
 _BUILT: weakref.WeakKeyDictionary[HumanoidModel, BatchDynamics] = weakref.WeakKeyDictionary()
@@ -203,6 +205,13 @@ class BatchDynamics:
                 cross = -np.block([[skew(f[:3]), skew(f[3:])], [skew(f[3:]), np.zeros((3, 3))]])
                 self._g[j, col, :, :6] = crf(e) @ self._inertia[j] + cross
         self._g = self._g.reshape(n, 6, 72)
+
+    @property
+    def tree(self) -> DynamicsTree:
+        """The tree and inertias read from the plant: a public read-only view (model.dynamics_tree)."""
+        from drakevia.model.dynamics_tree import DynamicsTree
+
+        return DynamicsTree.of(self)
 
     # ------------------------------------------------------------------ inputs
     def _batch(self, name: str, value: npt.ArrayLike) -> np.ndarray:
