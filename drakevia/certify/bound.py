@@ -37,9 +37,10 @@ UNITS = {"joint_rad": "rad", "torque_nm": "N m", "zmp_m": "m", "normal_force_n":
          "foot_height_m": "m", "leg_clearance_m": "m", "ball_distance_m": "m"}
 
 
-#: Families this certificate has no enclosure for yet (the foot-ball distance of issue 15): they are
-#: reported NOT PROVEN, and a plan that has them stands on the sampled verification alone (noted).
-SAMPLED_ONLY_FAMILIES = ("ball_distance_m",)
+#: Families this certificate has no enclosure for (none: the foot-ball distance of issue 15 is enclosed
+#: by drakevia.certify.ball). Kept, empty, for code that reads it; rows of a family without an
+#: enclosure are still reported NOT PROVEN (``certify`` pads them as unbounded).
+SAMPLED_ONLY_FAMILIES: tuple[str, ...] = ()
 
 @dataclass(frozen=True)
 class CertifyOptions:

@@ -5,9 +5,9 @@ inside one segment q, qdot and qddot are exact polynomials in tau in [-1, 1]; th
 become degree-D Taylor models (drakevia.certify.taylor) whose remainders hold the
 truncated terms. These are propagated through the same recursive Newton-Euler
 algorithm and forward kinematics as ``BatchDynamics`` (drakevia.model.batch_dynamics;
-its tree, frames and inertias are reused as read), with the K intervals as a numpy
-axis and Python loops over bodies only. The floor wrench, the ZMP quotient, the
-sole-corner and toe heights and the leg clearances follow as in
+its tree, frames and inertias are read through its public ``tree`` view), with the K
+intervals as a numpy axis and Python loops over bodies only (drakevia.certify.dynamics).
+The floor wrench, the ZMP quotient, the sole-corner and toe heights and the leg clearances follow as in
 ``GridConstraints.evaluate``. The result is, per interval and row, an interval
 that contains the row's value at every t of the interval.
 """
@@ -19,11 +19,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from drakevia.certify.taylor import ROUND, TM, const, lin, matmul
-from drakevia.model.batch_dynamics import BatchDynamics
-from drakevia.model.spatial import CRM_Z as _CRM_Z
+from drakevia.certify.ball import ball_enclosure
+from drakevia.certify.dynamics import inverse_dynamics, trig_combo, world_points
+from drakevia.certify.taylor import ROUND, TM
 
 if TYPE_CHECKING:
+    from drakevia.model.batch_dynamics import BatchDynamics
     from drakevia.planning.constraints import GridConstraints
 
 __all__ = ["RowEnclosures", "enclose_rows", "joint_models"]
@@ -34,16 +35,20 @@ class RowEnclosures:
 
     ``lo``/``hi`` enclose the row over the interval; the row provably reaches a value
     >= ``reach_hi`` and one <= ``reach_lo`` inside it (so these bound the true extremes
-    from the inside). ``q_*`` are the same for the joint angles.
+    from the inside). ``q_*`` are the same for the joint angles. ``extra``: (lo, hi, reach_lo,
+    reach_hi) of rows enclosed otherwise than by a Taylor model (the foot-ball distance), appended.
     """
 
-    def __init__(self, rows: list[TM], q: TM) -> None:
+    def __init__(self, rows: list[TM], q: TM, extra: tuple[np.ndarray, ...] | None = None) -> None:
         kk = q.r.shape[0]
         c = np.concatenate([m.c.reshape(m.c.shape[0], kk, -1) for m in rows], axis=-1)
         r = np.concatenate([m.r.reshape(kk, -1) for m in rows], axis=-1)
         plo, phi, pad = TM(c, r).ranges()
         self.lo, self.hi = plo - pad, phi + pad
         self.reach_lo, self.reach_hi = plo + pad, phi - pad
+        if extra is not None:
+            self.lo, self.hi, self.reach_lo, self.reach_hi = (
+                np.hstack([a, b]) for a, b in zip((self.lo, self.hi, self.reach_lo, self.reach_hi), extra))
         qlo, qhi, qpad = q.ranges()
         self.q_lo, self.q_hi = qlo - qpad, qhi + qpad
         self.q_reach_lo, self.q_reach_hi = qlo + qpad, qhi - qpad
@@ -139,169 +144,6 @@ def relief_models(cons: GridConstraints, t_lo: np.ndarray, t_hi: np.ndarray, deg
     return TM(coef, r)
 
 
-def _trig_combo(cos: TM, sin: TM, basis: np.ndarray) -> TM:
-    """The models cos * basis[:, 0] + sin * basis[:, 1] + basis[:, 2].
-
-    cos, sin: (K, n) models; basis: (n, 3, a, b); the result is (K, n, a, b).
-    """
-    b0, b1, b2 = basis[:, 0], basis[:, 1], basis[:, 2]
-    c = cos.c[..., None, None] * b0 + sin.c[..., None, None] * b1
-    c[0] += b2
-    a0, a1 = np.abs(b0), np.abs(b1)
-    mag = a0 * cos.mag()[..., None, None] + a1 * sin.mag()[..., None, None]
-    r = (a0 * cos.r[..., None, None] + a1 * sin.r[..., None, None]) * (1 + ROUND)
-    return TM(c, r + ROUND * (mag + np.abs(b2)))
-
-
-def _axis_z(x: TM, width: int = 6, at: int = 2) -> TM:
-    """The (K, width) Taylor model with x (K,) in entry ``at`` and zeros elsewhere."""
-    c = np.zeros(x.c.shape + (width,))
-    r = np.zeros(x.r.shape + (width,))
-    c[..., at], r[..., at] = x.c, x.r
-    return TM(c, r)
-
-
-def _vec(m: TM) -> TM:
-    """(K, a, 1) -> (K, a)."""
-    return TM(m.c[..., 0], m.r[..., 0])
-
-
-def _col(v: TM) -> TM:
-    """(K, a) -> (K, a, 1)."""
-    return TM(v.c[..., None], v.r[..., None])
-
-
-def _transpose(m: TM) -> TM:
-    return TM(m.c.swapaxes(-1, -2), m.r.swapaxes(-1, -2))
-
-
-_BIAS: dict[int, np.ndarray] = {}
-
-
-def _bias_maps(bd: BatchDynamics) -> np.ndarray:
-    """(n, 6, 36) G_j with v x* (I_j v) = G_j @ vec(v v^T), per body (read once per BatchDynamics)."""
-    key = id(bd)
-    if key not in _BIAS:
-        from drakevia.model.spatial import crf as _crf
-
-        g = np.zeros((bd.n, 6, 6, 6))
-        for j in range(bd.n):
-            for a, e in enumerate(np.eye(6)):
-                g[j, :, a, :] = _crf(e) @ bd._inertia[j]  # G[:, a, b] = crf(e_a) I e_b
-        _BIAS[key] = g.reshape(bd.n, 6, 36)
-    return _BIAS[key]
-
-
-def _skew(r: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
-
-
-def _split(m: TM) -> tuple[TM, TM]:
-    """(K, 6) spatial vector -> its angular and linear (K, 3) halves."""
-    return m[:, :3], m[:, 3:]
-
-
-def _join(top: TM, bottom: TM) -> TM:
-    return TM(np.concatenate([top.c, bottom.c], axis=-1), np.concatenate([top.r, bottom.r], axis=-1))
-
-
-def _cols(*vs: TM) -> TM:
-    """(K, 3) models as the columns of a (K, 3, m) model."""
-    return TM(np.stack([v.c for v in vs], axis=-1), np.stack([v.r for v in vs], axis=-1))
-
-
-def inverse_dynamics(bd: BatchDynamics, rel: TM, qd: TM, qdd: TM) -> tuple[TM, TM]:
-    """Torques (K, n) and floor wrench (K, 6) of BatchDynamics' Newton-Euler pass on Taylor models.
-
-    rel: (K, n, 3, 3) models of each body's axes in its parent's (R_j). BatchDynamics' motion
-    transform parent -> child is X_j = [[R^T, 0], [-R^T skew(r_j), R^T]] (r_j the child origin
-    in the parent, constant), so X m = [R^T w; R^T (u - r x w)] and X^T f = [R n + r x R f; R f]
-    for m = [w; u], f = [n; f]: 3 x 3 products only.
-    """
-    kk, deg = qd.c.shape[1], qd.degree
-    vel: dict[int, TM | None] = {-1: None}
-    acc: dict[int, TM] = {-1: const(np.broadcast_to(bd._a_root, (kk, 6)), deg)}
-    force: dict[int, TM] = {}
-    rot: dict[int, TM] = {}
-    skews = [_skew(r) for r in bd._r]
-    bias_maps = _bias_maps(bd)
-    for j in bd._order:
-        p = int(bd.parent[j])
-        qdj, qddj = qd[:, j], qdd[:, j]
-        rot[j] = rj = rel[:, j]
-        rt = _transpose(rj)
-        vp = vel[p]
-        aw, au = _split(acc[p])
-        au = au - lin(skews[j], aw, "ab,kb->ka")
-        if vp is None:
-            prod = matmul(rt, _cols(aw, au))
-            xa = _join(prod[..., 0], prod[..., 1])
-            v = _axis_z(qdj)
-            a = xa + _axis_z(qddj)
-        else:  # X [v_p, a_p] in one product
-            vw, vu = _split(vp)
-            vu = vu - lin(skews[j], vw, "ab,kb->ka")
-            prod = matmul(rt, _cols(vw, vu, aw, au))
-            xv, xa = _join(prod[..., 0], prod[..., 1]), _join(prod[..., 2], prod[..., 3])
-            v = xv + _axis_z(qdj)
-            a = xa + lin(_CRM_Z, xv, "ab,kb->ka") * qdj[:, None] + _axis_z(qddj)
-        vel[j], acc[j] = v, a
-        # f = I a + v x* I v, the bias a quadratic form in v: sum_ab G[i, a, b] v_a v_b
-        vv = v[:, :, None] * v[:, None, :]
-        vv = TM(vv.c.reshape(deg + 1, kk, 36), vv.r.reshape(kk, 36))
-        force[j] = lin(bd._inertia[j], a, "ab,kb->ka") + lin(bias_maps[j], vv, "ab,kb->ka")
-    root = const(np.broadcast_to(bd._a_root @ bd._root_inertia.T, (kk, 6)), deg)
-    tau_c, tau_r = np.zeros(qd.c.shape), np.zeros(qd.r.shape)
-    for j in reversed(bd._order):
-        p, fj = int(bd.parent[j]), force[j]
-        tau_c[:, :, j], tau_r[:, j] = fj.c[:, :, 2], fj.r[:, 2]
-        fn, fl = _split(fj)
-        prod = matmul(rot[j], _cols(fn, fl))
-        rf = prod[..., 1]
-        up = _join(prod[..., 0] + lin(skews[j], rf, "ab,kb->ka"), rf)
-        if p < 0:
-            root = root + up
-        else:
-            force[p] = force[p] + up
-    tau = TM(tau_c, tau_r) + qd * bd._damping + qdd * bd._reflected
-    return tau, root
-
-
-def world_points(bd: BatchDynamics, rel_all: TM, nodes: np.ndarray, local: np.ndarray) -> list[TM]:
-    """World positions (K, 3) of each point (tree body ``nodes[i]``, position ``local[i]`` in its frame).
-
-    rel_all: (K, n, 3, 3) models of each body's axes in its parent's.
-    """
-    kk, deg = rel_all.c.shape[1], rel_all.degree
-    needed: set[int] = set()
-    for k in nodes:
-        k = int(k)
-        while k >= 0 and k not in needed:
-            needed.add(k)
-            k = int(bd.parent[k])
-    rot: dict[int, TM | None] = {-1: None}
-    org: dict[int, TM | None] = {-1: None}
-    for j in bd._order:
-        if j not in needed:
-            continue
-        p = int(bd.parent[j])
-        rel = rel_all[:, j]
-        rp, op = rot[p], org[p]
-        if rp is None or op is None:
-            rot[j], org[j] = rel, const(np.broadcast_to(bd._r[j], (kk, 3)), deg)
-        else:
-            rot[j] = matmul(rp, rel)
-            org[j] = op + lin(bd._r[j], rp, "b,kab->ka")
-    out = []
-    for i, k in enumerate(nodes):
-        rk, ok = rot[int(k)], org[int(k)]
-        if rk is None or ok is None:  # a point on the root (support foot): fixed in the world
-            out.append(const(np.broadcast_to(local[i], (kk, 3)), deg))
-        else:
-            out.append(ok + lin(local[i], rk, "b,kab->ka"))
-    return out
-
-
 def enclose_rows(cons: GridConstraints, bd: BatchDynamics, points: tuple[np.ndarray, np.ndarray],
                  seg_coef: np.ndarray, t_lo: np.ndarray, t_hi: np.ndarray, degree: int) -> RowEnclosures:
     """Enclosures (K, r) of every row of ``cons.evaluate`` over each interval [t_lo[k], t_hi[k]].
@@ -309,17 +151,22 @@ def enclose_rows(cons: GridConstraints, bd: BatchDynamics, points: tuple[np.ndar
     points: ``bd._groups(cons._points)``, the tree body and local position of each point row.
     """
     q, qd, qdd = joint_models(seg_coef, cons.param.basis.breaks, t_lo, t_hi, degree)  # type: ignore[attr-defined]
+    tree = bd.tree
     cos, sin = q.cos_sin()
-    rel = _trig_combo(cos, sin, bd._rbasis.reshape(bd.n, 3, 3, 3))  # (K, n, 3, 3): all bodies at once
-    tau, wrench = inverse_dynamics(bd, rel, qd, qdd)
+    rel = trig_combo(cos, sin, tree.rotation_basis)  # (K, n, 3, 3): all bodies at once
+    tau, wrench = inverse_dynamics(tree, trig_combo(cos, sin, tree.motion_basis), qd, qdd)
     inv_fz = wrench[:, 5].reciprocal()
     zmp = [-(wrench[:, 1] * inv_fz), wrench[:, 0] * inv_fz]
     nodes, local = points
-    pts = world_points(bd, rel, nodes, local)
+    pts = world_points(tree, rel, nodes, local)
     rows = [tau, *zmp, wrench[:, 5]]
     relief = relief_models(cons, t_lo, t_hi, degree)
     rows += [pts[i][:, 2] if relief is None else pts[i][:, 2] + relief for i in range(cons.n_height)]
     base = cons.n_height
     for i in range(len(cons.pairs)):
         rows.append((pts[base + 2 * i][:, 1] - pts[base + 2 * i + 1][:, 1]) * float(cons.side))
-    return RowEnclosures(rows, q)
+    extra, ball = None, getattr(cons, "ball", None)
+    if ball is not None:  # the foot-ball row: its four frame points come last (GridConstraints)
+        base += 2 * len(cons.pairs)
+        extra = ball_enclosure(ball, pts[base:base + 4], t_lo, t_hi)
+    return RowEnclosures(rows, q, extra)
