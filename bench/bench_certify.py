@@ -6,7 +6,7 @@ constraints are rebuilt once, outside the timing, as plan() has them at hand),
 intervals, passes, whether it is proven, and the cost relative to the plan's own solve
 time. The load average is printed before and after. Targets: median
 <= 50 ms per plan, <= 20 ms per re-plan, never over 0.2 s.
-Run: python bench/bench_certify.py DIR [--degree 2] [--initial 64] [--repeats 5]
+Run: python bench/bench_certify.py DIR [--degree 2] [--initial 64] [--batch 40] [--split 4] [--repeats 5]
 """
 
 from __future__ import annotations
@@ -34,6 +34,8 @@ def main() -> None:
     parser.add_argument("plans", help="directory of plan JSON files (drakevia table1 --out DIR)")
     parser.add_argument("--degree", type=int, default=CertifyOptions.degree)
     parser.add_argument("--initial", type=int, default=CertifyOptions.initial_intervals)
+    parser.add_argument("--batch", type=int, default=CertifyOptions.batch)
+    parser.add_argument("--split", type=int, default=CertifyOptions.split)
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
     model = load_model()
@@ -44,7 +46,7 @@ def main() -> None:
     for path in sorted(Path(args.plans).glob("*.json")):
         kick = KickPlan.load(path)
         cons = prepare_problem(kick.kick_spec(), model).cons
-        opt = CertifyOptions(degree=args.degree, initial_intervals=args.initial,
+        opt = CertifyOptions(degree=args.degree, initial_intervals=args.initial, batch=args.batch, split=args.split,
                              feasibility=kick.kick_spec().sip.tolerance)
         x = kick.x()
         cert = certify(cons, x, opt)

@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from drakevia.certify.enclosure import enclose_rows, relief_breaks
+from drakevia.certify.enclosure import RowEnclosures, dynamics_rows, enclose_rows, relief_breaks
 from drakevia.certify.result import Certificate, FamilyBound
 from drakevia.errors import InputError
 
@@ -122,6 +122,16 @@ def _pad_unenclosed(enc: Any, count: int, missing: int) -> None:
     enc.reach_lo, enc.reach_hi = np.hstack([enc.reach_lo, inf]), np.hstack([enc.reach_hi, -inf])
 
 
+def _enclose(cons: GridConstraints, bd: Any, points: tuple[np.ndarray, np.ndarray], seg_coef: np.ndarray,
+             t_lo: np.ndarray, t_hi: np.ndarray, degree: int, dyn: np.ndarray) -> RowEnclosures:
+    """The enclosures of every interval, with the Newton-Euler pass only over those where ``dyn``."""
+    if dyn.all() or not dyn.any():
+        return enclose_rows(cons, bd, points, seg_coef, t_lo, t_hi, degree, dynamics=bool(dyn.any()))
+    full = enclose_rows(cons, bd, points, seg_coef, t_lo[dyn], t_hi[dyn], degree)
+    kin = enclose_rows(cons, bd, points, seg_coef, t_lo[~dyn], t_hi[~dyn], degree, dynamics=False)
+    return RowEnclosures.merged(dyn, full, kin)
+
+
 def _subdivide(t_lo: np.ndarray, t_hi: np.ndarray, pieces: int) -> tuple[np.ndarray, np.ndarray]:
     """Every interval [t_lo, t_hi] cut into ``pieces`` equal parts (the ends kept exactly)."""
     frac = np.linspace(0.0, 1.0, pieces + 1)
@@ -175,16 +185,21 @@ def certify(cons: GridConstraints, x: np.ndarray, options: CertifyOptions | None
     used = {f: len(t_lo) for f in order}
     leaves, rounds, notes, failed = 0, 0, [], []
     su = np.zeros((0, len(lb)))
+    # dynamics rows (su columns); per interval: whether its dynamics rows need a new bound, and the
+    # bound of every row inherited from its parent interval (also valid on the child: a subset)
+    dyn_cols = len(lb) - len(cons.lb) + np.arange(dynamics_rows(cons))
+    dyn, inherited = np.ones(len(t_lo), bool), np.full((len(t_lo), len(lb)), np.inf)
     while True:
         rounds += 1
-        enc = enclose_rows(cons, bd, points, seg_coef, t_lo, t_hi, opt.degree)
+        enc = _enclose(cons, bd, points, seg_coef, t_lo, t_hi, opt.degree, dyn)
         missing = len(cons.lb) - enc.lo.shape[1]
         if missing > 0:  # rows this certificate has no enclosure for: unbounded, so never proven
             _pad_unenclosed(enc, len(t_lo), missing)
             if rounds == 1:
                 notes.append(f"no enclosure for {sorted(set(fams[-missing:]))} (rows added after the "
                              f"certificate's families): not proven")
-        su = _slack_upper(np.hstack([enc.q_lo, enc.lo]), np.hstack([enc.q_hi, enc.hi]), lb, ub)
+        su = np.minimum(_slack_upper(np.hstack([enc.q_lo, enc.lo]), np.hstack([enc.q_hi, enc.hi]), lb, ub),
+                        inherited)
         mid = 0.5 * (t_lo + t_hi)
         # the enclosures' inner side: each row reaches these values somewhere in its interval
         reach = _slack_upper(np.hstack([enc.q_reach_lo, enc.reach_lo]),
@@ -214,6 +229,9 @@ def certify(cons: GridConstraints, x: np.ndarray, options: CertifyOptions | None
         for f in order:
             used[f] += (pieces - 1) * int(need[flag][:, fam_arr == f].any(axis=1).sum())
         t_lo, t_hi = _subdivide(t_lo, t_hi, pieces)
+        # children of intervals whose dynamics rows were already final skip the Newton-Euler pass
+        dyn = np.repeat(need[flag][:, dyn_cols].any(axis=1), pieces)
+        inherited = np.repeat(su, pieces, axis=0)
     leaves += len(t_lo)
     bound = np.maximum(retired, su.max(axis=0) if len(su) else -np.inf)
     unproven = (su[:, known] > opt.feasibility).any(axis=1) if len(su) else np.zeros(0, bool)

@@ -53,6 +53,19 @@ class RowEnclosures:
         self.q_lo, self.q_hi = qlo - qpad, qhi + qpad
         self.q_reach_lo, self.q_reach_hi = qlo + qpad, qhi - qpad
 
+    _FIELDS = ("lo", "hi", "reach_lo", "reach_hi", "q_lo", "q_hi", "q_reach_lo", "q_reach_hi")
+
+    @classmethod
+    def merged(cls, mask: np.ndarray, where: RowEnclosures, other: RowEnclosures) -> RowEnclosures:
+        """The enclosures of len(mask) intervals: ``where``'s at mask, ``other``'s elsewhere (in order)."""
+        out = cls.__new__(cls)
+        for name in cls._FIELDS:
+            a, b = getattr(where, name), getattr(other, name)
+            full = np.empty((len(mask), a.shape[1]))
+            full[mask], full[~mask] = a, b
+            setattr(out, name, full)
+        return out
+
 
 def joint_models(seg_coef: np.ndarray, breaks: np.ndarray, t_lo: np.ndarray, t_hi: np.ndarray,
                  degree: int) -> list[TM]:
@@ -144,22 +157,33 @@ def relief_models(cons: GridConstraints, t_lo: np.ndarray, t_hi: np.ndarray, deg
     return TM(coef, r)
 
 
+def dynamics_rows(cons: GridConstraints) -> int:
+    """How many leading rows of ``cons.evaluate`` come from the dynamics (torques, ZMP, normal force)."""
+    return cons.n + 3
+
+
 def enclose_rows(cons: GridConstraints, bd: BatchDynamics, points: tuple[np.ndarray, np.ndarray],
-                 seg_coef: np.ndarray, t_lo: np.ndarray, t_hi: np.ndarray, degree: int) -> RowEnclosures:
+                 seg_coef: np.ndarray, t_lo: np.ndarray, t_hi: np.ndarray, degree: int,
+                 dynamics: bool = True) -> RowEnclosures:
     """Enclosures (K, r) of every row of ``cons.evaluate`` over each interval [t_lo[k], t_hi[k]].
 
     points: ``bd._groups(cons._points)``, the tree body and local position of each point row.
+    dynamics: False skips the Newton-Euler pass: the dynamics rows (``dynamics_rows``) are then
+    unbounded ([-inf, inf], reaching nothing), for intervals where only kinematic rows need a bound.
     """
     q, qd, qdd = joint_models(seg_coef, cons.param.basis.breaks, t_lo, t_hi, degree)  # type: ignore[attr-defined]
     tree = bd.tree
     cos, sin = q.cos_sin()
     rel = trig_combo(cos, sin, tree.rotation_basis)  # (K, n, 3, 3): all bodies at once
-    tau, wrench = inverse_dynamics(tree, trig_combo(cos, sin, tree.motion_basis), qd, qdd)
-    inv_fz = wrench[:, 5].reciprocal()
-    zmp = [-(wrench[:, 1] * inv_fz), wrench[:, 0] * inv_fz]
+    if dynamics:
+        tau, wrench = inverse_dynamics(tree, trig_combo(cos, sin, tree.motion_basis), qd, qdd)
+        inv_fz = wrench[:, 5].reciprocal()
+        rows = [tau, -(wrench[:, 1] * inv_fz), wrench[:, 0] * inv_fz, wrench[:, 5]]
+    else:
+        shape = (len(t_lo), dynamics_rows(cons))
+        rows = [TM(np.zeros((degree + 1, *shape)), np.full(shape, np.inf))]
     nodes, local = points
     pts = world_points(tree, rel, nodes, local)
-    rows = [tau, *zmp, wrench[:, 5]]
     relief = relief_models(cons, t_lo, t_hi, degree)
     rows += [pts[i][:, 2] if relief is None else pts[i][:, 2] + relief for i in range(cons.n_height)]
     base = cons.n_height

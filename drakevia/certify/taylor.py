@@ -240,11 +240,23 @@ def matmul(a: TM, b: TM) -> TM:
     return TM(full[:d + 1], (r + np.abs(full[d + 1:]).sum(0)) * _UP)
 
 
+_CONV: dict[int, np.ndarray] = {}
+_BLAS_MAX = 2048  # above this many columns OpenBLAS starts its thread pool: slower here
+
+
 def _convolve(prod: np.ndarray, d: int) -> np.ndarray:
     """Coefficients (2D+1, ...) of a product from the table ``prod`` (D+1, D+1, ...) of a_p b_q: the sums
     over p + q = s (their rounding is covered by the callers' ROUND * |a| |b| term: at most (D+1) k <=
-    N_MAX terms, k the inner dimension). Plain slices and adds: a 0/1-matrix product would go to BLAS,
-    whose thread pool costs more than the sums on this shared machine."""
+    N_MAX terms, k the inner dimension). One product with a 0/1 matrix for small tables, plain slices
+    and adds for large ones."""
+    flat = prod.reshape((d + 1) ** 2, -1)
+    if flat.shape[1] <= _BLAS_MAX:
+        if d not in _CONV:
+            m = np.zeros((2 * d + 1, (d + 1) ** 2))
+            for p in range(d + 1):
+                m[np.arange(d + 1) + p, p * (d + 1) + np.arange(d + 1)] = 1.0
+            _CONV[d] = m
+        return (_CONV[d] @ flat).reshape((2 * d + 1, *prod.shape[2:]))
     out = np.empty((2 * d + 1, *prod.shape[2:]))
     for s in range(2 * d + 1):
         lo, hi = max(0, s - d), min(s, d)
