@@ -18,8 +18,8 @@ inside: minus the depth below the nearest face), a function nondecreasing in eve
 both terms are. Hence phi(a_lo) <= phi <= phi(a_hi) over the whole interval, whatever
 feature is nearest at each t: a rigorous enclosure of the box-sphere distance. The
 same bounds at tau = 0 (the interval's midpoint) give values the row provably reaches.
-The few float operations of phi are covered by widening with ROUND times the
-magnitudes involved (far more than their rounding error).
+The few float operations of phi, and the subtraction of R, are covered by widening
+outward with ROUND times the magnitudes involved (far more than their rounding error).
 """
 
 from __future__ import annotations
@@ -76,10 +76,15 @@ def ball_enclosure(ball: BallClearance, frame_points: list[TM], t_lo: np.ndarray
     pad0 = d.r * _UP + ROUND * d.pmag()  # d at tau = 0 lies in c_0 +- pad0
     mid_lo, mid_hi = box_distance_bounds(d.c[0] - pad0, d.c[0] + pad0, half)
     radius, t_via = float(ball.radius_m), float(ball.t_via_s)
+
+    def less_r(v: np.ndarray, sign: float) -> np.ndarray:  # v - R, rounded outward (sign -1: down)
+        out = v - radius
+        return out + sign * ROUND * (np.abs(out) + radius)
+
     on, off = t_lo < t_via, t_hi >= t_via  # the row is on for t < t_via, OFF_M from t_via on
-    lo = np.where(on, np.where(off, np.minimum(phi_lo - radius, OFF_M), phi_lo - radius), OFF_M)
-    hi = np.where(on, np.where(off, np.maximum(phi_hi - radius, OFF_M), phi_hi - radius), OFF_M)
+    lo = np.where(on, np.where(off, np.minimum(less_r(phi_lo, -1.0), OFF_M), less_r(phi_lo, -1.0)), OFF_M)
+    hi = np.where(on, np.where(off, np.maximum(less_r(phi_hi, 1.0), OFF_M), less_r(phi_hi, 1.0)), OFF_M)
     mid_on = 0.5 * (t_lo + t_hi) < t_via
-    reach_lo = np.where(mid_on, mid_hi - radius, OFF_M)
-    reach_hi = np.where(mid_on, mid_lo - radius, OFF_M)
+    reach_lo = np.where(mid_on, less_r(mid_hi, 1.0), OFF_M)
+    reach_hi = np.where(mid_on, less_r(mid_lo, -1.0), OFF_M)
     return lo[:, None], hi[:, None], reach_lo[:, None], reach_hi[:, None]

@@ -89,6 +89,7 @@ def inverse_dynamics(tree: DynamicsTree, xform: TM, qd: TM, qdd: TM) -> tuple[TM
     motion: dict[int, tuple[TM, TM] | None] = {-1: None}
     force: dict[int, TM] = {}
     maps = _force_maps(tree)
+    xform.pmag()  # once for every body (indexing carries it)
     for j in tree.order:
         p = int(tree.parent[j])
         qdj, x = qd[:, j], xform[:, j]
@@ -131,6 +132,7 @@ def world_points(tree: DynamicsTree, rel_all: TM, nodes: np.ndarray, local: np.n
         needed.update(tree.path(int(k)))
     rot: dict[int, TM | None] = {-1: None}
     org: dict[int, TM | None] = {-1: None}
+    rel_all.pmag()  # once for every body (indexing carries it)
     for j in tree.order:
         if j not in needed:
             continue

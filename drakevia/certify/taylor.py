@@ -104,10 +104,15 @@ class TM:
     def __getitem__(self, key: Any) -> TM:
         """Index the leading axes (never the coefficient axis)."""
         k = key if isinstance(key, tuple) else (key,)
-        return TM(self.c[(slice(None), *k)], self.r[key])
+        out = TM(self.c[(slice(None), *k)], self.r[key])
+        if self._pmag is not None:  # the cached magnitude goes along (computed once for all entries)
+            out._pmag = self._pmag[key]
+        return out
 
     def __neg__(self) -> TM:
-        return TM(-self.c, self.r)
+        out = TM(-self.c, self.r)
+        out._pmag = self._pmag
+        return out
 
     def __add__(self, other: TM | float | np.ndarray) -> TM:
         if not isinstance(other, TM):
