@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import itertools
 import time
+import weakref
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -22,6 +23,7 @@ import numpy as np
 from drakevia.certify.enclosure import RowEnclosures, dynamics_rows, enclose_rows, relief_breaks
 from drakevia.certify.result import Certificate, FamilyBound
 from drakevia.errors import InputError
+from drakevia.model.tree_points import point_nodes
 
 if TYPE_CHECKING:
     from collections.abc import Callable
@@ -96,6 +98,20 @@ def _rows(cons: GridConstraints) -> tuple[np.ndarray, np.ndarray, np.ndarray, li
     return lb, ub, scale, fams, names
 
 
+_POINTS: weakref.WeakKeyDictionary[Any, tuple[tuple, tuple[np.ndarray, np.ndarray]]] = (
+    weakref.WeakKeyDictionary())
+
+
+def _point_groups(cons: GridConstraints, bd: Any) -> tuple[np.ndarray, np.ndarray]:
+    """The tree body and local position of each of ``cons``' point rows (read once per constraint set,
+    ~0.5 ms of Drake frame look-ups; read again if its point list changed)."""
+    key = tuple((name, np.asarray(p, dtype=float).tobytes()) for name, p in cons._points)
+    found = _POINTS.get(cons)
+    if found is None or found[0] != key:
+        found = _POINTS[cons] = (key, point_nodes(bd.tree, cons._points))
+    return found[1]
+
+
 def _initial(breaks: np.ndarray, count: int) -> tuple[np.ndarray, np.ndarray]:
     """About ``count`` equal intervals over [0, tf], none straddling a break."""
     lo, hi, step = [], [], breaks[-1] / count
@@ -130,6 +146,21 @@ def _enclose(cons: GridConstraints, bd: Any, points: tuple[np.ndarray, np.ndarra
     full = enclose_rows(cons, bd, points, seg_coef, t_lo[dyn], t_hi[dyn], degree)
     kin = enclose_rows(cons, bd, points, seg_coef, t_lo[~dyn], t_hi[~dyn], degree, dynamics=False)
     return RowEnclosures.merged(dyn, full, kin)
+
+
+def _pass_slacks(cons: GridConstraints, enc: RowEnclosures, lb: np.ndarray, ub: np.ndarray,
+                 inherited: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+    """One pass's (K, R) upper bounds of the slack (kept below the parents' ``inherited``), the (R,)
+    largest slack provably reached (the enclosures' inner side), and how many rows had no enclosure
+    (padded as unbounded)."""
+    missing = len(cons.lb) - enc.lo.shape[1]
+    if missing > 0:
+        _pad_unenclosed(enc, len(inherited), missing)
+    su = np.minimum(_slack_upper(np.hstack([enc.q_lo, enc.lo]), np.hstack([enc.q_hi, enc.hi]), lb, ub),
+                    inherited)
+    reach = _slack_upper(np.hstack([enc.q_reach_lo, enc.reach_lo]),
+                         np.hstack([enc.q_reach_hi, enc.reach_hi]), lb, ub)
+    return su, np.where(np.isfinite(reach), reach, -np.inf).max(axis=0), missing
 
 
 def _subdivide(t_lo: np.ndarray, t_hi: np.ndarray, pieces: int) -> tuple[np.ndarray, np.ndarray]:
@@ -171,12 +202,10 @@ def certify(cons: GridConstraints, x: np.ndarray, options: CertifyOptions | None
     if x.shape != (cons.n_x,) or not np.all(np.isfinite(x)):
         raise InputError("x", f"array of shape {x.shape}", f"{cons.n_x} finite parameters")
     bd = BatchDynamics.of(cons.model)  # the model's tree is read once per model
-    points = bd._groups(cons._points)
+    points = _point_groups(cons, bd)
     seg_coef = cons.trajectory(x)._segment_coefficients  # type: ignore[attr-defined]
     lb, ub, scale, fams, names = _rows(cons)
-    fam_arr = np.array(fams)
-    order = [f for f in UNITS if f in fams]
-    fams_order = sorted(set(fams))
+    fam_arr, order, fams_order = np.array(fams), [f for f in UNITS if f in fams], sorted(set(fams))
     fam_idx = np.array([fams_order.index(f) for f in fams])  # row -> its family's place in fams_order
     breaks = np.union1d(cons.param.basis.breaks, relief_breaks(cons))  # type: ignore[attr-defined]
     t_lo, t_hi = _initial(breaks, opt.initial_intervals)
@@ -192,19 +221,12 @@ def certify(cons: GridConstraints, x: np.ndarray, options: CertifyOptions | None
     while True:
         rounds += 1
         enc = _enclose(cons, bd, points, seg_coef, t_lo, t_hi, opt.degree, dyn)
-        missing = len(cons.lb) - enc.lo.shape[1]
-        if missing > 0:  # rows this certificate has no enclosure for: unbounded, so never proven
-            _pad_unenclosed(enc, len(t_lo), missing)
-            if rounds == 1:
-                notes.append(f"no enclosure for {sorted(set(fams[-missing:]))} (rows added after the "
-                             f"certificate's families): not proven")
-        su = np.minimum(_slack_upper(np.hstack([enc.q_lo, enc.lo]), np.hstack([enc.q_hi, enc.hi]), lb, ub),
-                        inherited)
+        su, reached, missing = _pass_slacks(cons, enc, lb, ub, inherited)
+        if missing > 0 and rounds == 1:  # rows this certificate has no enclosure for: never proven
+            notes.append(f"no enclosure for {sorted(set(fams[-missing:]))} (rows added after the "
+                         f"certificate's families): not proven")
         mid = 0.5 * (t_lo + t_hi)
-        # the enclosures' inner side: each row reaches these values somewhere in its interval
-        reach = _slack_upper(np.hstack([enc.q_reach_lo, enc.reach_lo]),
-                             np.hstack([enc.q_reach_hi, enc.reach_hi]), lb, ub)
-        best = np.maximum(best, np.where(np.isfinite(reach), reach, -np.inf).max(axis=0))
+        best = np.maximum(best, reached)
         feas = opt.feasibility
         # tight: only what could hold a family's bound must come within tolerance of the family's
         # best reached value (a row far below its family's maximum needs no tighter bound)
