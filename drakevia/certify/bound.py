@@ -39,9 +39,9 @@ UNITS = {"joint_rad": "rad", "torque_nm": "N m", "zmp_m": "m", "normal_force_n":
          "foot_height_m": "m", "leg_clearance_m": "m", "ball_distance_m": "m"}
 
 
-#: Families this certificate has no enclosure for (none: the foot-ball distance of issue 15 is enclosed
-#: by drakevia.certify.ball). Kept, empty, for code that reads it; rows of a family without an
-#: enclosure are still reported NOT PROVEN (``certify`` pads them as unbounded).
+#: Families this certificate has no enclosure for yet: they are reported NOT PROVEN, and a plan that
+#: has them stands on the sampled verification alone (noted; planning/build.py). None now: the
+#: foot-ball distance of issue 15 is enclosed (drakevia.certify.ball), so it blocks success when unproven.
 SAMPLED_ONLY_FAMILIES: tuple[str, ...] = ()
 
 @dataclass(frozen=True)

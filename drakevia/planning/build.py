@@ -111,9 +111,18 @@ def _verdict(problem: Problem, result: SipResult, impact: dict[str, Any]) -> tup
     success = bool(trusted and verified)
     cert = result.certificate
     if cert is not None and not cert.proven:  # success needs the proof for all t (adaptive mode)
-        unproven = [f"{f.family} (bound {f.bound:.2e} {f.unit})" for f in cert.families if not f.proven]
-        notes.append(f"not certified for all t: {', '.join(unproven)}")
-        success = success and spec.sip.mode == "fixed"  # the fixed grid promises its points only
+        from drakevia.certify.bound import SAMPLED_ONLY_FAMILIES
+
+        failed = [f for f in cert.families if not f.proven]
+        blocking = [f for f in failed if f.family not in SAMPLED_ONLY_FAMILIES]
+        if blocking:
+            unproven = [f"{f.family} (bound {f.bound:.2e} {f.unit})" for f in blocking]
+            notes.append(f"not certified for all t: {', '.join(unproven)}")
+            success = success and spec.sip.mode == "fixed"  # the fixed grid promises its points only
+        else:
+            notes.append("certified for all t except " + ", ".join(f.family for f in failed)
+                         + ", which the certificate cannot enclose yet: those rows hold on the verification "
+                           "grid with refined maxima only")
     return success, notes
 
 
