@@ -14,14 +14,16 @@ from __future__ import annotations
 
 import itertools
 import time
+import weakref
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from drakevia.certify.enclosure import enclose_rows, relief_breaks
+from drakevia.certify.enclosure import RowEnclosures, dynamics_rows, enclose_rows, relief_breaks
 from drakevia.certify.result import Certificate, FamilyBound
 from drakevia.errors import InputError
+from drakevia.model.tree_points import point_nodes
 
 if TYPE_CHECKING:
     from collections.abc import Callable
@@ -37,9 +39,10 @@ UNITS = {"joint_rad": "rad", "torque_nm": "N m", "zmp_m": "m", "normal_force_n":
          "foot_height_m": "m", "leg_clearance_m": "m", "ball_distance_m": "m"}
 
 
-#: Families this certificate has no enclosure for yet (the foot-ball distance of issue 15): they are
-#: reported NOT PROVEN, and a plan that has them stands on the sampled verification alone (noted).
-SAMPLED_ONLY_FAMILIES = ("ball_distance_m",)
+#: Families this certificate has no enclosure for yet: they are reported NOT PROVEN, and a plan that
+#: has them stands on the sampled verification alone (noted; planning/build.py). None now: the
+#: foot-ball distance of issue 15 is enclosed (drakevia.certify.ball), so it blocks success when unproven.
+SAMPLED_ONLY_FAMILIES: tuple[str, ...] = ()
 
 @dataclass(frozen=True)
 class CertifyOptions:
@@ -95,6 +98,20 @@ def _rows(cons: GridConstraints) -> tuple[np.ndarray, np.ndarray, np.ndarray, li
     return lb, ub, scale, fams, names
 
 
+_POINTS: weakref.WeakKeyDictionary[Any, tuple[tuple, tuple[np.ndarray, np.ndarray]]] = (
+    weakref.WeakKeyDictionary())
+
+
+def _point_groups(cons: GridConstraints, bd: Any) -> tuple[np.ndarray, np.ndarray]:
+    """The tree body and local position of each of ``cons``' point rows (read once per constraint set,
+    ~0.5 ms of Drake frame look-ups; read again if its point list changed)."""
+    key = tuple((name, np.asarray(p, dtype=float).tobytes()) for name, p in cons._points)
+    found = _POINTS.get(cons)
+    if found is None or found[0] != key:
+        found = _POINTS[cons] = (key, point_nodes(bd.tree, cons._points))
+    return found[1]
+
+
 def _initial(breaks: np.ndarray, count: int) -> tuple[np.ndarray, np.ndarray]:
     """About ``count`` equal intervals over [0, tf], none straddling a break."""
     lo, hi, step = [], [], breaks[-1] / count
@@ -119,6 +136,31 @@ def _pad_unenclosed(enc: Any, count: int, missing: int) -> None:
     inf = np.full((count, missing), np.inf)
     enc.lo, enc.hi = np.hstack([enc.lo, -inf]), np.hstack([enc.hi, inf])
     enc.reach_lo, enc.reach_hi = np.hstack([enc.reach_lo, inf]), np.hstack([enc.reach_hi, -inf])
+
+
+def _enclose(cons: GridConstraints, bd: Any, points: tuple[np.ndarray, np.ndarray], seg_coef: np.ndarray,
+             t_lo: np.ndarray, t_hi: np.ndarray, degree: int, dyn: np.ndarray) -> RowEnclosures:
+    """The enclosures of every interval, with the Newton-Euler pass only over those where ``dyn``."""
+    if dyn.all() or not dyn.any():
+        return enclose_rows(cons, bd, points, seg_coef, t_lo, t_hi, degree, dynamics=bool(dyn.any()))
+    full = enclose_rows(cons, bd, points, seg_coef, t_lo[dyn], t_hi[dyn], degree)
+    kin = enclose_rows(cons, bd, points, seg_coef, t_lo[~dyn], t_hi[~dyn], degree, dynamics=False)
+    return RowEnclosures.merged(dyn, full, kin)
+
+
+def _pass_slacks(cons: GridConstraints, enc: RowEnclosures, lb: np.ndarray, ub: np.ndarray,
+                 inherited: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+    """One pass's (K, R) upper bounds of the slack (kept below the parents' ``inherited``), the (R,)
+    largest slack provably reached (the enclosures' inner side), and how many rows had no enclosure
+    (padded as unbounded)."""
+    missing = len(cons.lb) - enc.lo.shape[1]
+    if missing > 0:
+        _pad_unenclosed(enc, len(inherited), missing)
+    su = np.minimum(_slack_upper(np.hstack([enc.q_lo, enc.lo]), np.hstack([enc.q_hi, enc.hi]), lb, ub),
+                    inherited)
+    reach = _slack_upper(np.hstack([enc.q_reach_lo, enc.reach_lo]),
+                         np.hstack([enc.q_reach_hi, enc.reach_hi]), lb, ub)
+    return su, np.where(np.isfinite(reach), reach, -np.inf).max(axis=0), missing
 
 
 def _subdivide(t_lo: np.ndarray, t_hi: np.ndarray, pieces: int) -> tuple[np.ndarray, np.ndarray]:
@@ -160,12 +202,10 @@ def certify(cons: GridConstraints, x: np.ndarray, options: CertifyOptions | None
     if x.shape != (cons.n_x,) or not np.all(np.isfinite(x)):
         raise InputError("x", f"array of shape {x.shape}", f"{cons.n_x} finite parameters")
     bd = BatchDynamics.of(cons.model)  # the model's tree is read once per model
-    points = bd._groups(cons._points)
+    points = _point_groups(cons, bd)
     seg_coef = cons.trajectory(x)._segment_coefficients  # type: ignore[attr-defined]
     lb, ub, scale, fams, names = _rows(cons)
-    fam_arr = np.array(fams)
-    order = [f for f in UNITS if f in fams]
-    fams_order = sorted(set(fams))
+    fam_arr, order, fams_order = np.array(fams), [f for f in UNITS if f in fams], sorted(set(fams))
     fam_idx = np.array([fams_order.index(f) for f in fams])  # row -> its family's place in fams_order
     breaks = np.union1d(cons.param.basis.breaks, relief_breaks(cons))  # type: ignore[attr-defined]
     t_lo, t_hi = _initial(breaks, opt.initial_intervals)
@@ -174,21 +214,19 @@ def certify(cons: GridConstraints, x: np.ndarray, options: CertifyOptions | None
     used = {f: len(t_lo) for f in order}
     leaves, rounds, notes, failed = 0, 0, [], []
     su = np.zeros((0, len(lb)))
+    # dynamics rows (su columns); per interval: whether its dynamics rows need a new bound, and the
+    # bound of every row inherited from its parent interval (also valid on the child: a subset)
+    dyn_cols = len(lb) - len(cons.lb) + np.arange(dynamics_rows(cons))
+    dyn, inherited = np.ones(len(t_lo), bool), np.full((len(t_lo), len(lb)), np.inf)
     while True:
         rounds += 1
-        enc = enclose_rows(cons, bd, points, seg_coef, t_lo, t_hi, opt.degree)
-        missing = len(cons.lb) - enc.lo.shape[1]
-        if missing > 0:  # rows this certificate has no enclosure for: unbounded, so never proven
-            _pad_unenclosed(enc, len(t_lo), missing)
-            if rounds == 1:
-                notes.append(f"no enclosure for {sorted(set(fams[-missing:]))} (rows added after the "
-                             f"certificate's families): not proven")
-        su = _slack_upper(np.hstack([enc.q_lo, enc.lo]), np.hstack([enc.q_hi, enc.hi]), lb, ub)
+        enc = _enclose(cons, bd, points, seg_coef, t_lo, t_hi, opt.degree, dyn)
+        su, reached, missing = _pass_slacks(cons, enc, lb, ub, inherited)
+        if missing > 0 and rounds == 1:  # rows this certificate has no enclosure for: never proven
+            notes.append(f"no enclosure for {sorted(set(fams[-missing:]))} (rows added after the "
+                         f"certificate's families): not proven")
         mid = 0.5 * (t_lo + t_hi)
-        # the enclosures' inner side: each row reaches these values somewhere in its interval
-        reach = _slack_upper(np.hstack([enc.q_reach_lo, enc.reach_lo]),
-                             np.hstack([enc.q_reach_hi, enc.reach_hi]), lb, ub)
-        best = np.maximum(best, np.where(np.isfinite(reach), reach, -np.inf).max(axis=0))
+        best = np.maximum(best, reached)
         feas = opt.feasibility
         # tight: only what could hold a family's bound must come within tolerance of the family's
         # best reached value (a row far below its family's maximum needs no tighter bound)
@@ -213,6 +251,9 @@ def certify(cons: GridConstraints, x: np.ndarray, options: CertifyOptions | None
         for f in order:
             used[f] += (pieces - 1) * int(need[flag][:, fam_arr == f].any(axis=1).sum())
         t_lo, t_hi = _subdivide(t_lo, t_hi, pieces)
+        # children of intervals whose dynamics rows were already final skip the Newton-Euler pass
+        dyn = np.repeat(need[flag][:, dyn_cols].any(axis=1), pieces)
+        inherited = np.repeat(su, pieces, axis=0)
     leaves += len(t_lo)
     bound = np.maximum(retired, su.max(axis=0) if len(su) else -np.inf)
     unproven = (su[:, known] > opt.feasibility).any(axis=1) if len(su) else np.zeros(0, bool)
