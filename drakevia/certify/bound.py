@@ -22,6 +22,7 @@ import numpy as np
 from drakevia.certify.enclosure import enclose_rows, relief_breaks
 from drakevia.certify.result import Certificate, FamilyBound
 from drakevia.errors import InputError
+from drakevia.planning.velocity_limits import velocity_family  # limits.joint_velocity: exact extrema
 
 if TYPE_CHECKING:
     from collections.abc import Callable
@@ -217,7 +218,7 @@ def certify(cons: GridConstraints, x: np.ndarray, options: CertifyOptions | None
     bound = np.maximum(retired, su.max(axis=0) if len(su) else -np.inf)
     unproven = (su[:, known] > opt.feasibility).any(axis=1) if len(su) else np.zeros(0, bool)
     failed += list(0.5 * (t_lo + t_hi)[unproven])
-    families = _family_bounds(order, fam_arr, bound, best, names, used, opt.feasibility)
+    families = _family_bounds(order, fam_arr, bound, best, names, used, feas) + velocity_family(cons, x, feas)
     return Certificate(families=tuple(families), proven=all(f.proven for f in families),
                        feasibility=opt.feasibility, intervals=leaves,
                        rounds=rounds, degree=opt.degree, wall_s=time.perf_counter() - wall,

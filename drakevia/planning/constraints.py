@@ -13,7 +13,8 @@ Per-sample rows (all inequalities lb <= value <= ub):
   torque_nm (n), zmp_m (x, y), normal_force_n (1), foot_height_m (corners + toe),
   leg_clearance_m (one per clearance pair), ball_distance_m (the foot's box to the
   ball before t_via, ``planning.ball_rows``; when given). Joint limits are linear in X and
-  handled separately (``joint_rows``), with exact continuous-time extrema.
+  handled separately (``joint_rows``), with exact continuous-time extrema; so are the joint
+  velocity limits (``planning.velocity_limits``, with ``limits.joint_velocity``).
 """
 
 from __future__ import annotations
@@ -28,6 +29,8 @@ from drakevia.model.humanoid import GRAVITY_M_S2, HumanoidModel, zmp_from_wrench
 from drakevia.planning.ball_rows import BallClearance
 from drakevia.planning.refine import refine_maxima
 from drakevia.planning.spec import LimitsSpec
+from drakevia.planning.velocity_limits import FAMILY as VELOCITY_FAMILY
+from drakevia.planning.velocity_limits import velocity_check
 from drakevia.trajectory.base import Extrema
 from drakevia.trajectory.parameterisation import JointTrajectory, Parameterisation
 
@@ -62,6 +65,7 @@ class Verification:
     peak_rows: np.ndarray
     peak_slack: np.ndarray
     joint_extrema: Extrema
+    velocity_extrema: Extrema | None = None  # the exact rate extrema, with limits.joint_velocity
 
 
 def _memoise_maps(param: Parameterisation, size: int = 64) -> None:
@@ -185,9 +189,10 @@ class GridConstraints:
         """q^(d) of every joint on times ``t`` (K, n)."""
         return self.param.values(x, t, derivative)
 
-    def joint_rows(self, t: np.ndarray, joints: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """Joint angles as A @ X + c (see ``LinearParameterisation.joint_rows``)."""
-        return self.param.joint_rows(t, joints)
+    def joint_rows(self, t: np.ndarray, joints: np.ndarray | None = None,
+                   derivative: int = 0) -> tuple[np.ndarray, np.ndarray]:
+        """Joint angles (``derivative`` 1: rates) as A @ X + c (see ``LinearParameterisation.joint_rows``)."""
+        return self.param.joint_rows(t, joints, derivative)
 
     # ------------------------------------------------------------- evaluate
     def evaluate(self, x: np.ndarray, t: np.ndarray, gradient: bool = True) -> GridValues:
@@ -268,7 +273,11 @@ class GridConstraints:
         ext = self.trajectory(x).extrema(0)
         lo, hi = self.model.position_limits_rad.T
         joint = float(np.maximum(np.maximum(lo - ext.min, ext.max - hi), 0.0).max())
-        return Verification({"joint_rad": joint, **report}, self.violation(values), peak_t, cols, peak_s, ext)
+        vel = velocity_check(self, x)  # None unless limits.joint_velocity
+        if vel is not None:
+            report[VELOCITY_FAMILY] = vel[0]
+        return Verification({"joint_rad": joint, **report}, self.violation(values), peak_t, cols, peak_s, ext,
+                            None if vel is None else vel[1])
 
     def violation(self, values: np.ndarray) -> np.ndarray:
         """(K, r) amount by which each row is outside [lb, ub], in its unit (0 inside)."""

@@ -26,6 +26,7 @@ from drakevia.planning.kinematics_memo import KinematicsMemo
 from drakevia.planning.solver_setup import major_iterations, openmp_threads, solver_settings
 from drakevia.planning.spec import SolverSpec
 from drakevia.planning.task import KickTask
+from drakevia.planning.velocity_limits import add_velocity_rows
 
 if TYPE_CHECKING:
     from drakevia.model.humanoid import HumanoidModel
@@ -52,7 +53,8 @@ class GridRequest:
 
     Attributes:
         grid_t: times of the nonlinear rows.
-        joint_pairs: (times, joint indices) of single joint-limit rows.
+        joint_pairs: (times, joint indices) of single joint-limit rows; an index j + n is
+            joint j's rate limit (``planning.velocity_limits``).
         rows: (K, r) mask of the nonlinear rows kept (None: all).
         joint_grid_t: times of the every-joint limit rows (None: ``grid_t``).
         margin: every limit but the foot height tightened by this (each family's unit).
@@ -155,6 +157,8 @@ class ViaPointProgram:
         lo = np.tile(model.position_limits_rad[:, 0], len(joint_grid_t))
         hi = np.tile(model.position_limits_rad[:, 1], len(joint_grid_t))
         times, joints = req.joint_pairs
+        angle = np.asarray(joints) < model.n  # indices >= n are joint rates (planning.velocity_limits)
+        times, joints = np.asarray(times)[angle], np.asarray(joints)[angle]
         if len(times):
             a2, c2 = cons.joint_rows(times, joints)
             a, c = np.vstack([a, a2]), np.concatenate([c, c2])
@@ -226,6 +230,9 @@ class ViaPointProgram:
         prog = MathematicalProgram()
         xv = prog.NewContinuousVariables(self.n_free, "X")
         self._add_joint_limits(prog, xv, req)
+        add_velocity_rows(prog, xv, self.cons, self.free, self.x_ref,  # with limits.joint_velocity
+                          req.grid_t if req.joint_grid_t is None else req.joint_grid_t, req.joint_pairs,
+                          req.margin)
         self._add_grid(prog, xv, req, solver)
         self._add_impact(prog, xv)
         return self._run_solver(prog, xv, x_init, solver, feasibility)

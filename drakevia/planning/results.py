@@ -219,6 +219,9 @@ class KickPlan:
         if self.max_violation.get("joint_rad", 0) > tol:
             items.append((self.max_violation["joint_rad"] / tol,
                           f"joint limits exceeded by {self.max_violation['joint_rad']:.3g} rad"))
+        if self.max_violation.get("joint_velocity_rad_s", 0) > tol:  # limits.joint_velocity
+            worst_rate = self.max_violation["joint_velocity_rad_s"]
+            items.append((worst_rate / tol, f"joint velocity limits exceeded by {worst_rate:.3g} rad/s"))
         names = {"position_error_m": ("toe position at impact off target by", "m", 1.0),
                  "rotation_error_deg": ("foot orientation at impact off target by", "deg", np.pi / 180),
                  "velocity_error_m_s": ("impact velocity off target by", "m/s", 1.0)}

@@ -25,6 +25,7 @@ from drakevia import progress
 from drakevia.planning.constraints import GridConstraints, Verification
 from drakevia.planning.program import ProgramOutcome, ViaPointProgram
 from drakevia.planning.spec import SipSpec, SolverSpec
+from drakevia.planning.velocity_limits import fixed_velocity_check, velocity_windows
 
 __all__ = ["SCAN_STRIDE", "SipLoop", "SipResult", "uniform_grid"]
 
@@ -122,7 +123,8 @@ class SipLoop:
         # neighbouring points would give SNOPT near-parallel, degenerate rows.
         times = self.fixed_t[_local_maxima(slack, -self.cons.active_band)[0]]
         k, j = _local_maxima(joint_slack, -1e-2 * (hi - lo))
-        return worst, times, (self.fixed_t[k], j)
+        v_worst, (v_t, v_j) = fixed_velocity_check(self.cons, x, self.fixed_t)  # limits.joint_velocity
+        return max(worst, v_worst), times, (np.concatenate([self.fixed_t[k], v_t]), np.concatenate([j, v_j]))
 
     def violations(self, x: np.ndarray, scan: bool = False):
         """Continuous-time check (grid + refined maxima) and the candidate times to add; on
@@ -144,6 +146,8 @@ class SipLoop:
         centres, joints = centres[~covered | violated], joints[~covered | violated]
         offsets = self.sip.verify_step_s * np.arange(-10, 11)
         new_joint = ((centres[:, None] + offsets[None, :]).ravel(), np.repeat(joints, len(offsets)))
+        v_t, v_j = velocity_windows(self.cons, ver, self.joint_pairs, self.sip.verify_step_s)  # joint rates
+        new_joint = (np.concatenate([new_joint[0], v_t]), np.concatenate([new_joint[1], v_j]))
         # The refined local maxima of every nearly active row (up to 6 per row,
         # worst first), violated or not: one round then catches most peaks.
         peaks = []

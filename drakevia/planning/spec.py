@@ -143,6 +143,11 @@ class LimitsSpec:
         to the ball on [0, t_via) (no early contact). Off by default: with the paper's
         toe contact at theta_f = theta_b = 45 deg the box's front edge is 12 mm inside
         the ball at t_via, so Table 1's air kicks need ``impact.contact: surface`` with it.
+    joint_velocity: |qdot_j| <= the model's velocity limit (URDF ``<limit velocity>`` or the
+        config's ``velocity_limits_rad_s``; joints without one are free) for all t: linear rows
+        in X on the grid plus the exact extrema of each joint's rate
+        (``drakevia.planning.velocity_limits``). Off by default: the paper has no velocity
+        limit, and HOAP-3's 10 rad/s URDF figure is not from its data sheet.
     """
 
     torque_fraction: float = 1.0
@@ -152,6 +157,7 @@ class LimitsSpec:
     clearance_ramp_s: float = 0.2
     leg_clearance: bool = True
     ball_clearance: bool = False
+    joint_velocity: bool = False
 
     def __post_init__(self) -> None:
         _set(self, "torque_fraction", _finite("limits.torque_fraction", self.torque_fraction, 0.0, 10.0,
@@ -164,6 +170,7 @@ class LimitsSpec:
                                                open_lo=True))
         _set(self, "leg_clearance", _c.boolean("limits.leg_clearance", self.leg_clearance))
         _set(self, "ball_clearance", _c.boolean("limits.ball_clearance", self.ball_clearance))
+        _set(self, "joint_velocity", _c.boolean("limits.joint_velocity", self.joint_velocity))
 
 
 @dataclass(frozen=True)

@@ -56,8 +56,9 @@ class Parameterisation(Protocol):
         """q^(d) of every joint on times ``t``: (K, n)."""
         ...
 
-    def joint_rows(self, t: np.ndarray, joints: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """Joint angles as A @ X + c (see ``LinearParameterisation.joint_rows``)."""
+    def joint_rows(self, t: np.ndarray, joints: np.ndarray | None = None,
+                   derivative: int = 0) -> tuple[np.ndarray, np.ndarray]:
+        """Joint angles (or their ``derivative``) as A @ X + c (see ``LinearParameterisation.joint_rows``)."""
         ...
 
     def chain(self, js: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -109,13 +110,15 @@ class LinearParameterisation:
         fixed, w = self.maps(np.asarray(t, float), derivative)
         return fixed + w @ np.reshape(np.asarray(x, float), (self.p, self.n))
 
-    def joint_rows(self, t: np.ndarray, joints: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """Joint angles as A @ X + c (rows of A, entries of c).
+    def joint_rows(self, t: np.ndarray, joints: np.ndarray | None = None,
+                   derivative: int = 0) -> tuple[np.ndarray, np.ndarray]:
+        """Joint angles as A @ X + c (rows of A, entries of c); their ``derivative``-th time
+        derivative (1: rates, rad/s) with ``derivative``.
 
         With ``joints`` None: every joint at every time, rows ordered (k, j),
         A (K*n, len(X)). Otherwise one row per pair (t[k], joints[k]).
         """
-        fixed, w = self.maps(np.asarray(t, float), 0)
+        fixed, w = self.maps(np.asarray(t, float), derivative)
         k_count, n = len(fixed), self.n
         if joints is None:
             a = np.zeros((k_count, n, self.p, n))
