@@ -3,6 +3,8 @@
 - Sole points: a SOLE_GRID of tiny spheres over each sole rectangle of the robot
   config (corners included), their lowest points on the sole plane; for a plan
   without a config, over the bottom face of each foot's collision box.
+- Foot shapes: a foot with no collision volume (only spheres) gets a box over its sole
+  rectangle, so that the foot, not a link above it, meets the ball.
 - Self-collision: pairs of links that the SRDF's ``<disable_collisions>`` names,
   pairs whose collision shapes touch, overlap or come within 5 % of the leg
   length in the plan's start posture (convex hulls at the hips, held arms beside
@@ -25,6 +27,7 @@ __all__ = [
     "SOLE_GRID",
     "box_points",
     "chain_neighbours",
+    "missing_foot_boxes",
     "plan_config",
     "rectangle_points",
     "self_collision_pairs",
@@ -74,6 +77,32 @@ def rectangle_points(plant, robot, config, radius: float) -> list[tuple]:
         X_BS = frame.GetFixedPoseInBodyFrame()
         for x, y in _grid(rect.x_m, rect.y_m):
             out.append((frame.body().index(), X_BS.multiply(np.array([x, y, radius]))))
+    return out
+
+
+def missing_foot_boxes(plant, robot, config, inspector) -> list[tuple]:
+    """(body index, pose in the body, Box) of the foot shape to add for every sole of ``config`` whose
+    foot (its body and the bodies welded to it) has no collision volume but spheres (the G1's four
+    5 mm corner spheres): a box over the sole rectangle, up to the body's origin (at least 1 cm).
+
+    Without it nothing of the foot can touch the ball and a leg link above meets it instead.
+    """
+    from pydrake.geometry import Box, Sphere
+    from pydrake.math import RigidTransform
+
+    out = []
+    for frame_name, rect in config.sole_rectangles_m.items():
+        frame = plant.GetFrameByName(frame_name, robot)
+        group = welded_group(plant, frame.body())
+        if any(not isinstance(inspector.GetShape(gid), Sphere) for index in group
+               for gid in plant.GetCollisionGeometriesForBody(plant.get_body(index))):
+            continue
+        X_BS = frame.GetFixedPoseInBodyFrame()
+        height = max(float(-(X_BS.rotation().matrix().T @ X_BS.translation())[2]), 0.01)
+        (x0, x1), (y0, y1) = rect.x_m, rect.y_m
+        centre = X_BS.multiply(np.array([(x0 + x1) / 2, (y0 + y1) / 2, height / 2]))
+        box = Box(x1 - x0, y1 - y0, height)
+        out.append((frame.body().index(), RigidTransform(X_BS.rotation(), centre), box))
     return out
 
 
