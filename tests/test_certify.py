@@ -60,6 +60,11 @@ def _check_sound(cert, cons, x, tight=True, slack=None):
     fine = _family_max(cons, slack)
     _, _, scale, fams, _ = _rows(cons)
     for fb in cert.families:
+        if fb.family == "joint_velocity_rad_s":  # exact rate extrema (limits.joint_velocity), not a row
+            t = np.linspace(0.0, cons.tf, round(cons.tf / FINE_S) + 1)
+            rates = np.abs(cons.trajectory(x).value(t, 1)) - cons.model.velocity_limits_rad_s
+            assert fb.bound >= rates.max() and fb.bound - rates.max() <= 1e-3, (fb.bound, rates.max())
+            continue
         assert fb.bound >= fine[fb.family], (fb.family, fb.bound, fine[fb.family])
         if tight:  # within 1% of the family's row scales (limit span, or |limit| for one-sided rows)
             span = scale[np.array(fams) == fb.family].max()
@@ -123,7 +128,7 @@ def test_random_trajectories_near_the_limits(kick, cons):
         _check_sound(cert, cons, x, tight=False, slack=slack[1])
         worst = _family_max(cons, slack[1])
         for fb in cert.families:  # a family violated on the grid is never reported proven
-            assert not (fb.proven and worst[fb.family] > 0)
+            assert not (fb.proven and worst.get(fb.family, fb.sampled) > 0)  # rates: exact (sampled)
 
 
 def _close_via_points(kick, model, seed, gaps=(6e-4, 1.2e-3), sigma=0.05):

@@ -76,17 +76,21 @@ def test_verification_reports_the_family_only_when_it_is_on(problem):
 
     x = _random_x(problem)
     t = np.linspace(0.0, problem.param.tf, 301)
-    off = problem.cons.verify(x, t)
+    def cons(on):
+        return GridConstraints(problem.model, problem.param, dataclasses.replace(problem.spec.limits,
+                                                                                 joint_velocity=on))
+
+    off = cons(False).verify(x, t)
     assert "joint_velocity_rad_s" not in off.report and off.velocity_extrema is None
-    cons = GridConstraints(problem.model, problem.param, dataclasses.replace(problem.spec.limits,
-                                                                              joint_velocity=True))
-    on = cons.verify(x, t)
+    on = cons(True).verify(x, t)
     lim = problem.model.velocity_limits_rad_s
     peak = np.maximum(-on.velocity_extrema.min, on.velocity_extrema.max)
     assert on.report["joint_velocity_rad_s"] == pytest.approx(max(float((peak - lim).max()), 0.0), abs=1e-12)
 
 
 def test_limits_switch_is_validated_and_read_from_yaml_data():
+    assert LimitsSpec().joint_velocity is True  # on by default: Tables 1-2 are unchanged by it
+    assert KickSpec.from_dict({"limits": {"joint_velocity": False}}).limits.joint_velocity is False
     with pytest.raises(InputError, match="limits.joint_velocity"):
         LimitsSpec(joint_velocity="maybe")  # type: ignore[arg-type]
     spec = KickSpec.from_dict({"limits": {"joint_velocity": True}})

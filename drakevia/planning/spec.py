@@ -146,8 +146,10 @@ class LimitsSpec:
     joint_velocity: |qdot_j| <= the model's velocity limit (URDF ``<limit velocity>`` or the
         config's ``velocity_limits_rad_s``; joints without one are free) for all t: linear rows
         in X on the grid plus the exact extrema of each joint's rate
-        (``drakevia.planning.velocity_limits``). Off by default: the paper has no velocity
-        limit, and HOAP-3's 10 rad/s URDF figure is not from its data sheet.
+        (``drakevia.planning.velocity_limits``). On by default: measured, it leaves Tables 1-2
+        bit-identical (their plans peak at 0.88 of HOAP-3's 10 rad/s, a URDF figure that is not
+        from the data sheet; the paper has no velocity limit), and the other robots' URDF limits
+        are their makers' (Talos' air kick reached 1.45x them without it).
     """
 
     torque_fraction: float = 1.0
@@ -157,7 +159,7 @@ class LimitsSpec:
     clearance_ramp_s: float = 0.2
     leg_clearance: bool = True
     ball_clearance: bool = False
-    joint_velocity: bool = False
+    joint_velocity: bool = True
 
     def __post_init__(self) -> None:
         _set(self, "torque_fraction", _finite("limits.torque_fraction", self.torque_fraction, 0.0, 10.0,
