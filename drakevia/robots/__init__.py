@@ -9,14 +9,23 @@ from __future__ import annotations
 
 from drakevia.model.loading import SHIPPED_DIR, shipped_robots
 
-__all__ = ["EXAMPLE_BALLS", "EXAMPLE_LIMITS", "SHIPPED_DIR", "example_kick", "shipped_robots"]
+__all__ = ["EXAMPLE_AIR_CONTACT_DEG", "EXAMPLE_BALLS", "EXAMPLE_LIMITS", "SHIPPED_DIR", "example_kick",
+           "shipped_robots"]
 
 # A ball of about 0.14 leg lengths (HOAP-3: 3.5 cm at 0.25 m) ahead of the support toe:
 # (distance_m, radius_m). And the limits the simulation shows an air kick needs (torque
-# fraction, ZMP margin in m): at the defaults (1.0, 0.01) the G1's and the iCub's support
-# foot spins on the floor and rolls onto its edge (see bench/robots.py).
+# fraction, ZMP margin in m): at the defaults (1.0, 0.01) the G1's support foot spins on the
+# floor and rolls onto its edge (see bench/robots.py).
 EXAMPLE_BALLS = {"g1": (0.15, 0.11), "talos": (0.28, 0.15), "icub": (0.14, 0.078)}
-EXAMPLE_LIMITS = {("g1", "air"): (0.6, 0.01), ("icub", "air"): (0.6, 0.02)}
+EXAMPLE_LIMITS = {("g1", "air"): (0.6, 0.01), ("icub", "air"): (1.0, 0.02)}
+# The air kicks' contact angle theta_b (deg, below the ball's equator), with the foot flat
+# (theta_f = 0). HOAP-3's toe-down foot (theta_f = theta_b, the paper's) works for its thin
+# sole box; these robots' feet are 6-16 cm tall at the front, and a toe-down foot drives its
+# upper front into the ball before the toe arrives (Talos: its ankle hull 26 mm inside the
+# ball at t_via, the ball hit above its centre and pushed down). With the foot flat, the
+# front of each foot's collision shape slants back enough that the toe meets the ball first,
+# and the contact normal theta_b above the horizontal launches it (docs/robots.md).
+EXAMPLE_AIR_CONTACT_DEG = {"g1": 45.0, "talos": 30.0, "icub": 45.0}
 
 
 def example_kick(name: str, kind: str):
@@ -28,7 +37,7 @@ def example_kick(name: str, kind: str):
         raise InputError("robot", name, "one of " + ", ".join(EXAMPLE_BALLS))
     distance, radius = EXAMPLE_BALLS[name]
     torque, margin = EXAMPLE_LIMITS.get((name, kind), (1.0, 0.01))
-    angle = 0.0 if kind == "ground" else 30.0
+    contact = 0.0 if kind == "ground" else EXAMPLE_AIR_CONTACT_DEG[name]
     return KickSpec(robot=name, ball=BallSpec(distance_m=distance, height_m=radius),
-                    impact=ImpactSpec(kind=kind, foot_angle_deg=angle, contact_angle_deg=angle),
+                    impact=ImpactSpec(kind=kind, foot_angle_deg=0.0, contact_angle_deg=contact),
                     limits=LimitsSpec(torque_fraction=torque, zmp_margin_m=margin))

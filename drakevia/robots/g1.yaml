@@ -7,11 +7,13 @@ packages:
   example-robot-data: dist:example-robot-data/cmeel.prefix/share/example-robot-data
 # The URDF has no sole or toe frames: the four contact spheres of each
 # ankle-roll link (radius 5 mm, centres 30 mm below the link) give the sole
-# plane 35 mm below the link, heel at x = -0.05, toe at x = 0.12.
+# plane 35 mm below the link, heel at x = -0.05, front contacts at x = 0.12.
+# The toe (where the planned impact puts the ball) is the foot's real front:
+# its mesh reaches x = 0.142 on the sole plane, 22 mm ahead of the spheres.
 frames:
   left_sole: {body: left_ankle_roll_link, xyz: [0.0, 0.0, -0.035]}
   right_sole: {body: right_ankle_roll_link, xyz: [0.0, 0.0, -0.035]}
-  right_toe: {body: right_ankle_roll_link, xyz: [0.12, 0.0, -0.035]}
+  right_toe: {body: right_ankle_roll_link, xyz: [0.142, 0.0, -0.035]}
 support_sole_frame: left_sole
 kicking_sole_frame: right_sole
 kicking_toe_frame: right_toe

@@ -5,11 +5,11 @@ srdf: dist:example-robot-data/cmeel.prefix/share/example-robot-data/robots/icub_
 packages:
   example-robot-data: dist:example-robot-data/cmeel.prefix/share/example-robot-data
 # The URDF's l_sole / r_sole frames are on the sole, under the ankle; the foot
-# reaches 0.127 m forward of it (its collision mesh). The chest link's z axis is
+# reaches 0.127 m forward of it (its collision mesh): the toe is there. The chest link's z axis is
 # horizontal at q = 0 (iCub's link conventions): the torso frame here is the
 # chest turned so that its z axis is up, as the standing posture expects.
 frames:
-  r_toe: {body: r_sole, xyz: [0.12, 0.0, 0.0]}
+  r_toe: {body: r_sole, xyz: [0.127, 0.0, 0.0]}
   chest_upright: {body: chest, rpy: [-1.5707963267948966, 0.0, 0.0]}
 support_sole_frame: l_sole
 kicking_sole_frame: r_sole

@@ -5,9 +5,10 @@ srdf: dist:example-robot-data/cmeel.prefix/share/example-robot-data/robots/talos
 packages:
   example-robot-data: dist:example-robot-data/cmeel.prefix/share/example-robot-data
 # The URDF's *_sole_link sits on the sole, 107 mm below the ankle; the toe is
-# the front edge of the 0.21 x 0.13 m sole.
+# the front of the foot's collision mesh (x = 0.105, 10 mm above the sole;
+# the 0.21 x 0.13 m sole rectangle ends at 0.10).
 frames:
-  right_toe: {body: right_sole_link, xyz: [0.10, 0.0, 0.0]}
+  right_toe: {body: right_sole_link, xyz: [0.105, 0.0, 0.0]}
 support_sole_frame: left_sole_link
 kicking_sole_frame: right_sole_link
 kicking_toe_frame: right_toe

@@ -166,9 +166,10 @@ def _robot_contacts(plant, scene_graph, robot, plan, config, settings: SimSettin
         soles = box_points(plant, inspector, [support_body.index(), toe_body.index()], SOLE_POINT_RADIUS_M)
         if not any(index == support_body.index() for index, _ in soles):
             raise ModelError(f"the support foot body {support_body.name()!r} has no collision box")
-    for count, (index, pose, box) in enumerate(missing_foot_boxes(plant, robot, config, inspector)
-                                               if config is not None else []):
-        plant.RegisterCollisionGeometry(plant.get_body(index), pose, box, f"foot_box_{count}", sphere_props)
+    for count, (index, pose, shape) in enumerate(missing_foot_boxes(plant, robot, config, inspector)
+                                                 if config is not None else []):
+        plant.RegisterCollisionGeometry(plant.get_body(index), pose, shape, f"foot_shape_{count}",
+                                        sphere_props)
     for count, (index, point) in enumerate(soles):
         plant.RegisterCollisionGeometry(plant.get_body(index), RigidTransform(point),
                                         Sphere(SOLE_POINT_RADIUS_M), f"sole_point_{count}", sphere_props)

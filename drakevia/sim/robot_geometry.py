@@ -3,8 +3,9 @@
 - Sole points: a SOLE_GRID of tiny spheres over each sole rectangle of the robot
   config (corners included), their lowest points on the sole plane; for a plan
   without a config, over the bottom face of each foot's collision box.
-- Foot shapes: a foot with no collision volume (only spheres) gets a box over its sole
-  rectangle, so that the foot, not a link above it, meets the ball.
+- Foot shapes: a foot with no collision volume (only spheres) gets the convex hull of its
+  visual mesh (or a box over its sole rectangle), so that the foot, not a link above it,
+  meets the ball.
 - Self-collision: pairs of links that the SRDF's ``<disable_collisions>`` names,
   pairs whose collision shapes touch, overlap or come within 5 % of the leg
   length in the plan's start posture (convex hulls at the hips, held arms beside
@@ -80,10 +81,27 @@ def rectangle_points(plant, robot, config, radius: float) -> list[tuple]:
     return out
 
 
+def _visual_hull(plant, inspector, body_index):
+    """(pose in the body, Convex) of the first visual mesh of a body that Drake can hull, or None."""
+    from pydrake.geometry import Convex, Mesh, Role
+    from pydrake.math import RigidTransform
+
+    frame_id = plant.GetBodyFrameIdOrThrow(body_index)
+    for gid in inspector.GetGeometries(frame_id, Role.kIllustration):
+        shape = inspector.GetShape(gid)
+        if isinstance(shape, Mesh) and shape.extension() in (".obj", ".gltf") and shape.source().is_path():
+            scale = np.asarray(shape.scale3(), dtype=float)
+            if np.allclose(scale, scale[0]):
+                hull = Convex(shape.source().path(), float(scale[0]))
+                return RigidTransform(inspector.GetPoseInFrame(gid)), hull
+    return None
+
+
 def missing_foot_boxes(plant, robot, config, inspector) -> list[tuple]:
-    """(body index, pose in the body, Box) of the foot shape to add for every sole of ``config`` whose
-    foot (its body and the bodies welded to it) has no collision volume but spheres (the G1's four
-    5 mm corner spheres): a box over the sole rectangle, up to the body's origin (at least 1 cm).
+    """(body index, pose in the body, shape) of the foot shape to add for every sole of ``config``
+    whose foot (its body and the bodies welded to it) has no collision volume but spheres (the
+    G1's four 5 mm corner spheres): the convex hull of the foot's visual mesh, or, where there is
+    none that Drake reads, a box over the sole rectangle up to the body's origin (at least 1 cm).
 
     Without it nothing of the foot can touch the ball and a leg link above meets it instead.
     """
@@ -96,6 +114,10 @@ def missing_foot_boxes(plant, robot, config, inspector) -> list[tuple]:
         group = welded_group(plant, frame.body())
         if any(not isinstance(inspector.GetShape(gid), Sphere) for index in group
                for gid in plant.GetCollisionGeometriesForBody(plant.get_body(index))):
+            continue
+        hull = _visual_hull(plant, inspector, frame.body().index())
+        if hull is not None:
+            out.append((frame.body().index(), *hull))
             continue
         X_BS = frame.GetFixedPoseInBodyFrame()
         height = max(float(-(X_BS.rotation().matrix().T @ X_BS.translation())[2]), 0.01)
