@@ -32,7 +32,6 @@ if TYPE_CHECKING:
 
 # ``cons`` below is a ``planning.constraints.GridConstraints`` and ``ver`` its ``Verification``
 # (typed Any: constraints imports this module).
-GridConstraints = Verification = Any
 
 __all__ = ["FAMILY", "add_velocity_rows", "enforced_limits", "fixed_velocity_check", "velocity_check",
            "velocity_family", "velocity_windows"]
@@ -53,7 +52,7 @@ def enforced_limits(cons: Any) -> np.ndarray | None:
     return v if np.isfinite(v).any() else None
 
 
-def add_velocity_rows(prog: Any, xv: Any, cons: GridConstraints, free: np.ndarray, x_ref: np.ndarray,
+def add_velocity_rows(prog: Any, xv: Any, cons: Any, free: np.ndarray, x_ref: np.ndarray,
                       grid_t: np.ndarray, pairs: tuple[np.ndarray, np.ndarray], margin: float = 0.0) -> None:
     """Add -v_j + margin <= qdot_j(t) <= v_j - margin as linear constraints in the free part of X.
 
@@ -93,7 +92,7 @@ def add_velocity_rows(prog: Any, xv: Any, cons: GridConstraints, free: np.ndarra
         "joint velocity limits")
 
 
-def velocity_check(cons: GridConstraints, x: np.ndarray) -> tuple[float, Extrema] | None:
+def velocity_check(cons: Any, x: np.ndarray) -> tuple[float, Extrema] | None:
     """(largest violation over [0, tf] in rad/s, the exact rate extrema), None when the family is off."""
     lim = enforced_limits(cons)
     if lim is None:
@@ -104,7 +103,7 @@ def velocity_check(cons: GridConstraints, x: np.ndarray) -> tuple[float, Extrema
     return float(np.maximum(np.nan_to_num(slack, nan=-np.inf), 0.0).max()), ext
 
 
-def velocity_windows(cons: Any, ver: Verification, pairs: tuple[np.ndarray, np.ndarray],
+def velocity_windows(cons: Any, ver: Any, pairs: tuple[np.ndarray, np.ndarray],
                      step_s: float) -> tuple[np.ndarray, np.ndarray]:
     """(times, joint index + n) of the rate rows the SIP loop adds: +-10 ``step_s`` around every exact
     extremum within ``NEAR`` of its limit that no window covers yet (or that is violated)."""
@@ -144,7 +143,7 @@ def fixed_velocity_check(cons: Any, x: np.ndarray,
     return float(slack.max()), (np.asarray(t)[k + 1], j + len(lim))
 
 
-def velocity_family(cons: GridConstraints, x: np.ndarray, feasibility: float) -> list[Any]:
+def velocity_family(cons: Any, x: np.ndarray, feasibility: float) -> list[Any]:
     """The certificate's FamilyBound of the rate limits ([] when the family is off): the exact extrema.
 
     The bound adds 1e-12 of the limit for the rounding of the polynomial roots and values.
