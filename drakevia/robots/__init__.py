@@ -13,9 +13,11 @@ __all__ = ["EXAMPLE_AIR_CONTACT_DEG", "EXAMPLE_BALLS", "EXAMPLE_LIMITS", "SHIPPE
            "shipped_robots"]
 
 # A ball of about 0.14 leg lengths (HOAP-3: 3.5 cm at 0.25 m) ahead of the support toe:
-# (distance_m, radius_m). And the limits the simulation shows an air kick needs (torque
-# fraction, ZMP margin in m): at the defaults (1.0, 0.01) the G1's support foot spins on the
-# floor and rolls onto its edge (see bench/robots.py).
+# (distance_m, radius_m). And the limits that differ from the defaults (torque fraction, ZMP
+# margin in m). With HOAP-3's toe-down air-kick foot the G1's and the iCub's support foot spun
+# and they needed a torque fraction of 0.6. With the foot flat and the toe at the foot's front
+# both stand at full torque, the iCub with a 20 mm ZMP margin; the G1's support foot then
+# slides 23 mm (0.6: 3.5 mm), so its air kick keeps 0.6 (docs/robots.md).
 EXAMPLE_BALLS = {"g1": (0.15, 0.11), "talos": (0.28, 0.15), "icub": (0.14, 0.078)}
 EXAMPLE_LIMITS = {("g1", "air"): (0.6, 0.01), ("icub", "air"): (1.0, 0.02)}
 # The air kicks' contact angle theta_b (deg, below the ball's equator), with the foot flat
