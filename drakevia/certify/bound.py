@@ -35,12 +35,12 @@ if TYPE_CHECKING:
 __all__ = ["CertifyOptions", "certify", "certify_plan", "problem_certifier"]
 
 UNITS = {"joint_rad": "rad", "torque_nm": "N m", "zmp_m": "m", "normal_force_n": "N",
-         "foot_height_m": "m", "leg_clearance_m": "m", "ball_distance_m": "m"}
+         "foot_height_m": "m", "leg_clearance_m": "m", "ball_distance_m": "m", "torsion_m": "m"}
 
 
 #: Families this certificate has no enclosure for yet (the foot-ball distance of issue 15): they are
 #: reported NOT PROVEN, and a plan that has them stands on the sampled verification alone (noted).
-SAMPLED_ONLY_FAMILIES = ("ball_distance_m",)
+SAMPLED_ONLY_FAMILIES = ("ball_distance_m", "torsion_m")  # torsion: limits.torsion_coefficient_m
 
 @dataclass(frozen=True)
 class CertifyOptions:

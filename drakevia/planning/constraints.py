@@ -29,6 +29,7 @@ from drakevia.model.humanoid import GRAVITY_M_S2, HumanoidModel, zmp_from_wrench
 from drakevia.planning.ball_rows import BallClearance
 from drakevia.planning.refine import refine_maxima
 from drakevia.planning.spec import LimitsSpec
+from drakevia.planning.torsion_rows import torsion_rows
 from drakevia.planning.velocity_limits import FAMILY as VELOCITY_FAMILY
 from drakevia.planning.velocity_limits import velocity_check
 from drakevia.trajectory.base import Extrema
@@ -37,7 +38,7 @@ from drakevia.trajectory.parameterisation import JointTrajectory, Parameterisati
 __all__ = ["FAMILIES", "GridConstraints", "GridValues", "Verification"]
 
 FAMILIES = ("joint_rad", "torque_nm", "zmp_m", "normal_force_n", "foot_height_m", "leg_clearance_m",
-            "ball_distance_m")
+            "ball_distance_m", "torsion_m")
 
 
 @dataclass(frozen=True)
@@ -141,6 +142,10 @@ class GridConstraints:
         self.torque_limit_nm = model.effort_limits_nm * limits.torque_fraction
         self.min_normal_force_n = limits.min_normal_force_fraction * model.total_mass_kg * GRAVITY_M_S2
         self._set_rows(model, limits, len(corners))
+        mu_t = limits.torsion_coefficient_m
+        self.torsion = mu_t is not None  # its row goes before the ball rows (planning.torsion_rows)
+        if mu_t is not None:
+            self._add_row(-mu_t, mu_t, "torsion_m", "support yaw moment / normal force", 2.0 * mu_t)
         self.ball = ball
         if ball is not None:
             self._add_ball_rows(ball)
@@ -163,6 +168,14 @@ class GridConstraints:
         span = np.where(np.isfinite(self.ub), self.ub - self.lb, np.maximum(np.abs(self.lb), 1e-2))
         self.row_scale = span  # each row's characteristic size, in its unit
         self.active_band = 1e-2 * span
+
+    def _add_row(self, lo: float, hi: float, family: str, name: str, scale: float) -> None:
+        """Append one per-sample row (limits, family, name, scale; nearly active within 1% of scale)."""
+        self.lb, self.ub = np.append(self.lb, lo), np.append(self.ub, hi)
+        self.row_family, self.row_names = self.row_family + [family], self.row_names + [name]
+        self.r = len(self.lb)
+        self.row_scale = np.append(self.row_scale, scale)
+        self.active_band = np.append(self.active_band, 1e-2 * scale)
 
     def _add_ball_rows(self, ball: BallClearance) -> None:
         """Append the foot-ball row (its four frame points go last in the point list)."""
@@ -209,7 +222,8 @@ class GridConstraints:
         clear = np.stack([self.side * (pts[:, base + 2 * i, 1] - pts[:, base + 2 * i + 1, 1])
                           for i in range(len(self.pairs))], axis=1) if self.pairs else np.zeros((k_count, 0))
         ball_v, ball_j = self._ball_block(t, pts, ev.jacobians if gradient else None)
-        values = np.hstack([ev.tau_nm, zmp, fz[:, None], heights, clear, ball_v])
+        tors_v = torsion_rows(wrench, zmp, None, None)[0] if self.torsion else np.zeros((k_count, 0))
+        values = np.hstack([ev.tau_nm, zmp, fz[:, None], heights, clear, tors_v, ball_v])
         jac = None
         if gradient:
             js = ev.jacobians  # (K, rows, 3n) w.r.t. [q, qd, qdd]
@@ -222,7 +236,8 @@ class GridConstraints:
             jc = (np.stack([self.side * (jp[:, base + 2 * i, 1] - jp[:, base + 2 * i + 1, 1])
                             for i in range(len(self.pairs))], axis=1)
                   if self.pairs else np.zeros((k_count, 0, 3 * n)))
-            js_rows = np.concatenate([js[:, :n], djz, jw[:, 5:6], jh, jc, ball_j], axis=1)
+            tors_j = torsion_rows(wrench, zmp, jw, djz)[1] if self.torsion else np.zeros((k_count, 0, 3 * n))
+            js_rows = np.concatenate([js[:, :n], djz, jw[:, 5:6], jh, jc, tors_j, ball_j], axis=1)
             jac = self.param.chain(js_rows, t)
         return GridValues(t, values, jac, q, qd, qdd, wrench, pts)
 

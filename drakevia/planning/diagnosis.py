@@ -55,7 +55,7 @@ def violation_spans(t: np.ndarray, bad: np.ndarray, limit: int = 3) -> str:
 
 
 _UNITS = {"torque_nm": "N m", "zmp_m": "m", "normal_force_n": "N", "foot_height_m": "m",
-          "leg_clearance_m": "m"}
+          "leg_clearance_m": "m", "torsion_m": "m"}
 
 
 def violation_items(cons: GridConstraints, viol: np.ndarray, t: np.ndarray,

@@ -150,6 +150,9 @@ class LimitsSpec:
         bit-identical (their plans peak at 0.88 of HOAP-3's 10 rad/s, a URDF figure that is not
         from the data sheet; the paper has no velocity limit), and the other robots' URDF limits
         are their makers' (Talos' air kick reached 1.45x them without it).
+    torsion_coefficient_m: mu_t (m): the floor's yaw moment on the support sole about the ZMP
+        stays within +-mu_t x the normal force (torsional friction; ``planning.torsion_rows``).
+        None (default): not limited.
     """
 
     torque_fraction: float = 1.0
@@ -160,6 +163,7 @@ class LimitsSpec:
     leg_clearance: bool = True
     ball_clearance: bool = False
     joint_velocity: bool = True
+    torsion_coefficient_m: float | None = None
 
     def __post_init__(self) -> None:
         _set(self, "torque_fraction", _finite("limits.torque_fraction", self.torque_fraction, 0.0, 10.0,
@@ -173,6 +177,9 @@ class LimitsSpec:
         _set(self, "leg_clearance", _c.boolean("limits.leg_clearance", self.leg_clearance))
         _set(self, "ball_clearance", _c.boolean("limits.ball_clearance", self.ball_clearance))
         _set(self, "joint_velocity", _c.boolean("limits.joint_velocity", self.joint_velocity))
+        if self.torsion_coefficient_m is not None:
+            _set(self, "torsion_coefficient_m", _finite("limits.torsion_coefficient_m",
+                                                        self.torsion_coefficient_m, 0.0, 1.0, open_lo=True))
 
 
 @dataclass(frozen=True)
