@@ -2,10 +2,11 @@
 
     PYTHONPATH=. python bench/robots.py [g1,talos,icub]
 
-Per kick: V (m/s), plan wall time, the largest violation on the 1 ms grid, the
-largest |qdot| / URDF velocity limit and |n_z| / f_z of the floor wrench about
-the ZMP (the torsional friction the support sole needs, m), then the
-simulation: fall, support slip, ball outcome.
+Per kick: its limits that differ from the defaults (torque fraction, ZMP margin,
+torsion coefficient mu_t), V (m/s), plan wall time, the largest violation on the
+1 ms grid, the largest |qdot| / URDF velocity limit (held by limits.joint_velocity)
+and |n_z| / f_z of the floor wrench about the ZMP (the torsional friction the
+support sole needs, m), then the simulation: fall, support slip, ball outcome.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ def main() -> None:
     from drakevia.sim.run import simulate
 
     names = sys.argv[1].split(",") if len(sys.argv) > 1 else ["g1", "talos", "icub"]
-    print("| robot | kick | torque frac, ZMP margin | V (m/s) | plan (s) | 1 ms check | qdot/limit | n_z/f_z (m) "
+    print("| robot | kick | torque frac, ZMP margin, mu_t | V (m/s) | plan (s) | 1 ms check | qdot/limit | n_z/f_z (m) "
           "| fell | slip (mm) | ball |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for name in names:
@@ -43,7 +44,9 @@ def main() -> None:
             report = simulate(result)
             row = report.summary_row()
             vv = result.impact_velocity_m_s
-            print(f"| {name} | {kind} | {spec.limits.torque_fraction:g}, {spec.limits.zmp_margin_m:g} | "
+            mu_t = spec.limits.torsion_coefficient_m
+            print(f"| {name} | {kind} | {spec.limits.torque_fraction:g}, {spec.limits.zmp_margin_m:g}, "
+                  f"{'-' if mu_t is None else f'{mu_t:g}'} | "
                   f"({vv[0]:.2f}, {vv[1]:.2f}, {vv[2]:.2f}) | {wall:.1f} | {check:.1e} | {speed:.2f} | "
                   f"{yaw.max():.3f} | {row['fell']} | {row['slip_mm']:.1f} | {row['outcome']} |", flush=True)
 

@@ -9,17 +9,20 @@ from __future__ import annotations
 
 from drakevia.model.loading import SHIPPED_DIR, shipped_robots
 
-__all__ = ["EXAMPLE_AIR_CONTACT_DEG", "EXAMPLE_BALLS", "EXAMPLE_LIMITS", "SHIPPED_DIR", "example_kick",
-           "shipped_robots"]
+__all__ = ["EXAMPLE_AIR_CONTACT_DEG", "EXAMPLE_BALLS", "EXAMPLE_LIMITS", "EXAMPLE_TORSION", "SHIPPED_DIR",
+           "example_kick", "shipped_robots"]
 
 # A ball of about 0.14 leg lengths (HOAP-3: 3.5 cm at 0.25 m) ahead of the support toe:
 # (distance_m, radius_m). And the limits that differ from the defaults (torque fraction, ZMP
 # margin in m). With HOAP-3's toe-down air-kick foot the G1's and the iCub's support foot spun
 # and they needed a torque fraction of 0.6. With the foot flat and the toe at the foot's front
 # both stand at full torque, the iCub with a 20 mm ZMP margin; the G1's support foot then
-# slides 23 mm (0.6: 3.5 mm), so its air kick keeps 0.6 (docs/robots.md).
+# slides 23 mm unless its yaw moment is bounded: EXAMPLE_TORSION gives mu_t (m) for
+# ``limits.torsion_coefficient_m``, 0.04 m for the G1 (floor friction 1 times 0.046 m, the
+# mean distance from the centre of its 0.17 x 0.05 m sole: the most a uniformly loaded sole holds).
 EXAMPLE_BALLS = {"g1": (0.15, 0.11), "talos": (0.28, 0.15), "icub": (0.14, 0.078)}
-EXAMPLE_LIMITS = {("g1", "air"): (0.6, 0.01), ("icub", "air"): (1.0, 0.02)}
+EXAMPLE_LIMITS = {("icub", "air"): (1.0, 0.02)}
+EXAMPLE_TORSION = {("g1", "air"): 0.04}
 # The air kicks' contact angle theta_b (deg, below the ball's equator), with the foot flat
 # (theta_f = 0). HOAP-3's toe-down foot (theta_f = theta_b, the paper's) works for its thin
 # sole box; these robots' feet are 6-16 cm tall at the front, and a toe-down foot drives its
@@ -42,4 +45,5 @@ def example_kick(name: str, kind: str):
     contact = 0.0 if kind == "ground" else EXAMPLE_AIR_CONTACT_DEG[name]
     return KickSpec(robot=name, ball=BallSpec(distance_m=distance, height_m=radius),
                     impact=ImpactSpec(kind=kind, foot_angle_deg=0.0, contact_angle_deg=contact),
-                    limits=LimitsSpec(torque_fraction=torque, zmp_margin_m=margin))
+                    limits=LimitsSpec(torque_fraction=torque, zmp_margin_m=margin,
+                                      torsion_coefficient_m=EXAMPLE_TORSION.get((name, kind))))
