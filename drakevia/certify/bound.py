@@ -24,6 +24,7 @@ from drakevia.certify.enclosure import RowEnclosures, dynamics_rows, enclose_row
 from drakevia.certify.result import Certificate, FamilyBound
 from drakevia.errors import InputError
 from drakevia.model.tree_points import point_nodes
+from drakevia.planning.velocity_limits import velocity_family  # limits.joint_velocity: exact extrema
 
 if TYPE_CHECKING:
     from collections.abc import Callable
@@ -36,13 +37,14 @@ if TYPE_CHECKING:
 __all__ = ["CertifyOptions", "certify", "certify_plan", "problem_certifier"]
 
 UNITS = {"joint_rad": "rad", "torque_nm": "N m", "zmp_m": "m", "normal_force_n": "N",
-         "foot_height_m": "m", "leg_clearance_m": "m", "ball_distance_m": "m"}
+         "foot_height_m": "m", "leg_clearance_m": "m", "ball_distance_m": "m", "torsion_m": "m"}
 
 
 #: Families this certificate has no enclosure for yet: they are reported NOT PROVEN, and a plan that
-#: has them stands on the sampled verification alone (noted; planning/build.py). None now: the
-#: foot-ball distance of issue 15 is enclosed (drakevia.certify.ball), so it blocks success when unproven.
-SAMPLED_ONLY_FAMILIES: tuple[str, ...] = ()
+#: has them stands on the sampled verification alone (noted; planning/build.py). The foot-ball distance
+#: of issue 15 is enclosed (drakevia.certify.ball), so it blocks success when unproven; the support
+#: foot's torsion rows (limits.torsion_coefficient_m, off by default) are not enclosed yet.
+SAMPLED_ONLY_FAMILIES: tuple[str, ...] = ("torsion_m",)
 
 @dataclass(frozen=True)
 class CertifyOptions:
@@ -258,7 +260,7 @@ def certify(cons: GridConstraints, x: np.ndarray, options: CertifyOptions | None
     bound = np.maximum(retired, su.max(axis=0) if len(su) else -np.inf)
     unproven = (su[:, known] > opt.feasibility).any(axis=1) if len(su) else np.zeros(0, bool)
     failed += list(0.5 * (t_lo + t_hi)[unproven])
-    families = _family_bounds(order, fam_arr, bound, best, names, used, opt.feasibility)
+    families = _family_bounds(order, fam_arr, bound, best, names, used, feas) + velocity_family(cons, x, feas)
     return Certificate(families=tuple(families), proven=all(f.proven for f in families),
                        feasibility=opt.feasibility, intervals=leaves,
                        rounds=rounds, degree=opt.degree, wall_s=time.perf_counter() - wall,

@@ -13,7 +13,8 @@ Per-sample rows (all inequalities lb <= value <= ub):
   torque_nm (n), zmp_m (x, y), normal_force_n (1), foot_height_m (corners + toe),
   leg_clearance_m (one per clearance pair), ball_distance_m (the foot's box to the
   ball before t_via, ``planning.ball_rows``; when given). Joint limits are linear in X and
-  handled separately (``joint_rows``), with exact continuous-time extrema.
+  handled separately (``joint_rows``), with exact continuous-time extrema; so are the joint
+  velocity limits (``planning.velocity_limits``, with ``limits.joint_velocity``).
 """
 
 from __future__ import annotations
@@ -30,13 +31,16 @@ from drakevia.model.humanoid import GRAVITY_M_S2, HumanoidModel, zmp_from_wrench
 from drakevia.planning.ball_rows import BallClearance
 from drakevia.planning.refine import refine_maxima
 from drakevia.planning.spec import LimitsSpec
+from drakevia.planning.torsion_rows import torsion_rows
+from drakevia.planning.velocity_limits import FAMILY as VELOCITY_FAMILY
+from drakevia.planning.velocity_limits import velocity_check
 from drakevia.trajectory.base import Extrema
 from drakevia.trajectory.parameterisation import JointTrajectory, LinearParameterisation, Parameterisation
 
 __all__ = ["FAMILIES", "GridConstraints", "GridValues", "Verification"]
 
 FAMILIES = ("joint_rad", "torque_nm", "zmp_m", "normal_force_n", "foot_height_m", "leg_clearance_m",
-            "ball_distance_m")
+            "ball_distance_m", "torsion_m")
 
 
 @dataclass(frozen=True)
@@ -66,6 +70,7 @@ class Verification:
     peak_rows: np.ndarray
     peak_slack: np.ndarray
     joint_extrema: Extrema
+    velocity_extrema: Extrema | None = None  # the exact rate extrema, with limits.joint_velocity
     evaluation: GridValues | None = None
 
 
@@ -146,6 +151,10 @@ class GridConstraints:
         self.torque_limit_nm = model.effort_limits_nm * limits.torque_fraction
         self.min_normal_force_n = limits.min_normal_force_fraction * model.total_mass_kg * GRAVITY_M_S2
         self._set_rows(model, limits, len(corners))
+        mu_t = limits.torsion_coefficient_m
+        self.torsion = mu_t is not None  # its row goes before the ball rows (planning.torsion_rows)
+        if mu_t is not None:
+            self._add_row(-mu_t, mu_t, "torsion_m", "support yaw moment / normal force", 2.0 * mu_t)
         self.ball = ball
         if ball is not None:
             self._add_ball_rows(ball)
@@ -168,6 +177,14 @@ class GridConstraints:
         span = np.where(np.isfinite(self.ub), self.ub - self.lb, np.maximum(np.abs(self.lb), 1e-2))
         self.row_scale = span  # each row's characteristic size, in its unit
         self.active_band = 1e-2 * span
+
+    def _add_row(self, lo: float, hi: float, family: str, name: str, scale: float) -> None:
+        """Append one per-sample row (limits, family, name, scale; nearly active within 1% of scale)."""
+        self.lb, self.ub = np.append(self.lb, lo), np.append(self.ub, hi)
+        self.row_family, self.row_names = self.row_family + [family], self.row_names + [name]
+        self.r = len(self.lb)
+        self.row_scale = np.append(self.row_scale, scale)
+        self.active_band = np.append(self.active_band, 1e-2 * scale)
 
     def _add_ball_rows(self, ball: BallClearance) -> None:
         """Append the foot-ball row (its four frame points go last in the point list)."""
@@ -194,9 +211,10 @@ class GridConstraints:
         """q^(d) of every joint on times ``t`` (K, n)."""
         return self.param.values(x, t, derivative)
 
-    def joint_rows(self, t: np.ndarray, joints: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """Joint angles as A @ X + c (see ``LinearParameterisation.joint_rows``)."""
-        return self.param.joint_rows(t, joints)
+    def joint_rows(self, t: np.ndarray, joints: np.ndarray | None = None,
+                   derivative: int = 0) -> tuple[np.ndarray, np.ndarray]:
+        """Joint angles (``derivative`` 1: rates) as A @ X + c (see ``LinearParameterisation.joint_rows``)."""
+        return self.param.joint_rows(t, joints, derivative)
 
     # ------------------------------------------------------------- evaluate
     def _directions(self, t: np.ndarray, free: np.ndarray | None) -> tuple[list[np.ndarray], np.ndarray]:
@@ -242,7 +260,8 @@ class GridConstraints:
         clear = np.stack([self.side * (pts[:, base + 2 * i, 1] - pts[:, base + 2 * i + 1, 1])
                           for i in range(len(self.pairs))], axis=1) if self.pairs else np.zeros((k_count, 0))
         ball_v, ball_j = self._ball_block(t, pts, ev.jacobians if gradient else None)
-        values = np.hstack([ev.tau_nm, zmp, fz[:, None], heights, clear, ball_v])
+        tors_v = torsion_rows(wrench, zmp, None, None)[0] if self.torsion else np.zeros((k_count, 0))
+        values = np.hstack([ev.tau_nm, zmp, fz[:, None], heights, clear, tors_v, ball_v])
         jac = None
         if gradient:
             js = ev.jacobians  # (K, rows, 3n) w.r.t. [q, qd, qdd], or (K, rows, S n) along the seeds
@@ -255,7 +274,9 @@ class GridConstraints:
             jc = (np.stack([self.side * (jp[:, base + 2 * i, 1] - jp[:, base + 2 * i + 1, 1])
                             for i in range(len(self.pairs))], axis=1)
                   if self.pairs else np.zeros((k_count, 0, js.shape[-1])))
-            js_rows = np.concatenate([js[:, :n], djz, jw[:, 5:6], jh, jc, ball_j], axis=1)
+            tors_j = (torsion_rows(wrench, zmp, jw, djz)[1] if self.torsion
+                      else np.zeros((k_count, 0, js.shape[-1])))
+            js_rows = np.concatenate([js[:, :n], djz, jw[:, 5:6], jh, jc, tors_j, ball_j], axis=1)
             jac = self._x_columns(js_rows, slots) if seeds is not None else self.param.chain(js_rows, t)
         return GridValues(t, values, jac, q, qd, qdd, wrench, pts)
 
@@ -307,8 +328,11 @@ class GridConstraints:
         ext = self.trajectory(x).extrema(0)
         lo, hi = self.model.position_limits_rad.T
         joint = float(np.maximum(np.maximum(lo - ext.min, ext.max - hi), 0.0).max())
+        vel = velocity_check(self, x)  # None unless limits.joint_velocity
+        if vel is not None:
+            report[VELOCITY_FAMILY] = vel[0]
         return Verification({"joint_rad": joint, **report}, self.violation(values), peak_t, cols, peak_s, ext,
-                            evaluation)
+                            velocity_extrema=None if vel is None else vel[1], evaluation=evaluation)
 
     def violation(self, values: np.ndarray) -> np.ndarray:
         """(K, r) amount by which each row is outside [lb, ub], in its unit (0 inside)."""

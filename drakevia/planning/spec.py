@@ -143,6 +143,16 @@ class LimitsSpec:
         to the ball on [0, t_via) (no early contact). Off by default: with the paper's
         toe contact at theta_f = theta_b = 45 deg the box's front edge is 12 mm inside
         the ball at t_via, so Table 1's air kicks need ``impact.contact: surface`` with it.
+    joint_velocity: |qdot_j| <= the model's velocity limit (URDF ``<limit velocity>`` or the
+        config's ``velocity_limits_rad_s``; joints without one are free) for all t: linear rows
+        in X on the grid plus the exact extrema of each joint's rate
+        (``drakevia.planning.velocity_limits``). On by default: measured, it leaves Tables 1-2
+        bit-identical (their plans peak at 0.88 of HOAP-3's 10 rad/s, a URDF figure that is not
+        from the data sheet; the paper has no velocity limit), and the other robots' URDF limits
+        are their makers' (Talos' air kick reached 1.45x them without it).
+    torsion_coefficient_m: mu_t (m): the floor's yaw moment on the support sole about the ZMP
+        stays within +-mu_t x the normal force (torsional friction; ``planning.torsion_rows``).
+        None (default): not limited.
     """
 
     torque_fraction: float = 1.0
@@ -152,6 +162,8 @@ class LimitsSpec:
     clearance_ramp_s: float = 0.2
     leg_clearance: bool = True
     ball_clearance: bool = False
+    joint_velocity: bool = True
+    torsion_coefficient_m: float | None = None
 
     def __post_init__(self) -> None:
         _set(self, "torque_fraction", _finite("limits.torque_fraction", self.torque_fraction, 0.0, 10.0,
@@ -164,6 +176,10 @@ class LimitsSpec:
                                                open_lo=True))
         _set(self, "leg_clearance", _c.boolean("limits.leg_clearance", self.leg_clearance))
         _set(self, "ball_clearance", _c.boolean("limits.ball_clearance", self.ball_clearance))
+        _set(self, "joint_velocity", _c.boolean("limits.joint_velocity", self.joint_velocity))
+        if self.torsion_coefficient_m is not None:
+            _set(self, "torsion_coefficient_m", _finite("limits.torsion_coefficient_m",
+                                                        self.torsion_coefficient_m, 0.0, 1.0, open_lo=True))
 
 
 @dataclass(frozen=True)
