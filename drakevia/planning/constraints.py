@@ -29,6 +29,7 @@ from drakevia.model.config import SoleRectangle
 from drakevia.model.drake_dynamics import GridEvaluation
 from drakevia.model.humanoid import GRAVITY_M_S2, HumanoidModel, zmp_from_wrench
 from drakevia.planning.ball_rows import BallClearance
+from drakevia.planning.maps_memo import memoise_maps
 from drakevia.planning.refine import refine_maxima
 from drakevia.planning.spec import LimitsSpec
 from drakevia.planning.torsion_rows import torsion_rows
@@ -74,43 +75,6 @@ class Verification:
     evaluation: GridValues | None = None
 
 
-def _memoise_maps(param: Parameterisation, size: int = 64) -> None:
-    """Remember ``param.maps(t, d)`` for the last ``size`` (grid, derivative) pairs.
-
-    A solve evaluates the same grid some 10-30 times and each evaluation asks for the
-    maps of q, qdot, qddot (and the chain rule again): they depend on the times and on
-    the parameterisation's own arrays (its boundary conditions), which are part of the
-    key, so changing them in place is safe. The cached arrays are read-only, so a caller
-    that wrote into one would fail loudly instead of corrupting later evaluations.
-    Results are bit-identical. The memo is an attribute of ``param``: a *copy* of it
-    would keep answering for the original, so build new parameterisations, do not copy.
-    """
-    maps = getattr(param, "maps", None)
-    if maps is None or getattr(maps, "_drakevia_memo", False):
-        return
-    cache: dict[tuple[bytes, bytes, int], tuple[np.ndarray, np.ndarray]] = {}
-
-    def state() -> bytes:
-        return b"".join(v.tobytes() for v in vars(param).values()
-                        if isinstance(v, np.ndarray) and v.size < 10000)
-
-    def memo(t: np.ndarray, derivative: int) -> tuple[np.ndarray, np.ndarray]:
-        arr = np.ascontiguousarray(t, dtype=float)
-        key = (arr.tobytes(), state(), int(derivative))
-        hit = cache.get(key)
-        if hit is None:
-            fixed, w = maps(arr, derivative)
-            fixed, w = np.array(fixed), np.array(w)
-            fixed.flags.writeable = w.flags.writeable = False
-            if len(cache) >= size:
-                cache.pop(next(iter(cache)))
-            hit = cache[key] = (fixed, w)
-        return hit
-
-    memo._drakevia_memo = True  # type: ignore[attr-defined]
-    param.maps = memo  # type: ignore[method-assign]
-
-
 class GridConstraints:
     """Evaluates every per-sample constraint family of one kick problem.
 
@@ -137,7 +101,7 @@ class GridConstraints:
             from drakevia.model.drake_dynamics import DrakeGridDynamics
             self._evaluate_grid = DrakeGridDynamics(model).evaluate
         self.model, self.param, self.limits = model, param, limits
-        _memoise_maps(param)
+        memoise_maps(param)
         self.n, self.n_x, self.tf = n, param.n_x, param.tf
         self.zmp_rect: SoleRectangle = cfg.support_rectangle.shrunk(limits.zmp_margin_m)
         corners = np.array(cfg.kicking_rectangle.corners_m())
