@@ -23,7 +23,7 @@ import numpy as np
 from drakevia.ball.impulse import BallModel
 from drakevia.model.eigen import eigen
 
-__all__ = ["contact_restitution", "simulated_ball_model"]
+__all__ = ["combined_friction", "contact_restitution", "simulated_ball_model"]
 
 _BLOCK_SIZE_M = 0.05
 _GAP_M = 5e-4
@@ -104,6 +104,12 @@ def _throw(
     return float((v_ball - v_block) / speed_m_s)
 
 
+def combined_friction(mu_1: float, mu_2: float) -> float:
+    """The Coulomb coefficient Drake gives a contact between materials of friction mu_1 and mu_2:
+    2 mu_1 mu_2 / (mu_1 + mu_2) (MultibodyPlant's combination rule; 0 if either is 0)."""
+    return 0.0 if mu_1 + mu_2 <= 0 else 2.0 * mu_1 * mu_2 / (mu_1 + mu_2)
+
+
 def contact_restitution(
     settings=None,
     ball_mass_kg: float = 0.05,
@@ -140,13 +146,16 @@ def simulated_ball_model(
     stiffness = k1 * k2 / (k1 + k2)
     dissipation = (k2 * settings.ball_dissipation_s_m + k1 * settings.robot_dissipation_s_m) / (k1 + k2)
     e = contact_restitution(settings, ball_mass_kg, radius_m, speed_m_s)
+    # The foot's and the floor's contact materials both have floor_friction; Drake combines it with the
+    # ball's: both the foot-ball and the ball-floor contacts have combined_friction(...).
+    mu = combined_friction(settings.ball_friction, settings.floor_friction)
     if rolling_resistance is None:
         rolling_resistance = settings.ball_rolling_resistance
     return BallModel(
         mass_kg=ball_mass_kg,
         radius_m=radius_m,
         restitution=e,
-        friction=settings.ball_friction,
+        friction=mu,
         stiffness_n_m=stiffness,
         dissipation_s_m=dissipation,
         rolling_resistance=rolling_resistance,
