@@ -10,9 +10,11 @@ interpolates its first zero crossing.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-__all__ = ["simulated_end", "simulated_first_touch"]
+__all__ = ["SimulatedLaunch", "simulated_end", "simulated_first_touch", "simulated_launch"]
 
 
 def simulated_first_touch(plan, trace: dict, settings, model, window_s: float = 0.02) -> float | None:
@@ -56,3 +58,44 @@ def simulated_end(report_trace: dict, kind: str, radius_m: float, contact_end_s:
             if len(down):
                 return p[down[0]]
     return p[-1]
+
+
+@dataclass(frozen=True)
+class SimulatedLaunch:
+    """The simulated ball one step after the foot contact ends: time (s), centre (m), velocity (m/s) and
+    spin (rad/s), world = support-sole frame."""
+
+    time_s: float
+    centre_m: np.ndarray
+    velocity_m_s: np.ndarray
+    spin_rad_s: np.ndarray
+
+
+def simulated_launch(plan, settings=None, after_s: float = 0.03) -> SimulatedLaunch | None:
+    """Simulate ``plan`` in Drake (no obstacle) until ``after_s`` past t_via and read the ball when the
+    foot's contact has ended; None if the foot never touched the ball.
+
+    This is the contact simulation of the kick only (a few ms of contact, ~0.85 s of simulated time):
+    the launch the Drake scene gives, spin included, for the flight and roll models to carry on."""
+    from drakevia.sim.diagram import build_scene
+    from drakevia.sim.run import simulate
+    from drakevia.sim.scene import SceneSpec
+    from drakevia.sim.settings import SimSettings
+
+    settings = settings or SimSettings()
+    scene = SceneSpec(goal_distance_m=8.0, obstacle_distance_m=None)
+    trace: dict = {}
+    report = simulate(plan, scene, with_obstacle=False, settings=settings, trace=trace,
+                      duration_s=float(plan.t_via[0]) + after_s)
+    end = report.impact.get("contact_end_s") if report.impact else None
+    if end is None:
+        return None
+    t = trace["t"]
+    k = min(int(np.searchsorted(t, float(end))) + 1, len(t) - 1)
+    sim = build_scene(plan, scene, False, settings)
+    ctx = sim.plant.CreateDefaultContext()
+    sim.plant.SetPositionsAndVelocities(ctx, trace["x"][k])
+    velocity = sim.ball.EvalSpatialVelocityInWorld(ctx)
+    return SimulatedLaunch(float(t[k]), np.array(trace["ball_p"][k], dtype=float),
+                           np.array(velocity.translational(), dtype=float),
+                           np.array(velocity.rotational(), dtype=float))

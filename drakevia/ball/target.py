@@ -1,47 +1,68 @@
-"""Kick the ball to a target point: direction from the target, strength by re-planning the impact speed.
+"""Kick the ball to a goal: a target point, a launch speed and direction, or over an obstacle.
 
 The ball ends where the launch sends it: a ground kick's ball slides, rolls and
 stops (``flight.roll``, rolling resistance c_rr); an air kick's ball lands
-(``flight.ballistic_landing``). The launch comes from the plan through the
-impulse model (``predict.predict_launch``) with the simulation's contact.
+(``flight.ballistic_landing``). The launch comes from one of two models:
 
-``plan_to_target``:
+* ``"simulation"`` (default): the Drake contact simulation of the planned kick,
+  run until its foot contact has ended (``measure.simulated_launch``, ~0.85 s of
+  simulated time), whose ball velocity and spin the flight models carry on. The
+  analytic impulse model predicts the launch speed within 10% (bench_ball.py),
+  but a distance goes with the speed squared: its +4..+6% on ground kicks and
+  -6..-8% on air kicks are the -10..-13% and +11..+17% misses the targets had.
+  The cause is the servo mobility over the contact (the PD servos triple the
+  toe's effective mass, 0.19 -> 0.61 kg on 1-a, and the simulated foot gives
+  an impulse between the two); the flight and roll models themselves agree
+  with the simulated ball within 0.5% from the simulated launch.
+* ``"impulse"``: the analytic impulse model alone (``predict.predict_launch``),
+  no simulation, with the bias above.
 
-1. the kick direction psi is the bearing of the target from the ball; the
-   strongest kick that way is planned (Eq. 9 with ``impact.direction_deg`` = psi);
-2. its predicted end point must reach at least the target's distance, otherwise
-   UnreachableError gives the farthest predicted distance;
+``plan_to_goal``:
+
+1. the kick direction psi is the goal's bearing; the strongest kick that way is
+   planned (Eq. 9 with ``impact.direction_deg`` = psi). Where psi cannot be
+   planned, ``direction.best_reachable_direction`` bisects psi towards 0 and the
+   UnreachableError gives the cause first and the best reachable direction;
+2. the strongest kick must reach the goal (UnreachableError with its reach);
 3. the kick is re-planned (Eq. 10: same via-point angles, so the same contact
-   geometry) at a fraction s of its impact velocity. The ball's travel scales
-   with the launch speed squared (exactly for the roll, nearly for the flight),
-   so s <- s sqrt(D / D(s)) converges in a few steps;
+   geometry) at a fraction s of its impact velocity. A goal has a measure that
+   grows like s (the square root of a travel distance, the launch speed, the
+   speed needed to clear an obstacle), so s <- s goal / measure(s) converges in
+   a few steps;
 4. the launch direction differs from psi by what the robot's mobility and
-   friction turn it (typically < 1 deg); psi is corrected once by that error
-   when it exceeds ``direction_tolerance_deg``.
+   friction turn it; psi is corrected once by that error when it exceeds
+   ``direction_tolerance_deg``.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from drakevia.ball.predict import Launch
-from drakevia.errors import UnreachableError
+from drakevia.errors import InputError, UnreachableError
 
-__all__ = ["BallPath", "TargetPlan", "ball_path", "plan_to_target"]
+__all__ = ["LAUNCH_MODELS", "BallPath", "Goal", "TargetPlan", "ball_path", "goal_of_spec", "plan_to_target"]
+
+LAUNCH_MODELS = ("simulation", "impulse")
 
 
 @dataclass(frozen=True)
 class BallPath:
-    """A predicted ball path: the launch, the end point (landing or stop, m) and samples (N, 3) of it."""
+    """A predicted ball path: the predicted launch, the end point (landing or stop, m), samples (N, 3),
+    the kind of kick, and the launch state the flight starts from (centre m, velocity m/s, spin rad/s)
+    with its source ("impulse" or "simulation")."""
 
     launch: Launch
     end_m: np.ndarray
     path_m: np.ndarray
     kind: str
+    start_m: np.ndarray | None = None
+    velocity_m_s: np.ndarray | None = None
+    spin_rad_s: np.ndarray | None = None
+    source: str = "impulse"
 
     def distance_m(self, centre_m) -> float:
         """Horizontal distance (m) from ``centre_m`` to the end point."""
@@ -52,10 +73,75 @@ class BallPath:
         d = self.end_m - np.asarray(centre_m)
         return float(np.degrees(np.arctan2(d[1], d[0])))
 
+    @property
+    def speed_m_s(self) -> float:
+        """The launch speed (m/s) of the flight's start state."""
+        v = self.launch.impact.velocity_m_s if self.velocity_m_s is None else self.velocity_m_s
+        return float(np.linalg.norm(v))
+
+    def height_at_m(self, centre_m, distance_m: float, radius_m: float) -> float:
+        """The ball's lowest point (m above the floor) when its centre is ``distance_m`` (horizontal,
+        along the flight) from ``centre_m``; -inf if it lands or stops before."""
+        rel = self.path_m[:, :2] - np.asarray(centre_m)[:2]
+        reach = np.linalg.norm(rel, axis=1)
+        if reach.max() < distance_m:
+            return -math.inf
+        k = int(np.argmax(reach >= distance_m))
+        if k == 0:
+            return float(self.path_m[0, 2] - radius_m)
+        w = (distance_m - reach[k - 1]) / (reach[k] - reach[k - 1])
+        return float(self.path_m[k - 1, 2] + w * (self.path_m[k, 2] - self.path_m[k - 1, 2]) - radius_m)
+
+
+@dataclass(frozen=True)
+class Goal:
+    """What the ball should do. kind "end" (stop or first landing at ``target_m``), "speed" (launch at
+    ``speed_m_s`` towards ``direction_deg``) or "clear" (an air kick's ball passes ``obstacle``'s
+    distance, along ``direction_deg``, its lowest point ``margin`` above the obstacle's height)."""
+
+    kind: str
+    direction_deg: float
+    target_m: np.ndarray | None = None
+    speed_m_s: float | None = None
+    obstacle: object | None = None
+
+    def measure(self, path: BallPath, centre_m, radius_m: float) -> float:
+        """A measure of ``path`` that grows about linearly with the impact speed."""
+        if self.kind == "end":
+            return math.sqrt(path.distance_m(centre_m))
+        if self.kind == "speed":
+            return path.speed_m_s
+        return _clearance_speed(path, centre_m, radius_m, self.obstacle)
+
+    def wanted(self, centre_m, path: BallPath, radius_m: float) -> float:
+        """The measure the goal asks for."""
+        if self.kind == "end":
+            assert self.target_m is not None
+            return math.sqrt(float(np.linalg.norm(self.target_m[:2] - np.asarray(centre_m)[:2])))
+        if self.kind == "speed":
+            assert self.speed_m_s is not None
+            return self.speed_m_s
+        return path.speed_m_s  # "clear": the measure is the speed the path's elevation needs
+
+
+def _clearance_speed(path: BallPath, centre_m, radius_m: float, obstacle) -> float:
+    """The launch speed that, at this path's elevation, clears ``obstacle`` by its margin (flight module);
+    the measure of a "clear" goal is path speed^2 / that (linear in the speed, = it when just clearing)."""
+    from drakevia.ball.flight import launch_speed_for_clearance
+
+    v = path.launch.impact.velocity_m_s if path.velocity_m_s is None else path.velocity_m_s
+    start = np.asarray(centre_m if path.start_m is None else path.start_m, dtype=float)
+    elevation = math.atan2(float(v[2]), float(np.linalg.norm(v[:2])))
+    offset = float(np.linalg.norm(start[:2] - np.asarray(centre_m)[:2]))
+    d = obstacle.distance_m - offset
+    need = launch_speed_for_clearance(float(start[2]), (d, d), obstacle.height_m, obstacle.margin_m,
+                                      elevation, radius_m)
+    return path.speed_m_s**2 / need
+
 
 @dataclass(frozen=True)
 class TargetPlan:
-    """A kick planned to a target: the kick, its predicted ball path, the strongest kick it scales."""
+    """A kick planned to a goal: the kick, its predicted ball path, the strongest kick it scales."""
 
     plan: object
     path: BallPath
@@ -63,10 +149,12 @@ class TargetPlan:
     target_m: np.ndarray
     scale: float
     iterations: int
+    goal: Goal | None = None
 
 
-def ball_path(plan, model, ball, settings=None, samples: int = 60) -> BallPath | None:
-    """The predicted ball path of a plan (module docstring); None if the foot never touches the ball."""
+def ball_path(plan, model, ball, settings=None, samples: int = 60, start=None) -> BallPath | None:
+    """The predicted ball path of a plan; None if the foot never touches the ball. ``start``: a
+    ``measure.SimulatedLaunch`` to fly from instead of the impulse model's launch."""
     from drakevia.ball.flight import ballistic_landing, ballistic_position, roll
     from drakevia.ball.predict import predict_launch
 
@@ -74,16 +162,20 @@ def ball_path(plan, model, ball, settings=None, samples: int = 60) -> BallPath |
     if launch is None:
         return None
     centre = np.asarray(plan.ball["centre_m"], dtype=float)
-    v = launch.impact.velocity_m_s
+    p0, v, w = centre, launch.impact.velocity_m_s, launch.impact.spin_rad_s
+    if start is not None:
+        p0, v, w = start.centre_m, start.velocity_m_s, start.spin_rad_s
     kind = plan.kick_spec().impact.kind
     if kind == "air" and v[2] > 0:
-        t_land, end = ballistic_landing(centre, v, ball.radius_m)
-        path = ballistic_position(centre, v, np.linspace(0.0, t_land, samples))
+        t_land, end = ballistic_landing(p0, v, ball.radius_m)
+        path = ballistic_position(p0, v, np.linspace(0.0, t_land, samples))
     else:
-        out = roll(centre, v, launch.impact.spin_rad_s, ball)
+        out = roll(p0, v, w, ball)
         end = out.stop_m
-        path = np.vstack([centre, out.slip_end_m, end])
-    return BallPath(launch, np.asarray(end, dtype=float), np.asarray(path, dtype=float), kind)
+        path = np.vstack([p0, out.slip_end_m, end])
+    return BallPath(launch, np.asarray(end, dtype=float), np.asarray(path, dtype=float), kind,
+                    np.asarray(p0, dtype=float), np.asarray(v, dtype=float), np.asarray(w, dtype=float),
+                    "impulse" if start is None else "simulation")
 
 
 def _ball_model(settings, approach_m_s: float):
@@ -94,60 +186,54 @@ def _ball_model(settings, approach_m_s: float):
     )
 
 
-def _path(plan, model, settings) -> BallPath:
+def _path(plan, model, settings, launch_model: str = "impulse") -> BallPath:
+    from drakevia.ball.measure import simulated_launch
+
     first = ball_path(plan, model, _ball_model(settings, 2.0), settings)
     if first is None:
         raise UnreachableError(f"the planned foot never touches the ball ({plan.experiment or 'kick'})")
     contact = first.launch.contact
     approach = float(contact.normal @ contact.foot_velocity_m_s)
-    path = ball_path(plan, model, _ball_model(settings, approach), settings)
+    start = None
+    if launch_model == "simulation":
+        start = simulated_launch(plan, settings)
+        if start is None:
+            raise UnreachableError(f"in the contact simulation the foot never touches the ball "
+                                   f"({plan.experiment or 'kick'})")
+    path = ball_path(plan, model, _ball_model(settings, approach), settings, start=start)
     assert path is not None
     return path
 
 
-def plan_to_target(
-    spec,
-    target_xy_m,
-    settings=None,
-    model=None,
-    tolerance: float = 0.01,
-    max_iterations: int = 5,
-    direction_tolerance_deg: float = 0.5,
-) -> TargetPlan:
-    """Plan ``spec``'s kick so that the ball ends at ``target_xy_m`` (support-sole world, m; see module).
+def goal_of_spec(spec, centre_m) -> Goal | None:
+    """The goal a spec's ``ball`` section asks for (None: kick as the objective asks)."""
+    ball = spec.ball
+    if ball.target is not None:
+        target = np.array([ball.target.x_m, ball.target.y_m, 0.0])
+        d = target[:2] - np.asarray(centre_m)[:2]
+        return Goal("end", math.degrees(math.atan2(d[1], d[0])), target_m=target)
+    if ball.launch is not None:
+        return Goal("speed", ball.launch.direction_deg, speed_m_s=ball.launch.speed_m_s)
+    if ball.obstacle is not None:
+        if spec.impact.kind != "air":
+            raise InputError("ball.obstacle", "impact.kind: ground", "an air kick (impact.kind: air)")
+        return Goal("clear", spec.impact.direction_deg, obstacle=ball.obstacle)
+    return None
 
-    settings: the SimSettings of the simulation the ball model is matched to (None: defaults)."""
+
+def plan_to_target(spec, target_xy_m, settings=None, model=None, **kwargs) -> TargetPlan:
+    """Plan ``spec``'s kick so that the ball ends at ``target_xy_m`` (support-sole world, m):
+    ``aim.plan_to_goal`` with an "end" goal (keyword arguments as there)."""
+    from drakevia.ball.aim import plan_to_goal
+
+    return plan_to_goal(spec, _end_goal(spec, target_xy_m, model), settings, model, **kwargs)
+
+
+def _end_goal(spec, target_xy_m, model) -> Goal:
     from drakevia.model.loading import load_model
-    from drakevia.planning.pipeline import plan, replan
     from drakevia.planning.problem import prepare_problem
-    from drakevia.sim.settings import SimSettings
 
-    settings = settings or SimSettings()
-    model = model or load_model(spec.robot)
-    target = np.asarray(target_xy_m, dtype=float)
-    centre = prepare_problem(spec, model).task.ball_centre_m
-    goal = target - centre[:2]
-    distance, bearing = float(np.linalg.norm(goal)), math.degrees(math.atan2(goal[1], goal[0]))
-    psi = bearing
-    for _ in range(2):
-        strongest = plan(spec.replace(impact=dataclasses.replace(spec.impact, direction_deg=psi)), model)
-        full = _path(strongest, model, settings)
-        error = (bearing - full.direction_deg(centre) + 180.0) % 360.0 - 180.0
-        if abs(error) <= direction_tolerance_deg:
-            break
-        psi += error
-    reach = full.distance_m(centre)
-    if reach < distance:
-        raise UnreachableError(
-            f"ball.target: {distance:.3f} m from the ball is beyond the strongest "
-            f"{spec.impact.kind} kick towards {bearing:.1f} deg (it reaches {reach:.3f} m)"
-        )
-    scale, path, kick, k = math.sqrt(distance / reach), full, strongest, 0
-    for k in range(1, max_iterations + 1):
-        kick = replan(strongest, scale=scale, model=model)
-        path = _path(kick, model, settings)
-        got = path.distance_m(centre)
-        if abs(got - distance) <= tolerance * distance:
-            break
-        scale *= math.sqrt(distance / got)
-    return TargetPlan(kick, path, strongest, np.r_[target, 0.0], scale, k)
+    centre = prepare_problem(spec, model or load_model(spec.robot)).task.ball_centre_m
+    target = np.r_[np.asarray(target_xy_m, dtype=float), 0.0]
+    d = target[:2] - centre[:2]
+    return Goal("end", math.degrees(math.atan2(d[1], d[0])), target_m=target)

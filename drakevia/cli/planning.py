@@ -117,13 +117,19 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         print(f"wrote {path}")
         return 0
     _warn_ball_scale(spec)
-    if spec.ball.target is not None:  # issue 15: where the ball should end
-        from drakevia.ball.target import plan_to_target
+    if any(x is not None for x in (spec.ball.target, spec.ball.launch, spec.ball.obstacle)):  # issue 15
+        from drakevia.ball.aim import plan_to_goal
+        from drakevia.ball.target import goal_of_spec
+        from drakevia.planning.problem import prepare_problem
 
-        aimed = plan_to_target(spec, (spec.ball.target.x_m, spec.ball.target.y_m))
+        goal = goal_of_spec(spec, prepare_problem(spec).task.ball_centre_m)
+        assert goal is not None
+        aimed = plan_to_goal(spec, goal)
         result = cast("KickPlan", aimed.plan)  # TargetPlan.plan is typed object; it holds a KickPlan
-        print(f"ball predicted to end at ({aimed.path.end_m[0]:.3f}, {aimed.path.end_m[1]:.3f}) m "
-              f"(target ({spec.ball.target.x_m:.3f}, {spec.ball.target.y_m:.3f}) m)")
+        print(f"ball {goal.kind} goal: launch {aimed.path.speed_m_s:.3f} m/s ({aimed.path.source}), "
+              f"predicted to end at ({aimed.path.end_m[0]:.3f}, {aimed.path.end_m[1]:.3f}) m"
+              + ("" if spec.ball.target is None else
+                 f" (target ({spec.ball.target.x_m:.3f}, {spec.ball.target.y_m:.3f}) m)"))
     else:
         result = plan(spec)
     code = _save_and_report(result, out / f"{name}.json")

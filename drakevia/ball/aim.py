@@ -1,0 +1,139 @@
+"""The aiming loop of ``drakevia.ball.target`` (its module docstring) and the best reachable direction.
+
+Best reachable direction. Where the kick direction psi cannot be planned (the
+optimiser fails, or the strongest kick falls short of the goal), the failure
+is reported with its cause first and the largest reachable |psi'| <= |psi| of
+the same sign: a bisection over psi' in [0, psi] (psi' = 0 is tried first; if
+it fails too, no direction is reachable), each step one plan, stopping when the
+bracket is ``resolution_deg`` wide. The bisection assumes that the reachable
+directions form an interval around 0, which is what the kinematics give
+(turning the foot further from straight ahead needs more hip yaw and ankle roll).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from drakevia.ball.target import Goal, TargetPlan, _path
+from drakevia.errors import DrakeviaError, UnreachableError
+
+__all__ = ["best_reachable_direction", "plan_to_goal"]
+
+
+def _strongest(spec, psi: float, model):
+    from drakevia.planning.pipeline import plan
+
+    return plan(spec.replace(impact=dataclasses.replace(spec.impact, direction_deg=psi)), model)
+
+
+def best_reachable_direction(spec, psi_deg: float, model, accept=None, resolution_deg: float = 1.0,
+                             max_plans: int = 8) -> tuple[float | None, int]:
+    """(the reachable direction nearest ``psi_deg`` towards 0, or None; plans made): a bisection over
+    psi (module docstring). ``accept(plan) -> bool`` adds a condition on the strongest kick."""
+    def ok(psi: float) -> bool:
+        try:
+            kick = _strongest(spec, psi, model)
+        except DrakeviaError:
+            return False
+        return accept is None or bool(accept(kick))
+
+    plans = 1
+    if not ok(0.0):
+        return None, plans
+    lo, hi = 0.0, float(psi_deg)
+    while abs(hi - lo) > resolution_deg and plans < max_plans:
+        mid = 0.5 * (lo + hi)
+        plans += 1
+        if ok(mid):
+            lo = mid
+        else:
+            hi = mid
+    return lo, plans
+
+
+def _unreachable(spec, goal: Goal, psi: float, cause: str, model, accept) -> UnreachableError:
+    best, plans = best_reachable_direction(spec, psi, model, accept)
+    where = ("no direction is reachable (0 deg fails too)" if best is None else
+             f"the best reachable direction is {best:+.1f} deg (bisection towards 0, {plans} plans)")
+    field = {"end": "ball.target", "speed": "ball.launch", "clear": "ball.obstacle"}[goal.kind]
+    return UnreachableError(f"{field}: direction {goal.direction_deg:+.1f} deg is not reachable: {cause}; "
+                            f"{where}")
+
+
+def _reach(goal: Goal, path, centre, radius: float) -> str | None:
+    """Why the strongest kick cannot meet the goal (None: it can)."""
+    got, want = goal.measure(path, centre, radius), goal.wanted(centre, path, radius)
+    if got >= want:
+        return None
+    if goal.kind == "end":
+        return (f"{want**2:.3f} m from the ball is beyond the strongest {path.kind} kick "
+                f"(it reaches {got**2:.3f} m)")
+    if goal.kind == "speed":
+        return f"a launch at {want:.3f} m/s is beyond the strongest kick's {got:.3f} m/s"
+    return (f"the strongest kick launches at {path.speed_m_s:.3f} m/s where clearing the obstacle needs "
+            f"{path.speed_m_s**2 / got:.3f} m/s")
+
+
+def plan_to_goal(spec, goal: Goal, settings=None, model=None, tolerance: float = 0.01,
+                 max_iterations: int = 5, direction_tolerance_deg: float = 0.5,
+                 launch_model: str = "simulation") -> TargetPlan:
+    """Plan ``spec``'s kick for ``goal`` (``drakevia.ball.target`` module docstring).
+
+    settings: the SimSettings of the simulation the ball model is matched to (None: defaults).
+    tolerance: relative, on the goal's measure (so about twice that on a travel distance)."""
+    from drakevia.ball.target import LAUNCH_MODELS
+    from drakevia.errors import InputError
+    from drakevia.model.loading import load_model
+    from drakevia.planning.pipeline import replan
+    from drakevia.sim.settings import SimSettings
+
+    if launch_model not in LAUNCH_MODELS:
+        raise InputError("launch_model", launch_model, "one of " + ", ".join(LAUNCH_MODELS))
+    settings = settings or SimSettings()
+    model = model or load_model(spec.robot)
+    radius = spec.ball.radius
+    psi = goal.direction_deg
+    for _ in range(2):
+        try:
+            strongest = _strongest(spec, psi, model)
+        except DrakeviaError as exc:
+            raise _unreachable(spec, goal, psi, str(exc).splitlines()[0], model, None) from exc
+        centre = np.asarray(strongest.ball["centre_m"], dtype=float)
+        full = _path(strongest, model, settings, launch_model)
+        error = (goal.direction_deg - _bearing(full, centre) + 180.0) % 360.0 - 180.0
+        if abs(error) <= direction_tolerance_deg:
+            break
+        psi += error
+    cause = _reach(goal, full, centre, radius)
+    if cause is not None:
+        def accept(kick) -> bool:
+            return _reach(goal, _path(kick, model, settings, "impulse"), centre, radius) is None
+        raise _unreachable(spec, goal, psi, cause, model, accept)
+    ratio = goal.wanted(centre, full, radius) / goal.measure(full, centre, radius)
+    scale, path, kick, k = ratio, full, strongest, 0
+    for k in range(1, max_iterations + 1):
+        kick = replan(strongest, scale=scale, model=model)
+        path = _path(kick, model, settings, launch_model)
+        ratio = goal.wanted(centre, path, radius) / goal.measure(path, centre, radius)
+        if abs(ratio - 1) <= tolerance:
+            break
+        scale *= ratio
+    obstacle = spec.ball.obstacle
+    if obstacle is not None and goal.kind != "clear":
+        top = path.height_at_m(centre, obstacle.distance_m, radius)
+        if top < obstacle.height_m + obstacle.margin_m - 1e-3:
+            raise UnreachableError(
+                f"ball.obstacle: the kick for {goal.kind!r} passes {obstacle.distance_m:.3f} m with the "
+                f"ball's lowest point {top:.3f} m high, below {obstacle.height_m:.3f} m + the margin "
+                f"{obstacle.margin_m:.3f} m")
+    target = goal.target_m if goal.target_m is not None else path.end_m
+    return TargetPlan(kick, path, strongest, np.asarray(target, dtype=float), scale, k, goal)
+
+
+def _bearing(path, centre) -> float:
+    """The direction (deg) of the ball's travel: to its end point."""
+    d = path.end_m[:2] - np.asarray(centre)[:2]
+    return math.degrees(math.atan2(d[1], d[0]))

@@ -1,0 +1,133 @@
+"""Ball goals (issue 15): the ball model's friction against Drake, the goal specs, and targets, launch
+speeds and obstacles planned and then simulated in Drake."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from drakevia.errors import InputError
+from drakevia.planning.spec import BallLaunch, BallObstacle, KickSpec
+
+
+def _drake_slide(v0: float, settings, duration_s: float = 0.3):
+    """A ball (the scene's materials) launched along x without spin on Drake's floor: (t, v, w, p)."""
+    from pydrake.geometry import HalfSpace, Sphere
+    from pydrake.math import RigidTransform
+    from pydrake.multibody.math import SpatialVelocity
+    from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, DiscreteContactApproximation
+    from pydrake.multibody.tree import SpatialInertia
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+
+    from drakevia.ball.calibrate import _props
+
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlantSceneGraph(builder, settings.time_step_s)
+    plant.set_discrete_contact_approximation(DiscreteContactApproximation.kLagged)
+    radius = 0.035
+    ball = plant.AddRigidBody("ball", SpatialInertia.HollowSphereWithMass(0.05, radius))
+    plant.RegisterCollisionGeometry(ball, RigidTransform(), Sphere(radius), "ball",
+                                    _props(settings.ball_stiffness_n_m, settings.ball_dissipation_s_m,
+                                           settings.ball_friction))
+    plant.RegisterCollisionGeometry(plant.world_body(), RigidTransform(), HalfSpace(), "floor",
+                                    _props(settings.floor_stiffness_n_m, settings.robot_dissipation_s_m,
+                                           settings.floor_friction))
+    plant.Finalize()
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    pctx = plant.GetMyMutableContextFromRoot(context)
+    sag = 0.05 * 9.81 / settings.ball_stiffness_n_m  # resting on the floor's spring
+    plant.SetFreeBodyPose(pctx, ball, RigidTransform([0.0, 0.0, radius - sag]))
+    plant.SetFreeBodySpatialVelocity(pctx, ball, SpatialVelocity(np.zeros(3), np.array([v0, 0.0, 0.0])))
+    simulator = Simulator(diagram, context)
+    out = []
+    for t in np.arange(0.0, duration_s, settings.time_step_s):
+        simulator.AdvanceTo(t)
+        vel = plant.EvalBodySpatialVelocityInWorld(pctx, ball)
+        out.append((t, vel.translational()[0], vel.rotational()[1],
+                    plant.EvalBodyPoseInWorld(pctx, ball).translation()[0]))
+    return np.array(out)
+
+
+def test_slide_matches_drake_with_the_combined_friction():
+    """The ball model's floor friction is Drake's combination of the ball's and the floor's: a ball
+    launched without spin stops slipping when and where ``flight.roll`` says (the ball's own 0.4 would
+    put the end of the slide 40% later)."""
+    from drakevia.ball.calibrate import combined_friction, simulated_ball_model
+    from drakevia.ball.flight import roll
+    from drakevia.ball.impulse import BallModel
+    from drakevia.sim.settings import SimSettings
+
+    settings = SimSettings()
+    ball = simulated_ball_model(settings)
+    assert ball.friction == pytest.approx(combined_friction(settings.ball_friction, settings.floor_friction))
+    v0 = 1.0
+    run = _drake_slide(v0, settings)
+    slip = run[:, 1] - ball.radius_m * run[:, 2]
+    k = int(np.argmax(slip < 1e-3))
+    model = roll(np.zeros(3), [v0, 0.0, 0.0], np.zeros(3), ball)
+    assert run[k, 0] == pytest.approx(model.slip_time_s, abs=3e-3)
+    assert run[k, 1] == pytest.approx(model.rolling_velocity_m_s[0], rel=0.01)
+    assert run[k, 3] == pytest.approx(model.slip_end_m[0], rel=0.03)
+    own = roll(np.zeros(3), [v0, 0.0, 0.0], np.zeros(3), BallModel(friction=settings.ball_friction))
+    assert own.slip_time_s > 1.3 * run[k, 0]
+
+
+def test_launch_and_obstacle_specs_are_validated():
+    spec = KickSpec.from_dict({"impact": {"kind": "air"},
+                               "ball": {"launch": {"speed_m_s": 1.2, "direction_deg": -10},
+                                        "obstacle": {"distance_m": 0.2, "height_m": 0.05}}})
+    assert spec.ball.launch == BallLaunch(1.2, -10.0)
+    assert spec.ball.obstacle == BallObstacle(0.2, 0.05, 0.01)
+    assert KickSpec.from_dict(spec.to_dict()) == spec
+    bad = [
+        ({"launch": {"speed_m_s": -1}}, "ball.launch.speed_m_s"),
+        ({"launch": {"speed_m_s": 1, "direction_deg": 60}}, "ball.launch.direction_deg"),
+        ({"launch": {"speed": 1}}, "ball.launch.speed"),
+        ({"launch": 3}, "ball.launch"),
+        ({"obstacle": {"distance_m": 0.2}}, "ball.obstacle"),
+        ({"obstacle": {"distance_m": 0.2, "height_m": -0.1}}, "ball.obstacle.height_m"),
+        ({"launch": {"speed_m_s": 1}, "target": {"x_m": 1.0}}, "ball.launch"),
+    ]
+    for ball, field in bad:
+        with pytest.raises(InputError) as info:
+            KickSpec.from_dict({"ball": ball})
+        assert str(info.value).startswith(field + " = ")
+
+
+def test_obstacle_needs_an_air_kick():
+    from drakevia.ball.target import goal_of_spec
+
+    spec = KickSpec.from_dict({"ball": {"obstacle": {"distance_m": 0.2, "height_m": 0.05}}})
+    with pytest.raises(InputError, match="ball.obstacle"):
+        goal_of_spec(spec, np.zeros(3))
+    air = spec.replace(impact=spec.impact.__class__(kind="air", direction_deg=5.0))
+    goal = goal_of_spec(air, np.zeros(3))
+    assert goal is not None and goal.kind == "clear" and goal.direction_deg == 5.0
+
+
+def test_clearance_measure_and_height_on_an_exact_parabola():
+    """A ballistic path launched at exactly the clearance speed measures that speed (the goal is met) and
+    passes the obstacle at its height plus the margin; a faster one measures more, linearly."""
+    from drakevia.ball.flight import ballistic_landing, ballistic_position, launch_speed_for_clearance
+    from drakevia.ball.target import BallPath, Goal
+
+    radius, z0, elev = 0.035, 0.04, math.radians(30.0)
+    obstacle = BallObstacle(distance_m=0.2, height_m=0.05, margin_m=0.01)
+    need = launch_speed_for_clearance(z0, (0.2, 0.2), 0.05, 0.01, elev, radius)
+    goal = Goal("clear", 0.0, obstacle=obstacle)
+    centre = np.array([0.0, 0.0, z0])
+    for speed in (need, 1.2 * need):
+        v = speed * np.array([math.cos(elev), 0.0, math.sin(elev)])
+        t_land, end = ballistic_landing(centre, v, radius)
+        path = BallPath(None, end, ballistic_position(centre, v, np.linspace(0, t_land, 4001)),  # type: ignore[arg-type]
+                        "air", centre, v, np.zeros(3))
+        assert goal.measure(path, centre, radius) == pytest.approx(speed**2 / need, rel=1e-9)
+        assert goal.wanted(centre, path, radius) == pytest.approx(speed)
+        t = 0.2 / v[0]
+        exact = z0 + v[2] * t - 0.5 * 9.81 * t * t - radius
+        assert path.height_at_m(centre, 0.2, radius) == pytest.approx(exact, abs=1e-5)
+    assert path.height_at_m(centre, 10.0, radius) == -math.inf
