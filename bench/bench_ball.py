@@ -10,12 +10,13 @@ that the simulation report uses. Run:
     python bench/bench_ball.py [--plans DIR] [--dt 0.001] [--cases 1-a 2-a]
 About 5 s per case at 1 ms on 2 cores.
 
-With ``--targets``: the issue's target cases (``TARGETS``: ground kicks stopping
-0.5 and 1.0 m from the ball, air kicks landing 0.3 m away, directions -20, 0,
-+20 deg) are planned with ``drakevia.ball.target.plan_to_target`` and simulated
-(no obstacle, goal moved 5 m away); the simulated ball's stop (ground) or first
-landing (air) is compared with the target: distance error (target 10%) and
-direction error (target 3 deg). About 40-80 s per case.
+With ``--targets``: the issue's goal cases (``TARGETS``: ground kicks stopping
+0.5 and 1.0 m from the ball, air kicks landing 0.3 and 0.4 m away, directions
+-20, 0, +20 deg, launch speeds, an air kick over an obstacle) are planned with
+``drakevia.ball.aim.plan_to_goal`` (``--launch-model simulation`` or ``impulse``)
+and simulated in full (no obstacle body, goal 8 m away); the simulated ball's
+stop or first landing, launch speed, or height at the obstacle is compared with
+the goal. About 40-120 s per case.
 """
 
 from __future__ import annotations
@@ -40,9 +41,10 @@ def main() -> None:
     parser.add_argument("--dt", type=float, default=1e-3, help="simulation time step (s)")
     parser.add_argument("--cases", nargs="*", default=None)
     parser.add_argument("--targets", action="store_true", help="run the target cases instead")
+    parser.add_argument("--launch-model", default="simulation", help="for --targets: simulation or impulse")
     args = parser.parse_args()
     if args.targets:
-        targets(args.dt, args.cases)
+        targets(args.dt, args.cases, args.launch_model)
         return
     names = args.cases or experiment_names()
     import importlib.util
@@ -92,21 +94,62 @@ def main() -> None:
     print(f"largest |error| of the predicted speed: {worst:.1%} (target 10%)")
 
 
-#: (case, distance from the ball in m, direction in deg): the strongest kicks reach about 7 m
-#: (ground, rolling at c_rr = 0.05) and 0.35-0.45 m (air, first landing) on HOAP-3.
+#: (case, goal, value, direction in deg). Goals: "end" (stop or first landing that far from the ball, m),
+#: "speed" (launch speed, m/s), "clear" ((distance, height, margin) of an obstacle, m; air kicks). The
+#: strongest kicks reach about 7 m (ground, rolling at c_rr = 0.05) and 0.35-0.45 m (air, first landing)
+#: on HOAP-3.
 TARGETS = [
-    ("1-a", 0.5, 0.0),
-    ("1-a", 1.0, 0.0),
-    ("1-a", 0.5, 20.0),
-    ("1-a", 0.5, -20.0),
-    ("2-a", 0.3, 0.0),
-    ("2-c", 0.3, 0.0),
+    ("1-a", "end", 0.5, 0.0),
+    ("1-a", "end", 1.0, 0.0),
+    ("1-a", "end", 0.5, 20.0),
+    ("1-a", "end", 0.5, -20.0),
+    ("2-a", "end", 0.3, 0.0),
+    ("2-a", "end", 0.4, 0.0),
+    ("2-c", "end", 0.3, 0.0),
+    ("1-a", "speed", 1.0, 10.0),
+    ("2-a", "speed", 1.5, 0.0),
+    ("2-a", "clear", (0.15, 0.04, 0.01), 0.0),
 ]
 
 
-def targets(dt: float, cases: list[str] | None) -> None:
+def _goal(kind: str, value, direction: float, centre: np.ndarray):
+    from drakevia.ball.target import Goal
+    from drakevia.planning.spec import BallObstacle
+
+    psi = np.radians(direction)
+    if kind == "end":
+        return Goal("end", direction, target_m=np.r_[centre[:2] + value * np.array([np.cos(psi), np.sin(psi)]),
+                                                      0.0])
+    if kind == "speed":
+        return Goal("speed", direction, speed_m_s=float(value))
+    return Goal("clear", direction, obstacle=BallObstacle(*value))
+
+
+def _outcome(kind: str, value, direction: float, trace: dict, report, centre, radius: float, contact_end):
+    """(simulated result, error against the goal) as text."""
     from drakevia.ball.measure import simulated_end
-    from drakevia.ball.target import plan_to_target
+
+    if kind == "speed":
+        v = np.asarray(report.ball_velocity_after_impact_m_s, dtype=float)
+        bearing = float(np.degrees(np.arctan2(v[1], v[0])))
+        return (f"{np.linalg.norm(v):.3f} m/s, {bearing:+.2f}",
+                f"{np.linalg.norm(v) / value - 1:+.1%}, {bearing - direction:+.2f} deg")
+    if kind == "clear":
+        distance, height, margin = value
+        rel = np.linalg.norm(trace["ball_p"][:, :2] - centre[:2], axis=1)
+        k = int(np.argmax(rel >= distance))
+        low = float(trace["ball_p"][k, 2] - radius) if rel.max() >= distance else float("-inf")
+        return f"lowest point {low:.3f} m at {distance:.2f} m", f"{low - height - margin:+.4f} m over h + margin"
+    end = simulated_end(trace, trace["kind"], radius, contact_end)
+    d = end[:2] - centre[:2]
+    dist, bearing = float(np.linalg.norm(d)), float(np.degrees(np.arctan2(d[1], d[0])))
+    return f"{dist:.3f}, {bearing:+.2f}", f"{dist / value - 1:+.1%}, {bearing - direction:+.2f} deg"
+
+
+def targets(dt: float, cases: list[str] | None, launch_model: str = "simulation") -> None:
+    import time
+
+    from drakevia.ball.aim import plan_to_goal
     from drakevia.errors import DrakeviaError
     from drakevia.model.loading import load_model
     from drakevia.planning.experiments import experiment_spec
@@ -118,61 +161,35 @@ def targets(dt: float, cases: list[str] | None) -> None:
     model = load_model()
     settings = SimSettings(time_step_s=dt)
     scene = SceneSpec(goal_distance_m=8.0, obstacle_distance_m=None)
-    print(f"time step {dt * 1e3:g} ms, c_rr {settings.ball_rolling_resistance:g}")
-    print(
-        "| case | target (m, deg) | toe speed (m/s) | predicted end (m, deg) | simulated end (m, deg) "
-        "| distance error | direction error | plan (s) |"
-    )
+    print(f"time step {dt * 1e3:g} ms, c_rr {settings.ball_rolling_resistance:g}, launch model {launch_model}")
+    print("| case | goal | direction (deg) | toe speed (m/s) | predicted | simulated | error | plan (s) |")
     print("|---|---|---|---|---|---|---|---|")
-    for name, distance, direction in TARGETS:
+    for name, kind, value, direction in TARGETS:
         if cases and name not in cases:
             continue
         spec = experiment_spec(name)
         centre = prepare_problem(spec, model).task.ball_centre_m
-        psi = np.radians(direction)
-        import time
-
+        label = f"{kind} {value}"
         wall = time.perf_counter()
         try:
-            tp = plan_to_target(
-                spec, centre[:2] + distance * np.array([np.cos(psi), np.sin(psi)]), settings, model
-            )
+            tp = plan_to_goal(spec, _goal(kind, value, direction, centre), settings, model,
+                              launch_model=launch_model)
         except DrakeviaError as exc:
-            print(
-                f"| {name} | {distance:.2f}, {direction:+.0f} "
-                f"| not planned: {str(exc).splitlines()[0][:150]} |",
-                flush=True,
-            )
+            print(f"| {name} | {label} | {direction:+.0f} | not planned: {str(exc).splitlines()[0]} |", flush=True)
             continue
         wall = time.perf_counter() - wall
-        trace: dict = {}
-        launch = tp.path.launch
-        horizon = 1.0 if spec.impact.kind == "air" else 4.0 * distance + 1.0
-        report = simulate(
-            tp.plan,
-            scene,
-            with_obstacle=False,
-            settings=settings,
-            trace=trace,
-            duration_s=float(tp.plan.t_via[0]) + horizon,
-        )
-        end = simulated_end(
-            trace,
-            spec.impact.kind,
-            float(tp.plan.ball["radius_m"]),
-            float(report.impact.get("contact_end_s", launch.contact.time_s)),
-        )
-        d = end[:2] - centre[:2]
-        sim_dist, sim_dir = float(np.linalg.norm(d)), float(np.degrees(np.arctan2(d[1], d[0])))
-        moving = float(np.linalg.norm(trace["ball_v"][-1][:2]))
-        note = "" if spec.impact.kind == "air" or moving < 0.02 else f" (still rolling at {moving:.2f} m/s)"
+        trace: dict = {"kind": spec.impact.kind}
+        horizon = 1.0 if spec.impact.kind == "air" else 4.0 * (value if kind == "end" else 1.0) + 1.0
+        report = simulate(tp.plan, scene, with_obstacle=False, settings=settings, trace=trace,
+                          duration_s=float(tp.plan.t_via[0]) + horizon)
+        contact_end = float(report.impact.get("contact_end_s", tp.path.launch.contact.time_s))
+        sim, err = _outcome(kind, value, direction, trace, report, centre, float(tp.plan.ball["radius_m"]),
+                            contact_end)
+        predicted = (f"{tp.path.distance_m(centre):.3f}, {tp.path.direction_deg(centre):+.2f}" if kind == "end"
+                     else f"{tp.path.speed_m_s:.3f} m/s")
         toe = float(np.linalg.norm(tp.plan.impact["velocity_m_s"]))
-        print(
-            f"| {name} | {distance:.2f}, {direction:+.0f} | {toe:.3f} | {tp.path.distance_m(centre):.3f}, "
-            f"{tp.path.direction_deg(centre):+.2f} | {sim_dist:.3f}, {sim_dir:+.2f}{note} "
-            f"| {sim_dist / distance - 1:+.1%} | {sim_dir - direction:+.2f} deg | {wall:.0f} |",
-            flush=True,
-        )
+        print(f"| {name} | {label} | {direction:+.0f} | {toe:.3f} | {predicted} | {sim} | {err} | {wall:.0f} |",
+              flush=True)
 
 
 if __name__ == "__main__":

@@ -98,6 +98,16 @@ def test_launch_and_obstacle_specs_are_validated():
         assert str(info.value).startswith(field + " = ")
 
 
+def test_objective_is_validated_and_defaults_to_the_toe():
+    from drakevia.planning.spec import ImpactSpec
+
+    assert ImpactSpec().objective == "toe"
+    with pytest.raises(InputError, match="impact.objective"):
+        KickSpec.from_dict({"impact": {"objective": "ball"}})
+    spec = KickSpec.from_dict({"impact": {"objective": "ball_speed"}})
+    assert KickSpec.from_dict(spec.to_dict()) == spec
+
+
 def test_obstacle_needs_an_air_kick():
     from drakevia.ball.target import goal_of_spec
 
@@ -131,3 +141,67 @@ def test_clearance_measure_and_height_on_an_exact_parabola():
         exact = z0 + v[2] * t - 0.5 * 9.81 * t * t - radius
         assert path.height_at_m(centre, 0.2, radius) == pytest.approx(exact, abs=1e-5)
     assert path.height_at_m(centre, 10.0, radius) == -math.inf
+
+
+@pytest.mark.parametrize("case", ["1-a", "2-a"])
+def test_ball_speed_objective_gradient_is_exact(case):
+    """The ball-speed objective's derivatives (AutoDiff dJ/dq, dM/dq) against central differences, and
+    its value against the impulse module's frictionless launch with the same effective mass."""
+    import dataclasses
+
+    from drakevia.ball.impulse import BallModel, impulse
+    from drakevia.ball.mobility import robot_mobility
+    from drakevia.planning.experiments import experiment_spec
+    from drakevia.planning.problem import prepare_problem
+
+    spec = experiment_spec(case)
+    spec = spec.replace(impact=dataclasses.replace(spec.impact, objective="ball_speed"))
+    task = prepare_problem(spec).task
+    obj = task.ball_objective
+    model = obj.model
+    rng = np.random.default_rng(7)
+    q, v = rng.uniform(-0.4, 0.4, model.n), rng.uniform(-2.0, 2.0, model.n)
+    f, gq, gv = obj.value_and_gradient(q, v)
+    h = 1e-6
+    eye = np.eye(model.n)
+    fq = np.array([(obj(q + h * e, v) - obj(q - h * e, v)) / (2 * h) for e in eye])
+    fv = np.array([(obj(q, v + h * e) - obj(q, v - h * e)) / (2 * h) for e in eye])
+    np.testing.assert_allclose(gq, fq, atol=1e-7 * max(1.0, np.abs(fq).max()))
+    np.testing.assert_allclose(gv, fv, atol=1e-7 * max(1.0, np.abs(fv).max()))
+    # the value: the impulse model's launch along n (no friction) from the contact point's velocity
+    frame = obj.frame
+    mob = robot_mobility(model, q, frame, obj.point_in_frame_m)
+    from drakevia.ball.mobility import point_jacobian
+
+    v_c = point_jacobian(model, frame, obj.point_in_frame_m, q) @ v
+    n = obj.normal
+    if n @ v_c > 0:
+        out = impulse(mob, n, v_c, BallModel(restitution=obj.restitution, friction=0.0))
+        vb = task.heading.T @ out.velocity_m_s
+        expected = vb[0] if task.kind == "ground" else 2 * vb[0] * vb[2] / 9.81
+        assert f == pytest.approx(expected, rel=1e-9)
+    assert task.cost(model, q, v) == pytest.approx(-f)
+
+
+@pytest.mark.slow
+def test_ball_speed_objective_kicks_the_simulated_ball_further():
+    """2-a planned for the ball's 2 V_x V_z / g instead of the toe's: in Drake the ball's (measured when
+    the foot's contact ends) is higher, by more than 3% (measured: 0.731 -> 0.803 m, +10%)."""
+    import dataclasses
+
+    from drakevia.ball.measure import simulated_launch
+    from drakevia.model.loading import load_model
+    from drakevia.planning.experiments import experiment_spec
+    from drakevia.planning.pipeline import plan
+
+    model = load_model()
+    spec = experiment_spec("2-a")
+    reach = {}
+    for objective in ("toe", "ball_speed"):
+        kick = plan(spec.replace(impact=dataclasses.replace(spec.impact, objective=objective)), model)
+        assert kick.success
+        launch = simulated_launch(kick)
+        assert launch is not None
+        v = launch.velocity_m_s
+        reach[objective] = 2 * v[0] * v[2] / 9.81
+    assert reach["ball_speed"] > 1.03 * reach["toe"]

@@ -102,7 +102,7 @@ def plan_to_goal(spec, goal: Goal, settings=None, model=None, tolerance: float =
         except DrakeviaError as exc:
             raise _unreachable(spec, goal, psi, str(exc).splitlines()[0], model, None) from exc
         centre = np.asarray(strongest.ball["centre_m"], dtype=float)
-        full = _path(strongest, model, settings, launch_model)
+        full = _path(strongest, model, settings, "impulse")  # the strongest kick may not stand in Drake
         error = (goal.direction_deg - _bearing(full, centre) + 180.0) % 360.0 - 180.0
         if abs(error) <= direction_tolerance_deg:
             break

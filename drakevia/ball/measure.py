@@ -73,7 +73,8 @@ class SimulatedLaunch:
 
 def simulated_launch(plan, settings=None, after_s: float = 0.03) -> SimulatedLaunch | None:
     """Simulate ``plan`` in Drake (no obstacle) until ``after_s`` past t_via and read the ball when the
-    foot's contact has ended; None if the foot never touched the ball.
+    foot's contact has ended; None if the foot never touched the ball, UnreachableError if the simulated
+    robot fell before the kick.
 
     This is the contact simulation of the kick only (a few ms of contact, ~0.85 s of simulated time):
     the launch the Drake scene gives, spin included, for the flight and roll models to carry on."""
@@ -89,6 +90,12 @@ def simulated_launch(plan, settings=None, after_s: float = 0.03) -> SimulatedLau
                       duration_s=float(plan.t_via[0]) + after_s)
     end = report.impact.get("contact_end_s") if report.impact else None
     if end is None:
+        if report.fell:
+            from drakevia.errors import UnreachableError
+
+            raise UnreachableError(f"the simulated robot falls at t = {report.fall_time_s:.3f} s, before it "
+                                   f"kicks ({plan.experiment or 'kick'}: the kick is too strong for the "
+                                   "simulated support foot)")
         return None
     t = trace["t"]
     k = min(int(np.searchsorted(t, float(end))) + 1, len(t) - 1)

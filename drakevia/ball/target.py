@@ -23,7 +23,10 @@ stops (``flight.roll``, rolling resistance c_rr); an air kick's ball lands
    planned (Eq. 9 with ``impact.direction_deg`` = psi). Where psi cannot be
    planned, ``direction.best_reachable_direction`` bisects psi towards 0 and the
    UnreachableError gives the cause first and the best reachable direction;
-2. the strongest kick must reach the goal (UnreachableError with its reach);
+2. the strongest kick must reach the goal (UnreachableError with its reach); it
+   is judged by the impulse model (the strongest yawed kicks make the simulated
+   robot fall: Drake's support foot has the torsional friction the planner
+   lacks), the re-planned kicks below by ``launch_model``;
 3. the kick is re-planned (Eq. 10: same via-point angles, so the same contact
    geometry) at a fraction s of its impact velocity. A goal has a measure that
    grows like s (the square root of a travel distance, the launch speed, the

@@ -25,6 +25,7 @@ __all__ = ["MAX_SAMPLES", "BallLaunch", "BallObstacle", "BallSpec", "BallTarget"
 
 KICKS = ("ground", "air")
 CONTACTS = ("surface", "toe")
+OBJECTIVES = ("toe", "ball_speed")
 MAX_VIA_POINTS = 20
 
 
@@ -166,6 +167,8 @@ class ImpactSpec:
         first; the default, which Tables 1 and 2 reproduce) or "surface" (the point of the
         foot's collision box whose surface normal is the ball's normal at the contact meets
         the ball there; with ``limits.ball_clearance`` no part of the foot touches earlier).
+    objective: "toe" (the paper's: V_x, or 2 V_x V_z / g, of the toe; the default) or "ball_speed"
+        (the same measures of the ball's launch from the impulse model, ``drakevia.ball.objective``).
     """
 
     kind: str = "ground"
@@ -173,6 +176,7 @@ class ImpactSpec:
     contact_angle_deg: float = 0.0
     direction_deg: float = 0.0
     contact: str = "toe"
+    objective: str = "toe"
 
     def __post_init__(self) -> None:
         _choice("impact.kind", self.kind, KICKS)
@@ -181,6 +185,7 @@ class ImpactSpec:
              _finite("impact.contact_angle_deg", self.contact_angle_deg, -80.0, 80.0))
         _set(self, "direction_deg", _finite("impact.direction_deg", self.direction_deg, -45.0, 45.0))
         _choice("impact.contact", self.contact, CONTACTS)
+        _choice("impact.objective", self.objective, OBJECTIVES)
 
 
 @dataclass(frozen=True)

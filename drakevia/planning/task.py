@@ -7,6 +7,7 @@ y left, z up. The support foot's toe is the front edge of its sole rectangle.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -60,6 +61,8 @@ class KickTask:
         contact_point_m: where the foot meets the ball (on the ball's surface).
         contact_normal: the unit normal there, out of the foot into the ball.
         contact_in_foot_m: the foot point (sole frame) that meets it, or None (the toe).
+        ball_objective: None (maximise the toe's measure) or a ``drakevia.ball.objective``
+            BallSpeedObjective (``impact.objective: ball_speed``).
     """
 
     ball_centre_m: np.ndarray
@@ -74,6 +77,7 @@ class KickTask:
     contact_point_m: np.ndarray | None = None
     contact_normal: np.ndarray | None = None
     contact_in_foot_m: np.ndarray | None = None
+    ball_objective: Any = field(default=None, compare=False, repr=False)
 
     @classmethod
     def from_spec(cls, spec: KickSpec, model: HumanoidModel, standing_q: np.ndarray) -> "KickTask":
@@ -106,8 +110,11 @@ class KickTask:
                                  f"a contact the front of the foot can make at foot_angle_deg = "
                                  f"{spec.impact.foot_angle_deg:g} (the foot's normal there points backward)")
             toe_target = contact + rotation @ (toe_local - in_foot)
+        ball_objective = None
+        if spec.impact.objective == "ball_speed":
+            ball_objective = _ball_objective(spec, model, normal, heading, rotation, toe_target, contact)
         return cls(centre, r, toe_target, rotation, axes, spec.impact.kind, cfg.kicking_toe_frame, toe_x,
-                   heading, contact, normal, in_foot)
+                   heading, contact, normal, in_foot, ball_objective)
 
     # The toe frame and the sole frame are parallel (both fixed on the foot with
     # the same axes), so the toe frame's rotation is the sole's posture R.
@@ -133,6 +140,21 @@ class KickTask:
         return 2.0 * velocity[0] * velocity[2] / GRAVITY_M_S2
 
     def cost(self, model: HumanoidModel, q, v):
-        """Minimised cost: minus the objective."""
+        """Minimised cost: minus the objective (the ball's, with ``ball_objective``)."""
+        if self.ball_objective is not None:
+            return -self.ball_objective(q, v)
         _, vel = model.frame_velocity(self.toe_frame, q, v)
         return -self.objective(vel)
+
+
+
+def _ball_objective(spec: KickSpec, model: HumanoidModel, normal, heading, rotation, toe_target, contact):
+    """The BallSpeedObjective of a spec: the foot point that meets the ball, in the toe frame (whose
+    posture at impact is ``rotation``), and the restitution of the simulated contact."""
+    from drakevia.ball.calibrate import simulated_ball_model
+    from drakevia.ball.objective import BallSpeedObjective
+
+    ball = simulated_ball_model()
+    point = np.asarray(rotation).T @ (np.asarray(contact) - np.asarray(toe_target))
+    return BallSpeedObjective(model, model.config.kicking_toe_frame, point, np.asarray(normal), heading,
+                              spec.impact.kind, ball.mass_kg, float(ball.e(2.0)))
