@@ -167,8 +167,11 @@ def test_spec_fields_are_validated():
 @pytest.mark.slow
 @pytest.mark.xfail(
     strict=True,
-    reason="measured 1.3 ms late (1 ms step; 1.9 ms at 0.25 ms): the kicking "
-    "leg's PD servos lag the plan by ~2 mm at the impact; before the foot-ball rows 5 ms early",
+    reason="measured 1.25 ms late (1 ms step; 1.9 ms at 0.25 ms): the simulated servos (PD 300 N m/rad, "
+    "6 N m s/rad on every joint, plus the plan's torques) lag the plan by 1.3 ms along the toe's "
+    "velocity (2.7 mm at 2.4 m/s), the support sole still (0.06 mm); the delay equals that lag. "
+    "Kicking-leg gains x4 alone: 0.96 ms; all gains x4: 0.46 ms (the test below). Before the foot-ball "
+    "rows: 5 ms early",
 )
 def test_simulated_air_kick_first_touch_within_1ms_of_t_via(plan_2a):
     """Issue 15's acceptance on 2-a: in Drake the foot first touches the ball within 1 ms of t_via
@@ -183,3 +186,34 @@ def test_simulated_air_kick_first_touch_within_1ms_of_t_via(plan_2a):
     simulate(plan_2a, with_obstacle=False, settings=settings, duration_s=plan_2a.t_via[0] + 0.02, trace=trace)
     touch = simulated_first_touch(plan_2a, trace, settings, load_model())
     assert touch is not None and abs(touch - plan_2a.t_via[0]) <= 1e-3
+
+
+@pytest.mark.slow
+def test_first_touch_delay_is_the_servo_lag(plan_2a):
+    """The explanation of the xfail above: with every servo 4x stiffer (1200 N m/rad, 24 N m s/rad) the
+    simulated first touch of 2-a comes within 1 ms of t_via (measured 0.46 ms), and at the default gains
+    the delay equals the toe's tracking lag along its velocity just before the impact (within 0.2 ms)."""
+    from drakevia.ball.measure import simulated_first_touch
+    from drakevia.model.loading import load_model
+    from drakevia.sim.run import simulate
+    from drakevia.sim.settings import SimSettings
+
+    model = load_model()
+    t_via = plan_2a.t_via[0]
+    delays = {}
+    for label, settings in (("default", SimSettings()),
+                            ("stiff", SimSettings(kp_nm_rad=1200.0, kd_nm_s_rad=24.0, kick_kp_nm_rad=1200.0,
+                                                  kick_kd_nm_s_rad=24.0))):
+        trace: dict = {}
+        simulate(plan_2a, with_obstacle=False, settings=settings, duration_s=t_via + 0.02, trace=trace)
+        touch = simulated_first_touch(plan_2a, trace, settings, model)
+        assert touch is not None
+        k = int(np.searchsorted(trace["t"], t_via - 0.002))
+        q_plan = plan_2a.trajectory().value(np.array([trace["t"][k]]))[0]
+        toe_plan = model.frame_pose(model.config.kicking_toe_frame, q_plan)[0]
+        v = trace["toe_v"][k]
+        lag = -float((trace["toe_p"][k] - toe_plan) @ v) / float(v @ v)
+        delays[label] = (touch - t_via, lag)
+    delay, lag = delays["default"]
+    assert delay == pytest.approx(lag, abs=2e-4) and delay > 1e-3
+    assert abs(delays["stiff"][0]) <= 1e-3

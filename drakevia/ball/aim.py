@@ -115,7 +115,7 @@ def plan_to_goal(spec, goal: Goal, settings=None, model=None, tolerance: float =
     ratio = goal.wanted(centre, full, radius) / goal.measure(full, centre, radius)
     scale, path, kick, k = ratio, full, strongest, 0
     for k in range(1, max_iterations + 1):
-        kick = replan(strongest, scale=scale, model=model)
+        kick, scale = _replan(replan, strongest, scale, model)
         path = _path(kick, model, settings, launch_model)
         ratio = goal.wanted(centre, path, radius) / goal.measure(path, centre, radius)
         if abs(ratio - 1) <= tolerance:
@@ -131,6 +131,20 @@ def plan_to_goal(spec, goal: Goal, settings=None, model=None, tolerance: float =
                 f"{obstacle.margin_m:.3f} m")
     target = goal.target_m if goal.target_m is not None else path.end_m
     return TargetPlan(kick, path, strongest, np.asarray(target, dtype=float), scale, k, goal)
+
+
+def _replan(replan, strongest, scale: float, model, nudge: tuple[float, ...] = (1.0, 0.98, 1.02)):
+    """Eq. 10 at ``scale``; where the SIP loop fails there (a re-plan's leg clearance is not proven at
+    some scales), at the scale nudged by 2% either way (the goal loop corrects the scale afterwards)."""
+    first: DrakeviaError | None = None
+    for factor in nudge:
+        try:
+            used = min(scale * factor, 2.0)
+            return replan(strongest, scale=used, model=model), used
+        except DrakeviaError as exc:
+            first = first or exc
+    assert first is not None
+    raise first
 
 
 def _bearing(path, centre) -> float:
