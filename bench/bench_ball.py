@@ -42,9 +42,10 @@ def main() -> None:
     parser.add_argument("--cases", nargs="*", default=None)
     parser.add_argument("--targets", action="store_true", help="run the target cases instead")
     parser.add_argument("--launch-model", default="simulation", help="for --targets: simulation or impulse")
+    parser.add_argument("--toe-air", action="store_true", help="for --targets: air kicks with the toe contact")
     args = parser.parse_args()
     if args.targets:
-        targets(args.dt, args.cases, args.launch_model)
+        targets(args.dt, args.cases, args.launch_model, not args.toe_air)
         return
     names = args.cases or experiment_names()
     import importlib.util
@@ -106,10 +107,26 @@ TARGETS = [
     ("2-a", "end", 0.3, 0.0),
     ("2-a", "end", 0.4, 0.0),
     ("2-c", "end", 0.3, 0.0),
+    ("2-a", "end", 0.3, 15.0),
     ("1-a", "speed", 1.0, 10.0),
     ("2-a", "speed", 1.5, 0.0),
     ("2-a", "clear", (0.15, 0.04, 0.01), 0.0),
 ]
+
+
+def _spec(name: str, ball_aware: bool):
+    """The case's spec; air kicks with issue 15's foot (surface contact, no foot point in the ball before
+    t_via): with the paper's toe contact the front face touches the ball first and the launch does not
+    follow the impact speed."""
+    import dataclasses
+
+    from drakevia.planning.experiments import experiment_spec
+
+    spec = experiment_spec(name)
+    if not ball_aware or spec.impact.kind != "air":
+        return spec
+    return spec.replace(impact=dataclasses.replace(spec.impact, contact="surface"),
+                        limits=dataclasses.replace(spec.limits, ball_clearance=True))
 
 
 def _goal(kind: str, value, direction: float, centre: np.ndarray):
@@ -146,13 +163,12 @@ def _outcome(kind: str, value, direction: float, trace: dict, report, centre, ra
     return f"{dist:.3f}, {bearing:+.2f}", f"{dist / value - 1:+.1%}, {bearing - direction:+.2f} deg"
 
 
-def targets(dt: float, cases: list[str] | None, launch_model: str = "simulation") -> None:
+def targets(dt: float, cases: list[str] | None, launch_model: str = "simulation", ball_aware: bool = True) -> None:
     import time
 
     from drakevia.ball.aim import plan_to_goal
     from drakevia.errors import DrakeviaError
     from drakevia.model.loading import load_model
-    from drakevia.planning.experiments import experiment_spec
     from drakevia.planning.problem import prepare_problem
     from drakevia.sim.run import simulate
     from drakevia.sim.scene import SceneSpec
@@ -161,13 +177,13 @@ def targets(dt: float, cases: list[str] | None, launch_model: str = "simulation"
     model = load_model()
     settings = SimSettings(time_step_s=dt)
     scene = SceneSpec(goal_distance_m=8.0, obstacle_distance_m=None)
-    print(f"time step {dt * 1e3:g} ms, c_rr {settings.ball_rolling_resistance:g}, launch model {launch_model}")
+    print(f"air kicks {'surface contact + ball clearance' if ball_aware else 'toe contact'}, time step {dt * 1e3:g} ms, c_rr {settings.ball_rolling_resistance:g}, launch model {launch_model}")
     print("| case | goal | direction (deg) | toe speed (m/s) | predicted | simulated | error | plan (s) |")
     print("|---|---|---|---|---|---|---|---|")
     for name, kind, value, direction in TARGETS:
         if cases and name not in cases:
             continue
-        spec = experiment_spec(name)
+        spec = _spec(name, ball_aware)
         centre = prepare_problem(spec, model).task.ball_centre_m
         label = f"{kind} {value}"
         wall = time.perf_counter()

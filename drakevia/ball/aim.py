@@ -22,6 +22,8 @@ from drakevia.errors import DrakeviaError, UnreachableError
 
 __all__ = ["best_reachable_direction", "plan_to_goal"]
 
+_FIELDS = {"end": "ball.target", "speed": "ball.launch", "clear": "ball.obstacle"}
+
 
 def _strongest(spec, psi: float, model):
     from drakevia.planning.pipeline import plan
@@ -58,7 +60,7 @@ def _unreachable(spec, goal: Goal, psi: float, cause: str, model, accept) -> Unr
     best, plans = best_reachable_direction(spec, psi, model, accept)
     where = ("no direction is reachable (0 deg fails too)" if best is None else
              f"the best reachable direction is {best:+.1f} deg (bisection towards 0, {plans} plans)")
-    field = {"end": "ball.target", "speed": "ball.launch", "clear": "ball.obstacle"}[goal.kind]
+    field = _FIELDS[goal.kind]
     return UnreachableError(f"{field}: direction {goal.direction_deg:+.1f} deg is not reachable: {cause}; "
                             f"{where}")
 
@@ -121,6 +123,12 @@ def plan_to_goal(spec, goal: Goal, settings=None, model=None, tolerance: float =
         if abs(ratio - 1) <= tolerance:
             break
         scale *= ratio
+    if abs(ratio - 1) > 3 * tolerance:
+        raise UnreachableError(
+            f"{_FIELDS[goal.kind]}: the kick's ball did not follow its impact speed ({max_iterations} "
+            f"re-plans, measure off by {ratio - 1:+.1%}): the foot meets the ball elsewhere than planned (a "
+            "toe-contact air kick's front face touches it first; use impact.contact: surface with "
+            "limits.ball_clearance)")
     obstacle = spec.ball.obstacle
     if obstacle is not None and goal.kind != "clear":
         top = path.height_at_m(centre, obstacle.distance_m, radius)

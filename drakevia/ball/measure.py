@@ -72,9 +72,9 @@ class SimulatedLaunch:
 
 
 def simulated_launch(plan, settings=None, after_s: float = 0.03) -> SimulatedLaunch | None:
-    """Simulate ``plan`` in Drake (no obstacle) until ``after_s`` past t_via and read the ball when the
-    foot's contact has ended; None if the foot never touched the ball, UnreachableError if the simulated
-    robot fell before the kick.
+    """Simulate ``plan`` in Drake (no obstacle) until ``after_s`` past t_via and read the ball one step
+    after the foot's last contact with it; None if the foot never touched the ball, UnreachableError if
+    the simulated robot fell before the kick.
 
     This is the contact simulation of the kick only (a few ms of contact, ~0.85 s of simulated time):
     the launch the Drake scene gives, spin included, for the flight and roll models to carry on."""
@@ -98,7 +98,10 @@ def simulated_launch(plan, settings=None, after_s: float = 0.03) -> SimulatedLau
                                    "simulated support foot)")
         return None
     t = trace["t"]
-    k = min(int(np.searchsorted(t, float(end))) + 1, len(t) - 1)
+    touching = np.flatnonzero(np.linalg.norm(trace["ball_robot_f"], axis=1) > 0)
+    # After the last touch, not the first episode's end: the toe-contact air kicks (Table 1's 2-a..2-c)
+    # touch the ball with the foot's front face first and then again with the toe.
+    k = min(int(touching[-1]) + 1, len(t) - 1)
     sim = build_scene(plan, scene, False, settings)
     ctx = sim.plant.CreateDefaultContext()
     sim.plant.SetPositionsAndVelocities(ctx, trace["x"][k])
