@@ -205,3 +205,156 @@ def test_ball_speed_objective_kicks_the_simulated_ball_further():
         v = launch.velocity_m_s
         reach[objective] = 2 * v[0] * v[2] / 9.81
     assert reach["ball_speed"] > 1.03 * reach["toe"]
+
+
+def test_best_reachable_direction_bisects_towards_zero(monkeypatch):
+    """The bisection over psi (a stand-in planner reaching |psi| <= 12.3 deg): the best direction is
+    within the resolution below the edge, and the error leads with the field and the cause."""
+    from drakevia.ball import aim
+    from drakevia.ball.target import Goal
+    from drakevia.errors import PlanningError
+
+    calls = []
+
+    def fake(spec, psi, model):
+        calls.append(psi)
+        if abs(psi) > 12.3:
+            raise PlanningError(f"planning failed at {psi:.2f} deg")
+        return object()
+
+    monkeypatch.setattr(aim, "_strongest", fake)
+    best, plans = aim.best_reachable_direction(None, 30.0, None, resolution_deg=0.5, max_plans=20)
+    assert best is not None and 11.8 <= best <= 12.3 and plans == len(calls)
+    best_neg, _ = aim.best_reachable_direction(None, -30.0, None, resolution_deg=0.5, max_plans=20)
+    assert best_neg is not None and -12.3 <= best_neg <= -11.8
+    err = aim._unreachable(None, Goal("end", 30.0), 30.0, "planning failed at 30.00 deg", None, None)
+    text = str(err)
+    assert text.startswith("ball.target: direction +30.0 deg is not reachable: planning failed at 30.00 deg")
+    import re
+
+    found = re.search(r"the best reachable direction is ([+-][0-9.]+) deg", text)
+    assert found is not None and 11.7 <= float(found.group(1)) <= 12.3
+    monkeypatch.setattr(aim, "_strongest", lambda *a: (_ for _ in ()).throw(PlanningError("never")))
+    assert aim.best_reachable_direction(None, 30.0, None)[0] is None
+
+
+def _ball_aware(spec):
+    import dataclasses
+
+    return spec.replace(impact=dataclasses.replace(spec.impact, contact="surface"),
+                        limits=dataclasses.replace(spec.limits, ball_clearance=True))
+
+
+def _simulate(plan, horizon_s: float):
+    from drakevia.sim.run import simulate
+    from drakevia.sim.scene import SceneSpec
+
+    trace: dict = {}
+    report = simulate(plan, SceneSpec(goal_distance_m=8.0, obstacle_distance_m=None), with_obstacle=False,
+                      trace=trace, duration_s=float(plan.t_via[0]) + horizon_s)
+    return report, trace
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case, distance, direction", [("1-a", 0.5, 20.0), ("2-a", 0.3, 0.0)])
+def test_target_is_reached_in_simulation(case, distance, direction):
+    """Issue 15's acceptance, within 5% of the distance and 3 deg: a ground kick rolling to a stop 0.5 m
+    away at +20 deg, an air kick (surface contact) landing 0.3 m away; planned, then simulated in full
+    (measured: -0.4%, +0.15 deg; see bench_ball.py --targets)."""
+    from drakevia.ball.measure import simulated_end
+    from drakevia.ball.target import plan_to_target
+    from drakevia.model.loading import load_model
+    from drakevia.planning.experiments import experiment_spec
+    from drakevia.planning.problem import prepare_problem
+
+    model = load_model()
+    spec = experiment_spec(case)
+    spec = _ball_aware(spec) if spec.impact.kind == "air" else spec
+    centre = prepare_problem(spec, model).task.ball_centre_m
+    psi = math.radians(direction)
+    aimed = plan_to_target(spec, centre[:2] + distance * np.array([math.cos(psi), math.sin(psi)]), model=model)
+    report, trace = _simulate(aimed.plan, 1.0 if spec.impact.kind == "air" else 3.0)
+    end = simulated_end(trace, spec.impact.kind, spec.ball.radius, float(report.impact["contact_end_s"]))
+    d = end[:2] - centre[:2]
+    assert float(np.linalg.norm(trace["ball_v"][-1])) < 0.02 or spec.impact.kind == "air"
+    assert np.linalg.norm(d) == pytest.approx(distance, rel=0.05)
+    assert math.degrees(math.atan2(d[1], d[0])) == pytest.approx(direction, abs=3.0)
+
+
+@pytest.mark.slow
+def test_launch_speed_and_direction_in_simulation():
+    """ball.launch {1.0 m/s, +10 deg} on 1-a: the simulated ball leaves the foot at that speed (3%) and
+    direction (3 deg)."""
+    from drakevia.ball.aim import plan_to_goal
+    from drakevia.ball.target import goal_of_spec
+    from drakevia.model.loading import load_model
+    from drakevia.planning.experiments import experiment_spec
+
+    model = load_model()
+    spec = experiment_spec("1-a")
+    spec = spec.replace(ball=spec.ball.__class__(launch=BallLaunch(1.0, 10.0)))
+    goal = goal_of_spec(spec, np.zeros(3))
+    assert goal is not None and goal.kind == "speed"
+    aimed = plan_to_goal(spec, goal, model=model)
+    report, _ = _simulate(aimed.plan, 0.05)
+    v = np.asarray(report.ball_velocity_after_impact_m_s)
+    assert np.linalg.norm(v) == pytest.approx(1.0, rel=0.03)
+    assert math.degrees(math.atan2(v[1], v[0])) == pytest.approx(10.0, abs=3.0)
+
+
+@pytest.mark.slow
+def test_air_kick_clears_the_obstacle_in_simulation():
+    """ball.obstacle (a wall 0.15 m from the ball, 4 cm high, 1 cm margin) on 2-a: the simulated ball's
+    lowest point passes the wall's distance at least the margin above it (2 mm tolerance) and, the kick
+    being the least that does, not more than 1.5 cm above that."""
+    from drakevia.ball.aim import plan_to_goal
+    from drakevia.ball.target import goal_of_spec
+    from drakevia.model.loading import load_model
+    from drakevia.planning.experiments import experiment_spec
+
+    model = load_model()
+    spec = _ball_aware(experiment_spec("2-a"))
+    obstacle = BallObstacle(0.15, 0.04, 0.01)
+    spec = spec.replace(ball=spec.ball.__class__(obstacle=obstacle))
+    goal = goal_of_spec(spec, np.zeros(3))
+    assert goal is not None
+    aimed = plan_to_goal(spec, goal, model=model)
+    _, trace = _simulate(aimed.plan, 0.5)
+    centre = np.asarray(aimed.plan.ball["centre_m"])
+    reach = np.linalg.norm(trace["ball_p"][:, :2] - centre[:2], axis=1)
+    assert reach.max() > obstacle.distance_m
+    k = int(np.argmax(reach >= obstacle.distance_m))
+    low = float(trace["ball_p"][k, 2]) - spec.ball.radius
+    assert obstacle.height_m + obstacle.margin_m - 2e-3 <= low <= obstacle.height_m + obstacle.margin_m + 0.015
+
+
+@pytest.mark.slow
+def test_replan_figure_and_meshcat_show_both_ball_paths():
+    """For a re-plan (Eq. 10 at half the impact speed), the ball figure and the Meshcat scene draw the
+    re-plan's predicted ball path and its original's; the slower kick's ball stops about a quarter as far
+    (travel goes with the launch speed squared)."""
+    from drakevia.model.loading import load_model
+    from drakevia.planning.experiments import experiment_spec
+    from drakevia.planning.pipeline import plan, replan
+    from drakevia.viz.ball_figure import ball_path_figure, draw_ball_prediction
+
+    model = load_model()
+    original = plan(experiment_spec("1-a"), model)
+    half = replan(original, scale=0.5, model=model)
+
+    class Recorder:
+        def __init__(self) -> None:
+            self.lines: dict[str, np.ndarray] = {}
+
+        def SetLine(self, path, vertices, width, rgba):  # noqa: N802 (Meshcat's name)
+            self.lines[path] = np.asarray(vertices)
+
+    meshcat = Recorder()
+    draw_ball_prediction(half, meshcat, "/kick", original)
+    assert set(meshcat.lines) == {"/kick/ball_prediction", "/kick/ball_prediction_original"}
+    centre = np.asarray(original.ball["centre_m"])
+    reach = {k: float(np.linalg.norm(v[:2, -1] - centre[:2])) for k, v in meshcat.lines.items()}
+    assert 0.15 < reach["/kick/ball_prediction"] / reach["/kick/ball_prediction_original"] < 0.35
+    fig = ball_path_figure(half, original, model)
+    labels = [line.get_label() for line in fig.axes[0].lines]
+    assert any(label.startswith("original") for label in labels) and any("launch" in lab for lab in labels)

@@ -45,7 +45,7 @@ def _cmd_show(args: argparse.Namespace) -> int:
     plan = KickPlan.load(args.plan)
     if args.html:
         check_output_file(args.html, "--html")
-        path = export_html(plan, args.html)
+        path = export_html(plan, args.html, original=_original_of(plan, Path(args.plan)))
         print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB, self-contained)")
     else:
         serve(plan)

@@ -138,8 +138,9 @@ def _check_fps(fps: Any) -> float:
     return float(fps)
 
 
-def _scene_shapes(plan: KickPlan, scene: SceneSpec, meshcat: Any) -> None:
-    """Pitch, ball, goal (posts and crossbar), the obstacle for air kicks, toe path; camera."""
+def _scene_shapes(plan: KickPlan, scene: SceneSpec, meshcat: Any, original: Any = None) -> None:
+    """Pitch, ball, goal (posts and crossbar), the obstacle for air kicks, toe path, the predicted ball
+    path(s) (a re-plan's ``original`` too); camera."""
     from pydrake.geometry import Box, Cylinder, Rgba, Sphere
     from pydrake.math import RigidTransform, RollPitchYaw
 
@@ -181,13 +182,13 @@ def _scene_shapes(plan: KickPlan, scene: SceneSpec, meshcat: Any) -> None:
     toe = np.asarray(plan.samples.get("toe_position_m", []), dtype=float)
     if toe.ndim == 2 and toe.shape[1] == 3:
         meshcat.SetLine(f"{PREFIX}/toe_path", toe[::5].T, 2.0, Rgba(0.1, 0.3, 0.9, 1.0))
-    draw_ball_prediction(plan, meshcat, PREFIX)  # issue 15: the predicted ball path and the target
+    draw_ball_prediction(plan, meshcat, PREFIX, original)  # issue 15: predicted ball path(s), target
     mid = gx / 2
     meshcat.SetCameraPose(np.array([mid, c[1] - 1.1 * k, 0.45 * k]), np.array([mid, c[1], 0.1 * k]))
 
 
 def build_scene(plan: KickPlan, scene: SceneSpec | None = None, meshcat: Any = None,
-                fps: float = 60.0) -> KickScene:
+                fps: float = 60.0, original: Any = None) -> KickScene:
     """Build the robot (URDF visual geometry) with a MeshcatVisualizer, and draw the ball, goal and obstacle.
 
     Args:
@@ -195,6 +196,7 @@ def build_scene(plan: KickPlan, scene: SceneSpec | None = None, meshcat: Any = N
         scene: goal and obstacle dimensions (default SceneSpec()); the obstacle is drawn for air kicks only.
         meshcat: a ``pydrake.geometry.Meshcat`` to draw on (default: a new one on localhost).
         fps: frames per second of recordings made through this scene's visualizer.
+        original: for a re-plan, its source plan: its predicted ball path is drawn too (grey).
     """
     from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams
     from pydrake.math import RigidTransform
@@ -232,7 +234,7 @@ def build_scene(plan: KickPlan, scene: SceneSpec | None = None, meshcat: Any = N
     q_index = np.array([plant.GetJointByName(j).position_start() for j in plan.joint_names])
     kick = KickScene(plan, scene, meshcat, diagram, context, plant, plant_context, visualizer, fps, q_index,
                      q_default)
-    _scene_shapes(plan, scene, meshcat)
+    _scene_shapes(plan, scene, meshcat, original)
     kick.set_joint_positions(plan.start_positions_rad)
     kick.publish()
     return kick
@@ -289,7 +291,8 @@ def animate(plan: KickPlan, meshcat: Any, fps: float = 60.0, ball_flight: bool =
     return KickAnimation(times, q, ball, fps, flight)
 
 
-def export_html(plan: KickPlan, path: str | Path, scene: SceneSpec | None = None, fps: float = 60.0) -> Path:
+def export_html(plan: KickPlan, path: str | Path, scene: SceneSpec | None = None, fps: float = 60.0,
+                original: Any = None) -> Path:
     """Build, animate and write a self-contained HTML (``meshcat.StaticHtml()``) atomically;
     returns its path."""
     from pydrake.geometry import Meshcat
@@ -300,7 +303,7 @@ def export_html(plan: KickPlan, path: str | Path, scene: SceneSpec | None = None
     if path.parent.exists() and not path.parent.is_dir():
         raise InputError("html path", str(path), "a file in a directory (its parent is a file)")
     meshcat = Meshcat()
-    animate(plan, build_scene(plan, scene, meshcat, fps), fps)
+    animate(plan, build_scene(plan, scene, meshcat, fps, original), fps)
     html = meshcat.StaticHtml()
     return atomic_write_text(path, html)
 
