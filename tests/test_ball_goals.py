@@ -261,8 +261,8 @@ def test_target_is_reached_in_simulation(case, distance, direction):
     """Issue 15's acceptance, within 5% of the distance and 3 deg: a ground kick rolling to a stop 0.5 m
     away at +20 deg, an air kick (surface contact) landing 0.3 m away; planned, then simulated in full
     (measured: -0.4%, +0.15 deg; see bench_ball.py --targets)."""
+    from drakevia.ball.aim import plan_to_target
     from drakevia.ball.measure import simulated_end
-    from drakevia.ball.target import plan_to_target
     from drakevia.model.loading import load_model
     from drakevia.planning.experiments import experiment_spec
     from drakevia.planning.problem import prepare_problem

@@ -17,10 +17,10 @@ import math
 
 import numpy as np
 
-from drakevia.ball.target import Goal, TargetPlan, _path
+from drakevia.ball.target import LAUNCH_MODELS, Goal, TargetPlan, _path, end_goal
 from drakevia.errors import DrakeviaError, UnreachableError
 
-__all__ = ["best_reachable_direction", "plan_to_goal"]
+__all__ = ["best_reachable_direction", "plan_to_goal", "plan_to_target"]
 
 _FIELDS = {"end": "ball.target", "speed": "ball.launch", "clear": "ball.obstacle"}
 
@@ -86,7 +86,6 @@ def plan_to_goal(spec, goal: Goal, settings=None, model=None, tolerance: float =
 
     settings: the SimSettings of the simulation the ball model is matched to (None: defaults).
     tolerance: relative, on the goal's measure (so about twice that on a travel distance)."""
-    from drakevia.ball.target import LAUNCH_MODELS
     from drakevia.errors import InputError
     from drakevia.model.loading import load_model
     from drakevia.planning.pipeline import replan
@@ -159,3 +158,12 @@ def _bearing(path, centre) -> float:
     """The direction (deg) of the ball's travel: to its end point."""
     d = path.end_m[:2] - np.asarray(centre)[:2]
     return math.degrees(math.atan2(d[1], d[0]))
+
+
+def plan_to_target(spec, target_xy_m, settings=None, model=None, **kwargs) -> TargetPlan:
+    """Plan ``spec``'s kick so that the ball ends at ``target_xy_m`` (support-sole world, m):
+    ``plan_to_goal`` with an "end" goal (keyword arguments as there)."""
+    from drakevia.model.loading import load_model
+
+    model = model or load_model(spec.robot)
+    return plan_to_goal(spec, end_goal(spec, target_xy_m, model), settings, model, **kwargs)

@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from drakevia.model.eigen import eigen
 from drakevia.model.humanoid import GRAVITY_M_S2
 
 __all__ = ["BallSpeedObjective"]
@@ -64,7 +65,7 @@ class BallSpeedObjective:
         m = self.model
         plant = m.plant_ad
         ctx = plant.CreateDefaultContext()
-        q_ad = InitializeAutoDiff(np.asarray(q, dtype=float)).ravel()
+        q_ad = InitializeAutoDiff(eigen(np.asarray(q, dtype=float))).ravel()
         full = np.array([q_ad[0] * 0.0 for _ in range(m.nq)], dtype=object)
         full[m.position_indices] = q_ad
         plant.SetPositions(ctx, full)
@@ -76,10 +77,10 @@ class BallSpeedObjective:
         jac = jac[:, idx]
         mass = plant.CalcMassMatrix(ctx)[np.ix_(idx, idx)]
         n = m.n
-        j_val = ExtractValue(jac.ravel()).reshape(3, n)
-        dj = ExtractGradient(jac.ravel()).reshape(3, n, n)
-        m_val = ExtractValue(mass.ravel()).reshape(n, n)
-        dm = ExtractGradient(mass.ravel()).reshape(n, n, n)
+        j_val = np.asarray(ExtractValue(jac.ravel())).reshape((3, n))
+        dj = np.asarray(ExtractGradient(jac.ravel())).reshape((3, n, n))
+        m_val = np.asarray(ExtractValue(mass.ravel())).reshape((n, n))
+        dm = np.asarray(ExtractGradient(mass.ravel())).reshape((n, n, n))
         return j_val, m_val, dj, dm
 
     def value_and_gradient(self, q, v) -> tuple[float, np.ndarray, np.ndarray]:
@@ -109,7 +110,7 @@ class BallSpeedObjective:
             return self.value_and_gradient(q_arr, v_arr)[0]
         from pydrake.autodiffutils import AutoDiffXd, ExtractGradient, ExtractValue
 
-        def split(x: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        def split(x: np.ndarray) -> tuple[Any, Any]:
             if x.dtype != object:
                 return x.astype(float), None
             return ExtractValue(x).ravel(), ExtractGradient(x)

@@ -47,7 +47,7 @@ import numpy as np
 from drakevia.ball.predict import Launch
 from drakevia.errors import InputError, UnreachableError
 
-__all__ = ["LAUNCH_MODELS", "BallPath", "Goal", "TargetPlan", "ball_path", "goal_of_spec", "plan_to_target"]
+__all__ = ["LAUNCH_MODELS", "BallPath", "Goal", "TargetPlan", "ball_path", "end_goal", "goal_of_spec"]
 
 LAUNCH_MODELS = ("simulation", "impulse")
 
@@ -224,15 +224,10 @@ def goal_of_spec(spec, centre_m) -> Goal | None:
     return None
 
 
-def plan_to_target(spec, target_xy_m, settings=None, model=None, **kwargs) -> TargetPlan:
-    """Plan ``spec``'s kick so that the ball ends at ``target_xy_m`` (support-sole world, m):
-    ``aim.plan_to_goal`` with an "end" goal (keyword arguments as there)."""
-    from drakevia.ball.aim import plan_to_goal
 
-    return plan_to_goal(spec, _end_goal(spec, target_xy_m, model), settings, model, **kwargs)
-
-
-def _end_goal(spec, target_xy_m, model) -> Goal:
+def end_goal(spec, target_xy_m, model=None) -> Goal:
+    """The "end" goal of a target point (support-sole world, m); its bearing from the ball is the
+    direction."""
     from drakevia.model.loading import load_model
     from drakevia.planning.problem import prepare_problem
 
