@@ -71,13 +71,15 @@ class SimulatedLaunch:
     spin_rad_s: np.ndarray
 
 
-def simulated_launch(plan, settings=None, after_s: float = 0.03) -> SimulatedLaunch | None:
+def simulated_launch(plan, settings=None, after_s: float = 0.2) -> SimulatedLaunch | None:
     """Simulate ``plan`` in Drake (no obstacle) until ``after_s`` past t_via and read the ball one step
     after the foot's last contact with it; None if the foot never touched the ball, UnreachableError if
     the simulated robot fell before the kick.
 
-    This is the contact simulation of the kick only (a few ms of contact, ~0.85 s of simulated time):
-    the launch the Drake scene gives, spin included, for the flight and roll models to carry on."""
+    This is the contact simulation of the kick only (~1 s of simulated time): the launch the Drake scene
+    gives, spin included, for the flight and roll models to carry on. The window is long because the
+    swing's follow-through may catch the ball again: an air kick (2-a, surface contact, toe at 1.7 m/s)
+    touches it for 6 ms at t_via and again 75 ms later, which sends it 17% further."""
     from drakevia.sim.diagram import build_scene
     from drakevia.sim.run import simulate
     from drakevia.sim.scene import SceneSpec
@@ -99,8 +101,8 @@ def simulated_launch(plan, settings=None, after_s: float = 0.03) -> SimulatedLau
         return None
     t = trace["t"]
     touching = np.flatnonzero(np.linalg.norm(trace["ball_robot_f"], axis=1) > 0)
-    # After the last touch, not the first episode's end: the toe-contact air kicks (Table 1's 2-a..2-c)
-    # touch the ball with the foot's front face first and then again with the toe.
+    # After the last touch, not the first episode's end (see the docstring; the toe-contact air kicks
+    # of Table 1 also touch the ball with the foot's front face first and then again with the toe).
     k = min(int(touching[-1]) + 1, len(t) - 1)
     sim = build_scene(plan, scene, False, settings)
     ctx = sim.plant.CreateDefaultContext()
