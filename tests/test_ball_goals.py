@@ -358,3 +358,24 @@ def test_replan_figure_and_meshcat_show_both_ball_paths():
     fig = ball_path_figure(half, original, model)
     labels = [line.get_label() for line in fig.axes[0].lines]
     assert any(label.startswith("original") for label in labels) and any("launch" in lab for lab in labels)
+
+
+@pytest.mark.parametrize("text, line", [
+    ("ball: {launch: {speed_m_s: -1}}\n", "ball.launch.speed_m_s = -1 is invalid: expected a finite number"),
+    ("ball: {obstacle: {distance_m: 0.2, height_m: 0.05}}\n",
+     "ball.obstacle = 'impact.kind: ground' is invalid: expected an air kick (impact.kind: air)"),
+    ("impact: {objective: ball}\n", "impact.objective = 'ball' is invalid: expected one of"),
+])
+def test_cli_refuses_bad_ball_goals_in_one_line(tmp_path, text, line):
+    import subprocess
+    import sys
+
+    config = tmp_path / "kick.yaml"
+    config.write_text(text)
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, "-m", "drakevia", "plan", "--config", str(config), "--out", str(out)],
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 2, proc.stderr
+    lines = [x for x in proc.stderr.splitlines() if x.strip() and "WARNING:drake" not in x]
+    assert len(lines) == 1 and line in lines[0] and "Traceback" not in proc.stderr
+    assert not out.exists() or not any(out.iterdir())
