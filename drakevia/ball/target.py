@@ -5,15 +5,20 @@ stops (``flight.roll``, rolling resistance c_rr); an air kick's ball lands
 (``flight.ballistic_landing``). The launch comes from one of two models:
 
 * ``"simulation"`` (default): the Drake contact simulation of the planned kick,
-  run until its foot contact has ended (``measure.simulated_launch``, ~0.85 s of
-  simulated time), whose ball velocity and spin the flight models carry on. The
-  analytic impulse model predicts the launch speed within 10% (bench_ball.py),
-  but a distance goes with the speed squared: its +4..+6% on ground kicks and
-  -6..-8% on air kicks are the -10..-13% and +11..+17% misses the targets had.
-  The cause is the servo mobility over the contact (the PD servos triple the
-  toe's effective mass, 0.19 -> 0.61 kg on 1-a, and the simulated foot gives
-  an impulse between the two); the flight and roll models themselves agree
-  with the simulated ball within 0.5% from the simulated launch.
+  run 0.2 s past t_via (``measure.simulated_launch``), the ball read after the
+  foot's last touch, whose velocity and spin the flight models carry on. From
+  that state the flight and roll models end within 0.5% of the simulated ball.
+  Why not the impulse model alone (the targets missed by 10-17% with it):
+  a travel distance goes with the launch speed squared, and (measured on 1-a
+  at 0.3 of its speed) the impulse model's foot impulse is 3.9% above the
+  simulated one (the servo mobility: the PD servos raise the toe's effective
+  mass from 0.19 to 0.61 kg in the model, and the simulated foot gives less);
+  the ball model's friction was the ball's 0.4, not the 0.571 Drake combines
+  with the floor's 1.0 (a 74 ms slide instead of 50 ms: +3.4% on a roll); and
+  an air kick's follow-through can catch the ball again (2-a, surface contact:
+  75 ms after the first touch, +17% in distance), as can a toe-contact air
+  kick's front face before the toe (then the launch hardly follows the impact
+  speed and the loop below fails with that cause).
 * ``"impulse"``: the analytic impulse model alone (``predict.predict_launch``),
   no simulation, with the bias above.
 
