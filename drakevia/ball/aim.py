@@ -140,9 +140,13 @@ def plan_to_goal(spec, goal: Goal, settings=None, model=None, tolerance: float =
     return TargetPlan(kick, path, strongest, np.asarray(target, dtype=float), scale, k, goal)
 
 
-def _replan(replan, strongest, scale: float, model, nudge: tuple[float, ...] = (1.0, 0.98, 1.02)):
-    """Eq. 10 at ``scale``; where the SIP loop fails there (a re-plan's leg clearance is not proven at
-    some scales), at the scale nudged by 2% either way (the goal loop corrects the scale afterwards)."""
+_NUDGE = (1.0, 0.98, 1.02, 0.95, 1.05)
+
+
+def _replan(replan, strongest, scale: float, model, nudge: tuple[float, ...] = _NUDGE):
+    """Eq. 10 at ``scale``; where the SIP loop fails there (a re-plan's leg clearance, or the foot-ball
+    rows of a surface-contact kick, infeasible at some scales), at the scale nudged by 2% then 5% either
+    way (the goal loop corrects the scale afterwards)."""
     first: DrakeviaError | None = None
     for factor in nudge:
         try:
