@@ -140,18 +140,19 @@ def plan_to_goal(spec, goal: Goal, settings=None, model=None, tolerance: float =
     return TargetPlan(kick, path, strongest, np.asarray(target, dtype=float), scale, k, goal)
 
 
-_NUDGE = (1.0, 0.98, 1.02, 0.95, 1.05)
+_NUDGE = (1.0, 0.98, 1.02)
 
 
 def _replan(replan, strongest, scale: float, model, nudge: tuple[float, ...] = _NUDGE):
-    """Eq. 10 at ``scale``; where the SIP loop fails there (a re-plan's leg clearance, or the foot-ball
-    rows of a surface-contact kick, infeasible at some scales), at the scale nudged by 2% then 5% either
-    way (the goal loop corrects the scale afterwards)."""
+    """Eq. 10 at ``scale``; where the SIP loop fails there (a re-plan's leg clearance not proven at some
+    scales), at the scale nudged by 2% either way (the goal loop corrects the scale afterwards); then
+    with the via-point angles free too (``replan(free_angles=True)``: a surface-contact air kick slowed
+    with its angles kept brings the foot into the ball before t_via, its foot-ball rows infeasible)."""
     first: DrakeviaError | None = None
-    for factor in nudge:
+    for factor, free in [(f, False) for f in nudge] + [(1.0, True)]:
         try:
             used = min(scale * factor, 2.0)
-            return replan(strongest, scale=used, model=model), used
+            return replan(strongest, scale=used, model=model, free_angles=free), used
         except DrakeviaError as exc:
             first = first or exc
     assert first is not None
