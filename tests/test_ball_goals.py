@@ -256,11 +256,11 @@ def _simulate(plan, horizon_s: float):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("case, distance, direction", [("1-a", 0.5, 20.0), ("2-a", 0.3, 0.0)])
+@pytest.mark.parametrize("case, distance, direction", [("1-a", 0.5, 20.0), ("2-c", 0.3, 0.0)])
 def test_target_is_reached_in_simulation(case, distance, direction):
     """Issue 15's acceptance, within 5% of the distance and 3 deg: a ground kick rolling to a stop 0.5 m
-    away at +20 deg, an air kick (surface contact) landing 0.3 m away; planned, then simulated in full
-    (measured: -0.4%, +0.15 deg; see bench_ball.py --targets)."""
+    away at +20 deg, an air kick (2-c, surface contact) landing 0.3 m away; planned, then simulated in
+    full (measured: -0.4%, +0.15 deg and -0.7%, -1.1 deg; see bench_ball.py --targets)."""
     from drakevia.ball.aim import plan_to_target
     from drakevia.ball.measure import simulated_end
     from drakevia.model.loading import load_model
@@ -304,7 +304,7 @@ def test_launch_speed_and_direction_in_simulation():
 
 @pytest.mark.slow
 def test_air_kick_clears_the_obstacle_in_simulation():
-    """ball.obstacle (a wall 0.15 m from the ball, 4 cm high, 1 cm margin) on 2-a: the simulated ball's
+    """ball.obstacle (a wall 0.15 m from the ball, 4 cm high, 1 cm margin) on 2-c: the simulated ball's
     lowest point passes the wall's distance at least the margin above it (2 mm tolerance) and, the kick
     being the least that does, not more than 1.5 cm above that."""
     from drakevia.ball.aim import plan_to_goal
@@ -313,7 +313,7 @@ def test_air_kick_clears_the_obstacle_in_simulation():
     from drakevia.planning.experiments import experiment_spec
 
     model = load_model()
-    spec = _ball_aware(experiment_spec("2-a"))
+    spec = _ball_aware(experiment_spec("2-c"))
     obstacle = BallObstacle(0.15, 0.04, 0.01)
     spec = spec.replace(ball=spec.ball.__class__(obstacle=obstacle))
     goal = goal_of_spec(spec, np.zeros(3))
