@@ -1,7 +1,8 @@
 """The predicted ball path of a KickPlan (issue 15): top and side views, the target, a re-plan's original.
 
 The path is ``drakevia.ball.target.ball_path``: the impulse model's launch with
-the simulation's contact (``drakevia.ball.calibrate.simulated_ball_model``),
+the simulation's contact (``drakevia.ball.calibrate.simulated_ball_model``; for
+a kick planned for a ball goal, the launch of its Drake contact simulation),
 then the ballistic flight (air kick, to its first landing) or the slide and
 roll to a stop (ground kick, rolling resistance c_rr). Lengths in cm, in the
 support-sole world. Importing this module does not import matplotlib.
@@ -23,14 +24,20 @@ __all__ = ["ball_path_figure", "predicted_ball_path"]
 
 
 def predicted_ball_path(plan: Any, model: Any = None, settings: Any = None) -> Any:
-    """The predicted BallPath of ``plan`` (None if the foot never touches the ball)."""
+    """The predicted BallPath of ``plan`` (None if the foot never touches the ball): from the impulse
+    model's launch, or, for a kick planned for a ball goal, from its contact simulation's
+    (``drakevia.ball.target``)."""
     from drakevia.ball.target import _path
     from drakevia.model.loading import load_model
     from drakevia.sim.settings import SimSettings
 
-    model = model or load_model(plan.kick_spec().robot)
+    spec = plan.kick_spec()
+    model = model or load_model(spec.robot)
+    ball = spec.ball
+    # A kick planned for a goal was aimed with the contact simulation's launch: show that path.
+    aimed = any(x is not None for x in (ball.target, ball.launch, ball.obstacle))
     try:
-        return _path(plan, model, settings or SimSettings())
+        return _path(plan, model, settings or SimSettings(), "simulation" if aimed else "impulse")
     except UnreachableError:
         return None
 
@@ -62,8 +69,8 @@ def ball_path_figure(plan: Any, original: Any = None, model: Any = None, setting
             _draw((top, side), first, f"original {original.experiment or ''}".strip(), "--")
     path = predicted_ball_path(plan, model, settings)
     if path is not None:
-        speed = float(np.linalg.norm(path.launch.impact.velocity_m_s))
-        _draw((top, side), path, f"{plan.experiment or 'kick'}: launch {speed:.2f} m/s", "-")
+        _draw((top, side), path, f"{plan.experiment or 'kick'}: launch {path.speed_m_s:.2f} m/s "
+              f"({path.source})", "-")
     target = plan.kick_spec().ball.target
     if target is not None:
         top.plot(100.0 * target.x_m, 100.0 * target.y_m, "*", ms=12, color="red", label="target")
