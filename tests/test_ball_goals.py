@@ -3,6 +3,7 @@ speeds and obstacles planned and then simulated in Drake."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -123,7 +124,7 @@ def test_clearance_measure_and_height_on_an_exact_parabola():
     """A ballistic path launched at exactly the clearance speed measures that speed (the goal is met) and
     passes the obstacle at its height plus the margin; a faster one measures more, linearly."""
     from drakevia.ball.flight import ballistic_landing, ballistic_position, launch_speed_for_clearance
-    from drakevia.ball.target import BallPath, Goal
+    from drakevia.ball.target import CLEARANCE_SLACK, BallPath, Goal
 
     radius, z0, elev = 0.035, 0.04, math.radians(30.0)
     obstacle = BallObstacle(distance_m=0.2, height_m=0.05, margin_m=0.01)
@@ -135,7 +136,8 @@ def test_clearance_measure_and_height_on_an_exact_parabola():
         t_land, end = ballistic_landing(centre, v, radius)
         path = BallPath(None, end, ballistic_position(centre, v, np.linspace(0, t_land, 4001)),  # type: ignore[arg-type]
                         "air", centre, v, np.zeros(3))
-        assert goal.measure(path, centre, radius) == pytest.approx(speed**2 / need, rel=1e-9)
+        slack = 1.0 + CLEARANCE_SLACK
+        assert goal.measure(path, centre, radius) == pytest.approx(speed**2 / (need * slack), rel=1e-9)
         assert goal.wanted(centre, path, radius) == pytest.approx(speed)
         t = 0.2 / v[0]
         exact = z0 + v[2] * t - 0.5 * 9.81 * t * t - radius
@@ -292,7 +294,7 @@ def test_launch_speed_and_direction_in_simulation():
 
     model = load_model()
     spec = experiment_spec("1-a")
-    spec = spec.replace(ball=spec.ball.__class__(launch=BallLaunch(1.0, 10.0)))
+    spec = spec.replace(ball=dataclasses.replace(spec.ball, launch=BallLaunch(1.0, 10.0)))
     goal = goal_of_spec(spec, np.zeros(3))
     assert goal is not None and goal.kind == "speed"
     aimed = plan_to_goal(spec, goal, model=model)
@@ -315,7 +317,7 @@ def test_air_kick_clears_the_obstacle_in_simulation():
     model = load_model()
     spec = _ball_aware(experiment_spec("2-c"))
     obstacle = BallObstacle(0.15, 0.04, 0.01)
-    spec = spec.replace(ball=spec.ball.__class__(obstacle=obstacle))
+    spec = spec.replace(ball=dataclasses.replace(spec.ball, obstacle=obstacle))
     goal = goal_of_spec(spec, np.zeros(3))
     assert goal is not None
     aimed = plan_to_goal(spec, goal, model=model)

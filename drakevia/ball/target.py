@@ -52,7 +52,8 @@ import numpy as np
 from drakevia.ball.predict import Launch
 from drakevia.errors import InputError, UnreachableError
 
-__all__ = ["LAUNCH_MODELS", "BallPath", "Goal", "TargetPlan", "ball_path", "end_goal", "goal_of_spec"]
+__all__ = ["CLEARANCE_SLACK", "LAUNCH_MODELS", "BallPath", "Goal", "TargetPlan", "ball_path", "end_goal",
+           "goal_of_spec"]
 
 LAUNCH_MODELS = ("simulation", "impulse")
 
@@ -132,9 +133,15 @@ class Goal:
         return path.speed_m_s  # "clear": the measure is the speed the path's elevation needs
 
 
+#: A "clear" goal aims this fraction above the least launch speed that clears the obstacle by its
+#: margin (about 2 mm more height at 0.15 m on HOAP-3), so that the goal loop's 1% lands above it.
+CLEARANCE_SLACK = 0.02
+
+
 def _clearance_speed(path: BallPath, centre_m, radius_m: float, obstacle) -> float:
-    """The launch speed that, at this path's elevation, clears ``obstacle`` by its margin (flight module);
-    the measure of a "clear" goal is path speed^2 / that (linear in the speed, = it when just clearing)."""
+    """The launch speed that, at this path's elevation, clears ``obstacle`` by its margin (flight module)
+    with ``CLEARANCE_SLACK``; the measure of a "clear" goal is path speed^2 / that (linear in the speed,
+    equal to it at that speed)."""
     from drakevia.ball.flight import launch_speed_for_clearance
 
     v = path.launch.impact.velocity_m_s if path.velocity_m_s is None else path.velocity_m_s
@@ -144,7 +151,7 @@ def _clearance_speed(path: BallPath, centre_m, radius_m: float, obstacle) -> flo
     d = obstacle.distance_m - offset
     need = launch_speed_for_clearance(float(start[2]), (d, d), obstacle.height_m, obstacle.margin_m,
                                       elevation, radius_m)
-    return path.speed_m_s**2 / need
+    return path.speed_m_s**2 / (need * (1.0 + CLEARANCE_SLACK))
 
 
 @dataclass(frozen=True)
