@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -79,8 +80,8 @@ def main() -> None:
             plan, with_obstacle=False, settings=settings, duration_s=plan.t_via[0] + 0.1, trace=trace
         )
         touch = simulated_first_touch(plan, trace, settings, model)
-        simulated = float(np.linalg.norm(report.ball_velocity_after_impact_m_s))
-        classic = float(np.linalg.norm(report.ball_velocity_model_m_s))
+        simulated = float(np.linalg.norm(report.ball_velocity_after_impact_m_s or [np.nan]))
+        classic = float(np.linalg.norm(report.ball_velocity_model_m_s or [np.nan]))
         err = launch.impact.speed_m_s / simulated - 1
         worst = max(worst, abs(err))
         touch_s = "none" if touch is None else f"{touch:.4f}"
@@ -182,6 +183,7 @@ def targets(dt: float, cases: list[str] | None, launch_model: str = "simulation"
     print(f"air kicks {'surface contact + ball clearance' if ball_aware else 'toe contact'}, time step {dt * 1e3:g} ms, c_rr {settings.ball_rolling_resistance:g}, launch model {launch_model}")
     print("| case | goal | direction (deg) | toe speed (m/s) | predicted | simulated | error | plan (s) |")
     print("|---|---|---|---|---|---|---|---|")
+    value: Any
     for name, kind, value, direction in TARGETS:
         if cases and name not in cases:
             continue
@@ -196,16 +198,17 @@ def targets(dt: float, cases: list[str] | None, launch_model: str = "simulation"
             print(f"| {name} | {label} | {direction:+.0f} | not planned: {str(exc).splitlines()[0]} |", flush=True)
             continue
         wall = time.perf_counter() - wall
+        kick: Any = tp.plan  # a KickPlan (TargetPlan.plan is typed object)
         trace: dict = {"kind": spec.impact.kind}
         horizon = 1.0 if spec.impact.kind == "air" else 4.0 * (value if kind == "end" else 1.0) + 1.0
-        report = simulate(tp.plan, scene, with_obstacle=False, settings=settings, trace=trace,
-                          duration_s=float(tp.plan.t_via[0]) + horizon)
+        report = simulate(kick, scene, with_obstacle=False, settings=settings, trace=trace,
+                          duration_s=float(kick.t_via[0]) + horizon)
         contact_end = float(report.impact.get("contact_end_s", tp.path.launch.contact.time_s))
-        sim, err = _outcome(kind, value, direction, trace, report, centre, float(tp.plan.ball["radius_m"]),
+        sim, err = _outcome(kind, value, direction, trace, report, centre, float(kick.ball["radius_m"]),
                             contact_end)
         predicted = (f"{tp.path.distance_m(centre):.3f}, {tp.path.direction_deg(centre):+.2f}" if kind == "end"
                      else f"{tp.path.speed_m_s:.3f} m/s")
-        toe = float(np.linalg.norm(tp.plan.impact["velocity_m_s"]))
+        toe = float(np.linalg.norm(kick.impact["velocity_m_s"]))
         print(f"| {name} | {label} | {direction:+.0f} | {toe:.3f} | {predicted} | {sim} | {err} | {wall:.0f} |",
               flush=True)
 
