@@ -109,6 +109,14 @@ def test_objective_is_validated_and_defaults_to_the_toe():
     assert KickSpec.from_dict(spec.to_dict()) == spec
 
 
+def test_goal_beyond_the_direction_range_is_refused_by_name():
+    from drakevia.ball.aim import plan_to_goal
+    from drakevia.ball.target import Goal
+
+    with pytest.raises(InputError, match=r"^ball.target = 'direction \+60.0 deg' is invalid"):
+        plan_to_goal(KickSpec(), Goal("end", 60.0, target_m=np.array([0.1, 0.3, 0.0])))
+
+
 def test_obstacle_needs_an_air_kick():
     from drakevia.ball.target import goal_of_spec
 

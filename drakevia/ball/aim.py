@@ -93,6 +93,9 @@ def plan_to_goal(spec, goal: Goal, settings=None, model=None, tolerance: float =
 
     if launch_model not in LAUNCH_MODELS:
         raise InputError("launch_model", launch_model, "one of " + ", ".join(LAUNCH_MODELS))
+    if abs(goal.direction_deg) > 45.0:
+        raise InputError(_FIELDS[goal.kind], f"direction {goal.direction_deg:+.1f} deg",
+                         "a goal within 45 deg of straight ahead (impact.direction_deg's range)")
     settings = settings or SimSettings()
     model = model or load_model(spec.robot)
     radius = spec.ball.radius
