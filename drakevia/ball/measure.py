@@ -10,9 +10,11 @@ interpolates its first zero crossing.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-__all__ = ["simulated_end", "simulated_first_touch"]
+__all__ = ["SimulatedLaunch", "simulated_end", "simulated_first_touch", "simulated_launch"]
 
 
 def simulated_first_touch(plan, trace: dict, settings, model, window_s: float = 0.02) -> float | None:
@@ -56,3 +58,56 @@ def simulated_end(report_trace: dict, kind: str, radius_m: float, contact_end_s:
             if len(down):
                 return p[down[0]]
     return p[-1]
+
+
+@dataclass(frozen=True)
+class SimulatedLaunch:
+    """The simulated ball one step after the foot contact ends: time (s), centre (m), velocity (m/s) and
+    spin (rad/s), world = support-sole frame."""
+
+    time_s: float
+    centre_m: np.ndarray
+    velocity_m_s: np.ndarray
+    spin_rad_s: np.ndarray
+
+
+def simulated_launch(plan, settings=None, after_s: float = 0.2) -> SimulatedLaunch | None:
+    """Simulate ``plan`` in Drake (no obstacle) until ``after_s`` past t_via and read the ball one step
+    after the foot's last contact with it; None if the foot never touched the ball, UnreachableError if
+    the simulated robot fell before the kick.
+
+    This is the contact simulation of the kick only (~1 s of simulated time): the launch the Drake scene
+    gives, spin included, for the flight and roll models to carry on. The window is long because the
+    swing's follow-through may catch the ball again: an air kick (2-a, surface contact, toe at 1.7 m/s)
+    touches it for 6 ms at t_via and again 75 ms later, which sends it 17% further."""
+    from drakevia.sim.diagram import build_scene
+    from drakevia.sim.run import simulate
+    from drakevia.sim.scene import SceneSpec
+    from drakevia.sim.settings import SimSettings
+
+    settings = settings or SimSettings()
+    scene = SceneSpec(goal_distance_m=8.0, obstacle_distance_m=None)
+    trace: dict = {}
+    report = simulate(plan, scene, with_obstacle=False, settings=settings, trace=trace,
+                      duration_s=float(plan.t_via[0]) + after_s)
+    end = report.impact.get("contact_end_s") if report.impact else None
+    if end is None:
+        if report.fell:
+            from drakevia.errors import UnreachableError
+
+            raise UnreachableError(f"the simulated robot falls at t = {report.fall_time_s:.3f} s, before it "
+                                   f"kicks ({plan.experiment or 'kick'}: the kick is too strong for the "
+                                   "simulated support foot)")
+        return None
+    t = trace["t"]
+    touching = np.flatnonzero(np.linalg.norm(trace["ball_robot_f"], axis=1) > 0)
+    # After the last touch, not the first episode's end (see the docstring; the toe-contact air kicks
+    # of Table 1 also touch the ball with the foot's front face first and then again with the toe).
+    k = min(int(touching[-1]) + 1, len(t) - 1)
+    sim = build_scene(plan, scene, False, settings)
+    ctx = sim.plant.CreateDefaultContext()
+    sim.plant.SetPositionsAndVelocities(ctx, trace["x"][k])
+    velocity = sim.ball.EvalSpatialVelocityInWorld(ctx)
+    return SimulatedLaunch(float(t[k]), np.array(trace["ball_p"][k], dtype=float),
+                           np.array(velocity.translational(), dtype=float),
+                           np.array(velocity.rotational(), dtype=float))
