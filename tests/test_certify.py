@@ -303,3 +303,31 @@ def test_sip_loop_adds_the_certificate_failures_to_its_grid(kick, model):
     assert len(calls) == 1 and result.certificate.proven
     assert np.min(np.abs(loop.grid - 0.4321)) < 1e-9  # the failing time joined the grid
     assert result.rounds >= 2
+
+
+def test_torsion_rows_are_enclosed_sound_and_tight(kick, model):
+    """The support foot's torsion rows (limits.torsion_coefficient_m, issue 14) have an enclosure like
+    every other row: inside each interval it holds the sampled values, and on a 10 us grid the family's
+    bound is above the true maximum and within 1% of the limit span. At a coefficient the plan exceeds,
+    the family is reported not proven, with the intervals to add."""
+    from drakevia.planning.constraints import GridConstraints
+
+    x, traj = kick.x(), kick.parameterisation()
+    fine_t = np.linspace(0.0, kick.tf, round(kick.tf / FINE_S) + 1)
+    probe = GridConstraints(model, traj, replace(kick.kick_spec().limits, torsion_coefficient_m=1.0))
+    col = probe.row_family.index("torsion_m")
+    peak = float(np.abs(probe.evaluate(x, fine_t, gradient=False).values[:, col]).max())
+    for mu_t in (1.5 * peak, 0.8 * peak):
+        cons = GridConstraints(model, traj, replace(kick.kick_spec().limits, torsion_coefficient_m=mu_t))
+        bd, rng = BatchDynamics(model), np.random.default_rng(4)
+        t_lo, t_hi = _initial(cons.param.basis.breaks, 24)
+        enc = enclose_rows(cons, bd, bd._groups(cons._points), cons.trajectory(x)._segment_coefficients,
+                           t_lo, t_hi, 3)
+        ts = (t_lo[:, None] + rng.random((len(t_lo), 8)) * (t_hi - t_lo)[:, None]).ravel()
+        vals = cons.evaluate(x, ts, gradient=False).values.reshape(len(t_lo), 8, -1)[:, :, col]
+        assert np.all(vals >= enc.lo[:, None, col]) and np.all(vals <= enc.hi[:, None, col])
+        cert = certify(cons, x)
+        fam = cert.family("torsion_m")
+        assert fam.bound >= peak - mu_t and fam.bound - (peak - mu_t) <= 1e-2 * 2 * mu_t, (fam.bound, peak, mu_t)
+        assert fam.proven == (mu_t > peak)
+        assert cert.proven == (mu_t > peak) and (mu_t > peak or len(cert.failed_t_s) > 0)

@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from drakevia.certify.enclosure import RowEnclosures, dynamics_rows, enclose_rows, relief_breaks
+from drakevia.certify.enclosure import RowEnclosures, dynamics_columns, enclose_rows, relief_breaks
 from drakevia.certify.result import Certificate, FamilyBound
 from drakevia.errors import InputError
 from drakevia.model.tree_points import point_nodes
@@ -40,11 +40,11 @@ UNITS = {"joint_rad": "rad", "torque_nm": "N m", "zmp_m": "m", "normal_force_n":
          "foot_height_m": "m", "leg_clearance_m": "m", "ball_distance_m": "m", "torsion_m": "m"}
 
 
-#: Families this certificate has no enclosure for yet: they are reported NOT PROVEN, and a plan that
-#: has them stands on the sampled verification alone (noted; planning/build.py). The foot-ball distance
-#: of issue 15 is enclosed (drakevia.certify.ball), so it blocks success when unproven; the support
-#: foot's torsion rows (limits.torsion_coefficient_m, off by default) are not enclosed yet.
-SAMPLED_ONLY_FAMILIES: tuple[str, ...] = ("torsion_m",)
+#: Families this certificate has no enclosure for: they would be reported NOT PROVEN, and a plan that
+#: has them would stand on the sampled verification alone (noted; planning/build.py). None: the
+#: foot-ball distance (drakevia.certify.ball) and the support foot's torsion (certify.enclosure) are
+#: enclosed like every other row, so an unproven one blocks success.
+SAMPLED_ONLY_FAMILIES: tuple[str, ...] = ()
 
 @dataclass(frozen=True)
 class CertifyOptions:
@@ -218,7 +218,7 @@ def certify(cons: GridConstraints, x: np.ndarray, options: CertifyOptions | None
     su = np.zeros((0, len(lb)))
     # dynamics rows (su columns); per interval: whether its dynamics rows need a new bound, and the
     # bound of every row inherited from its parent interval (also valid on the child: a subset)
-    dyn_cols = len(lb) - len(cons.lb) + np.arange(dynamics_rows(cons))
+    dyn_cols = len(lb) - len(cons.lb) + dynamics_columns(cons)
     dyn, inherited = np.ones(len(t_lo), bool), np.full((len(t_lo), len(lb)), np.inf)
     while True:
         rounds += 1

@@ -162,6 +162,18 @@ def dynamics_rows(cons: GridConstraints) -> int:
     return cons.n + 3
 
 
+def dynamics_columns(cons: GridConstraints) -> np.ndarray:
+    """Every row of ``cons.evaluate`` that comes from the dynamics: the leading ones and, with
+    ``limits.torsion_coefficient_m``, the support foot's torsion row after the clearances."""
+    torsion = [torsion_column(cons)] if getattr(cons, "torsion", False) else []
+    return np.array(list(range(dynamics_rows(cons))) + torsion, dtype=int)
+
+
+def torsion_column(cons: GridConstraints) -> int:
+    """The torsion row's index: after the torques, ZMP, force, heights and clearances."""
+    return dynamics_rows(cons) + cons.n_height + len(cons.pairs)
+
+
 def enclose_rows(cons: GridConstraints, bd: BatchDynamics, points: tuple[np.ndarray, np.ndarray],
                  seg_coef: np.ndarray, t_lo: np.ndarray, t_hi: np.ndarray, degree: int,
                  dynamics: bool = True) -> RowEnclosures:
@@ -175,13 +187,19 @@ def enclose_rows(cons: GridConstraints, bd: BatchDynamics, points: tuple[np.ndar
     tree = bd.tree
     cos, sin = q.cos_sin()
     rel = trig_combo(cos, sin, tree.rotation_basis)  # (K, n, 3, 3): all bodies at once
+    torsion = None
     if dynamics:
         tau, wrench = inverse_dynamics(tree, trig_combo(cos, sin, tree.motion_basis), qd, qdd)
         inv_fz = wrench[:, 5].reciprocal()
-        rows = [tau, -(wrench[:, 1] * inv_fz), wrench[:, 0] * inv_fz, wrench[:, 5]]
+        zmp_x, zmp_y = -(wrench[:, 1] * inv_fz), wrench[:, 0] * inv_fz
+        rows = [tau, zmp_x, zmp_y, wrench[:, 5]]
+        if getattr(cons, "torsion", False):  # (n_z - (p_x f_y - p_y f_x)) / f_z, as planning.torsion_rows
+            torsion = (wrench[:, 2] - (zmp_x * wrench[:, 4] - zmp_y * wrench[:, 3])) * inv_fz
     else:
         shape = (len(t_lo), dynamics_rows(cons))
         rows = [TM(np.zeros((degree + 1, *shape)), np.full(shape, np.inf))]
+        if getattr(cons, "torsion", False):  # unbounded, reaching nothing, like the rows above
+            torsion = TM(np.zeros((degree + 1, len(t_lo))), np.full(len(t_lo), np.inf))
     nodes, local = points
     pts = world_points(tree, rel, nodes, local)
     relief = relief_models(cons, t_lo, t_hi, degree)
@@ -189,6 +207,8 @@ def enclose_rows(cons: GridConstraints, bd: BatchDynamics, points: tuple[np.ndar
     base = cons.n_height
     for i in range(len(cons.pairs)):
         rows.append((pts[base + 2 * i][:, 1] - pts[base + 2 * i + 1][:, 1]) * float(cons.side))
+    if torsion is not None:
+        rows.append(torsion)
     extra, ball = None, getattr(cons, "ball", None)
     if ball is not None:  # the foot-ball row: its four frame points come last (GridConstraints)
         base += 2 * len(cons.pairs)
