@@ -16,7 +16,7 @@ from typing import Any
 import yaml
 
 from drakevia.errors import InputError
-from drakevia.planning.spec import BallSpec, ImpactSpec, KickSpec
+from drakevia.planning.spec import BallSpec, ImpactSpec, KickSpec, LimitsSpec
 
 __all__ = ["Replan", "experiment_names", "experiment_spec", "paper_row", "replan_case", "is_replan"]
 
@@ -71,6 +71,9 @@ def experiment_spec(name: str, **overrides: Any) -> KickSpec:
         ball=BallSpec(distance_m=row["d"] / 100.0, height_m=row["h"] / 100.0),
         impact=ImpactSpec(kind=row["kick"], foot_angle_deg=float(row["theta_f"]),
                           contact_angle_deg=float(row["theta_b"])),
+        # The paper's constraint set (Eq. 9): no joint-rate limit. HOAP-3's URDF says 10 rad/s for
+        # every joint, but that is the URDF generator's placeholder, not the data sheet's.
+        limits=LimitsSpec(joint_velocity=False),
         experiment=name)
     return spec.replace(**overrides) if overrides else spec
 

@@ -107,20 +107,17 @@ class SipLoop:
         # verification's it converges (3 rounds, 1e-8), and its own solves dwarf the check.
         self.scan_between_rounds = solver.name == "snopt"
 
-    def _rows(self, x: np.ndarray, first: bool) -> np.ndarray:
-        """The rows a round keeps (an exchange / active-set step; verification covers the rest):
-        in the first round those within one limit span of their limit at X0, afterwards those
-        within 10% of it.
+    def _rows(self, x: np.ndarray) -> np.ndarray:
+        """After the first round only rows within 25% of their scale of a limit stay in the
+        program (an exchange / active-set step); verification covers the rest.
 
-        SNOPT's work per iteration grows with its nonlinear rows. Measured over Tables 1-2
-        (rows x gradient evaluations, against keeping all first-round rows and 25% after):
-        10% after the first round -14% (re-plans -19%); the first-round span test a further
-        -24% (gradient evaluations -8%), with V within 0.5% (2-a's flat optimum moves most)
-        and every re-plan's jerk within 0.3% or lower; 5% and 30% of a span cut little more
-        or lost re-plan 2-b'.
+        Measured and not kept: keeping only rows within one limit span of their limit in the
+        first round and 10% afterwards cut rows x gradient evaluations by a third over Tables
+        1-2, but sent the m = 3 plan of 1-a (78 variables) to violations of 5-19 between rounds,
+        where this rule converges.
         """
         slack = self.cons.slack(self.cons.evaluate(x, self.grid, gradient=False).values)
-        return slack > -(100.0 if first else 10.0) * self.cons.active_band
+        return slack > -25.0 * self.cons.active_band
 
     def _grid_worst(self, x: np.ndarray) -> float:
         """The largest violation of the grid rows on the current grid (each family's unit)."""
@@ -189,7 +186,7 @@ class SipLoop:
             margin = self.sip.grid_margin if self.sip.mode == "adaptive" else 0.0
             # Active-set pruning suits SNOPT, whose iterates stay near the warm start; an
             # interior-point solver (Ipopt) roams and needs every row.
-            rows = self._rows(x, first=not rounds) if self.solver.name == "snopt" else None
+            rows = self._rows(x) if rounds and self.solver.name == "snopt" else None
             feas = 1e-9  # the solver's own tolerance, well inside the verified sip.tolerance
             out = self.prog.solve(self.grid, self.joint_pairs, x, self.solver, margin, rows=rows,
                                   joint_grid_t=self.joint_grid, feasibility=feas)
