@@ -118,14 +118,22 @@ def plan_to_goal(spec, goal: Goal, settings=None, model=None, tolerance: float =
         raise _unreachable(spec, goal, psi, cause, model, accept)
     ratio = goal.wanted(centre, full, radius) / goal.measure(full, centre, radius)
     scale, path, kick, k = ratio, full, strongest, 0
+    cleared: tuple | None = None  # "clear": the least kick seen that clears (ratio <= 1), its state
     for k in range(1, max_iterations + 1):
         kick, scale = _replan(replan, strongest, scale, model)
         path = _path(kick, model, settings, launch_model)
         ratio = goal.wanted(centre, path, radius) / goal.measure(path, centre, radius)
+        if goal.kind == "clear" and ratio <= 1.0 and (cleared is None or ratio > cleared[0]):
+            cleared = (ratio, kick, path, scale, k)
         if abs(ratio - 1) <= tolerance:
             break
         scale *= ratio
-    if abs(ratio - 1) > 3 * tolerance:
+    if abs(ratio - 1) > 3 * tolerance and cleared is not None:
+        # The simulated launch scatters by a few per cent with the foot's speed (the follow-through
+        # can touch the ball again), so the secant steps may not settle: an obstacle goal is met by
+        # any kick that clears it, and the least of those seen is the answer.
+        ratio, kick, path, scale, k = cleared
+    elif abs(ratio - 1) > 3 * tolerance:
         raise UnreachableError(
             f"{_FIELDS[goal.kind]}: the kick's ball did not follow its impact speed ({max_iterations} "
             f"re-plans, measure off by {ratio - 1:+.1%}): the simulated foot meets the ball otherwise than "
