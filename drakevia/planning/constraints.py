@@ -211,6 +211,8 @@ class GridConstraints:
         t = np.asarray(t, dtype=float)
         q, qd, qdd = (self.joint_values(x, t, d) for d in (0, 1, 2))
         seeds, slots = self._directions(t, free) if gradient and self._seeded else (None, np.zeros(0, int))
+        if seeds is not None and len(slots) > 3:  # more directions per joint than (q, qd, qdd): chain
+            seeds = None  # (m >= 2 via-points free: 2m slots; the seeded pass would carry 2m/3 x the work)
         if seeds is not None:
             ev = self._evaluate_grid(q, qd, qdd, self._points, gradient=True, seeds=seeds)
         else:
