@@ -181,15 +181,21 @@ class GridConstraints:
         return self.param.joint_rows(t, joints, derivative)
 
     # ------------------------------------------------------------- evaluate
-    def _directions(self, t: np.ndarray, free: np.ndarray | None) -> tuple[list[np.ndarray], np.ndarray]:
-        """The tangent directions (W_0, W_1, W_2 restricted to the slots in use) and those slots.
+    def _directions(self, t: np.ndarray,
+                    free: np.ndarray | None) -> tuple[list[np.ndarray] | None, np.ndarray]:
+        """The tangent directions (W_0, W_1, W_2 restricted to the slots in use) and those slots;
+        None for the directions where the chain rule is cheaper.
 
         X.reshape(p, n)[s, j] moves joint j by W_d[:, s] in its d-th derivative, so these weights
         seed the forward derivatives directly. With ``free`` (a mask over X) only the slots that
-        hold a free entry are carried (a re-plan's velocities: one slot in p).
+        hold a free entry are carried (a re-plan's velocities: one slot in p). With more than three
+        slots (m >= 2 via-points free: 2m) the seeded pass would carry more directions per joint
+        than (q, qd, qdd): the chain rule then serves.
         """
         p, n = self.n_x // self.n, self.n
         slots = np.arange(p) if free is None else np.nonzero(np.reshape(free, (p, n)).any(axis=1))[0]
+        if len(slots) > 3:
+            return None, slots
         return [self.param.maps(t, d)[1][:, slots] for d in (0, 1, 2)], slots
 
     def _x_columns(self, js: np.ndarray, slots: np.ndarray) -> np.ndarray:
@@ -211,8 +217,6 @@ class GridConstraints:
         t = np.asarray(t, dtype=float)
         q, qd, qdd = (self.joint_values(x, t, d) for d in (0, 1, 2))
         seeds, slots = self._directions(t, free) if gradient and self._seeded else (None, np.zeros(0, int))
-        if seeds is not None and len(slots) > 3:  # more directions per joint than (q, qd, qdd): chain
-            seeds = None  # (m >= 2 via-points free: 2m slots; the seeded pass would carry 2m/3 x the work)
         if seeds is not None:
             ev = self._evaluate_grid(q, qd, qdd, self._points, gradient=True, seeds=seeds)
         else:
