@@ -111,8 +111,15 @@ def relief_breaks(cons: GridConstraints) -> np.ndarray:
     lim = cons.limits
     if lim.foot_clearance_m == 0.0:
         return np.zeros(0)
-    ramp = min(lim.clearance_ramp_s, 0.5 * cons.tf)
-    return np.array([ramp, cons.tf - ramp])
+    off, total = _relief_clock(cons)
+    ramp = min(lim.clearance_ramp_s, 0.5 * total)
+    b = np.array([ramp, total - ramp]) - off  # in these rows' clock
+    return b[(b > 0.0) & (b < cons.tf)]
+
+
+def _relief_clock(cons: GridConstraints) -> tuple[float, float]:
+    """(offset, tf) of the whole motion's clock the relief runs on (``GridConstraints.set_clock``)."""
+    return float(getattr(cons, "clock_offset_s", 0.0)), float(getattr(cons, "motion_tf_s", cons.tf))
 
 
 def relief_models(cons: GridConstraints, t_lo: np.ndarray, t_hi: np.ndarray, degree: int) -> TM | None:
@@ -127,11 +134,15 @@ def relief_models(cons: GridConstraints, t_lo: np.ndarray, t_hi: np.ndarray, deg
     c = cons.limits.foot_clearance_m
     if c == 0.0:
         return None
-    tf = cons.tf
+    off, tf = _relief_clock(cons)  # the whole motion's clock: g = t + off on [0, tf]
     ramp = min(cons.limits.clearance_ramp_s, 0.5 * tf)
     p = c * np.array([1.0, 0, 0, 0, -35.0, 84.0, -70.0, 20.0])  # c (1 - S(u)) in powers of u
-    mid, half = 0.5 * (t_lo + t_hi), 0.5 * (t_hi - t_lo)
-    left, right = t_hi <= ramp, t_lo >= tf - ramp
+    g_lo, g_hi = t_lo + off, t_hi + off
+    mid, half = 0.5 * (g_lo + g_hi), 0.5 * (t_hi - t_lo)
+    # an end within 1e-12 s of a break counts as on it (relief_breaks shifted by off): past it the
+    # piece's polynomial differs from the relief by O(c (1e-12 / ramp)^4), far inside the pad
+    eps = 1e-12
+    left, right = g_hi <= ramp + eps, g_lo >= tf - ramp - eps
     um = np.where(left, mid / ramp, (tf - mid) / ramp)
     wu = (half / ramp) * (1 + 8 * ROUND) + 8 * ROUND
     L = len(p)
@@ -147,10 +158,10 @@ def relief_models(cons: GridConstraints, t_lo: np.ndarray, t_hi: np.ndarray, deg
     piece = left | right
     r = np.where(piece, r, 4 * ROUND * c)  # the middle: 0, up to the float noise of evaluating c (1 - S(1))
     coef[:, ~piece] = 0.0  # (straddling intervals: the constant model below)
-    odd = ~piece & ~((t_lo >= ramp) & (t_hi <= tf - ramp))
+    odd = ~piece & ~((g_lo >= ramp - eps) & (g_hi <= tf - ramp + eps))
     if odd.any():
         ends = np.stack([cons.height_relief(t_lo[odd]), cons.height_relief(t_hi[odd])])
-        low = cons.height_relief(np.clip(0.5 * tf, t_lo[odd], t_hi[odd]))
+        low = cons.height_relief(np.clip(0.5 * tf - off, t_lo[odd], t_hi[odd]))
         top = ends.max(0)
         coef[0, odd] = 0.5 * (low + top)
         r[odd] = (0.5 * (top - low) + 4 * ROUND * c) * (1 + ROUND)

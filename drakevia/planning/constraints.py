@@ -103,6 +103,7 @@ class GridConstraints:
         self.model, self.param, self.limits = model, param, limits
         memoise_maps(param)
         self.n, self.n_x, self.tf = n, param.n_x, param.tf
+        self.clock_offset_s, self.motion_tf_s = 0.0, param.tf  # the clearance ramp's clock (set_clock)
         self.zmp_rect: SoleRectangle = cfg.support_rectangle.shrunk(limits.zmp_margin_m)
         corners = np.array(cfg.kicking_rectangle.corners_m())
         self._points = [(cfg.kicking_sole_frame, corners), (cfg.kicking_toe_frame, np.zeros((1, 3)))]
@@ -258,14 +259,21 @@ class GridConstraints:
         ramp is the C3 septic smoothstep over ``limits.clearance_ramp_s`` at each end
         (never longer than half the motion). It starts as u^4, one order above the
         sole's own lift-off (from rest, heights grow as t^3), so the rows are not
-        degenerate at the ends. It depends on t only, so d/dX is unchanged.
+        degenerate at the ends. It depends on t only, so d/dX is unchanged. The ramp runs on the whole
+        motion's clock (``set_clock``; a re-plan's piece from t0 does not restart it).
         """
         c = self.limits.foot_clearance_m
         if c == 0.0:
             return np.zeros(len(t))
-        ramp = min(self.limits.clearance_ramp_s, 0.5 * self.tf)
-        u = np.clip(np.minimum(np.asarray(t, float), self.tf - np.asarray(t, float)) / ramp, 0.0, 1.0)
+        total, tg = self.motion_tf_s, np.asarray(t, float) + self.clock_offset_s  # the whole motion's clock
+        ramp = min(self.limits.clearance_ramp_s, 0.5 * total)
+        u = np.clip(np.minimum(tg, total - tg) / ramp, 0.0, 1.0)
         return c * (1.0 - u ** 4 * (35.0 - 84.0 * u + 70.0 * u ** 2 - 20.0 * u ** 3))
+
+    def set_clock(self, offset_s: float, motion_tf_s: float) -> None:
+        """Put the clearance ramp (``height_relief``) on the whole motion's clock: t = 0 of these rows is
+        the motion's ``offset_s`` and it ends at ``motion_tf_s`` (a re-plan's new piece from t0)."""
+        self.clock_offset_s, self.motion_tf_s = float(offset_s), float(motion_tf_s)
 
     def slack(self, values: np.ndarray) -> np.ndarray:
         """(K, r) signed distance outside [lb, ub] in each row's unit: > 0 violated, < 0 inside."""

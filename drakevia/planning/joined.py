@@ -219,9 +219,11 @@ class JoinedKickPlan(KickPlan):
         model = model or load_model(spec.robot)
         report: dict[str, float] = {}
         first, x_first = self.executed_parameterisation()
-        pieces = [(first, x_first, self.t0_s), (self.parameterisation(), self.x(), self.tf - self.t0_s)]
-        for param, x, span in pieces:
+        pieces = [(first, x_first, self.t0_s, 0.0),
+                  (self.parameterisation(), self.x(), self.tf - self.t0_s, self.t0_s)]
+        for param, x, span, offset in pieces:
             cons = GridConstraints(model, param, spec.limits, dynamics="drake")
+            cons.set_clock(offset, self.tf)  # the clearance ramp on the whole motion's clock
             t = np.linspace(0.0, span, max(round(span / verify_step_s), 1) + 1)
             ver = cons.verify(x, t)
             for key, value in ver.report.items():
@@ -249,6 +251,8 @@ def certify_pieces(plan: JoinedKickPlan, options: Any = None, model: Any = None)
     options = options or CertifyOptions(feasibility=spec.sip.tolerance)
     first, x_first = plan.executed_parameterisation()
     executed = certify(GridConstraints(model, first, spec.limits), x_first, options)
-    new = certify_plan(plan, options, model=model)
+    cons = GridConstraints(model, plan.parameterisation(), spec.limits)
+    cons.set_clock(plan.t0_s, plan.tf)  # the clearance ramp on the whole motion's clock
+    new = certify_plan(plan, options, cons=cons, model=model)
     return [(f"executed piece (the original plan, followed on [0, {plan.t0_s:g}] s)", executed),
             (f"new piece [{plan.t0_s:g}, {plan.tf:g}] s (clock t - t0)", new)]

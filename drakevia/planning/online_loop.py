@@ -85,6 +85,7 @@ def remainder_problem(plan: KickPlan, t0: float, new_spec: KickSpec, state: Any,
     task = KickTask.from_spec(new_spec, model, np.array(plan.start_positions_rad))
     cons = GridConstraints(model, param, local.limits, local.solver.dynamics,
                            ball_clearance(local, model, task))
+    cons.set_clock(t0, plan.tf)  # the clearance ramp keeps the whole motion's clock, not restarted at t0
     x_orig = plan.x()[2 * len(q0) * dropped:]
     switch = {"q_rad": q0.tolist(), "qd_rad_s": qd0.tolist(), "qdd_rad_s2": qdd0.tolist(), "source": source}
     return Problem(local, model, param, cons, task), x_orig, switch
