@@ -68,15 +68,28 @@ class OnlineOptions:
             bound it: a wall-time limit makes the result depend on the load of the machine).
         min_lead_s: the impact must be at least this long after t0.
         name: the experiment name of the result (None: the original's with "@t0").
+        jerk_coordinates: SNOPT steps in the coordinates where the total jerk's Hessian is the
+            identity (``drakevia.planning.online_scaled``), not in X.
+        margin_ramp_s: the grid margin rises from 0 at t0 (where the state is pinned) to its full
+            value over this time (``JerkScaledProgram.margin_factor``); 0: constant.
+        optimality_tolerance: SNOPT's major optimality tolerance for the re-plan's solves (the plan's
+            is 1e-7); feasibility is unchanged (1e-9).
+        continue_at_iteration_limit: a solve at the true limits that ends at its iteration limit
+            hands its point on to the next round (the rounds bound the work) instead of stopping the
+            loop; a solve that finds its grid problem infeasible still stops it.
     """
 
     speed_scale: float = 0.9
-    max_rounds: int = 4
+    max_rounds: int = 6
     max_iterations: int = 40
     grid_margin: float = 3e-3
     time_limit_s: float | None = None
     min_lead_s: float = 0.05
     name: str | None = None
+    jerk_coordinates: bool = True
+    margin_ramp_s: float = 0.1
+    optimality_tolerance: float = 1e-7
+    continue_at_iteration_limit: bool = True
 
 
 def moved_ball(plan: KickPlan, dx_m: float, dy_m: float) -> BallSpec:
@@ -162,6 +175,7 @@ def replan_from_state(plan: KickPlan, t0: float, ball: BallSpec | tuple[float, f
     """
     from drakevia.model.loading import load_model
     from drakevia.planning.joined import JoinedKickPlan
+    from drakevia.planning.online_scaled import scaled_program
     from drakevia.planning.pipeline import Pipeline, run_pipeline
     from drakevia.planning.program import ViaPointProgram
 
@@ -202,10 +216,12 @@ def replan_from_state(plan: KickPlan, t0: float, ball: BallSpec | tuple[float, f
 
     def program(prob: Problem, x0: np.ndarray) -> ViaPointProgram:
         free = np.ones(prob.param.n_x, bool)
-        return ViaPointProgram(prob.cons, prob.task, x0, free, target_velocity_m_s=target)
+        return scaled_program(prob.cons, prob.task, x0, free, target, options.jerk_coordinates,
+                              options.margin_ramp_s)
 
     def loop(prog: Any, prob: Problem) -> FastLoop:
-        loops.append(FastLoop(prog, prob, parts["x_orig"], spec.sip.grid_margin))
+        loops.append(FastLoop(prog, prob, parts["x_orig"], spec.sip.grid_margin,
+                              options.continue_at_iteration_limit))
         return loops[-1]
 
     def finish(prob: Problem, result: SipResult, wall_s: float) -> KickPlan:

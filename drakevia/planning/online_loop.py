@@ -30,6 +30,7 @@ import numpy as np
 from drakevia.errors import InputError
 from drakevia.planning.ball_rows import ball_clearance
 from drakevia.planning.constraints import GridConstraints
+from drakevia.planning.diagnosis import solver_info
 from drakevia.planning.problem import Problem
 from drakevia.planning.results import EQUALITY_TOLERANCE, KickPlan
 from drakevia.planning.sip import SipLoop, SipResult
@@ -46,6 +47,9 @@ __all__ = ["FastLoop", "blocking", "remainder_problem", "warm_start"]
 #: Rows kept in the first solve: those within this many active bands of their limit at X0 (SipLoop
 #: keeps the same band from the second round on); the verification covers the rest.
 FIRST_ROUND_BAND = 25.0
+
+#: SNOPT's ends at an iteration limit (not a verdict on feasibility).
+ITERATION_LIMIT_INFO = (31, 32)
 
 
 def _start_state(plan: KickPlan, t0: float, state: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
@@ -78,6 +82,9 @@ def remainder_problem(plan: KickPlan, t0: float, new_spec: KickSpec, state: Any,
     sip = dataclasses.replace(spec.sip, max_rounds=options.max_rounds, grid_margin=options.grid_margin)
     solver = dataclasses.replace(spec.solver, max_iterations=options.max_iterations,
                                  time_limit_s=options.time_limit_s)
+    if solver.name == "snopt" and "Major optimality tolerance" not in solver.options:
+        optimality = {"Major optimality tolerance": options.optimality_tolerance}
+        solver = dataclasses.replace(solver, options={**solver.options, **optimality})
     local = new_spec.replace(tf_s=span, via_times_s=tuple(t_via[keep] - t0),
                              impact_index=spec.impact_index - dropped, sip=sip, solver=solver,
                              start_q_rad=tuple(q0))
@@ -131,8 +138,9 @@ class _Guard:
     that fails stops the loop (module docstring)."""
 
     def __init__(self, program: Any, cons: GridConstraints, tolerance: float,
-                 margins: tuple[float, ...]) -> None:
+                 margins: tuple[float, ...], go_on_at_limit: bool = False) -> None:
         self.program, self.cons, self.tolerance, self.margins = program, cons, tolerance, margins
+        self.go_on_at_limit = go_on_at_limit  # an iteration-limit end hands its point to the next round
         self.outcomes: list[Any] = []
         self.level = 0  # how many times the tightened limits conflicted
 
@@ -150,11 +158,27 @@ class _Guard:
         out = self.program.solve(grid_t, joint_pairs, x_init, solver, margin, rows=rows, **kwargs)
         self.outcomes.append(out)
         self.level += int(margin > 0.0 and not out.success)
-        if margin == 0.0 and not out.success:
+        at_limit = solver_info(out.status) in ITERATION_LIMIT_INFO
+        if margin == 0.0 and not out.success and not (at_limit and self.go_on_at_limit):
             worst = float(self.cons.slack(self.cons.evaluate(out.x, grid_t, gradient=False).values).max())
             if worst > self.tolerance:  # not a rounding-level failure that the loop re-solves
                 raise _Stop(out)
         return out
+
+
+class _Sip(SipLoop):
+    """The SIP loop whose continuous-time check is done once per point and grid: with the scan grid as
+    the verification grid (FastLoop) the loop's last check of a round is the scan it just made."""
+
+    _last: tuple[tuple, Any] | None = None
+
+    def violations(self, x: np.ndarray, scan: bool = False):  # type: ignore[no-untyped-def]
+        grid = self.scan_t if scan else self.verify_t
+        key = (np.asarray(x, float).tobytes(), grid.tobytes(), self.joint_pairs[0].tobytes(),
+               self.joint_pairs[1].tobytes())
+        if self._last is None or self._last[0] != key:
+            self._last = (key, super().violations(x, scan))
+        return self._last[1]
 
 
 class FastLoop:
@@ -165,16 +189,17 @@ class FastLoop:
     ran to its end, else the reason it stopped early (the solver's status).
     """
 
-    def __init__(self, program: Any, problem: Problem, x_orig: np.ndarray, plan_margin: float) -> None:
+    def __init__(self, program: Any, problem: Problem, x_orig: np.ndarray, plan_margin: float,
+                 go_on_at_limit: bool = False) -> None:
         from drakevia.certify import problem_certifier
 
         self.problem, self.x_orig, self.why = problem, x_orig, ""
         spec = problem.spec
         margins = (plan_margin,) if 0.0 < plan_margin < spec.sip.grid_margin else ()
-        self.guard = _Guard(program, problem.cons, spec.sip.tolerance, margins)
+        self.guard = _Guard(program, problem.cons, spec.sip.tolerance, margins, go_on_at_limit)
         certifier = problem_certifier(problem)
-        self.loop = SipLoop(self.guard, problem.cons, spec.sip, spec.solver,  # type: ignore[arg-type]
-                            certifier=certifier)
+        self.loop = _Sip(self.guard, problem.cons, spec.sip, spec.solver,  # type: ignore[arg-type]
+                         certifier=certifier)
         self.loop.grid = self._seed_grid()
         from drakevia.certify.bound import SAMPLED_ONLY_FAMILIES
 
