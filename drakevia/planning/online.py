@@ -77,6 +77,8 @@ class OnlineOptions:
         continue_at_iteration_limit: a solve at the true limits that ends at its iteration limit
             hands its point on to the next round (the rounds bound the work) instead of stopping the
             loop; a solve that finds its grid problem infeasible still stops it.
+        iteration_budget: SNOPT major iterations of the whole loop; a solve past it that does not
+            converge stops the loop (fail fast; None: the rounds alone bound it).
     """
 
     speed_scale: float = 0.9
@@ -90,6 +92,7 @@ class OnlineOptions:
     margin_ramp_s: float = 0.1
     optimality_tolerance: float = 1e-7
     continue_at_iteration_limit: bool = True
+    iteration_budget: int | None = 120
 
 
 def moved_ball(plan: KickPlan, dx_m: float, dy_m: float) -> BallSpec:
@@ -221,7 +224,7 @@ def replan_from_state(plan: KickPlan, t0: float, ball: BallSpec | tuple[float, f
 
     def loop(prog: Any, prob: Problem) -> FastLoop:
         loops.append(FastLoop(prog, prob, parts["x_orig"], spec.sip.grid_margin,
-                              options.continue_at_iteration_limit))
+                              options.continue_at_iteration_limit, options.iteration_budget))
         return loops[-1]
 
     def finish(prob: Problem, result: SipResult, wall_s: float) -> KickPlan:

@@ -132,15 +132,17 @@ class _Stop(Exception):
 
 
 class _Guard:
-    """The program as the SIP loop sees it: its first solve keeps only the rows near their limits at X0;
-    once a solve at the tightened limits fails (they conflict: the loop re-solves at the true ones) the
-    later rounds tighten by the next of ``margins`` at once (then by 0); and a solve at the true limits
-    that fails stops the loop (module docstring)."""
+    """The program as the SIP loop sees it: its first round's solves keep only the rows near their limits
+    at their start; once a solve at the tightened limits fails (they conflict: the loop re-solves at the
+    true ones) the later rounds tighten by the next of ``margins`` at once (then by 0); a solve at the
+    true limits that fails stops the loop unless it ended at its iteration limit (``go_on_at_limit``),
+    and any failed solve does once the loop's ``budget`` of major iterations is spent (module docstring)."""
 
     def __init__(self, program: Any, cons: GridConstraints, tolerance: float,
-                 margins: tuple[float, ...], go_on_at_limit: bool = False) -> None:
+                 margins: tuple[float, ...], go_on_at_limit: bool = False, budget: int | None = None) -> None:
         self.program, self.cons, self.tolerance, self.margins = program, cons, tolerance, margins
         self.go_on_at_limit = go_on_at_limit  # an iteration-limit end hands its point to the next round
+        self.budget = budget  # SNOPT major iterations of the whole loop: a failed solve past it stops it
         self.outcomes: list[Any] = []
         self.level = 0  # how many times the tightened limits conflicted
 
@@ -151,7 +153,9 @@ class _Guard:
     def solve(self, grid_t: np.ndarray, joint_pairs: Any, x_init: np.ndarray, solver: Any,
               margin: float = 0.0, rows: np.ndarray | None = None, **kwargs: Any) -> Any:
         """``ViaPointProgram.solve``, guarded (class docstring)."""
-        if rows is None and not self.outcomes and solver.name == "snopt":
+        if rows is None and solver.name == "snopt":
+            # the first round's solves (SipLoop keeps every row in them, the untightened retry too: 825 rows
+            # took 2.9 s of a 1-a fallback) keep only the rows near their limits at their start point
             rows = self._near_active(np.asarray(grid_t, float), x_init)
         if margin > 0.0 and self.level:  # the tightened limits conflicted: the later rounds tighten less
             margin = self.margins[self.level - 1] if self.level <= len(self.margins) else 0.0
@@ -159,6 +163,9 @@ class _Guard:
         self.outcomes.append(out)
         self.level += int(margin > 0.0 and not out.success)
         at_limit = solver_info(out.status) in ITERATION_LIMIT_INFO
+        spent = sum(o.iterations for o in self.outcomes)
+        if not out.success and self.budget is not None and spent >= self.budget:
+            raise _Stop(out)  # fail fast: the loop's budget is spent and this solve did not converge
         if margin == 0.0 and not out.success and not (at_limit and self.go_on_at_limit):
             worst = float(self.cons.slack(self.cons.evaluate(out.x, grid_t, gradient=False).values).max())
             if worst > self.tolerance:  # not a rounding-level failure that the loop re-solves
@@ -190,13 +197,13 @@ class FastLoop:
     """
 
     def __init__(self, program: Any, problem: Problem, x_orig: np.ndarray, plan_margin: float,
-                 go_on_at_limit: bool = False) -> None:
+                 go_on_at_limit: bool = False, budget: int | None = None) -> None:
         from drakevia.certify import problem_certifier
 
         self.problem, self.x_orig, self.why = problem, x_orig, ""
         spec = problem.spec
         margins = (plan_margin,) if 0.0 < plan_margin < spec.sip.grid_margin else ()
-        self.guard = _Guard(program, problem.cons, spec.sip.tolerance, margins, go_on_at_limit)
+        self.guard = _Guard(program, problem.cons, spec.sip.tolerance, margins, go_on_at_limit, budget)
         certifier = problem_certifier(problem)
         self.loop = _Sip(self.guard, problem.cons, spec.sip, spec.solver,  # type: ignore[arg-type]
                          certifier=certifier)
