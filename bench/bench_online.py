@@ -4,20 +4,27 @@ For 1-a and 2-a, the ball moved by dx, dy in {-1, 0, +1} cm at t0 in {0.1, 0.3, 
 (27 re-plans per case), each timed once from a warm process (the model loaded
 once). Each re-plan runs with the current code and, right after it in the same
 process (so under the same load), with the code of a git ref (``--baseline``,
-default ``main``: its ``drakevia/planning/online.py`` loaded as a module beside
-the current one; ``--baseline none`` skips it). Prints per case and code the
-median and worst wall time, how many re-plans verified (the rest returned the
-fallback, the original plan), how many carry a proven certificate, the median SIP
-rounds, SNOPT major iterations and grid evaluations with the Jacobian of the
-verified ones (work that the load of the machine does not change), and the
-largest verified violation. Target (issue 17): median <= 50 ms on
+default ``main``: its ``drakevia/planning/online.py``, and ``online_loop.py`` where
+the ref has one, loaded as modules beside the current ones; ``--baseline none``
+skips it). Prints per case and code the median and worst wall time, the median
+CPU time of the process (the figure that the other jobs on the machine change
+least), how many re-plans verified (the rest returned the fallback, the original
+plan), how many carry a proven certificate, the median SIP rounds, SNOPT major
+iterations and grid evaluations with the Jacobian of the verified ones (work that
+the load of the machine does not change), and the largest verified violation.
+``--new-defaults`` plans and re-plans with the swing clearance and the ball's
+rows on (``limits.foot_clearance_m: 0.005``, ``limits.ball_clearance: true``,
+``impact.contact: surface``). ``--opt key=value`` sets an OnlineOptions field of
+the current code (to measure one lever). Target (issue 17): median <= 50 ms on
 this 2-core machine.
-Run: python bench/bench_online.py [--cases 1-a 2-a] [--t0 0.1 0.3 0.5] [--baseline main]
+Run: python bench/bench_online.py [--cases 1-a 2-a] [--t0 0.1 0.3 0.5] [--baseline main] [--new-defaults]
 """
 
 from __future__ import annotations
 
 import argparse
+import ast
+import dataclasses
 import importlib.util
 import itertools
 import statistics
@@ -32,27 +39,55 @@ from drakevia.model.loading import load_model
 from drakevia.planning.experiments import experiment_spec
 from drakevia.planning.online import OnlineOptions, replan_from_state
 from drakevia.planning.pipeline import plan
+from drakevia.planning.spec import KickSpec
 
 
-def baseline_module(ref: str) -> ModuleType:
-    """``drakevia/planning/online.py`` of git ref ``ref``, imported as ``online_baseline``."""
+def _load(ref: str, path_in_repo: str, name: str) -> ModuleType | None:
+    """The file ``path_in_repo`` of git ref ``ref`` imported as module ``name`` (None: not in the ref)."""
     root = Path(__file__).resolve().parent.parent
-    source = subprocess.run(["git", "-C", str(root), "show", f"{ref}:drakevia/planning/online.py"],
-                            check=True, capture_output=True, text=True).stdout
-    path = Path(tempfile.mkdtemp(prefix="drakevia_bench_")) / "online_baseline.py"
-    path.write_text(source)
-    spec = importlib.util.spec_from_file_location("online_baseline", path)
+    shown = subprocess.run(["git", "-C", str(root), "show", f"{ref}:{path_in_repo}"], check=False,
+                           capture_output=True, text=True)
+    if shown.returncode != 0:
+        return None
+    path = Path(tempfile.mkdtemp(prefix="drakevia_bench_")) / f"{name}.py"
+    path.write_text(shown.stdout)
+    spec = importlib.util.spec_from_file_location(name, path)
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
-    sys.modules["online_baseline"] = module
+    sys.modules[name] = module
     spec.loader.exec_module(module)
     return module
 
 
-def _row(name: str, code: str, runs: list[tuple[float, object]]) -> str:
+def baseline_module(ref: str) -> ModuleType:
+    """``drakevia/planning/online.py`` of git ref ``ref``, imported as ``online_baseline``, with the ref's
+    own ``online_loop.py`` (where it has one) in place of the current one while it is imported."""
+    loop = _load(ref, "drakevia/planning/online_loop.py", "online_loop_baseline")
+    current = sys.modules.get("drakevia.planning.online_loop")
+    if loop is not None:
+        sys.modules["drakevia.planning.online_loop"] = loop
+    try:
+        module = _load(ref, "drakevia/planning/online.py", "online_baseline")
+    finally:
+        if current is not None:
+            sys.modules["drakevia.planning.online_loop"] = current
+    assert module is not None, f"{ref} has no drakevia/planning/online.py"
+    return module
+
+
+def new_defaults(spec: KickSpec) -> KickSpec:
+    """The spec with the swing clearance and the ball's rows on (module docstring)."""
+    limits = dataclasses.replace(spec.limits, foot_clearance_m=0.005, ball_clearance=True)
+    return spec.replace(limits=limits, impact=dataclasses.replace(spec.impact, contact="surface"))
+
+
+def _row(name: str, code: str, timed: list[tuple[float, float, object]]) -> str:
+    """One table row: (wall s, CPU s, result) of each re-plan."""
+    cpu = statistics.median([c for _, c, _ in timed])
+    runs = [(t, r) for t, _, r in timed]
     times = [t for t, _ in runs]
     ok = [r for _, r in runs if r.success]  # type: ignore[attr-defined]
-    certified = sum(1 for r in ok if r.certificate is not None and r.certificate.proven)  # type: ignore[attr-defined]
+    certified = len([r for r in ok if r.certificate is not None and r.certificate.proven])  # type: ignore[attr-defined]
     rounds = statistics.median([r.sip_rounds for r in ok]) if ok else float("nan")  # type: ignore[attr-defined]
     worst = max((max(r.max_violation.values()) for r in ok), default=0.0)  # type: ignore[attr-defined]
     # the work, which the load of the machine does not change: SNOPT major iterations and grid
@@ -63,7 +98,7 @@ def _row(name: str, code: str, runs: list[tuple[float, object]]) -> str:
     fail = [t for t, r in runs if not r.success]  # type: ignore[attr-defined]
     fail_ms = f"{1e3 * statistics.median(fail):.0f}" if fail else "-"
     return (f"| {name} | {code} | {len(times)} | {len(ok)} | {certified} | {1e3 * statistics.median(times):.0f} "
-            f"| {1e3 * max(times):.0f} | {fail_ms} | {rounds} | {its} | {grads} | {worst:.1e} |")
+            f"| {1e3 * max(times):.0f} | {1e3 * cpu:.0f} | {fail_ms} | {rounds} | {its} | {grads} | {worst:.1e} |")
 
 
 def main() -> None:
@@ -74,27 +109,31 @@ def main() -> None:
     parser.add_argument("--baseline", default="main", help="git ref of the old code, or 'none'")
     parser.add_argument("--max-iterations", type=int, default=None, help="OnlineOptions.max_iterations")
     parser.add_argument("--max-rounds", type=int, default=None, help="OnlineOptions.max_rounds")
+    parser.add_argument("--new-defaults", action="store_true", help="swing clearance and ball rows on")
+    parser.add_argument("--opt", nargs="*", default=[], help="OnlineOptions fields, key=value")
     args = parser.parse_args()
     budget = {k: v for k, v in (("max_iterations", args.max_iterations), ("max_rounds", args.max_rounds))
               if v is not None}
+    budget.update({k: ast.literal_eval(v) for k, v in (o.split("=", 1) for o in args.opt)})
     options = OnlineOptions(**budget)
     old = None if args.baseline == "none" else baseline_module(args.baseline)
     model = load_model()
     rows = []
     for name in args.cases:
-        original = plan(experiment_spec(name), model)
+        spec = experiment_spec(name)
+        original = plan(new_defaults(spec) if args.new_defaults else spec, model)
         replan_from_state(original, 0.3, (0.0, 0.0), model=model)  # warm caches once per case
-        new_runs: list[tuple[float, object]] = []
-        old_runs: list[tuple[float, object]] = []
+        new_runs: list[tuple[float, float, object]] = []
+        old_runs: list[tuple[float, float, object]] = []
         for t0, dx, dy in itertools.product(args.t0, args.shifts, args.shifts):
-            for runs, fn in ((new_runs, replan_from_state), (old_runs, old and old.replan_from_state)):
+            for runs, fn in ((new_runs, replan_from_state), (old_runs, old.replan_from_state if old else None)):
                 if fn is None:
                     continue
                 extra = {"options": options} if fn is replan_from_state else {}
-                start = time.perf_counter()
+                start, cpu = time.perf_counter(), time.process_time()
                 result = fn(original, t0, (dx, dy), model=model, **extra)
-                runs.append((time.perf_counter() - start, result))
-            result = new_runs[-1][1]
+                runs.append((time.perf_counter() - start, time.process_time() - cpu, result))
+            result = new_runs[-1][2]
             if not result.success:  # type: ignore[attr-defined]
                 print(f"  {name} t0 = {t0} s, ball ({dx:+.2f}, {dy:+.2f}) m: fallback "
                       f"({new_runs[-1][0] * 1e3:.0f} ms); {'; '.join(result.replan['blocking'][:2])}",  # type: ignore[attr-defined]
@@ -102,10 +141,11 @@ def main() -> None:
         rows.append(_row(name, "new", new_runs))
         if old_runs:
             rows.append(_row(name, f"old ({args.baseline})", old_runs))
-    print("| case | code | re-plans | verified | certified | median (ms) | worst (ms) | median of the "
-          "fallbacks (ms) | median SIP rounds | median SNOPT iterations | median gradient evaluations "
-          "| largest violation |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print(f"options: {options}{'; new defaults (5 mm clearance, ball rows, surface contact)' if args.new_defaults else ''}")
+    print("| case | code | re-plans | verified | certified | median (ms) | worst (ms) | median CPU (ms) "
+          "| median of the fallbacks (ms) | median SIP rounds | median SNOPT iterations "
+          "| median gradient evaluations | largest violation |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     print("\n".join(rows))
 
 

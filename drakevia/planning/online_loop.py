@@ -179,7 +179,7 @@ class _Sip(SipLoop):
 
     _last: tuple[tuple, Any] | None = None
 
-    def violations(self, x: np.ndarray, scan: bool = False):  # type: ignore[no-untyped-def]
+    def violations(self, x: np.ndarray, scan: bool = False):
         grid = self.scan_t if scan else self.verify_t
         key = (np.asarray(x, float).tobytes(), grid.tobytes(), self.joint_pairs[0].tobytes(),
                self.joint_pairs[1].tobytes())
