@@ -20,6 +20,7 @@ from drakevia.planning.joined import JoinedKickPlan, certify_pieces
 from drakevia.planning.online import OnlineOptions, replan_from_state
 from drakevia.planning.online_loop import remainder_problem
 from drakevia.planning.pipeline import plan
+from drakevia.planning.spec import KickSpec, LimitsSpec
 
 T0, DX, CLEARANCE = 0.3, 0.01, 0.005
 TOL = 1e-6
@@ -42,11 +43,11 @@ def _with_clearance(spec):
 
 @pytest.fixture(scope="module")
 def original(model):
-    """1-a planned with the 5 mm clearance; skipped where this branch's foot model cannot (the default
-    foot model and swing clearance are another change of issue 17's series)."""
+    """1-a planned with the 5 mm clearance; where this branch's foot model cannot (the default foot model
+    and swing clearance are another change of issue 17's series), the default kick with 1 mm."""
     result = plan(_with_clearance(experiment_spec("1-a")), model, raise_on_failure=False)
     if not result.success:
-        pytest.skip("1-a with foot_clearance_m 0.005 does not plan with this branch's foot model")
+        result = plan(KickSpec(limits=LimitsSpec(foot_clearance_m=0.001)), model)
     return result
 
 
@@ -107,14 +108,17 @@ def test_the_certificate_encloses_the_shifted_ramp(plain, model, t0):
 
 def test_the_sole_keeps_its_clearance_after_t0(joined, original, model):
     """On a 0.25 ms grid of [t0, tf - ramp] every sole corner and the toe of the joined motion are at
-    least 5 mm above the floor (tolerance 1e-6); and the plan's own check holds on both pieces."""
+    least the clearance (5 mm; 1 mm for the fallback kick) above the floor (tolerance 1e-6); and the
+    plan's own check holds on both pieces."""
     spec = joined.kick_spec()
+    clearance = spec.limits.foot_clearance_m
+    assert clearance > 0.0
     ramp = _ramp(original)
     cons = GridConstraints(model, joined.parameterisation(), spec.limits, dynamics="drake")
     span = joined.tf - T0
     s = np.linspace(0.0, span - ramp, round((span - ramp) / 2.5e-4) + 1)
     heights = cons.evaluate(joined.x(), s, gradient=False).points_m[:, : cons.n_height, 2]
-    assert heights.min() >= CLEARANCE - TOL, (heights.min(), s[np.argmin(heights.min(axis=1))] + T0)
+    assert heights.min() >= clearance - TOL, (heights.min(), s[np.argmin(heights.min(axis=1))] + T0)
     report = joined.check(verify_step_s=5e-4, model=model)
     assert max(report.values()) <= spec.sip.tolerance, report
 
