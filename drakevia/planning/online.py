@@ -68,15 +68,31 @@ class OnlineOptions:
             bound it: a wall-time limit makes the result depend on the load of the machine).
         min_lead_s: the impact must be at least this long after t0.
         name: the experiment name of the result (None: the original's with "@t0").
+        jerk_coordinates: SNOPT steps in the coordinates where the total jerk's Hessian is the
+            identity (``drakevia.planning.online_scaled``), not in X.
+        margin_ramp_s: the grid margin rises from 0 at t0 (where the state is pinned) to its full
+            value over this time (``JerkScaledProgram.margin_factor``); 0: constant.
+        optimality_tolerance: SNOPT's major optimality tolerance for the re-plan's solves (the plan's
+            is 1e-7); feasibility is unchanged (1e-9).
+        continue_at_iteration_limit: a solve at the true limits that ends at its iteration limit
+            hands its point on to the next round (the rounds bound the work) instead of stopping the
+            loop; a solve that finds its grid problem infeasible still stops it.
+        iteration_budget: SNOPT major iterations of the whole loop; a solve past it that does not
+            converge stops the loop (fail fast; None: the rounds alone bound it).
     """
 
     speed_scale: float = 0.9
-    max_rounds: int = 4
+    max_rounds: int = 6
     max_iterations: int = 40
     grid_margin: float = 3e-3
     time_limit_s: float | None = None
     min_lead_s: float = 0.05
     name: str | None = None
+    jerk_coordinates: bool = True
+    margin_ramp_s: float = 0.1
+    optimality_tolerance: float = 1e-7
+    continue_at_iteration_limit: bool = True
+    iteration_budget: int | None = 120
 
 
 def moved_ball(plan: KickPlan, dx_m: float, dy_m: float) -> BallSpec:
@@ -115,13 +131,11 @@ def _join(plan: KickPlan, local: KickPlan, t0: float, new_spec: KickSpec, switch
     """The JoinedKickPlan: the original on [0, t0], the re-plan (shifted to global time) after."""
     from drakevia.planning.joined import JOINED_SCHEMA_VERSION, JoinedKickPlan
 
-    before = np.asarray(plan.samples["t_s"]) < t0 - 1e-9
-    samples = {}
-    for key, values in local.samples.items():
-        late = np.asarray(values)
-        if key == "t_s":
-            late = np.round(late + t0, 10)
-        samples[key] = np.asarray(plan.samples[key])[before].tolist() + late.tolist()
+    # the samples are JSON-ready lists: joined as lists (array round trips cost ~30 ms a re-plan)
+    head = int(np.searchsorted(np.asarray(plan.samples["t_s"]), t0 - 1e-9, side="left"))
+    samples = {key: list(plan.samples[key][:head]) + list(values) for key, values in local.samples.items()}
+    late_t = np.round(np.asarray(local.samples["t_s"]) + t0, 10).tolist()
+    samples["t_s"] = list(plan.samples["t_s"][:head]) + late_t
     dropped = len(plan.t_via) - len(local.t_via)
     executed = {"tf": plan.tf, "t_via": list(plan.t_via),
                 "start_positions_rad": list(plan.start_positions_rad),
@@ -162,6 +176,7 @@ def replan_from_state(plan: KickPlan, t0: float, ball: BallSpec | tuple[float, f
     """
     from drakevia.model.loading import load_model
     from drakevia.planning.joined import JoinedKickPlan
+    from drakevia.planning.online_scaled import scaled_program
     from drakevia.planning.pipeline import Pipeline, run_pipeline
     from drakevia.planning.program import ViaPointProgram
 
@@ -202,10 +217,12 @@ def replan_from_state(plan: KickPlan, t0: float, ball: BallSpec | tuple[float, f
 
     def program(prob: Problem, x0: np.ndarray) -> ViaPointProgram:
         free = np.ones(prob.param.n_x, bool)
-        return ViaPointProgram(prob.cons, prob.task, x0, free, target_velocity_m_s=target)
+        return scaled_program(prob.cons, prob.task, x0, free, target, options.jerk_coordinates,
+                              options.margin_ramp_s)
 
     def loop(prog: Any, prob: Problem) -> FastLoop:
-        loops.append(FastLoop(prog, prob, parts["x_orig"], spec.sip.grid_margin))
+        loops.append(FastLoop(prog, prob, parts["x_orig"], spec.sip.grid_margin,
+                              options.continue_at_iteration_limit, options.iteration_budget))
         return loops[-1]
 
     def finish(prob: Problem, result: SipResult, wall_s: float) -> KickPlan:

@@ -30,6 +30,7 @@ import numpy as np
 from drakevia.errors import InputError
 from drakevia.planning.ball_rows import ball_clearance
 from drakevia.planning.constraints import GridConstraints
+from drakevia.planning.diagnosis import solver_info
 from drakevia.planning.problem import Problem
 from drakevia.planning.results import EQUALITY_TOLERANCE, KickPlan
 from drakevia.planning.sip import SipLoop, SipResult
@@ -46,6 +47,9 @@ __all__ = ["FastLoop", "blocking", "remainder_problem", "warm_start"]
 #: Rows kept in the first solve: those within this many active bands of their limit at X0 (SipLoop
 #: keeps the same band from the second round on); the verification covers the rest.
 FIRST_ROUND_BAND = 25.0
+
+#: SNOPT's ends at an iteration limit (not a verdict on feasibility).
+ITERATION_LIMIT_INFO = (31, 32)
 
 
 def _start_state(plan: KickPlan, t0: float, state: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
@@ -78,6 +82,9 @@ def remainder_problem(plan: KickPlan, t0: float, new_spec: KickSpec, state: Any,
     sip = dataclasses.replace(spec.sip, max_rounds=options.max_rounds, grid_margin=options.grid_margin)
     solver = dataclasses.replace(spec.solver, max_iterations=options.max_iterations,
                                  time_limit_s=options.time_limit_s)
+    if solver.name == "snopt" and "Major optimality tolerance" not in solver.options:
+        optimality = {"Major optimality tolerance": options.optimality_tolerance}
+        solver = dataclasses.replace(solver, options={**solver.options, **optimality})
     local = new_spec.replace(tf_s=span, via_times_s=tuple(t_via[keep] - t0),
                              impact_index=spec.impact_index - dropped, sip=sip, solver=solver,
                              start_q_rad=tuple(q0))
@@ -85,6 +92,7 @@ def remainder_problem(plan: KickPlan, t0: float, new_spec: KickSpec, state: Any,
     task = KickTask.from_spec(new_spec, model, np.array(plan.start_positions_rad))
     cons = GridConstraints(model, param, local.limits, local.solver.dynamics,
                            ball_clearance(local, model, task))
+    cons.set_clock(t0, plan.tf)  # the clearance ramp keeps the whole motion's clock, not restarted at t0
     x_orig = plan.x()[2 * len(q0) * dropped:]
     switch = {"q_rad": q0.tolist(), "qd_rad_s": qd0.tolist(), "qdd_rad_s2": qdd0.tolist(), "source": source}
     return Problem(local, model, param, cons, task), x_orig, switch
@@ -124,14 +132,17 @@ class _Stop(Exception):
 
 
 class _Guard:
-    """The program as the SIP loop sees it: its first solve keeps only the rows near their limits at X0;
-    once a solve at the tightened limits fails (they conflict: the loop re-solves at the true ones) the
-    later rounds tighten by the next of ``margins`` at once (then by 0); and a solve at the true limits
-    that fails stops the loop (module docstring)."""
+    """The program as the SIP loop sees it: its first round's solves keep only the rows near their limits
+    at their start; once a solve at the tightened limits fails (they conflict: the loop re-solves at the
+    true ones) the later rounds tighten by the next of ``margins`` at once (then by 0); a solve at the
+    true limits that fails stops the loop unless it ended at its iteration limit (``go_on_at_limit``),
+    and any failed solve does once the loop's ``budget`` of major iterations is spent (module docstring)."""
 
     def __init__(self, program: Any, cons: GridConstraints, tolerance: float,
-                 margins: tuple[float, ...]) -> None:
+                 margins: tuple[float, ...], go_on_at_limit: bool = False, budget: int | None = None) -> None:
         self.program, self.cons, self.tolerance, self.margins = program, cons, tolerance, margins
+        self.go_on_at_limit = go_on_at_limit  # an iteration-limit end hands its point to the next round
+        self.budget = budget  # SNOPT major iterations of the whole loop: a failed solve past it stops it
         self.outcomes: list[Any] = []
         self.level = 0  # how many times the tightened limits conflicted
 
@@ -142,18 +153,39 @@ class _Guard:
     def solve(self, grid_t: np.ndarray, joint_pairs: Any, x_init: np.ndarray, solver: Any,
               margin: float = 0.0, rows: np.ndarray | None = None, **kwargs: Any) -> Any:
         """``ViaPointProgram.solve``, guarded (class docstring)."""
-        if rows is None and not self.outcomes and solver.name == "snopt":
+        if rows is None and solver.name == "snopt":
+            # the first round's solves (SipLoop keeps every row in them, the untightened retry too: 825 rows
+            # took 2.9 s of a 1-a fallback) keep only the rows near their limits at their start point
             rows = self._near_active(np.asarray(grid_t, float), x_init)
         if margin > 0.0 and self.level:  # the tightened limits conflicted: the later rounds tighten less
             margin = self.margins[self.level - 1] if self.level <= len(self.margins) else 0.0
         out = self.program.solve(grid_t, joint_pairs, x_init, solver, margin, rows=rows, **kwargs)
         self.outcomes.append(out)
         self.level += int(margin > 0.0 and not out.success)
-        if margin == 0.0 and not out.success:
+        at_limit = solver_info(out.status) in ITERATION_LIMIT_INFO
+        spent = sum(o.iterations for o in self.outcomes)
+        if not out.success and self.budget is not None and spent >= self.budget:
+            raise _Stop(out)  # fail fast: the loop's budget is spent and this solve did not converge
+        if margin == 0.0 and not out.success and not (at_limit and self.go_on_at_limit):
             worst = float(self.cons.slack(self.cons.evaluate(out.x, grid_t, gradient=False).values).max())
             if worst > self.tolerance:  # not a rounding-level failure that the loop re-solves
                 raise _Stop(out)
         return out
+
+
+class _Sip(SipLoop):
+    """The SIP loop whose continuous-time check is done once per point and grid: with the scan grid as
+    the verification grid (FastLoop) the loop's last check of a round is the scan it just made."""
+
+    _last: tuple[tuple, Any] | None = None
+
+    def violations(self, x: np.ndarray, scan: bool = False):
+        grid = self.scan_t if scan else self.verify_t
+        key = (np.asarray(x, float).tobytes(), grid.tobytes(), self.joint_pairs[0].tobytes(),
+               self.joint_pairs[1].tobytes())
+        if self._last is None or self._last[0] != key:
+            self._last = (key, super().violations(x, scan))
+        return self._last[1]
 
 
 class FastLoop:
@@ -164,16 +196,17 @@ class FastLoop:
     ran to its end, else the reason it stopped early (the solver's status).
     """
 
-    def __init__(self, program: Any, problem: Problem, x_orig: np.ndarray, plan_margin: float) -> None:
+    def __init__(self, program: Any, problem: Problem, x_orig: np.ndarray, plan_margin: float,
+                 go_on_at_limit: bool = False, budget: int | None = None) -> None:
         from drakevia.certify import problem_certifier
 
         self.problem, self.x_orig, self.why = problem, x_orig, ""
         spec = problem.spec
         margins = (plan_margin,) if 0.0 < plan_margin < spec.sip.grid_margin else ()
-        self.guard = _Guard(program, problem.cons, spec.sip.tolerance, margins)
+        self.guard = _Guard(program, problem.cons, spec.sip.tolerance, margins, go_on_at_limit, budget)
         certifier = problem_certifier(problem)
-        self.loop = SipLoop(self.guard, problem.cons, spec.sip, spec.solver,  # type: ignore[arg-type]
-                            certifier=certifier)
+        self.loop = _Sip(self.guard, problem.cons, spec.sip, spec.solver,  # type: ignore[arg-type]
+                         certifier=certifier)
         self.loop.grid = self._seed_grid()
         from drakevia.certify.bound import SAMPLED_ONLY_FAMILIES
 
