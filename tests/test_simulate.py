@@ -116,3 +116,36 @@ def test_bad_arguments_raise_input_errors(ground):
         simulate(ground, duration_s=-1.0)
     with pytest.raises(InputError, match="restitution"):
         SimSettings(restitution=1.5)
+
+
+def test_swing_floor_summary_finds_lift_off_touch_down_and_skims():
+    """Synthetic kicking-foot floor forces: standing until 0.05 s, a skim at 0.40-0.41 s, landing at 0.95 s."""
+    from drakevia.sim.report_build import swing_floor_summary
+
+    t = np.round(np.arange(0.0, 1.2, 1e-3), 6)
+    force = np.where((t < 0.05) | ((t >= 0.4) & (t <= 0.41)) | (t >= 0.95), 5.0, 0.0)
+    force[(t >= 0.4) & (t <= 0.41)] = 2.5
+    s = swing_floor_summary(t, force, tf=1.0, ramp_s=0.2)
+    assert s["lift_off_s"] == pytest.approx(0.05) and s["touch_down_s"] == pytest.approx(0.95)
+    assert [(c["start_s"], c["end_s"], c["max_force_n"]) for c in s["swing_contacts"]] == [(0.4, 0.41, 2.5)]
+    assert s["contact_away_from_ends"]
+    clean = swing_floor_summary(t, np.where((t < 0.05) | (t >= 0.95), 5.0, 0.0), tf=1.0, ramp_s=0.2)
+    assert not clean["contact_away_from_ends"] and clean["swing_contacts"] == []
+    early = swing_floor_summary(t, np.where((t < 0.05) | (t >= 0.7), 5.0, 0.0), tf=1.0, ramp_s=0.2)
+    assert early["contact_away_from_ends"] and early["touch_down_s"] == pytest.approx(0.7)
+    late_skim = np.where((t < 0.05) | ((t >= 0.85) & (t <= 0.86)) | (t >= 0.95), 5.0, 0.0)
+    ends = swing_floor_summary(t, late_skim, tf=1.0, ramp_s=0.2)  # inside the closing ramp: near the end
+    assert len(ends["swing_contacts"]) == 1 and not ends["contact_away_from_ends"]
+    airborne = swing_floor_summary(t[:500], force[:500] * (t[:500] < 0.05), tf=1.0, ramp_s=0.2)
+    assert airborne["touch_down_s"] is None and not airborne["contact_away_from_ends"]
+
+
+def test_report_has_the_swing_floor_contacts(ground_blocked):
+    report, trace = ground_blocked
+    swing = report.swing_floor
+    assert swing is not None and swing["lift_off_s"] is not None
+    assert swing["lift_off_s"] < swing["touch_down_s"] <= report.duration_s
+    touching = trace["kick_floor_fz"] > 0
+    k_lift = int(np.searchsorted(trace["t"], swing["lift_off_s"]))
+    assert not touching[k_lift] and touching[1:k_lift].all()
+    assert report.summary_row()["swing_floor_contact"] == swing["contact_away_from_ends"]

@@ -52,7 +52,9 @@ class SimulationReport:
     "blocked_by_obstacle" or "missed"); ``impact`` (time, normal, m_eff, e, implied e);
     ``pelvis`` / ``torso`` extremes; ``cop`` summary and a 10 ms trace;
     ``tracking`` (joint errors, saturation); ``ball`` (trajectory summary);
-    ``scene``; ``settings``; ``plan`` (experiment, plan's impact velocity).
+    ``scene``; ``settings``; ``plan`` (experiment, plan's impact velocity); ``swing_floor`` (the
+    kicking foot's lift-off, touch-down and any floor contact in between,
+    ``report_build.swing_floor_summary``; None in reports saved before it).
     """
 
     schema_version: int
@@ -81,6 +83,7 @@ class SimulationReport:
     plan: dict[str, Any]
     notes: list[str] = field(default_factory=list)
     online: dict[str, Any] | None = None  # the ball moved during the run: drakevia.sim.online
+    swing_floor: dict[str, Any] | None = None  # the kicking foot's floor contacts (report_build)
 
     def to_dict(self) -> dict[str, Any]:
         """The report as a JSON-ready dict (the saved format)."""
@@ -129,4 +132,6 @@ class SimulationReport:
             "ball_speed": speed(self.ball_velocity_after_impact_m_s),
             "model_speed": speed(self.ball_velocity_model_m_s),
             "outcome": self.ball_outcome,
+            "swing_floor_contact": None if self.swing_floor is None
+            else self.swing_floor["contact_away_from_ends"],
         }

@@ -244,6 +244,43 @@ def _settings_summary(inp: ReportInputs) -> dict[str, Any]:
     }
 
 
+def _episodes(touching: np.ndarray) -> list[tuple[int, int]]:
+    """(first, last) step of every run of True in ``touching``."""
+    edges = np.diff(np.r_[0, touching.astype(int), 0])
+    return list(zip(np.flatnonzero(edges == 1).tolist(), (np.flatnonzero(edges == -1) - 1).tolist()))
+
+
+def swing_floor_summary(t: np.ndarray, force_n: np.ndarray, tf: float, ramp_s: float) -> dict[str, Any]:
+    """The kicking (swing) foot's floor contact: lift-off, touch-down and every contact in between.
+
+    ``force_n`` (K,): the floor's normal force on the kicking foot per step (N). Lift-off is the first
+    step without it; touch-down the start of the contact that lasts to the end of the run (None if the
+    run ends in the air). A swing contact is any contact episode between them; ``contact_away_from_ends``
+    holds if one of them reaches into the window [``ramp_s``, tf - ``ramp_s``] (between the plan's
+    clearance ramps, where the sole must be off the floor by the clearance), or if the foot leaves the
+    floor later than ``ramp_s`` or lands earlier than tf - ``ramp_s``.
+    """
+    touching = np.asarray(force_n) > 0
+    touching[0] = True  # the run starts standing on both feet (no contact results at step 0)
+    episodes = _episodes(touching)
+    first_end = episodes[0][1]
+    lift = float(t[first_end + 1]) if first_end + 1 < len(t) else None
+    last = episodes[-1] if len(episodes) > 1 and episodes[-1][1] == len(t) - 1 else None
+    land = float(t[last[0]]) if last is not None else None
+    swing = [ep for ep in episodes[1:] if ep is not last]
+    away = [ep for ep in swing if t[ep[1]] >= ramp_s and t[ep[0]] <= tf - ramp_s]
+    late = lift is None or lift > ramp_s
+    early = land is not None and land < tf - ramp_s
+    return {
+        "lift_off_s": lift, "touch_down_s": land, "window_s": [ramp_s, tf - ramp_s],
+        "swing_contacts": [{"start_s": float(t[a]), "end_s": float(t[b]),
+                            "max_force_n": float(np.max(force_n[a:b + 1]))} for a, b in swing],
+        "contact_away_from_ends": bool(away or late or early),
+        "criterion": "no kicking-foot floor contact in the window between the clearance ramps, lift-off "
+        "before the first ramp's end and touch-down after the closing ramp's start",
+    }
+
+
 def _as_list(v: Any) -> list[float] | None:
     return None if v is None else np.asarray(v).tolist()
 
@@ -295,4 +332,6 @@ def build_report(inp: ReportInputs) -> SimulationReport:
             "success": plan.success,
         },
         notes=notes,
+        swing_floor=swing_floor_summary(t, r["kick_floor_fz"], plan.tf,
+                                        plan.kick_spec().limits.clearance_ramp_s),
     )
