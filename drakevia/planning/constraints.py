@@ -41,7 +41,7 @@ from drakevia.trajectory.parameterisation import JointTrajectory, LinearParamete
 __all__ = ["FAMILIES", "GridConstraints", "GridValues", "Verification"]
 
 FAMILIES = ("joint_rad", "torque_nm", "zmp_m", "normal_force_n", "foot_height_m", "leg_clearance_m",
-            "ball_distance_m", "torsion_m")
+            "ball_distance_m", "torsion_m", "follow_through_m")
 
 
 @dataclass(frozen=True)
@@ -158,13 +158,20 @@ class GridConstraints:
         self.row_names = self.row_names + ["foot-ball"]
         self.r = len(self.lb)
         self.row_scale, self.active_band = np.append(self.row_scale, 1e-2), np.append(self.active_band, 1e-4)
+        if ball.follow is not None:  # the follow-through row (planning.ball_rows.FollowThrough), last
+            self._add_row(0.0, np.inf, "follow_through_m", "foot-ball follow-through", 1e-2)
 
-    def _ball_block(self, t: np.ndarray, pts: np.ndarray, js: np.ndarray | None):
-        """The foot-ball rows' values (K, 0|1) and Jacobians (K, 0|1, columns of ``js``)."""
+    def _ball_block(self, t: np.ndarray, pts: np.ndarray, js: np.ndarray | None, x: np.ndarray):
+        """The foot-ball rows' values (K, 0|1|2), Jacobians (K, 0|1|2, columns of ``js``) and the
+        follow-through row's direct d/dX (K, len(X)) through the predicted launch (None without)."""
         if self.ball is None:
-            return np.zeros((len(t), 0)), None if js is None else np.zeros((len(t), 0, js.shape[-1]))
+            return np.zeros((len(t), 0)), None if js is None else np.zeros((len(t), 0, js.shape[-1])), None
         jp = None if js is None else js[:, -12:].reshape(len(t), 4, 3, -1)
-        return self.ball.rows(t, pts[:, -4:], jp)
+        launch, d_launch_dx = None, None
+        if self.ball.follow is not None:
+            launch, d_launch_dx = self.ball.follow.launch(self.model, self.param, x, js is not None)
+        values, jac, d_row = self.ball.rows(t, pts[:, -4:], jp, launch)
+        return values, jac, None if d_launch_dx is None else d_row @ d_launch_dx
 
     # ------------------------------------------------------------ trajectory
     def trajectory(self, x: np.ndarray) -> JointTrajectory:
@@ -229,7 +236,7 @@ class GridConstraints:
         base = self.n_height
         clear = np.stack([self.side * (pts[:, base + 2 * i, 1] - pts[:, base + 2 * i + 1, 1])
                           for i in range(len(self.pairs))], axis=1) if self.pairs else np.zeros((k_count, 0))
-        ball_v, ball_j = self._ball_block(t, pts, ev.jacobians if gradient else None)
+        ball_v, ball_j, ball_dx = self._ball_block(t, pts, ev.jacobians if gradient else None, x)
         tors_v = torsion_rows(wrench, zmp, None, None)[0] if self.torsion else np.zeros((k_count, 0))
         values = np.hstack([ev.tau_nm, zmp, fz[:, None], heights, clear, tors_v, ball_v])
         jac = None
@@ -248,6 +255,8 @@ class GridConstraints:
                       else np.zeros((k_count, 0, js.shape[-1])))
             js_rows = np.concatenate([js[:, :n], djz, jw[:, 5:6], jh, jc, tors_j, ball_j], axis=1)
             jac = self._x_columns(js_rows, slots) if seeds is not None else self.param.chain(js_rows, t)
+            if ball_dx is not None:  # the follow-through row's launch depends on X directly
+                jac[:, -1] += ball_dx
         return GridValues(t, values, jac, q, qd, qdd, wrench, pts)
 
     def height_relief(self, t: np.ndarray) -> np.ndarray:

@@ -106,6 +106,10 @@ class LimitsSpec:
     torsion_coefficient_m: mu_t (m): the floor's yaw moment on the support sole about the ZMP
         stays within +-mu_t x the normal force (torsional friction; ``planning.torsion_rows``).
         None (default): not limited.
+    follow_through_s: after t_via, the kicking foot's box keeps out of the ball's predicted flight for this
+        long (s; 0, default: off), by ``follow_through_margin_m`` (reached over the first 20 ms):
+        ``planning.ball_rows.FollowThrough``. Needs ``ball_clearance``.
+    follow_through_margin_m: that distance (m).
     """
 
     torque_fraction: float = 1.0
@@ -117,6 +121,8 @@ class LimitsSpec:
     ball_clearance: bool = False
     joint_velocity: bool = True
     torsion_coefficient_m: float | None = None
+    follow_through_s: float = 0.0
+    follow_through_margin_m: float = 0.003
 
     def __post_init__(self) -> None:
         _set(self, "torque_fraction", _finite("limits.torque_fraction", self.torque_fraction, 0.0, 10.0,
@@ -133,6 +139,12 @@ class LimitsSpec:
         if self.torsion_coefficient_m is not None:
             _set(self, "torsion_coefficient_m", _finite("limits.torsion_coefficient_m",
                                                         self.torsion_coefficient_m, 0.0, 1.0, open_lo=True))
+        _set(self, "follow_through_s", _finite("limits.follow_through_s", self.follow_through_s, 0.0, 1.0))
+        _set(self, "follow_through_margin_m", _finite("limits.follow_through_margin_m",
+                                                      self.follow_through_margin_m, 0.0, 0.1))
+        if self.follow_through_s > 0 and not self.ball_clearance:
+            raise InputError("limits.follow_through_s", self.follow_through_s,
+                             "0 unless limits.ball_clearance is true (the rows extend the foot-ball rows)")
 
 
 @dataclass(frozen=True)
