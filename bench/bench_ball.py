@@ -44,9 +44,11 @@ def main() -> None:
     parser.add_argument("--targets", action="store_true", help="run the target cases instead")
     parser.add_argument("--launch-model", default="simulation", help="for --targets: simulation or impulse")
     parser.add_argument("--toe-air", action="store_true", help="for --targets: air kicks with the toe contact")
+    parser.add_argument("--follow-through", type=float, default=0.1,
+                        help="for --targets: limits.follow_through_s of the air kicks (0: off)")
     args = parser.parse_args()
     if args.targets:
-        targets(args.dt, args.cases, args.launch_model, not args.toe_air)
+        targets(args.dt, args.cases, args.launch_model, not args.toe_air, args.follow_through)
         return
     names = args.cases or experiment_names()
     import importlib.util
@@ -117,10 +119,11 @@ TARGETS = [
 ]
 
 
-def _spec(name: str, ball_aware: bool):
+def _spec(name: str, ball_aware: bool, follow_through_s: float = 0.0):
     """The case's spec; air kicks with issue 15's foot (surface contact, no foot point in the ball before
     t_via): with the paper's toe contact the front face touches the ball first and the launch does not
-    follow the impact speed."""
+    follow the impact speed; and, for ``follow_through_s`` > 0, the foot kept out of the ball's predicted
+    flight after t_via (without it the follow-through catches the ball again)."""
     import dataclasses
 
     from drakevia.planning.experiments import experiment_spec
@@ -129,7 +132,8 @@ def _spec(name: str, ball_aware: bool):
     if not ball_aware or spec.impact.kind != "air":
         return spec
     return spec.replace(impact=dataclasses.replace(spec.impact, contact="surface"),
-                        limits=dataclasses.replace(spec.limits, ball_clearance=True))
+                        limits=dataclasses.replace(spec.limits, ball_clearance=True,
+                                                   follow_through_s=follow_through_s))
 
 
 def _goal(kind: str, value, direction: float, centre: np.ndarray):
@@ -166,7 +170,8 @@ def _outcome(kind: str, value, direction: float, trace: dict, report, centre, ra
     return f"{dist:.3f}, {bearing:+.2f}", f"{dist / value - 1:+.1%}, {bearing - direction:+.2f} deg"
 
 
-def targets(dt: float, cases: list[str] | None, launch_model: str = "simulation", ball_aware: bool = True) -> None:
+def targets(dt: float, cases: list[str] | None, launch_model: str = "simulation", ball_aware: bool = True,
+            follow_through_s: float = 0.0) -> None:
     import time
 
     from drakevia.ball.aim import plan_to_goal
@@ -180,14 +185,16 @@ def targets(dt: float, cases: list[str] | None, launch_model: str = "simulation"
     model = load_model()
     settings = SimSettings(time_step_s=dt)
     scene = SceneSpec(goal_distance_m=8.0, obstacle_distance_m=None)
-    print(f"air kicks {'surface contact + ball clearance' if ball_aware else 'toe contact'}, time step {dt * 1e3:g} ms, c_rr {settings.ball_rolling_resistance:g}, launch model {launch_model}")
+    print(f"air kicks {'surface contact + ball clearance' if ball_aware else 'toe contact'}, follow-through "
+          f"{follow_through_s:g} s, time step {dt * 1e3:g} ms, c_rr {settings.ball_rolling_resistance:g}, launch model {launch_model}")
     print("| case | goal | direction (deg) | toe speed (m/s) | predicted | simulated | error | plan (s) |")
     print("|---|---|---|---|---|---|---|---|")
     value: Any
     for name, kind, value, direction in TARGETS:
-        if cases and name not in cases:
+        keys = {name, f"{name}:{kind}", f"{name}:{kind}:{value}:{direction:g}"}
+        if cases and not keys & set(cases):
             continue
-        spec = _spec(name, ball_aware)
+        spec = _spec(name, ball_aware, follow_through_s)
         centre = prepare_problem(spec, model).task.ball_centre_m
         label = f"{kind} {value}"
         wall = time.perf_counter()

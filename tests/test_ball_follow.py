@@ -130,7 +130,7 @@ def test_row_is_the_distance_to_the_predicted_ball(plan_2a):
     q = cons.joint_values(x, t_via + tau)
     expected = np.array([foot_ball_distance(model, cons.ball.box, c, task.ball_radius_m, qk,
                                             with_gradient=False)[0][0] for c, qk in zip(centres, q)])
-    expected -= 0.003 * np.minimum(tau / FOLLOW_RAMP_S, 1.0)
+    expected -= 0.001 * np.minimum(tau / FOLLOW_RAMP_S, 1.0)
     np.testing.assert_allclose(values[1:-1], expected, atol=1e-7)
     assert values[0] == 1.0 and values[-1] == 1.0  # off before t_via and after the window
 
@@ -169,7 +169,7 @@ def test_plan_keeps_out_of_the_predicted_ball_on_a_dense_grid(plan_2a):
 @pytest.mark.slow
 def test_simulated_foot_touches_the_ball_once(plan_2a):
     """In Drake the 2-a kick with the follow-through rows touches the ball in one episode (without them,
-    the foot caught it again 75 ms later)."""
+    the foot caught it again 55-83 ms later)."""
     from drakevia.sim.run import simulate
     from drakevia.sim.scene import SceneSpec
 
@@ -179,4 +179,6 @@ def test_simulated_foot_touches_the_ball_once(plan_2a):
     touching = np.linalg.norm(trace["ball_robot_f"], axis=1) > 0
     starts = np.flatnonzero(touching[1:] & ~touching[:-1]) + 1
     assert len(starts) == 1, trace["t"][starts]
-    assert abs(trace["t"][starts[0]] - plan_2a.t_via[0]) <= 3e-3
+    # The first contact-force step: a step or two after the surfaces meet, and late by the swing sole's
+    # floor strike at 0.785 s of this plan without swing clearance (test_ball_planning).
+    assert abs(trace["t"][starts[0]] - plan_2a.t_via[0]) <= 4e-3

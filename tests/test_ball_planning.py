@@ -164,18 +164,24 @@ def test_spec_fields_are_validated():
     assert spec.impact.direction_deg == -20 and KickSpec.from_dict(spec.to_dict()) == spec
 
 
-@pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="measured 1.25 ms late (1 ms step; 1.9 ms at 0.25 ms): the simulated servos (PD 300 N m/rad, "
-    "6 N m s/rad on every joint, plus the plan's torques) lag the plan by 1.3 ms along the toe's "
-    "velocity (2.7 mm at 2.4 m/s), the support sole still (0.06 mm); the delay equals that lag. "
-    "Kicking-leg gains x4 alone: 0.96 ms; all gains x4: 0.46 ms (the test below). Before the foot-ball "
-    "rows: 5 ms early",
-)
-def test_simulated_air_kick_first_touch_within_1ms_of_t_via(plan_2a):
-    """Issue 15's acceptance on 2-a: in Drake the foot first touches the ball within 1 ms of t_via
-    (the box-sphere distance on the simulated states)."""
+@pytest.fixture(scope="module")
+def plan_2a_clear():
+    """2-a ball-aware with 1 mm of swing clearance over a 0.4 s ramp. (5 mm cannot hold on 2-a: its impact
+    pose, pinned by the impact equalities, puts the sole's front corners 1.8 mm above the floor.)"""
+    from drakevia.planning.experiments import experiment_spec
+    from drakevia.planning.pipeline import plan
+
+    spec = ball_aware(experiment_spec("2-a"))
+    return plan(spec.replace(limits=dataclasses.replace(spec.limits, foot_clearance_m=0.001,
+                                                        clearance_ramp_s=0.4)))
+
+
+def _first_touch(plan, **patches):
+    """(simulated first touch - t_via in s, the kicking foot's floor contacts before t_via as (t, N))."""
+    import contextlib
+    from unittest import mock
+
+    import drakevia.sim.diagram as diagram
     from drakevia.ball.measure import simulated_first_touch
     from drakevia.model.loading import load_model
     from drakevia.sim.run import simulate
@@ -183,37 +189,45 @@ def test_simulated_air_kick_first_touch_within_1ms_of_t_via(plan_2a):
 
     settings = SimSettings()
     trace: dict = {}
-    simulate(plan_2a, with_obstacle=False, settings=settings, duration_s=plan_2a.t_via[0] + 0.02, trace=trace)
-    touch = simulated_first_touch(plan_2a, trace, settings, load_model())
-    assert touch is not None and abs(touch - plan_2a.t_via[0]) <= 1e-3
+    with mock.patch.multiple(diagram, **patches) if patches else contextlib.nullcontext():
+        simulate(plan, with_obstacle=False, settings=settings, duration_s=plan.t_via[0] + 0.02, trace=trace)
+        touch = simulated_first_touch(plan, trace, settings, load_model())
+    assert touch is not None
+    t, f = trace["t"], trace["kick_floor_fz"]
+    swing = [(float(tk), float(fk)) for tk, fk in zip(t, f) if 0.3 < tk < plan.t_via[0] and fk > 0]
+    return touch - plan.t_via[0], swing
 
 
 @pytest.mark.slow
-def test_first_touch_delay_is_the_servo_lag(plan_2a):
-    """The explanation of the xfail above: with every servo 4x stiffer (1200 N m/rad, 24 N m s/rad) the
-    simulated first touch of 2-a comes within 1 ms of t_via (measured 0.46 ms), and at the default gains
-    the delay equals the toe's tracking lag along its velocity just before the impact (within 0.2 ms)."""
-    from drakevia.ball.measure import simulated_first_touch
-    from drakevia.model.loading import load_model
-    from drakevia.sim.run import simulate
-    from drakevia.sim.settings import SimSettings
+def test_simulated_air_kick_first_touch_within_1ms_of_t_via(plan_2a_clear):
+    """Issue 15's acceptance on 2-a: in Drake the foot first touches the ball within 1 ms of t_via (the
+    box-sphere distance on the simulated states; measured -0.07 ms), the swing sole clear of the floor
+    before it (bench/bench_contact.py: all twelve cases within 0.11 ms)."""
+    delay, swing = _first_touch(plan_2a_clear)
+    assert abs(delay) <= 1e-3 and not swing
 
-    model = load_model()
-    t_via = plan_2a.t_via[0]
-    delays = {}
-    for label, settings in (("default", SimSettings()),
-                            ("stiff", SimSettings(kp_nm_rad=1200.0, kd_nm_s_rad=24.0, kick_kp_nm_rad=1200.0,
-                                                  kick_kd_nm_s_rad=24.0))):
-        trace: dict = {}
-        simulate(plan_2a, with_obstacle=False, settings=settings, duration_s=t_via + 0.02, trace=trace)
-        touch = simulated_first_touch(plan_2a, trace, settings, model)
-        assert touch is not None
-        k = int(np.searchsorted(trace["t"], t_via - 0.002))
-        q_plan = plan_2a.trajectory().value(np.array([trace["t"][k]]))[0]
-        toe_plan = model.frame_pose(model.config.kicking_toe_frame, q_plan)[0]
-        v = trace["toe_v"][k]
-        lag = -float((trace["toe_p"][k] - toe_plan) @ v) / float(v @ v)
-        delays[label] = (touch - t_via, lag)
-    delay, lag = delays["default"]
-    assert delay == pytest.approx(lag, abs=2e-4) and delay > 1e-3
-    assert abs(delays["stiff"][0]) <= 1e-3
+
+@pytest.mark.slow
+def test_late_first_touch_was_the_swing_sole_striking_the_floor(plan_2a):
+    """The cause of the 1.25 ms late touch of the plan without swing clearance (it was put down to servo
+    lag): its sole corners graze the floor at 0.785 s (planned height 0.00 mm, the clearance limit 0
+    active), the simulated foot strikes it (about 78 N for 4 ms) and arrives late; with the kicking sole's
+    floor contact removed, the same plan touches on time. (Neither the effort limits, 1.14 ms without
+    them, nor the references' step timing, 1.15 ms, are the cause: bench_contact.py --diagnose 2-a.)"""
+    import drakevia.sim.diagram as diagram
+
+    delay, swing = _first_touch(plan_2a)
+    assert delay > 1e-3 and swing and max(fz for _, fz in swing) > 10.0
+    assert all(abs(tk - 0.786) < 0.01 for tk, _ in swing)
+    real = diagram._filter_collisions
+
+    def no_swing_floor(plant, scene_graph, robot, plan_, config, geometry):
+        from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
+
+        real(plant, scene_graph, robot, plan_, config, geometry)
+        kicking = list(geometry["sole_points"] & geometry["kicking_foot"])
+        scene_graph.collision_filter_manager().Apply(CollisionFilterDeclaration().ExcludeBetween(
+            GeometrySet(kicking), GeometrySet(list(geometry["floor"]))))
+
+    delay, swing = _first_touch(plan_2a, _filter_collisions=no_swing_floor)
+    assert abs(delay) <= 2e-4 and not swing

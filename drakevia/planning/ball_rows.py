@@ -44,10 +44,11 @@ OFF_M = 1.0
 #: t_via the foot touches the ball, and the two separate at the restitution's rate.
 FOLLOW_RAMP_S = 0.02
 
-#: The share of the impulse model's launch speed the follow-through rows assume: the model predicts the
-#: simulated speed within 10% (issue 15's acceptance, ``bench/bench_ball.py``), and a slower ball is the
-#: one the chasing foot reaches first.
-SPEED_SHARE = 0.9
+#: The share of the impulse model's launch velocity the follow-through rows assume (a slower ball is the
+#: one the chasing foot reaches first). 1: measured on 2-a, 0.9 with a 3 mm margin made the strongest
+#: air kick 24% slower (toe 1.61 against 2.10 m/s: the 0.3 m landing out of reach), while the model's own
+#: launch with 1 mm keeps the Drake kick to one foot-ball contact.
+SPEED_SHARE = 1.0
 
 
 @dataclass(frozen=True)
@@ -67,8 +68,9 @@ class FollowThrough:
     taken at the first impact posture evaluated and held: the initial guess's IK pose for Eq. 9,
     the original plan's for Eq. 10 (the impact equalities pin the kicking foot's pose, but the
     body's differs: on 2-a the guess's m_eff along n is 1.00 kg, the plan's 0.78 kg, which is 1.3%
-    of the launch speed and 1.9 mm at the row's tightest point, inside the margin). SPEED_SHARE
-    (0.9) covers the model's 10% accuracy: a slower ball is the one the chasing foot reaches first.
+    of the launch speed and 1.9 mm at the row's tightest point, more than the margin). SPEED_SHARE
+    (default 1) may shrink the launch for a safety factor (a slower ball is the one the chasing
+    foot reaches first).
     Then b(t) = c + v_L tau + a tau^2 / 2, tau = t - t_via, a = -g e_z (air kick) or the sliding
     friction's -mu g along the launch (ground kick: the most the rolling ball slows). The row is
     phi(b(t)) - R - margin min(1, tau / FOLLOW_RAMP_S) >= 0 (phi the box distance). Not modelled:
