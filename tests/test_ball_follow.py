@@ -130,7 +130,7 @@ def test_row_is_the_distance_to_the_predicted_ball(plan_2a):
     q = cons.joint_values(x, t_via + tau)
     expected = np.array([foot_ball_distance(model, cons.ball.box, c, task.ball_radius_m, qk,
                                             with_gradient=False)[0][0] for c, qk in zip(centres, q)])
-    expected -= 0.001 * np.minimum(tau / FOLLOW_RAMP_S, 1.0)
+    expected -= 0.003 * np.minimum(tau / FOLLOW_RAMP_S, 1.0)
     np.testing.assert_allclose(values[1:-1], expected, atol=1e-7)
     assert values[0] == 1.0 and values[-1] == 1.0  # off before t_via and after the window
 

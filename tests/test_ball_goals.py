@@ -292,6 +292,33 @@ def test_target_is_reached_in_simulation(case, distance, direction):
 
 
 @pytest.mark.slow
+def test_air_kick_with_follow_through_lands_on_target():
+    """2-a (surface contact, foot-ball rows) to a landing 0.3 m ahead failed while the follow-through caught
+    the ball again; with ``limits.follow_through_s`` (0.1 s, 3 mm) the foot touches the ball once and the
+    simulated ball lands within 5% of 0.3 m and 3 deg of straight ahead (measured -1.9%, -1.1 deg)."""
+    from drakevia.ball.aim import plan_to_target
+    from drakevia.ball.measure import simulated_end
+    from drakevia.model.loading import load_model
+    from drakevia.planning.experiments import experiment_spec
+    from drakevia.planning.problem import prepare_problem
+
+    model = load_model()
+    spec = _ball_aware(experiment_spec("2-a"))
+    spec = spec.replace(limits=dataclasses.replace(spec.limits, follow_through_s=0.1))
+    centre = prepare_problem(spec, model).task.ball_centre_m
+    aimed = plan_to_target(spec, centre[:2] + np.array([0.3, 0.0]), model=model)
+    report, trace = _simulate(aimed.plan, 1.0)
+    touching = np.linalg.norm(trace["ball_robot_f"], axis=1) > 0
+    starts = trace["t"][1:][touching[1:] & ~touching[:-1]]
+    ends = trace["t"][:-1][touching[:-1] & ~touching[1:]]
+    assert len(starts) == 1, (starts, ends, aimed.scale)  # one foot-ball contact: no second touch
+    end = simulated_end(trace, "air", spec.ball.radius, float(report.impact["contact_end_s"]))
+    d = end[:2] - centre[:2]
+    assert np.linalg.norm(d) == pytest.approx(0.3, rel=0.05)
+    assert abs(math.degrees(math.atan2(d[1], d[0]))) <= 3.0
+
+
+@pytest.mark.slow
 def test_launch_speed_and_direction_in_simulation():
     """ball.launch {1.0 m/s, +10 deg} on 1-a: the simulated ball leaves the foot at that speed (3%) and
     direction (3 deg)."""

@@ -45,9 +45,9 @@ OFF_M = 1.0
 FOLLOW_RAMP_S = 0.02
 
 #: The share of the impulse model's launch velocity the follow-through rows assume (a slower ball is the
-#: one the chasing foot reaches first). 1: measured on 2-a, 0.9 with a 3 mm margin made the strongest
-#: air kick 24% slower (toe 1.61 against 2.10 m/s: the 0.3 m landing out of reach), while the model's own
-#: launch with 1 mm keeps the Drake kick to one foot-ball contact.
+#: one the chasing foot reaches first). 1: measured on 2-a, 0.9 made the strongest air kick 24% slower
+#: (toe 1.61 against 2.10 m/s with a 1 mm margin: the 0.3 m landing out of reach), while the model's own
+#: launch with the 3 mm margin keeps the Drake kick aimed at 0.3 m to one foot-ball contact (1 mm: two).
 SPEED_SHARE = 1.0
 
 
@@ -68,7 +68,7 @@ class FollowThrough:
     taken at the first impact posture evaluated and held: the initial guess's IK pose for Eq. 9,
     the original plan's for Eq. 10 (the impact equalities pin the kicking foot's pose, but the
     body's differs: on 2-a the guess's m_eff along n is 1.00 kg, the plan's 0.78 kg, which is 1.3%
-    of the launch speed and 1.9 mm at the row's tightest point, more than the margin). SPEED_SHARE
+    of the launch speed and 1.9 mm at the row's tightest point). SPEED_SHARE
     (default 1) may shrink the launch for a safety factor (a slower ball is the one the chasing
     foot reaches first).
     Then b(t) = c + v_L tau + a tau^2 / 2, tau = t - t_via, a = -g e_z (air kick) or the sliding

@@ -107,7 +107,7 @@ class LimitsSpec:
         stays within +-mu_t x the normal force (torsional friction; ``planning.torsion_rows``).
         None (default): not limited.
     follow_through_s: after t_via, the kicking foot's box keeps out of the ball's predicted flight for this
-        long (s; 0, default: off), by ``follow_through_margin_m`` (1 mm, reached over the first 20 ms):
+        long (s; 0, default: off), by ``follow_through_margin_m`` (3 mm, reached over the first 20 ms):
         ``planning.ball_rows.FollowThrough``. Needs ``ball_clearance``.
     follow_through_margin_m: that distance (m).
     """
@@ -122,7 +122,7 @@ class LimitsSpec:
     joint_velocity: bool = True
     torsion_coefficient_m: float | None = None
     follow_through_s: float = 0.0
-    follow_through_margin_m: float = 0.001
+    follow_through_margin_m: float = 0.003
 
     def __post_init__(self) -> None:
         _set(self, "torque_fraction", _finite("limits.torque_fraction", self.torque_fraction, 0.0, 10.0,
