@@ -137,8 +137,9 @@ def plan_to_goal(spec, goal: Goal, settings=None, model=None, tolerance: float =
         raise UnreachableError(
             f"{_FIELDS[goal.kind]}: the kick's ball did not follow its impact speed ({max_iterations} "
             f"re-plans, measure off by {ratio - 1:+.1%}): the simulated foot meets the ball otherwise than "
-            "planned (the follow-through catching the ball again after t_via, or a toe-contact air kick's "
-            "front face first: impact.contact: surface with limits.ball_clearance avoids the latter)")
+            "planned (the follow-through catching the ball again after t_via: limits.follow_through_s "
+            "avoids it; or a toe-contact air kick's front face first: impact.contact: surface with "
+            "limits.ball_clearance avoids that)")
     obstacle = spec.ball.obstacle
     if obstacle is not None and goal.kind != "clear":
         top = path.height_at_m(centre, obstacle.distance_m, radius)
