@@ -9,7 +9,7 @@ import pytest
 
 from drakevia.model.loading import load_model
 from drakevia.planning.pipeline import plan
-from drakevia.planning.spec import BallSpec, ImpactSpec, KickSpec
+from drakevia.planning.spec import BallSpec, ImpactSpec, KickSpec, LimitsSpec
 
 ROOT = Path(__file__).resolve().parents[1]
 MINIBOT = ROOT / "tests" / "models" / "minibot_robot.yaml"
@@ -28,9 +28,12 @@ def test_minibot_urdf_is_up_to_date():
 @pytest.mark.parametrize("kind", ["ground", "air"])
 def test_minibot_kicks_with_its_left_foot(kind):
     model = load_model(MINIBOT)
+    # The minibot's feet have no collision geometry: the paper's toe contact, said explicitly
+    # (the default surface contact needs the foot's collision box).
     impact = ImpactSpec(kind=kind, foot_angle_deg=0 if kind == "ground" else 30,
-                        contact_angle_deg=0 if kind == "ground" else 30)
-    spec = KickSpec(robot=str(MINIBOT), ball=BallSpec(distance_m=0.08, height_m=0.04), impact=impact)
+                        contact_angle_deg=0 if kind == "ground" else 30, contact="toe")
+    spec = KickSpec(robot=str(MINIBOT), ball=BallSpec(distance_m=0.08, height_m=0.04), impact=impact,
+                    limits=LimitsSpec(ball_clearance=False))
     result = plan(spec, model)
     assert result.success
     assert result.joint_names[0].startswith("l_") and result.toe_frame == "l_tip"

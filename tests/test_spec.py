@@ -54,6 +54,9 @@ def test_the_papers_experiments():
     ({"ball": {"colour": "red"}}, "ball.colour"),
     ({"impact_index": 3}, "impact_index"),
     ({"start_q_rad": [0.0, math.inf]}, "start_q_rad[1]"),
+    ({"limits": {"impact_clearance_s": -0.1}}, "limits.impact_clearance_s"),
+    ({"limits": {"foot_clearance_m": "high"}}, "limits.foot_clearance_m"),
+    ({"impact": {"contact": "heel"}}, "impact.contact"),
 ])
 def test_bad_fields_are_named(data, field):
     with pytest.raises(InputError) as info:
@@ -67,3 +70,39 @@ def test_wrong_joint_count_is_named():
 
     with pytest.raises(InputError, match=r"start_q_rad .* 13 joint angles"):
         plan(KickSpec(start_q_rad=(0.0,) * 5, end_q_rad=(0.0,) * 5))
+
+
+def test_the_real_foot_is_the_default_and_the_papers_is_one_switch_away():
+    """Issue 15: the foot's box meets the ball with its surface normal, keeps out of the ball before
+    t_via, and the swing sole keeps 5 mm off the floor; ``foot="paper"`` is the paper's toe point."""
+    from drakevia.planning.spec import FOOT_MODELS, with_foot
+
+    for spec in (KickSpec(), experiment_spec("2-a")):
+        assert spec.impact.contact == "surface" and spec.limits.ball_clearance
+        assert spec.limits.foot_clearance_m == pytest.approx(0.005)
+        assert spec.limits.impact_clearance_s > 0 and spec.limits.clearance_ramp_s == pytest.approx(0.2)
+    paper = experiment_spec("2-a", foot="paper")
+    assert paper.impact.contact == "toe" and not paper.limits.ball_clearance
+    assert paper.limits.foot_clearance_m == 0.0
+    # only the foot model changes: the ball, the posture, the other limits are the experiment's
+    assert paper.replace(impact=experiment_spec("2-a").impact, limits=experiment_spec("2-a").limits) \
+        == experiment_spec("2-a")
+    assert with_foot(paper, "real") == experiment_spec("2-a")
+    assert FOOT_MODELS == ("real", "paper")
+    with pytest.raises(InputError) as info:
+        experiment_spec("1-a", foot="toe")
+    assert info.value.field == "foot" and "'real', 'paper'" in str(info.value)
+
+
+def test_paper_foot_switch_is_validated_on_the_command_line(tmp_path):
+    import subprocess
+    import sys
+
+    config = tmp_path / "kick.yaml"
+    config.write_text("{}\n")
+    proc = subprocess.run([sys.executable, "-m", "drakevia", "plan", "--config", str(config), "--paper-foot",
+                           "--out", str(tmp_path / "out")], capture_output=True, text=True, check=False,
+                          timeout=300)
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.strip().splitlines()[0].startswith("drakevia: error: --paper-foot = True")
+    assert "Traceback" not in proc.stderr and not (tmp_path / "out").exists()

@@ -91,7 +91,8 @@ def kicking_sole_box(model) -> SoleBox:
     if len(boxes) != 1:
         raise ModelError(
             f"the kicking foot body {sole.body().name()!r} has {len(boxes)} collision boxes; "
-            "the foot-ball distance needs exactly one"
+            "the foot-ball distance needs exactly one (impact.contact: surface and limits.ball_clearance, "
+            "the defaults); for a foot without one set impact.contact: toe and limits.ball_clearance: false"
         )
     X_FG, shape = boxes[0]
     if not np.allclose(X_FG.rotation().matrix(), np.eye(3), atol=1e-9):

@@ -108,52 +108,57 @@ def joint_models(seg_coef: np.ndarray, breaks: np.ndarray, t_lo: np.ndarray, t_h
 
 def relief_breaks(cons: GridConstraints) -> np.ndarray:
     """Times where the foot-height rows' relief (``GridConstraints.height_relief``) changes polynomial."""
-    lim = cons.limits
-    if lim.foot_clearance_m == 0.0:
-        return np.zeros(0)
-    ramp = min(lim.clearance_ramp_s, 0.5 * cons.tf)
-    return np.array([ramp, cons.tf - ramp])
+    ramps = cons.relief_ramps()
+    return (np.unique([t for a, d, length, rest in ramps for t in (a - d * rest, a, a + d * length)])
+            if ramps else np.zeros(0))
 
 
 def relief_models(cons: GridConstraints, t_lo: np.ndarray, t_hi: np.ndarray, degree: int) -> TM | None:
-    """(K,) models of the relief c (1 - S(u)), u = clip(min(t, tf - t) / ramp, 0, 1), S the septic
-    smoothstep, over intervals that do not straddle ``relief_breaks`` (None when c = 0).
+    """(K,) models of the relief c (1 - S(u)), u = direction (t - anchor) / length on each ramp of
+    ``cons.relief_ramps()`` (``drakevia.planning.clearance``), S the septic smoothstep, and c on
+    its rest, over intervals that do not straddle ``relief_breaks`` (None when c = 0).
 
-    On each piece the relief is a polynomial of degree 7 in t (0 in the middle), so its
+    On a ramp the relief is a polynomial of degree 7 in t (0 between the ramps), so its
     model is exact up to the truncated terms, which go to the remainder. An interval that
     straddles a break (never made by ``certify``) gets the relief's range as a constant model
-    (the relief decreases in u and u is concave in t, so its maximum is at an end).
+    (no ramp's anchor, where the relief peaks, is inside such an interval: its maximum is at an
+    end, and its minimum at least 0).
     """
     c = cons.limits.foot_clearance_m
-    if c == 0.0:
+    ramps = cons.relief_ramps()
+    if c == 0.0 or not ramps:
         return None
-    tf = cons.tf
-    ramp = min(cons.limits.clearance_ramp_s, 0.5 * tf)
     p = c * np.array([1.0, 0, 0, 0, -35.0, 84.0, -70.0, 20.0])  # c (1 - S(u)) in powers of u
     mid, half = 0.5 * (t_lo + t_hi), 0.5 * (t_hi - t_lo)
-    left, right = t_hi <= ramp, t_lo >= tf - ramp
-    um = np.where(left, mid / ramp, (tf - mid) / ramp)
-    wu = (half / ramp) * (1 + 8 * ROUND) + 8 * ROUND
-    L = len(p)
+    L, keep = len(p), degree + 1
     binom = np.array([[float(math.comb(i, k)) if i >= k else 0.0 for i in range(L)] for k in range(L)])
-    powers = um[:, None, None] ** np.maximum(np.arange(L)[None, None, :] - np.arange(L)[None, :, None], 0)
-    b = np.einsum("kli,i->lk", binom[None] * powers * (wu[:, None] ** np.arange(L))[:, :, None], p)
-    b = b * np.where(left, 1.0, -1.0)[None, :] ** np.arange(L)[:, None]  # right piece: u = um - wu tau
-    absum = (np.abs(p)[None, :] * ((np.abs(um) + wu)[:, None] ** np.arange(L))).sum(-1)
-    keep = degree + 1
-    coef = np.zeros((keep, len(t_lo)))
-    coef[:keep] = b[:keep]
-    r = np.abs(b[keep:]).sum(0) + 4 * ROUND * absum
-    piece = left | right
-    r = np.where(piece, r, 4 * ROUND * c)  # the middle: 0, up to the float noise of evaluating c (1 - S(1))
-    coef[:, ~piece] = 0.0  # (straddling intervals: the constant model below)
-    odd = ~piece & ~((t_lo >= ramp) & (t_hi <= tf - ramp))
+    coef, r = np.zeros((keep, len(t_lo))), np.full(len(t_lo), 4 * ROUND * c)  # between ramps: 0 (+ noise)
+    covered = np.zeros(len(t_lo), bool)
+    for anchor, direction, length, rest in ramps:
+        lo, hi = sorted((anchor, anchor - direction * rest))
+        resting = (t_lo >= lo) & (t_hi <= hi) & ~covered & (rest > 0)
+        coef[0, resting], r[resting] = c, 4 * ROUND * c  # the rest: the constant c
+        covered |= resting
+        lo, hi = sorted((anchor, anchor + direction * length))
+        piece = (t_lo >= lo) & (t_hi <= hi) & ~covered
+        if not piece.any():
+            continue
+        covered |= piece
+        um = direction * (mid[piece] - anchor) / length  # u = um + direction wu tau
+        wu = (half[piece] / length) * (1 + 8 * ROUND) + 8 * ROUND
+        powers = um[:, None, None] ** np.maximum(np.arange(L)[None, None, :] - np.arange(L)[None, :, None], 0)
+        b = np.einsum("kli,i->lk", binom[None] * powers * (wu[:, None] ** np.arange(L))[:, :, None], p)
+        b = b * direction ** np.arange(L)[:, None]
+        absum = (np.abs(p)[None, :] * ((np.abs(um) + wu)[:, None] ** np.arange(L))).sum(-1)
+        coef[:, piece] = b[:keep]
+        r[piece] = np.abs(b[keep:]).sum(0) + 4 * ROUND * absum
+    breaks = relief_breaks(cons)
+    odd = ~covered & np.array([bool(np.any((breaks > a) & (breaks < b))) for a, b in zip(t_lo, t_hi)])
     if odd.any():
-        ends = np.stack([cons.height_relief(t_lo[odd]), cons.height_relief(t_hi[odd])])
-        low = cons.height_relief(np.clip(0.5 * tf, t_lo[odd], t_hi[odd]))
-        top = ends.max(0)
-        coef[0, odd] = 0.5 * (low + top)
-        r[odd] = (0.5 * (top - low) + 4 * ROUND * c) * (1 + ROUND)
+        top = np.stack([cons.height_relief(t_lo[odd]), cons.height_relief(t_hi[odd])]).max(0)
+        coef[:, odd] = 0.0
+        coef[0, odd] = 0.5 * top
+        r[odd] = (0.5 * top + 4 * ROUND * c) * (1 + ROUND)
     return TM(coef, r)
 
 

@@ -24,13 +24,16 @@ def _spec_from_args(args: argparse.Namespace) -> KickSpec:
 
     if args.config and args.experiment:
         raise InputError("experiment", args.experiment, "either a Table 1 case or --config FILE, not both")
+    if args.config and getattr(args, "paper_foot", False):
+        raise InputError("--paper-foot", True, "a Table 1 case (a --config spec sets impact.contact, "
+                         "limits.ball_clearance and limits.foot_clearance_m itself)")
     if args.config:
         spec = KickSpec.load(args.config)
     elif args.experiment:
         if is_replan(args.experiment):
             raise InputError("experiment", args.experiment,
                              "a Table 1 case (use 'drakevia replan' for re-plans)")
-        spec = experiment_spec(args.experiment)
+        spec = experiment_spec(args.experiment, foot="paper" if getattr(args, "paper_foot", False) else "real")
     else:
         raise InputError("experiment", None, "a Table 1 case such as 1-a, or --config FILE")
     if getattr(args, "robot", None):
@@ -220,7 +223,8 @@ def _replan_at(args: argparse.Namespace, original: KickPlan, scale: float | None
 def _cmd_table1(args: argparse.Namespace) -> int:
     from drakevia.planning.table import run_table
 
-    table, ok = run_table(check_output_dir(args.out), solver=args.solver, sip=args.sip)
+    table, ok = run_table(check_output_dir(args.out), solver=args.solver, sip=args.sip,
+                          foot="paper" if args.paper_foot else "real")
     print(table)
     print(f"wrote {Path(args.out) / 'table1.md'} and one JSON per case")
     return 0 if ok else 1
@@ -286,6 +290,8 @@ def add_commands(sub: Any, common: argparse.ArgumentParser) -> None:
     p.add_argument("--solver", choices=("snopt", "ipopt"))
     p.add_argument("--sip", choices=("adaptive", "fixed"))
     p.add_argument("--html", help="also export the motion as a self-contained Meshcat HTML file")
+    p.add_argument("--paper-foot", action="store_true",
+                   help="with a Table 1 case: the paper's foot model (toe point, no foot-ball or floor clearance)")
     p.add_argument("--param", choices=("viapoint", "bspline"), default="viapoint",
                    help="trajectory parameterisation (default: the paper's via-points)")
     p.add_argument("--control-points", type=whole(4, 60), default=10,
@@ -310,6 +316,8 @@ def add_commands(sub: Any, common: argparse.ArgumentParser) -> None:
     p.add_argument("--out", default="out")
     p.add_argument("--solver", choices=("snopt", "ipopt"), default="snopt")
     p.add_argument("--sip", choices=("adaptive", "fixed"), default="adaptive")
+    p.add_argument("--paper-foot", action="store_true",
+                   help="the paper's foot model (toe point, no foot-ball or floor clearance) for comparison")
     p.set_defaults(func=_cmd_table1)
     p = sub.add_parser("check", help="re-verify a saved plan's constraints on a fine grid", parents=[common])
     p.add_argument("plan")

@@ -29,6 +29,7 @@ from drakevia.model.config import SoleRectangle
 from drakevia.model.drake_dynamics import GridEvaluation
 from drakevia.model.humanoid import GRAVITY_M_S2, HumanoidModel, zmp_from_wrench
 from drakevia.planning.ball_rows import BallClearance
+from drakevia.planning.clearance import relief, relief_ramps
 from drakevia.planning.maps_memo import memoise_maps
 from drakevia.planning.refine import refine_maxima
 from drakevia.planning.spec import LimitsSpec
@@ -250,22 +251,20 @@ class GridConstraints:
             jac = self._x_columns(js_rows, slots) if seeds is not None else self.param.chain(js_rows, t)
         return GridValues(t, values, jac, q, qd, qdd, wrench, pts)
 
+    def relief_ramps(self) -> list[tuple[float, float, float, float]]:
+        """The foot-height rows' ramps (lift-off, touch-down, the impact): ``planning.clearance``."""
+        return relief_ramps(self.limits, self.tf, getattr(self.param, "impact_time_s", None))
+
     def height_relief(self, t: np.ndarray) -> np.ndarray:
         """(K,) what the foot-height rows add to the height: clearance x (1 - ramp(t)).
 
         The rows then read height + relief >= clearance: height >= 0 where the sole
-        stands on the floor (t = 0 and tf), height >= clearance between the ramps. The
-        ramp is the C3 septic smoothstep over ``limits.clearance_ramp_s`` at each end
-        (never longer than half the motion). It starts as u^4, one order above the
-        sole's own lift-off (from rest, heights grow as t^3), so the rows are not
-        degenerate at the ends. It depends on t only, so d/dX is unchanged.
+        stands on the floor (its rests after 0 and before tf) and where the ball sets the foot's
+        height (t_via, with ``limits.impact_clearance_s``), height >= clearance away from them. The ramps are
+        C3 septic smoothsteps (``drakevia.planning.clearance``). It depends on t only, so
+        d/dX is unchanged.
         """
-        c = self.limits.foot_clearance_m
-        if c == 0.0:
-            return np.zeros(len(t))
-        ramp = min(self.limits.clearance_ramp_s, 0.5 * self.tf)
-        u = np.clip(np.minimum(np.asarray(t, float), self.tf - np.asarray(t, float)) / ramp, 0.0, 1.0)
-        return c * (1.0 - u ** 4 * (35.0 - 84.0 * u + 70.0 * u ** 2 - 20.0 * u ** 3))
+        return relief(self.limits.foot_clearance_m, self.relief_ramps(), t)
 
     def slack(self, values: np.ndarray) -> np.ndarray:
         """(K, r) signed distance outside [lb, ub] in each row's unit: > 0 violated, < 0 inside."""

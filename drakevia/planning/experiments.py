@@ -16,7 +16,7 @@ from typing import Any
 import yaml
 
 from drakevia.errors import InputError
-from drakevia.planning.spec import BallSpec, ImpactSpec, KickSpec, LimitsSpec
+from drakevia.planning.spec import BallSpec, ImpactSpec, KickSpec, LimitsSpec, with_foot
 
 __all__ = ["Replan", "experiment_names", "experiment_spec", "paper_row", "replan_case", "is_replan"]
 
@@ -58,8 +58,13 @@ def paper_row(name: str) -> dict[str, Any]:
     return dict(row)
 
 
-def experiment_spec(name: str, **overrides: Any) -> KickSpec:
-    """The KickSpec of a Table 1 experiment; ``overrides`` replace top-level fields."""
+def experiment_spec(name: str, foot: str = "real", **overrides: Any) -> KickSpec:
+    """The KickSpec of a Table 1 experiment; ``overrides`` replace top-level fields.
+
+    ``foot``: "real" (the default: the foot's collision box against the ball, no early contact,
+    5 mm swing clearance) or "paper" (the paper's toe point and no clearance, which is what the
+    paper's Tables 1 and 2 report; ``drakevia.planning.spec.with_foot``).
+    """
     table = _table()
     if name not in table["experiments"]:
         if name in table["replanning"]:
@@ -75,6 +80,7 @@ def experiment_spec(name: str, **overrides: Any) -> KickSpec:
         # every joint, but that is the URDF generator's placeholder, not the data sheet's.
         limits=LimitsSpec(joint_velocity=False),
         experiment=name)
+    spec = with_foot(spec, foot)
     return spec.replace(**overrides) if overrides else spec
 
 

@@ -20,14 +20,16 @@ from drakevia.planning.ball_spec import BallLaunch, BallObstacle, BallSpec, Ball
 from drakevia.planning.documents import read_document, resolve_robot
 from drakevia.planning.solve_spec import MAX_SAMPLES, SipSpec, SolverSpec
 
-__all__ = ["MAX_SAMPLES", "BallLaunch", "BallObstacle", "BallSpec", "BallTarget", "ImpactSpec",
-           "KickSpec", "LimitsSpec", "SipSpec", "SolverSpec", "read_document"]
+__all__ = ["FOOT_MODELS", "MAX_SAMPLES", "BallLaunch", "BallObstacle", "BallSpec", "BallTarget", "ImpactSpec",
+           "KickSpec", "LimitsSpec", "SipSpec", "SolverSpec", "read_document", "with_foot"]
 
 
 KICKS = ("ground", "air")
 CONTACTS = ("surface", "toe")
 OBJECTIVES = ("toe", "ball_speed")
 MAX_VIA_POINTS = 20
+#: The foot models of ``with_foot``: the real foot (the defaults) and the paper's toe point.
+FOOT_MODELS = ("real", "paper")
 
 
 _set = _c.set_field
@@ -54,10 +56,11 @@ class ImpactSpec:
     direction_deg: psi, the kick direction (yaw in the ground plane, + = to the left):
         it turns the foot's posture, the contact normal and the velocity axes
         (V_x forward along psi, V_y across it).
-    contact: "toe" (the paper's toe point, whatever else of the foot touches the ball
-        first; the default, which Tables 1 and 2 reproduce) or "surface" (the point of the
-        foot's collision box whose surface normal is the ball's normal at the contact meets
-        the ball there; with ``limits.ball_clearance`` no part of the foot touches earlier).
+    contact: "surface" (the default: the point of the foot's collision box whose surface
+        normal is the ball's normal at the contact meets the ball there; with
+        ``limits.ball_clearance`` no part of the foot touches earlier) or "toe" (the paper's
+        toe point, whatever else of the foot touches the ball first; ``foot: paper`` of
+        ``experiment_spec`` and ``drakevia table1 --paper-foot``, for comparison with the paper).
     objective: "toe" (the paper's: V_x, or 2 V_x V_z / g, of the toe; the default) or "ball_speed"
         (the same measures of the ball's launch from the impulse model, ``drakevia.ball.objective``).
     """
@@ -66,7 +69,7 @@ class ImpactSpec:
     foot_angle_deg: float = 0.0
     contact_angle_deg: float = 0.0
     direction_deg: float = 0.0
-    contact: str = "toe"
+    contact: str = "surface"
     objective: str = "toe"
 
     def __post_init__(self) -> None:
@@ -87,15 +90,27 @@ class LimitsSpec:
     zmp_margin_m: the support rectangle shrunk by this on every side (default
         10 mm; the paper's margins were "set by trial and error", value not given).
     min_normal_force_fraction: floor normal force >= this x the robot's weight.
-    foot_clearance_m: the flying sole's corners and toe stay at least this high away
-        from lift-off and touch-down (where the sole stands on the floor).
-    clearance_ramp_s: the clearance rises from 0 at t = 0 to ``foot_clearance_m`` over
-        this time, and falls back to 0 over the same time before tf (a C3 septic ramp).
+    foot_clearance_m: the flying sole's corners and toe stay at least this high (default
+        5 mm) away from lift-off, touch-down (where the sole stands on the floor) and the
+        impact (where the ball sets the foot's height; ``drakevia.planning.clearance``).
+    clearance_rest_s: the sole may stay on the floor (height >= 0) this long after t = 0
+        and before tf (default 0.1 s): a min-jerk kick from rest keeps its toe on the floor
+        while the heel rises (toe-off), and lands toe first; without the rest even a 0.03 mm
+        clearance at 0.05 s made Table 1's 2-a infeasible (``drakevia.planning.clearance``).
+    clearance_ramp_s: after the rest the clearance rises from 0 to ``foot_clearance_m`` over
+        this time, and falls back to 0 over the same time before the last rest (a C3 septic
+        ramp; default 0.2 s, the first 5 mm of a min-jerk swing's lift in Table 1's plans).
+    impact_clearance_s: the clearance falls to 0 (the floor) at t_via over this time before
+        it and rises over the same time after it (default 0.1 s; 0: the clearance holds
+        through the impact). An air kick of a ball lying on the floor meets it low: HOAP-3's
+        front sole edge is 1.8 mm above the floor at Table 1's theta_f = theta_b = 45 deg, and
+        the foot rises into the ball, so it comes from lower.
     leg_clearance: enforce the robot config's leg-to-leg clearance pairs.
     ball_clearance: the kicking foot's collision box keeps a signed distance >= 0
-        to the ball on [0, t_via) (no early contact). Off by default: with the paper's
-        toe contact at theta_f = theta_b = 45 deg the box's front edge is 12 mm inside
-        the ball at t_via, so Table 1's air kicks need ``impact.contact: surface`` with it.
+        to the ball on [0, t_via) (no early contact). On by default (with ``impact.contact:
+        surface``); the paper's toe contact cannot have it: at theta_f = theta_b = 45 deg the
+        box's front edge is 12 mm inside the ball at t_via. A robot whose kicking foot has no
+        collision box needs ``contact: toe`` and ``ball_clearance: false`` (ModelError otherwise).
     joint_velocity: |qdot_j| <= the model's velocity limit (URDF ``<limit velocity>`` or the
         config's ``velocity_limits_rad_s``; joints without one are free) for all t: linear rows
         in X on the grid plus the exact extrema of each joint's rate
@@ -111,10 +126,12 @@ class LimitsSpec:
     torque_fraction: float = 1.0
     zmp_margin_m: float = 0.010
     min_normal_force_fraction: float = 0.1
-    foot_clearance_m: float = 0.0
+    foot_clearance_m: float = 0.005
+    clearance_rest_s: float = 0.1
     clearance_ramp_s: float = 0.2
+    impact_clearance_s: float = 0.1
     leg_clearance: bool = True
-    ball_clearance: bool = False
+    ball_clearance: bool = True
     joint_velocity: bool = True
     torsion_coefficient_m: float | None = None
 
@@ -127,6 +144,8 @@ class LimitsSpec:
         _set(self, "foot_clearance_m", _finite("limits.foot_clearance_m", self.foot_clearance_m, 0.0, 0.5))
         _set(self, "clearance_ramp_s", _finite("limits.clearance_ramp_s", self.clearance_ramp_s, 0.0, 100.0,
                                                open_lo=True))
+        _set(self, "clearance_rest_s", _finite("limits.clearance_rest_s", self.clearance_rest_s, 0.0, 100.0))
+        _set(self, "impact_clearance_s", _finite("limits.impact_clearance_s", self.impact_clearance_s, 0.0, 100.0))
         _set(self, "leg_clearance", _c.boolean("limits.leg_clearance", self.leg_clearance))
         _set(self, "ball_clearance", _c.boolean("limits.ball_clearance", self.ball_clearance))
         _set(self, "joint_velocity", _c.boolean("limits.joint_velocity", self.joint_velocity))
@@ -232,3 +251,21 @@ class KickSpec:
             raise InputError("config", str(path), "a mapping of KickSpec fields (the file is empty; "
                              "write {} to plan the defaults)")
         return cls.from_dict(data, base_dir=path.resolve().parent)
+
+
+def with_foot(spec: KickSpec, foot: str) -> KickSpec:
+    """``spec`` with a foot model: "real" (the defaults: the foot's collision box meets the ball
+    with its surface normal, keeps out of it before t_via, and the swing sole keeps 5 mm above
+    the floor) or "paper" (Sung et al.'s model, for comparison with the paper: the toe point
+    meets the ball, nothing else of the foot is checked against it, no floor clearance).
+
+    Raises:
+        InputError: ``foot`` is not one of ``FOOT_MODELS``.
+    """
+    _choice("foot", foot, FOOT_MODELS)
+    real = foot == "real"
+    base_impact, base_limits = ImpactSpec(), LimitsSpec()
+    impact = dataclasses.replace(spec.impact, contact=base_impact.contact if real else "toe")
+    limits = dataclasses.replace(spec.limits, ball_clearance=real,
+                                 foot_clearance_m=base_limits.foot_clearance_m if real else 0.0)
+    return spec.replace(impact=impact, limits=limits)

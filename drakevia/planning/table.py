@@ -25,11 +25,16 @@ def _fmt_v(v: Iterable[float]) -> str:
     return "(" + ", ".join(f"{c:.2f}" for c in v) + ")"
 
 
-def run_table(out: Path, solver: str = "snopt", sip: str = "adaptive") -> tuple[str, bool]:
+def run_table(out: Path, solver: str = "snopt", sip: str = "adaptive", foot: str = "real") -> tuple[str, bool]:
     """Plan 1-a ... 2-c, re-plan 1-a' ... 2-c', write one JSON per case and table1.md.
 
-    Returns the Markdown table and whether every case succeeded.
+    ``foot``: "real" (the defaults) or "paper" (the paper's toe point, no clearance;
+    ``experiment_spec``). Returns the Markdown table and whether every case succeeded.
     """
+    from drakevia._coerce import choice
+    from drakevia.planning.spec import FOOT_MODELS
+
+    choice("foot", foot, FOOT_MODELS)  # an unknown foot model fails before anything is planned
     from drakevia.model.loading import load_model
     from drakevia.planning.pipeline import plan, replan
 
@@ -45,7 +50,7 @@ def run_table(out: Path, solver: str = "snopt", sip: str = "adaptive") -> tuple[
         progress.report(f"table1: case {name} ({number} of {len(names)})")
         try:
             if not is_replan(name):
-                spec = experiment_spec(name)
+                spec = experiment_spec(name, foot=foot)
                 spec = spec.replace(solver=replace(spec.solver, name=solver), sip=replace(spec.sip, mode=sip))
                 result = plan(spec, model)
                 plans[name] = result
@@ -79,7 +84,7 @@ def run_table(out: Path, solver: str = "snopt", sip: str = "adaptive") -> tuple[
     table = header + "\n" + "\n".join(rows) + "\n"
     status = (f"**INCOMPLETE: interrupted (Ctrl-C) during case {names[number - 1]}; {number - 1} of "
               f"{len(names)} cases ran.**\n\n" if interrupted else "")
-    text = (f"# Tables 1 and 2: drakevia ({solver}, {sip} SIP) beside the paper\n\n" + status +
+    text = (f"# Tables 1 and 2: drakevia ({solver}, {sip} SIP, {foot} foot) beside the paper\n\n" + status +
             "Velocities are the kicking toe's at impact; violations are the largest of any constraint "
             "family on the verification grid, in its unit. The paper's times are MATLAB fmincon on "
             "its 2013 hardware.\n\n" + table)

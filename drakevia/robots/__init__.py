@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from drakevia.model.loading import SHIPPED_DIR, shipped_robots
 
-__all__ = ["EXAMPLE_AIR_CONTACT_DEG", "EXAMPLE_BALLS", "EXAMPLE_LIMITS", "EXAMPLE_TORSION", "SHIPPED_DIR",
+__all__ = ["EXAMPLE_AIR_CONTACT_DEG", "EXAMPLE_BALLS", "EXAMPLE_CONTACT", "EXAMPLE_LIMITS", "EXAMPLE_TORSION", "SHIPPED_DIR",
            "example_kick", "shipped_robots"]
 
 # A ball of about 0.14 leg lengths (HOAP-3: 3.5 cm at 0.25 m) ahead of the support toe:
@@ -31,6 +31,12 @@ EXAMPLE_TORSION = {("g1", "air"): 0.04}
 # front of each foot's collision shape slants back enough that the toe meets the ball first,
 # and the contact normal theta_b above the horizontal launches it (docs/robots.md).
 EXAMPLE_AIR_CONTACT_DEG = {"g1": 45.0, "talos": 30.0, "icub": 45.0}
+# The planner's real-foot defaults (impact.contact: surface, limits.ball_clearance) need the kicking
+# foot's collision box; none of these robots has one (the G1's foot is four 5 mm spheres, Talos'
+# and the iCub's are meshes), so their examples say the paper's toe point explicitly (the toe
+# frame is the front of each foot's shape: docs/robots.md). Asking for the surface contact on
+# them is a ModelError naming this. The 5 mm swing clearance (a sole-rectangle row) holds.
+EXAMPLE_CONTACT = "toe"
 
 
 def example_kick(name: str, kind: str):
@@ -44,6 +50,7 @@ def example_kick(name: str, kind: str):
     torque, margin = EXAMPLE_LIMITS.get((name, kind), (1.0, 0.01))
     contact = 0.0 if kind == "ground" else EXAMPLE_AIR_CONTACT_DEG[name]
     return KickSpec(robot=name, ball=BallSpec(distance_m=distance, height_m=radius),
-                    impact=ImpactSpec(kind=kind, foot_angle_deg=0.0, contact_angle_deg=contact),
-                    limits=LimitsSpec(torque_fraction=torque, zmp_margin_m=margin,
+                    impact=ImpactSpec(kind=kind, foot_angle_deg=0.0, contact_angle_deg=contact,
+                                      contact=EXAMPLE_CONTACT),
+                    limits=LimitsSpec(torque_fraction=torque, zmp_margin_m=margin, ball_clearance=False,
                                       torsion_coefficient_m=EXAMPLE_TORSION.get((name, kind))))

@@ -1,0 +1,68 @@
+"""The swing foot's clearance above the floor: where it holds, and how it ramps.
+
+The foot-height rows read height + relief(t) >= c (``limits.foot_clearance_m``). The
+relief is c where the sole may touch the floor and 0 where the full clearance holds,
+blended by C3 septic smoothsteps c (1 - S(u)), S(u) = u^4 (35 - 84 u + 70 u^2 - 20 u^3):
+
+* lift-off and touch-down: the sole stands on the floor at t = 0 and tf, and may stay
+  on it (height >= 0) for ``limits.clearance_rest_s`` after 0 and before tf; then the
+  clearance rises over ``limits.clearance_ramp_s`` (and falls over it before the last
+  rest). The rest is what a min-jerk kick from rest needs: its toe stays on the floor
+  while the heel rises (a toe-off; at the end, a toe-first landing). Measured on 2-a:
+  any clearance above 0 right after t = 0 (even 0.03 mm at 0.05 s, a 0.4 s ramp) made
+  the program infeasible (SNOPT: the toe and front corner rows at 0.05-0.1 s and near
+  tf), with a 0.1 s rest it plans at 97% of its no-clearance optimum.
+* the impact (``limits.impact_clearance_s``): the ball, not the floor, sets the foot's
+  height at t_via. A ball lying on the floor met 45 deg below its equator by the top
+  face of HOAP-3's 12 mm sole puts the foot's front edge 1.8 mm above the floor, and an
+  air kick's foot rises into the ball, so it comes from lower still: the clearance
+  falls to 0 (the floor itself, never below) at t_via and rises again.
+
+Each ramp is (anchor t_a, direction +-1, length L, rest P): on the ramp's side of t_a and
+within L of it, u = direction (t - t_a) / L; within P on the other side, the relief is c
+(the rest). Ramps never overlap (the impact's are shortened), so on every piece between
+their ends the relief is one polynomial in t (degree 7, or the constant c), which is what
+the certificate encloses (``drakevia.certify.enclosure.relief_models``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from drakevia.planning.spec import LimitsSpec
+
+__all__ = ["Ramp", "relief", "relief_ramps", "septic_relief"]
+
+#: (anchor s, direction +-1, length s, rest s).
+Ramp = tuple[float, float, float, float]
+
+
+def relief_ramps(limits: LimitsSpec, tf: float, t_via: float | None) -> list[Ramp]:
+    """The ramps of the clearance rows (none without a clearance); ``t_via`` None: no impact ramps."""
+    if limits.foot_clearance_m == 0.0:
+        return []
+    rest = min(limits.clearance_rest_s, 0.25 * tf)
+    ramp = min(limits.clearance_ramp_s, 0.5 * tf - rest)
+    ramps = [(rest, 1.0, ramp, rest), (tf - rest, -1.0, ramp, rest)]
+    if limits.impact_clearance_s > 0.0 and t_via is not None and np.isfinite(t_via):
+        width = min(limits.impact_clearance_s, t_via - rest - ramp, tf - rest - ramp - t_via)
+        if width > 0.0:
+            ramps += [(t_via, -1.0, width, 0.0), (t_via, 1.0, width, 0.0)]
+    return ramps
+
+
+def septic_relief(c: float, u: np.ndarray) -> np.ndarray:
+    """c (1 - S(u)) for u in [0, 1]."""
+    return c * (1.0 - u ** 4 * (35.0 - 84.0 * u + 70.0 * u ** 2 - 20.0 * u ** 3))
+
+
+def relief(c: float, ramps: list[Ramp], t: np.ndarray) -> np.ndarray:
+    """(K,) the relief c (1 - S(u)) of the ramp that covers each t, c on a rest, 0 elsewhere."""
+    t = np.asarray(t, float)
+    out = np.zeros(len(t))
+    for anchor, direction, length, rest in ramps:
+        u = direction * (t - anchor) / length
+        inside = (u >= 0.0) & (u < 1.0)
+        resting = (u < 0.0) & (direction * (t - anchor) >= -rest - 1e-12)  # (rounding at t = 0, tf)
+        out = np.maximum(out, np.where(inside, septic_relief(c, np.clip(u, 0.0, 1.0)), np.where(resting, c, 0.0)))
+    return out
