@@ -22,7 +22,7 @@ from drakevia.planning.problem import Problem
 from drakevia.planning.task import KickTask, rotation_error
 from drakevia.trajectory.parameterisation import ViaPointParameterisation
 
-__all__ = ["given_guess", "impact_guess", "initial_guess", "reach_distance_m"]
+__all__ = ["clearance_continuation", "given_guess", "impact_guess", "initial_guess", "reach_distance_m"]
 
 GUESS_TOE_SPEED_M_S = 0.5
 
@@ -145,3 +145,23 @@ def given_guess(initial_x: Any) -> Callable[[Problem], np.ndarray]:
         return x0.copy()
 
     return guess
+
+
+def clearance_continuation(spec: Any, model: Any, plan_fn: Callable[..., Any]) -> np.ndarray | None:
+    """A start for ``spec`` from its own optimum without the floor clearance (a continuation in
+    ``limits.foot_clearance_m``), or None when ``spec`` has none or that plan fails.
+
+    Why: with the real foot, Table 1's 2-b (the ball at 8.5 cm, met 45 deg below its equator by
+    the top of the 12 mm sole, the toe 1.8 mm above the floor) drew every automatic start
+    (four toe velocities, the neighbours' optima) to one point, V = (1.369, 0, 0.137) m/s, whose
+    landing corners stay 0.7-60 um inside the floor near tf while SNOPT reports the program
+    infeasible; from the optimum without the clearance (whose sole already clears the floor but
+    at lift-off, touch-down and around the impact) it converges in a few rounds (measured: 0.033 m).
+    """
+    if spec.limits.foot_clearance_m == 0.0:
+        return None
+    import dataclasses
+
+    free = spec.replace(limits=dataclasses.replace(spec.limits, foot_clearance_m=0.0))
+    first = plan_fn(free, model, raise_on_failure=False)
+    return first.x() if first.success else None

@@ -13,6 +13,7 @@ pipeline) is the same four stages, run by :func:`run_pipeline`:
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -23,7 +24,7 @@ import numpy as np
 from drakevia.errors import InputError, PlanningError
 from drakevia.model.humanoid import HumanoidModel
 from drakevia.planning.build import ReplanInfo, build_plan
-from drakevia.planning.guess import given_guess, initial_guess
+from drakevia.planning.guess import clearance_continuation, given_guess, initial_guess
 from drakevia.planning.problem import (
     ParameterisationFactory,
     Problem,
@@ -195,13 +196,32 @@ def plan(spec: KickSpec, model: HumanoidModel | None = None, raise_on_failure: b
 
     ``initial_x`` warm-starts the solver from that X (e.g. a neighbouring kick's ``x()``)
     instead of the automatic guess; it must have this spec's layout (InputError otherwise).
+    Where the automatic guess fails and the spec has a floor clearance, the plan is tried
+    again from its optimum without the clearance (``guess.clearance_continuation``); its
+    ``solve_time_s`` then covers all three runs.
     """
     def program(problem: Problem, x0: np.ndarray) -> ViaPointProgram:
         return ViaPointProgram(problem.cons, problem.task, x0, np.ones(problem.param.n_x, bool))
 
     guess = initial_guess if initial_x is None else given_guess(initial_x)
-    return run_pipeline(Pipeline(spec, guess, program, build_plan, model=model,
-                                 raise_on_failure=raise_on_failure))
+    pipe = Pipeline(spec, guess, program, build_plan, model=model, raise_on_failure=raise_on_failure)
+    if initial_x is not None or spec.limits.foot_clearance_m == 0.0:
+        return run_pipeline(pipe)
+    failed: PlanningError | None = None
+    wall = time.perf_counter()
+    try:  # the automatic start; where it fails, the clearance continuation (planning.guess)
+        result = run_pipeline(pipe)
+        if result.success:
+            return result
+    except PlanningError as exc:
+        failed = exc
+    start = clearance_continuation(spec, model, plan)
+    again = plan(spec, model, raise_on_failure=False, initial_x=start) if start is not None else None
+    if again is not None and again.success:
+        return dataclasses.replace(again, solve_time_s=time.perf_counter() - wall)  # all three runs
+    if failed is not None:
+        raise failed
+    return result
 
 
 def replan_spec(original: KickPlan, sip: SipSpec | None, solver: SolverSpec | None,
