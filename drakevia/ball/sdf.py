@@ -79,7 +79,9 @@ def kicking_sole_box(model) -> SoleBox:
     plant = MultibodyPlant(0.0)
     scene_graph = SceneGraph()
     plant.RegisterAsSourceForSceneGraph(scene_graph)
-    add_robot(plant, cfg, None)  # the config's frames (sole, toe) as the planner sees them
+    # The config's frames (sole, toe) as the planner sees them; meshes are dropped (a mesh is never
+    # the box this needs, and Drake cannot read some robots' STL collision meshes).
+    add_robot(plant, cfg, lambda element, mesh, path, kind: False)
     sole = plant.GetFrameByName(cfg.kicking_sole_frame)
     inspector = scene_graph.model_inspector()
     boxes = []

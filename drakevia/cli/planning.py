@@ -33,7 +33,8 @@ def _spec_from_args(args: argparse.Namespace) -> KickSpec:
         if is_replan(args.experiment):
             raise InputError("experiment", args.experiment,
                              "a Table 1 case (use 'drakevia replan' for re-plans)")
-        spec = experiment_spec(args.experiment, foot="paper" if getattr(args, "paper_foot", False) else "real")
+        foot = "paper" if getattr(args, "paper_foot", False) else "real"
+        spec = experiment_spec(args.experiment, foot=foot)
     else:
         raise InputError("experiment", None, "a Table 1 case such as 1-a, or --config FILE")
     if getattr(args, "robot", None):
@@ -291,7 +292,8 @@ def add_commands(sub: Any, common: argparse.ArgumentParser) -> None:
     p.add_argument("--sip", choices=("adaptive", "fixed"))
     p.add_argument("--html", help="also export the motion as a self-contained Meshcat HTML file")
     p.add_argument("--paper-foot", action="store_true",
-                   help="with a Table 1 case: the paper's foot model (toe point, no foot-ball or floor clearance)")
+                   help="with a Table 1 case: the paper's foot model (toe point, no foot-ball or floor "
+                        "clearance)")
     p.add_argument("--param", choices=("viapoint", "bspline"), default="viapoint",
                    help="trajectory parameterisation (default: the paper's via-points)")
     p.add_argument("--control-points", type=whole(4, 60), default=10,

@@ -52,7 +52,7 @@ def relief_ramps(limits: LimitsSpec, tf: float, t_via: float | None) -> list[Ram
 
 
 def septic_relief(c: float, u: np.ndarray) -> np.ndarray:
-    """c (1 - S(u)) for u in [0, 1]."""
+    """The relief c (1 - S(u)) for u in [0, 1]."""
     return c * (1.0 - u ** 4 * (35.0 - 84.0 * u + 70.0 * u ** 2 - 20.0 * u ** 3))
 
 
@@ -64,5 +64,6 @@ def relief(c: float, ramps: list[Ramp], t: np.ndarray) -> np.ndarray:
         u = direction * (t - anchor) / length
         inside = (u >= 0.0) & (u < 1.0)
         resting = (u < 0.0) & (direction * (t - anchor) >= -rest - 1e-12)  # (rounding at t = 0, tf)
-        out = np.maximum(out, np.where(inside, septic_relief(c, np.clip(u, 0.0, 1.0)), np.where(resting, c, 0.0)))
+        ramp = np.where(inside, septic_relief(c, np.clip(u, 0.0, 1.0)), np.where(resting, c, 0.0))
+        out = np.maximum(out, ramp)
     return out

@@ -144,8 +144,10 @@ class LimitsSpec:
         _set(self, "foot_clearance_m", _finite("limits.foot_clearance_m", self.foot_clearance_m, 0.0, 0.5))
         _set(self, "clearance_ramp_s", _finite("limits.clearance_ramp_s", self.clearance_ramp_s, 0.0, 100.0,
                                                open_lo=True))
-        _set(self, "clearance_rest_s", _finite("limits.clearance_rest_s", self.clearance_rest_s, 0.0, 100.0))
-        _set(self, "impact_clearance_s", _finite("limits.impact_clearance_s", self.impact_clearance_s, 0.0, 100.0))
+        _set(self, "clearance_rest_s", _finite("limits.clearance_rest_s", self.clearance_rest_s, 0.0,
+                                               100.0))
+        _set(self, "impact_clearance_s", _finite("limits.impact_clearance_s", self.impact_clearance_s, 0.0,
+                                                 100.0))
         _set(self, "leg_clearance", _c.boolean("limits.leg_clearance", self.leg_clearance))
         _set(self, "ball_clearance", _c.boolean("limits.ball_clearance", self.ball_clearance))
         _set(self, "joint_velocity", _c.boolean("limits.joint_velocity", self.joint_velocity))

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 from drakevia.model.loading import SHIPPED_DIR, shipped_robots
 
-__all__ = ["EXAMPLE_AIR_CONTACT_DEG", "EXAMPLE_BALLS", "EXAMPLE_CONTACT", "EXAMPLE_LIMITS", "EXAMPLE_TORSION", "SHIPPED_DIR",
-           "example_kick", "shipped_robots"]
+__all__ = ["EXAMPLE_AIR_CONTACT_DEG", "EXAMPLE_BALLS", "EXAMPLE_CONTACT", "EXAMPLE_LIMITS", "EXAMPLE_TORSION",
+           "SHIPPED_DIR", "example_kick", "shipped_robots"]
 
 # A ball of about 0.14 leg lengths (HOAP-3: 3.5 cm at 0.25 m) ahead of the support toe:
 # (distance_m, radius_m). And the limits that differ from the defaults (torque fraction, ZMP
