@@ -83,13 +83,19 @@ def test_toe_pose_and_velocity_equalities(table):
 
 
 def test_velocities_are_ordered_like_the_papers(table):
-    """Vx in about 1-3 m/s; a nearer ball (smaller d) gives a faster kick; air kicks go up."""
+    """Vx in about 1-3 m/s (the air kicks' from 0.8: with the real foot their toe edge is 1.8 mm above
+    the floor at impact and rises into the ball, so the floor bounds the kick, most at the far ball
+    2-b, 1.04 m/s); a nearer ball (smaller d) gives a faster kick, and a higher one in the air
+    (2 V_x V_z / g); air kicks go up."""
     plans = table[3]
     for group in ("1", "2"):
         by_distance = sorted((experiment_spec(f"{group}-{c}").ball.distance_m, f"{group}-{c}") for c in "abc")
         vx = [plans[name].impact_velocity_m_s[0] for _, name in by_distance]
-        assert all(1.0 <= v <= 3.0 for v in vx), vx
+        assert all((1.0 if group == "1" else 0.8) <= v <= 3.0 for v in vx), vx
         assert vx[0] > vx[1] > vx[2], (by_distance, vx)
+        if group == "2":
+            reach = [-plans[name].cost for _, name in by_distance]  # 2 V_x V_z / g, m
+            assert reach[0] > reach[1] > reach[2] > 0.02, (by_distance, reach)
     for name in ("2-a", "2-b", "2-c"):
         assert plans[name].impact_velocity_m_s[2] > 0.1, name
 
@@ -153,7 +159,7 @@ def test_the_foot_meets_the_ball_at_impact_and_not_before(tables):
         assert abs(dist[np.argmin(np.abs(t_d - t_via))]) <= 1e-6, name  # touching, at the planned point
         assert lowest.min() >= -1e-6, name  # never into the floor
         away = cons.height_relief(t) == 0.0
-        assert away.sum() > 0.5 * len(t), name
+        assert away.sum() > 0.45 * len(t), name  # the full 5 mm on [0.3, 0.7] and [0.9, 1.2] s
         assert lowest[away].min() >= spec.limits.foot_clearance_m - 1e-6, name
 
 
