@@ -79,7 +79,9 @@ def kicking_sole_box(model) -> SoleBox:
     plant = MultibodyPlant(0.0)
     scene_graph = SceneGraph()
     plant.RegisterAsSourceForSceneGraph(scene_graph)
-    add_robot(plant, cfg, None)  # the config's frames (sole, toe) as the planner sees them
+    # The config's frames (sole, toe) as the planner sees them; meshes are dropped (a mesh is never
+    # the box this needs, and Drake cannot read some robots' STL collision meshes).
+    add_robot(plant, cfg, lambda element, mesh, path, kind: False)
     sole = plant.GetFrameByName(cfg.kicking_sole_frame)
     inspector = scene_graph.model_inspector()
     boxes = []
@@ -91,7 +93,8 @@ def kicking_sole_box(model) -> SoleBox:
     if len(boxes) != 1:
         raise ModelError(
             f"the kicking foot body {sole.body().name()!r} has {len(boxes)} collision boxes; "
-            "the foot-ball distance needs exactly one"
+            "the foot-ball distance needs exactly one (impact.contact: surface and limits.ball_clearance, "
+            "the defaults); for a foot without one set impact.contact: toe and limits.ball_clearance: false"
         )
     X_FG, shape = boxes[0]
     if not np.allclose(X_FG.rotation().matrix(), np.eye(3), atol=1e-9):

@@ -29,6 +29,7 @@ from drakevia.model.config import SoleRectangle
 from drakevia.model.drake_dynamics import GridEvaluation
 from drakevia.model.humanoid import GRAVITY_M_S2, HumanoidModel, zmp_from_wrench
 from drakevia.planning.ball_rows import BallClearance
+from drakevia.planning.clearance import relief, relief_ramps
 from drakevia.planning.maps_memo import memoise_maps
 from drakevia.planning.refine import refine_maxima
 from drakevia.planning.spec import LimitsSpec
@@ -260,24 +261,24 @@ class GridConstraints:
                 jac[:, -1] += ball_dx
         return GridValues(t, values, jac, q, qd, qdd, wrench, pts)
 
+    def relief_ramps(self) -> list[tuple[float, float, float, float]]:
+        """The foot-height rows' ramps (lift-off, touch-down, the impact): ``planning.clearance``,
+        laid out on the whole motion's clock [0, ``motion_tf_s``] and given in these rows' clock."""
+        off, t_via = self.clock_offset_s, getattr(self.param, "impact_time_s", None)
+        ramps = relief_ramps(self.limits, self.motion_tf_s, None if t_via is None else t_via + off)
+        return [(anchor - off, direction, length, rest) for anchor, direction, length, rest in ramps]
+
     def height_relief(self, t: np.ndarray) -> np.ndarray:
         """(K,) what the foot-height rows add to the height: clearance x (1 - ramp(t)).
 
         The rows then read height + relief >= clearance: height >= 0 where the sole
-        stands on the floor (t = 0 and tf), height >= clearance between the ramps. The
-        ramp is the C3 septic smoothstep over ``limits.clearance_ramp_s`` at each end
-        (never longer than half the motion). It starts as u^4, one order above the
-        sole's own lift-off (from rest, heights grow as t^3), so the rows are not
-        degenerate at the ends. It depends on t only, so d/dX is unchanged. The ramp runs on the whole
-        motion's clock (``set_clock``; a re-plan's piece from t0 does not restart it).
+        stands on the floor (its rests after 0 and before tf) and where the ball sets the foot's
+        height (t_via, with ``limits.impact_clearance_s``), height >= clearance away from them. The ramps are
+        C3 septic smoothsteps (``drakevia.planning.clearance``). It depends on t only, so
+        d/dX is unchanged. The ramps run on the whole motion's clock (``set_clock``: a re-plan's
+        piece from t0 does not restart them).
         """
-        c = self.limits.foot_clearance_m
-        if c == 0.0:
-            return np.zeros(len(t))
-        total, tg = self.motion_tf_s, np.asarray(t, float) + self.clock_offset_s  # the whole motion's clock
-        ramp = min(self.limits.clearance_ramp_s, 0.5 * total)
-        u = np.clip(np.minimum(tg, total - tg) / ramp, 0.0, 1.0)
-        return c * (1.0 - u ** 4 * (35.0 - 84.0 * u + 70.0 * u ** 2 - 20.0 * u ** 3))
+        return relief(self.limits.foot_clearance_m, self.relief_ramps(), t)
 
     def set_clock(self, offset_s: float, motion_tf_s: float) -> None:
         """Put the clearance ramp (``height_relief``) on the whole motion's clock: t = 0 of these rows is
