@@ -55,7 +55,7 @@ def _col(cons) -> int:
 
 def test_spec_needs_the_foot_ball_rows():
     with pytest.raises(InputError, match="limits.follow_through_s"):
-        LimitsSpec(follow_through_s=0.1)
+        LimitsSpec(ball_clearance=False, follow_through_s=0.1)
     with pytest.raises(InputError, match="limits.follow_through_margin_m"):
         LimitsSpec(ball_clearance=True, follow_through_s=0.1, follow_through_margin_m=-1.0)
     assert LimitsSpec().follow_through_s == 0.0  # off by default

@@ -75,15 +75,15 @@ def test_the_new_pieces_rows_keep_the_whole_motions_ramp(plain, model, t0):
     whole = GridConstraints(model, plain.parameterisation(), _with_clearance(plain.kick_spec()).limits)
     s = np.linspace(0.0, plain.tf - t0, 801)
     assert np.abs(problem.cons.height_relief(s) - whole.height_relief(s + t0)).max() < 1e-15
-    ramp = _ramp(plain)
-    if t0 >= ramp:
-        assert problem.cons.height_relief(np.array([0.0]))[0] == 0.0  # the full clearance at t0
+    limits = whole.limits
+    if t0 >= limits.clearance_rest_s + _ramp(plain) - 1e-12:
+        assert abs(problem.cons.height_relief(np.array([0.0]))[0]) < 1e-15  # the full clearance at t0
     else:
-        assert 0.0 < problem.cons.height_relief(np.array([0.0]))[0] < CLEARANCE
+        assert 0.0 < problem.cons.height_relief(np.array([0.0]))[0] <= CLEARANCE
     # and the certificate's breaks of the relief are the whole motion's, in the piece's clock
     from drakevia.certify.enclosure import relief_breaks
 
-    want = np.array([ramp, plain.tf - ramp]) - t0
+    want = relief_breaks(whole) - t0
     assert np.allclose(relief_breaks(problem.cons), want[(want > 0) & (want < plain.tf - t0)])
 
 
@@ -107,8 +107,8 @@ def test_the_certificate_encloses_the_shifted_ramp(plain, model, t0):
 
 
 def test_the_sole_keeps_its_clearance_after_t0(joined, original, model):
-    """On a 0.25 ms grid of [t0, tf - ramp] every sole corner and the toe of the joined motion are at
-    least the clearance (5 mm; 1 mm for the fallback kick) above the floor (tolerance 1e-6); and the
+    """On a 0.25 ms grid of [t0, tf - ramp], wherever the whole motion's clock asks for the full
+    clearance, every sole corner and the toe of the joined motion are at least the clearance (5 mm; 1 mm for the fallback kick) above the floor (tolerance 1e-6); and the
     plan's own check holds on both pieces."""
     spec = joined.kick_spec()
     clearance = spec.limits.foot_clearance_m
@@ -118,7 +118,11 @@ def test_the_sole_keeps_its_clearance_after_t0(joined, original, model):
     span = joined.tf - T0
     s = np.linspace(0.0, span - ramp, round((span - ramp) / 2.5e-4) + 1)
     heights = cons.evaluate(joined.x(), s, gradient=False).points_m[:, : cons.n_height, 2]
-    assert heights.min() >= clearance - TOL, (heights.min(), s[np.argmin(heights.min(axis=1))] + T0)
+    cons.set_clock(T0, joined.tf)  # where the whole motion's clock asks for the full clearance
+    away = cons.height_relief(s) == 0.0  # (not the touch-down rest and ramp, nor the impact window)
+    assert away.sum() > 0.4 * len(s)
+    low = heights[away].min(axis=1)
+    assert low.min() >= clearance - TOL, (low.min(), s[away][np.argmin(low)] + T0)
     report = joined.check(verify_step_s=5e-4, model=model)
     assert max(report.values()) <= spec.sip.tolerance, report
 

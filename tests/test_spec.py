@@ -73,36 +73,39 @@ def test_wrong_joint_count_is_named():
 
 
 def test_the_real_foot_is_the_default_and_the_papers_is_one_switch_away():
-    """Issue 15: the foot's box meets the ball with its surface normal, keeps out of the ball before
-    t_via, and the swing sole keeps 5 mm off the floor; ``foot="paper"`` is the paper's toe point."""
+    """Issue 15: a KickSpec's foot meets the ball with its collision box's surface normal, keeps out of
+    the ball before t_via, and the swing sole keeps 5 mm off the floor; the paper's experiments keep
+    the paper's toe point by default (``foot="paper"``, what Tables 1-2 reproduce) and take the real
+    foot with ``foot="real"``."""
     from drakevia.planning.spec import FOOT_MODELS, with_foot
 
-    for spec in (KickSpec(), experiment_spec("2-a")):
+    for spec in (KickSpec(), experiment_spec("2-a", foot="real")):
         assert spec.impact.contact == "surface" and spec.limits.ball_clearance
         assert spec.limits.foot_clearance_m == pytest.approx(0.005)
         assert spec.limits.impact_clearance_s > 0 and spec.limits.clearance_ramp_s == pytest.approx(0.2)
-    paper = experiment_spec("2-a", foot="paper")
+    paper = experiment_spec("2-a")
+    assert paper == experiment_spec("2-a", foot="paper")
     assert paper.impact.contact == "toe" and not paper.limits.ball_clearance
     assert paper.limits.foot_clearance_m == 0.0
+    real = experiment_spec("2-a", foot="real")
     # only the foot model changes: the ball, the posture, the other limits are the experiment's
-    assert paper.replace(impact=experiment_spec("2-a").impact, limits=experiment_spec("2-a").limits) \
-        == experiment_spec("2-a")
-    assert with_foot(paper, "real") == experiment_spec("2-a")
+    assert paper.replace(impact=real.impact, limits=real.limits) == real
+    assert with_foot(paper, "real") == real and with_foot(real, "paper") == paper
     assert FOOT_MODELS == ("real", "paper")
     with pytest.raises(InputError) as info:
         experiment_spec("1-a", foot="toe")
     assert info.value.field == "foot" and "'real', 'paper'" in str(info.value)
 
 
-def test_paper_foot_switch_is_validated_on_the_command_line(tmp_path):
+def test_foot_switch_is_validated_on_the_command_line(tmp_path):
     import subprocess
     import sys
 
     config = tmp_path / "kick.yaml"
     config.write_text("{}\n")
-    proc = subprocess.run([sys.executable, "-m", "drakevia", "plan", "--config", str(config), "--paper-foot",
+    proc = subprocess.run([sys.executable, "-m", "drakevia", "plan", "--config", str(config), "--foot", "paper",
                            "--out", str(tmp_path / "out")], capture_output=True, text=True, check=False,
                           timeout=300)
     assert proc.returncode == 2, proc.stderr
-    assert proc.stderr.strip().splitlines()[0].startswith("drakevia: error: --paper-foot = True")
+    assert proc.stderr.strip().splitlines()[0].startswith("drakevia: error: --foot = 'paper'")
     assert "Traceback" not in proc.stderr and not (tmp_path / "out").exists()

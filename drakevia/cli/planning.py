@@ -24,8 +24,8 @@ def _spec_from_args(args: argparse.Namespace) -> KickSpec:
 
     if args.config and args.experiment:
         raise InputError("experiment", args.experiment, "either a Table 1 case or --config FILE, not both")
-    if args.config and getattr(args, "paper_foot", False):
-        raise InputError("--paper-foot", True, "a Table 1 case (a --config spec sets impact.contact, "
+    if args.config and getattr(args, "foot", None) is not None:
+        raise InputError("--foot", args.foot, "a Table 1 case (a --config spec sets impact.contact, "
                          "limits.ball_clearance and limits.foot_clearance_m itself)")
     if args.config:
         spec = KickSpec.load(args.config)
@@ -33,8 +33,7 @@ def _spec_from_args(args: argparse.Namespace) -> KickSpec:
         if is_replan(args.experiment):
             raise InputError("experiment", args.experiment,
                              "a Table 1 case (use 'drakevia replan' for re-plans)")
-        foot = "paper" if getattr(args, "paper_foot", False) else "real"
-        spec = experiment_spec(args.experiment, foot=foot)
+        spec = experiment_spec(args.experiment, foot=getattr(args, "foot", None) or "paper")
     else:
         raise InputError("experiment", None, "a Table 1 case such as 1-a, or --config FILE")
     if getattr(args, "robot", None):
@@ -225,7 +224,7 @@ def _cmd_table1(args: argparse.Namespace) -> int:
     from drakevia.planning.table import run_table
 
     table, ok = run_table(check_output_dir(args.out), solver=args.solver, sip=args.sip,
-                          foot="paper" if args.paper_foot else "real")
+                          foot=args.foot)
     print(table)
     print(f"wrote {Path(args.out) / 'table1.md'} and one JSON per case")
     return 0 if ok else 1
@@ -291,9 +290,10 @@ def add_commands(sub: Any, common: argparse.ArgumentParser) -> None:
     p.add_argument("--solver", choices=("snopt", "ipopt"))
     p.add_argument("--sip", choices=("adaptive", "fixed"))
     p.add_argument("--html", help="also export the motion as a self-contained Meshcat HTML file")
-    p.add_argument("--paper-foot", action="store_true",
+    p.add_argument("--foot", choices=("paper", "real"),
                    help="with a Table 1 case: the paper's foot model (toe point, no foot-ball or floor "
-                        "clearance)")
+                        "clearance; the default) or the real foot (issue 15: the foot's box against the "
+                        "ball, 5 mm swing clearance; a --config spec's own default)")
     p.add_argument("--param", choices=("viapoint", "bspline"), default="viapoint",
                    help="trajectory parameterisation (default: the paper's via-points)")
     p.add_argument("--control-points", type=whole(4, 60), default=10,
@@ -318,8 +318,10 @@ def add_commands(sub: Any, common: argparse.ArgumentParser) -> None:
     p.add_argument("--out", default="out")
     p.add_argument("--solver", choices=("snopt", "ipopt"), default="snopt")
     p.add_argument("--sip", choices=("adaptive", "fixed"), default="adaptive")
-    p.add_argument("--paper-foot", action="store_true",
-                   help="the paper's foot model (toe point, no foot-ball or floor clearance) for comparison")
+    p.add_argument("--foot", choices=("paper", "real"), default="paper",
+                   help="the paper's foot model (toe point, no foot-ball or floor clearance; the default, "
+                        "which reproduces Tables 1-2) or the real foot (issue 15; 2-b' has no feasible "
+                        "Eq. 10 re-plan with it)")
     p.set_defaults(func=_cmd_table1)
     p = sub.add_parser("check", help="re-verify a saved plan's constraints on a fine grid", parents=[common])
     p.add_argument("plan")

@@ -58,12 +58,14 @@ def paper_row(name: str) -> dict[str, Any]:
     return dict(row)
 
 
-def experiment_spec(name: str, foot: str = "real", **overrides: Any) -> KickSpec:
+def experiment_spec(name: str, foot: str = "paper", **overrides: Any) -> KickSpec:
     """The KickSpec of a Table 1 experiment; ``overrides`` replace top-level fields.
 
-    ``foot``: "real" (the default: the foot's collision box against the ball, no early contact,
-    5 mm swing clearance) or "paper" (the paper's toe point and no clearance, which is what the
-    paper's Tables 1 and 2 report; ``drakevia.planning.spec.with_foot``).
+    ``foot``: "paper" (the default: the paper's toe point and no floor clearance, the model its
+    Tables 1 and 2 report and ``drakevia table1`` reproduces) or "real" (a KickSpec's own
+    defaults: the foot's collision box against the ball, no early contact, 5 mm swing
+    clearance; ``drakevia.planning.spec.with_foot``; with it the re-plan 2-b' has no feasible
+    point under Eq. 10, docs/table1_foot.md).
     """
     table = _table()
     if name not in table["experiments"]:

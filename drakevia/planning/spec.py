@@ -59,8 +59,8 @@ class ImpactSpec:
     contact: "surface" (the default: the point of the foot's collision box whose surface
         normal is the ball's normal at the contact meets the ball there; with
         ``limits.ball_clearance`` no part of the foot touches earlier) or "toe" (the paper's
-        toe point, whatever else of the foot touches the ball first; ``foot: paper`` of
-        ``experiment_spec`` and ``drakevia table1 --paper-foot``, for comparison with the paper).
+        toe point, whatever else of the foot touches the ball first; ``foot="paper"``, the
+        default of ``experiment_spec`` and ``drakevia table1``, which reproduce the paper's Tables).
     objective: "toe" (the paper's: V_x, or 2 V_x V_z / g, of the toe; the default) or "ball_speed"
         (the same measures of the ball's launch from the impulse model, ``drakevia.ball.objective``).
     """

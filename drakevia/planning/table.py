@@ -26,11 +26,12 @@ def _fmt_v(v: Iterable[float]) -> str:
 
 
 def run_table(out: Path, solver: str = "snopt", sip: str = "adaptive",
-              foot: str = "real") -> tuple[str, bool]:
+              foot: str = "paper") -> tuple[str, bool]:
     """Plan 1-a ... 2-c, re-plan 1-a' ... 2-c', write one JSON per case and table1.md.
 
-    ``foot``: "real" (the defaults) or "paper" (the paper's toe point, no clearance;
-    ``experiment_spec``). Returns the Markdown table and whether every case succeeded.
+    ``foot``: "paper" (the default: the paper's toe point, no clearance) or "real" (issue 15's
+    foot model, a KickSpec's defaults; ``experiment_spec``). Returns the Markdown table and
+    whether every case succeeded.
     """
     from drakevia._coerce import choice
     from drakevia.planning.spec import FOOT_MODELS
