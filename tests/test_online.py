@@ -14,25 +14,17 @@ import numpy as np
 import pytest
 
 from drakevia import InputError
-from drakevia.model.loading import load_model
 from drakevia.planning.constraints import GridConstraints
-from drakevia.planning.experiments import experiment_spec
 from drakevia.planning.joined import JoinedKickPlan
 from drakevia.planning.online import OnlineOptions, replan_from_state
-from drakevia.planning.pipeline import plan
 from drakevia.planning.results import KickPlan
 
 T0, DX = 0.3, 0.01
 
 
 @pytest.fixture(scope="module")
-def model():
-    return load_model()
-
-
-@pytest.fixture(scope="module")
-def original(model):
-    return plan(experiment_spec("1-a"), model)
+def original(ground):
+    return ground  # conftest: 1-a, planned once per session
 
 
 @pytest.fixture(scope="module")

@@ -13,7 +13,6 @@ import dataclasses
 import numpy as np
 import pytest
 
-from drakevia.model.loading import load_model
 from drakevia.planning.constraints import GridConstraints
 from drakevia.planning.experiments import experiment_spec
 from drakevia.planning.joined import JoinedKickPlan, certify_pieces
@@ -27,14 +26,9 @@ TOL = 1e-6
 
 
 @pytest.fixture(scope="module")
-def model():
-    return load_model()
-
-
-@pytest.fixture(scope="module")
-def plain(model):
-    """1-a as planned today (no clearance): the motion the re-plan problems below start from."""
-    return plan(experiment_spec("1-a"), model)
+def plain(ground):
+    """1-a as planned today (no clearance; conftest's): the motion the re-plan problems below start from."""
+    return ground
 
 
 def _with_clearance(spec):
@@ -43,8 +37,8 @@ def _with_clearance(spec):
 
 @pytest.fixture(scope="module")
 def original(model):
-    """1-a planned with the 5 mm clearance; where this branch's foot model cannot (the default foot model
-    and swing clearance are another change of issue 17's series), the default kick with 1 mm."""
+    """1-a (the paper's foot) planned with the 5 mm clearance and its rests and ramps; should that ever
+    fail to plan, the default kick with 1 mm (the test below then checks 1 mm)."""
     result = plan(_with_clearance(experiment_spec("1-a")), model, raise_on_failure=False)
     if not result.success:
         result = plan(KickSpec(limits=LimitsSpec(foot_clearance_m=0.001)), model)

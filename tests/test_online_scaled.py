@@ -7,25 +7,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from drakevia.model.loading import load_model
-from drakevia.planning.experiments import experiment_spec
 from drakevia.planning.joined import JoinedKickPlan
 from drakevia.planning.online import OnlineOptions, replan_from_state
 from drakevia.planning.online_loop import remainder_problem, warm_start
 from drakevia.planning.online_scaled import JerkScaledProgram
-from drakevia.planning.pipeline import plan
 
 T0 = 0.3
 
 
 @pytest.fixture(scope="module")
-def model():
-    return load_model()
-
-
-@pytest.fixture(scope="module")
-def original(model):
-    return plan(experiment_spec("1-a"), model)
+def original(ground):
+    return ground  # conftest: 1-a, planned once per session
 
 
 @pytest.fixture(scope="module")
