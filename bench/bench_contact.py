@@ -36,8 +36,9 @@ def ball_aware_spec(name: str, clearance_m: float = 0.005, follow_through_s: flo
                                                    follow_through_s=follow_through_s))
 
 
-#: (swing clearance m, clearance ramp s) tried in turn: the issue's 5 mm first; the air kicks' impact pose
-#: puts the sole's front corners 1.8 mm above the floor (2-a), so 5 mm cannot hold there on main.
+#: (swing clearance m, clearance ramp s) tried in turn: the issue's 5 mm first (with its rests and the impact
+#: window down to limits.impact_clearance_m: the air kicks' impact pose puts the sole's front corners 1.8 mm
+#: above the floor); 2-b' (Eq. 10 from 2-b) plans only at 1 mm over 0.4 s ramps.
 CLEARANCES = ((0.005, 0.2), (0.001, 0.4), (0.0, 0.2))
 
 

@@ -109,14 +109,14 @@ def joint_models(seg_coef: np.ndarray, breaks: np.ndarray, t_lo: np.ndarray, t_h
 def relief_breaks(cons: GridConstraints) -> np.ndarray:
     """Times where the foot-height rows' relief (``GridConstraints.height_relief``) changes polynomial."""
     ramps = cons.relief_ramps()  # on the whole motion's clock, given in these rows' (a re-plan's piece)
-    breaks = np.unique([t for a, d, length, rest in ramps for t in (a - d * rest, a, a + d * length)])
+    breaks = np.unique([t for a, d, length, rest, _ in ramps for t in (a - d * rest, a, a + d * length)])
     return breaks[(breaks > 0.0) & (breaks < cons.tf)] if ramps else np.zeros(0)
 
 
 def relief_models(cons: GridConstraints, t_lo: np.ndarray, t_hi: np.ndarray, degree: int) -> TM | None:
-    """(K,) models of the relief c (1 - S(u)), u = direction (t - anchor) / length on each ramp of
-    ``cons.relief_ramps()`` (``drakevia.planning.clearance``), S the septic smoothstep, and c on
-    its rest, over intervals that do not straddle ``relief_breaks`` (None when c = 0).
+    """(K,) models of the relief D (1 - S(u)), u = direction (t - anchor) / length on each ramp of
+    ``cons.relief_ramps()`` (``drakevia.planning.clearance``; D its depth), S the septic smoothstep,
+    and D on its rest, over intervals that do not straddle ``relief_breaks`` (None when c = 0).
 
     On a ramp the relief is a polynomial of degree 7 in t (0 between the ramps), so its
     model is exact up to the truncated terms, which go to the remainder. An interval that
@@ -128,16 +128,17 @@ def relief_models(cons: GridConstraints, t_lo: np.ndarray, t_hi: np.ndarray, deg
     ramps = cons.relief_ramps()
     if c == 0.0 or not ramps:
         return None
-    p = c * np.array([1.0, 0, 0, 0, -35.0, 84.0, -70.0, 20.0])  # c (1 - S(u)) in powers of u
+    unit = np.array([1.0, 0, 0, 0, -35.0, 84.0, -70.0, 20.0])  # 1 - S(u) in powers of u
     mid, half = 0.5 * (t_lo + t_hi), 0.5 * (t_hi - t_lo)
-    L, keep = len(p), degree + 1
+    L, keep = len(unit), degree + 1
     binom = np.array([[float(math.comb(i, k)) if i >= k else 0.0 for i in range(L)] for k in range(L)])
     coef, r = np.zeros((keep, len(t_lo))), np.full(len(t_lo), 4 * ROUND * c)  # between ramps: 0 (+ noise)
     covered = np.zeros(len(t_lo), bool)
-    for anchor, direction, length, rest in ramps:
+    for anchor, direction, length, rest, depth in ramps:
+        p = depth * unit  # D (1 - S(u))
         lo, hi = sorted((anchor, anchor - direction * rest))
         resting = (t_lo >= lo) & (t_hi <= hi) & ~covered & (rest > 0)
-        coef[0, resting], r[resting] = c, 4 * ROUND * c  # the rest: the constant c
+        coef[0, resting], r[resting] = depth, 4 * ROUND * c  # the rest: the constant D
         covered |= resting
         lo, hi = sorted((anchor, anchor + direction * length))
         piece = (t_lo >= lo) & (t_hi <= hi) & ~covered

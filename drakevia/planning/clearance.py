@@ -16,11 +16,14 @@ blended by C3 septic smoothsteps c (1 - S(u)), S(u) = u^4 (35 - 84 u + 70 u^2 - 
   height at t_via. A ball lying on the floor met 45 deg below its equator by the top
   face of HOAP-3's 12 mm sole puts the foot's front edge 1.8 mm above the floor, and an
   air kick's foot rises into the ball, so it comes from lower still: the clearance
-  falls to 0 (the floor itself, never below) at t_via and rises again.
+  falls to ``limits.impact_clearance_m`` (default 1 mm) at t_via and rises again. Not to 0:
+  a plan that lets the sole come down to the floor itself just before the impact strikes
+  it in simulation (Drake, 1 ms step: 2-a 10 N, 2-c 61 N at 0.787 s, with the real foot).
 
-Each ramp is (anchor t_a, direction +-1, length L, rest P): on the ramp's side of t_a and
-within L of it, u = direction (t - t_a) / L; within P on the other side, the relief is c
-(the rest). Ramps never overlap (the impact's are shortened), so on every piece between
+Each ramp is (anchor t_a, direction +-1, length L, rest P, depth D): on the ramp's side of t_a
+and within L of it, u = direction (t - t_a) / L and the relief is D (1 - S(u)); within P on the
+other side, the relief is D (the rest). D is c at lift-off and touch-down, and c minus the
+impact clearance at the impact. Ramps never overlap (the impact's are shortened), so on every piece between
 their ends the relief is one polynomial in t (degree 7, or the constant c), which is what
 the certificate encloses (``drakevia.certify.enclosure.relief_models``).
 """
@@ -33,21 +36,23 @@ from drakevia.planning.spec import LimitsSpec
 
 __all__ = ["Ramp", "relief", "relief_ramps", "septic_relief"]
 
-#: (anchor s, direction +-1, length s, rest s).
-Ramp = tuple[float, float, float, float]
+#: (anchor s, direction +-1, length s, rest s, depth m).
+Ramp = tuple[float, float, float, float, float]
 
 
 def relief_ramps(limits: LimitsSpec, tf: float, t_via: float | None) -> list[Ramp]:
     """The ramps of the clearance rows (none without a clearance); ``t_via`` None: no impact ramps."""
-    if limits.foot_clearance_m == 0.0:
+    c = limits.foot_clearance_m
+    if c == 0.0:
         return []
     rest = min(limits.clearance_rest_s, 0.25 * tf)
     ramp = min(limits.clearance_ramp_s, 0.5 * tf - rest)
-    ramps = [(rest, 1.0, ramp, rest), (tf - rest, -1.0, ramp, rest)]
-    if limits.impact_clearance_s > 0.0 and t_via is not None and np.isfinite(t_via):
+    ramps = [(rest, 1.0, ramp, rest, c), (tf - rest, -1.0, ramp, rest, c)]
+    depth = c - min(c, limits.impact_clearance_m)
+    if limits.impact_clearance_s > 0.0 and depth > 0.0 and t_via is not None and np.isfinite(t_via):
         width = min(limits.impact_clearance_s, t_via - rest - ramp, tf - rest - ramp - t_via)
         if width > 0.0:
-            ramps += [(t_via, -1.0, width, 0.0), (t_via, 1.0, width, 0.0)]
+            ramps += [(t_via, -1.0, width, 0.0, depth), (t_via, 1.0, width, 0.0, depth)]
     return ramps
 
 
@@ -56,14 +61,15 @@ def septic_relief(c: float, u: np.ndarray) -> np.ndarray:
     return c * (1.0 - u ** 4 * (35.0 - 84.0 * u + 70.0 * u ** 2 - 20.0 * u ** 3))
 
 
-def relief(c: float, ramps: list[Ramp], t: np.ndarray) -> np.ndarray:
-    """(K,) the relief c (1 - S(u)) of the ramp that covers each t, c on a rest, 0 elsewhere."""
+def relief(ramps: list[Ramp], t: np.ndarray) -> np.ndarray:
+    """(K,) the relief D (1 - S(u)) of the ramp that covers each t, D on a rest, 0 elsewhere (D the
+    ramp's depth)."""
     t = np.asarray(t, float)
     out = np.zeros(len(t))
-    for anchor, direction, length, rest in ramps:
+    for anchor, direction, length, rest, depth in ramps:
         u = direction * (t - anchor) / length
         inside = (u >= 0.0) & (u < 1.0)
         resting = (u < 0.0) & (direction * (t - anchor) >= -rest - 1e-12)  # (rounding at t = 0, tf)
-        ramp = np.where(inside, septic_relief(c, np.clip(u, 0.0, 1.0)), np.where(resting, c, 0.0))
+        ramp = np.where(inside, septic_relief(depth, np.clip(u, 0.0, 1.0)), np.where(resting, depth, 0.0))
         out = np.maximum(out, ramp)
     return out

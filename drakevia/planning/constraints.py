@@ -261,12 +261,13 @@ class GridConstraints:
                 jac[:, -1] += ball_dx
         return GridValues(t, values, jac, q, qd, qdd, wrench, pts)
 
-    def relief_ramps(self) -> list[tuple[float, float, float, float]]:
+    def relief_ramps(self) -> list[tuple[float, float, float, float, float]]:
         """The foot-height rows' ramps (lift-off, touch-down, the impact): ``planning.clearance``,
         laid out on the whole motion's clock [0, ``motion_tf_s``] and given in these rows' clock."""
         off, t_via = self.clock_offset_s, getattr(self.param, "impact_time_s", None)
         ramps = relief_ramps(self.limits, self.motion_tf_s, None if t_via is None else t_via + off)
-        return [(anchor - off, direction, length, rest) for anchor, direction, length, rest in ramps]
+        return [(anchor - off, direction, length, rest, depth)
+                for anchor, direction, length, rest, depth in ramps]
 
     def height_relief(self, t: np.ndarray) -> np.ndarray:
         """(K,) what the foot-height rows add to the height: clearance x (1 - ramp(t)).
@@ -278,7 +279,7 @@ class GridConstraints:
         d/dX is unchanged. The ramps run on the whole motion's clock (``set_clock``: a re-plan's
         piece from t0 does not restart them).
         """
-        return relief(self.limits.foot_clearance_m, self.relief_ramps(), t)
+        return relief(self.relief_ramps(), t)
 
     def set_clock(self, offset_s: float, motion_tf_s: float) -> None:
         """Put the clearance ramp (``height_relief``) on the whole motion's clock: t = 0 of these rows is

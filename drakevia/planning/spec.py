@@ -100,11 +100,14 @@ class LimitsSpec:
     clearance_ramp_s: after the rest the clearance rises from 0 to ``foot_clearance_m`` over
         this time, and falls back to 0 over the same time before the last rest (a C3 septic
         ramp; default 0.2 s, the first 5 mm of a min-jerk swing's lift in Table 1's plans).
-    impact_clearance_s: the clearance falls to 0 (the floor) at t_via over this time before
-        it and rises over the same time after it (default 0.1 s; 0: the clearance holds
+    impact_clearance_s: the clearance falls to ``impact_clearance_m`` at t_via over this time
+        before it and rises over the same time after it (default 0.1 s; 0: the clearance holds
         through the impact). An air kick of a ball lying on the floor meets it low: HOAP-3's
         front sole edge is 1.8 mm above the floor at Table 1's theta_f = theta_b = 45 deg, and
         the foot rises into the ball, so it comes from lower.
+    impact_clearance_m: the clearance at t_via (default 1 mm; never more than
+        ``foot_clearance_m``). Not 0: with the sole allowed down to the floor itself, the
+        simulated 2-a and 2-c struck the floor just before the impact (10 N and 61 N at 0.787 s).
     leg_clearance: enforce the robot config's leg-to-leg clearance pairs.
     ball_clearance: the kicking foot's collision box keeps a signed distance >= 0
         to the ball on [0, t_via) (no early contact). On by default (with ``impact.contact:
@@ -134,6 +137,7 @@ class LimitsSpec:
     clearance_rest_s: float = 0.1
     clearance_ramp_s: float = 0.2
     impact_clearance_s: float = 0.1
+    impact_clearance_m: float = 0.001
     leg_clearance: bool = True
     ball_clearance: bool = True
     joint_velocity: bool = True
@@ -154,6 +158,8 @@ class LimitsSpec:
                                                100.0))
         _set(self, "impact_clearance_s", _finite("limits.impact_clearance_s", self.impact_clearance_s, 0.0,
                                                  100.0))
+        _set(self, "impact_clearance_m", _finite("limits.impact_clearance_m", self.impact_clearance_m, 0.0,
+                                                 0.5))
         _set(self, "leg_clearance", _c.boolean("limits.leg_clearance", self.leg_clearance))
         _set(self, "ball_clearance", _c.boolean("limits.ball_clearance", self.ball_clearance))
         _set(self, "joint_velocity", _c.boolean("limits.joint_velocity", self.joint_velocity))
