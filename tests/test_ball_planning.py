@@ -166,14 +166,13 @@ def test_spec_fields_are_validated():
 
 @pytest.fixture(scope="module")
 def plan_2a_clear():
-    """2-a ball-aware with 1 mm of swing clearance over a 0.4 s ramp. (5 mm cannot hold on 2-a: its impact
-    pose, pinned by the impact equalities, puts the sole's front corners 1.8 mm above the floor.)"""
+    """2-a with the real foot, the defaults of a KickSpec (``foot="real"``): the foot's box against the
+    ball, 5 mm of swing clearance after its 0.1 s rests and 0.2 s ramps, down to 1 mm at the impact
+    (its pose puts the sole's front corners 1.8 mm above the floor)."""
     from drakevia.planning.experiments import experiment_spec
     from drakevia.planning.pipeline import plan
 
-    spec = ball_aware(experiment_spec("2-a"))
-    return plan(spec.replace(limits=dataclasses.replace(spec.limits, foot_clearance_m=0.001,
-                                                        clearance_ramp_s=0.4)))
+    return plan(experiment_spec("2-a", foot="real"))
 
 
 def _first_touch(plan, **patches):
@@ -201,8 +200,8 @@ def _first_touch(plan, **patches):
 @pytest.mark.slow
 def test_simulated_air_kick_first_touch_within_1ms_of_t_via(plan_2a_clear):
     """Issue 15's acceptance on 2-a: in Drake the foot first touches the ball within 1 ms of t_via (the
-    box-sphere distance on the simulated states; measured -0.07 ms), the swing sole clear of the floor
-    before it (bench/bench_contact.py: all twelve cases within 0.11 ms)."""
+    box-sphere distance on the simulated states; measured -0.02 ms), the swing sole clear of the floor
+    before it (bench/bench_contact.py: every case within 0.4 ms)."""
     delay, swing = _first_touch(plan_2a_clear)
     assert abs(delay) <= 1e-3 and not swing
 

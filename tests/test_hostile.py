@@ -256,6 +256,7 @@ def test_plans_are_portable(tmp_path):
         shutil.copy(ROOT / "tests" / "models" / name, robot / name)
     # A relative robot path is read from the spec's folder, not the working directory.
     spec_file(work, "robot: robot/minibot_robot.yaml\nball: {distance_m: 0.08, height_m: 0.04}\n"
+                    "impact: {contact: toe}\nlimits: {ball_clearance: false}\n"  # minibot has no sole box
                     "experiment: mini\n")
     env = {**os.environ, "PYTHONPATH": str(a)}
     assert run("plan", "1-a", "--out", str(work), env=env, cwd=tmp_path).returncode == 0

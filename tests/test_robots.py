@@ -270,14 +270,15 @@ def test_scene_and_sim_scale_with_the_robot_and_take_overrides(tmp_path):
 
 @pytest.mark.parametrize("name", ROBOTS)
 def test_the_real_foot_on_a_robot_without_a_sole_box_is_refused_by_name(name):
-    """None of the shipped robots' kicking feet is a collision box: their examples say the toe
-    contact explicitly, and the default surface contact on them is a ModelError naming the fix."""
+    """None of the shipped robots' kicking feet is a collision box: their examples say the paper's foot
+    model explicitly (toe contact, no foot-ball rows, no swing clearance), and the default surface
+    contact on them is a ModelError naming the fix."""
     from drakevia.planning.problem import prepare_problem
     from drakevia.robots import example_kick
 
     spec = example_kick(name, "air")
     assert spec.impact.contact == "toe" and not spec.limits.ball_clearance  # said, not defaulted
-    assert spec.limits.foot_clearance_m == pytest.approx(0.005)  # the swing clearance holds
+    assert spec.limits.foot_clearance_m == 0.0  # the paper's foot model, whole
     real = spec.replace(impact=type(spec.impact)(**{**spec.impact.__dict__, "contact": "surface"}))
     with pytest.raises(ModelError, match=r"collision boxes.*impact.contact: toe and limits.ball_clearance: false"):
         prepare_problem(real, _model(name))
