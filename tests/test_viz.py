@@ -232,11 +232,19 @@ def test_renders_in_headless_chromium(html, tmp_path):
     import matplotlib.image
 
     shot = tmp_path / "shot.png"
-    cmd = [_chromium(), "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-           "--disable-background-networking", "--disable-component-update", "--disable-sync",
-           f"--user-data-dir={tmp_path / 'profile'}", f"--screenshot={shot}", "--window-size=800,600",
-           "--virtual-time-budget=5000", html["air"].resolve().as_uri()]
-    proc = subprocess.run(cmd, check=False, capture_output=True, text=True, timeout=120)
+    # One retry, with a fresh profile, if the browser itself hangs: headless chromium's virtual-time
+    # screenshot hung once in a full CI run (120 s) where the same page rendered in 12 s alone.
+    for attempt in (1, 2):
+        cmd = [_chromium(), "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+               "--disable-background-networking", "--disable-component-update", "--disable-sync",
+               f"--user-data-dir={tmp_path / f'profile{attempt}'}", f"--screenshot={shot}", "--window-size=800,600",
+               "--virtual-time-budget=5000", html["air"].resolve().as_uri()]
+        try:
+            proc = subprocess.run(cmd, check=False, capture_output=True, text=True, timeout=120)
+            break
+        except subprocess.TimeoutExpired:
+            if attempt == 2:
+                raise
     assert shot.is_file(), f"no screenshot (exit {proc.returncode}): {proc.stderr[-2000:]}"
     img = matplotlib.image.imread(shot)[..., :3]
     assert img.shape == (600, 800, 3)
