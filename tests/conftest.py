@@ -5,6 +5,7 @@ Plans are frozen dataclasses, so sharing them across modules cannot leak state.
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from drakevia import HumanoidModel, KickPlan, experiment_spec, load_model, plan, replan
@@ -33,3 +34,19 @@ def air(model: HumanoidModel) -> KickPlan:
 def half(ground: KickPlan, model: HumanoidModel) -> KickPlan:
     """Table 2's re-plan 1-a' of 1-a (Eq. 10)."""
     return replan(ground, scale=replan_case("1-a'").scale, model=model, name="1-a'")
+
+
+@pytest.fixture(scope="session")
+def column_fd():
+    """Central differences (step h) of one grid-row column of ``cons.evaluate`` with respect to X: (K, n_x)."""
+
+    def fd(cons, x: np.ndarray, t: np.ndarray, col: int, h: float = 1e-6) -> np.ndarray:
+        out = np.empty((len(t), cons.n_x))
+        for i in range(cons.n_x):
+            e = np.zeros(cons.n_x)
+            e[i] = h
+            out[:, i] = (cons.evaluate(x + e, t, gradient=False).values[:, col]
+                         - cons.evaluate(x - e, t, gradient=False).values[:, col]) / (2 * h)
+        return out
+
+    return fd

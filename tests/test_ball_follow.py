@@ -135,7 +135,7 @@ def test_row_is_the_distance_to_the_predicted_ball(plan_2a):
     assert values[0] == 1.0 and values[-1] == 1.0  # off before t_via and after the window
 
 
-def test_row_jacobian_against_finite_differences(plan_2a):
+def test_row_jacobian_against_finite_differences(plan_2a, column_fd):
     problem = _fresh(plan_2a)
     cons = problem.cons
     rng = np.random.default_rng(5)
@@ -143,13 +143,7 @@ def test_row_jacobian_against_finite_differences(plan_2a):
     t = plan_2a.t_via[0] + np.array([0.004, 0.02, 0.05, 0.09])
     col = _col(cons)
     jac = cons.evaluate(x, t).jacobians[:, col]
-    h = 1e-6
-    fd = np.empty_like(jac)
-    for i in range(cons.n_x):
-        e = np.zeros(cons.n_x)
-        e[i] = h
-        fd[:, i] = (cons.evaluate(x + e, t, gradient=False).values[:, col]
-                    - cons.evaluate(x - e, t, gradient=False).values[:, col]) / (2 * h)
+    fd = column_fd(cons, x, t, col)
     np.testing.assert_allclose(jac, fd, atol=1e-6 * max(1.0, np.abs(fd).max()))
     speed_part = cons.ball.follow.launch(problem.model, problem.param, x, True)[1]
     assert np.abs(speed_part).max() > 1e-3  # the launch's own dependence on X is in it

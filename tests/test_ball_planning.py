@@ -60,22 +60,14 @@ def test_ball_rows_match_the_per_sample_distance(problem_2a):
     assert np.all(values[~before] == 1.0)  # switched off at and after t_via
 
 
-def test_ball_rows_jacobian_against_finite_differences(problem_2a):
+def test_ball_rows_jacobian_against_finite_differences(problem_2a, column_fd):
     cons = problem_2a.cons
     rng = np.random.default_rng(3)
     x = _near_ball_x(problem_2a) + 1e-3 * rng.standard_normal(cons.n_x)
     t = np.array([0.5, 0.72, 0.77, 0.795])
     col = _ball_col(cons)
     jac = cons.evaluate(x, t).jacobians[:, col]
-    h = 1e-6
-    fd = np.empty_like(jac)
-    for i in range(cons.n_x):
-        e = np.zeros(cons.n_x)
-        e[i] = h
-        fd[:, i] = (
-            cons.evaluate(x + e, t, gradient=False).values[:, col]
-            - cons.evaluate(x - e, t, gradient=False).values[:, col]
-        ) / (2 * h)
+    fd = column_fd(cons, x, t, col)
     np.testing.assert_allclose(jac, fd, atol=1e-6 * max(1.0, np.abs(fd).max()))
     assert np.abs(jac).max() > 1e-3  # the rows do depend on X
 
