@@ -10,7 +10,7 @@ import pytest
 import yaml
 
 from drakevia import InputError
-from drakevia.model.batch_dynamics import BatchDynamics
+from drakevia.model.batch_dynamics import VALUES_PASS_MIN_SAMPLES, BatchDynamics
 from drakevia.model.config import RobotConfig
 from drakevia.model.drake_dynamics import DrakeGridDynamics
 from drakevia.model.humanoid import GRAVITY_M_S2, HumanoidModel
@@ -49,8 +49,10 @@ def _assert_same(model: HumanoidModel, fast: BatchDynamics, q, v, vd, points) ->
                                atol=1e-9 * np.abs(ref.jacobians).max())
 
 
-def test_values_equal_drake(model, fast):
-    q, v, vd = _states(model, 20, seed=0)
+@pytest.mark.parametrize("k", [20, VALUES_PASS_MIN_SAMPLES + 72])
+def test_values_equal_drake(model, fast, k):
+    """Both values-only passes (the tangents' layout below VALUES_PASS_MIN_SAMPLES, rnea_values' from it on)."""
+    q, v, vd = _states(model, k, seed=0)
     ref = DrakeGridDynamics(model).evaluate(q, v, vd, _points(model), gradient=False)
     got = fast.evaluate(q, v, vd, _points(model), gradient=False)
     assert got.jacobians is None

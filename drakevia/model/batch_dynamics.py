@@ -36,6 +36,7 @@ from drakevia.model.drake_dynamics import GridEvaluation
 from drakevia.model.eigen import eigen
 from drakevia.model.humanoid import HumanoidModel
 from drakevia.model.rnea_tangents import direction_seeds, newton_euler
+from drakevia.model.rnea_values import newton_euler_values
 from drakevia.model.spatial import Z1, ZC, ZS, crf, frame_with_z, motion_xform, shift, skew
 from drakevia.model.tree_points import point_nodes, world_points
 
@@ -45,7 +46,12 @@ if TYPE_CHECKING:
 
     from drakevia.model.dynamics_tree import DynamicsTree
 
-__all__ = ["BatchDynamics"]
+__all__ = ["BatchDynamics", "VALUES_PASS_MIN_SAMPLES"]
+
+# Values-only evaluations of at least this many samples take rnea_values' pass (HOAP-3, measured:
+# 1501 samples 28-35 -> 8-10 ms, 301: 2.9 -> 2.0 ms, even at ~100, 1.0 ms slower at 29: fewer numpy calls
+# per body win only once the arrays are long).
+VALUES_PASS_MIN_SAMPLES = 128
 
 _BUILT: weakref.WeakKeyDictionary[HumanoidModel, BatchDynamics] = weakref.WeakKeyDictionary()
 
@@ -300,10 +306,13 @@ class BatchDynamics:
             trig = np.concatenate([trig, np.stack([-sin, cos, np.zeros_like(cos)], axis=2)], axis=1)
         xs = (trig @ self._xbasis).reshape(n, -1, 6, 6)  # (n, K or 2K, 6, 6) parent -> child
         xs, dxs, trig = xs[:, :kk], xs[:, kk:], trig[:, :kk]  # X_j (K, 6, 6) = xs[j], dX_j/dq_j
-        tau, force = newton_euler(self, xs, dxs, vb, ab, w)
         n_pts = len(nodes)
         values = np.zeros((kk, n + 6 + 3 * n_pts))
-        values[:, :n], values[:, n:n + 6] = tau[:, :, 0], force[:, :, 0]
+        if w is None and kk >= VALUES_PASS_MIN_SAMPLES:  # the verification grids: no tangent layout
+            values[:, :n], values[:, n:n + 6] = newton_euler_values(self, xs, vb, ab)
+        else:
+            tau, force = newton_euler(self, xs, dxs, vb, ab, w)
+            values[:, :n], values[:, n:n + 6] = tau[:, :, 0], force[:, :, 0]
         jac = None
         if w is not None:
             width = w[0].shape[1]
