@@ -90,13 +90,16 @@ def main() -> None:
     parser.add_argument("--via-case", default="1-a")
     parser.add_argument("--robots", default="g1,talos,icub", help="shipped robots of the scaling table ('' to skip)")
     parser.add_argument("--prev-python", default="/work/venv-prev/bin/python")
+    parser.add_argument("--prev-path", default=None,
+                        help="checkout of the previous release put first on its PYTHONPATH (where the venv's "
+                             "site-packages also see this checkout's editable install)")
     args = parser.parse_args()
     sys.path.insert(0, str(HERE.parent))
     from drakevia.planning.experiments import experiment_names, is_replan, replan_case
 
     workers = [Worker("this", sys.executable, str(HERE.parent))]
     if Path(args.prev_python).exists():
-        workers.append(Worker("prev", args.prev_python, None))
+        workers.append(Worker("prev", args.prev_python, args.prev_path))
     for w in workers:
         print(f"# {w.label}: {w.ask('where')['drakevia']}")
     names = args.cases.split(",") if args.cases else experiment_names()
