@@ -43,12 +43,24 @@ def main() -> None:
     parser.add_argument("--cases", nargs="*", default=None)
     parser.add_argument("--targets", action="store_true", help="run the target cases instead")
     parser.add_argument("--launch-model", default="simulation", help="for --targets: simulation or impulse")
-    parser.add_argument("--toe-air", action="store_true", help="for --targets: air kicks with the toe contact")
+    parser.add_argument("--foot", choices=("real", "paper"), default="real",
+                        help="for --targets / --reach: the real foot (a KickSpec's defaults) or the paper's "
+                             "(experiment_spec's default; air kicks made ball aware unless --toe-air)")
+    parser.add_argument("--toe-air", action="store_true",
+                        help="for --targets --foot paper: air kicks with the paper's toe contact")
     parser.add_argument("--follow-through", type=float, default=0.1,
-                        help="for --targets: limits.follow_through_s of the air kicks (0: off)")
+                        help="for --targets / --reach: limits.follow_through_s of the air kicks (0: off)")
+    parser.add_argument("--reach", nargs="*", default=None, metavar="THETA_F:THETA_B[:OBJECTIVE]",
+                        help="the strongest air kicks of --cases (default 2-a 2-c) at these impact postures "
+                             "(deg; objective toe or ball_speed), simulated: how far the ball lands")
     args = parser.parse_args()
+    if args.reach is not None:
+        from _ball_reach import reach
+
+        reach(args.cases or ["2-a", "2-c"], args.reach or ["45:45"], args.foot, args.dt, args.follow_through)
+        return
     if args.targets:
-        targets(args.dt, args.cases, args.launch_model, not args.toe_air, args.follow_through)
+        targets(args.dt, args.cases, args.launch_model, args.foot, not args.toe_air, args.follow_through)
         return
     names = args.cases or experiment_names()
     import importlib.util
@@ -119,21 +131,29 @@ TARGETS = [
 ]
 
 
-def _spec(name: str, ball_aware: bool, follow_through_s: float = 0.0):
-    """The case's spec; air kicks with issue 15's foot (surface contact, no foot point in the ball before
-    t_via): with the paper's toe contact the front face touches the ball first and the launch does not
-    follow the impact speed; and, for ``follow_through_s`` > 0, the foot kept out of the ball's predicted
-    flight after t_via (without it the follow-through catches the ball again)."""
+def _spec(name: str, foot: str = "real", ball_aware: bool = True, follow_through_s: float = 0.0,
+          impact: dict | None = None):
+    """The case's spec with ``foot``'s model (``experiment_spec(name, foot=...)``) and the ``impact``
+    overrides (e.g. another theta_f / theta_b). The real foot's air kicks keep the foot box out of the
+    ball's predicted flight for ``follow_through_s`` after t_via (without it the follow-through can catch
+    the ball again). On the paper's foot, air kicks are made "ball aware" (surface contact, no foot point
+    in the ball before t_via, but no floor clearance) unless ``ball_aware`` is False: with the paper's
+    toe contact the front face touches the ball first and the launch does not follow the impact speed."""
     import dataclasses
 
     from drakevia.planning.experiments import experiment_spec
 
-    spec = experiment_spec(name)
-    if not ball_aware or spec.impact.kind != "air":
+    spec = experiment_spec(name, foot=foot)
+    if impact:
+        spec = spec.replace(impact=dataclasses.replace(spec.impact, **impact))
+    if spec.impact.kind != "air":
         return spec
-    return spec.replace(impact=dataclasses.replace(spec.impact, contact="surface"),
-                        limits=dataclasses.replace(spec.limits, ball_clearance=True,
-                                                   follow_through_s=follow_through_s))
+    if foot == "paper":
+        if not ball_aware:
+            return spec
+        spec = spec.replace(impact=dataclasses.replace(spec.impact, contact="surface"),
+                            limits=dataclasses.replace(spec.limits, ball_clearance=True))
+    return spec.replace(limits=dataclasses.replace(spec.limits, follow_through_s=follow_through_s))
 
 
 def _goal(kind: str, value, direction: float, centre: np.ndarray):
@@ -170,8 +190,8 @@ def _outcome(kind: str, value, direction: float, trace: dict, report, centre, ra
     return f"{dist:.3f}, {bearing:+.2f}", f"{dist / value - 1:+.1%}, {bearing - direction:+.2f} deg"
 
 
-def targets(dt: float, cases: list[str] | None, launch_model: str = "simulation", ball_aware: bool = True,
-            follow_through_s: float = 0.0) -> None:
+def targets(dt: float, cases: list[str] | None, launch_model: str = "simulation", foot: str = "real",
+            ball_aware: bool = True, follow_through_s: float = 0.0) -> None:
     import time
 
     from drakevia.ball.aim import plan_to_goal
@@ -185,18 +205,23 @@ def targets(dt: float, cases: list[str] | None, launch_model: str = "simulation"
     model = load_model()
     settings = SimSettings(time_step_s=dt)
     scene = SceneSpec(goal_distance_m=8.0, obstacle_distance_m=None)
-    print(f"air kicks {'surface contact + ball clearance' if ball_aware else 'toe contact'}, follow-through "
+    air = "real foot" if foot == "real" else ("paper foot, surface contact + ball clearance" if ball_aware
+                                              else "paper foot, toe contact")
+    print(f"air kicks: {air}, follow-through "
           f"{follow_through_s:g} s, time step {dt * 1e3:g} ms, c_rr {settings.ball_rolling_resistance:g}, launch model {launch_model}")
     print("| case | goal | direction (deg) | toe speed (m/s) | predicted | simulated | error | plan (s) |")
     print("|---|---|---|---|---|---|---|---|")
     value: Any
-    for name, kind, value, direction in TARGETS:
+    for row in TARGETS:
+        name, kind, value, direction = row[:4]
+        impact = row[4] if len(row) > 4 else None
         keys = {name, f"{name}:{kind}", f"{name}:{kind}:{value}:{direction:g}"}
         if cases and not keys & set(cases):
             continue
-        spec = _spec(name, ball_aware, follow_through_s)
+        spec = _spec(name, foot, ball_aware, follow_through_s, impact)
         centre = prepare_problem(spec, model).task.ball_centre_m
-        label = f"{kind} {value}"
+        label = f"{kind} {value}" + ("" if not impact else " (" + ", ".join(
+            f"{k.removesuffix('_deg')} {v}" for k, v in impact.items()) + ")")
         wall = time.perf_counter()
         try:
             tp = plan_to_goal(spec, _goal(kind, value, direction, centre), settings, model,
