@@ -224,6 +224,27 @@ def test_throw_test_approaches_the_continuous_law_as_the_step_shrinks():
     assert contact_restitution(SimSettings(), speed_m_s=2.0) < e_fine - 0.15  # the 1 ms step dissipates
 
 
+def test_throw_test_restitution_depends_on_the_step_phase_and_less_on_a_finer_step():
+    """The 1 ms step's contact (five steps long) loses more energy the later in a step the surfaces
+    meet: e falls by more than 0.1 across the step (measured 0.46 -> 0.33 at 2 m/s); at a 0.25 ms step
+    the same phases differ by less than 0.03, the discretisation effect that is the scatter of the 1 ms
+    launch speeds (docs/table1_foot.md). The default throw (phase None) sits inside the 1 ms range."""
+    from drakevia.ball.calibrate import contact_restitution
+    from drakevia.errors import InputError
+    from drakevia.sim.settings import SimSettings
+
+    coarse, fine = SimSettings(), SimSettings(time_step_s=2.5e-4)
+    phases = (0.05, 0.35, 0.65, 0.95)
+    e_coarse = [contact_restitution(coarse, speed_m_s=2.0, phase=ph) for ph in phases]
+    e_fine = [contact_restitution(fine, speed_m_s=2.0, phase=ph) for ph in phases]
+    assert all(a > b for a, b in zip(e_coarse, e_coarse[1:]))
+    assert e_coarse[0] - e_coarse[-1] > 0.1
+    assert max(e_fine) - min(e_fine) < 0.03
+    assert e_coarse[-1] < contact_restitution(coarse, speed_m_s=2.0) < e_coarse[0]
+    with pytest.raises(InputError, match="^phase = 1.0"):
+        contact_restitution(coarse, phase=1.0)
+
+
 # ----------------------------------------------------------------- signed distance
 BOX = SoleBox("right_sole", (0.014, -0.005, 0.006), (0.054, 0.0365, 0.006))
 

@@ -12,6 +12,19 @@ restitution of the contact that the simulation actually has, so
 properties, moving at the approach speed, hits the ball at rest with gravity
 off; e = (v_ball - v_block) / v_approach after separation. The block's mass
 barely matters (0.2 kg to 1 t change e by < 0.02).
+
+The step phase. With only about five steps in the contact, e depends on where
+in a time step the surfaces meet: at the 1 ms step and 2 m/s, e falls from
+0.46 for a contact that begins just after a step starts to 0.32 for one that
+begins just before the next (the throw test with the block started so that it
+meets the ball at that fraction of a step: ``contact_restitution(...,
+phase=)``); at a 0.25 ms step the same range is 0.57-0.58. The default (phase
+None, a 0.5 mm gap: 0.25 ms after a step start at 2 m/s) sits inside it. A
+plan whose foot meets the ball at a step boundary (t_via = 0.8 s at 1 ms
+steps: every Table 1 ground kick and every real-foot kick) lands on either
+side of that jump by microseconds of servo lag, which is not predictable from
+the plan: this is the +-5% scatter of the 1 ms simulated launch speeds about
+the model (docs/table1_foot.md).
 """
 
 from __future__ import annotations
@@ -45,7 +58,8 @@ def _props(stiffness: float, dissipation: float, friction: float):
 
 @lru_cache(maxsize=64)
 def _throw(
-    settings_items: tuple, ball_mass_kg: float, radius_m: float, speed_m_s: float, block_mass_kg: float
+    settings_items: tuple, ball_mass_kg: float, radius_m: float, speed_m_s: float, block_mass_kg: float,
+    gap_m: float = _GAP_M,
 ) -> float:
     from pydrake.geometry import Box, Sphere
     from pydrake.math import RigidTransform
@@ -92,13 +106,13 @@ def _throw(
     context = diagram.CreateDefaultContext()
     pctx = plant.GetMyMutableContextFromRoot(context)
     plant.SetFreeBodyPose(pctx, ball, RigidTransform())
-    block_x_m = -(radius_m + _BLOCK_SIZE_M / 2 + _GAP_M)
+    block_x_m = -(radius_m + _BLOCK_SIZE_M / 2 + gap_m)
     plant.SetFreeBodyPose(pctx, block, RigidTransform(eigen([block_x_m, 0.0, 0.0])))
     plant.SetFreeBodySpatialVelocity(
         pctx, block, SpatialVelocity(eigen(np.zeros(3)), eigen(np.array([speed_m_s, 0.0, 0.0])))
     )
     simulator = Simulator(diagram, context)
-    simulator.AdvanceTo(_GAP_M / speed_m_s + 40 * np.sqrt(ball_mass_kg / s["ball_stiffness_n_m"]))
+    simulator.AdvanceTo(gap_m / speed_m_s + 40 * np.sqrt(ball_mass_kg / s["ball_stiffness_n_m"]))
     v_ball = plant.EvalBodySpatialVelocityInWorld(pctx, ball).translational()[0]
     v_block = plant.EvalBodySpatialVelocityInWorld(pctx, block).translational()[0]
     return float((v_ball - v_block) / speed_m_s)
@@ -116,17 +130,25 @@ def contact_restitution(
     radius_m: float = 0.035,
     speed_m_s: float = 2.0,
     block_mass_kg: float = 0.5,
+    phase: float | None = None,
 ) -> float:
     """The restitution of the simulated foot-ball contact (throw test, module docstring).
 
-    settings: a ``drakevia.sim.settings.SimSettings`` (None = its defaults)."""
+    settings: a ``drakevia.sim.settings.SimSettings`` (None = its defaults).
+    phase: the fraction of a time step, in [0, 1), after a step's start at which the surfaces meet
+    (None: a 0.5 mm gap from t = 0)."""
+    from drakevia.errors import InputError
     from drakevia.sim.settings import SimSettings
 
     settings = settings or SimSettings()
     items = tuple(sorted(settings.to_dict().items()))
-    return _throw(
-        items, float(ball_mass_kg), float(radius_m), round(float(speed_m_s), 2), float(block_mass_kg)
-    )
+    speed = round(float(speed_m_s), 2)
+    gap = _GAP_M
+    if phase is not None:
+        if not (0.0 <= phase < 1.0):
+            raise InputError("phase", phase, "a fraction of a time step in [0, 1)")
+        gap = speed * settings.time_step_s * (1.0 + round(float(phase), 3))  # met in the second step
+    return _throw(items, float(ball_mass_kg), float(radius_m), speed, float(block_mass_kg), gap)
 
 
 def simulated_ball_model(
