@@ -29,12 +29,8 @@ import numpy as np
 
 
 def main() -> None:
-    from drakevia.ball.calibrate import simulated_ball_model
-    from drakevia.ball.measure import simulated_first_touch
-    from drakevia.ball.predict import predict_launch
     from drakevia.model.loading import load_model
     from drakevia.planning.experiments import experiment_names
-    from drakevia.sim.run import simulate
     from drakevia.sim.settings import SimSettings
 
     parser = argparse.ArgumentParser()
@@ -81,62 +77,78 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     worst = 0.0
     for name in names:
-        plan = plans[name]
-        launch = predict_launch(plan, model, simulated_ball_model(settings), settings)
-        if launch is None:
+        row = _model_row(name, plans[name], model, settings)
+        if row is None:
             print(f"| {name} | no predicted contact |")
             continue
-        approach = float(launch.contact.normal @ launch.contact.foot_velocity_m_s)
-        launch = predict_launch(plan, model, simulated_ball_model(settings, speed_m_s=approach), settings)
-        assert launch is not None
-        trace: dict = {}
-        report = simulate(
-            plan, with_obstacle=False, settings=settings, duration_s=plan.t_via[0] + 0.1, trace=trace
-        )
-        touch = simulated_first_touch(plan, trace, settings, model)
-        simulated = float(np.linalg.norm(report.ball_velocity_after_impact_m_s or [np.nan]))
-        classic = float(np.linalg.norm(report.ball_velocity_model_m_s or [np.nan]))
-        err = launch.impact.speed_m_s / simulated - 1
+        text, err = row
         worst = max(worst, abs(err))
-        touch_s = "none" if touch is None else f"{touch:.4f}"
-        print(
-            f"| {name} | {plan.t_via[0]:.3f} | {launch.contact.time_s:.4f} | {touch_s} "
-            f"| {report.impact['time_s']:.4f} | {launch.contact.feature} | {launch.impact.restitution:.3f} "
-            f"| {launch.impact.effective_mass_kg:.3f} "
-            f"| {launch.duration_s * 1e3:.1f} | {simulated:.3f} | {launch.impact.speed_m_s:.3f} | {err:+.1%} "
-            f"| {classic:.3f} | {classic / simulated - 1:+.1%} |",
-            flush=True,
-        )
+        print(text, flush=True)
     print(f"largest |error| of the predicted speed: {worst:.1%} (target 10%)")
 
 
-#: (case, goal, value, direction in deg). Goals: "end" (stop or first landing that far from the ball, m),
-#: "speed" (launch speed, m/s), "clear" ((distance, height, margin) of an obstacle, m; air kicks). The
-#: strongest kicks reach about 7 m (ground, rolling at c_rr = 0.05) and 0.35-0.45 m (air, first landing)
-#: on HOAP-3.
-TARGETS = [
+def _model_row(name: str, plan, model, settings) -> tuple[str, float] | None:
+    """One case of the model table: (the row, the predicted speed's relative error)."""
+    from drakevia.ball.calibrate import simulated_ball_model
+    from drakevia.ball.measure import simulated_first_touch
+    from drakevia.ball.predict import predict_launch
+    from drakevia.sim.run import simulate
+
+    launch = predict_launch(plan, model, simulated_ball_model(settings), settings)
+    if launch is None:
+        return None
+    approach = float(launch.contact.normal @ launch.contact.foot_velocity_m_s)
+    launch = predict_launch(plan, model, simulated_ball_model(settings, speed_m_s=approach), settings)
+    assert launch is not None
+    trace: dict = {}
+    report = simulate(plan, with_obstacle=False, settings=settings, duration_s=plan.t_via[0] + 0.1, trace=trace)
+    touch = simulated_first_touch(plan, trace, settings, model)
+    simulated = float(np.linalg.norm(report.ball_velocity_after_impact_m_s or [np.nan]))
+    classic = float(np.linalg.norm(report.ball_velocity_model_m_s or [np.nan]))
+    err = launch.impact.speed_m_s / simulated - 1
+    touch_s = "none" if touch is None else f"{touch:.4f}"
+    text = (f"| {name} | {plan.t_via[0]:.3f} | {launch.contact.time_s:.4f} | {touch_s} "
+            f"| {report.impact['time_s']:.4f} | {launch.contact.feature} | {launch.impact.restitution:.3f} "
+            f"| {launch.impact.effective_mass_kg:.3f} "
+            f"| {launch.duration_s * 1e3:.1f} | {simulated:.3f} | {launch.impact.speed_m_s:.3f} | {err:+.1%} "
+            f"| {classic:.3f} | {classic / simulated - 1:+.1%} |")
+    return text, err
+
+
+#: (case, goal, value, direction in deg[, overrides {"impact": {...}, "ball": {...}}]). Goals: "end" (stop
+#: or first landing that far from the ball, m), "speed" (launch speed, m/s), "clear" ((distance, height,
+#: margin) of an obstacle, m; air kicks). Measured on the real foot (docs/table1_foot.md, "Ball targets on
+#: the real foot"): every row within 10% of its distance or speed and 3 deg of its direction.
+#: _LOW: the air kick's farthest-reaching posture, theta_f = theta_b = 30 deg (strongest 2-a: 0.72 m in
+#: Drake; 45/45: 0.47 m). _RIGHT: the ball 5 cm right of the kicking toe's line (y = -0.083 m), for
+#: -20 deg: on the line the right foot turned 20 deg right meets the support leg (the kick plans with
+#: limits.leg_clearance off), and the best reachable direction there is -3.8 deg.
+_LOW = {"impact": {"foot_angle_deg": 30.0, "contact_angle_deg": 30.0}}
+_RIGHT = {"ball": {"lateral_m": -0.133}}
+TARGETS: list[tuple] = [
     ("1-a", "end", 0.5, 0.0),
     ("1-a", "end", 1.0, 0.0),
     ("1-a", "end", 0.5, 20.0),
-    ("1-a", "end", 0.5, -20.0),
-    ("2-a", "end", 0.3, 0.0),
-    ("2-a", "end", 0.4, 0.0),
-    ("2-c", "end", 0.3, 0.0),
-    ("2-a", "end", 0.3, 15.0),
+    ("1-a", "end", 0.5, -20.0, _RIGHT),
     ("1-a", "speed", 1.0, 10.0),
-    ("2-a", "speed", 1.5, 0.0),
-    ("2-a", "clear", (0.15, 0.04, 0.01), 0.0),
-    ("2-c", "speed", 1.5, 0.0),
-    ("2-c", "clear", (0.15, 0.04, 0.01), 0.0),
+    ("2-a", "end", 0.3, 0.0),
+    ("2-a", "end", 0.3, 0.0, _LOW),
+    ("2-a", "end", 0.5, 0.0, _LOW),
+    ("2-a", "end", 0.65, 0.0, _LOW),
+    ("2-a", "end", 0.5, 20.0, _LOW),
+    ("2-a", "end", 0.5, -20.0, {**_LOW, **_RIGHT}),
+    ("2-a", "speed", 2.0, 0.0, _LOW),
+    ("2-a", "clear", (0.2, 0.05, 0.01), 0.0, _LOW),
+    ("2-c", "end", 0.5, 0.0, _LOW),
 ]
 
 
 def _spec(name: str, foot: str = "real", ball_aware: bool = True, follow_through_s: float = 0.0,
-          impact: dict | None = None):
-    """The case's spec with ``foot``'s model (``experiment_spec(name, foot=...)``) and the ``impact``
-    overrides (e.g. another theta_f / theta_b). The real foot's air kicks keep the foot box out of the
-    ball's predicted flight for ``follow_through_s`` after t_via (without it the follow-through can catch
-    the ball again). On the paper's foot, air kicks are made "ball aware" (surface contact, no foot point
+          overrides: dict | None = None):
+    """The case's spec with ``foot``'s model (``experiment_spec(name, foot=...)``) and the ``overrides``
+    of its sections (e.g. {"impact": another theta_f / theta_b, "ball": lateral_m}). The real foot's air
+    kicks keep the foot box out of the ball's predicted flight for ``follow_through_s`` after t_via
+    (without it the follow-through can catch the ball again). On the paper's foot, air kicks are made "ball aware" (surface contact, no foot point
     in the ball before t_via, but no floor clearance) unless ``ball_aware`` is False: with the paper's
     toe contact the front face touches the ball first and the launch does not follow the impact speed."""
     import dataclasses
@@ -144,8 +156,8 @@ def _spec(name: str, foot: str = "real", ball_aware: bool = True, follow_through
     from drakevia.planning.experiments import experiment_spec
 
     spec = experiment_spec(name, foot=foot)
-    if impact:
-        spec = spec.replace(impact=dataclasses.replace(spec.impact, **impact))
+    for section, fields in (overrides or {}).items():
+        spec = spec.replace(**{section: dataclasses.replace(getattr(spec, section), **fields)})
     if spec.impact.kind != "air":
         return spec
     if foot == "paper":
@@ -214,14 +226,15 @@ def targets(dt: float, cases: list[str] | None, launch_model: str = "simulation"
     value: Any
     for row in TARGETS:
         name, kind, value, direction = row[:4]
-        impact = row[4] if len(row) > 4 else None
-        keys = {name, f"{name}:{kind}", f"{name}:{kind}:{value}:{direction:g}"}
+        overrides = row[4] if len(row) > 4 else {}
+        keys = {name, f"{name}:{kind}", f"{name}:{kind}:{value}:{direction:g}",
+                f"{name}:{kind}:{value}:{direction:g}:{'low' if 'impact' in overrides else 'table'}"}
         if cases and not keys & set(cases):
             continue
-        spec = _spec(name, foot, ball_aware, follow_through_s, impact)
+        spec = _spec(name, foot, ball_aware, follow_through_s, overrides)
         centre = prepare_problem(spec, model).task.ball_centre_m
-        label = f"{kind} {value}" + ("" if not impact else " (" + ", ".join(
-            f"{k.removesuffix('_deg')} {v}" for k, v in impact.items()) + ")")
+        label = f"{kind} {value}" + ("" if not overrides else " (" + ", ".join(
+            f"{k.removesuffix('_deg')} {v}" for part in overrides.values() for k, v in part.items()) + ")")
         wall = time.perf_counter()
         try:
             tp = plan_to_goal(spec, _goal(kind, value, direction, centre), settings, model,

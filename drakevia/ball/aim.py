@@ -81,14 +81,17 @@ def _reach(goal: Goal, path, centre, radius: float) -> str | None:
 
 def plan_to_goal(spec, goal: Goal, settings=None, model=None, tolerance: float = 0.01,
                  max_iterations: int = 5, direction_tolerance_deg: float = 0.5,
-                 launch_model: str = "simulation") -> TargetPlan:
+                 launch_model: str = "simulation", direction_passes: int = 2) -> TargetPlan:
     """Plan ``spec``'s kick for ``goal`` (``drakevia.ball.target`` module docstring).
 
     settings: the SimSettings of the simulation the ball model is matched to (None: defaults).
-    tolerance: relative, on the goal's measure (so about twice that on a travel distance)."""
+    tolerance: relative, on the goal's measure (so about twice that on a travel distance).
+    direction_passes: with the "simulation" launch model, how many times the whole loop may run, psi
+    corrected each time by the simulated launch's bearing error where it exceeds
+    ``direction_tolerance_deg`` (the impulse model does not see every sideways push of the simulated
+    contact: on HOAP-3's real foot at theta_f = theta_b = 45 deg the ball went 4.2 deg right of its aim)."""
     from drakevia.errors import InputError
     from drakevia.model.loading import load_model
-    from drakevia.planning.pipeline import replan
     from drakevia.sim.settings import SimSettings
 
     if launch_model not in LAUNCH_MODELS:
@@ -98,9 +101,44 @@ def plan_to_goal(spec, goal: Goal, settings=None, model=None, tolerance: float =
                          "a goal within 45 deg of straight ahead (impact.direction_deg's range)")
     settings = settings or SimSettings()
     model = model or load_model(spec.robot)
-    radius = spec.ball.radius
-    psi = goal.direction_deg
-    for _ in range(2):
+    psi, start, done = goal.direction_deg, None, None
+    for _ in range(max(1, direction_passes)):
+        try:
+            strongest, full, centre, psi = _strongest_towards(spec, goal, psi, (model, settings),
+                                                              direction_tolerance_deg, done is not None)
+            cause = _reach(goal, full, centre, spec.ball.radius)
+            if cause is not None:
+                def accept(kick) -> bool:
+                    return _reach(goal, _path(kick, model, settings, "impulse"), centre,
+                                  spec.ball.radius) is None
+                raise _unreachable(spec, goal, psi, cause, model, accept)
+            kick, path, scale, k = _fit(goal, strongest, full, centre, spec.ball.radius, (model, settings),
+                                        launch_model, (tolerance, max_iterations), start)
+        except DrakeviaError:
+            if done is None:
+                raise
+            break  # the corrected direction does not plan: keep the previous pass
+        error = (goal.direction_deg - _bearing(path, centre) + 180.0) % 360.0 - 180.0
+        if done is None or abs(error) < abs(done[0]):  # a pass that aims worse is not kept
+            done = (error, strongest, centre, kick, path, scale, k)
+        start = scale
+        if launch_model != "simulation" or abs(error) <= direction_tolerance_deg:
+            break
+        psi += error
+    assert done is not None
+    _, strongest, centre, kick, path, scale, k = done
+    _check_obstacle(spec, goal, path, centre)
+    target = goal.target_m if goal.target_m is not None else path.end_m
+    return TargetPlan(kick, path, strongest, np.asarray(target, dtype=float), scale, k, goal)
+
+
+def _strongest_towards(spec, goal: Goal, psi: float, models: tuple, tolerance_deg: float, fixed: bool):
+    """(the strongest kick, its impulse-model path, the ball centre, the psi it was planned at): psi
+    corrected once by the impulse model's bearing error where that exceeds ``tolerance_deg`` (not when
+    ``fixed``: psi was already corrected by the simulation's)."""
+    model, settings = models
+    passes = 1 if fixed else 2
+    for attempt in range(passes):
         try:
             strongest = _strongest(spec, psi, model)
         except DrakeviaError as exc:
@@ -108,16 +146,24 @@ def plan_to_goal(spec, goal: Goal, settings=None, model=None, tolerance: float =
         centre = np.asarray(strongest.ball["centre_m"], dtype=float)
         full = _path(strongest, model, settings, "impulse")  # the strongest kick may not stand in Drake
         error = (goal.direction_deg - _bearing(full, centre) + 180.0) % 360.0 - 180.0
-        if abs(error) <= direction_tolerance_deg:
+        if abs(error) <= tolerance_deg or attempt == passes - 1:
             break
         psi += error
-    cause = _reach(goal, full, centre, radius)
-    if cause is not None:
-        def accept(kick) -> bool:
-            return _reach(goal, _path(kick, model, settings, "impulse"), centre, radius) is None
-        raise _unreachable(spec, goal, psi, cause, model, accept)
+    return strongest, full, centre, psi
+
+
+def _fit(goal: Goal, strongest, full, centre, radius: float, models: tuple, launch_model: str,
+         limits: tuple[float, int], scale: float | None = None):
+    """(kick, path, scale, re-plans): the Eq. 10 re-plan of ``strongest`` whose ball meets the goal's
+    measure within ``limits[0]`` (relative), in at most ``limits[1]`` re-plans (the secant step of the
+    ``drakevia.ball.target`` docstring), from ``scale`` (None: the strongest kick's impulse-model ratio)."""
+    from drakevia.planning.pipeline import replan
+
+    model, settings = models
+    tolerance, max_iterations = limits
     ratio = goal.wanted(centre, full, radius) / goal.measure(full, centre, radius)
-    scale, path, kick, k = ratio, full, strongest, 0
+    scale = ratio if scale is None else scale
+    path, kick, k = full, strongest, 0
     cleared: tuple | None = None  # "clear": the least kick seen that clears (ratio <= 1), its state
     for k in range(1, max_iterations + 1):
         kick, scale = _replan(replan, strongest, scale, model)
@@ -140,16 +186,19 @@ def plan_to_goal(spec, goal: Goal, settings=None, model=None, tolerance: float =
             "planned (the follow-through catching the ball again after t_via: limits.follow_through_s "
             "avoids it; or a toe-contact air kick's front face first: impact.contact: surface with "
             "limits.ball_clearance avoids that)")
+    return kick, path, scale, k
+
+
+def _check_obstacle(spec, goal: Goal, path, centre) -> None:
+    """UnreachableError where a goal other than "clear" passes the spec's obstacle too low."""
     obstacle = spec.ball.obstacle
     if obstacle is not None and goal.kind != "clear":
-        top = path.height_at_m(centre, obstacle.distance_m, radius)
+        top = path.height_at_m(centre, obstacle.distance_m, spec.ball.radius)
         if top < obstacle.height_m + obstacle.margin_m - 1e-3:
             raise UnreachableError(
                 f"ball.obstacle: the kick for {goal.kind!r} passes {obstacle.distance_m:.3f} m with the "
                 f"ball's lowest point {top:.3f} m high, below {obstacle.height_m:.3f} m + the margin "
                 f"{obstacle.margin_m:.3f} m")
-    target = goal.target_m if goal.target_m is not None else path.end_m
-    return TargetPlan(kick, path, strongest, np.asarray(target, dtype=float), scale, k, goal)
 
 
 _NUDGE = (1.0, 0.98, 1.02)
