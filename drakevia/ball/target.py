@@ -38,8 +38,12 @@ stops (``flight.roll``, rolling resistance c_rr); an air kick's ball lands
    speed needed to clear an obstacle), so s <- s goal / measure(s) converges in
    a few steps;
 4. the launch direction differs from psi by what the robot's mobility and
-   friction turn it; psi is corrected once by that error when it exceeds
-   ``direction_tolerance_deg``.
+   friction turn it; psi is corrected once by the impulse model's error when it
+   exceeds ``direction_tolerance_deg`` (step 1), and, with the "simulation"
+   launch model, once more by the simulated launch's error after step 3, which
+   then runs again (``direction_passes``): the simulated contact pushes the
+   ball sideways in ways the impulse model does not see (HOAP-3's real foot at
+   theta_f = theta_b = 45 deg: 4.2 deg to the right).
 """
 
 from __future__ import annotations
