@@ -10,13 +10,14 @@ that the simulation report uses. Run:
     python bench/bench_ball.py [--plans DIR] [--dt 0.001] [--cases 1-a 2-a]
 About 5 s per case at 1 ms on 2 cores.
 
-With ``--targets``: the issue's goal cases (``TARGETS``: ground kicks stopping
-0.5 and 1.0 m from the ball, air kicks landing 0.3 and 0.4 m away, directions
--20, 0, +20 deg, launch speeds, an air kick over an obstacle) are planned with
-``drakevia.ball.aim.plan_to_goal`` (``--launch-model simulation`` or ``impulse``)
-and simulated in full (no obstacle body, goal 8 m away); the simulated ball's
-stop or first landing, launch speed, or height at the obstacle is compared with
-the goal. About 40-120 s per case.
+With ``--targets``: the issue's goal cases (``TARGETS``, on ``--foot real`` by default: ground kicks
+stopping 0.5 and 1.0 m from the ball, at -20, 0, +20 deg, air kicks landing 0.3, 0.5 and 0.65 m away,
+launch speeds, an air kick over a wall) are planned with ``drakevia.ball.aim.plan_to_goal``
+(``--launch-model simulation`` or ``impulse``) and simulated in full (no obstacle body, goal 8 m
+away); the simulated ball's stop or first landing, launch speed, or height at the obstacle is compared
+with the goal. 4-45 s per case on a quiet machine.
+
+With ``--reach``: the strongest air kick's simulated landing per impact posture (``bench/_ball_reach.py``).
 """
 
 from __future__ import annotations
@@ -125,21 +126,21 @@ def _model_row(name: str, plan, model, settings) -> tuple[str, float] | None:
 #: limits.leg_clearance off), and the best reachable direction there is -3.8 deg.
 _LOW = {"impact": {"foot_angle_deg": 30.0, "contact_angle_deg": 30.0}}
 _RIGHT = {"ball": {"lateral_m": -0.133}}
-TARGETS: list[tuple] = [
-    ("1-a", "end", 0.5, 0.0),
-    ("1-a", "end", 1.0, 0.0),
-    ("1-a", "end", 0.5, 20.0),
-    ("1-a", "end", 0.5, -20.0, _RIGHT),
-    ("1-a", "speed", 1.0, 10.0),
-    ("2-a", "end", 0.3, 0.0),
-    ("2-a", "end", 0.3, 0.0, _LOW),
-    ("2-a", "end", 0.5, 0.0, _LOW),
-    ("2-a", "end", 0.65, 0.0, _LOW),
-    ("2-a", "end", 0.5, 20.0, _LOW),
-    ("2-a", "end", 0.5, -20.0, {**_LOW, **_RIGHT}),
-    ("2-a", "speed", 2.0, 0.0, _LOW),
-    ("2-a", "clear", (0.2, 0.05, 0.01), 0.0, _LOW),
-    ("2-c", "end", 0.5, 0.0, _LOW),
+TARGETS: list[tuple] = [  # measured on the real foot, simulated against the goal (1 ms step):
+    ("1-a", "end", 0.5, 0.0),  # -0.4%, -0.11 deg
+    ("1-a", "end", 1.0, 0.0),  # -0.4%, -0.10 deg
+    ("1-a", "end", 0.5, 20.0),  # -0.1%, +0.16 deg
+    ("1-a", "end", 0.5, -20.0, _RIGHT),  # -0.4%, -0.27 deg
+    ("1-a", "speed", 1.0, 10.0),  # +1.5%, +0.03 deg
+    ("2-a", "end", 0.3, 0.0),  # -0.9%, -0.26 deg (Table 1's 45/45; -4.18 deg before the second aim)
+    ("2-a", "end", 0.3, 0.0, _LOW),  # -1.5%, -0.01 deg
+    ("2-a", "end", 0.5, 0.0, _LOW),  # -1.3%, +0.06 deg
+    ("2-a", "end", 0.65, 0.0, _LOW),  # -1.1%, +0.06 deg (0.8 m: beyond the strongest, 0.72 m)
+    ("2-a", "end", 0.5, 20.0, _LOW),  # -0.2%, -0.02 deg
+    ("2-a", "end", 0.5, -20.0, {**_LOW, **_RIGHT}),  # -0.2%, +0.06 deg
+    ("2-a", "speed", 2.0, 0.0, _LOW),  # -0.3%, +0.03 deg
+    ("2-a", "clear", (0.2, 0.05, 0.01), 0.0, _LOW),  # lowest point 1.0 mm above h + margin
+    ("2-c", "end", 0.5, 0.0, _LOW),  # +1.3%, +0.42 deg
 ]
 
 

@@ -293,7 +293,7 @@ def test_target_is_reached_in_simulation(case, distance, direction, impact, late
     rolling to a stop 0.5 m away at +20 deg, at -20 deg (the ball 5 cm right of the toe's line) and
     1.0 m straight ahead, air kicks (2-a at theta_f = theta_b = 30 deg) landing 0.5 m away straight
     ahead and at +20 deg; planned, then simulated in full (measured: -0.1%, +0.16 deg; -0.4%, -0.27 deg;
-    -0.4%, -0.10 deg; -0.6%, -1.11 deg; -0.6%, -0.79 deg; ``bench/bench_ball.py --targets``)."""
+    -0.4%, -0.10 deg; -1.3%, +0.06 deg; -0.2%, -0.02 deg; ``bench/bench_ball.py --targets``)."""
     from drakevia.ball.aim import plan_to_target
     from drakevia.ball.measure import simulated_end
     from drakevia.model.loading import load_model
@@ -318,7 +318,7 @@ def test_target_is_reached_in_simulation(case, distance, direction, impact, late
 def test_air_kick_with_follow_through_lands_on_target():
     """2-a on the real foot (theta_f = theta_b = 30 deg) to a landing 0.3 m ahead: with
     ``limits.follow_through_s`` (0.1 s, 3 mm) the foot touches the ball once and the simulated ball lands
-    within 10% of 0.3 m and 3 deg of straight ahead (measured -0.7%, -0.92 deg)."""
+    within 10% of 0.3 m and 3 deg of straight ahead (measured -1.5%, -0.01 deg)."""
     from drakevia.ball.aim import plan_to_target
     from drakevia.ball.measure import simulated_end
     from drakevia.model.loading import load_model
@@ -364,7 +364,7 @@ def test_air_kick_clears_the_obstacle_in_simulation():
     """ball.obstacle (a wall 0.2 m from the ball, 5 cm high, 1 cm margin) on 2-a with the real foot at
     theta_f = theta_b = 30 deg: the simulated ball's lowest point passes the wall's distance at least
     the margin above it (2 mm tolerance) and, the kick being the least that does, not more than 1.5 cm
-    above that (measured: OBSTACLE_MEASURED)."""
+    above that (measured: 1.0 mm above the height and the margin)."""
     from drakevia.ball.aim import plan_to_goal
     from drakevia.ball.target import goal_of_spec
     from drakevia.model.loading import load_model
