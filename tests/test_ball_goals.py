@@ -286,14 +286,17 @@ def _simulate(plan, horizon_s: float):
     pytest.param("1-a", 0.5, 20.0, None, None, id="ground-0.5m-+20deg"),
     pytest.param("1-a", 0.5, -20.0, None, RIGHT_M, id="ground-0.5m--20deg-ball-right"),
     pytest.param("1-a", 1.0, 0.0, None, None, id="ground-1.0m"),
+    pytest.param("2-a", 0.3, 0.0, None, None, id="air45-0.3m"),
     pytest.param("2-a", 0.5, 0.0, LOW, None, id="air30-0.5m"),
     pytest.param("2-a", 0.5, 20.0, LOW, None, id="air30-0.5m-+20deg")])
 def test_target_is_reached_in_simulation(case, distance, direction, impact, lateral_m):
     """Issue 15's acceptance on the real foot, within 10% of the distance and 3 deg: ground kicks (1-a)
     rolling to a stop 0.5 m away at +20 deg, at -20 deg (the ball 5 cm right of the toe's line) and
-    1.0 m straight ahead, air kicks (2-a at theta_f = theta_b = 30 deg) landing 0.5 m away straight
-    ahead and at +20 deg; planned, then simulated in full (measured: -0.1%, +0.16 deg; -0.4%, -0.27 deg;
-    -0.4%, -0.10 deg; -1.3%, +0.06 deg; -0.2%, -0.02 deg; ``bench/bench_ball.py --targets``)."""
+    1.0 m straight ahead, air kicks landing 0.3 m away at Table 1's 45/45 and 0.5 m away at theta_f =
+    theta_b = 30 deg, straight ahead and at +20 deg; planned, then simulated in full (measured: -0.1%,
+    +0.16 deg; -0.4%, -0.27 deg; -0.4%, -0.10 deg; -0.9%, -0.26 deg; -1.3%, +0.06 deg; -0.2%, -0.02 deg;
+    ``bench/bench_ball.py --targets``). The 45/45 kick is the one whose simulated contact pushes the ball
+    sideways (4.2 deg right before plan_to_goal's second aim by the simulated launch)."""
     from drakevia.ball.aim import plan_to_target
     from drakevia.ball.measure import simulated_end
     from drakevia.model.loading import load_model
