@@ -257,6 +257,39 @@ LOW = {"foot_angle_deg": 30.0, "contact_angle_deg": 30.0}
 RIGHT_M = -0.133
 
 
+def test_goal_loop_aims_again_by_the_simulated_bearing(monkeypatch):
+    """A stand-in kick whose simulated ball goes 4 deg right of the impulse model's (as HOAP-3's real foot
+    at 45/45 did) and travels s^2 x 1 m at re-plan scale s: the first pass lands at -4 deg, the second
+    aims 4 deg left and lands on the bearing; with one pass the error stays."""
+    from types import SimpleNamespace
+
+    from drakevia.ball import aim
+    from drakevia.ball.target import BallPath, Goal
+
+    def strongest(spec, psi, model):
+        return SimpleNamespace(psi=psi, scale=1.0, ball={"centre_m": [0.0, 0.0, 0.0]})
+
+    def path(kick, model, settings, launch_model="impulse"):
+        bearing = math.radians(kick.psi - (4.0 if launch_model == "simulation" else 0.0))
+        end = kick.scale**2 * np.array([math.cos(bearing), math.sin(bearing), 0.0])
+        return BallPath(None, end, np.vstack([np.zeros(3), end]), "ground")  # type: ignore[arg-type]
+
+    def replan(_, kick, scale, model):
+        return SimpleNamespace(psi=kick.psi, scale=scale, ball=kick.ball), scale
+
+    monkeypatch.setattr(aim, "_strongest", strongest)
+    monkeypatch.setattr(aim, "_path", path)
+    monkeypatch.setattr(aim, "_replan", replan)
+    goal = Goal("end", 0.0, target_m=np.array([0.5, 0.0, 0.0]))
+    spec = SimpleNamespace(ball=SimpleNamespace(radius=0.035, obstacle=None))
+    aimed = aim.plan_to_goal(spec, goal, settings=object(), model=object())
+    assert aimed.plan.psi == pytest.approx(4.0, abs=1e-9)
+    assert aimed.path.direction_deg(np.zeros(3)) == pytest.approx(0.0, abs=1e-6)
+    assert aimed.path.distance_m(np.zeros(3)) == pytest.approx(0.5, rel=0.02)
+    once = aim.plan_to_goal(spec, goal, settings=object(), model=object(), direction_passes=1)
+    assert once.path.direction_deg(np.zeros(3)) == pytest.approx(-4.0, abs=1e-6)
+
+
 def _real(case: str, impact: dict | None = None):
     """Table 1's ``case`` on the real foot (``experiment_spec(case, foot="real")``), its impact posture
     replaced by ``impact``; an air kick keeps its foot out of the ball's predicted flight for 0.1 s
@@ -315,6 +348,27 @@ def test_target_is_reached_in_simulation(case, distance, direction, impact, late
     assert float(np.linalg.norm(trace["ball_v"][-1])) < 0.02 or spec.impact.kind == "air"
     assert np.linalg.norm(d) == pytest.approx(distance, rel=0.10)
     assert math.degrees(math.atan2(d[1], d[0])) == pytest.approx(direction, abs=3.0)
+
+
+@pytest.mark.slow
+def test_air_landing_beyond_the_simulated_reach_is_refused_with_it():
+    """0.8 m (the issue's largest air landing) on the real foot at 30/30: the impulse model puts the
+    strongest kick at 0.83 m, the Drake contact simulation at 0.72 m; the goal loop refuses it by
+    ``ball.target`` with the simulated reach instead of re-planning faster than the strongest kick."""
+    import re
+
+    from drakevia.ball.aim import plan_to_target
+    from drakevia.errors import UnreachableError
+    from drakevia.model.loading import load_model
+    from drakevia.planning.problem import prepare_problem
+
+    model = load_model()
+    spec = _real("2-a", LOW)
+    centre = prepare_problem(spec, model).task.ball_centre_m
+    with pytest.raises(UnreachableError, match=r"^ball.target: 0.800 m from the ball is beyond") as info:
+        plan_to_target(spec, centre[:2] + np.array([0.8, 0.0]), model=model)
+    found = re.search(r"it reaches ([0-9.]+) m\) in the simulation launch model", str(info.value))
+    assert found is not None and 0.6 < float(found.group(1)) < 0.8
 
 
 @pytest.mark.slow

@@ -107,6 +107,8 @@ def plan_to_goal(spec, goal: Goal, settings=None, model=None, tolerance: float =
             strongest, full, centre, psi = _strongest_towards(spec, goal, psi, (model, settings),
                                                               direction_tolerance_deg, done is not None)
             cause = _reach(goal, full, centre, spec.ball.radius)
+            if cause is not None and done is not None:
+                raise UnreachableError(cause)  # kept below: no bisection for a pass that is dropped
             if cause is not None:
                 def accept(kick) -> bool:
                     return _reach(goal, _path(kick, model, settings, "impulse"), centre,
@@ -135,13 +137,15 @@ def plan_to_goal(spec, goal: Goal, settings=None, model=None, tolerance: float =
 def _strongest_towards(spec, goal: Goal, psi: float, models: tuple, tolerance_deg: float, fixed: bool):
     """(the strongest kick, its impulse-model path, the ball centre, the psi it was planned at): psi
     corrected once by the impulse model's bearing error where that exceeds ``tolerance_deg`` (not when
-    ``fixed``: psi was already corrected by the simulation's)."""
+    ``fixed``: psi was already corrected by the simulation's, and a failure is raised as it is)."""
     model, settings = models
     passes = 1 if fixed else 2
     for attempt in range(passes):
         try:
             strongest = _strongest(spec, psi, model)
         except DrakeviaError as exc:
+            if fixed:
+                raise
             raise _unreachable(spec, goal, psi, str(exc).splitlines()[0], model, None) from exc
         centre = np.asarray(strongest.ball["centre_m"], dtype=float)
         full = _path(strongest, model, settings, "impulse")  # the strongest kick may not stand in Drake
@@ -165,6 +169,7 @@ def _fit(goal: Goal, strongest, full, centre, radius: float, models: tuple, laun
     scale = ratio if scale is None else scale
     path, kick, k = full, strongest, 0
     cleared: tuple | None = None  # "clear": the least kick seen that clears (ratio <= 1), its state
+    checked = launch_model == "impulse"  # the strongest kick judged by the launch model itself
     for k in range(1, max_iterations + 1):
         kick, scale = _replan(replan, strongest, scale, model)
         path = _path(kick, model, settings, launch_model)
@@ -174,6 +179,11 @@ def _fit(goal: Goal, strongest, full, centre, radius: float, models: tuple, laun
         if abs(ratio - 1) <= tolerance:
             break
         scale *= ratio
+        if scale > 1.0:
+            if not checked:
+                _beyond_strongest(goal, strongest, centre, radius, models, launch_model)
+                checked = True
+            scale = 1.0
     if abs(ratio - 1) > 3 * tolerance and cleared is not None:
         # The simulated launch scatters by a few per cent with the foot's speed (the follow-through
         # can touch the ball again), so the secant steps may not settle: an obstacle goal is met by
@@ -187,6 +197,18 @@ def _fit(goal: Goal, strongest, full, centre, radius: float, models: tuple, laun
             "avoids it; or a toe-contact air kick's front face first: impact.contact: surface with "
             "limits.ball_clearance avoids that)")
     return kick, path, scale, k
+
+
+def _beyond_strongest(goal: Goal, strongest, centre, radius: float, models: tuple, launch_model: str) -> None:
+    """UnreachableError where the goal needs more than the strongest kick as ``launch_model`` sees it
+    (the reach check judged it by the impulse model, which can be high: +9% in launch speed on HOAP-3's
+    real-foot air kicks at theta_f = theta_b = 30 deg)."""
+    model, settings = models
+    path = _path(strongest, model, settings, launch_model)
+    got, want = goal.measure(path, centre, radius), goal.wanted(centre, path, radius)
+    if got < want:
+        raise UnreachableError(f"{_FIELDS[goal.kind]}: {_reach(goal, path, centre, radius)} in the "
+                               f"{launch_model} launch model (the impulse model put it within reach)")
 
 
 def _check_obstacle(spec, goal: Goal, path, centre) -> None:
