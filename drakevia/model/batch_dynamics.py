@@ -48,10 +48,12 @@ if TYPE_CHECKING:
 
 __all__ = ["BatchDynamics", "VALUES_PASS_MIN_SAMPLES"]
 
-# Values-only evaluations of at least this many samples take rnea_values' pass (HOAP-3, measured:
-# 1501 samples 28-35 -> 8-10 ms, 301: 2.9 -> 2.0 ms, even at ~100, 1.0 ms slower at 29: fewer numpy calls
-# per body win only once the arrays are long).
-VALUES_PASS_MIN_SAMPLES = 128
+# Values-only evaluations of at least this many samples take rnea_values' pass: the 1 ms verification
+# (1501 samples on HOAP-3: 28-35 -> 8-10 ms). Below it the tangents' layout (301: 2.9 -> 2.0 ms, ~100 even,
+# 29: 0.6 against 1.0 ms). Not from 128: the two passes' values differ at 1e-14, and the SIP loop's 5 ms
+# scans pick their points by comparing values, so on flat optima (1-a polished from its own X moved 0.016 rad
+# for a 6e-6 relative cost change) the scans' pass would change where a plan ends for 5 ms of a 1.3 s plan.
+VALUES_PASS_MIN_SAMPLES = 1000
 
 _BUILT: weakref.WeakKeyDictionary[HumanoidModel, BatchDynamics] = weakref.WeakKeyDictionary()
 
