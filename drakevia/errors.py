@@ -16,6 +16,7 @@ __all__ = [
     "UnreachableError",
     "PlanningError",
     "SchemaError",
+    "short_repr",
 ]
 
 
@@ -73,6 +74,57 @@ class PlanningError(DrakeviaError):
         super().__init__(text)
 
 
-def _short(value: Any, limit: int = 80) -> str:
-    text = repr(value)
-    return text if len(text) <= limit else text[: limit - 3] + "..."
+class _Full(Exception):
+    """The message's budget of characters is spent."""
+
+
+def _plain(value: Any) -> Any:
+    """A numpy scalar as the Python number it holds (``0.1``, not ``np.float64(0.1)``)."""
+    if type(value).__module__ == "numpy" and getattr(value, "ndim", None) == 0 and hasattr(value, "item"):
+        return value.item()
+    return value
+
+
+def short_repr(value: Any, limit: int = 80) -> str:
+    """``repr(value)`` cut to ``limit`` characters, built only as far as it is shown: a value read
+    from a file may be a YAML alias bomb (9 aliases of 9 aliases ... nine deep: 10^8 leaves in a
+    few hundred bytes, whose full repr took 55 s and gigabytes) or a recursive list."""
+    parts: list[str] = []
+    size = 0
+
+    def emit(text: str) -> None:
+        nonlocal size
+        parts.append(text)
+        size += len(text)
+        if size > limit:
+            raise _Full
+
+    def walk(x: Any) -> None:
+        x = _plain(x)
+        if isinstance(x, dict):
+            emit("{")
+            for i, (k, v) in enumerate(x.items()):
+                emit(", " if i else "")
+                walk(k)
+                emit(": ")
+                walk(v)
+            emit("}")
+        elif type(x) in (list, tuple) or (type(x) in (set, frozenset) and x):
+            ends = "[]" if type(x) is list else "()" if type(x) is tuple else "{}"
+            emit(ends[0])
+            for i, item in enumerate(x):
+                emit(", " if i else "")
+                walk(item)
+            emit(("," if type(x) is tuple and len(x) == 1 else "") + ends[1])
+        else:
+            emit(repr(x))
+
+    try:
+        walk(value)
+    except _Full:
+        pass
+    text = "".join(parts)
+    return text if size <= limit else text[: limit - 3] + "..."
+
+
+_short = short_repr

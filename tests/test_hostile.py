@@ -23,9 +23,9 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def run(*args: str, cwd: Path | None = None, env: dict | None = None) -> subprocess.CompletedProcess:
+def run(*args: str, cwd: Path | None = None, env: dict | None = None, **popen) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "drakevia", *args], capture_output=True, text=True, check=False,
-                          cwd=cwd, timeout=600, env=env)
+                          cwd=cwd, timeout=600, env=env, **popen)
 
 
 def refused(proc: subprocess.CompletedProcess, *words: str, code: int = 2) -> str:
@@ -99,6 +99,28 @@ def test_wrong_types_are_named(tmp_path, text, words):
     out = tmp_path / "o"
     refused(run("plan", "--config", str(spec_file(tmp_path, text)), "--out", str(out)), *words)
     assert not out.exists()
+
+
+def _alias_bomb(levels: int = 9) -> str:
+    """A YAML list of ``levels`` anchors, each 9 aliases of the one before: 9^levels strings in ~400 bytes."""
+    items = ["&a0 [" + ", ".join(["x"] * 9) + "]"]
+    items += [f"&a{k} [" + ", ".join([f"*a{k - 1}"] * 9) + "]" for k in range(1, levels)]
+    return "[" + ", ".join(items) + "]"
+
+
+def test_a_huge_value_is_named_without_expanding_it(tmp_path):
+    """The refusal shows the value's head only: the full repr of 9^9 aliased strings needs gigabytes, so
+    under a 1.5 GB address-space limit it is a MemoryError, not the one-line error."""
+    import resource
+
+    def limit() -> None:
+        resource.setrlimit(resource.RLIMIT_AS, (1_500_000_000, 1_500_000_000))
+
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+    proc = run("plan", "--config", str(spec_file(tmp_path, f"robot: {_alias_bomb()}\n")), env=env,
+               preexec_fn=limit)
+    first = refused(proc, "robot", "[['x', 'x'", "a non-empty text")
+    assert len(first) < 300
 
 
 def test_binary_file(tmp_path):

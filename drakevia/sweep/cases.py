@@ -14,7 +14,7 @@ import json
 from dataclasses import dataclass
 from typing import Any
 
-from drakevia.errors import InputError
+from drakevia.errors import InputError, short_repr
 from drakevia.sweep.spec import SweepSpec
 
 __all__ = ["PlanCase", "ReplanCase", "case_key", "expand", "sweep_id"]
@@ -61,7 +61,7 @@ class PlanCase:
 
     def label(self) -> str:
         """The case's inputs as ``name=value, ...``, for error messages."""
-        return ", ".join(f"{k}={v!r}" for k, v in self.inputs.items())
+        return ", ".join(f"{k}={short_repr(v, 40)}" for k, v in self.inputs.items())
 
 
 def _set(data: dict[str, Any], dotted: str, value: Any) -> None:
