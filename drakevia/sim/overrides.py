@@ -13,7 +13,7 @@ import dataclasses
 from pathlib import Path
 from typing import Any, TypeVar
 
-from drakevia.errors import InputError, ModelError
+from drakevia.errors import InputError
 from drakevia.sim.scene import SceneSpec
 from drakevia.sim.settings import SimSettings
 
@@ -45,16 +45,14 @@ def apply_overrides(base: T, data: Any, section: str) -> T:
 def load_overrides(
     path: str | Path, scene: SceneSpec, settings: SimSettings
 ) -> tuple[SceneSpec, SimSettings]:
-    """Apply the ``scene:`` and ``sim:`` sections of a YAML file to the defaults."""
-    import yaml
+    """Apply the ``scene:`` and ``sim:`` sections of a YAML file to the defaults (the file read as a
+    spec file is: ``drakevia.planning.documents.read_document``)."""
+    from drakevia.planning.documents import read_document
 
     path = Path(path)
     if not path.is_file():
         raise InputError("--scene", str(path), "an existing YAML file with scene: and sim: sections")
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except (yaml.YAMLError, UnicodeDecodeError) as exc:
-        raise ModelError(f"{str(path)!r} is not valid YAML: {str(exc).splitlines()[0]}") from None
+    data = read_document(path, "--scene")
     if not isinstance(data, dict) or set(data) - {"scene", "sim"}:
         raise InputError(path.name, data, "a mapping with scene: and/or sim: sections")
     return apply_overrides(scene, data.get("scene"), "scene"), apply_overrides(
