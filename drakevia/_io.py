@@ -80,9 +80,10 @@ def check_output_dir(path: str | Path, field: str = "--out") -> Path:
 
 
 def check_output_file(path: str | Path, field: str) -> Path:
-    """Check, before any work, that the file ``path`` can be written (or replaced)."""
-    path = Path(path)
-    if path.is_dir() or str(path).endswith(os.sep):
+    """Check, before any work, that the file ``path`` can be written (or replaced); a path that
+    ends in a separator names a folder (``Path`` drops the separator, so the text is read)."""
+    text, path = str(path), Path(path)
+    if path.is_dir() or text.endswith(os.sep) or (os.altsep and text.endswith(os.altsep)):
         raise _output_error(field, path, "a file path (this is a folder)")
     if path.exists() and not os.access(path, os.W_OK):
         raise _output_error(field, path, "a file that can be replaced (it is not writable)")

@@ -360,3 +360,56 @@ def test_wrong_robot_config_refused(tmp_path, edit, word):
     cfg = tmp_path / "robot.yaml"
     cfg.write_text(edit(text).replace("urdf: ", f"urdf: {src}/"))
     refused(run("info", "--robot", str(cfg)), word)
+
+
+# ------------------------------------------------------------------ class 11
+def test_a_key_given_twice_is_refused(tmp_path, plan_file):
+    """YAML and JSON parsers keep the last of two equal keys: 'limits' twice planned the second's
+    clearance; a plan's 'success' twice read the later value."""
+    text = "limits: {foot_clearance_m: 0.004}\nlimits: {foot_clearance_m: 0.002}\n"
+    out = tmp_path / "o"
+    refused(run("plan", "--config", str(spec_file(tmp_path, text)), "--out", str(out)),
+            "config", "'limits' is given twice", "line 1", "line 2")
+    assert not out.exists()
+    raw = plan_file.read_text()
+    assert raw.endswith("}")
+    twice = tmp_path / "twice.json"
+    twice.write_text(raw[:-1] + ',"success":false}')
+    refused(run("check", str(twice)), "plan file", "'success' is given twice")
+
+
+def test_a_sweep_file_is_read_like_a_spec_file(tmp_path):
+    sweep = tmp_path / "sweep.yaml"
+    sweep.write_bytes(b"\xff\xfe\x00binary")
+    store = tmp_path / "s.sqlite"
+    refused(run("sweep", str(sweep), "--store", str(store)), "sweep file", "UTF-8")
+    assert not store.exists()
+
+
+def test_a_sweep_too_large_to_expand_is_refused(tmp_path):
+    """Every case is expanded and validated before anything runs: num 10^9 (or a product of 8 10^9)
+    ran out of memory doing it (here: a MemoryError under a 1.5 GB address-space limit)."""
+    import resource
+
+    def limit() -> None:
+        resource.setrlimit(resource.RLIMIT_AS, (1_500_000_000, 1_500_000_000))
+
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+    store = tmp_path / "s.sqlite"
+    for axes, words in (("{ball.distance_m: {from: 0.03, to: 0.12, num: 1000000000}}", ["num", "1000000000"]),
+                        ("{ball.distance_m: {from: 0.03, to: 0.12, num: 3000}, ball.lateral_m: {from: -0.1, "
+                         "to: -0.05, num: 3000}}", ["axes", "3000 x 3000", "at most"])):
+        sweep = spec_file(tmp_path, f"base: 1-a\naxes: {axes}\n", "sweep.yaml")
+        refused(run("sweep", str(sweep), "--store", str(store), env=env, preexec_fn=limit), *words)
+    assert not store.exists()
+
+
+def test_a_sweep_cluster_or_store_that_cannot_work_is_refused_first(tmp_path):
+    sweep = spec_file(tmp_path, "base: 1-a\naxes: {ball.distance_m: [0.05]}\n", "sweep.yaml")
+    refused(run("sweep", str(sweep), "--store", str(tmp_path / "s.sqlite"), "--scheduler", "garbage",
+                "--connect-timeout", "2"), "--scheduler", "'garbage'", "missing port")
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    refused(run("sweep", str(sweep), "--store", str(blocker / "s.sqlite")), "--store", "is a file")
+    refused(run("sweep", str(sweep), "--store", str(tmp_path / "new") + os.sep), "--store", "a folder")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file", "sweep.yaml"]

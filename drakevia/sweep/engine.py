@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from drakevia._io import check_output_file
 from drakevia.errors import InputError
 from drakevia.sweep.cases import PlanCase, expand, sweep_id
 from drakevia.sweep.collect import Collector, SweepReport
@@ -64,7 +65,7 @@ def _client(options: RunOptions) -> Iterator[Any]:
                              "no --workers with --scheduler (the cluster has its own)")
         try:
             client = Client(options.scheduler, timeout=options.connect_timeout_s)
-        except (OSError, TimeoutError) as exc:
+        except (OSError, TimeoutError, ValueError) as exc:  # ValueError: a malformed address
             raise InputError("--scheduler", options.scheduler,
                              f"a reachable Dask scheduler such as tcp://127.0.0.1:8786 ({exc})") from None
         with client:
@@ -126,6 +127,8 @@ def run_sweep(sweep: SweepSpec, store_path: str | Path, options: RunOptions | No
     cases = expand(sweep)
     sid = sweep_id(cases)
     path = Path(store_path)
+    if not path.exists():  # before a cluster starts: a store that cannot be created fails now
+        check_output_file(store_path, "--store")
     have = Store.check(path, sid, options.append) if path.exists() else set()
     report = SweepReport(path, sid, sum(len(c.keys) for c in cases), 0)
     if all(k in have for c in cases for k in c.keys):  # nothing to do: no cluster, no write

@@ -21,18 +21,20 @@ reported with the field (and the case) it belongs to.
 from __future__ import annotations
 
 import dataclasses
-import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
+from drakevia import _coerce as _c
 from drakevia.errors import InputError
 
-__all__ = ["Axis", "SweepSpec", "field_names"]
+__all__ = ["MAX_CASES", "Axis", "SweepSpec", "field_names"]
 
 _PARTS = ("ball", "impact", "limits", "sip", "solver")
+#: The most cases a sweep file may name (axes' product or list): every case is expanded and validated
+#: before anything runs, and num: 10^9 ran the machine out of memory doing that.
+MAX_CASES = 100_000
 _TOP_KEYS = ("base", "axes", "cases", "replan", "keep_samples", "warm_start")
 
 
@@ -60,15 +62,14 @@ def _check_name(where: str, name: Any) -> str:
 def _values(where: str, raw: Any) -> tuple[Any, ...]:
     """An axis's values: a list, or {from, to, num} (num evenly spaced values, both ends included)."""
     if isinstance(raw, list):
+        if len(raw) > MAX_CASES:
+            raise InputError(where, f"{len(raw)} values", f"at most {MAX_CASES} values (MAX_CASES)")
         return tuple(raw)
     if isinstance(raw, dict) and set(raw) == {"from", "to", "num"}:
         num = raw["num"]
-        if not isinstance(num, int) or isinstance(num, bool) or num < 0:
-            raise InputError(f"{where}.num", num, "a whole number >= 0")
-        try:
-            lo, hi = float(raw["from"]), float(raw["to"])
-        except (TypeError, ValueError):
-            raise InputError(where, raw, "numbers for 'from' and 'to'") from None
+        if not isinstance(num, int) or isinstance(num, bool) or not 0 <= num <= MAX_CASES:
+            raise InputError(f"{where}.num", num, f"a whole number in [0, {MAX_CASES}] (MAX_CASES)")
+        lo, hi = (_c.number(f"{where}.{end}", raw[end]) for end in ("from", "to"))
         if num == 1:
             return (lo,)
         # Rounded to 12 digits so that 0.03 + k * step prints (and hashes) as the number meant.
@@ -187,8 +188,9 @@ class SweepSpec:
         cases = None
         if "cases" in data:
             raw = data["cases"]
-            if not isinstance(raw, list):
-                raise InputError("cases", raw, "a list of mappings from dotted field names to values")
+            if not isinstance(raw, list) or len(raw) > MAX_CASES:
+                raise InputError("cases", raw if not isinstance(raw, list) else f"{len(raw)} cases",
+                                 f"a list of at most {MAX_CASES} mappings from dotted field names to values")
             for i, case in enumerate(raw):
                 if not isinstance(case, dict):
                     raise InputError(f"cases[{i}]", case, "a mapping from dotted field names to values")
@@ -204,6 +206,11 @@ class SweepSpec:
             dup = sorted({n for n in names if names.count(n) > 1})
             if dup:
                 raise InputError("axes", dup, "each field on one axis only")
+            count = math.prod(len(a.values) for a in axes)
+            if count > MAX_CASES:
+                raise InputError("axes", f"{' x '.join(str(len(a.values)) for a in axes)} = {count} cases",
+                                 f"at most {MAX_CASES} cases (MAX_CASES): split the sweep into several files "
+                                 "(--append adds them to one store)")
         keep = data.get("keep_samples", True)
         if not isinstance(keep, bool):
             raise InputError("keep_samples", keep, "true or false")
@@ -214,15 +221,14 @@ class SweepSpec:
 
     @classmethod
     def load(cls, path: str | Path) -> SweepSpec:
-        """Read and validate a sweep file (YAML or JSON)."""
+        """Read and validate a sweep file (YAML or JSON; read as a spec file is: ``read_document``)."""
+        from drakevia.planning.documents import read_document
+
         path = Path(path)
-        if not path.is_file():
-            raise InputError("sweep file", str(path), "an existing YAML or JSON file")
-        text = path.read_text()
-        try:
-            data = json.loads(text) if path.suffix == ".json" else yaml.safe_load(text)
-        except (json.JSONDecodeError, yaml.YAMLError) as exc:
-            raise InputError("sweep file", str(path), f"valid {path.suffix[1:] or 'YAML'} ({exc})") from None
+        data = read_document(path, "sweep file", what="YAML or JSON")
+        if data is None:
+            raise InputError("sweep file", str(path), "a mapping with 'base' and 'axes' (or 'cases'); "
+                             "the file is empty")
         return cls.from_dict(data, root=path.parent)
 
 
