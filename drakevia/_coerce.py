@@ -9,14 +9,15 @@ never a boolean: ``True`` for a step or ``1`` for a switch is a typo, not a requ
 
 from __future__ import annotations
 
+import difflib
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from typing import Any
 
 from drakevia.errors import InputError
 
-__all__ = ["boolean", "choice", "integer", "mapping", "number", "numbers", "option_value", "optional",
-           "set_field", "text", "type_name"]
+__all__ = ["boolean", "choice", "did_you_mean", "integer", "mapping", "number", "numbers", "option_value",
+           "optional", "set_field", "text", "type_name", "unknown_field"]
 
 _TRUE, _FALSE = ("true", "yes", "on"), ("false", "no", "off")
 
@@ -85,6 +86,23 @@ def text(name: str, value: Any, max_length: int = 4096, *, error: type[InputErro
             or any(ord(c) < 32 or ord(c) == 127 for c in value)):
         raise error(name, value, f"a non-empty text of at most {max_length} printable characters")
     return value
+
+
+def did_you_mean(word: Any, options: Iterable[str]) -> str:
+    """`` (did you mean 'x_m'?)`` for the option nearest ``word`` (the one option it begins, else difflib's
+    nearest with a ratio >= 0.6), or ``""``."""
+    options, word = list(options), str(word)
+    starts = [o for o in options if word and o.lower().startswith(word.lower())]
+    close = starts if len(starts) == 1 else difflib.get_close_matches(word, options, n=1, cutoff=0.6)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def unknown_field(name: str, value: Any, known: Iterable[str], *, what: str = "a known field",
+                  error: type[InputError] = InputError) -> InputError:
+    """The error for an unknown key ``name`` (dotted; its last part is compared with ``known``)."""
+    known = sorted(known)
+    hint = did_you_mean(str(name).rsplit(".", 1)[-1], known)
+    return error(name, value, f"{what}{hint}: " + ", ".join(known))
 
 
 def optional(convert: Callable[..., Any], name: str, value: Any, *args: Any, **kwargs: Any) -> Any:

@@ -123,6 +123,17 @@ def test_a_huge_value_is_named_without_expanding_it(tmp_path):
     assert len(first) < 300
 
 
+@pytest.mark.parametrize("text, words", [
+    ("limits: {foot_clearence_m: 0.01}\n", ["limits.foot_clearence_m", "did you mean 'foot_clearance_m'?"]),
+    ("ball: {target: {x: 0.5}}\n", ["ball.target.x", "did you mean 'x_m'?"]),
+    ("tf: 1.5\n", ["tf = 1.5", "did you mean 'tf_s'?"]),
+])
+def test_an_unknown_key_says_the_known_one_it_is_nearest(tmp_path, text, words):
+    refused(run("plan", "--config", str(spec_file(tmp_path, text))), *words)
+    sweep = spec_file(tmp_path, "base: 1-a\naxis: {ball.distance_m: [0.05]}\n", "sweep.yaml")
+    refused(run("sweep", str(sweep), "--store", str(tmp_path / "s.sqlite")), "axis", "did you mean 'axes'?")
+
+
 def test_binary_file(tmp_path):
     path = tmp_path / "spec.yaml"
     path.write_bytes(b"\x89PNG\r\n\x1a\n\xff\xfe\x00\x00binary")

@@ -69,7 +69,7 @@ def _part(name: str, value: Any, cls: type, required: tuple[str, ...]) -> Any:
         raise InputError(name, value, "a mapping {" + ", ".join(f"{k}: ..." for k in known) + "}")
     for key in value:
         if key not in known:
-            raise InputError(f"{name}.{key}", value[key], "a known field: " + ", ".join(known))
+            raise _c.unknown_field(f"{name}.{key}", value[key], known)
     for key in required:
         if key not in value:
             raise InputError(name, value, f"a mapping with {key}")
@@ -107,7 +107,7 @@ class BallSpec:
             known = {f.name for f in dataclasses.fields(BallTarget)}
             for key in self.target:
                 if key not in known:
-                    raise InputError(f"ball.target.{key}", self.target[key], "a known field: x_m, y_m")
+                    raise _c.unknown_field(f"ball.target.{key}", self.target[key], known)
             if "x_m" not in self.target:
                 raise InputError("ball.target", self.target, "a mapping with x_m (and y_m)")
             _set(self, "target", BallTarget(**self.target))

@@ -51,7 +51,8 @@ def _fields(name: str, value: Any, required: tuple[str, ...], optional: tuple[st
     unknown = sorted(set(data) - set(required) - set(optional))
     if unknown:
         raise _E(f"{name}.{unknown[0]}", data[unknown[0]],
-                 f"only the fields {', '.join(required + optional)}")
+                 f"only the fields{_c.did_you_mean(unknown[0], required + optional)} "
+                 f"{', '.join(required + optional)}")
     return dict(data)
 
 

@@ -160,7 +160,10 @@ class KickPlan:
             raise SchemaError("plan", f"missing fields {missing}", "every KickPlan field")
         unknown = sorted(set(data) - names)
         if unknown:
-            raise SchemaError("plan", f"unknown fields {unknown}", "only KickPlan fields")
+            from drakevia._coerce import did_you_mean
+
+            raise SchemaError("plan", f"unknown fields {unknown}",
+                              "only KickPlan fields" + did_you_mean(unknown[0], sorted(names)))
         data = validate_plan(data, cls.SCHEMA)
         if data.get("certificate") is not None:
             from drakevia.certify.result import Certificate

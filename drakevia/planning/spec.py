@@ -245,7 +245,7 @@ class KickSpec:
         known = {f.name for f in dataclasses.fields(cls)}
         for key, value in data.items():
             if key not in known:
-                raise InputError(str(key), value, "a known field: " + ", ".join(sorted(known)))
+                raise _c.unknown_field(str(key), value, known)
             if key in parts:
                 sub = parts[key]
                 sub_known = {f.name for f in dataclasses.fields(sub)}
@@ -253,8 +253,7 @@ class KickSpec:
                     raise InputError(key, value, f"a mapping with fields {', '.join(sorted(sub_known))}")
                 for sub_key in value:
                     if sub_key not in sub_known:
-                        raise InputError(f"{key}.{sub_key}", value[sub_key],
-                                         "a known field: " + ", ".join(sorted(sub_known)))
+                        raise _c.unknown_field(f"{key}.{sub_key}", value[sub_key], sub_known)
                 kwargs[key] = sub(**value)
             else:
                 kwargs[key] = value

@@ -13,6 +13,7 @@ import dataclasses
 from pathlib import Path
 from typing import Any, TypeVar
 
+from drakevia._coerce import unknown_field
 from drakevia.errors import InputError
 from drakevia.sim.scene import SceneSpec
 from drakevia.sim.settings import SimSettings
@@ -31,7 +32,7 @@ def apply_overrides(base: T, data: Any, section: str) -> T:
     known = {f.name for f in dataclasses.fields(base)}  # type: ignore[arg-type]
     for key, value in data.items():
         if key not in known:
-            raise InputError(f"{section}.{key}", value, "a known field: " + ", ".join(sorted(known)))
+            raise unknown_field(f"{section}.{key}", value, known)
         if isinstance(value, bool) or not isinstance(value, (int, float, str, type(None))):
             raise InputError(f"{section}.{key}", value, "a number (or a name, for the string fields)")
     try:

@@ -54,8 +54,9 @@ def field_names() -> list[str]:
 
 def _check_name(where: str, name: Any) -> str:
     if not isinstance(name, str) or name not in field_names():
-        raise InputError(where, name,
-                         "a KickSpec field by its dotted name, one of " + ", ".join(field_names()))
+        names = field_names()
+        hint = _c.did_you_mean(name, names)
+        raise InputError(where, name, f"a KickSpec field by its dotted name{hint}, one of {', '.join(names)}")
     return name
 
 
@@ -179,7 +180,8 @@ class SweepSpec:
             data["replan"] = {**(data["replan"] or {}), "scale": data.pop("replan.scale")}
         unknown = sorted(set(data) - set(_TOP_KEYS))
         if unknown:
-            raise InputError(unknown[0], data[unknown[0]], "a sweep key: " + ", ".join(_TOP_KEYS))
+            hint = _c.did_you_mean(unknown[0], _TOP_KEYS)
+            raise InputError(unknown[0], data[unknown[0]], f"a sweep key{hint}: " + ", ".join(_TOP_KEYS))
         base = _base(data.get("base"), root)
         if "axes" in data and "cases" in data:
             raise InputError("cases", "given with axes",
