@@ -424,3 +424,22 @@ def test_a_sweep_cluster_or_store_that_cannot_work_is_refused_first(tmp_path):
     refused(run("sweep", str(sweep), "--store", str(blocker / "s.sqlite")), "--store", "is a file")
     refused(run("sweep", str(sweep), "--store", str(tmp_path / "new") + os.sep), "--store", "a folder")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file", "sweep.yaml"]
+
+
+# ------------------------------------------------------------------ class 12
+@pytest.mark.parametrize("text, words", [
+    ("limits: {impact_clearance_m: 0.01}\n", ["limits.impact_clearance_m", "0.01", "limits.foot_clearance_m = 0.005"]),
+    ("limits: {clearance_ramp_s: 50}\n", ["limits.clearance_ramp_s", "50", "at most", "0.65 s"]),
+    ("limits: {clearance_rest_s: 0.3, clearance_ramp_s: 0.5}\n", ["limits.clearance_ramp_s", "0.45 s"]),
+    ("via_times_s: [0.35]\n", ["limits.impact_clearance_s", "0.1", "at most 0.05 s", "t_via = 0.35 s"]),
+])
+def test_clearance_times_that_do_not_fit_the_motion_are_refused(tmp_path, text, words):
+    """They were shortened to fit without a word (a 50 s ramp planned with 0.65 s ramps, a 10 mm impact
+    clearance with 5 mm), so the plan's spec said what was not enforced."""
+    out = tmp_path / "o"
+    refused(run("plan", "--config", str(spec_file(tmp_path, text)), "--out", str(out)), *words)
+    assert not out.exists()
+    sweep = spec_file(tmp_path, "base: {limits: {clearance_ramp_s: 0.2}}\naxes: {limits.clearance_ramp_s: [0.2, 5]}\n",
+                      "sweep.yaml")
+    refused(run("sweep", str(sweep), "--store", str(tmp_path / "s.sqlite")), "case 1", "limits.clearance_ramp_s")
+    assert not (tmp_path / "s.sqlite").exists()

@@ -20,6 +20,12 @@ blended by C3 septic smoothsteps c (1 - S(u)), S(u) = u^4 (35 - 84 u + 70 u^2 - 
   a plan that lets the sole come down to the floor itself just before the impact strikes
   it in simulation (Drake, 1 ms step: 2-a 10 N, 2-c 61 N at 0.787 s, with the real foot).
 
+The ramps must fit the motion as given (``check_clock``, before any planning): both rests at most
+tf / 4, each end's rest and ramp at most tf / 2, the impact window inside the swing between them, and
+an impact clearance no higher than the swing's. A spec that asks more is refused with what fits:
+the ramps used to be shortened silently (a 50 s ramp in a 1.5 s kick planned with 0.65 s ramps, a
+10 mm impact clearance with 5 mm), so the plan's spec said what was not enforced.
+
 Each ramp is (anchor t_a, direction +-1, length L, rest P, depth D): on the ramp's side of t_a
 and within L of it, u = direction (t - t_a) / L and the relief is D (1 - S(u)); within P on the
 other side, the relief is D (the rest). D is c at lift-off and touch-down, and c minus the
@@ -32,9 +38,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from drakevia.planning.spec import LimitsSpec
+from drakevia.errors import InputError
+from drakevia.planning.spec import KickSpec, LimitsSpec
 
-__all__ = ["Ramp", "relief", "relief_ramps", "septic_relief"]
+__all__ = ["Ramp", "check_clock", "relief", "relief_ramps", "septic_relief"]
 
 #: (anchor s, direction +-1, length s, rest s, depth m).
 Ramp = tuple[float, float, float, float, float]
@@ -54,6 +61,32 @@ def relief_ramps(limits: LimitsSpec, tf: float, t_via: float | None) -> list[Ram
         if width > 0.0:
             ramps += [(t_via, -1.0, width, 0.0, depth), (t_via, 1.0, width, 0.0, depth)]
     return ramps
+
+
+def check_clock(spec: KickSpec) -> None:
+    """Refuse clearance times that do not fit the spec's motion (module docstring): InputError naming
+    the field, its value and the most that fits. No swing clearance (``foot_clearance_m`` 0): no ramps."""
+    limits, tf = spec.limits, spec.tf_s
+    if limits.foot_clearance_m == 0.0:
+        return
+    rest, ramp = limits.clearance_rest_s, limits.clearance_ramp_s
+    if rest > 0.25 * tf:
+        raise InputError("limits.clearance_rest_s", rest, f"a rest of at most tf_s / 4 = {0.25 * tf:g} s "
+                         "(one after lift-off and one before touch-down, each with its ramp)")
+    if rest + ramp > 0.5 * tf:
+        raise InputError("limits.clearance_ramp_s", ramp,
+                         f"a ramp of at most tf_s / 2 - limits.clearance_rest_s = {0.5 * tf - rest:g} s "
+                         "(lift-off and touch-down each take the rest and the ramp)")
+    window = limits.impact_clearance_s
+    if window == 0.0 or limits.impact_clearance_m == limits.foot_clearance_m:
+        return
+    t_via = spec.via_times_s[spec.impact_index]
+    room = min(t_via - rest - ramp, tf - rest - ramp - t_via)
+    if window > room + 1e-12:
+        raise InputError("limits.impact_clearance_s", window,
+                         f"an impact window of at most {max(room, 0.0):g} s, or 0 (it must not overlap "
+                         f"lift-off, until {rest + ramp:g} s, or touch-down, from {tf - rest - ramp:g} s: "
+                         f"the impact is at t_via = {t_via:g} s)")
 
 
 def septic_relief(c: float, u: np.ndarray) -> np.ndarray:

@@ -18,6 +18,7 @@ from drakevia.model.humanoid import HumanoidModel
 from drakevia.model.loading import load_model
 from drakevia.model.standing import standing_posture
 from drakevia.planning.ball_rows import ball_clearance
+from drakevia.planning.clearance import check_clock
 from drakevia.planning.constraints import GridConstraints
 from drakevia.planning.spec import KickSpec
 from drakevia.planning.task import KickTask
@@ -89,7 +90,11 @@ def prepare_problem(spec: KickSpec, model: HumanoidModel | None = None,
     """The model, parameterisation, grid constraints and kick task of a spec.
 
     The start and end postures are the standing posture by default.
+
+    Raises:
+        InputError: the swing clearance's times do not fit the motion (``planning.clearance.check_clock``).
     """
+    check_clock(spec)
     model = model or load_model(spec.robot)
     start, end = boundary_postures(spec, model)
     param = parameterisation(spec, start, end)

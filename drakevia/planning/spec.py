@@ -93,6 +93,9 @@ class LimitsSpec:
     foot_clearance_m: the flying sole's corners and toe stay at least this high (default
         5 mm) away from lift-off, touch-down (where the sole stands on the floor) and the
         impact (where the ball sets the foot's height; ``drakevia.planning.clearance``).
+    The rests, ramps and impact window must fit the motion (``planning.clearance.check_clock``,
+    before planning: rests at most tf / 4, rest + ramp at most tf / 2, the window between them).
+
     clearance_rest_s: the sole may stay on the floor (height >= 0) this long after t = 0
         and before tf (default 0.1 s): a min-jerk kick from rest keeps its toe on the floor
         while the heel rises (toe-off), and lands toe first; without the rest even a 0.03 mm
@@ -105,8 +108,8 @@ class LimitsSpec:
         through the impact). An air kick of a ball lying on the floor meets it low: HOAP-3's
         front sole edge is 1.8 mm above the floor at Table 1's theta_f = theta_b = 45 deg, and
         the foot rises into the ball, so it comes from lower.
-    impact_clearance_m: the clearance at t_via (default 1 mm; never more than
-        ``foot_clearance_m``). Not 0: with the sole allowed down to the floor itself, the
+    impact_clearance_m: the clearance at t_via (default 1 mm; at most ``foot_clearance_m`` when
+        that is above 0). Not 0: with the sole allowed down to the floor itself, the
         simulated 2-a and 2-c struck the floor just before the impact (10 N and 61 N at 0.787 s).
     leg_clearance: enforce the robot config's leg-to-leg clearance pairs.
     ball_clearance: the kicking foot's collision box keeps a signed distance >= 0
@@ -169,6 +172,11 @@ class LimitsSpec:
         _set(self, "follow_through_s", _finite("limits.follow_through_s", self.follow_through_s, 0.0, 1.0))
         _set(self, "follow_through_margin_m", _finite("limits.follow_through_margin_m",
                                                       self.follow_through_margin_m, 0.0, 0.1))
+        if 0.0 < self.foot_clearance_m < self.impact_clearance_m:
+            raise InputError("limits.impact_clearance_m", self.impact_clearance_m,
+                             f"at most limits.foot_clearance_m = {self.foot_clearance_m:g} m (the impact "
+                             "window lowers the swing clearance at t_via; under 1 mm of swing clearance "
+                             "set both)")
         if self.follow_through_s > 0 and not self.ball_clearance:
             raise InputError("limits.follow_through_s", self.follow_through_s,
                              "0 unless limits.ball_clearance is true (the rows extend the foot-ball rows)")

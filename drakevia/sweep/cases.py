@@ -92,6 +92,7 @@ def expand(sweep: SweepSpec) -> list[PlanCase]:
         InputError: the sweep has no case, or a case's spec is invalid (the message names
             the case and the field).
     """
+    from drakevia.planning.clearance import check_clock
     from drakevia.planning.spec import KickSpec
 
     all_inputs = _inputs(sweep)
@@ -105,7 +106,9 @@ def expand(sweep: SweepSpec) -> list[PlanCase]:
             _set(data, name, value)
         case = PlanCase(i, "", inputs, {})
         try:
-            spec = KickSpec.from_dict(data).to_dict()
+            kick = KickSpec.from_dict(data)
+            check_clock(kick)  # what prepare_problem refuses, refused before anything runs
+            spec = kick.to_dict()
         except InputError as exc:
             raise InputError(f"case {i} ({case.label()}): {exc.field}", exc.value, exc.expected) from None
         except TypeError as exc:  # e.g. a mapping where a number belongs
