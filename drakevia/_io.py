@@ -31,7 +31,10 @@ def atomic_write(path: str | Path, write: Callable[[IO[Any]], object], binary: b
         mask = os.umask(0o022)
         os.umask(mask)
         os.chmod(tmp, 0o666 & ~mask)
-        os.replace(tmp, path)
+        try:
+            os.replace(tmp, path)
+        except OSError as exc:  # name the file asked for, not the temporary one (path is a folder, ...)
+            raise OSError(exc.errno, exc.strerror, str(path)) from None
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
@@ -44,10 +47,11 @@ def atomic_write_text(path: str | Path, text: str) -> Path:
 
 
 def safe_name(text: str, default: str = "kick") -> str:
-    """A file name made from free text (an experiment name): letters, digits and ``-_.+'``
-    stay, anything else (``/``, ``..``, spaces, control characters) becomes ``_``; never
-    empty, hidden or longer than 100 characters, so ``out / safe_name(x)`` stays in ``out``."""
-    name = re.sub(r"[^A-Za-z0-9_.+'-]", "_", str(text))[:100].strip(".")
+    """A file name made from free text (an experiment name): letters, digits and ``-_.+'@`` stay
+    (``1-a@0.3``, a re-plan at 0.3 s), anything else (``/``, ``..``, spaces, control characters)
+    becomes ``_``; never empty, hidden or longer than 100 characters, so ``out / safe_name(x)``
+    stays in ``out``."""
+    name = re.sub(r"[^A-Za-z0-9_.+'@-]", "_", str(text))[:100].strip(".")
     return name if name and name not in (".", "..") else default
 
 

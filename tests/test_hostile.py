@@ -443,3 +443,62 @@ def test_clearance_times_that_do_not_fit_the_motion_are_refused(tmp_path, text, 
                       "sweep.yaml")
     refused(run("sweep", str(sweep), "--store", str(tmp_path / "s.sqlite")), "case 1", "limits.clearance_ramp_s")
     assert not (tmp_path / "s.sqlite").exists()
+
+
+# ------------------------------------------------------------------ class 13
+def test_an_empty_value_is_not_the_option_left_out(tmp_path, plan_file):
+    """``--robot ""`` planned HOAP-3, ``--from ""`` planned the source anew, ``--ball-shift ""`` ran a
+    plain simulation: each empty value was read as no value."""
+    out = tmp_path / "o"
+    refused(run("plan", "1-a", "--robot", "", "--out", str(out)), "argument --robot", "an empty value")
+    refused(run("replan", "1-a", "--from", "", "--out", str(out)), "argument --from", "an empty value")
+    refused(run("simulate", str(plan_file), "--ball-shift", " ", "--out", str(out)), "argument --ball-shift")
+    assert not out.exists()
+
+
+def test_an_option_that_would_be_ignored_is_refused(tmp_path, plan_file):
+    out = tmp_path / "o"
+    refused(run("replan", "1-a", "--from", str(plan_file), "--robot", "g1", "--out", str(out)),
+            "--robot", "'g1'", "no --robot with --from")
+    refused(run("simulate", str(plan_file), "--ball-shift", "0.01,0@0.3", "--ball-shift", "0.02,0@0.5",
+                "--out", str(out)), "--ball-shift", "one shift")
+    refused(run("plan", "1-a", "--param", "bspline", "--html", str(tmp_path / "x.html"), "--out", str(out)),
+            "--html", "no --html with --param bspline")
+    refused(run("plan", "1-a", "--control-points", "8", "--out", str(out)), "--control-points", "bspline")
+    assert not out.exists()
+
+
+def test_a_ball_shift_outside_the_motion_is_refused(tmp_path, plan_file):
+    """After tf the run may end before the shift: no event, and a report of a re-plan that never was."""
+    out = tmp_path / "o"
+    for text in ("0.01,0@5", "0.01,0@0", "nan,0@0.5"):
+        refused(run("simulate", str(plan_file), "--ball-shift", text, "--out", str(out)), "--ball-shift", text)
+    assert not out.exists()
+
+
+def test_a_warning_does_not_come_before_the_error(tmp_path):
+    """A ball 2 m high: the scale warning went first, then the refusal (two lines)."""
+    proc = run("plan", "--config", str(spec_file(tmp_path, "ball: {height_m: 2.0}\n")), "--out", str(tmp_path / "o"))
+    first = refused(proc, "out of reach", "warning: ball radius 2.000 m is out of scale")
+    assert first.startswith("drakevia: error:") and len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_an_output_file_that_is_a_folder_is_refused_before_any_work(tmp_path, plan_file):
+    """It was found when the finished plan (or simulation) was renamed into place, and the error
+    named the temporary file."""
+    out = tmp_path / "o"
+    (out / "1-a.json").mkdir(parents=True)
+    (out / "1-a.sim.json").mkdir()
+    refused(run("plan", "1-a", "--out", str(out)), "--out", "1-a.json", "a file path (this is a folder)")
+    refused(run("simulate", str(plan_file), "--out", str(out)), "--out", "1-a.sim.json", "this is a folder")
+    refused(run("table1", "--out", str(out)), "--out", "1-a.json")
+    assert sorted(p.name for p in out.iterdir()) == ["1-a.json", "1-a.sim.json"]  # no temporary left
+
+
+def test_a_plans_source_name_is_not_a_path(tmp_path, plan_file):
+    """A re-plan's source is looked up beside it by its saved name: replan.of 'a/b' was a ValueError."""
+    path = _tampered(plan_file, tmp_path, lambda d: d.__setitem__(
+        "replan", {"of": "../a/b", "scale": 0.5, "original_velocity_m_s": [2.0, 0.0, 0.0]}))
+    proc = run("plot", str(path), "--out", str(tmp_path / "fig"))
+    assert proc.returncode == 0 and "Traceback" not in proc.stderr, proc.stderr
+    assert (tmp_path / "fig" / "joints.png").is_file()

@@ -5,6 +5,7 @@ prints one clear message on stderr and exits with status 2, with no traceback
 and no output file; every output path is checked before any work starts.
 Ctrl-C exits with status 130 and leaves every file whole or absent. Long
 commands print progress on a terminal (stderr), nothing when piped or --quiet.
+Warnings are printed after the command's output, or at the end of its error line.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from drakevia.cli import planning, sweeping, viewing
+from drakevia.cli import notices, planning, sweeping, viewing
 from drakevia.cli.args import Parser
 from drakevia.errors import DrakeviaError
 
@@ -31,20 +32,32 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _error(text: str) -> int:
+    """Print an error (its first line ends with the command's kept warnings); returns 2."""
+    lines = text.splitlines() or [""]
+    if notices.pending():
+        lines[0] += " (warning: " + "; ".join(notices.pending()) + ")"
+    print("drakevia: error: " + "\n".join(lines), file=sys.stderr)
+    return 2
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run one command; returns the exit status (0 ok, 1 a check outside tolerance, 2 an error,
     130 interrupted)."""
     from drakevia import progress
     from drakevia._interrupt import handle_sigint, is_interrupt
 
+    notices.clear()
     try:
         with handle_sigint():
             args = build_parser().parse_args(argv)
             progress.enable(False if args.quiet else None)
-            return int(args.func(args))
+            code = int(args.func(args))
+        for text in notices.pending():
+            print(f"drakevia: warning: {text}", file=sys.stderr)
+        return code
     except DrakeviaError as exc:
-        print(f"drakevia: error: {exc}", file=sys.stderr)
-        return 2
+        return _error(str(exc))
     except (KeyboardInterrupt, RuntimeError) as exc:
         # Any solver (the planner's, the standing posture's, a baseline's) wraps a Ctrl-C
         # raised in its Python callback in a RuntimeError.
@@ -55,11 +68,9 @@ def main(argv: list[str] | None = None) -> int:
         return 130
     except OSError as exc:
         where = f" {exc.filename}" if exc.filename else ""
-        print(f"drakevia: error: cannot read or write{where}: {exc.strerror or exc}", file=sys.stderr)
-        return 2
+        return _error(f"cannot read or write{where}: {exc.strerror or exc}")
     except RecursionError:
-        print("drakevia: error: an input nests too deeply to read", file=sys.stderr)
-        return 2
+        return _error("an input nests too deeply to read")
 
 
 if __name__ == "__main__":

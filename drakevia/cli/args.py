@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 from collections.abc import Callable
-from typing import NoReturn
+from typing import Any, NoReturn
 
 __all__ = ["ROBOT_HELP", "Parser", "number", "positive", "whole"]
 
@@ -14,7 +14,20 @@ ROBOT_HELP = ("a shipped robot (drakevia robots: hoap3, g1, talos, icub) or a ro
 
 
 class Parser(argparse.ArgumentParser):
-    """argparse with one-line errors (``drakevia: error: ...``, exit 2) instead of usage dumps."""
+    """argparse with one-line errors (``drakevia: error: ...``, exit 2) instead of usage dumps, and
+    no empty values: ``--robot ""`` or ``--from ""`` read as the option left out (HOAP-3, a plan made
+    anew) where the user named something."""
+
+    def parse_known_args(self, args: Any = None, namespace: Any = None) -> Any:
+        """argparse's, then refuse an option or argument given as empty text (this parser's own)."""
+        parsed, extras = super().parse_known_args(args, namespace)
+        for action in self._actions:
+            value = getattr(parsed, action.dest, None)
+            values = value if isinstance(value, list) else [value]
+            if value is not action.default and any(isinstance(v, str) and not v.strip() for v in values):
+                name = "/".join(action.option_strings) or action.dest
+                self.error(f"argument {name}: an empty value {value!r} (give one, or leave the option out)")
+        return parsed, extras
 
     def error(self, message: str) -> NoReturn:
         """Print ``message`` on one line with a pointer to the verb's ``--help`` and exit 2.

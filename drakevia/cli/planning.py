@@ -1,14 +1,16 @@
-"""The planning commands: info, robots, plan, replan, table1, check."""
+"""The planning commands: info, robots, plan, replan (``cli.replanning``), table1, check, certify."""
 
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, cast
 
 from drakevia._io import check_output_dir, check_output_file, safe_name
 from drakevia.cli.args import ROBOT_HELP, number, positive, whole
+from drakevia.cli.notices import warn
+from drakevia.cli.output import save_and_report
+from drakevia.cli.replanning import add_replan
 from drakevia.errors import DrakeviaError, InputError
 
 if TYPE_CHECKING:
@@ -45,22 +47,6 @@ def _spec_from_args(args: argparse.Namespace) -> KickSpec:
     if args.sip:
         spec = spec.replace(sip=spec.sip.__class__(**{**spec.sip.__dict__, "mode": args.sip}))
     return spec
-
-
-def _summary(plan: KickPlan) -> str:
-    v = plan.impact_velocity_m_s
-    worst = max(plan.max_violation.values())
-    return (f"{plan.experiment or 'kick'}: V = ({v[0]:.3f}, {v[1]:.3f}, {v[2]:.3f}) m/s, "
-            f"{plan.solve_time_s:.2f} s, {plan.sip_rounds} SIP rounds, {plan.grid_points} grid points, "
-            f"{plan.evaluations['gradient']} gradient evaluations, max violation {worst:.1e}, "
-            f"solver {plan.solver}: {plan.status}")
-
-
-def _save_and_report(result: KickPlan, out: Path) -> int:
-    result.save(out)
-    print(_summary(result))
-    print(f"wrote {out}")
-    return 0
 
 
 def _cmd_info(args: argparse.Namespace) -> int:
@@ -108,17 +94,25 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     if args.html:
         check_output_file(args.html, "--html")
     name = safe_name(spec.experiment or Path(args.config).stem)
+    if args.param == "viapoint" and args.control_points is not None:
+        raise InputError("--control-points", args.control_points, "used with --param bspline")
     if args.param == "bspline":
         from drakevia.baselines.bspline import plan_bspline
 
-        spline = plan_bspline(spec, control_points=args.control_points, raise_on_failure=True)
-        path = spline.save(out / f"{name}.bspline.json")
+        if args.html:
+            raise InputError("--html", args.html, "no --html with --param bspline (a B-spline plan has no "
+                             "Meshcat playback)")
+        points = 10 if args.control_points is None else args.control_points
+        path = check_output_file(out / f"{name}.bspline.json", "--out")
+        spline = plan_bspline(spec, control_points=points, raise_on_failure=True)
+        path = spline.save(path)
         v = spline.impact_velocity_m_s
-        print(f"{spec.experiment or 'kick'} (B-spline, {args.control_points} control points): V = "
+        print(f"{spec.experiment or 'kick'} (B-spline, {points} control points): V = "
               f"({v[0]:.3f}, {v[1]:.3f}, {v[2]:.3f}) m/s, {spline.solve_time_s:.2f} s, "
               f"max violation {max(spline.max_violation.values()):.1e}, {spline.status}")
         print(f"wrote {path}")
         return 0
+    path = check_output_file(out / f"{name}.json", "--out")
     _warn_ball_scale(spec)
     if any(x is not None for x in (spec.ball.target, spec.ball.launch, spec.ball.obstacle)):  # issue 15
         from drakevia.ball.aim import plan_to_goal
@@ -135,7 +129,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                  f" (target ({spec.ball.target.x_m:.3f}, {spec.ball.target.y_m:.3f}) m)"))
     else:
         result = plan(spec)
-    code = _save_and_report(result, out / f"{name}.json")
+    code = save_and_report(result, path)
     if args.html:
         from drakevia.viz.playback import export_html
         print(f"wrote {export_html(result, args.html)} ({Path(args.html).stat().st_size / 1e6:.1f} MB)")
@@ -143,88 +137,24 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 
 def _warn_ball_scale(spec: KickSpec) -> None:
-    """One warning line on stderr when the spec's ball is far from the robot's scale."""
+    """A warning (``cli.notices``) when the spec's ball is far from the robot's scale."""
     from drakevia.model.defaults import robot_scale
     from drakevia.model.loading import load_model
     from drakevia.sim.scene import ball_scale_warning
 
     text = ball_scale_warning(robot_scale(load_model(spec.robot)).leg_length_m, spec.ball.radius)
     if text:
-        print(f"drakevia: warning: {text}", file=sys.stderr)
-
-
-def _replan_source(name: str, original: KickPlan) -> None:
-    """Refuse a case name that is not a re-plan of the loaded plan (2-b' --from 1-a.json)."""
-    from drakevia.planning.experiments import is_replan, replan_case
-
-    source = replan_case(name).source if is_replan(name) else name
-    own = original.experiment
-    if own is not None and source != own and name != own:
-        raise InputError("experiment", name, f"{own!r} or {own + chr(39)!r}: the --from plan is experiment "
-                         f"{own!r}, and {name!r} re-plans {source!r} (give --scale for another factor)")
-
-
-def _cmd_replan(args: argparse.Namespace) -> int:
-    from drakevia.planning.experiments import (
-        experiment_names,
-        experiment_spec,
-        is_replan,
-        replan_case,
-    )
-    from drakevia.planning.pipeline import plan, replan
-    from drakevia.planning.results import KickPlan
-
-    name, scale = args.experiment, args.scale
-    out = check_output_dir(args.out)
-    if args.original:
-        original = KickPlan.load(args.original)
-        _replan_source(name, original)
-    elif name not in experiment_names():
-        raise InputError("experiment", name,
-                         "one of " + ", ".join(experiment_names()) + " (or give --from PLAN)")
-    if is_replan(name):
-        case = replan_case(name)
-        name, scale = case.source, scale if scale is not None else case.scale
-    if args.at is None and (args.ball_dx or args.ball_dy):
-        raise InputError("--ball-dx/--ball-dy", [args.ball_dx, args.ball_dy],
-                         "used with --at t0 (a re-plan in mid-kick)")
-    if args.at is not None:  # issue 17: re-plan the rest from the state at t0 toward the moved ball
-        source = KickPlan.load(args.original) if args.original else plan(experiment_spec(name))
-        return _replan_at(args, source, scale)
-    scale = 0.5 if scale is None else scale
-    if not args.original:
-        spec = experiment_spec(name)
-        if args.robot:
-            from drakevia.model.loading import resolve_robot, robot_reference
-
-            spec = spec.replace(robot=robot_reference(resolve_robot(args.robot)))
-        original = plan(spec)
-    result = replan(original, scale=scale)
-    return _save_and_report(result, out / f"{safe_name((original.experiment or 'kick') + chr(39))}.json")
-
-
-def _replan_at(args: argparse.Namespace, original: KickPlan, scale: float | None) -> int:
-    """``drakevia replan CASE --at t0 --ball-dx dx``: a JoinedKickPlan, or the original as the fallback
-    (exit 1)."""
-    from drakevia.planning.online import OnlineOptions, replan_from_state
-
-    options = OnlineOptions() if scale is None else OnlineOptions(speed_scale=scale)
-    result = replan_from_state(original, args.at, (args.ball_dx, args.ball_dy), options=options)
-    out = Path(args.out) / f"{result.experiment}.json"
-    code = _save_and_report(result, out)
-    if not result.success:
-        assert result.replan is not None  # a mid-kick re-plan always records why it was blocked
-        print("re-plan blocked by: " + "; ".join(result.replan["blocking"]))
-        print(f"{out} holds the fallback: the original plan, kept (it misses the moved ball)")
-        return 1
-    return code
+        warn(text)
 
 
 def _cmd_table1(args: argparse.Namespace) -> int:
+    from drakevia.planning.experiments import experiment_names
     from drakevia.planning.table import run_table
 
-    table, ok = run_table(check_output_dir(args.out), solver=args.solver, sip=args.sip,
-                          foot=args.foot)
+    out = check_output_dir(args.out)
+    for name in (*experiment_names(), "table1.md"):  # every file it writes, before 12 plans
+        check_output_file(out / (name if name.endswith(".md") else f"{name}.json"), "--out")
+    table, ok = run_table(out, solver=args.solver, sip=args.sip, foot=args.foot)
     print(table)
     print(f"wrote {Path(args.out) / 'table1.md'} and one JSON per case")
     return 0 if ok else 1
@@ -296,23 +226,10 @@ def add_commands(sub: Any, common: argparse.ArgumentParser) -> None:
                         "ball, 5 mm swing clearance; a --config spec's own default)")
     p.add_argument("--param", choices=("viapoint", "bspline"), default="viapoint",
                    help="trajectory parameterisation (default: the paper's via-points)")
-    p.add_argument("--control-points", type=whole(4, 60), default=10,
-                   help="B-spline control points per joint")
+    p.add_argument("--control-points", type=whole(4, 60), default=None,
+                   help="with --param bspline: control points per joint (default 10)")
     p.set_defaults(func=_cmd_plan)
-    p = sub.add_parser("replan", help="re-plan the impact velocity only (Eq. 10)", parents=[common])
-    p.add_argument("experiment", help="Table 1 case (1-a) or Table 2 case (1-a')")
-    p.add_argument("--scale", type=positive(1e-6, 2.0, "x the original impact velocity"),
-                   help="impact velocity factor in (0, 2] (default 0.5; the paper's for 1-a' ...)")
-    p.add_argument("--from", dest="original", help="a saved plan JSON to re-plan instead of planning anew")
-    p.add_argument("--robot", help=ROBOT_HELP + " (when planning the source anew)")
-    p.add_argument("--at", type=positive(1e-6, 100.0, "s"),
-                   help="re-plan the rest of the kick from its state at this time (s)")
-    p.add_argument("--ball-dx", type=number(-1.0, 1.0, "m"), default=0.0,
-                   help="with --at: the ball moved this far forward (m)")
-    p.add_argument("--ball-dy", type=number(-1.0, 1.0, "m"), default=0.0,
-                   help="with --at: the ball moved this far left (m)")
-    p.add_argument("--out", default="out")
-    p.set_defaults(func=_cmd_replan)
+    add_replan(sub, common)
     p = sub.add_parser("table1", help="run all 12 experiments of Tables 1 and 2 and print the comparison",
                        parents=[common])
     p.add_argument("--out", default="out")

@@ -22,7 +22,7 @@ def _original_of(plan: KickPlan, plan_path: Path) -> KickPlan | None:
 
     if not plan.replan or not plan.replan.get("of"):
         return None
-    path = plan_path.with_name(f"{plan.replan['of']}.json")
+    path = plan_path.with_name(f"{safe_name(plan.replan['of'])}.json")  # the name it was saved under
     return KickPlan.load(path) if path.is_file() else None
 
 
@@ -60,6 +60,12 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     out = check_output_dir(args.out)
     if args.html:
         check_output_file(args.html, "--html")
+    target = check_output_file(out / f"{safe_name(Path(args.plan).stem)}.sim.json", "--out")
+    if args.ball_shift is not None and args.html:
+        raise InputError("--html", args.html, "no --html with --ball-shift (its two runs are compared in "
+                         "the report)")
+    if args.ball_shift is not None and len(args.ball_shift) > 1:
+        raise InputError("--ball-shift", args.ball_shift, "one shift dx,dy@t (a run moves the ball once)")
     options = {"with_obstacle": not args.no_obstacle, "time_step_s": args.step}
     if args.scene:
         from drakevia.sim.overrides import load_overrides
@@ -69,21 +75,21 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         scene = scene_for_plan(plan)
         options["scene"], options["settings"] = load_overrides(args.scene, scene,
                                                                settings_for_plan(plan, scene.ball_mass_kg))
-    if args.ball_shift:
-        return _simulate_shift(args, plan, options)
+    if args.ball_shift is not None:
+        return _simulate_shift(args.ball_shift[0], plan, options, target)
     if args.html:
         report, path = export_html(plan, args.html, **options)
         print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB, self-contained)")
     else:
         report = simulate(plan, **options)
-    out = report.save(out / f"{safe_name(Path(args.plan).stem)}.sim.json")
+    out = report.save(target)
     row = report.summary_row()
     print(", ".join(f"{k} {v}" for k, v in row.items()))
     print(f"wrote {out}")
     return 0
 
 
-def _simulate_shift(args: argparse.Namespace, plan: KickPlan, options: dict[str, Any]) -> int:
+def _simulate_shift(text: str, plan: KickPlan, options: dict[str, Any], target: Path) -> int:
     """``--ball-shift dx,dy@t``: the run with on-line re-planning, and the same run without, side by
     side."""
     from dataclasses import replace
@@ -91,7 +97,7 @@ def _simulate_shift(args: argparse.Namespace, plan: KickPlan, options: dict[str,
     from drakevia.sim.online import parse_ball_shift
     from drakevia.sim.run import simulate
 
-    shift = parse_ball_shift(args.ball_shift)
+    shift = parse_ball_shift(text, plan.tf)
     runs = {}
     for label, replan in (("with re-planning", True), ("without re-planning", False)):
         rep = simulate(plan, ball_shift=replace(shift, replan=replan), **options)
@@ -109,7 +115,7 @@ def _simulate_shift(args: argparse.Namespace, plan: KickPlan, options: dict[str,
     summary.update(ball_outcome=without.ball_outcome,
                    ball_velocity_after_impact_m_s=without.ball_velocity_after_impact_m_s, fell=without.fell)
     report = replace(with_run, online={**with_run.online, "without_replanning": summary})
-    out = report.save(Path(args.out) / f"{Path(args.plan).stem}.sim.json")
+    out = report.save(target)
     print(f"wrote {out}")
     return 0
 
@@ -155,8 +161,9 @@ def add_commands(sub: Any, common: argparse.ArgumentParser) -> None:
     p.add_argument("--step", type=positive(1e-5, 5e-3, "s"), default=None,
                    help="simulation time step in s, in [1e-5, 5e-3] (default 1 ms)")
     p.add_argument("--scene", help="YAML with scene: and sim: sections overriding the robot-scaled defaults")
-    p.add_argument("--ball-shift", help="dx,dy@t: the ball moves (m) at t (s); runs with on-line re-planning "
-                                        "and without, side by side")
+    p.add_argument("--ball-shift", action="append",
+                   help="dx,dy@t: the ball moves (m) at t (s), t in (0, tf]; runs with on-line re-planning "
+                        "and without, side by side (one shift)")
     p.set_defaults(func=_cmd_simulate)
     p = sub.add_parser("compare", help="via-points vs B-splines vs the paper's SLSQP pipeline, one table",
                        parents=[common])

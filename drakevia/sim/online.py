@@ -56,15 +56,22 @@ class BallShift:
             raise InputError("ball_shift.state", self.state, "'measured' or 'plan'")
 
 
-def parse_ball_shift(text: str) -> BallShift:
-    """'dx,dy@t' (m, m, s) -> BallShift; InputError naming the text otherwise."""
+def parse_ball_shift(text: str, tf: float | None = None) -> BallShift:
+    """'dx,dy@t' (m, m, s) -> BallShift, t in (0, tf] (any t > 0 without ``tf``); InputError naming
+    ``--ball-shift`` and the text otherwise."""
     try:
         shift, at = text.split("@")
         dx, dy = (float(v) for v in shift.split(","))
         t = float(at)
-    except ValueError:
+    except (ValueError, AttributeError):
         raise InputError("--ball-shift", text, "dx,dy@t in m, m and s, e.g. 0.01,0@0.3") from None
-    return BallShift(dx, dy, t)
+    if tf is not None and np.isfinite(t) and not 0.0 < t <= tf:
+        raise InputError("--ball-shift", text, f"a time after @ in (0, tf = {tf:g}] s of the motion "
+                         "(ball_shift.t_s)")
+    try:
+        return BallShift(dx, dy, t)
+    except InputError as exc:
+        raise InputError("--ball-shift", text, f"{exc.expected} ({exc.field})") from None
 
 
 def apply_ball_shift(shift: BallShift, sim: Any, pctx: Any, plan: Any, t_s: float, joint_index: tuple,

@@ -118,6 +118,8 @@ def simulate(
 
     if ball_shift is not None and not isinstance(ball_shift, BallShift):
         raise InputError("ball_shift", type(ball_shift).__name__, "a BallShift or None")
+    if ball_shift is not None and ball_shift.t_s > plan.tf:  # later, the run might end before it
+        raise InputError("ball_shift.t_s", ball_shift.t_s, f"a time in (0, tf = {plan.tf:g}] s of the motion")
     return _run(plan, scene, with_obstacle, settings, duration_s, trace, meshcat, ball_shift)
 
 
