@@ -58,6 +58,15 @@ def plan_file(tmp_path_factory) -> Path:
     return out / "1-a.json"
 
 
+@pytest.fixture(scope="module")
+def joined_file(plan_file, tmp_path_factory) -> Path:
+    """1-a re-planned at 0.4 s toward the ball 5 mm further: a schema 2 plan (two pieces)."""
+    out = tmp_path_factory.mktemp("joined")
+    proc = run("replan", "1-a", "--from", str(plan_file), "--at", "0.4", "--ball-dx", "0.005", "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    return out / "1-a@0.4.json"
+
+
 # ------------------------------------------------------------------ class 1
 def test_positive_foot_clearance_plans(tmp_path):
     proc = run("plan", "--config", str(spec_file(tmp_path, "limits: {foot_clearance_m: 0.001}\n")),
@@ -502,3 +511,21 @@ def test_a_plans_source_name_is_not_a_path(tmp_path, plan_file):
     proc = run("plot", str(path), "--out", str(tmp_path / "fig"))
     assert proc.returncode == 0 and "Traceback" not in proc.stderr, proc.stderr
     assert (tmp_path / "fig" / "joints.png").is_file()
+
+
+# ------------------------------------------------------------------ class 14
+@pytest.mark.parametrize("edit, field", [
+    (lambda d: d["executed"].__setitem__("impact_index", math.nan), "executed.impact_index"),
+    (lambda d: d["executed"]["start_positions_rad"].pop(), "executed.start_positions_rad"),
+    (lambda d: d.__setitem__("t0_s", 1.4), "t_via[0]"),
+    (lambda d: d.pop("executed"), "missing fields ['executed']"),
+])
+def test_a_tampered_two_piece_plan_is_refused_by_its_own_fields(tmp_path, joined_file, edit, field):
+    """A schema 2 plan's executed piece and switch were checked only as far as building the trajectory
+    went: a NaN impact_index was a ValueError traceback, a short array was named 'end_pos.shape'."""
+    data = json.loads(joined_file.read_text())
+    edit(data)
+    path = tmp_path / joined_file.name
+    path.write_text(json.dumps(data))
+    refused(run("check", str(path)), field)
+    refused(run("certify", str(path)), field)

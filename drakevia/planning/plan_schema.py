@@ -197,6 +197,50 @@ def _replan(value: Any) -> dict | None:
     return rp
 
 
+def _times(name: str, value: Any, lo: float, hi: float) -> list[float]:
+    """Via-point times: 1 to 20 numbers, increasing, inside (lo, hi)."""
+    times = list(_c.numbers(name, value, min_length=1, max_length=20, error=_E))
+    for i, t in enumerate(times):
+        if not lo < t < hi or (i and t <= times[i - 1]):
+            raise _E(f"{name}[{i}]", t, f"an increasing time inside ({lo:g}, {hi:g}) s")
+    return times
+
+
+def _pieces(data: dict, n: int) -> None:
+    """Schema 2's own fields (a motion re-planned at t0, ``planning.joined``): the switch time, the
+    state the new piece starts from, and the executed piece, each checked like the plan's own."""
+    missing = [k for k in ("t0_s", "switch_state", "executed") if k not in data]
+    if missing or data["replan"] is None:
+        raise _E("plan", f"missing fields {missing or ['replan']}", "the fields of a motion re-planned at t0 "
+                 "(schema_version 2): t0_s, switch_state, executed and its replan record")
+    tf = data["tf"]
+    data["t0_s"] = _c.number("t0_s", data["t0_s"], 0.0, tf, open_lo=True, open_hi=True, error=_E)
+    t0 = data["t0_s"]
+    if data["t_via"][0] <= t0:
+        raise _E("t_via[0]", data["t_via"][0], f"a time after t0_s = {t0:g} s (the new piece's via-points)")
+    state = _fields("switch_state", data["switch_state"], ("q_rad", "qd_rad_s", "qdd_rad_s2"), ("source",))
+    for key in ("q_rad", "qd_rad_s", "qdd_rad_s2"):
+        state[key] = _array(f"switch_state.{key}", state[key], (n,)).tolist()
+    if "source" in state:
+        state["source"] = _c.text("switch_state.source", state["source"], 100, error=_E)
+    data["switch_state"] = state
+    piece = ("tf", "t_via", "start_positions_rad", "end_positions_rad", "via_positions_rad",
+             "via_velocities_rad_s", "impact_index")
+    done = _fields("executed", data["executed"], piece, ("dropped_via_points",))
+    done["tf"] = _c.number("executed.tf", done["tf"], t0, 100.0, error=_E)
+    done["t_via"] = _times("executed.t_via", done["t_via"], 0.0, done["tf"])
+    m = len(done["t_via"])
+    for key in ("start_positions_rad", "end_positions_rad"):
+        done[key] = _array(f"executed.{key}", done[key], (n,)).tolist()
+    for key in ("via_positions_rad", "via_velocities_rad_s"):
+        done[key] = _array(f"executed.{key}", done[key], (m, n)).tolist()
+    done["impact_index"] = _c.integer("executed.impact_index", done["impact_index"], 0, m - 1, error=_E)
+    if "dropped_via_points" in done:
+        done["dropped_via_points"] = _c.integer("executed.dropped_via_points", done["dropped_via_points"], 0,
+                                                m, error=_E)
+    data["executed"] = done
+
+
 def validate_plan(data: dict[str, Any], schema: int = 1) -> dict[str, Any]:
     """A checked, coerced copy of a KickPlan document (see the module docstring).
 
@@ -211,7 +255,7 @@ def validate_plan(data: dict[str, Any], schema: int = 1) -> dict[str, Any]:
         raise _E("joint_names", names, "a non-empty list of distinct joint names")
     n = len(names)
     data["tf"] = _c.number("tf", data["tf"], 0.0, 100.0, open_lo=True, error=_E)
-    data["t_via"] = list(_c.numbers("t_via", data["t_via"], min_length=1, max_length=20, error=_E))
+    data["t_via"] = _times("t_via", data["t_via"], 0.0, data["tf"])
     m = len(data["t_via"])
     for key in ("start_positions_rad", "end_positions_rad"):
         data[key] = _array(key, data[key], (n,)).tolist()
@@ -242,5 +286,7 @@ def validate_plan(data: dict[str, Any], schema: int = 1) -> dict[str, Any]:
     arrays = _samples(data, spec, n)
     if schema == 1:
         _trajectory_matches(data, arrays)
+    else:
+        _pieces(data, n)
     data["samples"] = {k: v.tolist() for k, v in arrays.items()}
     return data
