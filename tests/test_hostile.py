@@ -336,6 +336,16 @@ def test_failure_message_leads_with_the_cause(tmp_path):
         assert "e-07" not in line and "e-1" not in line, line
 
 
+def test_a_failure_at_the_loops_budget_says_so_first(tmp_path):
+    """Stopped by sip.max_rounds (or solver.time_limit_s), the failure led with a torque row as if the
+    limits could not be met."""
+    out = tmp_path / "o"
+    first = refused(run("plan", "--config", str(spec_file(tmp_path, "sip: {max_rounds: 1}\n")), "--out", str(out)),
+                    "failed")
+    assert "failed: the SIP loop stopped at sip.max_rounds = 1 round, with " in first, first
+    assert not out.exists() or not list(out.iterdir())
+
+
 def test_progress_on_a_terminal_only(tmp_path):
     main, secondary = pty.openpty()
     proc = subprocess.Popen([sys.executable, "-m", "drakevia", "plan", "1-c", "--out", str(tmp_path)],

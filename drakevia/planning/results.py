@@ -244,5 +244,20 @@ class KickPlan:
                     f"converged optimum (V = ({v[0]:.3f}, {v[1]:.3f}, {v[2]:.3f}) m/s), so it is not trusted")
         else:
             lead = "no constraint is violated beyond its tolerance (an unexplained failure)"
+        budget = self._budget_spent()
+        if budget and not cause:  # the loop was stopped short: that is the cause, the rows are its result
+            lead = f"{budget}, with {lead}"
         return PlanningError(f"planning {self.experiment or 'the kick'} failed: {lead}", self.max_violation,
                              lines)
+
+    def _budget_spent(self) -> str:
+        """Why the semi-infinite loop stopped short, when its budget did ("" otherwise)."""
+        spec = self.kick_spec()
+        limit = spec.solver.time_limit_s
+        if limit is not None and self.solve_time_s >= limit:
+            return (f"the time budget solver.time_limit_s = {limit:g} s was spent ({self.sip_rounds} SIP "
+                    f"round{'s' * (self.sip_rounds != 1)}, {self.solve_time_s:.2f} s)")
+        if self.sip_rounds >= spec.sip.max_rounds:
+            rounds = spec.sip.max_rounds
+            return f"the SIP loop stopped at sip.max_rounds = {rounds} round{'s' * (rounds != 1)}"
+        return ""
