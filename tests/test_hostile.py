@@ -539,3 +539,16 @@ def test_a_tampered_two_piece_plan_is_refused_by_its_own_fields(tmp_path, joined
     path.write_text(json.dumps(data))
     refused(run("check", str(path)), field)
     refused(run("certify", str(path)), field)
+
+
+# ------------------------------------------------------------------ class 15
+def test_a_goal_setting_that_would_be_ignored_is_refused(tmp_path):
+    """A sweep plans each case's strongest kick, so a ball.target in it was planned without a word; with
+    a launch (or target) the aim sets the direction, so impact.direction_deg was overridden unsaid."""
+    sweep = spec_file(tmp_path, "base: {ball: {target: {x_m: 1.0}}}\naxes: {ball.distance_m: [0.05]}\n",
+                      "sweep.yaml")
+    refused(run("sweep", str(sweep), "--store", str(tmp_path / "s.sqlite")), "ball.target", "none in a sweep")
+    spec = spec_file(tmp_path, "impact: {direction_deg: 30}\nball: {launch: {speed_m_s: 1.0}}\n")
+    refused(run("plan", "--config", str(spec), "--out", str(tmp_path / "o")),
+            "impact.direction_deg", "30", "the goal sets the kick direction")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["spec.yaml", "sweep.yaml"]

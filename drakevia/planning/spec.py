@@ -277,7 +277,13 @@ class KickSpec:
         if data is None:
             raise InputError("config", str(path), "a mapping of KickSpec fields (the file is empty; "
                              "write {} to plan the defaults)")
-        return cls.from_dict(data, base_dir=path.resolve().parent)
+        spec = cls.from_dict(data, base_dir=path.resolve().parent)
+        goal = "ball.target" if spec.ball.target is not None else "ball.launch" if spec.ball.launch else None
+        if goal and spec.impact.direction_deg != 0.0:  # the aim sets psi: a direction given is not used
+            raise InputError("impact.direction_deg", spec.impact.direction_deg,
+                             f"0 (or left out) with {goal}: the goal sets the kick direction"
+                             + (" (ball.launch.direction_deg)" if goal == "ball.launch" else ""))
+        return spec
 
 
 def with_foot(spec: KickSpec, foot: str) -> KickSpec:

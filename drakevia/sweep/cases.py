@@ -8,6 +8,7 @@ key in any sweep, and a new version computes its rows anew.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import hashlib
 import itertools
 import json
@@ -85,6 +86,16 @@ def _inputs(sweep: SweepSpec) -> list[dict[str, Any]]:
     return out
 
 
+def _no_goal(spec: Any) -> None:
+    """A sweep's cases are planned as the strongest kick (``planning.plan``): a ball goal would be
+    ignored, so it is refused."""
+    for name in ("target", "launch", "obstacle"):
+        value = getattr(spec.ball, name)
+        if value is not None:
+            raise InputError(f"ball.{name}", dataclasses.asdict(value), "none in a sweep (its cases plan the "
+                             "strongest kick; a goal is aimed at by drakevia plan --config)")
+
+
 def expand(sweep: SweepSpec) -> list[PlanCase]:
     """Every case of the sweep, validated by KickSpec before anything runs.
 
@@ -108,6 +119,7 @@ def expand(sweep: SweepSpec) -> list[PlanCase]:
         try:
             kick = KickSpec.from_dict(data)
             check_clock(kick)  # what prepare_problem refuses, refused before anything runs
+            _no_goal(kick)
             spec = kick.to_dict()
         except InputError as exc:
             raise InputError(f"case {i} ({case.label()}): {exc.field}", exc.value, exc.expected) from None
