@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
+from drakevia._io import atomic_write_text
 from drakevia.baselines.report import Row, render
 from drakevia.errors import InputError
 from drakevia.model.humanoid import GRAVITY_M_S2, HumanoidModel
@@ -308,6 +309,6 @@ def run_comparison(cases: Sequence[str] = ("1-a", "2-a", "1-a'"), out_dir: str |
     if out_dir is not None:
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        (out / "comparison.md").write_text(doc)
-        (out / "rows.json").write_text(json.dumps([dataclasses.asdict(r) for r in rows], indent=1))
+        atomic_write_text(out / "comparison.md", doc)  # a Ctrl-C while writing leaves the old file whole
+        atomic_write_text(out / "rows.json", json.dumps([dataclasses.asdict(r) for r in rows], indent=1))
     return doc
