@@ -213,12 +213,8 @@ class SweepSpec:
                 raise InputError("axes", f"{' x '.join(str(len(a.values)) for a in axes)} = {count} cases",
                                  f"at most {MAX_CASES} cases (MAX_CASES): split the sweep into several files "
                                  "(--append adds them to one store)")
-        keep = data.get("keep_samples", True)
-        if not isinstance(keep, bool):
-            raise InputError("keep_samples", keep, "true or false")
-        warm = data.get("warm_start", False)
-        if not isinstance(warm, bool):
-            raise InputError("warm_start", warm, "true or false")
+        keep = _c.boolean("keep_samples", data.get("keep_samples", True))  # as a spec's switches are read
+        warm = _c.boolean("warm_start", data.get("warm_start", False))
         return cls(base, axes, cases, _scales(data.get("replan")), keep, warm)
 
     @classmethod
