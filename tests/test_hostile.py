@@ -552,3 +552,17 @@ def test_a_goal_setting_that_would_be_ignored_is_refused(tmp_path):
     refused(run("plan", "--config", str(spec), "--out", str(tmp_path / "o")),
             "impact.direction_deg", "30", "the goal sets the kick direction")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["spec.yaml", "sweep.yaml"]
+
+
+# ------------------------------------------------------------------ class 16
+@pytest.mark.parametrize("option, words", [
+    ("{'Max iterations': 100}", ["solver.options['Max iterations']", "did you mean 'Major iterations limit'?"]),
+    ("{'Major iterations limit': abc}", ["solver.options['Major iterations limit']", "'abc'", "a whole number"]),
+    ("{Maximize: 1}", ["solver.options['Maximize']", "changes the problem"]),
+])
+def test_a_snopt_option_it_would_misread_is_refused(tmp_path, option, words):
+    """SNOPT matches an option line loosely and Drake passes it on: 'Max iterations' read as 'Maximize'
+    (the cost maximised), 'abc' as an iteration limit of 0 (a failed plan blamed on a torque row)."""
+    refused(run("plan", "--config", str(spec_file(tmp_path, f"solver: {{options: {option}}}\n")),
+                "--out", str(tmp_path / "o")), *words)
+    assert not (tmp_path / "o").exists()

@@ -11,6 +11,7 @@ from typing import Any
 
 from drakevia import _coerce as _c
 from drakevia.errors import InputError
+from drakevia.planning.snopt_options import check_snopt_option
 
 __all__ = ["MAX_GRID_POINTS", "MAX_SAMPLES", "SIP_MODES", "SOLVERS", "SipSpec", "SolverSpec"]
 
@@ -103,4 +104,7 @@ class SolverSpec:
         options = _c.mapping("solver.options", self.options)
         for key in options:
             _c.text(f"solver.options key {key!r}", key, 200)
-        _set(self, "options", {k: _c.option_value(f"solver.options[{k!r}]", v) for k, v in options.items()})
+        options = {k: _c.option_value(f"solver.options[{k!r}]", v) for k, v in options.items()}
+        if self.name == "snopt":  # SNOPT reads a mistyped name or value loosely: planning.snopt_options
+            options = dict(check_snopt_option(k, v) for k, v in options.items())
+        _set(self, "options", options)
