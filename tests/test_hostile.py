@@ -451,10 +451,11 @@ def test_a_sweep_cluster_or_store_that_cannot_work_is_refused_first(tmp_path):
     ("limits: {clearance_ramp_s: 50}\n", ["limits.clearance_ramp_s", "50", "at most", "0.65 s"]),
     ("limits: {clearance_rest_s: 0.3, clearance_ramp_s: 0.5}\n", ["limits.clearance_ramp_s", "0.45 s"]),
     ("via_times_s: [0.35]\n", ["limits.impact_clearance_s", "0.1", "at most 0.05 s", "t_via = 0.35 s"]),
+    ("limits: {follow_through_s: 0.9}\n", ["limits.follow_through_s", "0.9", "tf_s - t_via = 0.7 s"]),
 ])
 def test_clearance_times_that_do_not_fit_the_motion_are_refused(tmp_path, text, words):
     """They were shortened to fit without a word (a 50 s ramp planned with 0.65 s ramps, a 10 mm impact
-    clearance with 5 mm), so the plan's spec said what was not enforced."""
+    clearance with 5 mm, a 0.9 s follow-through cut at tf), so the plan's spec said what was not enforced."""
     out = tmp_path / "o"
     refused(run("plan", "--config", str(spec_file(tmp_path, text)), "--out", str(out)), *words)
     assert not out.exists()

@@ -232,6 +232,10 @@ class KickSpec:
                                 lo=-2 * math.pi, hi=2 * math.pi)
             _set(self, name, value)
         _set(self, "experiment", _c.optional(_c.text, "experiment", self.experiment, 100))
+        after = tf - times[self.impact_index]  # the same in a re-plan's piece (both clocks shift by t0)
+        if self.limits.follow_through_s > after + 1e-12:
+            raise InputError("limits.follow_through_s", self.limits.follow_through_s,
+                             f"at most tf_s - t_via = {after:g} s (the rows end with the motion)")
 
     # ------------------------------------------------------------- (de)serialise
     def to_dict(self) -> dict[str, Any]:
