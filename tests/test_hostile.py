@@ -208,6 +208,13 @@ def test_tampered_plan_refused_by_check(tmp_path, plan_file, kind):
     refused(run("check", str(_tampered(plan_file, tmp_path, edit))), field)
 
 
+def test_a_plan_without_its_optional_fields_loads(tmp_path, plan_file):
+    """notes, replan, certificate and robot_sha256 have defaults: a plan without notes was a KeyError."""
+    path = _tampered(plan_file, tmp_path, lambda d: [d.pop(k) for k in ("notes", "replan", "certificate")])
+    proc = run("check", str(path), "--step", "0.01")
+    assert proc.returncode == 0 and "Traceback" not in proc.stderr, proc.stderr
+
+
 @pytest.mark.parametrize("verb", ["plot", "show", "simulate", "replan"])
 def test_tampered_plan_refused_by_every_verb(tmp_path, plan_file, verb):
     path = _tampered(plan_file, tmp_path, TAMPERS["short via array"][0])

@@ -248,6 +248,8 @@ def validate_plan(data: dict[str, Any], schema: int = 1) -> dict[str, Any]:
     against the joined trajectory by ``JoinedKickPlan`` itself.
     """
     data = dict(data)
+    for key, default in (("replan", None), ("notes", []), ("certificate", None), ("robot_sha256", None)):
+        data.setdefault(key, default)  # the KickPlan fields with defaults may be left out
     _scalars(data, schema)
     names = data["joint_names"]
     if (not isinstance(names, list) or not names or len(set(map(str, names))) != len(names)
