@@ -574,3 +574,12 @@ def test_a_snopt_option_it_would_misread_is_refused(tmp_path, option, words):
     refused(run("plan", "--config", str(spec_file(tmp_path, f"solver: {{options: {option}}}\n")),
                 "--out", str(tmp_path / "o")), *words)
     assert not (tmp_path / "o").exists()
+
+
+def test_a_replan_shift_is_refused_by_the_flag_that_gave_it(tmp_path, plan_file):
+    """--ball-dx -0.9 was refused as 'ball.distance_m = -0.835', a field the user never wrote."""
+    out = tmp_path / "o"
+    refused(run("replan", "1-a", "--from", str(plan_file), "--at", "0.3", "--ball-dx", "-0.9", "--out", str(out)),
+            "--ball-dx = -0.9", "ball.distance_m would be -0.835")
+    refused(run("replan", "1-a", "--from", str(plan_file), "--at", "5", "--out", str(out)), "--at = 5.0", "(0, 1.5)")
+    assert not out.exists() or not list(out.iterdir())

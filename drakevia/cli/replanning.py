@@ -97,7 +97,13 @@ def _replan_at(args: argparse.Namespace, original: KickPlan, scale: float | None
 
     options = OnlineOptions() if scale is None else OnlineOptions(speed_scale=scale)
     check_output_file(_online_path(out, original.kick_spec().experiment, args.at), "--out")
-    result = replan_from_state(original, args.at, (args.ball_dx, args.ball_dy), options=options)
+    try:
+        result = replan_from_state(original, args.at, (args.ball_dx, args.ball_dy), options=options)
+    except InputError as exc:  # the shift's own names are the flags here
+        flags = {"ball_dx_m": "--ball-dx", "ball_dy_m": "--ball-dy", "t0_s": "--at"}
+        if exc.field not in flags:
+            raise
+        raise InputError(flags[exc.field], exc.value, exc.expected) from None
     path = out / f"{safe_name(result.experiment or 'kick')}.json"
     code = save_and_report(result, path)
     if not result.success:

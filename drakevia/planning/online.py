@@ -103,8 +103,13 @@ def moved_ball(plan: KickPlan, dx_m: float, dy_m: float) -> BallSpec:
             raise InputError(name, value, "a finite shift in m")
     ball = plan.kick_spec().ball
     lateral = float(plan.ball["centre_m"][1]) if ball.lateral_m is None else ball.lateral_m
-    return dataclasses.replace(ball, distance_m=ball.distance_m + float(dx_m),
-                               lateral_m=lateral + float(dy_m))
+    try:
+        return dataclasses.replace(ball, distance_m=ball.distance_m + float(dx_m),
+                                   lateral_m=lateral + float(dy_m))
+    except InputError as exc:  # the shift is what was given: name it, and what it made of the ball
+        name, value = ("ball_dx_m", dx_m) if exc.field == "ball.distance_m" else ("ball_dy_m", dy_m)
+        raise InputError(name, value, f"a shift that leaves the ball where it may be ({exc.field} would be "
+                         f"{exc.value:g} m: {exc.expected})") from None
 
 
 def _fallback(plan: KickPlan, info: dict[str, Any], reason: str, blocking: list[str],
@@ -202,7 +207,9 @@ def replan_from_state(plan: KickPlan, t0: float, ball: BallSpec | tuple[float, f
             "original_velocity_m_s": plan.impact_velocity_m_s.tolist(), "free": "all"}
     t_impact = plan.t_via[spec.impact_index]
     if t0 > t_impact - options.min_lead_s:
-        late = f"the impact at {t_impact:g} s is less than {options.min_lead_s:g} s after t0 = {t0:g} s"
+        late = (f"the impact at {t_impact:g} s is less than {options.min_lead_s:g} s after t0 = {t0:g} s"
+                if t0 < t_impact else
+                f"the impact at {t_impact:g} s is before t0 = {t0:g} s: nothing is left to re-plan")
         return _fallback(plan, info, "too late", [late], time.perf_counter() - wall)
     parts: dict[str, Any] = {}  # what the prepare stage hands to the later ones
     loops: list[FastLoop] = []
