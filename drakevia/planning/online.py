@@ -112,6 +112,13 @@ def moved_ball(plan: KickPlan, dx_m: float, dy_m: float) -> BallSpec:
                          f"{exc.value:g} m: {exc.expected})") from None
 
 
+def _too_late(t_impact: float, t0: float, lead_s: float) -> str:
+    """Why a re-plan at t0 is too late for the impact at t_impact."""
+    if t0 < t_impact:
+        return f"the impact at {t_impact:g} s is less than {lead_s:g} s after t0 = {t0:g} s"
+    return f"the impact at {t_impact:g} s is before t0 = {t0:g} s: nothing is left to re-plan"
+
+
 def _fallback(plan: KickPlan, info: dict[str, Any], reason: str, blocking: list[str],
               wall_s: float) -> KickPlan:
     """The original plan unchanged (executable from t0 on), marked as the fallback of a failed re-plan."""
@@ -207,10 +214,8 @@ def replan_from_state(plan: KickPlan, t0: float, ball: BallSpec | tuple[float, f
             "original_velocity_m_s": plan.impact_velocity_m_s.tolist(), "free": "all"}
     t_impact = plan.t_via[spec.impact_index]
     if t0 > t_impact - options.min_lead_s:
-        late = (f"the impact at {t_impact:g} s is less than {options.min_lead_s:g} s after t0 = {t0:g} s"
-                if t0 < t_impact else
-                f"the impact at {t_impact:g} s is before t0 = {t0:g} s: nothing is left to re-plan")
-        return _fallback(plan, info, "too late", [late], time.perf_counter() - wall)
+        return _fallback(plan, info, "too late", [_too_late(t_impact, t0, options.min_lead_s)],
+                         time.perf_counter() - wall)
     parts: dict[str, Any] = {}  # what the prepare stage hands to the later ones
     loops: list[FastLoop] = []
 
