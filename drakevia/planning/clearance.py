@@ -83,10 +83,11 @@ def check_clock(spec: KickSpec) -> None:
     t_via = spec.via_times_s[spec.impact_index]
     room = min(t_via - rest - ramp, tf - rest - ramp - t_via)
     if window > room + 1e-12:
+        ends = f"lift-off (until {rest + ramp:g} s) or touch-down (from {tf - rest - ramp:g} s)"
         raise InputError("limits.impact_clearance_s", window,
-                         f"an impact window of at most {max(room, 0.0):g} s, or 0 (it must not overlap "
-                         f"lift-off, until {rest + ramp:g} s, or touch-down, from {tf - rest - ramp:g} s: "
-                         f"the impact is at t_via = {t_via:g} s)")
+                         f"an impact window of at most {room:g} s (it must not overlap {ends}; the impact is "
+                         f"at t_via = {t_via:g} s)" if room > 0.0 else
+                         f"0: the impact at t_via = {t_via:g} s falls within {ends}, where no window fits")
 
 
 def septic_relief(c: float, u: np.ndarray) -> np.ndarray:
