@@ -31,7 +31,10 @@ def atomic_write(path: str | Path, write: Callable[[IO[Any]], object], binary: b
         mask = os.umask(0o022)
         os.umask(mask)
         os.chmod(tmp, 0o666 & ~mask)
-        os.replace(tmp, path)
+        try:
+            os.replace(tmp, path)
+        except OSError as exc:  # name the file asked for, not the temporary one (path is a folder, ...)
+            raise OSError(exc.errno, exc.strerror, str(path)) from None
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
@@ -44,10 +47,11 @@ def atomic_write_text(path: str | Path, text: str) -> Path:
 
 
 def safe_name(text: str, default: str = "kick") -> str:
-    """A file name made from free text (an experiment name): letters, digits and ``-_.+'``
-    stay, anything else (``/``, ``..``, spaces, control characters) becomes ``_``; never
-    empty, hidden or longer than 100 characters, so ``out / safe_name(x)`` stays in ``out``."""
-    name = re.sub(r"[^A-Za-z0-9_.+'-]", "_", str(text))[:100].strip(".")
+    """A file name made from free text (an experiment name): letters, digits and ``-_.+'@`` stay
+    (``1-a@0.3``, a re-plan at 0.3 s), anything else (``/``, ``..``, spaces, control characters)
+    becomes ``_``; never empty, hidden or longer than 100 characters, so ``out / safe_name(x)``
+    stays in ``out``."""
+    name = re.sub(r"[^A-Za-z0-9_.+'@-]", "_", str(text))[:100].strip(".")
     return name if name and name not in (".", "..") else default
 
 
@@ -80,9 +84,10 @@ def check_output_dir(path: str | Path, field: str = "--out") -> Path:
 
 
 def check_output_file(path: str | Path, field: str) -> Path:
-    """Check, before any work, that the file ``path`` can be written (or replaced)."""
-    path = Path(path)
-    if path.is_dir() or str(path).endswith(os.sep):
+    """Check, before any work, that the file ``path`` can be written (or replaced); a path that
+    ends in a separator names a folder (``Path`` drops the separator, so the text is read)."""
+    text, path = str(path), Path(path)
+    if path.is_dir() or text.endswith(os.sep) or (os.altsep and text.endswith(os.altsep)):
         raise _output_error(field, path, "a file path (this is a folder)")
     if path.exists() and not os.access(path, os.W_OK):
         raise _output_error(field, path, "a file that can be replaced (it is not writable)")

@@ -23,9 +23,9 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def run(*args: str, cwd: Path | None = None, env: dict | None = None) -> subprocess.CompletedProcess:
+def run(*args: str, cwd: Path | None = None, env: dict | None = None, **popen) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "drakevia", *args], capture_output=True, text=True, check=False,
-                          cwd=cwd, timeout=600, env=env)
+                          cwd=cwd, timeout=600, env=env, **popen)
 
 
 def refused(proc: subprocess.CompletedProcess, *words: str, code: int = 2) -> str:
@@ -56,6 +56,15 @@ def plan_file(tmp_path_factory) -> Path:
     proc = run("plan", "1-a", "--out", str(out))
     assert proc.returncode == 0, proc.stderr
     return out / "1-a.json"
+
+
+@pytest.fixture(scope="module")
+def joined_file(plan_file, tmp_path_factory) -> Path:
+    """1-a re-planned at 0.4 s toward the ball 5 mm further: a schema 2 plan (two pieces)."""
+    out = tmp_path_factory.mktemp("joined")
+    proc = run("replan", "1-a", "--from", str(plan_file), "--at", "0.4", "--ball-dx", "0.005", "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    return out / "1-a@0.4.json"
 
 
 # ------------------------------------------------------------------ class 1
@@ -99,6 +108,39 @@ def test_wrong_types_are_named(tmp_path, text, words):
     out = tmp_path / "o"
     refused(run("plan", "--config", str(spec_file(tmp_path, text)), "--out", str(out)), *words)
     assert not out.exists()
+
+
+def _alias_bomb(levels: int = 9) -> str:
+    """A YAML list of ``levels`` anchors, each 9 aliases of the one before: 9^levels strings in ~400 bytes."""
+    items = ["&a0 [" + ", ".join(["x"] * 9) + "]"]
+    items += [f"&a{k} [" + ", ".join([f"*a{k - 1}"] * 9) + "]" for k in range(1, levels)]
+    return "[" + ", ".join(items) + "]"
+
+
+def test_a_huge_value_is_named_without_expanding_it(tmp_path):
+    """The refusal shows the value's head only: the full repr of 9^9 aliased strings needs gigabytes, so
+    under a 1.5 GB address-space limit it is a MemoryError, not the one-line error."""
+    import resource
+
+    def limit() -> None:
+        resource.setrlimit(resource.RLIMIT_AS, (1_500_000_000, 1_500_000_000))
+
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+    proc = run("plan", "--config", str(spec_file(tmp_path, f"robot: {_alias_bomb()}\n")), env=env,
+               preexec_fn=limit)
+    first = refused(proc, "robot", "[['x', 'x'", "a non-empty text")
+    assert len(first) < 300
+
+
+@pytest.mark.parametrize("text, words", [
+    ("limits: {foot_clearence_m: 0.01}\n", ["limits.foot_clearence_m", "did you mean 'foot_clearance_m'?"]),
+    ("ball: {target: {x: 0.5}}\n", ["ball.target.x", "did you mean 'x_m'?"]),
+    ("tf: 1.5\n", ["tf = 1.5", "did you mean 'tf_s'?"]),
+])
+def test_an_unknown_key_says_the_known_one_it_is_nearest(tmp_path, text, words):
+    refused(run("plan", "--config", str(spec_file(tmp_path, text))), *words)
+    sweep = spec_file(tmp_path, "base: 1-a\naxis: {ball.distance_m: [0.05]}\n", "sweep.yaml")
+    refused(run("sweep", str(sweep), "--store", str(tmp_path / "s.sqlite")), "axis", "did you mean 'axes'?")
 
 
 def test_binary_file(tmp_path):
@@ -164,6 +206,13 @@ TAMPERS = {
 def test_tampered_plan_refused_by_check(tmp_path, plan_file, kind):
     edit, field = TAMPERS[kind]
     refused(run("check", str(_tampered(plan_file, tmp_path, edit))), field)
+
+
+def test_a_plan_without_its_optional_fields_loads(tmp_path, plan_file):
+    """notes, replan, certificate and robot_sha256 have defaults: a plan without notes was a KeyError."""
+    path = _tampered(plan_file, tmp_path, lambda d: [d.pop(k) for k in ("notes", "replan", "certificate")])
+    proc = run("check", str(path), "--step", "0.01")
+    assert proc.returncode == 0 and "Traceback" not in proc.stderr, proc.stderr
 
 
 @pytest.mark.parametrize("verb", ["plot", "show", "simulate", "replan"])
@@ -294,6 +343,16 @@ def test_failure_message_leads_with_the_cause(tmp_path):
         assert "e-07" not in line and "e-1" not in line, line
 
 
+def test_a_failure_at_the_loops_budget_says_so_first(tmp_path):
+    """Stopped by sip.max_rounds (or solver.time_limit_s), the failure led with a torque row as if the
+    limits could not be met."""
+    out = tmp_path / "o"
+    first = refused(run("plan", "--config", str(spec_file(tmp_path, "sip: {max_rounds: 1}\n")), "--out", str(out)),
+                    "failed")
+    assert "failed: the SIP loop stopped at sip.max_rounds = 1 round, with " in first, first
+    assert not out.exists() or not list(out.iterdir())
+
+
 def test_progress_on_a_terminal_only(tmp_path):
     main, secondary = pty.openpty()
     proc = subprocess.Popen([sys.executable, "-m", "drakevia", "plan", "1-c", "--out", str(tmp_path)],
@@ -338,3 +397,189 @@ def test_wrong_robot_config_refused(tmp_path, edit, word):
     cfg = tmp_path / "robot.yaml"
     cfg.write_text(edit(text).replace("urdf: ", f"urdf: {src}/"))
     refused(run("info", "--robot", str(cfg)), word)
+
+
+# ------------------------------------------------------------------ class 11
+def test_a_key_given_twice_is_refused(tmp_path, plan_file):
+    """YAML and JSON parsers keep the last of two equal keys: 'limits' twice planned the second's
+    clearance; a plan's 'success' twice read the later value."""
+    text = "limits: {foot_clearance_m: 0.004}\nlimits: {foot_clearance_m: 0.002}\n"
+    out = tmp_path / "o"
+    refused(run("plan", "--config", str(spec_file(tmp_path, text)), "--out", str(out)),
+            "config", "'limits' is given twice", "line 1", "line 2")
+    assert not out.exists()
+    raw = plan_file.read_text()
+    assert raw.endswith("}")
+    twice = tmp_path / "twice.json"
+    twice.write_text(raw[:-1] + ',"success":false}')
+    refused(run("check", str(twice)), "plan file", "'success' is given twice")
+
+
+def test_a_sweep_file_is_read_like_a_spec_file(tmp_path):
+    sweep = tmp_path / "sweep.yaml"
+    sweep.write_bytes(b"\xff\xfe\x00binary")
+    store = tmp_path / "s.sqlite"
+    refused(run("sweep", str(sweep), "--store", str(store)), "sweep file", "UTF-8")
+    assert not store.exists()
+
+
+def test_a_sweep_too_large_to_expand_is_refused(tmp_path):
+    """Every case is expanded and validated before anything runs: num 10^9 (or a product of 8 10^9)
+    ran out of memory doing it (here: a MemoryError under a 1.5 GB address-space limit)."""
+    import resource
+
+    def limit() -> None:
+        resource.setrlimit(resource.RLIMIT_AS, (1_500_000_000, 1_500_000_000))
+
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+    store = tmp_path / "s.sqlite"
+    for axes, words in (("{ball.distance_m: {from: 0.03, to: 0.12, num: 1000000000}}", ["num", "1000000000"]),
+                        ("{ball.distance_m: {from: 0.03, to: 0.12, num: 3000}, ball.lateral_m: {from: -0.1, "
+                         "to: -0.05, num: 3000}}", ["axes", "3000 x 3000", "at most"])):
+        sweep = spec_file(tmp_path, f"base: 1-a\naxes: {axes}\n", "sweep.yaml")
+        refused(run("sweep", str(sweep), "--store", str(store), env=env, preexec_fn=limit), *words)
+    assert not store.exists()
+
+
+def test_a_sweep_cluster_or_store_that_cannot_work_is_refused_first(tmp_path):
+    sweep = spec_file(tmp_path, "base: 1-a\naxes: {ball.distance_m: [0.05]}\n", "sweep.yaml")
+    refused(run("sweep", str(sweep), "--store", str(tmp_path / "s.sqlite"), "--scheduler", "garbage",
+                "--connect-timeout", "2"), "--scheduler", "'garbage'", "missing port")
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    refused(run("sweep", str(sweep), "--store", str(blocker / "s.sqlite")), "--store", "is a file")
+    refused(run("sweep", str(sweep), "--store", str(tmp_path / "new") + os.sep), "--store", "a folder")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file", "sweep.yaml"]
+
+
+# ------------------------------------------------------------------ class 12
+@pytest.mark.parametrize("text, words", [
+    ("limits: {impact_clearance_m: 0.01}\n", ["limits.impact_clearance_m", "0.01", "limits.foot_clearance_m = 0.005"]),
+    ("limits: {clearance_ramp_s: 50}\n", ["limits.clearance_ramp_s", "50", "at most", "0.65 s"]),
+    ("limits: {clearance_rest_s: 0.3, clearance_ramp_s: 0.5}\n", ["limits.clearance_ramp_s", "0.45 s"]),
+    ("via_times_s: [0.35]\n", ["limits.impact_clearance_s", "0.1", "at most 0.05 s", "t_via = 0.35 s"]),
+    ("limits: {follow_through_s: 0.9}\n", ["limits.follow_through_s", "0.9", "tf_s - t_via = 0.7 s"]),
+])
+def test_clearance_times_that_do_not_fit_the_motion_are_refused(tmp_path, text, words):
+    """They were shortened to fit without a word (a 50 s ramp planned with 0.65 s ramps, a 10 mm impact
+    clearance with 5 mm, a 0.9 s follow-through cut at tf), so the plan's spec said what was not enforced."""
+    out = tmp_path / "o"
+    refused(run("plan", "--config", str(spec_file(tmp_path, text)), "--out", str(out)), *words)
+    assert not out.exists()
+    sweep = spec_file(tmp_path, "base: {limits: {clearance_ramp_s: 0.2}}\naxes: {limits.clearance_ramp_s: [0.2, 5]}\n",
+                      "sweep.yaml")
+    refused(run("sweep", str(sweep), "--store", str(tmp_path / "s.sqlite")), "case 1", "limits.clearance_ramp_s")
+    assert not (tmp_path / "s.sqlite").exists()
+
+
+# ------------------------------------------------------------------ class 13
+def test_an_empty_value_is_not_the_option_left_out(tmp_path, plan_file):
+    """``--robot ""`` planned HOAP-3, ``--from ""`` planned the source anew, ``--ball-shift ""`` ran a
+    plain simulation: each empty value was read as no value."""
+    out = tmp_path / "o"
+    refused(run("plan", "1-a", "--robot", "", "--out", str(out)), "argument --robot", "an empty value")
+    refused(run("replan", "1-a", "--from", "", "--out", str(out)), "argument --from", "an empty value")
+    refused(run("simulate", str(plan_file), "--ball-shift", " ", "--out", str(out)), "argument --ball-shift")
+    assert not out.exists()
+
+
+def test_an_option_that_would_be_ignored_is_refused(tmp_path, plan_file):
+    out = tmp_path / "o"
+    refused(run("replan", "1-a", "--from", str(plan_file), "--robot", "g1", "--out", str(out)),
+            "--robot", "'g1'", "no --robot with --from")
+    refused(run("simulate", str(plan_file), "--ball-shift", "0.01,0@0.3", "--ball-shift", "0.02,0@0.5",
+                "--out", str(out)), "--ball-shift", "one shift")
+    refused(run("plan", "1-a", "--param", "bspline", "--html", str(tmp_path / "x.html"), "--out", str(out)),
+            "--html", "no --html with --param bspline")
+    refused(run("plan", "1-a", "--control-points", "8", "--out", str(out)), "--control-points", "bspline")
+    assert not out.exists()
+
+
+def test_a_ball_shift_outside_the_motion_is_refused(tmp_path, plan_file):
+    """After tf the run may end before the shift: no event, and a report of a re-plan that never was."""
+    out = tmp_path / "o"
+    for text in ("0.01,0@5", "0.01,0@0", "nan,0@0.5"):
+        refused(run("simulate", str(plan_file), "--ball-shift", text, "--out", str(out)), "--ball-shift", text)
+    assert not out.exists()
+
+
+def test_a_warning_does_not_come_before_the_error(tmp_path):
+    """A ball 2 m high: the scale warning went first, then the refusal (two lines)."""
+    proc = run("plan", "--config", str(spec_file(tmp_path, "ball: {height_m: 2.0}\n")), "--out", str(tmp_path / "o"))
+    first = refused(proc, "out of reach", "warning: ball radius 2.000 m is out of scale")
+    assert first.startswith("drakevia: error:") and len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_an_output_file_that_is_a_folder_is_refused_before_any_work(tmp_path, plan_file):
+    """It was found when the finished plan (or simulation) was renamed into place, and the error
+    named the temporary file."""
+    out = tmp_path / "o"
+    (out / "1-a.json").mkdir(parents=True)
+    (out / "1-a.sim.json").mkdir()
+    refused(run("plan", "1-a", "--out", str(out)), "--out", "1-a.json", "a file path (this is a folder)")
+    refused(run("simulate", str(plan_file), "--out", str(out)), "--out", "1-a.sim.json", "this is a folder")
+    refused(run("table1", "--out", str(out)), "--out", "1-a.json")
+    assert sorted(p.name for p in out.iterdir()) == ["1-a.json", "1-a.sim.json"]  # no temporary left
+
+
+def test_a_plans_source_name_is_not_a_path(tmp_path, plan_file):
+    """A re-plan's source is looked up beside it by its saved name: replan.of 'a/b' was a ValueError."""
+    path = _tampered(plan_file, tmp_path, lambda d: d.__setitem__(
+        "replan", {"of": "../a/b", "scale": 0.5, "original_velocity_m_s": [2.0, 0.0, 0.0]}))
+    proc = run("plot", str(path), "--out", str(tmp_path / "fig"))
+    assert proc.returncode == 0 and "Traceback" not in proc.stderr, proc.stderr
+    assert (tmp_path / "fig" / "joints.png").is_file()
+
+
+# ------------------------------------------------------------------ class 14
+@pytest.mark.parametrize("edit, field", [
+    (lambda d: d["executed"].__setitem__("impact_index", math.nan), "executed.impact_index"),
+    (lambda d: d["executed"]["start_positions_rad"].pop(), "executed.start_positions_rad"),
+    (lambda d: d.__setitem__("t0_s", 1.4), "t_via[0]"),
+    (lambda d: d.pop("executed"), "missing fields ['executed']"),
+])
+def test_a_tampered_two_piece_plan_is_refused_by_its_own_fields(tmp_path, joined_file, edit, field):
+    """A schema 2 plan's executed piece and switch were checked only as far as building the trajectory
+    went: a NaN impact_index was a ValueError traceback, a short array was named 'end_pos.shape'."""
+    data = json.loads(joined_file.read_text())
+    edit(data)
+    path = tmp_path / joined_file.name
+    path.write_text(json.dumps(data))
+    refused(run("check", str(path)), field)
+    refused(run("certify", str(path)), field)
+
+
+# ------------------------------------------------------------------ class 15
+def test_a_goal_setting_that_would_be_ignored_is_refused(tmp_path):
+    """A sweep plans each case's strongest kick, so a ball.target in it was planned without a word; with
+    a launch (or target) the aim sets the direction, so impact.direction_deg was overridden unsaid."""
+    sweep = spec_file(tmp_path, "base: {ball: {target: {x_m: 1.0}}}\naxes: {ball.distance_m: [0.05]}\n",
+                      "sweep.yaml")
+    refused(run("sweep", str(sweep), "--store", str(tmp_path / "s.sqlite")), "ball.target", "none in a sweep")
+    spec = spec_file(tmp_path, "impact: {direction_deg: 30}\nball: {launch: {speed_m_s: 1.0}}\n")
+    refused(run("plan", "--config", str(spec), "--out", str(tmp_path / "o")),
+            "impact.direction_deg", "30", "the goal sets the kick direction")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["spec.yaml", "sweep.yaml"]
+
+
+# ------------------------------------------------------------------ class 16
+@pytest.mark.parametrize("option, words", [
+    ("{'Max iterations': 100}", ["solver.options['Max iterations']", "did you mean 'Major iterations limit'?"]),
+    ("{'Major iterations limit': abc}", ["solver.options['Major iterations limit']", "'abc'", "a whole number"]),
+    ("{Maximize: 1}", ["solver.options['Maximize']", "changes the problem"]),
+])
+def test_a_snopt_option_it_would_misread_is_refused(tmp_path, option, words):
+    """SNOPT matches an option line loosely and Drake passes it on: 'Max iterations' read as 'Maximize'
+    (the cost maximised), 'abc' as an iteration limit of 0 (a failed plan blamed on a torque row)."""
+    refused(run("plan", "--config", str(spec_file(tmp_path, f"solver: {{options: {option}}}\n")),
+                "--out", str(tmp_path / "o")), *words)
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_replan_shift_is_refused_by_the_flag_that_gave_it(tmp_path, plan_file):
+    """--ball-dx -0.9 was refused as 'ball.distance_m = -0.835', a field the user never wrote."""
+    out = tmp_path / "o"
+    refused(run("replan", "1-a", "--from", str(plan_file), "--at", "0.3", "--ball-dx", "-0.9", "--out", str(out)),
+            "--ball-dx = -0.9", "ball.distance_m would be -0.835")
+    refused(run("replan", "1-a", "--from", str(plan_file), "--at", "5", "--out", str(out)), "--at = 5.0", "(0, 1.5)")
+    assert not out.exists() or not list(out.iterdir())

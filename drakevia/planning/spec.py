@@ -93,6 +93,9 @@ class LimitsSpec:
     foot_clearance_m: the flying sole's corners and toe stay at least this high (default
         5 mm) away from lift-off, touch-down (where the sole stands on the floor) and the
         impact (where the ball sets the foot's height; ``drakevia.planning.clearance``).
+    The rests, ramps and impact window must fit the motion (``planning.clearance.check_clock``,
+    before planning: rests at most tf / 4, rest + ramp at most tf / 2, the window between them).
+
     clearance_rest_s: the sole may stay on the floor (height >= 0) this long after t = 0
         and before tf (default 0.1 s): a min-jerk kick from rest keeps its toe on the floor
         while the heel rises (toe-off), and lands toe first; without the rest even a 0.03 mm
@@ -105,8 +108,8 @@ class LimitsSpec:
         through the impact). An air kick of a ball lying on the floor meets it low: HOAP-3's
         front sole edge is 1.8 mm above the floor at Table 1's theta_f = theta_b = 45 deg, and
         the foot rises into the ball, so it comes from lower.
-    impact_clearance_m: the clearance at t_via (default 1 mm; never more than
-        ``foot_clearance_m``). Not 0: with the sole allowed down to the floor itself, the
+    impact_clearance_m: the clearance at t_via (default 1 mm; at most ``foot_clearance_m`` when
+        that is above 0). Not 0: with the sole allowed down to the floor itself, the
         simulated 2-a and 2-c struck the floor just before the impact (10 N and 61 N at 0.787 s).
     leg_clearance: enforce the robot config's leg-to-leg clearance pairs.
     ball_clearance: the kicking foot's collision box keeps a signed distance >= 0
@@ -169,6 +172,11 @@ class LimitsSpec:
         _set(self, "follow_through_s", _finite("limits.follow_through_s", self.follow_through_s, 0.0, 1.0))
         _set(self, "follow_through_margin_m", _finite("limits.follow_through_margin_m",
                                                       self.follow_through_margin_m, 0.0, 0.1))
+        if 0.0 < self.foot_clearance_m < self.impact_clearance_m:
+            raise InputError("limits.impact_clearance_m", self.impact_clearance_m,
+                             f"at most limits.foot_clearance_m = {self.foot_clearance_m:g} m (the impact "
+                             "window lowers the swing clearance at t_via; under 1 mm of swing clearance "
+                             "set both)")
         if self.follow_through_s > 0 and not self.ball_clearance:
             raise InputError("limits.follow_through_s", self.follow_through_s,
                              "0 unless limits.ball_clearance is true (the rows extend the foot-ball rows)")
@@ -224,6 +232,10 @@ class KickSpec:
                                 lo=-2 * math.pi, hi=2 * math.pi)
             _set(self, name, value)
         _set(self, "experiment", _c.optional(_c.text, "experiment", self.experiment, 100))
+        after = tf - times[self.impact_index]  # the same in a re-plan's piece (both clocks shift by t0)
+        if self.limits.follow_through_s > after + 1e-12:
+            raise InputError("limits.follow_through_s", self.limits.follow_through_s,
+                             f"at most tf_s - t_via = {after:g} s (the rows end with the motion)")
 
     # ------------------------------------------------------------- (de)serialise
     def to_dict(self) -> dict[str, Any]:
@@ -245,7 +257,7 @@ class KickSpec:
         known = {f.name for f in dataclasses.fields(cls)}
         for key, value in data.items():
             if key not in known:
-                raise InputError(str(key), value, "a known field: " + ", ".join(sorted(known)))
+                raise _c.unknown_field(str(key), value, known)
             if key in parts:
                 sub = parts[key]
                 sub_known = {f.name for f in dataclasses.fields(sub)}
@@ -253,8 +265,7 @@ class KickSpec:
                     raise InputError(key, value, f"a mapping with fields {', '.join(sorted(sub_known))}")
                 for sub_key in value:
                     if sub_key not in sub_known:
-                        raise InputError(f"{key}.{sub_key}", value[sub_key],
-                                         "a known field: " + ", ".join(sorted(sub_known)))
+                        raise _c.unknown_field(f"{key}.{sub_key}", value[sub_key], sub_known)
                 kwargs[key] = sub(**value)
             else:
                 kwargs[key] = value
@@ -270,7 +281,13 @@ class KickSpec:
         if data is None:
             raise InputError("config", str(path), "a mapping of KickSpec fields (the file is empty; "
                              "write {} to plan the defaults)")
-        return cls.from_dict(data, base_dir=path.resolve().parent)
+        spec = cls.from_dict(data, base_dir=path.resolve().parent)
+        goal = "ball.target" if spec.ball.target is not None else "ball.launch" if spec.ball.launch else None
+        if goal and spec.impact.direction_deg != 0.0:  # the aim sets psi: a direction given is not used
+            raise InputError("impact.direction_deg", spec.impact.direction_deg,
+                             f"0 (or left out) with {goal}: the goal sets the kick direction"
+                             + (" (ball.launch.direction_deg)" if goal == "ball.launch" else ""))
+        return spec
 
 
 def with_foot(spec: KickSpec, foot: str) -> KickSpec:

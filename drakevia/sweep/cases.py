@@ -8,13 +8,14 @@ key in any sweep, and a new version computes its rows anew.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import hashlib
 import itertools
 import json
 from dataclasses import dataclass
 from typing import Any
 
-from drakevia.errors import InputError
+from drakevia.errors import InputError, short_repr
 from drakevia.sweep.spec import SweepSpec
 
 __all__ = ["PlanCase", "ReplanCase", "case_key", "expand", "sweep_id"]
@@ -61,7 +62,7 @@ class PlanCase:
 
     def label(self) -> str:
         """The case's inputs as ``name=value, ...``, for error messages."""
-        return ", ".join(f"{k}={v!r}" for k, v in self.inputs.items())
+        return ", ".join(f"{k}={short_repr(v, 40)}" for k, v in self.inputs.items())
 
 
 def _set(data: dict[str, Any], dotted: str, value: Any) -> None:
@@ -85,6 +86,16 @@ def _inputs(sweep: SweepSpec) -> list[dict[str, Any]]:
     return out
 
 
+def _no_goal(spec: Any) -> None:
+    """A sweep's cases are planned as the strongest kick (``planning.plan``): a ball goal would be
+    ignored, so it is refused."""
+    for name in ("target", "launch", "obstacle"):
+        value = getattr(spec.ball, name)
+        if value is not None:
+            raise InputError(f"ball.{name}", dataclasses.asdict(value), "none in a sweep (its cases plan the "
+                             "strongest kick; a goal is aimed at by drakevia plan --config)")
+
+
 def expand(sweep: SweepSpec) -> list[PlanCase]:
     """Every case of the sweep, validated by KickSpec before anything runs.
 
@@ -92,6 +103,7 @@ def expand(sweep: SweepSpec) -> list[PlanCase]:
         InputError: the sweep has no case, or a case's spec is invalid (the message names
             the case and the field).
     """
+    from drakevia.planning.clearance import check_clock
     from drakevia.planning.spec import KickSpec
 
     all_inputs = _inputs(sweep)
@@ -105,7 +117,10 @@ def expand(sweep: SweepSpec) -> list[PlanCase]:
             _set(data, name, value)
         case = PlanCase(i, "", inputs, {})
         try:
-            spec = KickSpec.from_dict(data).to_dict()
+            kick = KickSpec.from_dict(data)
+            check_clock(kick)  # what prepare_problem refuses, refused before anything runs
+            _no_goal(kick)
+            spec = kick.to_dict()
         except InputError as exc:
             raise InputError(f"case {i} ({case.label()}): {exc.field}", exc.value, exc.expected) from None
         except TypeError as exc:  # e.g. a mapping where a number belongs
