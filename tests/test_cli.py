@@ -89,6 +89,18 @@ def test_failed_solve_names_constraints_and_times(tmp_path):
     assert not out.exists()
 
 
+def test_check_of_a_plan_recording_a_failed_solve_exits_1(tmp_path, ground):
+    """Its constraints hold (it is 1-a's plan), but a plan whose solve failed is never passed as good."""
+    path = tmp_path / "failed.json"
+    ground.save(path)
+    data = json.loads(path.read_text())
+    data["success"] = False
+    path.write_text(json.dumps(data))
+    proc = run("check", str(path), "--step", "0.001")
+    assert proc.returncode == 1, (proc.stdout, proc.stderr)
+    assert "within tolerance" in proc.stdout and "records a failed solve" in proc.stdout
+
+
 def test_bad_plan_file(tmp_path):
     bad = tmp_path / "plan.json"
     bad.write_text(json.dumps({"schema_version": 0}))

@@ -176,6 +176,9 @@ def _cmd_check(args: argparse.Namespace) -> int:
     tol = plan.kick_spec().sip.tolerance
     print(f"largest violation {worst:.3e} on a {args.step * 1000:g} ms grid: "
           f"{'within' if worst <= tol else 'OUTSIDE'} tolerance {tol:g}")
+    if not plan.success:  # its limits may hold, but the plan is not what was asked (e.g. the impact missed)
+        print(f"the plan records a failed solve ({plan.status}): not a plan to execute")
+        return 1
     return 0 if worst <= tol else 1
 
 
