@@ -86,8 +86,9 @@ def _replan_path(out: Path, experiment: str | None) -> Path:
 
 def _online_path(out: Path, experiment: str | None, t0: float) -> Path:
     """Where a re-plan at ``t0`` of the spec ``experiment`` goes (``planning.online``'s name for it)."""
-    name = f"{experiment or 'kick'}@{t0:g}"
-    return out / f"{safe_name(name)}.json"
+    from drakevia.planning.online import online_name
+
+    return out / f"{safe_name(online_name(experiment, t0))}.json"
 
 
 def _replan_at(args: argparse.Namespace, original: KickPlan, scale: float | None, out: Path) -> int:

@@ -45,7 +45,7 @@ from drakevia.planning.results import KickPlan
 from drakevia.planning.sip import SipResult
 from drakevia.planning.spec import BallSpec, KickSpec
 
-__all__ = ["OnlineOptions", "moved_ball", "replan_from_state"]
+__all__ = ["OnlineOptions", "moved_ball", "online_name", "replan_from_state"]
 
 
 @dataclass(frozen=True)
@@ -93,6 +93,11 @@ class OnlineOptions:
     optimality_tolerance: float = 1e-7
     continue_at_iteration_limit: bool = True
     iteration_budget: int | None = 120
+
+
+def online_name(experiment: str | None, t0: float) -> str:
+    """The experiment name of a re-plan from the state at ``t0`` (``1-a@0.3``), unless OnlineOptions.name."""
+    return f"{experiment or 'kick'}@{t0:g}"
 
 
 def moved_ball(plan: KickPlan, dx_m: float, dy_m: float) -> BallSpec:
@@ -205,7 +210,7 @@ def replan_from_state(plan: KickPlan, t0: float, ball: BallSpec | tuple[float, f
     new_ball = ball if isinstance(ball, BallSpec) else moved_ball(plan, *ball)
     new_spec = spec.replace(ball=new_ball, start_q_rad=tuple(plan.start_positions_rad),
                             end_q_rad=tuple(plan.end_positions_rad))
-    name = options.name or f"{spec.experiment or 'kick'}@{t0:g}"
+    name = options.name or online_name(spec.experiment, t0)
     target = options.speed_scale * plan.impact_velocity_m_s
     shift = [new_ball.distance_m - spec.ball.distance_m,
              (new_ball.lateral_m or 0.0) - float(plan.ball["centre_m"][1])]
