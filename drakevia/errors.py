@@ -37,7 +37,7 @@ class InputError(DrakeviaError, ValueError):
         self.field = field
         self.value = value
         self.expected = expected
-        super().__init__(f"{field} = {_short(value)} is invalid: expected {expected}")
+        super().__init__(f"{field} = {short_repr(value)} is invalid: expected {expected}")
 
 
 class SchemaError(InputError):
@@ -125,6 +125,3 @@ def short_repr(value: Any, limit: int = 80) -> str:
         pass
     text = "".join(parts)
     return text if size <= limit else text[: limit - 3] + "..."
-
-
-_short = short_repr
