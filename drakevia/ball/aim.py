@@ -120,7 +120,7 @@ def plan_to_goal(spec, goal: Goal, settings=None, model=None, tolerance: float =
             if done is None:
                 raise
             break  # the corrected direction does not plan: keep the previous pass
-        error = (goal.direction_deg - _bearing(path, centre) + 180.0) % 360.0 - 180.0
+        error = _aim_error(goal, path, centre)
         if done is None or abs(error) < abs(done[0]):  # a pass that aims worse is not kept
             done = (error, strongest, centre, kick, path, scale, k)
         start = scale
@@ -149,7 +149,7 @@ def _strongest_towards(spec, goal: Goal, psi: float, models: tuple, tolerance_de
             raise _unreachable(spec, goal, psi, str(exc).splitlines()[0], model, None) from exc
         centre = np.asarray(strongest.ball["centre_m"], dtype=float)
         full = _path(strongest, model, settings, "impulse")  # the strongest kick may not stand in Drake
-        error = (goal.direction_deg - _bearing(full, centre) + 180.0) % 360.0 - 180.0
+        error = _aim_error(goal, full, centre)
         if abs(error) <= tolerance_deg or attempt == passes - 1:
             break
         psi += error
@@ -246,6 +246,11 @@ def _bearing(path, centre) -> float:
     """The direction (deg) of the ball's travel: to its end point."""
     d = path.end_m[:2] - np.asarray(centre)[:2]
     return math.degrees(math.atan2(d[1], d[0]))
+
+
+def _aim_error(goal: Goal, path, centre) -> float:
+    """The goal's direction minus the ball's bearing, wrapped to [-180, 180) deg."""
+    return (goal.direction_deg - _bearing(path, centre) + 180.0) % 360.0 - 180.0
 
 
 def plan_to_target(spec, target_xy_m, settings=None, model=None, **kwargs) -> TargetPlan:
