@@ -23,6 +23,7 @@ import numpy as np
 
 from drakevia import progress
 from drakevia.planning.constraints import GridConstraints, Verification
+from drakevia.planning.independent_rows import independent_rows
 from drakevia.planning.program import ProgramOutcome, ViaPointProgram
 from drakevia.planning.spec import SipSpec, SolverSpec
 from drakevia.planning.velocity_limits import fixed_velocity_check, velocity_windows
@@ -106,6 +107,7 @@ class SipLoop:
         # (re-plan 2-b': 500-iteration rounds, violation 1e-2 after 5 rounds); fed the full
         # verification's it converges (3 rounds, 1e-8), and its own solves dwarf the check.
         self.scan_between_rounds = solver.name == "snopt"
+        self.thinning = False  # Ipopt: thin the foot-height rows (set by the first failed solve)
 
     def _rows(self, x: np.ndarray) -> np.ndarray:
         """After the first round only rows within 25% of their scale of a limit stay in the
@@ -118,6 +120,30 @@ class SipLoop:
         """
         slack = self.cons.slack(self.cons.evaluate(x, self.grid, gradient=False).values)
         return slack > -25.0 * self.cons.active_band
+
+    def _solve(self, x: np.ndarray, margin: float, rows: np.ndarray | None, feasibility: float,
+               outcomes: list[ProgramOutcome]) -> ProgramOutcome:
+        """One solve of the round's program from ``x``.
+
+        When Ipopt fails, the failed run joins ``outcomes`` and the solve is repeated from ``x``
+        with a linearly independent subset of the nearly active foot-height rows
+        (``planning.independent_rows``: their near-parallel rows at lift-off and touch-down are
+        what drives its multipliers up); every later solve of the loop is thinned from the start.
+        """
+        free = getattr(self.prog, "free", None)
+        can_thin = self.solver.name == "ipopt" and free is not None and len(self.grid) > 0
+        if not (can_thin and self.thinning):
+            out = self.prog.solve(self.grid, self.joint_pairs, x, self.solver, margin, rows=rows,
+                                  joint_grid_t=self.joint_grid, feasibility=feasibility)
+            if out.success or not can_thin:
+                return out
+            outcomes.append(out)
+            self.thinning = True
+        assert free is not None  # can_thin holds
+        thin = independent_rows(self.cons, x, self.grid, free)
+        return self.prog.solve(self.grid, self.joint_pairs, x, self.solver, margin,
+                               rows=thin if rows is None else np.asarray(rows, bool) & thin,
+                               joint_grid_t=self.joint_grid, feasibility=feasibility)
 
     def _grid_worst(self, x: np.ndarray) -> float:
         """The largest violation of the grid rows on the current grid (each family's unit)."""
@@ -178,7 +204,8 @@ class SipLoop:
 
     def run(self, x0: np.ndarray) -> SipResult:
         """Solve, verify in continuous time, refine the grid; until it holds or the budget ends."""
-        x, rounds, outcomes, history = x0, 0, [], []
+        x, rounds, history = x0, 0, []
+        outcomes: list[ProgramOutcome] = []
         started = time.perf_counter()
         while True:
             # The paper's fixed grid takes the limits as they are; the adaptive
@@ -188,20 +215,17 @@ class SipLoop:
             # interior-point solver (Ipopt) roams and needs every row.
             rows = self._rows(x) if rounds and self.solver.name == "snopt" else None
             feas = 1e-9  # the solver's own tolerance, well inside the verified sip.tolerance
-            out = self.prog.solve(self.grid, self.joint_pairs, x, self.solver, margin, rows=rows,
-                                  joint_grid_t=self.joint_grid, feasibility=feas)
+            out = self._solve(x, margin, rows, feas, outcomes)
             if not out.success and margin > 0:
                 # The tightened limits can conflict where the true ones do not (a
                 # re-plan has few free variables): retry the round untightened.
                 outcomes.append(out)
-                out = self.prog.solve(self.grid, self.joint_pairs, out.x, self.solver, 0.0, rows=rows,
-                                      joint_grid_t=self.joint_grid, feasibility=feas)
+                out = self._solve(out.x, 0.0, rows, feas, outcomes)
             if not out.success and self._grid_worst(out.x) <= self.sip.tolerance:
                 # Infeasible only at the solver's own 1e-9 (rounding level) but feasible well within
                 # the verified tolerance: re-solve at a tenth of sip.tolerance so that it can converge.
                 outcomes.append(out)
-                out = self.prog.solve(self.grid, self.joint_pairs, out.x, self.solver, 0.0, rows=rows,
-                                      joint_grid_t=self.joint_grid, feasibility=0.1 * self.sip.tolerance)
+                out = self._solve(out.x, 0.0, rows, 0.1 * self.sip.tolerance, outcomes)
             outcomes.append(out)
             rounds += 1
             x = out.x
