@@ -120,8 +120,10 @@ def test_files_that_are_not_configs(tmp_path):
     (tmp_path / "latin1.yaml").write_bytes("name: caf\xe9\n".encode("latin-1"))
     (tmp_path / "list.yaml").write_text("- 1\n- 2\n")
     (tmp_path / "bad.yaml").write_text("name: [unclosed\n")
-    for name, fragment in (("empty", "is empty"), ("binary", "binary file"), ("latin1", "not UTF-8"),
-                           ("list", "a mapping of config fields"), ("bad", "not valid YAML")):
+    (tmp_path / "twice.yaml").write_text("name: a\nname: b\n")  # YAML itself would keep 'b'
+    for name, fragment in (("empty", "is empty"), ("binary", "UTF-8 text"), ("latin1", "byte 9 is not text"),
+                           ("list", "a mapping of config fields"), ("bad", "valid yaml"),
+                           ("twice", "'name' is given twice at line 1, column 1 and line 2")):
         with pytest.raises(DrakeviaError, match=fragment):
             RobotConfig.from_yaml(tmp_path / f"{name}.yaml")
 

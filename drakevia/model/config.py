@@ -87,21 +87,14 @@ class RobotConfig:
     @classmethod
     def from_yaml(cls, path: str | Path | None = None) -> RobotConfig:
         """Load and check a config; ``None`` loads the shipped HOAP-3 config."""
-        import yaml
+        from drakevia.documents import read_document
 
         path = Path(path) if path is not None else default_robot_config_path()
         if not path.is_file():
             raise ModelError(f"robot config {str(path)!r} does not exist")
-        raw = path.read_bytes()
-        if b"\0" in raw[:4096]:
-            raise ModelError(f"robot config {str(path)!r} is a binary file, not YAML text")
-        try:
-            data = yaml.safe_load(raw.decode("utf-8"))
-        except UnicodeDecodeError:
-            raise ModelError(f"robot config {str(path)!r} is not UTF-8 text") from None
-        except yaml.YAMLError as exc:
-            first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-            raise ModelError(f"robot config {str(path)!r} is not valid YAML: {first}") from None
+        # The one reader of every document: binary, non-UTF-8, huge, malformed files and
+        # duplicate keys (which YAML would silently resolve to the last value) are refused.
+        data = read_document(path, "robot config", InputError, "robot config YAML")
         if data is None:
             raise ModelError(f"robot config {str(path)!r} is empty")
         if not isinstance(data, dict):
