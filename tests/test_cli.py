@@ -101,6 +101,19 @@ def test_check_of_a_plan_recording_a_failed_solve_exits_1(tmp_path, ground):
     assert "within tolerance" in proc.stdout and "records a failed solve" in proc.stdout
 
 
+def test_check_recomputes_the_recorded_impact_from_x(tmp_path, ground):
+    """A plan as saved records its impact exactly; one whose toe velocity was edited fails check."""
+    assert max(ground.check(verify_step_s=1e-3)[k] for k in ("impact_record_m", "impact_record_m_s")) < 1e-12
+    path = tmp_path / "edited.json"
+    ground.save(path)
+    data = json.loads(path.read_text())
+    data["impact"]["velocity_m_s"][0] += 0.5  # the record claims a faster kick than X makes
+    path.write_text(json.dumps(data))
+    proc = run("check", str(path), "--step", "0.001")
+    assert proc.returncode == 1, (proc.stdout, proc.stderr)
+    assert "impact_record_m_s 5.000e-01" in proc.stdout and "OUTSIDE" in proc.stdout
+
+
 def test_bad_plan_file(tmp_path):
     bad = tmp_path / "plan.json"
     bad.write_text(json.dumps({"schema_version": 0}))
