@@ -94,7 +94,7 @@ def test_modules_and_functions_are_of_a_readable_size():
 def test_top_level_holds_only_the_entry_points():
     top = sorted(p.name for p in PACKAGE.glob("*.py"))
     allowed = {"__init__.py", "__main__.py", "errors.py", "_io.py", "_coerce.py", "_interrupt.py", "_lazy.py",
-               "progress.py"}
+               "progress.py", "_documents.py"}
     assert set(top) <= allowed, sorted(set(top) - allowed)
 
 

@@ -87,7 +87,7 @@ class RobotConfig:
     @classmethod
     def from_yaml(cls, path: str | Path | None = None) -> RobotConfig:
         """Load and check a config; ``None`` loads the shipped HOAP-3 config."""
-        from drakevia.documents import read_document
+        from drakevia._documents import read_document
 
         path = Path(path) if path is not None else default_robot_config_path()
         if not path.is_file():

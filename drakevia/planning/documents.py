@@ -1,13 +1,13 @@
 """A spec's robot reference: None for HOAP-3, a shipped robot's name, or a config's absolute path.
 
-Files are read by ``drakevia.documents.read_document`` (re-exported here for the planning layer).
+Files are read by ``drakevia._documents.read_document`` (re-exported here for the planning layer).
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from drakevia.documents import MAX_FILE_BYTES, read_document
+from drakevia._documents import MAX_FILE_BYTES, read_document
 
 __all__ = ["MAX_FILE_BYTES", "read_document", "resolve_robot"]
 

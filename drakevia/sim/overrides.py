@@ -48,7 +48,7 @@ def load_overrides(
 ) -> tuple[SceneSpec, SimSettings]:
     """Apply the ``scene:`` and ``sim:`` sections of a YAML file to the defaults (the file read as a
     spec file is: ``drakevia.planning.documents.read_document``)."""
-    from drakevia.documents import read_document
+    from drakevia._documents import read_document
 
     path = Path(path)
     if not path.is_file():

@@ -220,7 +220,7 @@ class SweepSpec:
     @classmethod
     def load(cls, path: str | Path) -> SweepSpec:
         """Read and validate a sweep file (YAML or JSON; read as a spec file is: ``read_document``)."""
-        from drakevia.documents import read_document
+        from drakevia._documents import read_document
 
         path = Path(path)
         data = read_document(path, "sweep file", what="YAML or JSON")
