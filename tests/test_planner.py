@@ -61,7 +61,8 @@ def test_constraints_hold_between_grid_points(which, request):
     assert result.sip_rounds >= 1 and result.grid_points > 0
     report = result.check(verify_step_s=1e-4)  # 10x finer than the planner's verification grid
     assert set(report) == {"joint_rad", "torque_nm", "zmp_m", "normal_force_n", "foot_height_m", "leg_clearance_m",
-                           "ball_distance_m", "torsion_m", "follow_through_m"}
+                           "ball_distance_m", "torsion_m", "follow_through_m",
+                           "impact_record_m", "impact_record_m_s"}  # the recorded impact, recomputed from X
     assert max(report.values()) <= 1e-6, report
     assert max(result.max_violation.values()) <= 1e-6
 
