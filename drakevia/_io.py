@@ -3,8 +3,10 @@ failure never leaves a partial or corrupted file behind."""
 
 from __future__ import annotations
 
+import errno
 import os
 import re
+import stat
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
@@ -19,9 +21,13 @@ __all__ = ["atomic_write", "atomic_write_text", "check_output_dir", "check_outpu
 def atomic_write(path: str | Path, write: Callable[[IO[Any]], object], binary: bool = False) -> Path:
     """Create ``path`` by calling ``write(file)`` on a temporary file, then renaming it.
 
-    The file gets the usual permissions (0666 less the umask), not mkstemp's 0600.
+    The file gets the usual permissions (0666 less the umask), not mkstemp's 0600. A device, FIFO
+    or socket at ``path`` is refused (OSError), never replaced by the rename.
     """
     path = Path(path)
+    if path.exists() and not (path.is_file() or path.is_dir()):  # the rename would replace /dev/full
+        raise OSError(errno.EINVAL, "not a regular file (a device, FIFO or socket is never replaced)",
+                      str(path))
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
@@ -83,12 +89,22 @@ def check_output_dir(path: str | Path, field: str = "--out") -> Path:
     return path
 
 
+def _kind(path: Path) -> str:
+    """What is at ``path`` when it is neither a file nor a folder, for messages."""
+    mode = path.stat().st_mode
+    kinds = ((stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
+             (stat.S_ISFIFO, "a FIFO"), (stat.S_ISSOCK, "a socket"))
+    return next((name for test, name in kinds if test(mode)), "not a regular file")
+
+
 def check_output_file(path: str | Path, field: str) -> Path:
     """Check, before any work, that the file ``path`` can be written (or replaced); a path that
     ends in a separator names a folder (``Path`` drops the separator, so the text is read)."""
     text, path = str(path), Path(path)
     if path.is_dir() or text.endswith(os.sep) or (os.altsep and text.endswith(os.altsep)):
         raise _output_error(field, path, "a file path (this is a folder)")
+    if path.exists() and not path.is_file():  # a device, a FIFO, a socket: the rename would replace it
+        raise _output_error(field, path, f"a regular file path (this is {_kind(path)})")
     if path.exists() and not os.access(path, os.W_OK):
         raise _output_error(field, path, "a file that can be replaced (it is not writable)")
     check_output_dir(path.parent if str(path.parent) else Path("."), field)

@@ -583,3 +583,15 @@ def test_a_replan_shift_is_refused_by_the_flag_that_gave_it(tmp_path, plan_file)
             "--ball-dx = -0.9", "ball.distance_m would be -0.835")
     refused(run("replan", "1-a", "--from", str(plan_file), "--at", "5", "--out", str(out)), "--at = 5.0", "(0, 1.5)")
     assert not out.exists() or not list(out.iterdir())
+
+
+# ------------------------------------------------------------------ round 2: class 17
+def test_an_output_that_is_a_device_or_fifo_is_refused(tmp_path, plan_file):
+    """The rename into place replaced whatever was at the path: ``--html /dev/full`` (as root) put a
+    regular file where the device was and reported success; a FIFO became a file."""
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    refused(run("show", str(plan_file), "--html", str(fifo)), "--html", "a regular file path", "a FIFO")
+    refused(run("plan", "1-a", "--out", str(tmp_path / "o"), "--html", str(fifo)), "--html", "a FIFO")
+    assert fifo.is_fifo() and not (tmp_path / "o").exists()
+
