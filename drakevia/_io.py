@@ -67,10 +67,18 @@ def _output_error(field: str, path: Path, why: str) -> InputError:
     return InputError(field, str(path), why)
 
 
+def _printable(path: Path, field: str) -> None:
+    """A path with a control character (a newline, an escape) is a typo or an injection: it would
+    also break the one-line ``wrote PATH`` report."""
+    if any(ord(c) < 32 or ord(c) == 127 for c in str(path)):
+        raise _output_error(field, path, "a path without control characters (newlines, tabs, escapes)")
+
+
 def check_output_dir(path: str | Path, field: str = "--out") -> Path:
     """Check, before any work, that files can be created in the folder ``path`` (creating
     nothing that is not there already); raise InputError naming ``field`` if not."""
     path = Path(path)
+    _printable(path, field)
     if path.exists() and not path.is_dir():
         raise _output_error(field, path, "a folder for the output files (this is a file)")
     probe = path
@@ -101,6 +109,7 @@ def check_output_file(path: str | Path, field: str) -> Path:
     """Check, before any work, that the file ``path`` can be written (or replaced); a path that
     ends in a separator names a folder (``Path`` drops the separator, so the text is read)."""
     text, path = str(path), Path(path)
+    _printable(path, field)
     if path.is_dir() or text.endswith(os.sep) or (os.altsep and text.endswith(os.altsep)):
         raise _output_error(field, path, "a file path (this is a folder)")
     if path.exists() and not path.is_file():  # a device, a FIFO, a socket: the rename would replace it

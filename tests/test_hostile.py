@@ -595,3 +595,11 @@ def test_an_output_that_is_a_device_or_fifo_is_refused(tmp_path, plan_file):
     refused(run("plan", "1-a", "--out", str(tmp_path / "o"), "--html", str(fifo)), "--html", "a FIFO")
     assert fifo.is_fifo() and not (tmp_path / "o").exists()
 
+
+# ------------------------------------------------------------------ class 18
+def test_an_output_path_with_a_control_character_is_refused(tmp_path, plan_file):
+    """``--out $'a\\nb'`` made a folder with a newline in its name, and 'wrote PATH' took two lines."""
+    refused(run("plan", "1-a", "--out", str(tmp_path / "new\nline")), "--out", "'", "control characters")
+    refused(run("show", str(plan_file), "--html", str(tmp_path / "a\tb.html")), "--html", "control characters")
+    assert list(tmp_path.iterdir()) == []
+
