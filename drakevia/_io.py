@@ -8,14 +8,19 @@ import os
 import re
 import stat
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from drakevia.errors import InputError
 
-__all__ = ["atomic_write", "atomic_write_text", "check_output_dir", "check_output_file", "safe_name"]
+__all__ = ["atomic_write", "atomic_write_text", "check_output_dir", "check_output_file", "reading",
+           "safe_name"]
+
+#: The files the running command reads (``reading``): ``check_output_file`` never writes over one.
+_INPUTS: list[Path] = []
 
 
 def atomic_write(path: str | Path, write: Callable[[IO[Any]], object], binary: bool = False) -> Path:
@@ -67,6 +72,29 @@ def _output_error(field: str, path: Path, why: str) -> InputError:
     return InputError(field, str(path), why)
 
 
+@contextmanager
+def reading(paths: Iterable[str | Path | None]) -> Iterator[None]:
+    """While in the block, ``check_output_file`` refuses to write over any of the files ``paths``
+    (a command's inputs: ``show plan.json --html plan.json`` replaced the plan by its HTML)."""
+    saved = list(_INPUTS)
+    _INPUTS[:] = [Path(p) for p in paths if p and Path(p).is_file()]
+    try:
+        yield
+    finally:
+        _INPUTS[:] = saved
+
+
+def _input_at(path: Path) -> Path | None:
+    """The input file (``reading``) that ``path`` is, by its inode (a link or another spelling too)."""
+    for source in _INPUTS:
+        try:
+            if os.path.samefile(path, source):
+                return source
+        except OSError:  # either is gone, or path does not exist yet
+            continue
+    return None
+
+
 def _printable(path: Path, field: str) -> None:
     """A path with a control character (a newline, an escape) is a typo or an injection: it would
     also break the one-line ``wrote PATH`` report."""
@@ -114,6 +142,10 @@ def check_output_file(path: str | Path, field: str) -> Path:
         raise _output_error(field, path, "a file path (this is a folder)")
     if path.exists() and not path.is_file():  # a device, a FIFO, a socket: the rename would replace it
         raise _output_error(field, path, f"a regular file path (this is {_kind(path)})")
+    source = _input_at(path)
+    if source is not None:
+        raise _output_error(field, path, f"a file other than the command's input {str(source)!r} "
+                            "(writing there would replace what is being read)")
     if path.exists() and not os.access(path, os.W_OK):
         raise _output_error(field, path, "a file that can be replaced (it is not writable)")
     check_output_dir(path.parent if str(path.parent) else Path("."), field)

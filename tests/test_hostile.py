@@ -603,3 +603,17 @@ def test_an_output_path_with_a_control_character_is_refused(tmp_path, plan_file)
     refused(run("show", str(plan_file), "--html", str(tmp_path / "a\tb.html")), "--html", "control characters")
     assert list(tmp_path.iterdir()) == []
 
+
+# ------------------------------------------------------------------ class 19
+def test_an_output_over_an_input_file_is_refused(tmp_path, plan_file):
+    """``show plan.json --html plan.json`` replaced the plan by its HTML; ``plan --config o/spec.json
+    --out o`` would replace the spec by the plan."""
+    plan = tmp_path / "1-a.json"
+    shutil.copy(plan_file, plan)
+    spec = tmp_path / "spec.json"
+    spec.write_text('{"limits": {"torque_fraction": 1.0}}')
+    before = snapshot(tmp_path)
+    refused(run("show", str(plan), "--html", str(tmp_path / "." / "1-a.json")), "--html", "the command's input")
+    refused(run("plan", "--config", str(spec), "--out", str(tmp_path)), "--out", "spec.json", "the command's input")
+    refused(run("simulate", str(plan), "--html", str(plan), "--out", str(tmp_path / "s")), "--html", "input")
+    assert snapshot(tmp_path) == before

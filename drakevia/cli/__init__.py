@@ -14,7 +14,7 @@ import argparse
 import sys
 
 from drakevia.cli import notices, planning, sweeping, viewing
-from drakevia.cli.args import Parser
+from drakevia.cli.args import Parser, input_files
 from drakevia.errors import DrakeviaError
 
 __all__ = ["build_parser", "main"]
@@ -46,13 +46,15 @@ def main(argv: list[str] | None = None) -> int:
     130 interrupted)."""
     from drakevia import progress
     from drakevia._interrupt import handle_sigint, is_interrupt
+    from drakevia._io import reading
 
     notices.clear()
     try:
         with handle_sigint():
             args = build_parser().parse_args(argv)
             progress.enable(False if args.quiet else None)
-            code = int(args.func(args))
+            with reading(input_files(args)):  # no output over an input file
+                code = int(args.func(args))
         for text in notices.pending():
             print(f"drakevia: warning: {text}", file=sys.stderr)
         return code

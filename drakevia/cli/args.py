@@ -7,7 +7,10 @@ import math
 from collections.abc import Callable
 from typing import Any, NoReturn
 
-__all__ = ["ROBOT_HELP", "Parser", "number", "positive", "whole"]
+__all__ = ["INPUTS", "ROBOT_HELP", "Parser", "input_files", "number", "positive", "whole"]
+
+#: The argument names (dests) that name files a command reads: no output may be written over them.
+INPUTS = ("plan", "config", "original", "scene", "sweep", "robot")
 
 ROBOT_HELP = ("a shipped robot (drakevia robots: hoap3, g1, talos, icub) or a robot config YAML "
               "(default: HOAP-3)")
@@ -37,6 +40,12 @@ class Parser(argparse.ArgumentParser):
         """
         self.exit(2, f"drakevia: error: {message} "
                      f"(see drakevia {self.prog.split(' ', 1)[-1]} --help)\n")
+
+
+def input_files(args: argparse.Namespace) -> list[str]:
+    """The files named by the command's input arguments (``INPUTS``), for ``drakevia._io.reading``."""
+    values = (getattr(args, dest, None) for dest in INPUTS)
+    return [v for v in values if isinstance(v, str) and v]
 
 
 def number(lo: float, hi: float, unit: str, positive: bool = False) -> Callable[[str], float]:
