@@ -617,3 +617,13 @@ def test_an_output_over_an_input_file_is_refused(tmp_path, plan_file):
     refused(run("plan", "--config", str(spec), "--out", str(tmp_path)), "--out", "spec.json", "the command's input")
     refused(run("simulate", str(plan), "--html", str(plan), "--out", str(tmp_path / "s")), "--html", "input")
     assert snapshot(tmp_path) == before
+
+
+# ------------------------------------------------------------------ class 20
+def test_an_option_given_twice_is_refused(tmp_path, plan_file):
+    """argparse keeps the last of two values: ``--step 0.01 --step 0.02`` checked on 0.02 and
+    ``--out a --out b`` wrote to b, the first of each ignored without a word."""
+    refused(run("check", str(plan_file), "--step", "0.01", "--st", "0.02"), "argument --step", "given twice",
+            "0.01", "0.02")
+    refused(run("plan", "1-a", "--out", str(tmp_path / "a"), "--out", str(tmp_path / "b")), "--out", "given twice")
+    assert list(tmp_path.iterdir()) == []

@@ -16,10 +16,29 @@ ROBOT_HELP = ("a shipped robot (drakevia robots: hoap3, g1, talos, icub) or a ro
               "(default: HOAP-3)")
 
 
+class _StoreOnce(argparse._StoreAction):
+    """argparse's ``store``, refusing an option given twice: argparse keeps the last value silently
+    (``check --step 0.01 --step 0.02`` checked on 0.02), so one of the two was ignored unsaid."""
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace, values: Any,
+                 option_string: str | None = None) -> None:
+        given = namespace.__dict__.setdefault("_given_options", {})
+        if option_string is not None and self.dest in given:
+            parser.error(f"argument {'/'.join(self.option_strings)}: given twice ({given[self.dest]!r}, "
+                         f"then {values!r}): give it once")
+        given[self.dest] = values
+        super().__call__(parser, namespace, values, option_string)
+
+
 class Parser(argparse.ArgumentParser):
     """argparse with one-line errors (``drakevia: error: ...``, exit 2) instead of usage dumps, and
     no empty values: ``--robot ""`` or ``--from ""`` read as the option left out (HOAP-3, a plan made
-    anew) where the user named something."""
+    anew) where the user named something. An option that takes one value is given once (``_StoreOnce``)."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.register("action", None, _StoreOnce)
+        self.register("action", "store", _StoreOnce)
 
     def parse_known_args(self, args: Any = None, namespace: Any = None) -> Any:
         """argparse's, then refuse an option or argument given as empty text (this parser's own)."""
