@@ -627,3 +627,17 @@ def test_an_option_given_twice_is_refused(tmp_path, plan_file):
             "0.01", "0.02")
     refused(run("plan", "1-a", "--out", str(tmp_path / "a"), "--out", str(tmp_path / "b")), "--out", "given twice")
     assert list(tmp_path.iterdir()) == []
+
+
+# ------------------------------------------------------------------ class 21
+def test_a_robot_config_name_with_a_control_character_is_refused(tmp_path):
+    """A robot or frame name is printed in messages and output lines: ``name: "a\\nb"`` split
+    ``drakevia info``'s first line in two (and an escape sequence reached the terminal)."""
+    src = ROOT / "models" / "hoap3_urdf"
+    text = (src / "hoap3_robot.yaml").read_text().replace("urdf: ", f"urdf: {src}/")
+    cfg = tmp_path / "robot.yaml"
+    cfg.write_text(text.replace("name: hoap3", 'name: "a\\nb"'))
+    refused(run("info", "--robot", str(cfg)), "name", "'a\\nb'", "without control characters")
+    cfg.write_text(text.replace("kicking_toe_frame: right_toe", 'kicking_toe_frame: "right_toe\\e[2J"'))
+    refused(run("info", "--robot", str(cfg)), "kicking_toe_frame", "control characters")
+

@@ -25,9 +25,10 @@ def mapping(field: str, value: Any, *, allow_none: bool = True) -> dict[str, Any
 
 
 def string(field: str, value: Any) -> str:
-    """A non-empty string (numbers, lists and None are refused, not converted)."""
-    if not isinstance(value, str) or not value.strip():
-        raise InputError(field, value, "a non-empty string")
+    """A non-empty string without control characters (numbers, lists and None are refused, not
+    converted): a name with a newline split every message and line of output that shows it."""
+    if not isinstance(value, str) or not value.strip() or any(ord(c) < 32 or ord(c) == 127 for c in value):
+        raise InputError(field, value, "a non-empty string without control characters")
     return value
 
 
