@@ -641,3 +641,15 @@ def test_a_robot_config_name_with_a_control_character_is_refused(tmp_path):
     cfg.write_text(text.replace("kicking_toe_frame: right_toe", 'kicking_toe_frame: "right_toe\\e[2J"'))
     refused(run("info", "--robot", str(cfg)), "kicking_toe_frame", "control characters")
 
+
+# ------------------------------------------------------------------ class 22
+def test_a_robot_config_that_is_not_a_mapping_is_not_echoed(tmp_path, plan_file):
+    """A plan's robot_config may name any file: a text file (a YAML scalar) was refused with its
+    content as the value, so 'drakevia check' printed the head of /etc/passwd."""
+    secret = tmp_path / "secret.txt"
+    secret.write_text("root:x:0:0:secret-token-1234\n")
+    refused(run("info", "--robot", str(secret)), "robot config secret.txt", "a string", "a mapping")
+    path = _tampered(plan_file, tmp_path, lambda d: d.__setitem__("robot_config", str(secret)))
+    proc = run("check", str(path))
+    refused(proc, "robot config")
+    assert "secret-token" not in proc.stderr + proc.stdout

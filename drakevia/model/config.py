@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from drakevia._coerce import type_name
 from drakevia.errors import InputError, ModelError
 from drakevia.model.config_parts import ClearancePair, FrameSpec, SoleRectangle, resolve_config_path
 
@@ -98,7 +99,7 @@ class RobotConfig:
         if data is None:
             raise ModelError(f"robot config {str(path)!r} is empty")
         if not isinstance(data, dict):
-            raise InputError(f"robot config {path.name}", data, "a mapping of config fields")
+            raise InputError(f"robot config {path.name}", type_name(data), "a mapping of config fields")
         return cls.from_dict(data, base_dir=path.parent, source=path)
 
     @classmethod
