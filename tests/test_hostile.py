@@ -653,3 +653,12 @@ def test_a_robot_config_that_is_not_a_mapping_is_not_echoed(tmp_path, plan_file)
     proc = run("check", str(path))
     refused(proc, "robot config")
     assert "secret-token" not in proc.stderr + proc.stdout
+
+
+# ------------------------------------------------------------------ class 23
+def test_a_command_line_error_points_at_the_verbs_help(tmp_path):
+    """An extra argument was reported by the top-level parser: 'see drakevia drakevia --help'."""
+    first = refused(run("plan", "1-a", "1-b", "--out", str(tmp_path / "o")), "unrecognized arguments: 1-b")
+    assert first.endswith("(see drakevia plan --help)"), first
+    assert refused(run("nosuch")).endswith("(see drakevia --help)")
+

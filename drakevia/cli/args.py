@@ -51,14 +51,24 @@ class Parser(argparse.ArgumentParser):
                 self.error(f"argument {name}: an empty value {value!r} (give one, or leave the option out)")
         return parsed, extras
 
+    def parse_args(self, args: Any = None, namespace: Any = None) -> Any:
+        """argparse's, with an unrecognised argument pointed at the verb's ``--help`` (argparse's own
+        check runs in the top-level parser, which said 'see drakevia drakevia --help')."""
+        parsed, extras = self.parse_known_args(args, namespace)
+        if extras:
+            verb = getattr(parsed, "command", None)
+            self.exit(2, f"drakevia: error: unrecognized arguments: {' '.join(extras)} "
+                         f"(see drakevia {verb + ' ' if verb else ''}--help)\n")
+        return parsed
+
     def error(self, message: str) -> NoReturn:
         """Print ``message`` on one line with a pointer to the verb's ``--help`` and exit 2.
 
         Args:
             message: argparse's description of what is wrong with the command line.
         """
-        self.exit(2, f"drakevia: error: {message} "
-                     f"(see drakevia {self.prog.split(' ', 1)[-1]} --help)\n")
+        verb = self.prog.split(" ", 1)[1] + " " if " " in self.prog else ""  # "drakevia plan" or "drakevia"
+        self.exit(2, f"drakevia: error: {message} (see drakevia {verb}--help)\n")
 
 
 def input_files(args: argparse.Namespace) -> list[str]:
