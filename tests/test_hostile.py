@@ -662,3 +662,12 @@ def test_a_command_line_error_points_at_the_verbs_help(tmp_path):
     assert first.endswith("(see drakevia plan --help)"), first
     assert refused(run("nosuch")).endswith("(see drakevia --help)")
 
+
+# ------------------------------------------------------------------ class 24
+def test_a_mistyped_name_on_the_command_line_says_the_nearest(tmp_path):
+    """Verbs, choices and case names were listed without the one meant, unlike a spec's keys."""
+    refused(run("plna", "1-a"), "invalid choice: 'plna'", "did you mean 'plan'?")
+    refused(run("plan", "1-a", "--solver", "snpot"), "--solver", "did you mean 'snopt'?")
+    refused(run("plan", "2-aa", "--out", str(tmp_path / "o")), "experiment", "'2-aa'", "did you mean '2-a'?")
+    refused(run("compare", "--cases", "1-a,1-bb", "--out", str(tmp_path / "o")), "--cases", "did you mean '1-b'?")
+    assert not (tmp_path / "o").exists()

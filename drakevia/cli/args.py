@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 from collections.abc import Callable
 from typing import Any, NoReturn
+
+from drakevia._coerce import did_you_mean
 
 __all__ = ["INPUTS", "ROBOT_HELP", "Parser", "input_files", "number", "positive", "whole"]
 
@@ -67,6 +70,9 @@ class Parser(argparse.ArgumentParser):
         Args:
             message: argparse's description of what is wrong with the command line.
         """
+        wrong = re.search(r"invalid choice: '(.*?)' \(choose from (.*)\)", message)
+        if wrong:  # 'plna' (did you mean 'plan'?), as for an unknown key in a spec
+            message += did_you_mean(wrong[1], re.findall(r"'([^']*)'", wrong[2]))
         verb = self.prog.split(" ", 1)[1] + " " if " " in self.prog else ""  # "drakevia plan" or "drakevia"
         self.exit(2, f"drakevia: error: {message} (see drakevia {verb}--help)\n")
 

@@ -43,7 +43,7 @@ def _source_spec(args: argparse.Namespace, name: str) -> KickSpec:
 
 
 def _cmd_replan(args: argparse.Namespace) -> int:
-    from drakevia.planning.experiments import experiment_names, is_replan, replan_case
+    from drakevia.planning.experiments import experiment_names, is_replan, replan_case, unknown_case
     from drakevia.planning.pipeline import plan, replan
     from drakevia.planning.results import KickPlan
 
@@ -56,8 +56,7 @@ def _cmd_replan(args: argparse.Namespace) -> int:
         original = KickPlan.load(args.original)
         _replan_source(name, original)
     elif name not in experiment_names():
-        raise InputError("experiment", name,
-                         "one of " + ", ".join(experiment_names()) + " (or give --from PLAN)")
+        raise unknown_case("experiment", name, after=" (or give --from PLAN)")
     if is_replan(name):
         case = replan_case(name)
         name, scale = case.source, scale if scale is not None else case.scale

@@ -122,12 +122,12 @@ def _simulate_shift(text: str, plan: KickPlan, options: dict[str, Any], target: 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
     from drakevia.baselines.compare import run_comparison
-    from drakevia.planning.experiments import experiment_names
+    from drakevia.planning.experiments import experiment_names, unknown_case
 
     cases = tuple(c.strip() for c in args.cases.split(",") if c.strip())
     for case in cases or ("",):
         if case not in experiment_names():
-            raise InputError("--cases", case, "a comma-separated list of " + ", ".join(experiment_names()))
+            raise unknown_case("--cases", case, "a comma-separated list of")
     print(run_comparison(cases, check_output_dir(args.out)))
     return 0
 

@@ -18,7 +18,8 @@ import yaml
 from drakevia.errors import InputError
 from drakevia.planning.spec import BallSpec, ImpactSpec, KickSpec, LimitsSpec, with_foot
 
-__all__ = ["Replan", "experiment_names", "experiment_spec", "paper_row", "replan_case", "is_replan"]
+__all__ = ["Replan", "experiment_names", "experiment_spec", "paper_row", "replan_case", "is_replan",
+           "unknown_case"]
 
 _DATA = Path(__file__).resolve().parents[1] / "data" / "table1.yaml"
 
@@ -54,8 +55,17 @@ def paper_row(name: str) -> dict[str, Any]:
     table = _table()
     row = table["experiments"].get(name) or table["replanning"].get(name)
     if row is None:
-        raise InputError("experiment", name, "one of " + ", ".join(experiment_names()))
+        raise unknown_case("experiment", name)
     return dict(row)
+
+
+def unknown_case(field: str, name: Any, what: str = "one of", after: str = "") -> InputError:
+    """The error for a case name that is none of Tables 1-2's, with the nearest one (``2-aa``: did
+    you mean '2-a'?), as for an unknown key in a spec."""
+    from drakevia._coerce import did_you_mean
+
+    names = experiment_names()
+    return InputError(field, name, f"{what} {', '.join(names)}{after}{did_you_mean(name, names)}")
 
 
 def experiment_spec(name: str, foot: str = "paper", **overrides: Any) -> KickSpec:
@@ -71,7 +81,7 @@ def experiment_spec(name: str, foot: str = "paper", **overrides: Any) -> KickSpe
     if name not in table["experiments"]:
         if name in table["replanning"]:
             raise InputError("experiment", name, "a Table 1 case; re-plans go through replan_case()")
-        raise InputError("experiment", name, "one of " + ", ".join(experiment_names()))
+        raise unknown_case("experiment", name)
     row, common = table["experiments"][name], table["common"]
     spec = KickSpec(
         tf_s=float(common["movement_time_tf"]), via_times_s=(float(common["impact_time_tvia"]),),
