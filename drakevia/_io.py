@@ -3,25 +3,36 @@ failure never leaves a partial or corrupted file behind."""
 
 from __future__ import annotations
 
+import errno
 import os
 import re
+import stat
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from drakevia.errors import InputError
 
-__all__ = ["atomic_write", "atomic_write_text", "check_output_dir", "check_output_file", "safe_name"]
+__all__ = ["atomic_write", "atomic_write_text", "check_output_dir", "check_output_file", "reading",
+           "safe_name"]
+
+#: The files the running command reads (``reading``): ``check_output_file`` never writes over one.
+_INPUTS: list[Path] = []
 
 
 def atomic_write(path: str | Path, write: Callable[[IO[Any]], object], binary: bool = False) -> Path:
     """Create ``path`` by calling ``write(file)`` on a temporary file, then renaming it.
 
-    The file gets the usual permissions (0666 less the umask), not mkstemp's 0600.
+    The file gets the usual permissions (0666 less the umask), not mkstemp's 0600. A device, FIFO
+    or socket at ``path`` is refused (OSError), never replaced by the rename.
     """
     path = Path(path)
+    if path.exists() and not (path.is_file() or path.is_dir()):  # the rename would replace /dev/full
+        raise OSError(errno.EINVAL, "not a regular file (a device, FIFO or socket is never replaced)",
+                      str(path))
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
@@ -61,10 +72,41 @@ def _output_error(field: str, path: Path, why: str) -> InputError:
     return InputError(field, str(path), why)
 
 
+@contextmanager
+def reading(paths: Iterable[str | Path | None]) -> Iterator[None]:
+    """While in the block, ``check_output_file`` refuses to write over any of the files ``paths``
+    (a command's inputs: ``show plan.json --html plan.json`` replaced the plan by its HTML)."""
+    saved = list(_INPUTS)
+    _INPUTS[:] = [Path(p) for p in paths if p and Path(p).is_file()]
+    try:
+        yield
+    finally:
+        _INPUTS[:] = saved
+
+
+def _input_at(path: Path) -> Path | None:
+    """The input file (``reading``) that ``path`` is, by its inode (a link or another spelling too)."""
+    for source in _INPUTS:
+        try:
+            if os.path.samefile(path, source):
+                return source
+        except OSError:  # either is gone, or path does not exist yet
+            continue
+    return None
+
+
+def _printable(path: Path, field: str) -> None:
+    """A path with a control character (a newline, an escape) is a typo or an injection: it would
+    also break the one-line ``wrote PATH`` report."""
+    if any(ord(c) < 32 or ord(c) == 127 for c in str(path)):
+        raise _output_error(field, path, "a path without control characters (newlines, tabs, escapes)")
+
+
 def check_output_dir(path: str | Path, field: str = "--out") -> Path:
     """Check, before any work, that files can be created in the folder ``path`` (creating
     nothing that is not there already); raise InputError naming ``field`` if not."""
     path = Path(path)
+    _printable(path, field)
     if path.exists() and not path.is_dir():
         raise _output_error(field, path, "a folder for the output files (this is a file)")
     probe = path
@@ -83,12 +125,27 @@ def check_output_dir(path: str | Path, field: str = "--out") -> Path:
     return path
 
 
+def _kind(path: Path) -> str:
+    """What is at ``path`` when it is neither a file nor a folder, for messages."""
+    mode = path.stat().st_mode
+    kinds = ((stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
+             (stat.S_ISFIFO, "a FIFO"), (stat.S_ISSOCK, "a socket"))
+    return next((name for test, name in kinds if test(mode)), "not a regular file")
+
+
 def check_output_file(path: str | Path, field: str) -> Path:
     """Check, before any work, that the file ``path`` can be written (or replaced); a path that
     ends in a separator names a folder (``Path`` drops the separator, so the text is read)."""
     text, path = str(path), Path(path)
+    _printable(path, field)
     if path.is_dir() or text.endswith(os.sep) or (os.altsep and text.endswith(os.altsep)):
         raise _output_error(field, path, "a file path (this is a folder)")
+    if path.exists() and not path.is_file():  # a device, a FIFO, a socket: the rename would replace it
+        raise _output_error(field, path, f"a regular file path (this is {_kind(path)})")
+    source = _input_at(path)
+    if source is not None:
+        raise _output_error(field, path, f"a file other than the command's input {str(source)!r} "
+                            "(writing there would replace what is being read)")
     if path.exists() and not os.access(path, os.W_OK):
         raise _output_error(field, path, "a file that can be replaced (it is not writable)")
     check_output_dir(path.parent if str(path.parent) else Path("."), field)

@@ -583,3 +583,91 @@ def test_a_replan_shift_is_refused_by_the_flag_that_gave_it(tmp_path, plan_file)
             "--ball-dx = -0.9", "ball.distance_m would be -0.835")
     refused(run("replan", "1-a", "--from", str(plan_file), "--at", "5", "--out", str(out)), "--at = 5.0", "(0, 1.5)")
     assert not out.exists() or not list(out.iterdir())
+
+
+# ------------------------------------------------------------------ round 2: class 17
+def test_an_output_that_is_a_device_or_fifo_is_refused(tmp_path, plan_file):
+    """The rename into place replaced whatever was at the path: ``--html /dev/full`` (as root) put a
+    regular file where the device was and reported success; a FIFO became a file."""
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    refused(run("show", str(plan_file), "--html", str(fifo)), "--html", "a regular file path", "a FIFO")
+    refused(run("plan", "1-a", "--out", str(tmp_path / "o"), "--html", str(fifo)), "--html", "a FIFO")
+    assert fifo.is_fifo() and not (tmp_path / "o").exists()
+
+
+# ------------------------------------------------------------------ class 18
+def test_an_output_path_with_a_control_character_is_refused(tmp_path, plan_file):
+    """``--out $'a\\nb'`` made a folder with a newline in its name, and 'wrote PATH' took two lines."""
+    refused(run("plan", "1-a", "--out", str(tmp_path / "new\nline")), "--out", "'", "control characters")
+    refused(run("show", str(plan_file), "--html", str(tmp_path / "a\tb.html")), "--html", "control characters")
+    assert list(tmp_path.iterdir()) == []
+
+
+# ------------------------------------------------------------------ class 19
+def test_an_output_over_an_input_file_is_refused(tmp_path, plan_file):
+    """``show plan.json --html plan.json`` replaced the plan by its HTML; ``plan --config o/spec.json
+    --out o`` would replace the spec by the plan."""
+    plan = tmp_path / "1-a.json"
+    shutil.copy(plan_file, plan)
+    spec = tmp_path / "spec.json"
+    spec.write_text('{"limits": {"torque_fraction": 1.0}}')
+    before = snapshot(tmp_path)
+    refused(run("show", str(plan), "--html", str(tmp_path / "." / "1-a.json")), "--html", "the command's input")
+    refused(run("plan", "--config", str(spec), "--out", str(tmp_path)), "--out", "spec.json", "the command's input")
+    refused(run("simulate", str(plan), "--html", str(plan), "--out", str(tmp_path / "s")), "--html", "input")
+    assert snapshot(tmp_path) == before
+
+
+# ------------------------------------------------------------------ class 20
+def test_an_option_given_twice_is_refused(tmp_path, plan_file):
+    """argparse keeps the last of two values: ``--step 0.01 --step 0.02`` checked on 0.02 and
+    ``--out a --out b`` wrote to b, the first of each ignored without a word."""
+    refused(run("check", str(plan_file), "--step", "0.01", "--st", "0.02"), "argument --step", "given twice",
+            "0.01", "0.02")
+    refused(run("plan", "1-a", "--out", str(tmp_path / "a"), "--out", str(tmp_path / "b")), "--out", "given twice")
+    assert list(tmp_path.iterdir()) == []
+
+
+# ------------------------------------------------------------------ class 21
+def test_a_robot_config_name_with_a_control_character_is_refused(tmp_path):
+    """A robot or frame name is printed in messages and output lines: ``name: "a\\nb"`` split
+    ``drakevia info``'s first line in two (and an escape sequence reached the terminal)."""
+    src = ROOT / "models" / "hoap3_urdf"
+    text = (src / "hoap3_robot.yaml").read_text().replace("urdf: ", f"urdf: {src}/")
+    cfg = tmp_path / "robot.yaml"
+    cfg.write_text(text.replace("name: hoap3", 'name: "a\\nb"'))
+    refused(run("info", "--robot", str(cfg)), "name", "'a\\nb'", "without control characters")
+    cfg.write_text(text.replace("kicking_toe_frame: right_toe", 'kicking_toe_frame: "right_toe\\e[2J"'))
+    refused(run("info", "--robot", str(cfg)), "kicking_toe_frame", "control characters")
+
+
+# ------------------------------------------------------------------ class 22
+def test_a_robot_config_that_is_not_a_mapping_is_not_echoed(tmp_path, plan_file):
+    """A plan's robot_config may name any file: a text file (a YAML scalar) was refused with its
+    content as the value, so 'drakevia check' printed the head of /etc/passwd."""
+    secret = tmp_path / "secret.txt"
+    secret.write_text("root:x:0:0:secret-token-1234\n")
+    refused(run("info", "--robot", str(secret)), "robot config secret.txt", "a string", "a mapping")
+    path = _tampered(plan_file, tmp_path, lambda d: d.__setitem__("robot_config", str(secret)))
+    proc = run("check", str(path))
+    refused(proc, "robot config")
+    assert "secret-token" not in proc.stderr + proc.stdout
+
+
+# ------------------------------------------------------------------ class 23
+def test_a_command_line_error_points_at_the_verbs_help(tmp_path):
+    """An extra argument was reported by the top-level parser: 'see drakevia drakevia --help'."""
+    first = refused(run("plan", "1-a", "1-b", "--out", str(tmp_path / "o")), "unrecognized arguments: 1-b")
+    assert first.endswith("(see drakevia plan --help)"), first
+    assert refused(run("nosuch")).endswith("(see drakevia --help)")
+
+
+# ------------------------------------------------------------------ class 24
+def test_a_mistyped_name_on_the_command_line_says_the_nearest(tmp_path):
+    """Verbs, choices and case names were listed without the one meant, unlike a spec's keys."""
+    refused(run("plna", "1-a"), "invalid choice: 'plna'", "did you mean 'plan'?")
+    refused(run("plan", "1-a", "--solver", "snpot"), "--solver", "did you mean 'snopt'?")
+    refused(run("plan", "2-aa", "--out", str(tmp_path / "o")), "experiment", "'2-aa'", "did you mean '2-a'?")
+    refused(run("compare", "--cases", "1-a,1-bb", "--out", str(tmp_path / "o")), "--cases", "did you mean '1-b'?")
+    assert not (tmp_path / "o").exists()
