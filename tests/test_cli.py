@@ -81,7 +81,7 @@ def test_bad_configs_fail_cleanly_and_write_nothing(tmp_path, text, pattern):
 
 def test_failed_solve_names_constraints_and_times(tmp_path):
     config = tmp_path / "weak.yaml"
-    config.write_text("limits: {torque_fraction: 0.3}\nsip: {max_rounds: 2}\n")
+    config.write_text("limits: {torque_fraction: 0.85}\nsip: {max_rounds: 2}\n")  # standing needs 0.84
     out = tmp_path / "out"
     proc = run("plan", "--config", str(config), "--out", str(out))
     _clean_failure(proc, "failed")

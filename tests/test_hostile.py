@@ -265,7 +265,7 @@ def test_ctrl_c_during_a_solve(tmp_path):
     out = tmp_path / "o"
     out.mkdir()
     (out / "slow.json").write_text("old")
-    spec = spec_file(tmp_path, "limits: {torque_fraction: 0.2}\nexperiment: slow\n")
+    spec = spec_file(tmp_path, "solver: {name: ipopt}\nexperiment: slow\n")  # Ipopt: 10 s and more
     started = time.monotonic()
     proc = _interrupt_after(["plan", "--config", str(spec), "--out", str(out)],
                             lambda: time.monotonic() - started > 8)
@@ -334,13 +334,33 @@ def test_plans_are_portable(tmp_path):
 
 
 # ------------------------------------------------------------------ class 9
-@pytest.mark.slow
-def test_failure_message_leads_with_the_cause(tmp_path):
-    proc = run("plan", "--config", str(spec_file(tmp_path, "limits: {torque_fraction: 0.2}\n")))
-    first = refused(proc, "failed")
-    assert first.startswith("drakevia: error: planning the kick failed: toe position at impact"), first
-    for line in proc.stderr.splitlines()[1:]:  # nothing within tolerance is listed
+def test_failure_message_leads_with_the_cause(ground, model):
+    """A kick whose toe misses its pose fails for that reason first, before any row's excess (the rows
+    within tolerance are not listed)."""
+    import dataclasses
+
+    from drakevia import prepare_problem
+
+    cons = prepare_problem(ground.kick_spec(), model).cons
+    viol = cons.verify(ground.x(), np.asarray(ground.samples["t_s"])).grid_violation
+    viol[700, cons.row_names.index("torque left_ankle_pitch")] = 0.02  # a row beyond tolerance, too
+    missed = dataclasses.replace(ground, success=False, impact={**ground.impact, "position_error_m": 2e-3})
+    text = str(missed.failure_error(cons, viol))
+    first = text.splitlines()[0]
+    assert first.startswith("planning 1-a failed: toe position at impact off target by 0.002 m"), text
+    assert "left_ankle_pitch exceeded by 0.02 N m" in text
+    for line in text.splitlines()[1:]:  # nothing within tolerance is listed
         assert "e-07" not in line and "e-1" not in line, line
+
+
+def test_limits_broken_at_rest_are_refused_before_solving(tmp_path):
+    """From rest to rest, the rows at t = 0 and tf are the same for every X: a torque fraction below
+    what standing needs (0.84 of left_hip_roll's limit on HOAP-3) searched for minutes and failed."""
+    out = tmp_path / "o"
+    proc = run("plan", "--config", str(spec_file(tmp_path, "limits: {torque_fraction: 0.2}\n")), "--out", str(out))
+    first = refused(proc, "limits.torque_fraction = 0.2", "at least 0.837", "left_hip_roll")
+    assert len(proc.stderr.strip().splitlines()) == 1, first
+    assert not out.exists()
 
 
 def test_a_failure_at_the_loops_budget_says_so_first(tmp_path):
@@ -504,9 +524,11 @@ def test_a_ball_shift_outside_the_motion_is_refused(tmp_path, plan_file):
 
 
 def test_a_warning_does_not_come_before_the_error(tmp_path):
-    """A ball 2 m high: the scale warning went first, then the refusal (two lines)."""
+    """A ball 2 m high: the scale warning went first, then the refusal (two lines). The ball of 2 m
+    radius overlaps the standing foot, which no X can change (planning.rest_ends)."""
     proc = run("plan", "--config", str(spec_file(tmp_path, "ball: {height_m: 2.0}\n")), "--out", str(tmp_path / "o"))
-    first = refused(proc, "out of reach", "warning: ball radius 2.000 m is out of scale")
+    first = refused(proc, "infeasible for every X", "foot-ball is 0.0109 m beyond its limit",
+                    "warning: ball radius 2.000 m is out of scale")
     assert first.startswith("drakevia: error:") and len(proc.stderr.strip().splitlines()) == 1
 
 

@@ -32,6 +32,7 @@ from drakevia.planning.problem import (
     via_points,
 )
 from drakevia.planning.program import ViaPointProgram
+from drakevia.planning.rest_ends import check_rest_ends
 from drakevia.planning.results import KickPlan
 from drakevia.planning.sip import SipLoop, SipResult
 from drakevia.planning.spec import KickSpec, SipSpec, SolverSpec
@@ -173,6 +174,8 @@ def run_pipeline(pipeline: Pipeline[R]) -> R:
     """Run the stages: prepare -> guess -> program -> loop -> result; the wall time covers all of it."""
     wall = time.perf_counter()
     problem = pipeline.prepare(pipeline.spec, pipeline.model, pipeline.parameterisation)
+    if pipeline.prepare is prepare_problem and pipeline.parameterisation is via_points:
+        check_rest_ends(problem)  # from rest to rest: the rows at t = 0 and tf are the same for every X
     x0 = pipeline.guess(problem)
     program = pipeline.program(problem, x0)
     outcome = pipeline.loop(program, problem).run(x0)
