@@ -199,6 +199,10 @@ TAMPERS = {
     "impact velocity": (lambda d: d["impact"].__setitem__("velocity_m_s", [1, 2]), "impact.velocity_m_s"),
     "spec field": (lambda d: d["spec"]["sip"].__setitem__("tolerance", -1), "spec.sip.tolerance"),
     "not an object": (lambda d: d.clear(), "schema_version"),
+    "held arm moved": (lambda d: d["held_joint_positions_rad"].__setitem__("left_elbow_pitch", 1.4),
+                       "held_joint_positions_rad.left_elbow_pitch = 1.4"),
+    "held joint added": (lambda d: d["held_joint_positions_rad"].__setitem__("tail", 0.1),
+                         "held_joint_positions_rad.tail"),
 }
 
 

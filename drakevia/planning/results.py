@@ -192,6 +192,13 @@ class KickPlan:
                               f"in order: {list(cfg.controlled_joints)}")
         if self.support_frame != cfg.support_sole_frame:
             raise SchemaError("support_frame", self.support_frame, f"{cfg.support_sole_frame!r} ({cfg.name})")
+        # simulate and show weld the held joints where the plan says: they must be the config's
+        held, want = self.held_joint_positions_rad, cfg.held_joint_positions_rad
+        bad = sorted(k for k in set(held) | set(want) if held.get(k) != want.get(k))
+        if bad:
+            raise SchemaError(f"held_joint_positions_rad.{bad[0]}", held.get(bad[0], "missing"),
+                              f"{want[bad[0]]!r} rad, as {cfg.name}'s config holds it" if bad[0] in want
+                              else f"no such held joint in {cfg.name}'s config")
 
     # ----------------------------------------------------------------- check
     def check(self, verify_step_s: float = 1e-4, model: HumanoidModel | None = None) -> dict[str, float]:
