@@ -22,7 +22,7 @@ from drakevia.errors import (
     UnreachableError,
 )
 
-__version__ = "0.3.1"
+__version__ = "0.3.2"
 
 _LAZY = {
     # planning
