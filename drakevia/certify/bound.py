@@ -24,6 +24,7 @@ from drakevia.certify.enclosure import RowEnclosures, dynamics_columns, enclose_
 from drakevia.certify.result import Certificate, FamilyBound
 from drakevia.errors import InputError
 from drakevia.model.tree_points import point_nodes
+from drakevia.planning.diagnosis import FAMILY_UNITS
 from drakevia.planning.velocity_limits import velocity_family  # limits.joint_velocity: exact extrema
 
 if TYPE_CHECKING:
@@ -36,8 +37,8 @@ if TYPE_CHECKING:
 
 __all__ = ["CertifyOptions", "certify", "certify_plan", "problem_certifier"]
 
-UNITS = {"joint_rad": "rad", "torque_nm": "N m", "zmp_m": "m", "normal_force_n": "N",
-         "foot_height_m": "m", "leg_clearance_m": "m", "ball_distance_m": "m", "torsion_m": "m"}
+UNITS = {f: FAMILY_UNITS[f] for f in ("joint_rad", "torque_nm", "zmp_m", "normal_force_n", "foot_height_m",
+                                     "leg_clearance_m", "ball_distance_m", "torsion_m")}  # enclosed, in order
 
 
 #: Families this certificate has no enclosure for: they would be reported NOT PROVEN, and a plan that

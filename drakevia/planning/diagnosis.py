@@ -11,7 +11,8 @@ import numpy as np
 if TYPE_CHECKING:
     from drakevia.planning.constraints import GridConstraints
 
-__all__ = ["TRUSTED_SNOPT_INFO", "solver_failure", "solver_info", "violation_items", "violation_spans"]
+__all__ = ["FAMILY_UNITS", "TRUSTED_SNOPT_INFO", "solver_failure", "solver_info", "violation_items",
+           "violation_spans"]
 
 
 _SNOPT_INFO = {3: "could not reach the requested accuracy", 11: "found the linear constraints infeasible",
@@ -54,8 +55,9 @@ def violation_spans(t: np.ndarray, bad: np.ndarray, limit: int = 3) -> str:
     return ", ".join(parts) + (f" and {len(runs) - limit} more" if len(runs) > limit else "")
 
 
-_UNITS = {"torque_nm": "N m", "zmp_m": "m", "normal_force_n": "N", "foot_height_m": "m",
-          "leg_clearance_m": "m", "torsion_m": "m"}
+FAMILY_UNITS = {"joint_rad": "rad", "torque_nm": "N m", "zmp_m": "m", "normal_force_n": "N",
+                "foot_height_m": "m", "leg_clearance_m": "m", "ball_distance_m": "m", "torsion_m": "m",
+                "follow_through_m": "m"}  # each constraint family's unit, as its name says
 
 
 def violation_items(cons: GridConstraints, viol: np.ndarray, t: np.ndarray,
@@ -69,7 +71,7 @@ def violation_items(cons: GridConstraints, viol: np.ndarray, t: np.ndarray,
         if worst <= tol:
             continue
         k = int(np.argmax(viol[:, col]))
-        unit = _UNITS.get(cons.row_family[col], "")
+        unit = FAMILY_UNITS.get(cons.row_family[col], "")
         line = (f"{cons.row_names[col]} exceeded by {worst:.3g} {unit} at t = {t[k]:.3f} s "
                 f"(beyond tolerance on {violation_spans(t, viol[:, col] > tol)})")
         items.append((worst / tol, line))

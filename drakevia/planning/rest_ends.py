@@ -13,12 +13,10 @@ from __future__ import annotations
 import numpy as np
 
 from drakevia.errors import InputError, PlanningError
+from drakevia.planning.diagnosis import FAMILY_UNITS
 from drakevia.planning.problem import Problem
 
 __all__ = ["check_rest_ends"]
-
-_UNITS = {"torque_nm": "N m", "zmp_m": "m", "normal_force_n": "N", "foot_height_m": "m",
-          "leg_clearance_m": "m", "ball_distance_m": "m"}
 
 
 def check_rest_ends(problem: Problem) -> None:
@@ -44,7 +42,7 @@ def check_rest_ends(problem: Problem) -> None:
                          f"(t = {ends[k]:g} s, the same for every X) the robot needs {need[k, j]:.4g} "
                          f"of the effort limit at {joint.replace('torque ', '')}")
     k, c = np.unravel_index(int(np.argmax(slack)), slack.shape)
-    unit = _UNITS.get(cons.row_family[c], "")
+    unit = FAMILY_UNITS.get(cons.row_family[c], "")
     raise PlanningError(f"planning {spec.experiment or 'the kick'} is infeasible for every X: at rest in "
                         f"its {('start', 'end')[k]} posture (t = {ends[k]:g} s) {cons.row_names[c]} is "
                         f"{slack[k, c]:.3g} {unit} beyond its limit",
