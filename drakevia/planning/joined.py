@@ -232,10 +232,7 @@ class JoinedKickPlan(KickPlan):
         ext = self._joined.extrema(0)  # the executed piece only up to t0, exactly
         report["joint_rad"] = float(np.maximum(np.maximum(lo - ext.min, ext.max - hi), 0.0).max())
         report["join_c2"] = float(self._joined.join_gap().max())
-        from drakevia.planning.task import KickTask
-
-        toe = KickTask.from_spec(spec, model, np.asarray(self.start_positions_rad)).toe_frame
-        return {**report, **self.impact_record(model, toe, self.parameterisation(), self.x())}
+        return {**report, **self.impact_record(model, pieces[1][0], pieces[1][1])}  # the new piece's impact
 
 
 def certify_pieces(plan: JoinedKickPlan, options: Any = None, model: Any = None) -> list[tuple[str, Any]]:

@@ -215,17 +215,16 @@ class KickPlan:
         cons = GridConstraints(model, self.parameterisation(), spec.limits, dynamics="drake",
                                ball=ball_clearance(spec, model, task))
         t = np.linspace(0.0, self.tf, round(self.tf / verify_step_s) + 1)
-        return {**cons.verify(self.x(), t).report,
-                **self.impact_record(model, task.toe_frame, self.parameterisation(), self.x())}
+        return {**cons.verify(self.x(), t).report, **self.impact_record(model, cons.param, self.x())}
 
-    def impact_record(self, model: HumanoidModel, toe_frame: str, param: Any,
-                      x: np.ndarray) -> dict[str, float]:
+    def impact_record(self, model: HumanoidModel, param: Any, x: np.ndarray) -> dict[str, float]:
         """How far the recorded impact (``impact.position_m``, ``impact.velocity_m_s``) is from the
-        toe's position (m) and velocity (m/s) that X gives at the impact via-point: 0 up to rounding
-        for a plan as saved; an edited record shows up here (``drakevia check`` then fails)."""
+        kicking toe's position (m) and velocity (m/s) that X gives at the impact via-point: 0 up to
+        rounding for a plan as saved; an edited record shows up here (``drakevia check`` then fails)."""
+        toe = model.config.kicking_toe_frame
         q, v = param.impact_state(x)
-        p, _ = model.frame_pose(toe_frame, q)
-        _, vel = model.frame_velocity(toe_frame, q, v)
+        p, _ = model.frame_pose(toe, q)
+        _, vel = model.frame_velocity(toe, q, v)
         return {"impact_record_m": float(np.abs(p - np.asarray(self.impact["position_m"])).max()),
                 "impact_record_m_s": float(np.abs(vel - self.impact_velocity_m_s).max())}
 
