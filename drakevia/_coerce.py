@@ -16,8 +16,8 @@ from typing import Any
 
 from drakevia.errors import InputError
 
-__all__ = ["boolean", "choice", "did_you_mean", "integer", "mapping", "number", "numbers", "option_value",
-           "optional", "set_field", "text", "type_name", "unknown_field"]
+__all__ = ["boolean", "choice", "did_you_mean", "has_control", "integer", "mapping", "number", "numbers",
+           "option_value", "optional", "set_field", "text", "type_name", "unknown_field"]
 
 _TRUE, _FALSE = ("true", "yes", "on"), ("false", "no", "off")
 
@@ -80,10 +80,15 @@ def choice(name: str, value: Any, options: tuple[str, ...], *, error: type[Input
     return value
 
 
+def has_control(value: str) -> bool:
+    """Whether ``value`` holds a control character (a newline, a tab, an escape, DEL): in a name or a
+    path it would split the one-line messages and reports that show it."""
+    return any(ord(c) < 32 or ord(c) == 127 for c in value)
+
+
 def text(name: str, value: Any, max_length: int = 4096, *, error: type[InputError] = InputError) -> str:
     """A non-empty string without control characters, at most ``max_length`` long."""
-    if (not isinstance(value, str) or not value.strip() or len(value) > max_length
-            or any(ord(c) < 32 or ord(c) == 127 for c in value)):
+    if not isinstance(value, str) or not value.strip() or len(value) > max_length or has_control(value):
         raise error(name, value, f"a non-empty text of at most {max_length} printable characters")
     return value
 

@@ -98,7 +98,9 @@ def _input_at(path: Path) -> Path | None:
 def _printable(path: Path, field: str) -> None:
     """A path with a control character (a newline, an escape) is a typo or an injection: it would
     also break the one-line ``wrote PATH`` report."""
-    if any(ord(c) < 32 or ord(c) == 127 for c in str(path)):
+    from drakevia._coerce import has_control
+
+    if has_control(str(path)):
         raise _output_error(field, path, "a path without control characters (newlines, tabs, escapes)")
 
 

@@ -7,6 +7,7 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
+from drakevia._coerce import has_control
 from drakevia.errors import InputError
 
 __all__ = ["mapping", "number", "string", "string_list", "vector"]
@@ -27,7 +28,7 @@ def mapping(field: str, value: Any, *, allow_none: bool = True) -> dict[str, Any
 def string(field: str, value: Any) -> str:
     """A non-empty string without control characters (numbers, lists and None are refused, not
     converted): a name with a newline split every message and line of output that shows it."""
-    if not isinstance(value, str) or not value.strip() or any(ord(c) < 32 or ord(c) == 127 for c in value):
+    if not isinstance(value, str) or not value.strip() or has_control(value):
         raise InputError(field, value, "a non-empty string without control characters")
     return value
 
