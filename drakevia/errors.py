@@ -6,6 +6,7 @@ so that a message read in a terminal is enough to fix the input.
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
 __all__ = [
@@ -85,10 +86,42 @@ def _plain(value: Any) -> Any:
     return value
 
 
+def _path_text(value: Any) -> str | None:
+    """The text of a path (an ``os.PathLike``: ``pathlib.Path`` and the like), or None for any other value."""
+    if not isinstance(value, os.PathLike):
+        return None
+    try:
+        text = os.fspath(value)
+    except Exception:  # a broken __fspath__: shown as any other value
+        return None
+    return os.fsdecode(text) if isinstance(text, (str, bytes)) else None
+
+
+def _tail_repr(text: str, limit: int) -> str:
+    """``repr(text)`` cut at its head to ``limit`` characters (``'...dir/plan.json'``): a path's
+    last characters, its file name whole when that fits, are the part a reader needs. Only the
+    shown tail is repr'd, so a huge text costs no more than a short one."""
+    if len(text) + 2 <= limit and len(shown := repr(text)) <= limit:
+        return shown
+    n = max(limit - 5, 1)  # "'..." and the closing quote; each character shows as one or more
+    shown = repr(text[-n:])
+    while len(shown) + 3 > limit and n > 1:  # escapes (\\, \x1b) take more than one character each
+        n = max(1, n - (len(shown) + 3 - limit))
+        shown = repr(text[-n:])
+    return shown[0] + "..." + shown[1:]
+
+
 def short_repr(value: Any, limit: int = 80) -> str:
     """``repr(value)`` cut to ``limit`` characters, built only as far as it is shown: a value read
     from a file may be a YAML alias bomb (9 aliases of 9 aliases ... nine deep: 10^8 leaves in a
-    few hundred bytes, whose full repr took 55 s and gigabytes) or a recursive list."""
+    few hundred bytes, whose full repr took 55 s and gigabytes) or a recursive list.
+
+    A path (``pathlib.Path`` or another ``os.PathLike``) shows as its text, and a long one is cut
+    at its head instead (``'...pytest-0/out/1-a.json'``): a deep folder's tail ends in the file name
+    the message is about. Callers that hold a path as a string pass it as a ``Path``."""
+    path = _path_text(_plain(value))
+    if path is not None:
+        return _tail_repr(path, limit)
     parts: list[str] = []
     size = 0
 
