@@ -68,34 +68,34 @@ def read_document(path: str | Path, field_name: str = "config", error: type[Inpu
     kind = "JSON" if path.suffix.lower() == ".json" else "YAML"
     label = kind if kind == "JSON" else (path.suffix[1:] or kind)  # "valid yaml" for a .yaml file
     if not path.is_file():
-        raise error(field_name, str(path), f"an existing {what or kind} file")
+        raise error(field_name, path, f"an existing {what or kind} file")
     try:
         raw = path.read_bytes()
     except OSError as exc:
-        raise error(field_name, str(path), f"a readable file ({exc.strerror})") from None
+        raise error(field_name, path, f"a readable file ({exc.strerror})") from None
     if len(raw) > MAX_FILE_BYTES:
-        raise error(field_name, str(path), f"a file under {MAX_FILE_BYTES // 1_000_000} MB")
+        raise error(field_name, path, f"a file under {MAX_FILE_BYTES // 1_000_000} MB")
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
-        raise error(field_name, str(path),
+        raise error(field_name, path,
                     f"a UTF-8 text {kind} file (byte {exc.start} is not text)") from None
     if "\x00" in text:
-        raise error(field_name, str(path), f"a text {kind} file (it contains NUL bytes)")
+        raise error(field_name, path, f"a text {kind} file (it contains NUL bytes)")
     try:
         if kind == "JSON":
             return json.loads(text, object_pairs_hook=_unique_pairs)
         return yaml.load(text, Loader=_UniqueKeyLoader)  # a SafeLoader
     except _Duplicate as exc:
-        raise error(field_name, str(path), f"each key once in a mapping ({short_repr(exc.key)} is given twice"
+        raise error(field_name, path, f"each key once in a mapping ({short_repr(exc.key)} is given twice"
                     f"{' ' + exc.where if exc.where else ''})") from None
     except json.JSONDecodeError as exc:
-        raise error(field_name, str(path), f"valid {label} ({exc.msg} at line {exc.lineno}, "
+        raise error(field_name, path, f"valid {label} ({exc.msg} at line {exc.lineno}, "
                     f"column {exc.colno})") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         problem = getattr(exc, "problem", None) or type(exc).__name__
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
-        raise error(field_name, str(path), f"valid {label} ({problem}{where})") from None
+        raise error(field_name, path, f"valid {label} ({problem}{where})") from None
     except (RecursionError, ValueError, OverflowError) as exc:
-        raise error(field_name, str(path), f"valid {kind} ({type(exc).__name__})") from None
+        raise error(field_name, path, f"valid {kind} ({type(exc).__name__})") from None

@@ -69,7 +69,7 @@ def safe_name(text: str, default: str = "kick") -> str:
 def _output_error(field: str, path: Path, why: str) -> InputError:
     from drakevia.errors import InputError
 
-    return InputError(field, str(path), why)
+    return InputError(field, path, why)
 
 
 @contextmanager

@@ -697,3 +697,16 @@ def test_a_mistyped_name_on_the_command_line_says_the_nearest(tmp_path):
     refused(run("plan", "2-aa", "--out", str(tmp_path / "o")), "experiment", "'2-aa'", "did you mean '2-a'?")
     refused(run("compare", "--cases", "1-a,1-bb", "--out", str(tmp_path / "o")), "--cases", "did you mean '1-b'?")
     assert not (tmp_path / "o").exists()
+
+
+# ------------------------------------------------------------------ class 25
+def test_a_refused_path_in_a_deep_folder_shows_its_file_name(tmp_path, plan_file):
+    """The value shown was cut at its end: in a deep folder (a 150-character temporary directory) the
+    message said ``--out = '/tmp/.../dddd...`` and the file it was about was cut away."""
+    deep = tmp_path / ("d" * 150)
+    (deep / "1-a.json").mkdir(parents=True)
+    first = refused(run("plan", "1-a", "--out", str(deep)), "--out", "1-a.json' is invalid", "this is a folder")
+    assert len(first) < 200, first
+    refused(run("plan", "--config", str(deep / "my_kick.yaml")), "config", "my_kick.yaml' is invalid", "an existing")
+    refused(run("show", str(plan_file), "--html", str(deep / "1-a.json")), "--html", "1-a.json' is invalid")
+    assert sorted(p.name for p in deep.iterdir()) == ["1-a.json"]

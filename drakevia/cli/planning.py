@@ -100,8 +100,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         from drakevia.baselines.bspline import plan_bspline
 
         if args.html:
-            raise InputError("--html", args.html, "no --html with --param bspline (a B-spline plan has no "
-                             "Meshcat playback)")
+            raise InputError("--html", Path(args.html),
+                             "no --html with --param bspline (a B-spline plan has no Meshcat playback)")
         points = 10 if args.control_points is None else args.control_points
         path = check_output_file(out / f"{name}.bspline.json", "--out")
         spline = plan_bspline(spec, control_points=points, raise_on_failure=True)

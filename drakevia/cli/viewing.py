@@ -62,8 +62,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         check_output_file(args.html, "--html")
     target = check_output_file(out / f"{safe_name(Path(args.plan).stem)}.sim.json", "--out")
     if args.ball_shift is not None and args.html:
-        raise InputError("--html", args.html, "no --html with --ball-shift (its two runs are compared in "
-                         "the report)")
+        raise InputError("--html", Path(args.html),
+                         "no --html with --ball-shift (its two runs are compared in the report)")
     if args.ball_shift is not None and len(args.ball_shift) > 1:
         raise InputError("--ball-shift", args.ball_shift, "one shift dx,dy@t (a run moves the ball once)")
     options = {"with_obstacle": not args.no_obstacle, "time_step_s": args.step}

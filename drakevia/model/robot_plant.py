@@ -139,7 +139,8 @@ def add_plan_robot(plant, plan, with_geometry: bool = True) -> Any:
     from pydrake.multibody.parsing import Parser
 
     if not Path(plan.urdf).is_file():
-        raise SchemaError("plan.urdf", plan.urdf, "an existing URDF file (the robot the plan was made for)")
+        raise SchemaError("plan.urdf", Path(plan.urdf),
+                          "an existing URDF file (the robot the plan was made for)")
     try:
         (robot,) = Parser(plant).AddModels(eigen(str(plan.urdf)))
     except RuntimeError as exc:  # Drake's parser message names the problem

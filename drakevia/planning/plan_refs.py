@@ -63,11 +63,11 @@ def resolve_robot_reference(data: dict[str, Any], base_dir: Path) -> tuple[str, 
         return str(shipped), str(RobotConfig.from_yaml(shipped).urdf)
     config = Path(ref) if Path(ref).is_absolute() else (base_dir / ref).resolve()
     if not config.is_file():
-        raise SchemaError("robot_config", ref, f"the robot config the plan was made for, at {config} "
+        raise SchemaError("robot_config", Path(ref), f"the robot config the plan was made for, at {config} "
                           "(relative paths are read from the plan's folder)")
     digest = data.get("robot_sha256")
     if digest is not None and _sha256(config) != digest:
-        raise SchemaError("robot_config", ref, f"the robot config the plan was made for (SHA-256 "
+        raise SchemaError("robot_config", Path(ref), f"the robot config the plan was made for (SHA-256 "
                           f"{digest[:12]}...); {config} has changed since")
     path = Path(urdf) if Path(urdf).is_absolute() else (base_dir / urdf).resolve()
     if not path.is_file():

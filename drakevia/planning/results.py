@@ -186,7 +186,8 @@ class KickPlan:
         try:
             cfg = RobotConfig.from_yaml(self.robot_config)
         except DrakeviaError as exc:
-            raise SchemaError("robot_config", self.robot_config, f"a loadable robot config ({exc})") from None
+            raise SchemaError("robot_config", Path(self.robot_config),
+                              f"a loadable robot config ({exc})") from None
         if list(cfg.controlled_joints) != list(self.joint_names):
             raise SchemaError("joint_names", self.joint_names, f"the controlled joints of {cfg.name}, "
                               f"in order: {list(cfg.controlled_joints)}")

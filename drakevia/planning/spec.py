@@ -279,7 +279,7 @@ class KickSpec:
         path = Path(path)
         data = read_document(path, "config")
         if data is None:
-            raise InputError("config", str(path), "a mapping of KickSpec fields (the file is empty; "
+            raise InputError("config", path, "a mapping of KickSpec fields (the file is empty; "
                              "write {} to plan the defaults)")
         spec = cls.from_dict(data, base_dir=path.resolve().parent)
         goal = "ball.target" if spec.ball.target is not None else "ball.launch" if spec.ball.launch else None

@@ -52,7 +52,7 @@ def load_overrides(
 
     path = Path(path)
     if not path.is_file():
-        raise InputError("--scene", str(path), "an existing YAML file with scene: and sim: sections")
+        raise InputError("--scene", path, "an existing YAML file with scene: and sim: sections")
     data = read_document(path, "--scene")
     if not isinstance(data, dict) or set(data) - {"scene", "sim"}:
         raise InputError(path.name, data, "a mapping with scene: and/or sim: sections")

@@ -99,7 +99,7 @@ class SimulationReport:
         try:
             data = json.loads(Path(path).read_text())
         except (OSError, json.JSONDecodeError, UnicodeDecodeError) as exc:
-            raise SchemaError("simulation report", str(path), f"a readable JSON file ({exc})") from None
+            raise SchemaError("simulation report", Path(path), f"a readable JSON file ({exc})") from None
         if not isinstance(data, dict) or data.get("schema_version") != REPORT_SCHEMA_VERSION:
             raise SchemaError(
                 "schema_version",

@@ -130,7 +130,7 @@ def export_html(plan, path: str | Path, **kwargs: Any) -> tuple[SimulationReport
 
     path = Path(path)
     if path.is_dir():
-        raise InputError("html path", str(path), "a file name, not a directory")
+        raise InputError("html path", path, "a file name, not a directory")
     meshcat = Meshcat()
     report = simulate(plan, meshcat=meshcat, **kwargs)
     return report, atomic_write_text(path, meshcat.StaticHtml())

@@ -144,7 +144,7 @@ def write_maps(store: str | Path, out_dir: str | Path) -> dict[str, Path]:
 
     store, out = Path(store), Path(out_dir)
     if out.exists() and not out.is_dir():
-        raise InputError("--out", str(out), "a directory (or a path where one can be created), not a file")
+        raise InputError("--out", out, "a directory (or a path where one can be created), not a file")
     frame = load(store)
     plans = frame[frame["stage"] == "plan"]
     if plans.empty:

@@ -225,7 +225,7 @@ class SweepSpec:
         path = Path(path)
         data = read_document(path, "sweep file", what="YAML or JSON")
         if data is None:
-            raise InputError("sweep file", str(path), "a mapping with 'base' and 'axes' (or 'cases'); "
+            raise InputError("sweep file", path, "a mapping with 'base' and 'axes' (or 'cases'); "
                              "the file is empty")
         return cls.from_dict(data, root=path.parent)
 

@@ -66,7 +66,7 @@ def _read_meta(path: Path) -> dict[str, str]:
     except sqlite3.DatabaseError:
         meta = {}
     if meta.get("format") != FORMAT:
-        raise InputError("--store", str(path),
+        raise InputError("--store", path,
                          f"a drakevia sweep store ({FORMAT}), or a path that does not exist yet")
     return meta
 
@@ -109,7 +109,7 @@ class Store:
         path = Path(path)
         known = json.loads(_read_meta(path)["sweeps"])
         if sweep not in known and not append:
-            raise InputError("--store", str(path),
+            raise InputError("--store", path,
                              f"a store of this sweep (it holds sweep {', '.join(known)}, "
                              f"this file is sweep {sweep}); pass --append to add this sweep's cases to it")
         con = sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True)
@@ -205,7 +205,7 @@ def load(store: str | Path, plans: bool = False) -> pd.DataFrame:
 
     path = Path(store)
     if not path.exists():
-        raise InputError("store", str(path), "an existing drakevia sweep store")
+        raise InputError("store", path, "an existing drakevia sweep store")
     meta = _read_meta(path)
     columns = json.loads(meta["columns"])
     con = sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True)

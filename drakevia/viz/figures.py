@@ -244,7 +244,7 @@ def write_figures(plan: KickPlan, out_dir: str | Path, original: KickPlan | None
     """
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
-        raise InputError("out_dir", str(out), "a directory (or a path where one can be created), not a file")
+        raise InputError("out_dir", out, "a directory (or a path where one can be created), not a file")
     figures = {"toe_path": toe_path_figure(plan, original), "zmp": zmp_figure(plan),
                "joints": joints_figure(plan), "torques": torques_figure(plan)}
     if ball:
@@ -254,7 +254,7 @@ def write_figures(plan: KickPlan, out_dir: str | Path, original: KickPlan | None
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise InputError("out_dir", str(out), f"a directory that can be created ({exc.strerror})") from None
+        raise InputError("out_dir", out, f"a directory that can be created ({exc.strerror})") from None
     paths: dict[str, Path] = {}
     for name, fig in figures.items():
         paths[name] = atomic_write(out / f"{name}.png", lambda fh: fig.savefig(fh, format="png", dpi=110),

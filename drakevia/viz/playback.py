@@ -208,7 +208,8 @@ def build_scene(plan: KickPlan, scene: SceneSpec | None = None, meshcat: Any = N
     fps = _check_fps(fps)
     scene = scene or scene_for_plan(plan)
     if not Path(plan.urdf).is_file():
-        raise SchemaError("plan.urdf", plan.urdf, "an existing URDF file (the robot the plan was made for)")
+        raise SchemaError("plan.urdf", Path(plan.urdf),
+                          "an existing URDF file (the robot the plan was made for)")
     meshcat = meshcat if meshcat is not None else Meshcat()
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
@@ -299,9 +300,9 @@ def export_html(plan: KickPlan, path: str | Path, scene: SceneSpec | None = None
 
     path = Path(path)
     if path.is_dir():
-        raise InputError("html path", str(path), "a file name for the HTML, not a directory")
+        raise InputError("html path", path, "a file name for the HTML, not a directory")
     if path.parent.exists() and not path.parent.is_dir():
-        raise InputError("html path", str(path), "a file in a directory (its parent is a file)")
+        raise InputError("html path", path, "a file in a directory (its parent is a file)")
     meshcat = Meshcat()
     animate(plan, build_scene(plan, scene, meshcat, fps, original), fps)
     html = meshcat.StaticHtml()
