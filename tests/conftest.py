@@ -1,4 +1,5 @@
-"""Session-wide fixtures: the HOAP-3 model and the plans of 1-a, 2-a and 1-a', each built once.
+"""Session-wide fixtures: the HOAP-3 model and the plans of 1-a, 2-a and 1-a', each built once
+(once per pytest-xdist worker process: the run uses two, see pyproject.toml's addopts).
 
 Plans are frozen dataclasses, so sharing them across modules cannot leak state.
 """
@@ -10,6 +11,24 @@ import pytest
 
 from drakevia import HumanoidModel, KickPlan, experiment_spec, load_model, plan, replan
 from drakevia.planning.experiments import replan_case
+
+
+def pytest_addoption(parser: pytest.Parser, pluginmanager: pytest.PytestPluginManager) -> None:
+    """Without pytest-xdist (a plain ``pip install pytest``, or ``-p no:xdist``), accept the two-worker
+    options that pyproject.toml's addopts give, so that ``pytest`` still runs, in one process."""
+    if pluginmanager.has_plugin("xdist"):
+        return
+    group = parser.getgroup("xdist-absent", "pytest-xdist is not installed: its options are ignored")
+    ignored = "ignored without pytest-xdist (the run is serial)"
+    group.addoption("--numprocesses", dest="xdist_absent_numprocesses", default=None, help=ignored)
+    group.addoption("--dist", dest="xdist_absent_dist", default="no", help=ignored)
+
+
+def pytest_report_header(config: pytest.Config) -> str | None:
+    """Say so when the run is serial because pytest-xdist is missing."""
+    if config.pluginmanager.has_plugin("xdist"):
+        return None
+    return "pytest-xdist is not installed: one process (python -m pip install -e '.[test]' installs it)"
 
 
 @pytest.fixture(scope="session")
