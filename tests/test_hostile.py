@@ -253,12 +253,14 @@ def test_unwritable_outputs_refused_before_solving(tmp_path, plan_file):
 
 
 # ------------------------------------------------------------------ class 7
-def _interrupt_after(args: list[str], ready) -> subprocess.CompletedProcess:
+def _interrupt_after(args: list[str], ready, env: dict | None = None) -> subprocess.CompletedProcess:
+    """Run the CLI and press Ctrl-C once ``ready()`` (an event the test can see) holds."""
     proc = subprocess.Popen([sys.executable, "-m", "drakevia", *args], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True, env=env)
     deadline = time.monotonic() + 300
     while not ready() and proc.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.2)
+        time.sleep(0.05)
+    assert proc.poll() is None, ("it ended before Ctrl-C", proc.returncode, proc.communicate())
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=120)
     return subprocess.CompletedProcess(args, proc.returncode, out, err)
@@ -266,13 +268,17 @@ def _interrupt_after(args: list[str], ready) -> subprocess.CompletedProcess:
 
 @pytest.mark.slow
 def test_ctrl_c_during_a_solve(tmp_path):
+    """Ctrl-C is pressed while the planner's solver runs: seen by the solver's print file, which the
+    planner makes in TMPDIR just before each solve and removes after it (a fixed 8 s delay fell before
+    the solve on a loaded machine, in the imports or the standing posture)."""
     out = tmp_path / "o"
     out.mkdir()
     (out / "slow.json").write_text("old")
     spec = spec_file(tmp_path, "solver: {name: ipopt}\nexperiment: slow\n")  # Ipopt: 10 s and more
-    started = time.monotonic()
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
     proc = _interrupt_after(["plan", "--config", str(spec), "--out", str(out)],
-                            lambda: time.monotonic() - started > 8)
+                            lambda: any(tmp.glob("drakevia_solver_*")), env={**os.environ, "TMPDIR": str(tmp)})
     refused(proc, "interrupted", code=130)
     assert len(proc.stderr.strip().splitlines()) == 1
     assert snapshot(out) == {"slow.json": b"old"}  # unchanged, and no temporary file left
