@@ -1,0 +1,254 @@
+"""A dense strictly convex QP by the dual active-set method of Goldfarb and Idnani (1983).
+
+    minimise  1/2 d'G d + a'd   subject to   E d = e,   C d >= b
+
+with G symmetric positive definite. The method starts at the unconstrained minimum
+and adds one violated constraint at a time, keeping the iterate dual feasible, so
+that it ends at the optimum or proves the constraints inconsistent. It suits the
+sequential QPs of ``solvers.sqp``: a few tens of variables, hundreds to thousands of
+dense rows, of which at most a few tens are active. Cost per iteration: one product
+C d (rows x variables) and O(n^2) updates of the factors J = L^-T Q and R.
+
+Rows are normalised to unit length before use, so the tolerance ``tol`` is a
+distance in the variables' units. A ``hint`` of rows active at the last solve is
+added first (the warm start of a sequence of nearby QPs).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import cho_factor, cho_solve, solve_triangular
+from scipy.linalg.blas import dtrsv
+
+__all__ = ["QpResult", "solve_qp"]
+
+_DEPENDENT = 1e-8  # a dependent row violated by less than this (unit rows) counts as satisfied
+
+
+@dataclass(frozen=True)
+class QpResult:
+    """The QP's answer.
+
+    Attributes:
+        d: the minimiser (None when infeasible).
+        eq_multipliers: (len(e),) multipliers of E d = e (G d + a = E'l + C'm).
+        in_multipliers: (len(b),) multipliers of C d >= b, >= 0, zero off the active set.
+        active: indices of the active inequality rows.
+        feasible: False when the constraints were proven inconsistent (or the iteration limit hit).
+        iterations: constraints added or dropped.
+    """
+
+    d: np.ndarray | None
+    eq_multipliers: np.ndarray
+    in_multipliers: np.ndarray
+    active: np.ndarray
+    feasible: bool
+    iterations: int
+
+
+class _Factors:
+    """J = L^-T Q and the upper-triangular R with J'N = [R; 0] for the active normals N."""
+
+    def __init__(self, j0: np.ndarray) -> None:
+        n = j0.shape[0]
+        self.j = np.asfortranarray(j0)
+        self.r = np.zeros((n, n), order="F")
+        self.q = 0
+
+    def directions(self, normal: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(d = J'n, the primal step z, the dual step r) for adding ``normal``."""
+        q = self.q
+        d = normal @ self.j
+        z = self.j[:, q:] @ d[q:]
+        r = dtrsv(self.r[:q, :q], d[:q]) if q else np.zeros(0)
+        return d, z, r
+
+    def add(self, d: np.ndarray) -> None:
+        """Append the normal whose J'n is ``d`` (a Householder reflection of J's free columns)."""
+        q, v = self.q, d[self.q:].copy()
+        alpha = -math.copysign(math.sqrt(float(v @ v)), v[0])
+        v[0] -= alpha
+        vv = float(v @ v)
+        if vv > 0.0:
+            jq = self.j[:, q:]
+            jq -= np.outer(jq @ v, v * (2.0 / vv))
+        self.r[:q, q] = d[:q]
+        self.r[q, q] = alpha
+        self.q += 1
+
+    def drop(self, k: int) -> None:
+        """Remove the k-th active normal and restore R to triangular form."""
+        q = self.q
+        hess = np.delete(self.r[:q, :q], k, axis=1)  # upper Hessenberg from column k on
+        if k < q - 1:
+            p, t = np.linalg.qr(hess[k:, k:], mode="complete")
+            self.j[:, k:q] = self.j[:, k:q] @ p
+            hess[k:, k:] = t
+        self.r[:q, :q] = 0.0
+        self.r[:q, :q - 1] = hess
+        self.r[q - 1, :] = 0.0
+        self.q -= 1
+
+
+def _normalised(rows: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    norms = np.linalg.norm(rows, axis=1)
+    scale = np.where(norms > 0.0, norms, 1.0)
+    return rows / scale[:, None], rhs / scale, scale
+
+
+def solve_qp(g: np.ndarray, a: np.ndarray, e_rows: np.ndarray, e: np.ndarray, c_rows: np.ndarray,
+             b: np.ndarray, hint: Sequence[int] = (), tol: float = 1e-12,
+             max_iterations: int | None = None) -> QpResult:
+    """Minimise 1/2 d'G d + a'd subject to E d = e and C d >= b (see the module docstring).
+
+    With a ``hint``, the rows of the hint (and every equality) are first tried as the active
+    set: if that equality-constrained QP's answer satisfies every row with multipliers >= 0,
+    it is the optimum (one linear solve); otherwise the dual method runs, adding the hint's
+    violated rows first.
+    """
+    n = len(a)
+    e_rows, c_rows = np.asarray(e_rows, float).reshape(-1, n), np.asarray(c_rows, float).reshape(-1, n)
+    e, b = np.asarray(e, float), np.asarray(b, float)
+    if len(hint):
+        guessed = _guess(g, a, e_rows, e, c_rows, b, np.asarray(hint, int), tol)
+        if guessed is not None:
+            return guessed
+    dual = _Dual(g, a, e_rows, e, c_rows, b, hint, tol, max_iterations)
+    while (p := dual.next_row()) is not None:
+        if not dual.satisfy(p):
+            return dual.result(feasible=False)
+    return dual.result(feasible=True)
+
+
+class _Dual:
+    """The dual method's state: the iterate d, the active rows with their multipliers u, the factors."""
+
+    def __init__(self, g: np.ndarray, a: np.ndarray, e_rows: np.ndarray, e: np.ndarray, c_rows: np.ndarray,
+                 b: np.ndarray, hint: Sequence[int], tol: float, max_iterations: int | None) -> None:
+        n = len(a)
+        factor = cho_factor(g, lower=True, check_finite=False)
+        self.d = -cho_solve(factor, a, check_finite=False)  # the unconstrained minimum
+        self.f = _Factors(solve_triangular(factor[0], np.eye(n), lower=True, trans="T", check_finite=False))
+        en, ev, self.escale = _normalised(e_rows, e)
+        self.cn, self.cv, self.cscale = _normalised(c_rows, b)
+        self.me, self.mi = len(ev), len(self.cv)
+        self.normals, self.rhs = np.vstack([en, self.cn]), np.concatenate([ev, self.cv])
+        self.sign = np.ones(self.me + self.mi)
+        self.active: list[int] = []  # indices into normals (equalities first: 0..me-1)
+        self.u = np.zeros(0)
+        self.tol, self.iterations = tol, 0
+        self.limit = max_iterations if max_iterations is not None else 10 * (self.me + self.mi + n) + 100
+        self.order = [i for i in range(self.me) if np.linalg.norm(en[i]) > 0.0]
+        # A row is violated below this (a zero row can never be made to hold: it is skipped).
+        self.floor = np.where(np.linalg.norm(self.cn, axis=1) > 0.0, -tol * (1.0 + np.abs(self.cv)), -np.inf)
+        self.preferred = np.zeros(self.mi, bool)
+        self.preferred[[h for h in hint if 0 <= h < self.mi]] = True
+        self.in_active = np.zeros(self.mi, bool)
+
+    def next_row(self) -> int | None:
+        """The next row to add: each equality first (signed to be violated upwards), then the most
+        violated inequality (the hint's first); None at the optimum."""
+        while self.order:
+            p = self.order.pop(0)
+            s = float(self.normals[p] @ self.d - self.rhs[p])
+            if abs(s) > self.tol * (1.0 + abs(self.rhs[p])):
+                self.sign[p] = -1.0 if s > 0 else 1.0
+                return p
+        slack = self.cn @ self.d - self.cv
+        bad = (slack < self.floor) & ~self.in_active
+        if not bad.any():
+            return None
+        pick = bad & self.preferred
+        cand = np.flatnonzero(pick if pick.any() else bad)
+        return self.me + int(cand[np.argmin(slack[cand])])
+
+    def satisfy(self, p: int) -> bool:
+        """Step until row p holds, dropping rows whose multiplier would turn negative; False when
+        the rows are proven inconsistent (or the iteration limit is hit)."""
+        normal, target, up = self.sign[p] * self.normals[p], self.sign[p] * self.rhs[p], 0.0
+        while True:
+            self.iterations += 1
+            if self.iterations > self.limit:
+                return False
+            s = float(normal @ self.d - target)
+            dd, z, r = self.f.directions(normal)
+            t1, k = np.inf, -1
+            droppable = (np.asarray(self.active) >= self.me) & (r > 1e-14)
+            if droppable.any():
+                ratio = np.where(droppable, self.u / np.where(droppable, r, 1.0), np.inf)
+                k = int(np.argmin(ratio))
+                t1 = float(ratio[k])
+            zn = float(z @ normal)
+            t2 = -s / zn if zn > 1e-14 * max(1.0, float(normal @ normal)) else np.inf
+            t = min(t1, t2)
+            if not np.isfinite(t):
+                if p >= self.me and s >= -_DEPENDENT * (1.0 + abs(target)):
+                    # A row that depends on the active ones and is violated only at rounding
+                    # level (a near twin of an active row): left out as satisfied.
+                    self.floor[p - self.me] = -np.inf
+                    return True
+                return False
+            if np.isfinite(t2):
+                self.d = self.d + t * z
+            self.u, up = self.u - t * r, up + t
+            if t == t2:
+                self.f.add(dd)
+                self.active.append(p)
+                if p >= self.me:
+                    self.in_active[p - self.me] = True
+                self.u = np.append(self.u, up)
+                return True
+            self.f.drop(k)
+            self.in_active[self.active.pop(k) - self.me] = False
+            self.u = np.delete(self.u, k)
+
+    def result(self, feasible: bool) -> QpResult:
+        return _result(self.d if feasible else None, self.active, self.u, self.me, self.mi, self.escale,
+                       self.cscale, self.sign, feasible, self.iterations)
+
+
+def _result(d: np.ndarray | None, active: list[int], u: np.ndarray, me: int, mi: int, escale: np.ndarray,
+            cscale: np.ndarray, sign: np.ndarray, feasible: bool, iterations: int) -> QpResult:
+    """Multipliers back in the rows' own scale and sign."""
+    lam, mu = np.zeros(me), np.zeros(mi)
+    for pos, idx in enumerate(active):
+        if idx < me:
+            lam[idx] = sign[idx] * u[pos] / escale[idx]
+        else:
+            mu[idx - me] = u[pos] / cscale[idx - me]
+    act = np.array(sorted(i - me for i in active if i >= me), dtype=int)
+    return QpResult(d, lam, mu, act, feasible, iterations)
+
+
+def _guess(g: np.ndarray, a: np.ndarray, e_rows: np.ndarray, e: np.ndarray, c_rows: np.ndarray, b: np.ndarray,
+           hint: np.ndarray, tol: float) -> QpResult | None:
+    """The QP's optimum if the hint's rows are its active set, else None."""
+    n, me = len(a), len(e)
+    hint = hint[(hint >= 0) & (hint < len(b))]
+    rows = np.vstack([e_rows, c_rows[hint]])
+    k = len(rows)
+    if k > n:
+        return None
+    kkt = np.zeros((n + k, n + k))
+    kkt[:n, :n], kkt[:n, n:], kkt[n:, :n] = g, -rows.T, rows
+    try:
+        sol = np.linalg.solve(kkt, np.concatenate([-a, e, b[hint]]))
+    except np.linalg.LinAlgError:
+        return None
+    d, lam = sol[:n], sol[n:]
+    if not np.all(np.isfinite(sol)):
+        return None
+    norms = np.linalg.norm(c_rows, axis=1)
+    slack = c_rows @ d - b
+    mu = lam[me:]
+    scale_mu = norms[hint] * (1.0 + float(np.abs(lam).max(initial=0.0)))
+    if np.any(slack < -1e3 * tol * norms * (1.0 + np.abs(b) / np.maximum(norms, 1e-300))) or np.any(
+            mu < -1e-12 * scale_mu):
+        return None
+    full = np.zeros(len(b))
+    full[hint] = np.maximum(mu, 0.0)
+    return QpResult(d, lam[:me], full, np.sort(hint), True, 1)

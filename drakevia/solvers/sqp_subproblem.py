@@ -1,0 +1,146 @@
+"""The QP subproblem of ``solvers.sqp``: the rows linearised at a point, scaled, in QP form.
+
+Rows are scaled down by their gradient's size at the start of a solve, never up; rows already
+within the feasibility tolerance are asked only not to get worse; when the linearised rows are
+inconsistent, the l1-elastic QP (SNOPT's elastic mode) gives the step that mends them most.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from drakevia.solvers.dense_qp import QpResult, solve_qp
+from drakevia.solvers.nlp_view import NlpView
+
+__all__ = ["Point", "Step", "Subproblem"]
+
+
+@dataclass
+class Point:
+    """A point with its cost, scaled rows and (when asked) their derivatives."""
+
+    x: np.ndarray
+    f: float
+    c: np.ndarray  # scaled rows
+    g: np.ndarray | None = None
+    jac: np.ndarray | None = None  # scaled
+
+
+class Subproblem:
+    """The view's rows scaled (by each gradient's size at x0, at least 1) and put in QP form."""
+
+    def __init__(self, view: NlpView, x0: np.ndarray, feasibility: float) -> None:
+        self.view = view
+        self.counts = {"values": 0, "gradient": 0}
+        c, jac0 = view.constraints(x0, gradient=True)
+        assert jac0 is not None
+        jac = jac0
+        norms = np.abs(jac).max(axis=1) if jac.size else np.zeros(len(c))
+        # Rows are scaled down by their gradient's size, never up: a foot-height row at lift-off has
+        # gradients of 1e-7 m per unit of X, and scaling it up turned its 1e-9 m into QP violations
+        # of 1e-2 that no step could mend (the linearised rows then looked inconsistent).
+        self.scale = np.maximum(norms, 1.0)
+        self.feasibility = feasibility
+        self.lower, self.upper = view.lower / self.scale, view.upper / self.scale
+        self.eq = np.isfinite(self.lower) & (view.lower == view.upper)
+        self.has_lo = np.isfinite(self.lower) & ~self.eq
+        self.has_hi = np.isfinite(self.upper) & ~self.eq
+        self._first: tuple[np.ndarray, np.ndarray, np.ndarray] | None = (x0.copy(), c, jac)
+
+    def point(self, x: np.ndarray, gradient: bool) -> Point:
+        """The cost and scaled rows at x (and their derivatives with ``gradient``)."""
+        first = self._first
+        jac: np.ndarray | None
+        if gradient and first is not None and np.array_equal(x, first[0]):
+            self._first = None
+            c, jac = first[1], first[2]
+        else:
+            c, jac = self.view.constraints(x, gradient)
+        f, g = self.view.cost(x, gradient)
+        self.counts["gradient" if gradient else "values"] += 1
+        return Point(x, f, c / self.scale, g, None if jac is None else jac / self.scale[:, None])
+
+    def violation(self, c: np.ndarray) -> np.ndarray:
+        """Each scaled row's violation (>= 0)."""
+        lo = np.where(np.isfinite(self.lower), self.lower - c, 0.0)
+        hi = np.where(np.isfinite(self.upper), c - self.upper, 0.0)
+        return np.maximum(np.maximum(lo, hi), 0.0)
+
+    def qp(self, h: np.ndarray, p: Point, c: np.ndarray, box: np.ndarray,
+           hint: np.ndarray) -> Step | None:
+        """The QP at p with constant rows ``c`` (p.c, or a corrected c).
+
+        When the linearised rows are inconsistent, the elastic QP instead (``_elastic``).
+        """
+        jac, n = p.jac, len(p.x)
+        assert jac is not None and p.g is not None
+        # A row already within the feasibility tolerance (its own unit) is asked only not to get
+        # worse: demanding the last 1e-9 of rows with tiny gradients makes the QP inconsistent.
+        tol = self.feasibility / self.scale
+        lower = np.where(c >= self.lower - tol, np.minimum(self.lower, c), self.lower)
+        upper = np.where(c <= self.upper + tol, np.maximum(self.upper, c), self.upper)
+        e_rows, e = jac[self.eq], np.where(np.abs(self.lower - c) <= tol, 0.0, self.lower - c)[self.eq]
+        eye = np.eye(n)
+        c_rows = np.vstack([jac[self.has_lo], -jac[self.has_hi], eye, -eye])
+        b = np.concatenate([lower[self.has_lo] - c[self.has_lo], c[self.has_hi] - upper[self.has_hi],
+                            -box, -box])
+        found: QpResult | None = solve_qp(h, p.g, e_rows, e, c_rows, b, hint=[int(i) for i in hint])
+        residual = np.zeros(len(b) + len(e))  # linearised violation left by the step: c rows, then e rows
+        if found is None or found.d is None:
+            found, residual = _elastic(h, p.g, e_rows, e, c_rows, b)
+            if found is None:
+                return None
+        res = found
+        lam = np.zeros(len(c))
+        lam[self.eq] = res.eq_multipliers
+        n_lo, n_hi = int(self.has_lo.sum()), int(self.has_hi.sum())
+        lam[self.has_lo] += res.in_multipliers[:n_lo]
+        lam[self.has_hi] -= res.in_multipliers[n_lo:n_lo + n_hi]
+        assert res.d is not None
+        left = np.zeros(len(c))
+        left[self.eq] = residual[len(b):]
+        left[self.has_lo] += residual[:n_lo]
+        left[self.has_hi] += residual[n_lo:n_lo + n_hi]
+        return Step(res.d, lam, res.active, left, res.iterations)
+
+
+@dataclass(frozen=True)
+class Step:
+    """A QP's answer: the step, the rows' multipliers, the active inequality rows, each row's
+    linearised violation left by the step (zero unless the rows were inconsistent), the QP's iterations."""
+
+    d: np.ndarray
+    lam: np.ndarray
+    active: np.ndarray
+    left: np.ndarray
+    iterations: int
+
+
+def _elastic(h: np.ndarray, g: np.ndarray, e_rows: np.ndarray, e: np.ndarray, c_rows: np.ndarray,
+             b: np.ndarray) -> tuple[QpResult | None, np.ndarray]:
+    """The l1-elastic QP of inconsistent rows (SNOPT's elastic mode): every inequality row violated at
+    d = 0 and every equality gets its own slack, penalised by M = 1e3 (1 + |g|) per unit (plus a small
+    quadratic term, for the dual method). Returns (the QP's answer in d, each row's slack left)."""
+    n, me = len(g), len(e)
+    bad = np.flatnonzero(b > 0.0)
+    k, extra = len(bad), len(bad) + 2 * me
+    weight = 1e3 * (1.0 + float(np.abs(g).max(initial=0.0)))
+    h2 = np.zeros((n + extra, n + extra))
+    h2[:n, :n] = h
+    h2[n:, n:] = np.eye(extra) * max(float(np.mean(np.diag(h))), 1e-8)
+    c_slack = np.zeros((len(b), extra))
+    c_slack[bad, np.arange(k)] = 1.0
+    c2 = np.vstack([np.hstack([c_rows, c_slack]), np.hstack([np.zeros((extra, n)), np.eye(extra)])])
+    b2 = np.concatenate([b, np.zeros(extra)])
+    e2 = np.hstack([e_rows, np.zeros((me, k)), np.eye(me), -np.eye(me)])
+    res = solve_qp(h2, np.concatenate([g, np.full(extra, weight)]), e2, e, c2, b2)
+    if res.d is None:
+        return None, np.zeros(len(b) + me)
+    z = res.d
+    left = np.zeros(len(b) + me)
+    left[bad] = np.maximum(z[n:n + k], 0.0)
+    left[len(b):] = np.abs(z[n + k:n + k + me] - z[n + k + me:])
+    return QpResult(z[:n], res.eq_multipliers, res.in_multipliers[:len(b)], res.active[res.active < len(b)],
+                    True, res.iterations), left
