@@ -102,6 +102,7 @@ def test_numeric_strings_are_numbers(tmp_path):
     ("ball: {distance_m: [1]}\n", ["ball.distance_m", "[1]", "a number"]),
     ("tf_s: true\n", ["tf_s", "True", "a number"]),
     ("solver: {options: {'Bogus option': 3}}\n", ["solver.options['Bogus option']", "3", "accepts"]),
+    ("solver: {name: snopt, options: {'Bogus option': 3}}\n", ["solver.options['Bogus option']", "3", "SNOPT"]),
     ("- 1\n- 2\n", ["kick spec", "a list", "mapping"]),
 ])
 def test_wrong_types_are_named(tmp_path, text, words):
@@ -174,7 +175,7 @@ def test_a_trusted_solver_failure_is_explained(tmp_path):
     proc = run("plan", "--config", str(spec_file(tmp_path, "via_times_s: [0.6]\n")), "--out", str(tmp_path))
     assert proc.returncode == 0, proc.stderr
     data = json.loads((tmp_path / "spec.json").read_text())
-    if not data["status"].startswith("kSolutionFound (info 1)"):
+    if not data["status"].startswith(("kSolutionFound (info 1)", "kSolutionFound (SQP: optimal)")):
         assert data["success"] and any("trusted because every constraint verifies" in n for n in data["notes"])
     assert max(data["max_violation"].values()) <= 1e-6
 
@@ -603,7 +604,7 @@ def test_a_goal_setting_that_would_be_ignored_is_refused(tmp_path):
 def test_a_snopt_option_it_would_misread_is_refused(tmp_path, option, words):
     """SNOPT matches an option line loosely and Drake passes it on: 'Max iterations' read as 'Maximize'
     (the cost maximised), 'abc' as an iteration limit of 0 (a failed plan blamed on a torque row)."""
-    refused(run("plan", "--config", str(spec_file(tmp_path, f"solver: {{options: {option}}}\n")),
+    refused(run("plan", "--config", str(spec_file(tmp_path, f"solver: {{name: snopt, options: {option}}}\n")),
                 "--out", str(tmp_path / "o")), *words)
     assert not (tmp_path / "o").exists()
 

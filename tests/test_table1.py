@@ -1,4 +1,4 @@
-"""Issue 4's acceptance on the whole of Tables 1 and 2, with both solvers of the pip wheel.
+"""Issue 4's acceptance on the whole of Tables 1 and 2, with drakevia's SQP and both solvers of the pip wheel.
 
 ``run_table`` (the CLI's ``drakevia table1``) plans the six experiments and the
 six re-plans; every saved plan is then loaded back and checked against the
@@ -46,7 +46,7 @@ def tables(tmp_path_factory):
     return get
 
 
-@pytest.fixture(params=("snopt", "ipopt"))
+@pytest.fixture(params=("sqp", "snopt", "ipopt"))
 def table(request, tables):
     return tables(request.param)
 

@@ -12,6 +12,7 @@ from drakevia.cli.notices import warn
 from drakevia.cli.output import save_and_report
 from drakevia.cli.replanning import add_replan
 from drakevia.errors import DrakeviaError, InputError
+from drakevia.planning.solve_spec import SOLVERS
 
 if TYPE_CHECKING:
     from drakevia.planning.results import KickPlan
@@ -220,7 +221,7 @@ def add_commands(sub: Any, common: argparse.ArgumentParser) -> None:
     p.add_argument("--config", help="KickSpec YAML or JSON file")
     p.add_argument("--robot", help=ROBOT_HELP + "; replaces the spec's robot")
     p.add_argument("--out", default="out", help="output directory (default: out)")
-    p.add_argument("--solver", choices=("snopt", "ipopt"))
+    p.add_argument("--solver", choices=SOLVERS)
     p.add_argument("--sip", choices=("adaptive", "fixed"))
     p.add_argument("--html", help="also export the motion as a self-contained Meshcat HTML file")
     p.add_argument("--foot", choices=("paper", "real"),
@@ -236,7 +237,7 @@ def add_commands(sub: Any, common: argparse.ArgumentParser) -> None:
     p = sub.add_parser("table1", help="run all 12 experiments of Tables 1 and 2 and print the comparison",
                        parents=[common])
     p.add_argument("--out", default="out")
-    p.add_argument("--solver", choices=("snopt", "ipopt"), default="snopt")
+    p.add_argument("--solver", choices=SOLVERS, default="sqp")
     p.add_argument("--sip", choices=("adaptive", "fixed"), default="adaptive")
     p.add_argument("--foot", choices=("paper", "real"), default="paper",
                    help="the paper's foot model (toe point, no foot-ball or floor clearance; the default, "

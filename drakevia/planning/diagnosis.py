@@ -39,7 +39,7 @@ def solver_info(status: str) -> int | None:
 
 def solver_failure(status: str, solver: str = "snopt") -> str | None:
     """Why the solver did not converge, from its status text; None if it converged."""
-    info = solver_info(status) if solver == "snopt" else None
+    info = solver_info(status) if solver in ("snopt", "sqp") else None  # the SQP's fallback is SNOPT
     if status.startswith("kSolutionFound"):  # Drake maps SNOPT's info 3 (accuracy not reached) here too
         return _SNOPT_INFO[3] if info == 3 else None
     if info is not None and info in _SNOPT_INFO:

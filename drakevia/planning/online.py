@@ -73,7 +73,8 @@ class OnlineOptions:
         margin_ramp_s: the grid margin rises from 0 at t0 (where the state is pinned) to its full
             value over this time (``JerkScaledProgram.margin_factor``); 0: constant.
         optimality_tolerance: SNOPT's major optimality tolerance for the re-plan's solves (the plan's
-            is 1e-7); feasibility is unchanged (1e-9).
+            is 1e-7; a plan made with the SQP is re-planned from a state with SNOPT: online_loop);
+            feasibility is unchanged (1e-9).
         continue_at_iteration_limit: a solve at the true limits that ends at its iteration limit
             hands its point on to the next round (the rounds bound the work) instead of stopping the
             loop; a solve that finds its grid problem infeasible still stops it.

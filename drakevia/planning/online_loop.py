@@ -82,6 +82,11 @@ def remainder_problem(plan: KickPlan, t0: float, new_spec: KickSpec, state: Any,
     sip = dataclasses.replace(spec.sip, max_rounds=options.max_rounds, grid_margin=options.grid_margin)
     solver = dataclasses.replace(spec.solver, max_iterations=options.max_iterations,
                                  time_limit_s=options.time_limit_s)
+    if solver.name == "sqp":
+        # Measured (1-a, t0 = 0.1-0.5 s, shifts of 1 cm): no faster than SNOPT on these pinned-state
+        # re-plans (0.3-0.8 s both), and at (0.5 s, +1 cm, -1 cm) it ends with the support ankle's
+        # torque 2e-6 N m short of a proof for all t where SNOPT's point is certified: SNOPT serves.
+        solver = dataclasses.replace(solver, name="snopt", options={})
     if solver.name == "snopt" and "Major optimality tolerance" not in solver.options:
         optimality = {"Major optimality tolerance": options.optimality_tolerance}
         solver = dataclasses.replace(solver, options={**solver.options, **optimality})
@@ -153,7 +158,7 @@ class _Guard:
     def solve(self, grid_t: np.ndarray, joint_pairs: Any, x_init: np.ndarray, solver: Any,
               margin: float = 0.0, rows: np.ndarray | None = None, **kwargs: Any) -> Any:
         """``ViaPointProgram.solve``, guarded (class docstring)."""
-        if rows is None and solver.name == "snopt":
+        if rows is None and solver.active_set:
             # the first round's solves (SipLoop keeps every row in them, the untightened retry too: 825 rows
             # took 2.9 s of a 1-a fallback) keep only the rows near their limits at their start point
             rows = self._near_active(np.asarray(grid_t, float), x_init)

@@ -94,24 +94,9 @@ class JerkScaledProgram(ViaPointProgram):
         grad[self.free] = self.to_x @ ExtractGradient(x_free)
         return InitializeAutoDiff(eigen(value), eigen(grad)).ravel()
 
-    def _grid_function(self, t: np.ndarray, rows: np.ndarray, scale: np.ndarray) -> Any:
-        from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
-
-        keep = rows.ravel()
-        inv = 1.0 / np.tile(scale, len(t))[keep]
-
-        def grid(y: np.ndarray) -> np.ndarray:
-            if y.dtype == object:
-                self.counts["gradient"] += 1
-                x = self.full_x(ExtractValue(y).ravel())
-                gv = self.cons.evaluate(x, t, gradient=True, free=self.free)
-                assert gv.jacobians is not None
-                jac = gv.jacobians.reshape(-1, self.cons.n_x)[keep][:, self.free] @ self.to_x
-                return InitializeAutoDiff(gv.values.ravel()[keep] * inv,
-                                          (jac * inv[:, None]) @ ExtractGradient(y)).ravel()
-            self.counts["constraint"] += 1
-            return self.cons.evaluate(self.full_x(y), t, gradient=False).values.ravel()[keep] * inv
-        return grid
+    def _in_variables(self, jac_x_free: np.ndarray) -> np.ndarray:
+        """d/dY of rows whose d/dX_free is ``jac_x_free``."""
+        return jac_x_free @ self.to_x
 
     def _add_joint_limits(self, prog: Any, xv: Any, req: Any) -> None:
         n = self.cons.n

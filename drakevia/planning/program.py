@@ -23,6 +23,7 @@ from drakevia._interrupt import solver_call
 from drakevia.model.eigen import eigen
 from drakevia.planning.constraints import GridConstraints
 from drakevia.planning.kinematics_memo import KinematicsMemo
+from drakevia.planning.outcome import ProgramOutcome
 from drakevia.planning.solver_setup import major_iterations, openmp_threads, solver_settings
 from drakevia.planning.spec import SolverSpec
 from drakevia.planning.task import KickTask
@@ -32,19 +33,6 @@ if TYPE_CHECKING:
     from drakevia.model.humanoid import HumanoidModel
 
 __all__ = ["GridRequest", "ProgramOutcome", "ViaPointProgram"]
-
-
-@dataclass(frozen=True)
-class ProgramOutcome:
-    """One solver run: the full X, the solver's word, and the effort it took."""
-
-    x: np.ndarray
-    success: bool
-    status: str
-    solve_time_s: float
-    iterations: int
-    constraint_evaluations: int
-    gradient_evaluations: int
 
 
 @dataclass(frozen=True)
@@ -98,6 +86,8 @@ class ViaPointProgram:
             jerk_quadratic = cons.param.jerk_quadratic()
         self.jerk_quadratic = jerk_quadratic
         self.counts = {"constraint": 0, "gradient": 0}
+        self.fast_jacobians: dict[int, Any] = {}  # generic-constraint index -> float (values, Jacobian)
+        self.sqp_state: Any = None  # drakevia's SQP: its quasi-Newton model, carried from solve to solve
 
     # ---------------------------------------------------------------- helpers
     def full_x(self, x_free: np.ndarray) -> np.ndarray:
@@ -130,18 +120,27 @@ class ViaPointProgram:
         keep = rows.ravel()
         inv = 1.0 / np.tile(scale, len(t))[keep]
 
+        def values_and_jacobian(x_free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            """The rows and their Jacobian in floats (drakevia's SQP calls this, not the AutoDiffXd path)."""
+            self.counts["gradient"] += 1
+            gv = self.cons.evaluate(self.full_x(x_free), t, gradient=True, free=self.free)
+            assert gv.jacobians is not None
+            jac = self._in_variables(gv.jacobians.reshape(-1, self.cons.n_x)[keep][:, self.free])
+            return gv.values.ravel()[keep] * inv, jac * inv[:, None]
+
         def grid(x_free: np.ndarray) -> np.ndarray:
             if x_free.dtype == object:
-                self.counts["gradient"] += 1
-                xf = ExtractValue(x_free).ravel()
-                gv = self.cons.evaluate(self.full_x(xf), t, gradient=True, free=self.free)
-                assert gv.jacobians is not None
-                jac = gv.jacobians.reshape(-1, self.cons.n_x)[keep][:, self.free]
-                return InitializeAutoDiff(gv.values.ravel()[keep] * inv,
-                                          (jac * inv[:, None]) @ ExtractGradient(x_free)).ravel()
+                values, jac = values_and_jacobian(ExtractValue(x_free).ravel())
+                return InitializeAutoDiff(eigen(values), eigen(jac @ ExtractGradient(x_free))).ravel()
             self.counts["constraint"] += 1
             return self.cons.evaluate(self.full_x(x_free), t, gradient=False).values.ravel()[keep] * inv
+        grid.values_and_jacobian = values_and_jacobian  # type: ignore[attr-defined]
         return grid
+
+    def _in_variables(self, jac_x_free: np.ndarray) -> np.ndarray:
+        """The Jacobian in the program's decision variables of rows whose d/dX_free is ``jac_x_free``
+        (the same here; a re-plan from a state solves in scaled variables: ``planning.online_scaled``)."""
+        return jac_x_free
 
     def impact_state(self, x_free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(q, qdot) at the impact for the free variables (float or AutoDiffXd)."""
@@ -182,7 +181,11 @@ class ViaPointProgram:
         # sizes (torques ~ 5 N m, heights ~ 1 cm): it sees every row divided by its scale
         # (the limit span, or 1 cm / the minimum force). SNOPT scales for itself.
         scale = cons.row_scale if solver.name == "ipopt" else np.ones(cons.r)
-        prog.AddConstraint(self._grid_function(np.asarray(req.grid_t, float), rows, scale),
+        function = self._grid_function(np.asarray(req.grid_t, float), rows, scale)
+        # drakevia's SQP reads the grid rows' float Jacobian directly (planning.sqp_solve)
+        index = len(prog.generic_constraints())
+        self.fast_jacobians = {index: getattr(function, "values_and_jacobian", None)}
+        prog.AddConstraint(function,
                            np.tile((cons.lb + row_margin) / scale, k)[keep],
                            np.tile((cons.ub - row_margin) / scale, k)[keep], xv,
                            description="grid: torque, ZMP, force, height, clearance")
@@ -235,10 +238,19 @@ class ViaPointProgram:
                           req.margin)
         self._add_grid(prog, xv, req, solver)
         self._add_impact(prog, xv)
-        return self._run_solver(prog, xv, x_init, solver, feasibility)
+        return self._run_solver(prog, xv, x_init, solver, feasibility, tightened=req.margin > 0.0)
 
     def _run_solver(self, prog: Any, xv: Any, x_init: np.ndarray, solver: SolverSpec,
-                    feasibility: float) -> ProgramOutcome:
+                    feasibility: float, tightened: bool = False) -> ProgramOutcome:
+        if solver.name == "sqp":
+            from drakevia.planning.sqp_solve import solve_with_sqp
+
+            return solve_with_sqp(self, prog, xv, x_init, solver, feasibility, fallback=not tightened)
+        return self.run_engine(prog, xv, x_init, solver, feasibility)
+
+    def run_engine(self, prog: Any, xv: Any, x_init: np.ndarray, solver: SolverSpec,
+                   feasibility: float) -> ProgramOutcome:
+        """Solve ``prog`` with SNOPT or Ipopt through Drake."""
         from pydrake.solvers import (
             CommonSolverOption,
             IpoptSolver,

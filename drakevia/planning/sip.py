@@ -106,7 +106,7 @@ class SipLoop:
         # Ipopt's barrier iterates roam: fed the scan's coarser peaks it wandered between rounds
         # (re-plan 2-b': 500-iteration rounds, violation 1e-2 after 5 rounds); fed the full
         # verification's it converges (3 rounds, 1e-8), and its own solves dwarf the check.
-        self.scan_between_rounds = solver.name == "snopt"
+        self.scan_between_rounds = solver.active_set
         self.thinning = False  # Ipopt: thin the foot-height rows (set by the first failed solve)
 
     def _rows(self, x: np.ndarray) -> np.ndarray:
@@ -213,7 +213,7 @@ class SipLoop:
             margin = self.sip.grid_margin if self.sip.mode == "adaptive" else 0.0
             # Active-set pruning suits SNOPT, whose iterates stay near the warm start; an
             # interior-point solver (Ipopt) roams and needs every row.
-            rows = self._rows(x) if rounds and self.solver.name == "snopt" else None
+            rows = self._rows(x) if rounds and self.solver.active_set else None
             feas = 1e-9  # the solver's own tolerance, well inside the verified sip.tolerance
             out = self._solve(x, margin, rows, feas, outcomes)
             if not out.success and margin > 0:

@@ -15,7 +15,7 @@ from drakevia.planning.snopt_options import check_snopt_option
 
 __all__ = ["MAX_GRID_POINTS", "MAX_SAMPLES", "SIP_MODES", "SOLVERS", "SipSpec", "SolverSpec"]
 
-SOLVERS = ("snopt", "ipopt")
+SOLVERS = ("sqp", "snopt", "ipopt")
 SIP_MODES = ("adaptive", "fixed")
 MAX_SAMPLES = 200_000  # verification samples over [0, tf]; beyond this a check takes hours
 MAX_GRID_POINTS = 20_000  # points of a coarse or fixed SIP grid
@@ -76,9 +76,15 @@ class SipSpec:
 
 @dataclass(frozen=True)
 class SolverSpec:
-    """Solver choice. ``options`` are passed to the solver verbatim (SNOPT or Ipopt names)
-    and override drakevia's defaults (for Ipopt: SR1 quasi-Newton updates, SPRAL with
-    METIS ordering, no matching scaling, spral_nemin 1; rows scaled by their limit span).
+    """Solver choice.
+
+    name: "sqp" (the default: drakevia's own dense SQP, ``drakevia.solvers.sqp``, whose quasi-Newton
+        model carries over from one semi-infinite round to the next; a solve it cannot finish is
+        handed to SNOPT from the same start), "snopt" or "ipopt" (through Drake).
+    options: for SNOPT and Ipopt passed to the solver verbatim (their own names), overriding
+        drakevia's defaults (for Ipopt: SR1 quasi-Newton updates, SPRAL with METIS ordering, no
+        matching scaling, spral_nemin 1; rows scaled by their limit span); for the SQP
+        ``optimality_tolerance`` and ``step_limit`` (``drakevia.solvers.sqp.SQP_OPTIONS``).
 
     time_limit_s: wall-clock budget of the whole semi-infinite loop: no new
         round starts after it (the SNOPT of the pip wheel has no time-limit
@@ -89,11 +95,17 @@ class SolverSpec:
         (DrakeGridDynamics).
     """
 
-    name: str = "snopt"
+    name: str = "sqp"
     max_iterations: int = 500
     time_limit_s: float | None = None
     options: dict[str, Any] = field(default_factory=dict)
     dynamics: str = "fast"
+
+    @property
+    def active_set(self) -> bool:
+        """An active-set solver (the SQP, SNOPT), whose iterates stay near their warm start, unlike
+        Ipopt's interior-point iterates: the SIP loop prunes far rows and scans coarsely for them."""
+        return self.name != "ipopt"
 
     def __post_init__(self) -> None:
         _choice("solver.name", self.name, SOLVERS)
@@ -107,4 +119,8 @@ class SolverSpec:
         options = {k: _c.option_value(f"solver.options[{k!r}]", v) for k, v in options.items()}
         if self.name == "snopt":  # SNOPT reads a mistyped name or value loosely: planning.snopt_options
             options = dict(check_snopt_option(k, v) for k, v in options.items())
+        elif self.name == "sqp":
+            from drakevia.solvers.sqp import check_sqp_option
+
+            options = dict(check_sqp_option(k, v) for k, v in options.items())
         _set(self, "options", options)

@@ -1,0 +1,93 @@
+"""One solve of the via-point program by drakevia's SQP (``drakevia.solvers.sqp``), SNOPT its fallback.
+
+Each :class:`~drakevia.planning.program.ViaPointProgram` keeps one ``SqpState``: the quasi-Newton
+model a semi-infinite round ends with is the next round's start, so that a round which adds a few
+rows to the last one's converges in a few iterations (1-b: 41 iterations in round 1, then 4-7 per
+round, where SNOPT restarts its model and took 28, then 4-13 major iterations).
+
+The first model: for Eq. 10 (least total jerk) the cost's own Hessian; for Eq. 9 the total jerk's
+Hessian over the free variables as a metric of X, normalised to a mean diagonal of
+``EQ9_METRIC_SCALE``. Measured over Tables 1-2 (0.01 ... 1): with the identity, the air kicks'
+first rounds crawl away from the saddle 2 Vx Vz / g = 0 (2-a: 161 iterations); with the metric at
+0.02 every plan ends at SNOPT's objective to 4 digits, at 0.05-1 2-b ends at a lower local optimum
+(0.2486 against 0.2510 m), from which its re-plan 2-b' is infeasible.
+
+A solve the SQP cannot finish (its line search stalls, or its QP is inconsistent even in elastic
+mode) is handed to SNOPT from the same start; the outcome's status says so.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from typing import Any, Protocol
+
+import numpy as np
+
+from drakevia.planning.outcome import ProgramOutcome
+from drakevia.planning.spec import SolverSpec
+from drakevia.solvers.nlp_view import NlpView
+from drakevia.solvers.sqp import SqpState, solve_sqp
+
+
+class ViaPointProgram(Protocol):
+    """What this module reads of ``planning.program.ViaPointProgram`` (which imports this module)."""
+
+    target_velocity: np.ndarray | None
+    cons: Any
+    free: np.ndarray
+    sqp_state: Any
+    counts: dict[str, int]
+    fast_jacobians: dict[int, Any]
+
+    def full_x(self, x_free: np.ndarray) -> np.ndarray: ...
+
+    def run_engine(self, prog: Any, xv: Any, x_init: np.ndarray, solver: SolverSpec,
+                   feasibility: float) -> ProgramOutcome: ...
+
+__all__ = ["EQ9_METRIC_SCALE", "solve_with_sqp"]
+
+EQ9_METRIC_SCALE = 0.02
+
+
+def _first_hessian(program: ViaPointProgram) -> np.ndarray | None:
+    """The SQP's first quasi-Newton model (module docstring); None: the cost's own Hessian."""
+    if program.target_velocity is not None:
+        return None
+    hess = program.cons.param.jerk_quadratic()[0]
+    free = program.free
+    metric = 0.5 * (hess + hess.T)[np.ix_(free, free)]
+    mean = float(np.mean(np.diag(metric)))
+    if not np.isfinite(mean) or mean <= 0.0:
+        return None
+    return metric * (EQ9_METRIC_SCALE / mean)
+
+
+def solve_with_sqp(program: ViaPointProgram, prog: Any, xv: Any, x_init: np.ndarray, solver: SolverSpec,
+                   feasibility: float, fallback: bool = True) -> ProgramOutcome:
+    """Solve ``prog`` (built by ``program``) from ``x_init`` (full X) with the SQP, else SNOPT."""
+    if program.sqp_state is None:
+        program.sqp_state = SqpState(hessian=_first_hessian(program))
+    program.counts = {"constraint": 0, "gradient": 0}
+    view = NlpView(prog, jacobians={k: f for k, f in program.fast_jacobians.items() if f is not None})
+    options = dict(solver.options)
+    start = time.perf_counter()
+    res = solve_sqp(view, np.asarray(x_init, float)[program.free], program.sqp_state, feasibility=feasibility,
+                    optimality=float(options.get("optimality_tolerance", 1e-7)),
+                    max_iterations=solver.max_iterations, step_limit=float(options.get("step_limit", 2.0)))
+    elapsed = time.perf_counter() - start
+    grads = res.gradient_evaluations
+    if res.success:
+        return ProgramOutcome(program.full_x(res.x), True, f"kSolutionFound (SQP: {res.status})", elapsed,
+                              res.iterations, res.evaluations, grads)
+    if not fallback:
+        word = "kInfeasibleConstraints" if res.status.startswith("infeasible") else (
+            "kIterationLimit" if res.status == "iteration limit" else "kSolverSpecificError")
+        return ProgramOutcome(program.full_x(res.x), False, f"{word} (SQP: {res.status})", elapsed,
+                              res.iterations, res.evaluations, grads)
+    snopt = dataclasses.replace(solver, name="snopt", options={})
+    out = program.run_engine(prog, xv, x_init, snopt, feasibility)
+    return ProgramOutcome(out.x, out.success, f"{out.status}; SNOPT after the SQP ({res.status}, "
+                          f"{res.iterations} iterations)", elapsed + out.solve_time_s,
+                          res.iterations + out.iterations, res.evaluations + out.constraint_evaluations,
+                          grads + out.gradient_evaluations)
