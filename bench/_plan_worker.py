@@ -6,7 +6,9 @@ case by case under the same machine load. Requests on stdin, one per line:
 ``plan NAME``, ``replan NAME`` (Table 2; its source plan must have been made),
 ``via M NAME`` (NAME with M via-points, the impact at the last), ``robot NAME KIND`` (a
 shipped robot's example kick, ``drakevia.robots.example_kick``) and ``quit``.
-Only the planning call is timed (the model is loaded once, before the first).
+Only the planning call is timed (the model is loaded once, before the first). An argument names
+the solver of every plan (``sqp``, ``snopt``, ``ipopt``; default: the spec's); a re-plan keeps its
+source plan's.
 """
 
 from __future__ import annotations
@@ -22,13 +24,22 @@ from drakevia.model.loading import load_model
 from drakevia.planning.experiments import experiment_spec, replan_case
 from drakevia.planning.pipeline import plan, replan
 
+SOLVER = sys.argv[1] if len(sys.argv) > 1 else None
+
+
+def _solved_by(spec: Any) -> Any:
+    """``spec`` with the worker's solver (module docstring)."""
+    import dataclasses
+
+    return spec if SOLVER is None else spec.replace(solver=dataclasses.replace(spec.solver, name=SOLVER))
+
 
 def _via_spec(m: int, name: str) -> Any:
     """``name`` with ``m`` via-points evenly spread on (0, t_impact], the impact at the last."""
     spec = experiment_spec(name)
     t_imp = spec.via_times_s[spec.impact_index]
     times = tuple(float(t) for t in np.linspace(t_imp / m, t_imp, m))
-    return spec.replace(via_times_s=times, impact_index=m - 1)
+    return _solved_by(spec.replace(via_times_s=times, impact_index=m - 1))
 
 
 def _summary(result: Any, wall_s: float) -> dict[str, Any]:
@@ -42,7 +53,7 @@ def _robot_plan(name: str, kind: str, models: dict[str, Any]) -> Any:
     """A shipped robot's example kick, planned on its own model (loaded once, untimed)."""
     from drakevia.robots import example_kick
 
-    return plan(example_kick(name, kind), models[name], raise_on_failure=False)
+    return plan(_solved_by(example_kick(name, kind)), models[name], raise_on_failure=False)
 
 
 def main() -> None:
@@ -62,7 +73,8 @@ def main() -> None:
                 models[words[1]] = load_model(words[1])
             start, cpu = time.perf_counter(), time.process_time()
             if words[0] == "plan":
-                result = plans[words[1]] = plan(experiment_spec(words[1]), model, raise_on_failure=False)
+                result = plans[words[1]] = plan(_solved_by(experiment_spec(words[1])), model,
+                                                raise_on_failure=False)
             elif words[0] == "replan":
                 case = replan_case(words[1])
                 result = replan(plans[case.source], scale=case.scale, model=model, name=words[1])

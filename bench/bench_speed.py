@@ -29,13 +29,14 @@ HERE = Path(__file__).resolve().parent
 class Worker:
     """One planning environment behind a pipe."""
 
-    def __init__(self, label: str, python: str, pythonpath: str | None) -> None:
+    def __init__(self, label: str, python: str, pythonpath: str | None, solver: str | None = None) -> None:
         env = dict(os.environ)
         env.pop("PYTHONPATH", None)
         if pythonpath:
             env["PYTHONPATH"] = pythonpath
         self.label = label
-        self.proc = subprocess.Popen([python, str(HERE / "_plan_worker.py")], stdin=subprocess.PIPE,
+        self.proc = subprocess.Popen([python, str(HERE / "_plan_worker.py"), *([solver] if solver else [])],
+                                     stdin=subprocess.PIPE,
                                      stdout=subprocess.PIPE, text=True, env=env)
 
     def ask(self, request: str) -> dict[str, Any]:
@@ -93,11 +94,14 @@ def main() -> None:
     parser.add_argument("--prev-path", default=None,
                         help="checkout of the previous release put first on its PYTHONPATH (where the venv's "
                              "site-packages also see this checkout's editable install)")
+    parser.add_argument("--this-solver", default=None, choices=("snopt", "sqp", "ipopt"),
+                        help="the solver of this checkout's plans (default: the spec's, SNOPT); the previous "
+                             "release keeps its own")
     args = parser.parse_args()
     sys.path.insert(0, str(HERE.parent))
     from drakevia.planning.experiments import experiment_names, is_replan, replan_case
 
-    workers = [Worker("this", sys.executable, str(HERE.parent))]
+    workers = [Worker("this", sys.executable, str(HERE.parent), args.this_solver)]
     if Path(args.prev_python).exists():
         workers.append(Worker("prev", args.prev_python, args.prev_path))
     for w in workers:

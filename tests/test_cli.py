@@ -67,7 +67,7 @@ def test_unknown_experiment():
     ("via_times_s: [1.7]\n", "via_times_s[0] = 1.7 is invalid"),
     ("ball: {distance_m: .nan}\n", "ball.distance_m = nan is invalid"),
     ("bogus: 1\n", "bogus = 1 is invalid: expected a known field"),
-    ("solver: {name: fmincon}\n", "solver.name = 'fmincon' is invalid: expected one of 'sqp', 'snopt', 'ipopt'"),
+    ("solver: {name: fmincon}\n", "solver.name = 'fmincon' is invalid: expected one of 'snopt', 'sqp', 'ipopt'"),
     ("ball: {distance_m: 0.6}\n", "ball at d = 60.0 cm is out of reach of the kicking toe (reach about"),
     ("{not: [yaml\n", "is invalid: expected valid yaml"),
 ])

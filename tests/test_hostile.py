@@ -102,7 +102,7 @@ def test_numeric_strings_are_numbers(tmp_path):
     ("ball: {distance_m: [1]}\n", ["ball.distance_m", "[1]", "a number"]),
     ("tf_s: true\n", ["tf_s", "True", "a number"]),
     ("solver: {options: {'Bogus option': 3}}\n", ["solver.options['Bogus option']", "3", "accepts"]),
-    ("solver: {name: snopt, options: {'Bogus option': 3}}\n", ["solver.options['Bogus option']", "3", "SNOPT"]),
+    ("solver: {name: sqp, options: {'Bogus option': 3}}\n", ["solver.options['Bogus option']", "3", "SQP"]),
     ("- 1\n- 2\n", ["kick spec", "a list", "mapping"]),
 ])
 def test_wrong_types_are_named(tmp_path, text, words):

@@ -80,4 +80,4 @@ def test_the_sqp_options_are_checked_at_the_boundary():
         SolverSpec(name="sqp", options={"Major iterations limit": 5})
     with pytest.raises(InputError, match="step_limit"):
         SolverSpec(name="sqp", options={"step_limit": -1.0})
-    assert SolverSpec().name == "sqp"
+    assert SolverSpec(name="sqp", options={"step_limit": 0.5}).options == {"step_limit": 0.5}

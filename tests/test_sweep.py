@@ -340,7 +340,7 @@ def test_sweep_file_forms(tmp_path):
     tuned = SweepSpec.from_dict({"base": {"experiment": "2-a", "solver": {"time_limit_s": 8}},
                                  "axes": {"ball.distance_m": [0.03]}})
     assert tuned.base["impact"]["kind"] == "air" and tuned.base["solver"]["time_limit_s"] == 8
-    assert tuned.base["solver"]["name"] == "sqp"  # an override changes only the fields it names
+    assert tuned.base["solver"]["name"] == "snopt"  # an override changes only the fields it names
     listed = expand(SweepSpec.from_dict({"base": "2-a", "cases": [{"ball.distance_m": 0.03, "ball.lateral_m": -0.1}]}))
     assert listed[0].key == cases[0].key  # the key is the spec's (and the version's), not the file's
     import drakevia

@@ -237,7 +237,7 @@ def add_commands(sub: Any, common: argparse.ArgumentParser) -> None:
     p = sub.add_parser("table1", help="run all 12 experiments of Tables 1 and 2 and print the comparison",
                        parents=[common])
     p.add_argument("--out", default="out")
-    p.add_argument("--solver", choices=SOLVERS, default="sqp")
+    p.add_argument("--solver", choices=SOLVERS, default="snopt")
     p.add_argument("--sip", choices=("adaptive", "fixed"), default="adaptive")
     p.add_argument("--foot", choices=("paper", "real"), default="paper",
                    help="the paper's foot model (toe point, no foot-ball or floor clearance; the default, "

@@ -15,7 +15,7 @@ from drakevia.planning.snopt_options import check_snopt_option
 
 __all__ = ["MAX_GRID_POINTS", "MAX_SAMPLES", "SIP_MODES", "SOLVERS", "SipSpec", "SolverSpec"]
 
-SOLVERS = ("sqp", "snopt", "ipopt")
+SOLVERS = ("snopt", "sqp", "ipopt")
 SIP_MODES = ("adaptive", "fixed")
 MAX_SAMPLES = 200_000  # verification samples over [0, tf]; beyond this a check takes hours
 MAX_GRID_POINTS = 20_000  # points of a coarse or fixed SIP grid
@@ -78,9 +78,10 @@ class SipSpec:
 class SolverSpec:
     """Solver choice.
 
-    name: "sqp" (the default: drakevia's own dense SQP, ``drakevia.solvers.sqp``, whose quasi-Newton
-        model carries over from one semi-infinite round to the next; a solve it cannot finish is
-        handed to SNOPT from the same start), "snopt" or "ipopt" (through Drake).
+    name: "snopt" (the default) or "ipopt" through Drake, or "sqp": drakevia's own dense SQP
+        (``drakevia.solvers.sqp``), whose quasi-Newton model carries over from one semi-infinite
+        round to the next (about 2x faster on Tables 1-2, but it can end at another local optimum:
+        README, "Solvers"); a solve it cannot finish is handed to SNOPT from the same start.
     options: for SNOPT and Ipopt passed to the solver verbatim (their own names), overriding
         drakevia's defaults (for Ipopt: SR1 quasi-Newton updates, SPRAL with METIS ordering, no
         matching scaling, spral_nemin 1; rows scaled by their limit span); for the SQP
@@ -95,7 +96,7 @@ class SolverSpec:
         (DrakeGridDynamics).
     """
 
-    name: str = "sqp"
+    name: str = "snopt"
     max_iterations: int = 500
     time_limit_s: float | None = None
     options: dict[str, Any] = field(default_factory=dict)

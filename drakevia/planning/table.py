@@ -25,7 +25,7 @@ def _fmt_v(v: Iterable[float]) -> str:
     return "(" + ", ".join(f"{c:.2f}" for c in v) + ")"
 
 
-def run_table(out: Path, solver: str = "sqp", sip: str = "adaptive",
+def run_table(out: Path, solver: str = "snopt", sip: str = "adaptive",
               foot: str = "paper") -> tuple[str, bool]:
     """Plan 1-a ... 2-c, re-plan 1-a' ... 2-c', write one JSON per case and table1.md.
 

@@ -118,6 +118,8 @@ def solve_qp(g: np.ndarray, a: np.ndarray, e_rows: np.ndarray, e: np.ndarray, c_
         if guessed is not None:
             return guessed
     dual = _Dual(g, a, e_rows, e, c_rows, b, hint, tol, max_iterations)
+    if len(hint):
+        dual.warm_start(g, a, hint)
     while (p := dual.next_row()) is not None:
         if not dual.satisfy(p):
             return dual.result(feasible=False)
@@ -148,6 +150,41 @@ class _Dual:
         self.preferred = np.zeros(self.mi, bool)
         self.preferred[[h for h in hint if 0 <= h < self.mi]] = True
         self.in_active = np.zeros(self.mi, bool)
+
+    def warm_start(self, g: np.ndarray, a: np.ndarray, hint: Sequence[int]) -> None:
+        """Start from the minimum with the hint's rows and the equalities active, after dropping the
+        rows whose multipliers it makes negative (a dual-feasible start, as the method needs); the
+        rows that start violates are then added as usual. Left cold when those rows are dependent."""
+        n = len(a)
+        rows = _independent(self.f.j.T @ self.normals.T, list(dict.fromkeys(
+            [*self.order, *(self.me + h for h in hint if 0 <= h < self.mi and np.isfinite(self.floor[h]))])),
+            self.me)
+        while True:
+            if not rows or len(rows) > n:
+                return
+            normals = self.normals[rows]
+            kkt = np.zeros((n + len(rows), n + len(rows)))
+            kkt[:n, :n], kkt[:n, n:], kkt[n:, :n] = g, -normals.T, normals
+            try:
+                sol = np.linalg.solve(kkt, np.concatenate([-a, self.rhs[rows]]))
+            except np.linalg.LinAlgError:
+                return
+            u = sol[n:]
+            ineq = np.array(rows) >= self.me
+            worst = int(np.argmin(np.where(ineq, u, np.inf)))
+            if not ineq[worst] or u[worst] >= -1e-12 * (1.0 + float(np.abs(u).max())):
+                break
+            rows.pop(worst)
+        q, r = np.linalg.qr(self.f.j.T @ normals.T, mode="complete")  # L^-1 N = Q R, J = L^-T Q
+        diag = np.abs(np.diag(r[:len(rows)]))
+        if not np.all(np.isfinite(sol)) or diag.min() <= 1e-10 * max(float(diag.max()), 1e-300):
+            return
+        self.f.j = np.asfortranarray(self.f.j @ q)
+        self.f.r[:] = 0.0
+        self.f.r[:len(rows), :len(rows)] = r[:len(rows)]
+        self.f.q = len(rows)
+        self.d, self.u, self.active, self.order = sol[:n], u, rows, []
+        self.in_active[[i - self.me for i in rows if i >= self.me]] = True
 
     def next_row(self) -> int | None:
         """The next row to add: each equality first (signed to be violated upwards), then the most
@@ -222,6 +259,21 @@ def _result(d: np.ndarray | None, active: list[int], u: np.ndarray, me: int, mi:
             mu[idx - me] = u[pos] / cscale[idx - me]
     act = np.array(sorted(i - me for i in active if i >= me), dtype=int)
     return QpResult(d, lam, mu, act, feasible, iterations)
+
+
+def _independent(m: np.ndarray, rows: list[int], me: int) -> list[int]:
+    """A linearly independent subset of ``rows`` (columns of m = L^-1 N), every equality kept (or
+    none: then the start stays cold): near twins of a row at neighbouring grid times are dropped."""
+    if not rows:
+        return rows
+    from scipy.linalg import qr
+
+    _, r, order = qr(m[:, rows], mode="economic", pivoting=True)
+    diag = np.abs(np.diag(r))
+    keep = [rows[i] for i, size in zip(order, diag) if size > 1e-8 * max(float(diag[0]), 1e-300)]
+    if sum(1 for i in keep if i < me) < sum(1 for i in rows if i < me):
+        return []
+    return sorted(keep, key=rows.index)
 
 
 def _guess(g: np.ndarray, a: np.ndarray, e_rows: np.ndarray, e: np.ndarray, c_rows: np.ndarray, b: np.ndarray,

@@ -108,7 +108,7 @@ class _Run:
     point: Point
     h: np.ndarray
     rho: np.ndarray  # per-row penalty weights of the merit (Powell's rule, as in SLSQP)
-    hint: np.ndarray
+    hint: np.ndarray | None  # the last QP's active rows (None before the first)
     stuck: int = 0  # consecutive elastic steps that mend less than a tenth of the violation
     optimal: float = np.inf
 
@@ -135,7 +135,7 @@ def solve_sqp(view: NlpView, x0: np.ndarray, state: SqpState | None = None, feas
     x0 = np.asarray(x0, float).copy()
     prob = Subproblem(view, x0, feasibility)
     run = _Run(prob, prob.point(x0, gradient=True), _initial_hessian(view, state, view.n),
-               np.zeros(len(view.lower)), np.zeros(0, int))
+               np.zeros(len(view.lower)), None)
     status, success, iterations = "iteration limit", False, 0
     for iterations in range(1, max_iterations + 1):
         p = run.point

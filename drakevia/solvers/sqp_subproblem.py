@@ -69,7 +69,7 @@ class Subproblem:
         return np.maximum(np.maximum(lo, hi), 0.0)
 
     def qp(self, h: np.ndarray, p: Point, c: np.ndarray, box: np.ndarray,
-           hint: np.ndarray) -> Step | None:
+           hint: np.ndarray | None) -> Step | None:
         """The QP at p with constant rows ``c`` (p.c, or a corrected c).
 
         When the linearised rows are inconsistent, the elastic QP instead (``_elastic``).
@@ -86,6 +86,8 @@ class Subproblem:
         c_rows = np.vstack([jac[self.has_lo], -jac[self.has_hi], eye, -eye])
         b = np.concatenate([lower[self.has_lo] - c[self.has_lo], c[self.has_hi] - upper[self.has_hi],
                             -box, -box])
+        if hint is None:  # a solve's first QP: the rows at their bounds at its start (the last active set)
+            hint = np.flatnonzero(np.abs(b[:len(b) - 2 * n]) <= 1e-7)
         found: QpResult | None = solve_qp(h, p.g, e_rows, e, c_rows, b, hint=[int(i) for i in hint])
         residual = np.zeros(len(b) + len(e))  # linearised violation left by the step: c rows, then e rows
         if found is None or found.d is None:
