@@ -9,8 +9,9 @@ The first model: for Eq. 10 (least total jerk) the cost's own Hessian; for Eq. 9
 Hessian over the free variables as a metric of X, normalised to a mean diagonal of
 ``EQ9_METRIC_SCALE``. Measured over Tables 1-2 (0.01 ... 1): with the identity, the air kicks'
 first rounds crawl away from the saddle 2 Vx Vz / g = 0 (2-a: 161 iterations); with the metric at
-0.02 every plan ends at SNOPT's objective to 4 digits, at 0.05-1 2-b ends at a lower local optimum
-(0.2486 against 0.2510 m), from which its re-plan 2-b' is infeasible.
+0.02 every HOAP-3 plan ends at SNOPT's objective to 4 digits, at 0.05-1 2-b ends at a lower local
+optimum (0.2486 against 0.2510 m). Other robots' air kicks end elsewhere (G1: 0.84 against 1.15 m
+at 0.02, 1.12 m at 0.1): why SNOPT stays the default solver (docs/speed.md).
 
 A solve the SQP cannot finish (its line search stalls, or its QP is inconsistent even in elastic
 mode) is handed to SNOPT from the same start; the outcome's status says so.
