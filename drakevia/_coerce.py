@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import sys
 from collections.abc import Callable, Iterable
 from typing import Any
 
@@ -36,6 +37,9 @@ def number(name: str, value: Any, lo: float = -math.inf, hi: float = math.inf, *
         x = float(value.strip()) if isinstance(value, str) else float(value)
     except (ValueError, OverflowError):
         raise error(name, value, f"a number{' in ' + unit if unit else ''}") from None
+    if x != 0.0 and abs(x) < sys.float_info.min:  # subnormal: no unit makes 1e-320 a quantity
+        raise error(name, value, f"a number of at least {sys.float_info.min:.1e} in size, or 0 (a subnormal "
+                    "float carries a few bits of precision)")
     ok = (math.isfinite(x) and (x > lo if open_lo else x >= lo) and (x < hi if open_hi else x <= hi))
     if not ok:
         where = "" if (lo, hi) == (-math.inf, math.inf) else " in " + _interval(lo, hi, open_lo, open_hi)

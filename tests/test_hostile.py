@@ -101,6 +101,7 @@ def test_numeric_strings_are_numbers(tmp_path):
     ("sip: {max_rounds: 2.5}\n", ["sip.max_rounds", "2.5", "whole number"]),
     ("ball: {distance_m: [1]}\n", ["ball.distance_m", "[1]", "a number"]),
     ("tf_s: true\n", ["tf_s", "True", "a number"]),
+    ("ball: {radius_m: 1.0e-320}\n", ["ball.radius_m", "1e-320", "subnormal"]),
     ("solver: {options: {'Bogus option': 3}}\n", ["solver.options['Bogus option']", "3", "accepts"]),
     ("solver: {name: sqp, options: {'Bogus option': 3}}\n", ["solver.options['Bogus option']", "3", "SQP"]),
     ("- 1\n- 2\n", ["kick spec", "a list", "mapping"]),
@@ -717,3 +718,14 @@ def test_a_refused_path_in_a_deep_folder_shows_its_file_name(tmp_path, plan_file
     refused(run("plan", "--config", str(deep / "my_kick.yaml")), "config", "my_kick.yaml' is invalid", "an existing")
     refused(run("show", str(plan_file), "--html", str(deep / "1-a.json")), "--html", "1-a.json' is invalid")
     assert sorted(p.name for p in deep.iterdir()) == ["1-a.json"]
+
+
+# ------------------------------------------------------------------ class 24
+def test_a_plan_pointed_at_another_robot_is_refused_in_one_short_line(tmp_path, plan_file):
+    """A HOAP-3 plan whose robot_config names G1's was refused with all of G1's joints in the line."""
+    import drakevia.robots
+
+    g1 = Path(drakevia.robots.__file__).parent / "g1.yaml"
+    path = _tampered(plan_file, tmp_path, lambda d: d.__setitem__("robot_config", str(g1)))
+    line = refused(run("check", str(path)), "joint_names", "differ first at [0]")
+    assert len(line) < 400, line

@@ -189,8 +189,12 @@ class KickPlan:
             raise SchemaError("robot_config", Path(self.robot_config),
                               f"a loadable robot config ({exc})") from None
         if list(cfg.controlled_joints) != list(self.joint_names):
-            raise SchemaError("joint_names", self.joint_names, f"the controlled joints of {cfg.name}, "
-                              f"in order: {list(cfg.controlled_joints)}")
+            pairs = enumerate(zip(cfg.controlled_joints, self.joint_names))
+            shorter = min(len(cfg.controlled_joints), len(self.joint_names))
+            first = next((i for i, (a, b) in pairs if a != b), shorter)
+            joint = cfg.controlled_joints[first] if first < len(cfg.controlled_joints) else "no more joints"
+            raise SchemaError("joint_names", self.joint_names, f"the {len(cfg.controlled_joints)} controlled "
+                              f"joints of {cfg.name} in order (they differ first at [{first}]: {joint!r})")
         if self.support_frame != cfg.support_sole_frame:
             raise SchemaError("support_frame", self.support_frame, f"{cfg.support_sole_frame!r} ({cfg.name})")
         # simulate and show weld the held joints where the plan says: they must be the config's
