@@ -81,3 +81,15 @@ def test_the_sqp_options_are_checked_at_the_boundary():
     with pytest.raises(InputError, match="step_limit"):
         SolverSpec(name="sqp", options={"step_limit": -1.0})
     assert SolverSpec(name="sqp", options={"step_limit": 0.5}).options == {"step_limit": 0.5}
+
+
+def test_a_model_of_the_wrong_scale_is_rescaled_by_the_first_step():
+    """A first model of the right shape but 1e4 times too stiff crawls; rescaled after the first step
+    to the curvature that step met (Oren-Luenberger), it converges as a well-scaled one does."""
+    prog, _ = _hs071()
+    x0 = np.array([1.0, 5.0, 5.0, 1.0])
+    stiff = solve_sqp(NlpView(prog), x0, SqpState(hessian=1e4 * np.eye(4)))
+    rescaled = solve_sqp(NlpView(prog), x0, SqpState(hessian=1e4 * np.eye(4), rescale=True))
+    assert rescaled.success
+    np.testing.assert_allclose(rescaled.x, [1.0, 4.7429996, 3.8211499, 1.3794082], atol=1e-6)
+    assert rescaled.iterations < stiff.iterations

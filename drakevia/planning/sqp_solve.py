@@ -7,7 +7,9 @@ round, where SNOPT restarts its model and took 28, then 4-13 major iterations).
 
 The first model: for Eq. 10 (least total jerk) the cost's own Hessian; for Eq. 9 the total jerk's
 Hessian over the free variables as a metric of X, normalised to a mean diagonal of
-``EQ9_METRIC_SCALE``. Measured over Tables 1-2 (0.01 ... 1): with the identity, the air kicks'
+``EQ9_METRIC_SCALE`` and rescaled after the first step to the curvature it met (Oren-Luenberger:
+2-a then ends at SNOPT's 0.3239 m instead of 0.3224 m, iCub's ground kick at 2.385 m/s instead of
+2.314). Measured over Tables 1-2 (0.01 ... 1): with the identity, the air kicks'
 first rounds crawl away from the saddle 2 Vx Vz / g = 0 (2-a: 161 iterations); with the metric at
 0.02 every HOAP-3 plan ends at SNOPT's objective to 4 digits, at 0.05-1 2-b ends at a lower local
 optimum (0.2486 against 0.2510 m). Other robots' air kicks end elsewhere (G1: 0.84 against 1.15 m
@@ -68,7 +70,7 @@ def solve_with_sqp(program: ViaPointProgram, prog: Any, xv: Any, x_init: np.ndar
                    feasibility: float, fallback: bool = True) -> ProgramOutcome:
     """Solve ``prog`` (built by ``program``) from ``x_init`` (full X) with the SQP, else SNOPT."""
     if program.sqp_state is None:
-        program.sqp_state = SqpState(hessian=_first_hessian(program))
+        program.sqp_state = SqpState(hessian=_first_hessian(program), rescale=program.target_velocity is None)
     program.counts = {"constraint": 0, "gradient": 0}
     view = NlpView(prog, jacobians={k: f for k, f in program.fast_jacobians.items() if f is not None})
     options = dict(solver.options)

@@ -50,6 +50,7 @@ class SqpState:
     """What one solve hands to the next of the same variables: the Hessian model."""
 
     hessian: np.ndarray | None = None
+    rescale: bool = False  # the model is a shape only: scale it to the curvature seen by the first step
 
 
 @dataclass(frozen=True)
@@ -160,7 +161,13 @@ def solve_sqp(view: NlpView, x0: np.ndarray, state: SqpState | None = None, feas
             break
         assert p.g is not None and p.jac is not None and new.g is not None and new.jac is not None
         y = (new.g - new.jac.T @ qp.lam) - (p.g - p.jac.T @ qp.lam)  # the Lagrangian's gradient change
-        run.h = _positive(_bfgs(run.h, new.x - p.x, y))
+        step = new.x - p.x
+        if state is not None and state.rescale:  # Oren-Luenberger: the model's scale from the first step
+            state.rescale = False
+            shs, sy = float(step @ run.h @ step), float(step @ y)
+            if shs > 0.0 and sy > 0.0:
+                run.h = run.h * (sy / shs)
+        run.h = _positive(_bfgs(run.h, step, y))
         run.point = new
     if state is not None:
         state.hessian = run.h
