@@ -156,9 +156,9 @@ class _Dual:
         rows whose multipliers it makes negative (a dual-feasible start, as the method needs); the
         rows that start violates are then added as usual. Left cold when those rows are dependent."""
         n = len(a)
-        rows = _independent(self.f.j.T @ self.normals.T, list(dict.fromkeys(
-            [*self.order, *(self.me + h for h in hint if 0 <= h < self.mi and np.isfinite(self.floor[h]))])),
-            self.me)
+        wanted = list(dict.fromkeys(
+            [*self.order, *(self.me + h for h in hint if 0 <= h < self.mi and np.isfinite(self.floor[h]))]))
+        rows = _independent(self.f.j.T, self.normals, wanted, self.me)
         while True:
             if not rows or len(rows) > n:
                 return
@@ -261,14 +261,15 @@ def _result(d: np.ndarray | None, active: list[int], u: np.ndarray, me: int, mi:
     return QpResult(d, lam, mu, act, feasible, iterations)
 
 
-def _independent(m: np.ndarray, rows: list[int], me: int) -> list[int]:
-    """A linearly independent subset of ``rows`` (columns of m = L^-1 N), every equality kept (or
-    none: then the start stays cold): near twins of a row at neighbouring grid times are dropped."""
+def _independent(linv: np.ndarray, normals: np.ndarray, rows: list[int], me: int) -> list[int]:
+    """A linearly independent subset of ``rows`` (of L^-1 N, ``linv`` = L^-1, for these rows only),
+    every equality kept (or none: then the start stays cold): near twins of a row at neighbouring
+    grid times are dropped."""
     if not rows:
         return rows
     from scipy.linalg import qr
 
-    _, r, order = qr(m[:, rows], mode="economic", pivoting=True)
+    _, r, order = qr(linv @ normals[rows].T, mode="economic", pivoting=True)
     diag = np.abs(np.diag(r))
     keep = [rows[i] for i, size in zip(order, diag) if size > 1e-8 * max(float(diag[0]), 1e-300)]
     if sum(1 for i in keep if i < me) < sum(1 for i in rows if i < me):

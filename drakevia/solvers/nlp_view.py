@@ -52,11 +52,8 @@ class NlpView:
         self.generic = [_Generic(b.evaluator(), self._index(b), b.evaluator().lower_bound(),
                                  b.evaluator().upper_bound(), (jacobians or {}).get(i))
                         for i, b in enumerate(prog.generic_constraints())]
-        self.lower = np.concatenate([*lows, *(g.lower for g in self.generic)]) if (lows or self.generic) \
-            else np.zeros(0)
-        self.upper = np.concatenate([*highs, *(g.upper for g in self.generic)]) if (highs or self.generic) \
-            else np.zeros(0)
-        self.n_linear = len(self.linear)
+        self.lower = np.concatenate([*lows, *(g.lower for g in self.generic), np.zeros(0)])
+        self.upper = np.concatenate([*highs, *(g.upper for g in self.generic), np.zeros(0)])
         self._quadratic = [(b.evaluator(), self._index(b)) for b in prog.quadratic_costs()]
         self._linear_costs = [(b.evaluator(), self._index(b)) for b in prog.linear_costs()]
         self._generic_costs = [(b.evaluator(), self._index(b)) for b in prog.generic_costs()]

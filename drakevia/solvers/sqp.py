@@ -118,7 +118,7 @@ def _verdict(run: _Run, qp: Step, feasibility: float, optimality: float) -> str 
     """"optimal", "infeasible ..." or None (go on) at the run's point, given its QP step."""
     prob, p = run.prob, run.point
     viol = prob.violation(p.c)
-    raw = float((viol * prob.scale).max(initial=0.0))
+    raw = prob.raw_violation(p.c)
     multipliers = float(np.abs(qp.lam).max(initial=0.0))
     run.optimal = float(np.abs(run.h @ qp.d).max(initial=0.0)) / (1.0 + multipliers)
     tiny_step = float(np.abs(qp.d).max(initial=0.0)) <= 1e-12 * (1.0 + float(np.abs(p.x).max(initial=0.0)))
@@ -155,8 +155,7 @@ def solve_sqp(view: NlpView, x0: np.ndarray, state: SqpState | None = None, feas
         if new is None:
             # No decrease of the merit beyond rounding: at a feasible point whose stationarity is
             # within 100x the tolerance this is convergence at rounding level (SNOPT's info 41).
-            raw = float((prob.violation(p.c) * prob.scale).max(initial=0.0))
-            success = raw <= feasibility and run.optimal <= 100.0 * optimality
+            success = prob.raw_violation(p.c) <= feasibility and run.optimal <= 100.0 * optimality
             status = "optimal at rounding level" if success else "line search failed"
             break
         assert p.g is not None and p.jac is not None and new.g is not None and new.jac is not None
@@ -171,9 +170,8 @@ def solve_sqp(view: NlpView, x0: np.ndarray, state: SqpState | None = None, feas
         run.point = new
     if state is not None:
         state.hessian = run.h
-    viol = float((prob.violation(run.point.c) * prob.scale).max(initial=0.0))
     return SqpResult(run.point.x, success, status, iterations, prob.counts["values"], prob.counts["gradient"],
-                     viol, run.optimal)
+                     prob.raw_violation(run.point.c), run.optimal)
 
 
 def _merit(prob: Subproblem, p: Point, rho: np.ndarray) -> float:

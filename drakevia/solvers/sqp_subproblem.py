@@ -34,10 +34,9 @@ class Subproblem:
     def __init__(self, view: NlpView, x0: np.ndarray, feasibility: float) -> None:
         self.view = view
         self.counts = {"values": 0, "gradient": 0}
-        c, jac0 = view.constraints(x0, gradient=True)
-        assert jac0 is not None
-        jac = jac0
-        norms = np.abs(jac).max(axis=1) if jac.size else np.zeros(len(c))
+        c, jac = view.constraints(x0, gradient=True)
+        assert jac is not None
+        norms = np.abs(jac).max(axis=1, initial=0.0)
         # Rows are scaled down by their gradient's size, never up: a foot-height row at lift-off has
         # gradients of 1e-7 m per unit of X, and scaling it up turned its 1e-9 m into QP violations
         # of 1e-2 that no step could mend (the linearised rows then looked inconsistent).
@@ -61,6 +60,10 @@ class Subproblem:
         f, g = self.view.cost(x, gradient)
         self.counts["gradient" if gradient else "values"] += 1
         return Point(x, f, c / self.scale, g, None if jac is None else jac / self.scale[:, None])
+
+    def raw_violation(self, c: np.ndarray) -> float:
+        """The largest violation of scaled rows ``c``, in each row's own unit."""
+        return float((self.violation(c) * self.scale).max(initial=0.0))
 
     def violation(self, c: np.ndarray) -> np.ndarray:
         """Each scaled row's violation (>= 0)."""
@@ -88,24 +91,27 @@ class Subproblem:
                             -box, -box])
         if hint is None:  # a solve's first QP: the rows at their bounds at its start (the last active set)
             hint = np.flatnonzero(np.abs(b[:len(b) - 2 * n]) <= 1e-7)
-        found: QpResult | None = solve_qp(h, p.g, e_rows, e, c_rows, b, hint=[int(i) for i in hint])
+        res = solve_qp(h, p.g, e_rows, e, c_rows, b, hint=[int(i) for i in hint])
         residual = np.zeros(len(b) + len(e))  # linearised violation left by the step: c rows, then e rows
-        if found is None or found.d is None:
-            found, residual = _elastic(h, p.g, e_rows, e, c_rows, b)
-            if found is None:
+        if res.d is None:
+            elastic = _elastic(h, p.g, e_rows, e, c_rows, b)
+            if elastic is None:
                 return None
-        res = found
-        lam = np.zeros(len(c))
-        lam[self.eq] = res.eq_multipliers
-        n_lo, n_hi = int(self.has_lo.sum()), int(self.has_hi.sum())
-        lam[self.has_lo] += res.in_multipliers[:n_lo]
-        lam[self.has_hi] -= res.in_multipliers[n_lo:n_lo + n_hi]
+            res, residual = elastic
         assert res.d is not None
-        left = np.zeros(len(c))
-        left[self.eq] = residual[len(b):]
-        left[self.has_lo] += residual[:n_lo]
-        left[self.has_hi] += residual[n_lo:n_lo + n_hi]
+        lam = self._per_row(res.eq_multipliers, res.in_multipliers, -1.0)
+        left = self._per_row(residual[len(b):], residual, 1.0)
         return Step(res.d, lam, res.active, left, res.iterations)
+
+    def _per_row(self, eq: np.ndarray, one_sided: np.ndarray, upper_sign: float) -> np.ndarray:
+        """A quantity of the QP's rows (equalities; then the lower-bound, upper-bound, ... inequality
+        rows) on the program's rows, an upper-bound row's with ``upper_sign``."""
+        out = np.zeros(len(self.lower))
+        n_lo, n_hi = int(self.has_lo.sum()), int(self.has_hi.sum())
+        out[self.eq] = eq
+        out[self.has_lo] += one_sided[:n_lo]
+        out[self.has_hi] += upper_sign * one_sided[n_lo:n_lo + n_hi]
+        return out
 
 
 @dataclass(frozen=True)
@@ -121,10 +127,11 @@ class Step:
 
 
 def _elastic(h: np.ndarray, g: np.ndarray, e_rows: np.ndarray, e: np.ndarray, c_rows: np.ndarray,
-             b: np.ndarray) -> tuple[QpResult | None, np.ndarray]:
+             b: np.ndarray) -> tuple[QpResult, np.ndarray] | None:
     """The l1-elastic QP of inconsistent rows (SNOPT's elastic mode): every inequality row violated at
     d = 0 and every equality gets its own slack, penalised by M = 1e3 (1 + |g|) per unit (plus a small
-    quadratic term, for the dual method). Returns (the QP's answer in d, each row's slack left)."""
+    quadratic term, for the dual method). Returns (the QP's answer in d, each row's slack left), or None
+    when even these rows are inconsistent."""
     n, me = len(g), len(e)
     bad = np.flatnonzero(b > 0.0)
     k, extra = len(bad), len(bad) + 2 * me
@@ -139,7 +146,7 @@ def _elastic(h: np.ndarray, g: np.ndarray, e_rows: np.ndarray, e: np.ndarray, c_
     e2 = np.hstack([e_rows, np.zeros((me, k)), np.eye(me), -np.eye(me)])
     res = solve_qp(h2, np.concatenate([g, np.full(extra, weight)]), e2, e, c2, b2)
     if res.d is None:
-        return None, np.zeros(len(b) + me)
+        return None
     z = res.d
     left = np.zeros(len(b) + me)
     left[bad] = np.maximum(z[n:n + k], 0.0)
