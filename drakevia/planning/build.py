@@ -10,7 +10,7 @@ import numpy as np
 
 from drakevia.model.humanoid import zmp_from_wrench
 from drakevia.planning.constraints import GridValues
-from drakevia.planning.diagnosis import TRUSTED_SNOPT_INFO, solver_failure, solver_info
+from drakevia.planning.diagnosis import SNOPT_STATUS_SOLVERS, TRUSTED_SNOPT_INFO, solver_failure, solver_info
 from drakevia.planning.results import EQUALITY_TOLERANCE, SCHEMA_VERSION, KickPlan
 from drakevia.trajectory.parameterisation import ViaPointParameterisation
 
@@ -117,7 +117,7 @@ def _verdict(problem: Problem, result: SipResult, impact: dict[str, Any]) -> tup
     # Success: the solver converged (or ended at a point it could not improve, which is then
     # trusted only because it verifies; the note says so) AND every constraint verifies.
     cause, info = solver_failure(last.status, spec.solver.name), solver_info(last.status)
-    trusted = cause is None or (spec.solver.name in ("snopt", "sqp") and info in TRUSTED_SNOPT_INFO)
+    trusted = cause is None or (spec.solver.name in SNOPT_STATUS_SOLVERS and info in TRUSTED_SNOPT_INFO)
     if cause is not None and trusted and verified:
         notes.append(f"the solver ended with {last.status} (it {cause} at its own tolerance 1e-9); the point "
                      f"is trusted because every constraint verifies within sip.tolerance = {tol:g} on the "

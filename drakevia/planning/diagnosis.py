@@ -11,8 +11,8 @@ import numpy as np
 if TYPE_CHECKING:
     from drakevia.planning.constraints import GridConstraints
 
-__all__ = ["FAMILY_UNITS", "TRUSTED_SNOPT_INFO", "solver_failure", "solver_info", "violation_items",
-           "violation_spans"]
+__all__ = ["FAMILY_UNITS", "SNOPT_STATUS_SOLVERS", "TRUSTED_SNOPT_INFO", "solver_failure", "solver_info",
+           "violation_items", "violation_spans"]
 
 
 _SNOPT_INFO = {3: "could not reach the requested accuracy", 11: "found the linear constraints infeasible",
@@ -29,6 +29,8 @@ _RESULTS = {"kInfeasibleConstraints": "found no point meeting every constraint",
             "kDualInfeasible": "found the dual infeasible"}
 # SNOPT ends that leave a feasible, locally best point: trusted when every constraint verifies.
 TRUSTED_SNOPT_INFO = (3, 41)
+# The solvers whose status may carry SNOPT's info code (the SQP's, when SNOPT finished its solve).
+SNOPT_STATUS_SOLVERS = ("snopt", "sqp")
 
 
 def solver_info(status: str) -> int | None:
@@ -39,7 +41,7 @@ def solver_info(status: str) -> int | None:
 
 def solver_failure(status: str, solver: str = "snopt") -> str | None:
     """Why the solver did not converge, from its status text; None if it converged."""
-    info = solver_info(status) if solver in ("snopt", "sqp") else None  # the SQP's fallback is SNOPT
+    info = solver_info(status) if solver in SNOPT_STATUS_SOLVERS else None
     if status.startswith("kSolutionFound"):  # Drake maps SNOPT's info 3 (accuracy not reached) here too
         return _SNOPT_INFO[3] if info == 3 else None
     if info is not None and info in _SNOPT_INFO:
