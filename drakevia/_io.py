@@ -6,6 +6,7 @@ from __future__ import annotations
 import errno
 import os
 import re
+import signal
 import stat
 import tempfile
 from collections.abc import Callable, Iterable, Iterator
@@ -34,8 +35,10 @@ def atomic_write(path: str | Path, write: Callable[[IO[Any]], object], binary: b
         raise OSError(errno.EINVAL, "not a regular file (a device, FIFO or socket is never replaced)",
                       str(path))
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    tmp: str | None = None
     try:
+        with _sigint_deferred():  # Ctrl-C inside mkstemp left the temporary file behind, its name unknown
+            fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
         fh: IO[Any]
         with (os.fdopen(fd, "wb") if binary else os.fdopen(fd, "w", encoding="utf-8")) as fh:
             write(fh)
@@ -47,9 +50,25 @@ def atomic_write(path: str | Path, write: Callable[[IO[Any]], object], binary: b
         except OSError as exc:  # name the file asked for, not the temporary one (path is a folder, ...)
             raise OSError(exc.errno, exc.strerror, str(path)) from None
     except BaseException:
-        Path(tmp).unlink(missing_ok=True)
+        if tmp is not None:
+            Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+@contextmanager
+def _sigint_deferred() -> Iterator[None]:
+    """Hold SIGINT back during the block (where the OS allows it): a Ctrl-C pressed in it takes
+    effect as the block ends."""
+    block = getattr(signal, "pthread_sigmask", None)
+    if block is None:
+        yield
+        return
+    before = block(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        block(signal.SIG_SETMASK, before)
 
 
 def atomic_write_text(path: str | Path, text: str) -> Path:
