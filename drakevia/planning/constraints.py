@@ -290,13 +290,13 @@ class GridConstraints:
         """(K, r) signed distance outside [lb, ub] in each row's unit: > 0 violated, < 0 inside."""
         return np.maximum(self.lb - values, values - self.ub)
 
-    def verify(self, x: np.ndarray, t: np.ndarray, refine_steps: int = 6) -> Verification:
+    def verify(self, x: np.ndarray, t: np.ndarray) -> Verification:
         """Check every family between grid points, not just on them.
 
         Evaluates the rows on the grid ``t``, takes every local maximum of a
         nearly active row's slack, and refines it to the continuous-time
-        maximiser by successive parabolic steps (the bracket shrinks 4x per
-        step, so 6 steps locate it to about step / 8000). Joint limits use the
+        maximiser (``planning.refine``: two nested stencils, then a parabolic
+        step; three evaluations in all). Joint limits use the
         exact extrema of the polynomials. Returns the largest violation per
         family over the grid and the refined maxima.
         """
@@ -306,8 +306,7 @@ class GridConstraints:
         def slack_of(times: np.ndarray) -> np.ndarray:
             return self.slack(self.evaluate(x, times, gradient=False).values)
 
-        peak_t, cols, peak_s = refine_maxima(slack_of, t, self.slack(values), self.active_band, self.tf,
-                                             refine_steps)
+        peak_t, cols, peak_s = refine_maxima(slack_of, t, self.slack(values), self.active_band, self.tf)
         report = self.family_max(values)
         fam = np.array(self.row_family)
         for name in report:
