@@ -69,7 +69,7 @@ class ToyProgram:
         self.grids: list[np.ndarray] = []
 
     def solve(self, grid_t, joint_pairs, x_init, solver, margin=0.0, rows=None, joint_grid_t=None,
-              feasibility=1e-9) -> ProgramOutcome:
+              feasibility=1e-9, handback=0.0) -> ProgramOutcome:
         from scipy.optimize import linprog
 
         self.grids.append(np.array(grid_t))
@@ -108,6 +108,37 @@ def test_sip_loop_grid_margin_keeps_the_true_limit():
     dense = np.linspace(0.0, TF, 200_001)
     assert float((np.stack([np.cos(dense), np.sin(dense)], axis=1) @ result.x).max()) <= 1.0 + sip.tolerance
     assert 1.0 - sip.grid_margin - 1e-9 <= C @ result.x <= 1.0 + sip.tolerance
+
+
+def test_refined_maxima_reach_the_true_maxima():
+    """Every sampled local maximum of smooth rows (sums of sinusoids, peaks anywhere between samples,
+    one near each end) is refined to the true maximum, found independently by Newton's method on
+    the derivative: never above it (the value is a sample) and short of it by < 1e-10 of its scale,
+    with three evaluations in all."""
+    rng = np.random.default_rng(7)
+    amp, freq, phase = rng.uniform(0.5, 2, (3, 4)), rng.uniform(3, 25, (3, 4)), rng.uniform(0, 2 * np.pi, (3, 4))
+
+    def rows(tt: np.ndarray, d: int = 0) -> np.ndarray:
+        arg = tt[:, None, None] * freq[None] + phase[None] + d * np.pi / 2
+        return (amp[None] * freq[None] ** d * np.sin(arg)).sum(axis=2)  # (K, 3): d-th derivative
+
+    calls = []
+
+    def slack_of(tt: np.ndarray) -> np.ndarray:
+        calls.append(len(tt))
+        return rows(np.asarray(tt, float))
+
+    t = np.linspace(0.0, 1.5, 301)
+    slack = rows(t)
+    peak_t, cols, peak_s = refine_maxima(slack_of, t, slack, np.full(3, np.inf), 1.5)
+    assert len(calls) == 3 and len(peak_t) >= 10
+    for tk, col, sk in zip(peak_t, cols, peak_s):
+        ts = np.array([tk])
+        for _ in range(20):  # Newton on the derivative from the refined time
+            ts = ts - rows(ts, 1)[:, col] / rows(ts, 2)[:, col]
+        true = float(rows(ts)[0, col])
+        assert abs(ts[0] - tk) < 1e-3 and rows(ts, 2)[0, col] < 0  # the same maximum
+        assert true - 1e-10 * amp[col].sum() <= sk <= true + 1e-12
 
 
 def test_grid_jacobian_matches_finite_differences(model):

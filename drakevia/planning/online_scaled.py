@@ -119,12 +119,13 @@ class JerkScaledProgram(ViaPointProgram):
 
     def solve(self, grid_t: np.ndarray, joint_pairs: tuple[np.ndarray, np.ndarray], x_init: np.ndarray,
               solver: Any, margin: float = 0.0, rows: np.ndarray | None = None,
-              joint_grid_t: np.ndarray | None = None, feasibility: float = 1e-9) -> ProgramOutcome:
+              joint_grid_t: np.ndarray | None = None, feasibility: float = 1e-9,
+              handback: float = 0.0) -> ProgramOutcome:
         """``ViaPointProgram.solve`` from full X ``x_init``, in Y."""
         x = np.array(x_init, dtype=float)
         x[self.free] = self.to_y @ (x[self.free] - self.centre)
         return super().solve(grid_t, joint_pairs, x, solver, margin, rows=rows, joint_grid_t=joint_grid_t,
-                             feasibility=feasibility)
+                             feasibility=feasibility, handback=handback)
 
 
 def scaled_program(cons: Any, task: Any, x_ref: np.ndarray, free: np.ndarray,

@@ -222,11 +222,14 @@ class ViaPointProgram:
     # ------------------------------------------------------------------ solve
     def solve(self, grid_t: np.ndarray, joint_pairs: tuple[np.ndarray, np.ndarray], x_init: np.ndarray,
               solver: SolverSpec, margin: float = 0.0, rows: np.ndarray | None = None,
-              joint_grid_t: np.ndarray | None = None, feasibility: float = 1e-9) -> ProgramOutcome:
+              joint_grid_t: np.ndarray | None = None, feasibility: float = 1e-9,
+              handback: float = 0.0) -> ProgramOutcome:
         """Solve with the nonlinear families on ``grid_t`` (only the rows selected by the
         (K, r) mask ``rows``, default all), every joint limit on ``joint_grid_t``
         (default ``grid_t``) and single joints at the (time, joint) ``joint_pairs``
-        (see :class:`GridRequest`)."""
+        (see :class:`GridRequest`). A failed SQP solve whose rows are violated by at most
+        ``handback`` (each row's unit) is returned as it ended, not handed to SNOPT: the caller
+        re-solves such a point at a looser tolerance (``SipLoop``)."""
         from pydrake.solvers import MathematicalProgram
 
         req = GridRequest(np.asarray(grid_t, float), joint_pairs, rows, joint_grid_t, margin, feasibility)
@@ -238,14 +241,16 @@ class ViaPointProgram:
                           req.margin)
         self._add_grid(prog, xv, req, solver)
         self._add_impact(prog, xv)
-        return self._run_solver(prog, xv, x_init, solver, feasibility, tightened=req.margin > 0.0)
+        return self._run_solver(prog, xv, x_init, solver, feasibility, tightened=req.margin > 0.0,
+                                handback=handback)
 
     def _run_solver(self, prog: Any, xv: Any, x_init: np.ndarray, solver: SolverSpec,
-                    feasibility: float, tightened: bool = False) -> ProgramOutcome:
+                    feasibility: float, tightened: bool = False, handback: float = 0.0) -> ProgramOutcome:
         if solver.name == "sqp":
             from drakevia.planning.sqp_solve import solve_with_sqp
 
-            return solve_with_sqp(self, prog, xv, x_init, solver, feasibility, fallback=not tightened)
+            return solve_with_sqp(self, prog, xv, x_init, solver, feasibility, fallback=not tightened,
+                                  handback=handback)
         return self.run_engine(prog, xv, x_init, solver, feasibility)
 
     def run_engine(self, prog: Any, xv: Any, x_init: np.ndarray, solver: SolverSpec,

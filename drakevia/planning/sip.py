@@ -134,7 +134,8 @@ class SipLoop:
         can_thin = self.solver.name == "ipopt" and free is not None and len(self.grid) > 0
         if not (can_thin and self.thinning):
             out = self.prog.solve(self.grid, self.joint_pairs, x, self.solver, margin, rows=rows,
-                                  joint_grid_t=self.joint_grid, feasibility=feasibility)
+                                  joint_grid_t=self.joint_grid, feasibility=feasibility,
+                                  handback=self.sip.tolerance)
             if out.success or not can_thin:
                 return out
             outcomes.append(out)
@@ -143,7 +144,8 @@ class SipLoop:
         thin = independent_rows(self.cons, x, self.grid, free)
         return self.prog.solve(self.grid, self.joint_pairs, x, self.solver, margin,
                                rows=thin if rows is None else np.asarray(rows, bool) & thin,
-                               joint_grid_t=self.joint_grid, feasibility=feasibility)
+                               joint_grid_t=self.joint_grid, feasibility=feasibility,
+                               handback=self.sip.tolerance)
 
     def _grid_worst(self, x: np.ndarray) -> float:
         """The largest violation of the grid rows on the current grid (each family's unit)."""
@@ -204,7 +206,7 @@ class SipLoop:
 
     def run(self, x0: np.ndarray) -> SipResult:
         """Solve, verify in continuous time, refine the grid; until it holds or the budget ends."""
-        x, rounds, history = x0, 0, []
+        x, rounds, history, relaxed = x0, 0, [], False
         outcomes: list[ProgramOutcome] = []
         started = time.perf_counter()
         while True:
@@ -215,6 +217,8 @@ class SipLoop:
             # interior-point solver (Ipopt) roams and needs every row.
             rows = self._rows(x) if rounds and self.solver.active_set else None
             feas = 1e-9  # the solver's own tolerance, well inside the verified sip.tolerance
+            if relaxed:  # an earlier round's limits conflicted at rounding level: start where it ended
+                margin, feas = 0.0, 0.1 * self.sip.tolerance
             out = self._solve(x, margin, rows, feas, outcomes)
             if not out.success and margin > 0:
                 # The tightened limits can conflict where the true ones do not (a
@@ -226,6 +230,10 @@ class SipLoop:
                 # the verified tolerance: re-solve at a tenth of sip.tolerance so that it can converge.
                 outcomes.append(out)
                 out = self._solve(out.x, 0.0, rows, 0.1 * self.sip.tolerance, outcomes)
+                # the next rounds' rows are this round's and a few more: they conflict the same way
+                # (re-plan 2-b', SQP: rounds 3 and 4 each failed tightened and untightened, 80-120 ms
+                # a solve, before the looser solve converged in 8 ms)
+                relaxed = out.success
             outcomes.append(out)
             rounds += 1
             x = out.x
