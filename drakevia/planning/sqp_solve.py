@@ -16,10 +16,11 @@ optimum (0.2486 against 0.2510 m). Other robots' air kicks end elsewhere (G1: 0.
 at 0.02, 1.12 m at 0.1): why SNOPT stays the default solver (docs/speed.md).
 
 A solve the SQP cannot finish (its line search stalls, or its QP is inconsistent even in elastic
-mode) is handed to SNOPT from the same start; the outcome's status says so. Not when it ends with
-its rows violated by no more than the caller's ``handback`` (the SIP loop's tolerance): the rows then
-conflict at rounding level, the loop re-solves that point at a looser tolerance, and SNOPT from
-there ended infeasible too (re-plan 2-b': two fallbacks, 100 and 260 ms, both SNOPT info 13).
+mode) is handed to SNOPT from the same start; the outcome's status says so. Not when it proves the
+rows inconsistent with them violated by no more than the caller's ``handback`` (the SIP loop's
+tolerance): the rows then conflict at rounding level, the loop re-solves that point at a looser
+tolerance, and SNOPT from there ended infeasible too (re-plan 2-b': two fallbacks, 100 and 260 ms,
+both SNOPT info 13).
 """
 
 from __future__ import annotations
@@ -86,7 +87,8 @@ def solve_with_sqp(program: ViaPointProgram, prog: Any, xv: Any, x_init: np.ndar
     if res.success:
         return ProgramOutcome(program.full_x(res.x), True, f"kSolutionFound (SQP: {res.status})", elapsed,
                               res.iterations, res.evaluations, grads)
-    if not fallback or res.violation <= handback:
+    conflict = res.status.startswith("infeasible") and res.violation <= handback  # rounding-level conflict
+    if not fallback or conflict:
         word = "kInfeasibleConstraints" if res.status.startswith("infeasible") else (
             "kIterationLimit" if res.status == "iteration limit" else "kSolverSpecificError")
         return ProgramOutcome(program.full_x(res.x), False, f"{word} (SQP: {res.status})", elapsed,
