@@ -10,6 +10,7 @@ violation of each; then the medians over Tables 1 and 2; then plan time against
 the number of via-points m (the impact at the last via-point), and against the robot (the
 shipped robots' example kicks).
 Run: python bench/bench_speed.py [--runs 5] [--cases 1-a,1-a'] [--via 1,2,3] [--robots g1,talos,icub]
+[--this-solver sqp] [--prev-solver sqp] [--prev-python ...] [--prev-path ...]
 """
 
 from __future__ import annotations
@@ -95,15 +96,16 @@ def main() -> None:
                         help="checkout of the previous release put first on its PYTHONPATH (where the venv's "
                              "site-packages also see this checkout's editable install)")
     parser.add_argument("--this-solver", default=None, choices=("snopt", "sqp", "ipopt"),
-                        help="the solver of this checkout's plans (default: the spec's, SNOPT); the previous "
-                             "release keeps its own")
+                        help="the solver of this checkout's plans (default: the spec's, SNOPT)")
+    parser.add_argument("--prev-solver", default=None, choices=("snopt", "sqp", "ipopt"),
+                        help="the solver of the previous release's plans (default: its spec's; sqp needs 0.4.0+)")
     args = parser.parse_args()
     sys.path.insert(0, str(HERE.parent))
     from drakevia.planning.experiments import experiment_names, is_replan, replan_case
 
     workers = [Worker("this", sys.executable, str(HERE.parent), args.this_solver)]
     if Path(args.prev_python).exists():
-        workers.append(Worker("prev", args.prev_python, args.prev_path))
+        workers.append(Worker("prev", args.prev_python, args.prev_path, args.prev_solver))
     for w in workers:
         print(f"# {w.label}: {w.ask('where')['drakevia']}")
     names = args.cases.split(",") if args.cases else experiment_names()
