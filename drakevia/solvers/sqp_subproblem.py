@@ -94,7 +94,7 @@ class Subproblem:
         res = solve_qp(h, p.g, e_rows, e, c_rows, b, hint=[int(i) for i in hint])
         residual = np.zeros(len(b) + len(e))  # linearised violation left by the step: c rows, then e rows
         if res.d is None:
-            elastic = _elastic(h, p.g, e_rows, e, c_rows, b)
+            elastic = _elastic(h, p.g, e_rows, e, c_rows, b, hint)
             if elastic is None:
                 return None
             res, residual = elastic
@@ -127,11 +127,12 @@ class Step:
 
 
 def _elastic(h: np.ndarray, g: np.ndarray, e_rows: np.ndarray, e: np.ndarray, c_rows: np.ndarray,
-             b: np.ndarray) -> tuple[QpResult, np.ndarray] | None:
+             b: np.ndarray, hint: np.ndarray | None = None) -> tuple[QpResult, np.ndarray] | None:
     """The l1-elastic QP of inconsistent rows (SNOPT's elastic mode): every inequality row violated at
     d = 0 and every equality gets its own slack, penalised by M = 1e3 (1 + |g|) per unit (plus a small
-    quadratic term, for the dual method). Returns (the QP's answer in d, each row's slack left), or None
-    when even these rows are inconsistent."""
+    quadratic term, for the dual method). Warm-started from ``hint`` (the last QP's active rows: cold,
+    re-plan 2-b's elastic QPs took 107-135 iterations, 10-15 ms each). Returns (the QP's answer in d,
+    each row's slack left), or None when even these rows are inconsistent."""
     n, me = len(g), len(e)
     bad = np.flatnonzero(b > 0.0)
     k, extra = len(bad), len(bad) + 2 * me
@@ -144,7 +145,8 @@ def _elastic(h: np.ndarray, g: np.ndarray, e_rows: np.ndarray, e: np.ndarray, c_
     c2 = np.vstack([np.hstack([c_rows, c_slack]), np.hstack([np.zeros((extra, n)), np.eye(extra)])])
     b2 = np.concatenate([b, np.zeros(extra)])
     e2 = np.hstack([e_rows, np.zeros((me, k)), np.eye(me), -np.eye(me)])
-    res = solve_qp(h2, np.concatenate([g, np.full(extra, weight)]), e2, e, c2, b2)
+    res = solve_qp(h2, np.concatenate([g, np.full(extra, weight)]), e2, e, c2, b2,
+                   hint=() if hint is None else [int(i) for i in hint if i < len(b)])
     if res.d is None:
         return None
     z = res.d
