@@ -22,6 +22,7 @@ import numpy as np
 from drakevia._interrupt import solver_call
 from drakevia.model.eigen import eigen
 from drakevia.planning.constraints import GridConstraints
+from drakevia.planning.impact_rows import ImpactRows, linear_map
 from drakevia.planning.kinematics_memo import KinematicsMemo
 from drakevia.planning.outcome import ProgramOutcome
 from drakevia.planning.solver_setup import major_iterations, openmp_threads, solver_settings
@@ -87,6 +88,8 @@ class ViaPointProgram:
         self.jerk_quadratic = jerk_quadratic
         self.counts = {"constraint": 0, "gradient": 0}
         self.fast_jacobians: dict[int, Any] = {}  # generic-constraint index -> float (values, Jacobian)
+        self.fast_costs: dict[int, Any] = {}  # generic-cost index -> float (value, gradient)
+        self._floats: ImpactRows | None = None
         self.sqp_state: Any = None  # drakevia's SQP: its quasi-Newton model, carried from solve to solve
 
     # ---------------------------------------------------------------- helpers
@@ -184,35 +187,51 @@ class ViaPointProgram:
         function = self._grid_function(np.asarray(req.grid_t, float), rows, scale)
         # drakevia's SQP reads the grid rows' float Jacobian directly (planning.sqp_solve)
         index = len(prog.generic_constraints())
-        self.fast_jacobians = {index: getattr(function, "values_and_jacobian", None)}
+        self.fast_jacobians[index] = getattr(function, "values_and_jacobian", None)
         prog.AddConstraint(function,
                            np.tile((cons.lb + row_margin) / scale, k)[keep],
                            np.tile((cons.ub - row_margin) / scale, k)[keep], xv,
                            description="grid: torque, ZMP, force, height, clearance")
 
+    def _impact_rows(self) -> ImpactRows:
+        """The impact rows in floats (``planning.impact_rows``), built once per program."""
+        if self._floats is None:
+            self._floats = ImpactRows(self.cons.model, self.task, self.impact_state,
+                                      linear_map(self.impact_state, self.n_free))
+        return self._floats
+
     def _add_impact(self, prog: Any, xv: Any) -> None:
-        """The impact equalities and the cost: Eq. 9's objective, or Eq. 10's target and total jerk."""
+        """The impact equalities and the cost: Eq. 9's objective, or Eq. 10's target and total jerk.
+        Each row also goes to ``fast_jacobians`` (the cost to ``fast_costs``) in floats, for the SQP."""
         # KickTask reads only frame_pose and frame_velocity of its model, which the memo
         # provides with the model's signatures and answers; it stands in for the model.
         model, task = cast("HumanoidModel", KinematicsMemo(self.cons.model)), self.task
+        rows = self._impact_rows  # built at the first call: SNOPT and Ipopt never make one
+
+        def add(fn: Callable[[Any], Any], fast: Any, lo: np.ndarray, hi: np.ndarray, description: str
+                ) -> None:
+            self.fast_jacobians[len(prog.generic_constraints())] = fast
+            prog.AddConstraint(fn, lo, hi, xv, description=description)
+
         if self.target_velocity is None:
             size = 6 + len(task.fixed_velocity_axes)
-            prog.AddConstraint(lambda z: task.residual(model, *self.impact_state(z)),
-                               np.zeros(size), np.zeros(size), xv, description="impact pose and velocity")
+            add(lambda z: task.residual(model, *self.impact_state(z)), lambda z: rows().residual(z),
+                np.zeros(size), np.zeros(size), "impact pose and velocity")
             axes = list(task.forward_axes)
-            prog.AddConstraint(lambda z: model.frame_velocity(task.toe_frame, *self.impact_state(z))[1][axes],
-                               np.zeros(len(axes)), np.full(len(axes), np.inf), xv,
-                               description="kick forward (and up)")
+            add(lambda z: model.frame_velocity(task.toe_frame, *self.impact_state(z))[1][axes],
+                lambda z: rows().velocity(z, axes), np.zeros(len(axes)), np.full(len(axes), np.inf),
+                "kick forward (and up)")
+            if task.ball_objective is None:  # the ball-speed objective has no float path
+                self.fast_costs[len(prog.generic_costs())] = lambda z: rows().cost(z)
             prog.AddCost(lambda z: task.cost(model, *self.impact_state(z)), xv,
                          description="impact objective")
             return
         target = self.target_velocity
         if (self.free & self.cons.param.impact_angle_mask()).any():  # angles free: the toe pose must hold
-            prog.AddConstraint(lambda z: task.residual(model, *self.impact_state(z))[:6],
-                               np.zeros(6), np.zeros(6), xv, description="impact pose")
-        prog.AddConstraint(
-            lambda z: model.frame_velocity(task.toe_frame, *self.impact_state(z))[1] - target,
-            np.zeros(3), np.zeros(3), xv, description="impact velocity")
+            add(lambda z: task.residual(model, *self.impact_state(z))[:6], lambda z: rows().pose(z),
+                np.zeros(6), np.zeros(6), "impact pose")
+        add(lambda z: model.frame_velocity(task.toe_frame, *self.impact_state(z))[1] - target,
+            lambda z: rows().velocity(z, minus=target), np.zeros(3), np.zeros(3), "impact velocity")
         assert self.jerk_quadratic is not None
         hess, lin = self.jerk_quadratic
         h = hess[np.ix_(self.free, self.free)]
@@ -235,6 +254,7 @@ class ViaPointProgram:
         req = GridRequest(np.asarray(grid_t, float), joint_pairs, rows, joint_grid_t, margin, feasibility)
         prog = MathematicalProgram()
         xv = prog.NewContinuousVariables(self.n_free, "X")
+        self.fast_jacobians, self.fast_costs = {}, {}  # filled by the builders for this program
         self._add_joint_limits(prog, xv, req)
         add_velocity_rows(prog, xv, self.cons, self.free, self.x_ref,  # with limits.joint_velocity
                           req.grid_t if req.joint_grid_t is None else req.joint_grid_t, req.joint_pairs,

@@ -46,6 +46,7 @@ class ViaPointProgram(Protocol):
     sqp_state: Any
     counts: dict[str, int]
     fast_jacobians: dict[int, Any]
+    fast_costs: dict[int, Any]
 
     def full_x(self, x_free: np.ndarray) -> np.ndarray: ...
 
@@ -76,7 +77,8 @@ def solve_with_sqp(program: ViaPointProgram, prog: Any, xv: Any, x_init: np.ndar
     if program.sqp_state is None:
         program.sqp_state = SqpState(hessian=_first_hessian(program), rescale=program.target_velocity is None)
     program.counts = {"constraint": 0, "gradient": 0}
-    view = NlpView(prog, jacobians={k: f for k, f in program.fast_jacobians.items() if f is not None})
+    view = NlpView(prog, jacobians={k: f for k, f in program.fast_jacobians.items() if f is not None},
+                   cost_gradients=program.fast_costs)
     options = dict(solver.options)
     start = time.perf_counter()
     res = solve_sqp(view, np.asarray(x_init, float)[program.free], program.sqp_state, feasibility=feasibility,

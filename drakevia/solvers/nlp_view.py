@@ -8,7 +8,8 @@ Jacobian comes from its AutoDiffXd evaluation seeded with the identity, so every
 function is called exactly as Drake's own solvers would call it.
 
 A generic binding may carry a fast path: ``NlpView(prog, jacobians={binding_index: f})``
-with ``f(x) -> (values, jacobian)`` in floats, used instead of the AutoDiffXd call.
+with ``f(x) -> (values, jacobian)`` in floats, used instead of the AutoDiffXd call; a generic
+cost likewise (``cost_gradients={cost_index: f}``, ``f(x) -> (value, gradient)``).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ import numpy as np
 __all__ = ["NlpView"]
 
 Jacobian = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
+Gradient = Callable[[np.ndarray], tuple[float, np.ndarray]]
 
 
 @dataclass
@@ -36,7 +38,8 @@ class _Generic:
 class NlpView:
     """The program's rows as ``lower <= c(x) <= upper``: linear rows first, then the generic ones."""
 
-    def __init__(self, prog: Any, jacobians: dict[int, Jacobian] | None = None) -> None:
+    def __init__(self, prog: Any, jacobians: dict[int, Jacobian] | None = None,
+                 cost_gradients: dict[int, Gradient] | None = None) -> None:
         self.n = int(prog.num_vars())
         self._prog = prog
         rows, lows, highs = [], [], []
@@ -56,7 +59,8 @@ class NlpView:
         self.upper = np.concatenate([*highs, *(g.upper for g in self.generic), np.zeros(0)])
         self._quadratic = [(b.evaluator(), self._index(b)) for b in prog.quadratic_costs()]
         self._linear_costs = [(b.evaluator(), self._index(b)) for b in prog.linear_costs()]
-        self._generic_costs = [(b.evaluator(), self._index(b)) for b in prog.generic_costs()]
+        self._generic_costs = [(b.evaluator(), self._index(b), (cost_gradients or {}).get(i))
+                               for i, b in enumerate(prog.generic_costs())]
         unsupported = sum(len(getattr(prog, name)()) for name in (
             "lorentz_cone_constraints", "rotated_lorentz_cone_constraints",
             "positive_semidefinite_constraints", "linear_complementarity_constraints",
@@ -82,7 +86,12 @@ class NlpView:
             total += float(ev.a() @ x[idx]) + float(ev.b())
             if grad is not None:
                 grad[idx] += ev.a()
-        for ev, idx in self._generic_costs:
+        for ev, idx, fast in self._generic_costs:
+            if grad is not None and fast is not None:
+                value_f, grad_f = fast(x[idx])
+                total += float(value_f)
+                grad[idx] += grad_f
+                continue
             value, jac = _call(ev, x[idx], gradient)
             total += float(value[0])
             if grad is not None and jac is not None:

@@ -1,0 +1,109 @@
+"""The toe's pose and velocity on the kinematic tree, and the impact rows in floats, against Drake.
+
+``model.frame_kinematics`` computes a frame's pose, velocity and first derivatives from the
+tree's joint axes; ``planning.impact_rows`` builds the impact rows on them for drakevia's SQP.
+Both are held against Drake's own kinematics (values), against central finite differences of
+Drake's kinematics (derivatives), and against the AutoDiffXd rows SNOPT is given (rows and
+Jacobians), for ground and air kicks and for a re-plan's rows.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from drakevia.model.batch_dynamics import BatchDynamics
+from drakevia.model.frame_kinematics import frame_motion, frame_on_tree
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_the_toe_motion_matches_drake_and_finite_differences(model, seed):
+    rng = np.random.default_rng(seed)
+    tree = BatchDynamics.of(model).tree
+    frame = model.config.kicking_toe_frame
+    q, v = rng.uniform(-0.6, 0.6, model.n), rng.uniform(-3.0, 3.0, model.n)
+    m = frame_motion(tree, *frame_on_tree(tree, frame), q, v)
+    p, rot = model.frame_pose(frame, q)
+    w, vel = model.frame_velocity(frame, q, v)
+    np.testing.assert_allclose(m.position_m, p, atol=1e-14)
+    np.testing.assert_allclose(m.rotation, rot, atol=1e-14)
+    np.testing.assert_allclose(m.angular_rad_s, w, atol=1e-13)
+    np.testing.assert_allclose(m.velocity_m_s, vel, atol=1e-13)
+    h, eye = 1e-6, np.eye(model.n)
+
+    def diff(f, wrt_v: bool) -> np.ndarray:
+        cols = [(f(q, v + h * e) - f(q, v - h * e)) if wrt_v else (f(q + h * e, v) - f(q - h * e, v))
+                for e in eye]
+        return np.moveaxis(np.array(cols) / (2 * h), 0, -1)
+
+    pose = lambda qq, vv: model.frame_pose(frame, qq)  # noqa: E731
+    velocity = lambda qq, vv: model.frame_velocity(frame, qq, vv)  # noqa: E731
+    np.testing.assert_allclose(m.d_position, diff(lambda a, b: pose(a, b)[0], False), atol=1e-8)
+    np.testing.assert_allclose(m.d_rotation, diff(lambda a, b: pose(a, b)[1], False), atol=1e-8)
+    np.testing.assert_allclose(m.d_angular_q, diff(lambda a, b: velocity(a, b)[0], False), atol=1e-8)
+    np.testing.assert_allclose(m.d_angular_v, diff(lambda a, b: velocity(a, b)[0], True), atol=1e-8)
+    np.testing.assert_allclose(m.d_velocity_q, diff(lambda a, b: velocity(a, b)[1], False), atol=1e-8)
+    np.testing.assert_allclose(m.d_velocity_v, diff(lambda a, b: velocity(a, b)[1], True), atol=1e-8)
+
+
+def _program(model, name: str, replan: bool):
+    """The via-point program of ``name`` (a re-plan's when ``replan``) built once, at a point off its
+    optimum, with its float and AutoDiffXd impact rows."""
+    from pydrake.solvers import MathematicalProgram
+
+    from drakevia.planning.experiments import experiment_spec
+    from drakevia.planning.pipeline import plan, prepare_problem
+    from drakevia.planning.program import ViaPointProgram
+
+    spec = experiment_spec(name)
+    problem = prepare_problem(spec, model)
+    x = plan(spec, model).x()
+    free = problem.param.replan_mask(False) if replan else np.ones(problem.param.n_x, bool)
+    target = np.array([1.0, 0.05, 0.3]) if replan else None
+    program = ViaPointProgram(problem.cons, problem.task, x, free, target_velocity_m_s=target)
+    prog = MathematicalProgram()
+    xv = prog.NewContinuousVariables(program.n_free, "X")
+    program._add_impact(prog, xv)
+    rng = np.random.default_rng(1)
+    z = x[free] + rng.normal(scale=0.05, size=program.n_free)
+    return program, prog, z
+
+
+@pytest.mark.parametrize(("name", "replan"), [("1-a", False), ("2-a", False), ("2-a", True)])
+def test_the_float_impact_rows_are_the_autodiff_rows(model, name, replan):
+    from drakevia.solvers.nlp_view import _call
+
+    program, prog, z = _program(model, name, replan)
+    bindings = prog.generic_constraints()
+    assert set(program.fast_jacobians) == set(range(len(bindings)))  # every impact row has its float path
+    for index, binding in enumerate(bindings):
+        value, jac = program.fast_jacobians[index](z)
+        ad_value, ad_jac = _call(binding.evaluator(), z, True)
+        np.testing.assert_allclose(value, ad_value, atol=1e-12, err_msg=binding.evaluator().get_description())
+        np.testing.assert_allclose(jac, ad_jac, atol=1e-10, err_msg=binding.evaluator().get_description())
+    for index, binding in enumerate(prog.generic_costs()):
+        value, grad = program.fast_costs[index](z)
+        ad_value, ad_grad = _call(binding.evaluator(), z, True)
+        assert abs(value - ad_value[0]) <= 1e-12
+        np.testing.assert_allclose(grad, ad_grad[0], atol=1e-10)
+    assert replan or len(program.fast_costs) == 1
+
+
+def test_the_ball_speed_objective_keeps_its_autodiff_cost(model):
+    """No float path for the ball's launch: its cost stays on AutoDiffXd (the rows still have theirs)."""
+    from pydrake.solvers import MathematicalProgram
+
+    from drakevia.planning.experiments import experiment_spec
+    from drakevia.planning.pipeline import prepare_problem
+    from drakevia.planning.program import ViaPointProgram
+
+    spec = experiment_spec("2-a")
+    spec = spec.replace(impact=dataclasses.replace(spec.impact, objective="ball_speed"))
+    problem = prepare_problem(spec, model)
+    x0 = np.zeros(problem.param.n_x)
+    program = ViaPointProgram(problem.cons, problem.task, x0, np.ones(problem.param.n_x, bool))
+    prog = MathematicalProgram()
+    program._add_impact(prog, prog.NewContinuousVariables(program.n_free, "X"))
+    assert program.fast_costs == {} and len(program.fast_jacobians) == 2
