@@ -50,7 +50,7 @@ def test_the_toe_motion_matches_drake_and_finite_differences(model, seed):
 
 def _program(model, name: str, replan: bool):
     """The via-point program of ``name`` (a re-plan's when ``replan``) built once, at a point off its
-    optimum, with its float and AutoDiffXd impact rows."""
+    optimum."""
     from pydrake.solvers import MathematicalProgram
 
     from drakevia.planning.experiments import experiment_spec
@@ -71,24 +71,40 @@ def _program(model, name: str, replan: bool):
     return program, prog, z
 
 
-@pytest.mark.parametrize(("name", "replan"), [("1-a", False), ("2-a", False), ("2-a", True)])
-def test_the_float_impact_rows_are_the_autodiff_rows(model, name, replan):
-    from drakevia.solvers.nlp_view import _call
+def _drake(fn, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A row function of (q, qdot) evaluated on Drake's AutoDiffXd plant: its values and d/dz."""
+    from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
 
+    out = np.atleast_1d(fn(InitializeAutoDiff(z).ravel()))
+    return np.asarray(ExtractValue(out), float).ravel(), np.asarray(ExtractGradient(out), float)
+
+
+@pytest.mark.parametrize(("name", "replan"), [("1-a", False), ("2-a", False), ("2-a", True)])
+def test_the_float_impact_rows_are_drakes_autodiff_rows(model, name, replan):
     program, prog, z = _program(model, name, replan)
-    bindings = prog.generic_constraints()
-    assert set(program.fast_jacobians) == set(range(len(bindings)))  # every impact row has its float path
-    for index, binding in enumerate(bindings):
+    task, rows = program.task, program._impact_rows()
+    state = program.impact_state  # z (float or AutoDiffXd) -> (q, qdot) at the impact
+    velocity = lambda y: model.frame_velocity(task.toe_frame, *state(y))[1]  # noqa: E731
+    expected = {"residual": (rows.residual, lambda y: task.residual(model, *state(y))),
+                "pose": (rows.pose, lambda y: task.residual(model, *state(y))[:6]),
+                "velocity": (rows.velocity, velocity),
+                "cost": (lambda y: tuple(np.atleast_1d(a) for a in rows.cost(y)),
+                         lambda y: task.cost(model, *state(y)))}
+    for label, (fast, drake) in expected.items():
+        value, jac = fast(z)
+        ad_value, ad_jac = _drake(drake, z)
+        np.testing.assert_allclose(value, ad_value, atol=1e-12, err_msg=label)
+        np.testing.assert_allclose(np.atleast_2d(jac), ad_jac, atol=1e-10, err_msg=label)
+    # every impact row and the cost hand the SQP its float path, and the AutoDiffXd solvers the same rows
+    assert set(program.fast_jacobians) == set(range(len(prog.generic_constraints())))
+    assert len(program.fast_costs) == len(prog.generic_costs())
+    for index, binding in enumerate(prog.generic_constraints()):
         value, jac = program.fast_jacobians[index](z)
+        from drakevia.solvers.nlp_view import _call
+
         ad_value, ad_jac = _call(binding.evaluator(), z, True)
-        np.testing.assert_allclose(value, ad_value, atol=1e-12, err_msg=binding.evaluator().get_description())
-        np.testing.assert_allclose(jac, ad_jac, atol=1e-10, err_msg=binding.evaluator().get_description())
-    for index, binding in enumerate(prog.generic_costs()):
-        value, grad = program.fast_costs[index](z)
-        ad_value, ad_grad = _call(binding.evaluator(), z, True)
-        assert abs(value - ad_value[0]) <= 1e-12
-        np.testing.assert_allclose(grad, ad_grad[0], atol=1e-10)
-    assert replan or len(program.fast_costs) == 1
+        np.testing.assert_allclose(value, ad_value, atol=1e-12)
+        np.testing.assert_allclose(jac, ad_jac, atol=1e-12)
 
 
 def test_the_ball_speed_objective_keeps_its_autodiff_cost(model):

@@ -6,9 +6,9 @@ Through Drake they are AutoDiffXd evaluations of the plant: ~0.6 ms per row and 
 marshalling (three of them at every SQP point: 0.07-0.10 s of a 0.5 s plan). Here one pass of
 ``model.frame_kinematics`` gives the toe's pose, velocity and their first derivatives in floats, and
 each row is a few products on them; ``planning.program`` hands them to the SQP as float Jacobians
-(SNOPT and Ipopt keep the AutoDiffXd rows: their results do not change). The ball-speed objective
-(``impact.objective: ball_speed``) has no float path and stays on AutoDiffXd. The tests hold every
-row and Jacobian against the AutoDiffXd ones.
+and to SNOPT and Ipopt as AutoDiffXd built from them. The ball-speed objective
+(``impact.objective: ball_speed``) has no float path and stays on Drake's AutoDiffXd plant. The
+tests hold every row and Jacobian against Drake's AutoDiffXd ones.
 """
 
 from __future__ import annotations

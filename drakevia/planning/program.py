@@ -202,16 +202,20 @@ class ViaPointProgram:
 
     def _add_impact(self, prog: Any, xv: Any) -> None:
         """The impact equalities and the cost: Eq. 9's objective, or Eq. 10's target and total jerk.
-        Each row also goes to ``fast_jacobians`` (the cost to ``fast_costs``) in floats, for the SQP."""
+
+        Every row is computed in floats with its exact Jacobian (``planning.impact_rows``): the SQP
+        reads them as such (``fast_jacobians``, ``fast_costs``), SNOPT and Ipopt as AutoDiffXd built
+        from them (``_through``); only the ball-speed objective stays on Drake's AutoDiffXd plant.
+        """
         # KickTask reads only frame_pose and frame_velocity of its model, which the memo
-        # provides with the model's signatures and answers; it stands in for the model.
+        # provides with the model's signatures and answers; it stands in for the model (floats).
         model, task = cast("HumanoidModel", KinematicsMemo(self.cons.model)), self.task
-        rows = self._impact_rows  # built at the first call: SNOPT and Ipopt never make one
+        rows = self._impact_rows
 
         def add(fn: Callable[[Any], Any], fast: Any, lo: np.ndarray, hi: np.ndarray, description: str
                 ) -> None:
             self.fast_jacobians[len(prog.generic_constraints())] = fast
-            prog.AddConstraint(fn, lo, hi, xv, description=description)
+            prog.AddConstraint(lambda z: _through(fn, fast, z), lo, hi, xv, description=description)
 
         if self.target_velocity is None:
             size = 6 + len(task.fixed_velocity_axes)
@@ -221,10 +225,7 @@ class ViaPointProgram:
             add(lambda z: model.frame_velocity(task.toe_frame, *self.impact_state(z))[1][axes],
                 lambda z: rows().velocity(z, axes), np.zeros(len(axes)), np.full(len(axes), np.inf),
                 "kick forward (and up)")
-            if task.ball_objective is None:  # the ball-speed objective has no float path
-                self.fast_costs[len(prog.generic_costs())] = lambda z: rows().cost(z)
-            prog.AddCost(lambda z: task.cost(model, *self.impact_state(z)), xv,
-                         description="impact objective")
+            self._add_objective(prog, xv, model)
             return
         target = self.target_velocity
         if (self.free & self.cons.param.impact_angle_mask()).any():  # angles free: the toe pose must hold
@@ -237,6 +238,22 @@ class ViaPointProgram:
         h = hess[np.ix_(self.free, self.free)]
         g = hess[np.ix_(self.free, ~self.free)] @ self.x_ref[~self.free] + lin[self.free]
         prog.AddQuadraticCost(h, g, xv).evaluator().set_description("total jerk")
+
+    def _add_objective(self, prog: Any, xv: Any, model: Any) -> None:
+        """Eq. 9's cost: minus the objective (the toe's, or the ball's launch: no float path)."""
+        task = self.task
+
+        def plain(z: Any) -> Any:
+            return task.cost(model, *self.impact_state(z))
+
+        if task.ball_objective is not None:
+            prog.AddCost(plain, xv, description="impact objective")
+            return
+        def fast(z: np.ndarray) -> tuple[float, np.ndarray]:
+            return self._impact_rows().cost(z)
+
+        self.fast_costs[len(prog.generic_costs())] = fast
+        prog.AddCost(lambda z: _through(plain, fast, z, scalar=True), xv, description="impact objective")
 
     # ------------------------------------------------------------------ solve
     def solve(self, grid_t: np.ndarray, joint_pairs: tuple[np.ndarray, np.ndarray], x_init: np.ndarray,
@@ -310,3 +327,18 @@ class ViaPointProgram:
         return ProgramOutcome(self.full_x(result.GetSolution(xv)), converged,
                               f"{result.get_solution_result().name} (info {code})",
                               elapsed, iterations, self.counts["constraint"], self.counts["gradient"])
+
+
+def _through(fn: Callable[[Any], Any], fast: Callable[[np.ndarray], tuple[Any, np.ndarray]], z: Any,
+             scalar: bool = False) -> Any:
+    """``fn(z)`` for floats; for AutoDiffXd ``z`` the float rows and Jacobian of ``fast`` chained with z's
+    derivatives (as the grid rows do), instead of the AutoDiffXd plant (``planning.impact_rows``); a
+    ``scalar`` (a cost) as one AutoDiffXd, as Drake takes it."""
+    if np.asarray(z).dtype != object:
+        return fn(z)
+    from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
+
+    values, jac = fast(ExtractValue(z).ravel())
+    values, jac = np.atleast_1d(np.asarray(values, float)), np.atleast_2d(np.asarray(jac, float))
+    out = InitializeAutoDiff(eigen(values), eigen(jac @ ExtractGradient(z))).ravel()
+    return out[0] if scalar else out
