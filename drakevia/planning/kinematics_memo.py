@@ -25,10 +25,12 @@ def array_key(values: np.ndarray) -> bytes:
 class KinematicsMemo:
     """The model's ``frame_pose`` / ``frame_velocity`` remembered for the last few arguments.
 
-    SNOPT evaluates the impact residual, the forward-kick constraint and the cost at
-    the same point, and each asks Drake (in AutoDiffXd) for the toe's pose or velocity:
-    five AutoDiff kinematics calls per iterate become two. The key holds the values
-    and the derivatives of (q, v), so a hit returns exactly what the model would.
+    A solver evaluates the impact residual, the forward-kick constraint and the cost at
+    the same point, and each asks Drake for the toe's pose or velocity: five kinematics
+    calls per point become two. Since the impact rows' derivatives come from their float
+    path (``planning.impact_rows``), these calls are the float ones (values only) and the
+    ball-speed objective's AutoDiffXd ones. The key holds the values and the derivatives
+    of (q, v), so a hit returns exactly what the model would.
     """
 
     def __init__(self, model: HumanoidModel, size: int = 8) -> None:
