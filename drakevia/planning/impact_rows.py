@@ -14,11 +14,12 @@ tests hold every row and Jacobian against Drake's AutoDiffXd ones.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from drakevia.model.batch_dynamics import BatchDynamics
+from drakevia.model.eigen import eigen
 from drakevia.model.frame_kinematics import FrameMotion, frame_motion, frame_on_tree
 from drakevia.model.humanoid import GRAVITY_M_S2
 from drakevia.planning.task import rotation_error
@@ -27,7 +28,7 @@ if TYPE_CHECKING:
     from drakevia.model.humanoid import HumanoidModel
     from drakevia.planning.task import KickTask
 
-__all__ = ["ImpactRows", "linear_map"]
+__all__ = ["ImpactRows", "as_autodiff", "linear_map"]
 
 Rows = tuple[np.ndarray, np.ndarray]  # values (m,), Jacobian (m, n_free)
 State = tuple[np.ndarray, np.ndarray]  # (q, qdot)
@@ -102,3 +103,18 @@ def linear_map(fn: Callable[[np.ndarray], State], size: int) -> np.ndarray:
     """The (2n, size) matrix of a linear (affine) map x -> (q, qdot), by differences of unit vectors."""
     base = np.concatenate(fn(np.zeros(size)))
     return np.stack([np.concatenate(fn(e)) - base for e in np.eye(size)], axis=1)
+
+
+def as_autodiff(fn: Callable[[Any], Any], fast: Callable[[np.ndarray], tuple[Any, np.ndarray]], z: Any,
+                scalar: bool = False) -> Any:
+    """``fn(z)`` for floats; for AutoDiffXd ``z`` the float rows and Jacobian of ``fast`` chained with z's
+    derivatives (as the grid rows do), instead of Drake's AutoDiffXd plant; a ``scalar`` (a cost) as one
+    AutoDiffXd, as Drake takes it."""
+    if np.asarray(z).dtype != object:
+        return fn(z)
+    from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
+
+    values, jac = fast(ExtractValue(z).ravel())
+    values, jac = np.atleast_1d(np.asarray(values, float)), np.atleast_2d(np.asarray(jac, float))
+    out = InitializeAutoDiff(eigen(values), eigen(jac @ ExtractGradient(z))).ravel()
+    return out[0] if scalar else out

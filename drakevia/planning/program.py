@@ -22,7 +22,7 @@ import numpy as np
 from drakevia._interrupt import solver_call
 from drakevia.model.eigen import eigen
 from drakevia.planning.constraints import GridConstraints
-from drakevia.planning.impact_rows import ImpactRows, linear_map
+from drakevia.planning.impact_rows import ImpactRows, as_autodiff, linear_map
 from drakevia.planning.kinematics_memo import KinematicsMemo
 from drakevia.planning.outcome import ProgramOutcome
 from drakevia.planning.solver_setup import major_iterations, openmp_threads, solver_settings
@@ -205,7 +205,7 @@ class ViaPointProgram:
 
         Every row is computed in floats with its exact Jacobian (``planning.impact_rows``): the SQP
         reads them as such (``fast_jacobians``, ``fast_costs``), SNOPT and Ipopt as AutoDiffXd built
-        from them (``_through``); only the ball-speed objective stays on Drake's AutoDiffXd plant.
+        from them (``as_autodiff``); only the ball-speed objective stays on Drake's AutoDiffXd plant.
         """
         # KickTask reads only frame_pose and frame_velocity of its model, which the memo
         # provides with the model's signatures and answers; it stands in for the model (floats).
@@ -215,7 +215,7 @@ class ViaPointProgram:
         def add(fn: Callable[[Any], Any], fast: Any, lo: np.ndarray, hi: np.ndarray, description: str
                 ) -> None:
             self.fast_jacobians[len(prog.generic_constraints())] = fast
-            prog.AddConstraint(lambda z: _through(fn, fast, z), lo, hi, xv, description=description)
+            prog.AddConstraint(lambda z: as_autodiff(fn, fast, z), lo, hi, xv, description=description)
 
         if self.target_velocity is None:
             size = 6 + len(task.fixed_velocity_axes)
@@ -253,7 +253,7 @@ class ViaPointProgram:
             return self._impact_rows().cost(z)
 
         self.fast_costs[len(prog.generic_costs())] = fast
-        prog.AddCost(lambda z: _through(plain, fast, z, scalar=True), xv, description="impact objective")
+        prog.AddCost(lambda z: as_autodiff(plain, fast, z, scalar=True), xv, description="impact objective")
 
     # ------------------------------------------------------------------ solve
     def solve(self, grid_t: np.ndarray, joint_pairs: tuple[np.ndarray, np.ndarray], x_init: np.ndarray,
@@ -328,17 +328,3 @@ class ViaPointProgram:
                               f"{result.get_solution_result().name} (info {code})",
                               elapsed, iterations, self.counts["constraint"], self.counts["gradient"])
 
-
-def _through(fn: Callable[[Any], Any], fast: Callable[[np.ndarray], tuple[Any, np.ndarray]], z: Any,
-             scalar: bool = False) -> Any:
-    """``fn(z)`` for floats; for AutoDiffXd ``z`` the float rows and Jacobian of ``fast`` chained with z's
-    derivatives (as the grid rows do), instead of the AutoDiffXd plant (``planning.impact_rows``); a
-    ``scalar`` (a cost) as one AutoDiffXd, as Drake takes it."""
-    if np.asarray(z).dtype != object:
-        return fn(z)
-    from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
-
-    values, jac = fast(ExtractValue(z).ravel())
-    values, jac = np.atleast_1d(np.asarray(values, float)), np.atleast_2d(np.asarray(jac, float))
-    out = InitializeAutoDiff(eigen(values), eigen(jac @ ExtractGradient(z))).ravel()
-    return out[0] if scalar else out
