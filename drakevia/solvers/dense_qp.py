@@ -94,10 +94,9 @@ class _Factors:
         self.q -= 1
 
 
-def _normalised(rows: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    norms = np.linalg.norm(rows, axis=1)
-    scale = np.where(norms > 0.0, norms, 1.0)
-    return rows / scale[:, None], rhs / scale, scale
+def _row_norms(rows: np.ndarray) -> np.ndarray:
+    """Each row's Euclidean length (einsum: half the time of np.linalg.norm's axis reduction here)."""
+    return np.sqrt(np.einsum("ij,ij->i", rows, rows))
 
 
 def solve_qp(g: np.ndarray, a: np.ndarray, e_rows: np.ndarray, e: np.ndarray, c_rows: np.ndarray,
@@ -113,11 +112,12 @@ def solve_qp(g: np.ndarray, a: np.ndarray, e_rows: np.ndarray, e: np.ndarray, c_
     n = len(a)
     e_rows, c_rows = np.asarray(e_rows, float).reshape(-1, n), np.asarray(c_rows, float).reshape(-1, n)
     e, b = np.asarray(e, float), np.asarray(b, float)
+    norms = _row_norms(c_rows)  # once per QP: the guess and the dual method both scale by them
     if len(hint):
-        guessed = _guess(g, a, e_rows, e, c_rows, b, np.asarray(hint, int), tol)
+        guessed = _guess(g, a, e_rows, e, c_rows, b, np.asarray(hint, int), tol, norms)
         if guessed is not None:
             return guessed
-    dual = _Dual(g, a, e_rows, e, c_rows, b, hint, tol, max_iterations)
+    dual = _Dual(g, a, e_rows, e, c_rows, b, hint, tol, max_iterations, norms)
     if len(hint):
         dual.warm_start(g, a, hint)
     while (p := dual.next_row()) is not None:
@@ -130,23 +130,30 @@ class _Dual:
     """The dual method's state: the iterate d, the active rows with their multipliers u, the factors."""
 
     def __init__(self, g: np.ndarray, a: np.ndarray, e_rows: np.ndarray, e: np.ndarray, c_rows: np.ndarray,
-                 b: np.ndarray, hint: Sequence[int], tol: float, max_iterations: int | None) -> None:
+                 b: np.ndarray, hint: Sequence[int], tol: float, max_iterations: int | None,
+                 norms_c: np.ndarray | None = None) -> None:
         n = len(a)
         factor = cho_factor(g, lower=True, check_finite=False)
         self.d = -cho_solve(factor, a, check_finite=False)  # the unconstrained minimum
         self.f = _Factors(solve_triangular(factor[0], np.eye(n), lower=True, trans="T", check_finite=False))
-        en, ev, self.escale = _normalised(e_rows, e)
-        self.cn, self.cv, self.cscale = _normalised(c_rows, b)
-        self.me, self.mi = len(ev), len(self.cv)
-        self.normals, self.rhs = np.vstack([en, self.cn]), np.concatenate([ev, self.cv])
+        self.me, self.mi = len(e), len(b)
+        # Every row scaled to unit length, in one array (the inequalities are a view of its tail: the
+        # ~2000 x 26 rows are copied once per QP, not three times)
+        self.normals = np.vstack([e_rows, c_rows])
+        norms = _row_norms(self.normals) if norms_c is None else np.concatenate([_row_norms(e_rows), norms_c])
+        scale = np.where(norms > 0.0, norms, 1.0)
+        self.normals /= scale[:, None]
+        self.rhs = np.concatenate([e, b]) / scale
+        self.escale, self.cscale = scale[:self.me], scale[self.me:]
+        self.cn, self.cv = self.normals[self.me:], self.rhs[self.me:]
         self.sign = np.ones(self.me + self.mi)
         self.active: list[int] = []  # indices into normals (equalities first: 0..me-1)
         self.u = np.zeros(0)
         self.tol, self.iterations = tol, 0
         self.limit = max_iterations if max_iterations is not None else 10 * (self.me + self.mi + n) + 100
-        self.order = [i for i in range(self.me) if np.linalg.norm(en[i]) > 0.0]
+        self.order = [int(i) for i in np.flatnonzero(norms[:self.me] > 0.0)]
         # A row is violated below this (a zero row can never be made to hold: it is skipped).
-        self.floor = np.where(np.linalg.norm(self.cn, axis=1) > 0.0, -tol * (1.0 + np.abs(self.cv)), -np.inf)
+        self.floor = np.where(norms[self.me:] > 0.0, -tol * (1.0 + np.abs(self.cv)), -np.inf)
         self.preferred = np.zeros(self.mi, bool)
         self.preferred[[h for h in hint if 0 <= h < self.mi]] = True
         self.in_active = np.zeros(self.mi, bool)
@@ -278,8 +285,8 @@ def _independent(linv: np.ndarray, normals: np.ndarray, rows: list[int], me: int
 
 
 def _guess(g: np.ndarray, a: np.ndarray, e_rows: np.ndarray, e: np.ndarray, c_rows: np.ndarray, b: np.ndarray,
-           hint: np.ndarray, tol: float) -> QpResult | None:
-    """The QP's optimum if the hint's rows are its active set, else None."""
+           hint: np.ndarray, tol: float, norms: np.ndarray) -> QpResult | None:
+    """The QP's optimum if the hint's rows are its active set, else None (``norms``: C's row lengths)."""
     n, me = len(a), len(e)
     hint = hint[(hint >= 0) & (hint < len(b))]
     rows = np.vstack([e_rows, c_rows[hint]])
@@ -295,7 +302,6 @@ def _guess(g: np.ndarray, a: np.ndarray, e_rows: np.ndarray, e: np.ndarray, c_ro
     d, lam = sol[:n], sol[n:]
     if not np.all(np.isfinite(sol)):
         return None
-    norms = np.linalg.norm(c_rows, axis=1)
     slack = c_rows @ d - b
     mu = lam[me:]
     scale_mu = norms[hint] * (1.0 + float(np.abs(lam).max(initial=0.0)))
