@@ -65,17 +65,10 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
-_CHAINS: dict[tuple[int, int], np.ndarray] = {}
-
-
 def _chain(tree: DynamicsTree, node: int) -> np.ndarray:
-    """The joints from the root to tree body ``node``, root first."""
-    key = (id(tree), node)
-    found = _CHAINS.get(key)
-    if found is None:
-        order = np.asarray(tree.order, int)
-        found = _CHAINS[key] = order[tree.ancestors[node, order] > 0] if node < tree.n else order[:0]
-    return found
+    """The joints from the root to tree body ``node``, root first (preorder puts ancestors first)."""
+    order = np.asarray(tree.order, int)
+    return order[tree.ancestors[node, order] > 0] if node < tree.n else order[:0]
 
 
 def frame_motion(tree: DynamicsTree, node: int, r_local: np.ndarray, p_local: np.ndarray,
