@@ -131,7 +131,7 @@ class _Dual:
 
     def __init__(self, g: np.ndarray, a: np.ndarray, e_rows: np.ndarray, e: np.ndarray, c_rows: np.ndarray,
                  b: np.ndarray, hint: Sequence[int], tol: float, max_iterations: int | None,
-                 norms_c: np.ndarray | None = None) -> None:
+                 norms_c: np.ndarray) -> None:
         n = len(a)
         factor = cho_factor(g, lower=True, check_finite=False)
         self.d = -cho_solve(factor, a, check_finite=False)  # the unconstrained minimum
@@ -140,7 +140,7 @@ class _Dual:
         # Every row scaled to unit length, in one array (the inequalities are a view of its tail: the
         # ~2000 x 26 rows are copied once per QP, not three times)
         self.normals = np.vstack([e_rows, c_rows])
-        norms = _row_norms(self.normals) if norms_c is None else np.concatenate([_row_norms(e_rows), norms_c])
+        norms = np.concatenate([_row_norms(e_rows), norms_c])  # norms_c: C's row lengths (solve_qp's)
         scale = np.where(norms > 0.0, norms, 1.0)
         self.normals /= scale[:, None]
         self.rhs = np.concatenate([e, b]) / scale

@@ -186,20 +186,19 @@ def _line_search(prob: Subproblem, p: Point, qp: Step, h: np.ndarray, rho: np.nd
     d = qp.d
     phi0 = _merit(prob, p, rho)
     noise = 1e-13 * (1.0 + abs(phi0))  # merit changes below this are rounding
-    slope = float(p.g @ d) - float(rho @ (prob.violation(p.c) - qp.left))
-    slope = min(slope, -1e-16)
+    before = prob.violation(p.c)
+    slope = min(float(p.g @ d) - float(rho @ (before - qp.left)), -1e-16)
     trial = prob.point(p.x + d, gradient=True)  # the full step is usually taken: its gradient is then needed
-    merit = _merit(prob, trial, rho)
+    merit, after = _merit(prob, trial, rho), float(prob.violation(trial.c).sum())
     if merit <= phi0 + 1e-4 * slope + noise:
         return trial
     # Rows that nearly conflict give multipliers (and penalties) of 1e8: the slope then promises the
     # penalty times a violation that the linearisation removes and the rows do not, and Armijo refuses
     # a step that cuts the violation 99% without raising the merit (re-plan 2-b': -3203 promised,
     # -3e-4 met, every backtrack refused, SNOPT took over). Such a step is taken.
-    before = float(prob.violation(p.c).sum())
-    if merit <= phi0 + noise and float(prob.violation(trial.c).sum()) <= 0.5 * before:
+    if merit <= phi0 + noise and after <= 0.5 * float(before.sum()):
         return trial
-    if prob.violation(trial.c).sum() > 0.0:  # second-order correction: re-linearise the rows' constants
+    if after > 0.0:  # second-order correction: re-linearise the rows' constants
         soc = prob.qp(h, p, trial.c - p.jac @ d, box, qp.active)
         if soc is not None:
             corrected = prob.point(p.x + soc.d, gradient=False)
