@@ -101,13 +101,15 @@ def _row_norms(rows: np.ndarray) -> np.ndarray:
 
 def solve_qp(g: np.ndarray, a: np.ndarray, e_rows: np.ndarray, e: np.ndarray, c_rows: np.ndarray,
              b: np.ndarray, hint: Sequence[int] = (), tol: float = 1e-12,
-             max_iterations: int | None = None) -> QpResult:
+             max_iterations: int | None = None, engine: str = "compiled") -> QpResult:
     """Minimise 1/2 d'G d + a'd subject to E d = e and C d >= b (see the module docstring).
 
     With a ``hint``, the rows of the hint (and every equality) are first tried as the active
     set: if that equality-constrained QP's answer satisfies every row with multipliers >= 0,
-    it is the optimum (one linear solve); otherwise the dual method runs, adding the hint's
-    violated rows first.
+    it is the optimum (one linear solve). Otherwise the dual method runs from the hint: DAQP's
+    (``engine="compiled"``, ``solvers.compiled_qp``) when it reports an optimum, else (and with
+    ``engine="numpy"`` or a ``max_iterations``) the numpy one here, which also proves rows
+    inconsistent.
     """
     n = len(a)
     e_rows, c_rows = np.asarray(e_rows, float).reshape(-1, n), np.asarray(c_rows, float).reshape(-1, n)
@@ -117,6 +119,15 @@ def solve_qp(g: np.ndarray, a: np.ndarray, e_rows: np.ndarray, e: np.ndarray, c_
         guessed = _guess(g, a, e_rows, e, c_rows, b, np.asarray(hint, int), tol, norms)
         if guessed is not None:
             return guessed
+    if engine == "compiled" and max_iterations is None:
+        from drakevia.solvers.compiled_qp import solve_compiled
+
+        answer = solve_compiled(g, a, e_rows, e, c_rows, b, hint, tol, norms)
+        if answer is not None:
+            d, lam, mu, iterations = answer
+            return QpResult(d, lam, mu, np.flatnonzero(mu > 0.0), True, iterations)
+    elif engine not in ("compiled", "numpy"):
+        raise ValueError(f"solve_qp: engine = {engine!r}, expected 'compiled' or 'numpy'")
     dual = _Dual(g, a, e_rows, e, c_rows, b, hint, tol, max_iterations, norms)
     if len(hint):
         dual.warm_start(g, a, hint)

@@ -1,0 +1,55 @@
+"""The dense QP of ``solvers.dense_qp`` by DAQP (Arnström, Bemporad, Axehill 2022), a dual active-set
+solver in C for dense QPs: the same method as the numpy one here, ~20x less time per active-set
+change (8 us instead of ~150 us at 26 variables and 2000 rows), which is what the SQP's QPs spend.
+
+    minimise  1/2 d'G d + a'd   subject to   E d = e,   C d >= b
+
+Rows are scaled to unit length (as in the numpy method, so that DAQP's primal tolerance is a
+distance in the variables' units) and zero rows are left out (the numpy method skips them too).
+Only an optimum is taken from DAQP: any other exit (infeasible, cycling, iteration limit) returns
+None and the caller runs the numpy method, whose proof of inconsistency the SQP's elastic mode
+relies on.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+__all__ = ["solve_compiled"]
+
+_INF = 1e30  # DAQP's infinity
+_EQUALITY, _ACTIVE_LOWER = 5, 3  # DAQP's sense flags: equality; active (1) at its lower bound (2)
+
+
+def solve_compiled(g: np.ndarray, a: np.ndarray, e_rows: np.ndarray, e: np.ndarray, c_rows: np.ndarray,
+                   b: np.ndarray, hint: Sequence[int], tol: float,
+                   norms_c: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, int] | None:
+    """(d, eq_multipliers, in_multipliers, iterations) at the optimum, or None when DAQP does not
+    report one. ``hint``: inequality rows to start active; ``norms_c``: C's row lengths."""
+    import daqp
+
+    me, mi = len(e), len(b)
+    norms_e = np.sqrt(np.einsum("ij,ij->i", e_rows, e_rows))
+    keep_e, keep_c = np.flatnonzero(norms_e > 0.0), np.flatnonzero(norms_c > 0.0)
+    scale = np.concatenate([norms_e[keep_e], norms_c[keep_c]])
+    rows = np.vstack([e_rows[keep_e], c_rows[keep_c]])
+    rows /= scale[:, None]
+    lower = np.concatenate([e[keep_e], b[keep_c]]) / scale
+    upper = lower.copy()
+    upper[len(keep_e):] = _INF
+    sense = np.zeros(len(rows), dtype=np.int32)
+    sense[:len(keep_e)] = _EQUALITY
+    position = np.full(mi, -1)
+    position[keep_c] = np.arange(len(keep_c)) + len(keep_e)
+    started = position[[h for h in hint if 0 <= h < mi]]
+    sense[started[started >= 0]] = _ACTIVE_LOWER
+    d, _, flag, info = daqp.solve(np.ascontiguousarray(g, float), np.ascontiguousarray(a, float), rows, upper,
+                                  lower, sense, primal_tol=tol)
+    if flag != 1 or not np.all(np.isfinite(d)):
+        return None
+    lam = -np.asarray(info["lam"], float) / scale  # DAQP: G d + a + rows' lam = 0; here G d + a = E'l + C'm
+    eq, ineq = np.zeros(me), np.zeros(mi)
+    eq[keep_e], ineq[keep_c] = lam[:len(keep_e)], np.maximum(lam[len(keep_e):], 0.0)
+    return np.asarray(d, float), eq, ineq, int(info["iterations"])
