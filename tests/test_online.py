@@ -121,6 +121,23 @@ def test_unreachable_ball_names_the_blocking_constraint(original, model):
     assert max(result.max_violation.values()) <= original.kick_spec().sip.tolerance
 
 
+def test_a_ball_moved_beyond_the_margin_stops_after_one_round(original, model):
+    """The ball 1 cm to the left at t0 = 0.3 s: the first solve's tightened limits conflict and its
+    re-solve at the true limits breaks a limit between the grid points; the loop stops there (no second
+    round), names that limit, and keeps the original. Without the rule the full loop (six rounds)
+    finds no re-plan either."""
+    result = replan_from_state(original, T0, (0.0, 0.01), model=model)
+    assert not result.success and not isinstance(result, JoinedKickPlan)
+    assert "leaves less than the grid margin" in result.status
+    tol = original.kick_spec().sip.tolerance
+    exceeded = [float(line.split("exceeded by ")[1].split()[0]) for line in result.replan["blocking"]
+                if "exceeded by" in line]
+    assert exceeded and max(exceeded) > tol
+    assert result.x().tolist() == original.x().tolist()
+    full = replan_from_state(original, T0, (0.0, 0.01), model=model, options=OnlineOptions(stop_when_tight=False))
+    assert not full.success and "leaves less than" not in full.status
+
+
 def test_bad_input(original):
     with pytest.raises(InputError, match="t0_s"):
         replan_from_state(original, 2.0)

@@ -80,6 +80,11 @@ class OnlineOptions:
             loop; a solve that finds its grid problem infeasible still stops it.
         iteration_budget: SNOPT major iterations of the whole loop; a solve past it that does not
             converge stops the loop (fail fast; None: the rounds alone bound it).
+        stop_when_tight: when the first solve's limits tightened by ``grid_margin`` conflict (the moved
+            ball leaves less room than that in some limit) and its re-solve at the true limits does not
+            hold between the grid points, the loop stops after that first round (fail fast). Measured
+            (bench_online, 54 re-plans of 1-a and 2-a): 18 of the 19 fallbacks started so, and none of
+            the 35 verified re-plans; those fallbacks took 0.7-2.3 s (4-6 rounds) before.
     """
 
     speed_scale: float = 0.9
@@ -94,6 +99,7 @@ class OnlineOptions:
     optimality_tolerance: float = 1e-7
     continue_at_iteration_limit: bool = True
     iteration_budget: int | None = 120
+    stop_when_tight: bool = True
 
 
 def online_name(experiment: str | None, t0: float) -> str:
@@ -239,8 +245,7 @@ def replan_from_state(plan: KickPlan, t0: float, ball: BallSpec | tuple[float, f
                               options.margin_ramp_s)
 
     def loop(prog: Any, prob: Problem) -> FastLoop:
-        loops.append(FastLoop(prog, prob, parts["x_orig"], spec.sip.grid_margin,
-                              options.continue_at_iteration_limit, options.iteration_budget))
+        loops.append(FastLoop(prog, prob, parts["x_orig"], spec.sip.grid_margin, options))
         return loops[-1]
 
     def finish(prob: Problem, result: SipResult, wall_s: float) -> KickPlan:

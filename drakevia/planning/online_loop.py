@@ -17,7 +17,10 @@ Fail fast: each solve gets few SNOPT major iterations (``OnlineOptions.max_itera
 the first solve at the untightened limits that does not converge stops the loop (the
 solver found the grid problem infeasible, a relaxation of Eq. 9 on [t0, tf], or did not
 converge within the budget), unless its point already holds the grid rows to the
-tolerance.
+tolerance; and when the very first solve, at the limits tightened by the grid margin, does not
+converge (the moved ball leaves less room than the margin in some limit) and the round's re-solve
+at the true limits does not hold between the grid points, no second round starts
+(``OnlineOptions.stop_when_tight``: such loops took 4-6 rounds to end in the fallback anyway).
 """
 
 from __future__ import annotations
@@ -129,11 +132,11 @@ def warm_start(problem: Problem, x: np.ndarray, target_v: np.ndarray, newton_ste
 
 
 class _Stop(Exception):
-    """A solve at the untightened limits did not converge: the loop stops (fail fast)."""
+    """The loop stops (fail fast) at ``outcome``'s point, for ``reason`` (default: its solver's status)."""
 
-    def __init__(self, outcome: Any) -> None:
-        super().__init__(outcome.status)
-        self.outcome = outcome
+    def __init__(self, outcome: Any, reason: str | None = None) -> None:
+        super().__init__(reason or outcome.status)
+        self.outcome, self.reason = outcome, reason or outcome.status
 
 
 class _Guard:
@@ -141,15 +144,20 @@ class _Guard:
     at their start; once a solve at the tightened limits fails (they conflict: the loop re-solves at the
     true ones) the later rounds tighten by the next of ``margins`` at once (then by 0); a solve at the
     true limits that fails stops the loop unless it ended at its iteration limit (``go_on_at_limit``),
-    and any failed solve does once the loop's ``budget`` of major iterations is spent (module docstring)."""
+    and any failed solve does once the loop's ``budget`` of major iterations is spent; with
+    ``tight_stop``, when the first solve's tightened limits conflicted, the second round does not start
+    (``OnlineOptions.stop_when_tight``; module docstring)."""
 
     def __init__(self, program: Any, cons: GridConstraints, tolerance: float,
-                 margins: tuple[float, ...], go_on_at_limit: bool = False, budget: int | None = None) -> None:
+                 margins: tuple[float, ...], go_on_at_limit: bool = False, budget: int | None = None,
+                 tight_stop: bool = False) -> None:
         self.program, self.cons, self.tolerance, self.margins = program, cons, tolerance, margins
         self.go_on_at_limit = go_on_at_limit  # an iteration-limit end hands its point to the next round
         self.budget = budget  # SNOPT major iterations of the whole loop: a failed solve past it stops it
+        self.tight_stop = tight_stop
         self.outcomes: list[Any] = []
         self.level = 0  # how many times the tightened limits conflicted
+        self.tight_at_start = False  # the first solve's tightened limits conflicted
 
     def _near_active(self, grid_t: np.ndarray, x: np.ndarray) -> np.ndarray:
         slack = self.cons.slack(self.cons.evaluate(x, grid_t, gradient=False).values)
@@ -158,6 +166,12 @@ class _Guard:
     def solve(self, grid_t: np.ndarray, joint_pairs: Any, x_init: np.ndarray, solver: Any,
               margin: float = 0.0, rows: np.ndarray | None = None, **kwargs: Any) -> Any:
         """``ViaPointProgram.solve``, guarded (class docstring)."""
+        if margin > 0.0 and self.tight_at_start and self.tight_stop:
+            # a new round's solve (SipLoop asks for the tightened limits only at a round's start): round 1
+            # re-solved at the true limits and did not verify
+            raise _Stop(self.outcomes[-1], f"the moved ball leaves less than the grid margin "
+                        f"({margin:g}) of room: round 1's tightened limits conflicted and its solve "
+                        f"at the true limits does not hold between the grid points")
         if rows is None and solver.active_set:
             # the first round's solves (SipLoop keeps every row in them, the untightened retry too: 825 rows
             # took 2.9 s of a 1-a fallback) keep only the rows near their limits at their start point
@@ -165,6 +179,7 @@ class _Guard:
         if margin > 0.0 and self.level:  # the tightened limits conflicted: the later rounds tighten less
             margin = self.margins[self.level - 1] if self.level <= len(self.margins) else 0.0
         out = self.program.solve(grid_t, joint_pairs, x_init, solver, margin, rows=rows, **kwargs)
+        self.tight_at_start |= not self.outcomes and margin > 0.0 and not out.success
         self.outcomes.append(out)
         self.level += int(margin > 0.0 and not out.success)
         at_limit = solver_info(out.status) in ITERATION_LIMIT_INFO
@@ -197,18 +212,21 @@ class FastLoop:
     """The loop stage of a re-plan from the state at t0 (module docstring).
 
     ``plan_margin``: the original plan's ``sip.grid_margin``, the tightening of the rounds after the
-    re-plan's larger one conflicted. ``run(x0)`` returns the SipResult; ``why`` is "" when the loop
-    ran to its end, else the reason it stopped early (the solver's status).
+    re-plan's larger one conflicted; ``options``: the OnlineOptions (the guard's budget and rules).
+    ``run(x0)`` returns the SipResult; ``why`` is "" when the loop ran to its end, else the reason it
+    stopped early.
     """
 
     def __init__(self, program: Any, problem: Problem, x_orig: np.ndarray, plan_margin: float,
-                 go_on_at_limit: bool = False, budget: int | None = None) -> None:
+                 options: Any) -> None:
         from drakevia.certify import problem_certifier
 
         self.problem, self.x_orig, self.why = problem, x_orig, ""
         spec = problem.spec
         margins = (plan_margin,) if 0.0 < plan_margin < spec.sip.grid_margin else ()
-        self.guard = _Guard(program, problem.cons, spec.sip.tolerance, margins, go_on_at_limit, budget)
+        self.guard = _Guard(program, problem.cons, spec.sip.tolerance, margins,
+                            options.continue_at_iteration_limit, options.iteration_budget,
+                            options.stop_when_tight)
         certifier = problem_certifier(problem)
         self.loop = _Sip(self.guard, problem.cons, spec.sip, spec.solver,  # type: ignore[arg-type]
                          certifier=certifier)
@@ -235,7 +253,7 @@ class FastLoop:
         try:
             return self.loop.run(x0)
         except _Stop as stop:
-            self.why = f"stopped: {stop.outcome.status}"
+            self.why = f"stopped: {stop.reason}"
             x, outcomes = stop.outcome.x, self.guard.outcomes
             ver = self.problem.cons.verify(x, self.loop.verify_t)
             return SipResult(x, len(outcomes), outcomes, ver, max(ver.report.values()), len(self.loop.grid))
