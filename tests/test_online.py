@@ -134,11 +134,20 @@ def test_a_ball_moved_beyond_the_margin_stops_after_one_round(original, model):
                 if "exceeded by" in line]
     assert exceeded and max(exceeded) > tol
     assert result.x().tolist() == original.x().tolist()
+    assert result.replan["solvers"] == ["sqp", "snopt"]  # each solver in turn, both stopped so
     full = replan_from_state(original, T0, (0.0, 0.01), model=model, options=OnlineOptions(stop_when_tight=False))
     assert not full.success and "leaves less than" not in full.status
 
 
+def test_the_first_solver_that_verifies_serves(joined):
+    """The SQP is tried first (the fast one) and its re-plan is the one returned when it verifies."""
+    assert joined.replan["solvers"] == ["sqp"] and "SQP" in joined.status
+
+
 def test_bad_input(original):
+    for bad in ("sqp", (), ("sqp", "cplex"), ["sqp"]):
+        with pytest.raises(InputError, match="solvers"):
+            OnlineOptions(solvers=bad)
     with pytest.raises(InputError, match="t0_s"):
         replan_from_state(original, 2.0)
     with pytest.raises(InputError, match="ball_dx_m"):

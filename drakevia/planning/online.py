@@ -43,6 +43,7 @@ from drakevia.planning.online_loop import FastLoop, blocking, remainder_problem,
 from drakevia.planning.problem import Problem
 from drakevia.planning.results import KickPlan
 from drakevia.planning.sip import SipResult
+from drakevia.planning.solve_spec import SOLVERS
 from drakevia.planning.spec import BallSpec, KickSpec
 
 __all__ = ["OnlineOptions", "moved_ball", "online_name", "replan_from_state"]
@@ -85,6 +86,10 @@ class OnlineOptions:
             hold between the grid points, the loop stops after that first round (fail fast). Measured
             (bench_online, 54 re-plans of 1-a and 2-a): 18 of the 19 fallbacks started so, and none of
             the 35 verified re-plans; those fallbacks took 0.7-2.3 s (4-6 rounds) before.
+        solvers: tried in turn until one verifies (each from the same warm start; the wall time counts
+            them all): the SQP is the fast one (bench_online, 54 re-plans: median ~0.25 s against
+            SNOPT's ~0.6 s, fallbacks 0.14-0.6 s), SNOPT the robust one (it verifies 4 that the SQP
+            does not). The plan's own solver options serve the solver of its name.
     """
 
     speed_scale: float = 0.9
@@ -100,6 +105,12 @@ class OnlineOptions:
     continue_at_iteration_limit: bool = True
     iteration_budget: int | None = 120
     stop_when_tight: bool = True
+    solvers: tuple[str, ...] = ("sqp", "snopt")
+
+    def __post_init__(self) -> None:
+        if (not isinstance(self.solvers, tuple) or not self.solvers
+                or any(s not in SOLVERS for s in self.solvers)):
+            raise InputError("solvers", self.solvers, f"a non-empty tuple of {', '.join(SOLVERS)}")
 
 
 def online_name(experiment: str | None, t0: float) -> str:
@@ -200,9 +211,6 @@ def replan_from_state(plan: KickPlan, t0: float, ball: BallSpec | tuple[float, f
     """
     from drakevia.model.loading import load_model
     from drakevia.planning.joined import JoinedKickPlan
-    from drakevia.planning.online_scaled import scaled_program
-    from drakevia.planning.pipeline import Pipeline, run_pipeline
-    from drakevia.planning.program import ViaPointProgram
 
     wall = time.perf_counter()
     options = options or OnlineOptions()
@@ -228,12 +236,31 @@ def replan_from_state(plan: KickPlan, t0: float, ball: BallSpec | tuple[float, f
     if t0 > t_impact - options.min_lead_s:
         return _fallback(plan, info, "too late", [_too_late(t_impact, t0, options.min_lead_s)],
                          time.perf_counter() - wall)
+    result = None
+    for solver in options.solvers:  # the first that verifies; a fallback otherwise (the last one's)
+        info["solvers"] = [*info.get("solvers", []), solver]
+        result = _attempt(plan, t0, new_spec, state, model, options, dict(info), solver, wall)
+        if result.success:
+            break
+    assert result is not None  # OnlineOptions.solvers is never empty
+    return result
+
+
+def _attempt(plan: KickPlan, t0: float, new_spec: KickSpec, state: Any, model: HumanoidModel,
+             options: OnlineOptions, info: dict[str, Any], solver: str, wall: float) -> KickPlan:
+    """One re-plan from the state at t0 with ``solver`` on the common pipeline (replan_from_state)."""
+    from drakevia.planning.online_scaled import scaled_program
+    from drakevia.planning.pipeline import Pipeline, run_pipeline
+    from drakevia.planning.program import ViaPointProgram
+
+    spec = plan.kick_spec()
+    target = np.asarray(info["target_velocity_m_s"])
     parts: dict[str, Any] = {}  # what the prepare stage hands to the later ones
     loops: list[FastLoop] = []
 
     def prepare(*_: Any) -> Problem:
         problem, parts["x_orig"], parts["switch"] = remainder_problem(plan, t0, new_spec, state, model,
-                                                                      options)
+                                                                      options, solver)
         return problem
 
     def guess(prob: Problem) -> np.ndarray:

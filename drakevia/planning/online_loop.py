@@ -70,9 +70,10 @@ def _start_state(plan: KickPlan, t0: float, state: Any) -> tuple[np.ndarray, np.
 
 
 def remainder_problem(plan: KickPlan, t0: float, new_spec: KickSpec, state: Any, model: HumanoidModel,
-                      options: Any) -> tuple[Problem, np.ndarray, dict[str, Any]]:
-    """The problem of the rest of the motion (own clock; ``options``: an OnlineOptions' budget), the
-    original's X for it, and the switch state."""
+                      options: Any, solver_name: str | None = None
+                      ) -> tuple[Problem, np.ndarray, dict[str, Any]]:
+    """The problem of the rest of the motion (own clock; ``options``: an OnlineOptions' budget;
+    ``solver_name``: its solver, None: the plan's), the original's X for it, and the switch state."""
     spec = plan.kick_spec()
     t_via = np.asarray(plan.t_via)
     keep = t_via > t0 + 1e-3
@@ -85,11 +86,8 @@ def remainder_problem(plan: KickPlan, t0: float, new_spec: KickSpec, state: Any,
     sip = dataclasses.replace(spec.sip, max_rounds=options.max_rounds, grid_margin=options.grid_margin)
     solver = dataclasses.replace(spec.solver, max_iterations=options.max_iterations,
                                  time_limit_s=options.time_limit_s)
-    if solver.name == "sqp":
-        # Measured (1-a, t0 = 0.1-0.5 s, shifts of 1 cm): no faster than SNOPT on these pinned-state
-        # re-plans (0.3-0.8 s both), and at (0.5 s, +1 cm, -1 cm) it ends with the support ankle's
-        # torque 2e-6 N m short of a proof for all t where SNOPT's point is certified: SNOPT serves.
-        solver = dataclasses.replace(solver, name="snopt", options={})
+    if solver_name is not None and solver_name != solver.name:  # the plan's options are its solver's
+        solver = dataclasses.replace(solver, name=solver_name, options={})
     if solver.name == "snopt" and "Major optimality tolerance" not in solver.options:
         optimality = {"Major optimality tolerance": options.optimality_tolerance}
         solver = dataclasses.replace(solver, options={**solver.options, **optimality})

@@ -173,7 +173,7 @@ def _replan(value: Any) -> dict | None:
         return None
     rp = _fields("replan", value, ("of", "scale", "original_velocity_m_s"),
                  ("free", "from_state", "t0_s", "name", "ball_shift_m", "target_velocity_m_s", "fallback",
-                  "blocking"))
+                  "blocking", "solvers"))
     rp["of"] = _c.optional(_c.text, "replan.of", rp["of"], 100, error=_E)
     rp["scale"] = _c.number("replan.scale", rp["scale"], 0.0, 2.0, open_lo=True, error=_E)
     rp["original_velocity_m_s"] = _array("replan.original_velocity_m_s", rp["original_velocity_m_s"],
@@ -194,6 +194,11 @@ def _replan(value: Any) -> dict | None:
     if "blocking" in rp:
         if not isinstance(rp["blocking"], list) or not all(isinstance(b, str) for b in rp["blocking"]):
             raise _E("replan.blocking", rp["blocking"], "a list of the constraints that blocked, as text")
+    if "solvers" in rp:  # a re-plan from a state: the solvers it tried, in turn
+        from drakevia.planning.solve_spec import SOLVERS
+
+        if not isinstance(rp["solvers"], list) or not all(s in SOLVERS for s in rp["solvers"]):
+            raise _E("replan.solvers", rp["solvers"], f"a list of the solvers tried ({', '.join(SOLVERS)})")
     return rp
 
 
