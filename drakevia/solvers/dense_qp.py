@@ -11,11 +11,14 @@ C d (rows x variables) and O(n^2) updates of the factors J = L^-T Q and R.
 
 Rows are normalised to unit length before use, so the tolerance ``tol`` is a
 distance in the variables' units. A ``hint`` of rows active at the last solve is
-added first (the warm start of a sequence of nearby QPs).
+added first (the warm start of a sequence of nearby QPs). ``solve_qp`` hands the
+method's work to DAQP, the same method in C (``solvers.compiled_qp``), and runs
+this numpy one where DAQP does not report an optimum.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -125,7 +128,15 @@ def solve_qp(g: np.ndarray, a: np.ndarray, e_rows: np.ndarray, e: np.ndarray, c_
         answer = solve_compiled(g, a, e_rows, e, c_rows, b, hint, tol, norms)
         if answer is not None:
             d, lam, mu, iterations = answer
-            return QpResult(d, lam, mu, np.flatnonzero(mu > 0.0), True, iterations)
+            active = np.flatnonzero(mu > 0.0)
+            # DAQP's active set, re-solved here (one KKT solve): DAQP's own answer is up to ~5e-9 off
+            # in d and 1e-5 in the multipliers (1-a's QPs), and the SQP's path, whose BFGS update and
+            # merit read them, is sensitive to that (1-a with m = 3: 1226 gradient evaluations with
+            # DAQP's answers, 213 polished, 259 with the numpy method's)
+            polished = _guess(g, a, e_rows, e, c_rows, b, active, tol, norms)
+            if polished is not None:
+                return dataclasses.replace(polished, iterations=iterations)
+            return QpResult(d, lam, mu, active, True, iterations)
     elif engine not in ("compiled", "numpy"):
         raise ValueError(f"solve_qp: engine = {engine!r}, expected 'compiled' or 'numpy'")
     dual = _Dual(g, a, e_rows, e, c_rows, b, hint, tol, max_iterations, norms)
