@@ -156,6 +156,7 @@ class _Guard:
         self.outcomes: list[Any] = []
         self.level = 0  # how many times the tightened limits conflicted
         self.tight_at_start = False  # the first solve's tightened limits conflicted
+        self.checked = False  # the loop has checked a round's point between the grid points (_Sip)
 
     def _near_active(self, grid_t: np.ndarray, x: np.ndarray) -> np.ndarray:
         slack = self.cons.slack(self.cons.evaluate(x, grid_t, gradient=False).values)
@@ -164,9 +165,9 @@ class _Guard:
     def solve(self, grid_t: np.ndarray, joint_pairs: Any, x_init: np.ndarray, solver: Any,
               margin: float = 0.0, rows: np.ndarray | None = None, **kwargs: Any) -> Any:
         """``ViaPointProgram.solve``, guarded (class docstring)."""
-        if margin > 0.0 and self.tight_at_start and self.tight_stop:
-            # a new round's solve (SipLoop asks for the tightened limits only at a round's start): round 1
-            # re-solved at the true limits and did not verify
+        if margin > 0.0 and self.tight_at_start and self.tight_stop and self.checked:
+            # a solve after round 1's check (at the tightened limits: a new round's): round 1 re-solved at
+            # the true limits and did not verify
             raise _Stop(self.outcomes[-1], f"the moved ball leaves less than the grid margin "
                         f"({margin:g}) of room: round 1's tightened limits conflicted and its solve "
                         f"at the true limits does not hold between the grid points")
@@ -203,6 +204,7 @@ class _Sip(SipLoop):
                self.joint_pairs[1].tobytes())
         if self._last is None or self._last[0] != key:
             self._last = (key, super().violations(x, scan))
+        self.prog.checked = True  # type: ignore[attr-defined]  # the guard (FastLoop)
         return self._last[1]
 
 
