@@ -51,6 +51,35 @@ def test_the_sqp_finishes_a_nearly_conflicting_replan_without_snopt(replan_2b):
     np.testing.assert_allclose(result.impact["velocity_m_s"], target, atol=1e-6)
 
 
+def test_the_same_with_one_blas_thread():
+    """The same re-plan with one BLAS thread (the benches' OMP_NUM_THREADS=1: other rounding in the
+    products), in a fresh process: DAQP's polished elastic answers sent it to SNOPT there once."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    script = (
+        "import dataclasses, json\n"
+        "from drakevia.model.loading import load_model\n"
+        "from drakevia.planning.experiments import experiment_spec, replan_case\n"
+        "from drakevia.planning.pipeline import plan, replan\n"
+        "from drakevia.planning.program import ViaPointProgram\n"
+        "calls = []\n"
+        "run = ViaPointProgram.run_engine\n"
+        "def rec(self, *a): calls.append(a[3].name); return run(self, *a)\n"
+        "ViaPointProgram.run_engine = rec\n"
+        "model = load_model(); spec = experiment_spec('2-b')\n"
+        "source = plan(spec.replace(solver=dataclasses.replace(spec.solver, name='sqp')), model)\n"
+        "calls.clear()\n"
+        "r = replan(source, scale=replan_case(\"2-b'\").scale, model=model, raise_on_failure=False)\n"
+        "print(json.dumps([calls, r.success, max(r.max_violation.values())]))\n")
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+    out = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, check=True)
+    calls, success, violation = json.loads(out.stdout.strip().splitlines()[-1])
+    assert calls == [] and success and violation <= 1e-6
+
+
 def _inconsistent_qp(rng: np.random.Generator, n: int = 6):
     """A strictly convex QP whose rows cannot all hold: d_0 >= 1 and d_0 <= -1 among random rows."""
     a = rng.normal(size=(n, n))

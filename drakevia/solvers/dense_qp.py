@@ -104,7 +104,7 @@ def _row_norms(rows: np.ndarray) -> np.ndarray:
 
 def solve_qp(g: np.ndarray, a: np.ndarray, e_rows: np.ndarray, e: np.ndarray, c_rows: np.ndarray,
              b: np.ndarray, hint: Sequence[int] = (), tol: float = 1e-12,
-             max_iterations: int | None = None, engine: str = "compiled") -> QpResult:
+             max_iterations: int | None = None, engine: str = "compiled", polish: bool = True) -> QpResult:
     """Minimise 1/2 d'G d + a'd subject to E d = e and C d >= b (see the module docstring).
 
     With a ``hint``, the rows of the hint (and every equality) are first tried as the active
@@ -112,7 +112,7 @@ def solve_qp(g: np.ndarray, a: np.ndarray, e_rows: np.ndarray, e: np.ndarray, c_
     it is the optimum (one linear solve). Otherwise the dual method runs from the hint: DAQP's
     (``engine="compiled"``, ``solvers.compiled_qp``) when it reports an optimum, else (and with
     ``engine="numpy"`` or a ``max_iterations``) the numpy one here, which also proves rows
-    inconsistent.
+    inconsistent. ``polish``: DAQP's answer re-solved on its active set (below).
     """
     n = len(a)
     e_rows, c_rows = np.asarray(e_rows, float).reshape(-1, n), np.asarray(c_rows, float).reshape(-1, n)
@@ -133,7 +133,7 @@ def solve_qp(g: np.ndarray, a: np.ndarray, e_rows: np.ndarray, e: np.ndarray, c_
             # in d and 1e-5 in the multipliers (1-a's QPs), and the SQP's path, whose BFGS update and
             # merit read them, is sensitive to that (1-a with m = 3: 1226 gradient evaluations with
             # DAQP's answers, 213 polished, 259 with the numpy method's)
-            polished = _guess(g, a, e_rows, e, c_rows, b, active, tol, norms)
+            polished = _guess(g, a, e_rows, e, c_rows, b, active, tol, norms) if polish else None
             if polished is not None:
                 return dataclasses.replace(polished, iterations=iterations)
             return QpResult(d, lam, mu, active, True, iterations)

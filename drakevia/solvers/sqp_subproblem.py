@@ -145,8 +145,12 @@ def _elastic(h: np.ndarray, g: np.ndarray, e_rows: np.ndarray, e: np.ndarray, c_
     c2 = np.vstack([np.hstack([c_rows, c_slack]), np.hstack([np.zeros((extra, n)), np.eye(extra)])])
     b2 = np.concatenate([b, np.zeros(extra)])
     e2 = np.hstack([e_rows, np.zeros((me, k)), np.eye(me), -np.eye(me)])
+    # DAQP's own answer, not polished on its active set: the slack rows make that set degenerate, and
+    # the re-solve's other multipliers sent re-plan 2-b' to SNOPT (one thread) where DAQP's, like the
+    # numpy method's, let the loop re-solve at its looser tolerance; the numpy method here costs 3-10x
+    # (hundreds of slack variables: re-plans from a state 1.5x slower)
     res = solve_qp(h2, np.concatenate([g, np.full(extra, weight)]), e2, e, c2, b2,
-                   hint=() if hint is None else [int(i) for i in hint if i < len(b)])
+                   hint=() if hint is None else [int(i) for i in hint if i < len(b)], polish=False)
     if res.d is None:
         return None
     z = res.d
