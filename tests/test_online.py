@@ -148,6 +148,13 @@ def test_bad_input(original):
     for bad in ("sqp", (), ("sqp", "cplex"), ["sqp"]):
         with pytest.raises(InputError, match="solvers"):
             OnlineOptions(solvers=bad)
+    # every option is checked where it is given, named, with what was expected
+    for field, bad in (("speed_scale", 0.0), ("speed_scale", "fast"), ("max_rounds", 2.5), ("max_iterations", 0),
+                       ("grid_margin", float("nan")), ("time_limit_s", -1.0), ("stop_when_tight", "maybe"),
+                       ("iteration_budget", True), ("name", "a\nb"), ("optimality_tolerance", 0.0)):
+        with pytest.raises(InputError, match=f"online.{field}"):
+            OnlineOptions(**{field: bad})
+    assert OnlineOptions(max_rounds="3", stop_when_tight="no").max_rounds == 3  # YAML-style values coerce
     with pytest.raises(InputError, match="t0_s"):
         replan_from_state(original, 2.0)
     with pytest.raises(InputError, match="ball_dx_m"):

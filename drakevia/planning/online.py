@@ -36,6 +36,7 @@ from typing import Any
 
 import numpy as np
 
+from drakevia import _coerce as _c
 from drakevia.errors import InputError
 from drakevia.model.humanoid import HumanoidModel
 from drakevia.planning.build import ReplanInfo, build_plan
@@ -108,9 +109,24 @@ class OnlineOptions:
     solvers: tuple[str, ...] = ("sqp", "snopt")
 
     def __post_init__(self) -> None:
+        """Each field checked and coerced (a misspelt option is refused here, not deep in a solve)."""
+        f = "online."
+        for name, lo, hi, open_lo in (("speed_scale", 0.0, 2.0, True), ("grid_margin", 0.0, 1.0, False),
+                                      ("min_lead_s", 0.0, 10.0, False), ("margin_ramp_s", 0.0, 10.0, False),
+                                      ("optimality_tolerance", 0.0, 1.0, True)):
+            _c.set_field(self, name, _c.number(f + name, getattr(self, name), lo, hi, open_lo=open_lo))
+        for name, lo, hi in (("max_rounds", 1, 100), ("max_iterations", 1, 100_000)):
+            _c.set_field(self, name, _c.integer(f + name, getattr(self, name), lo, hi))
+        _c.set_field(self, "iteration_budget", _c.optional(_c.integer, f + "iteration_budget",
+                                                           self.iteration_budget, 1, 10_000_000))
+        _c.set_field(self, "time_limit_s", _c.optional(_c.number, f + "time_limit_s", self.time_limit_s,
+                                                       0.0, 1e6, open_lo=True))
+        _c.set_field(self, "name", _c.optional(_c.text, f + "name", self.name, 100))
+        for name in ("jerk_coordinates", "continue_at_iteration_limit", "stop_when_tight"):
+            _c.set_field(self, name, _c.boolean(f + name, getattr(self, name)))
         if (not isinstance(self.solvers, tuple) or not self.solvers
                 or any(s not in SOLVERS for s in self.solvers)):
-            raise InputError("solvers", self.solvers, f"a non-empty tuple of {', '.join(SOLVERS)}")
+            raise InputError(f + "solvers", self.solvers, f"a non-empty tuple of {', '.join(SOLVERS)}")
 
 
 def online_name(experiment: str | None, t0: float) -> str:
