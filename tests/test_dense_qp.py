@@ -60,7 +60,7 @@ def test_daqp_itself_answers_and_agrees_with_the_numpy_method():
         norms = np.sqrt(np.einsum("ij,ij->i", c_rows, c_rows))
         reference = solve_qp(g, a, e_rows, e, c_rows, b, engine="numpy")
         hint = list(reference.active) if trial % 2 else []
-        answer = solve_compiled(g, a, e_rows, e, c_rows, b, hint, 1e-12, norms)
+        answer = solve_compiled(g, a, e_rows, e, c_rows, b, hint, 1e-12, np.linalg.norm(e_rows, axis=1), norms)
         assert answer is not None
         d, lam, mu, _ = answer
         assert mu[0] == 0.0
@@ -95,7 +95,7 @@ def test_inconsistent_rows_are_reported_infeasible(engine):
     assert not res.feasible and res.d is None
     # DAQP finds them infeasible too (the numpy method then gives the proof the SQP's elastic mode reads)
     assert solve_compiled(g, np.zeros(3), np.zeros((0, 3)), np.zeros(0), c_rows, np.array([1.0, 0.0]), [], 1e-12,
-                          np.ones(2)) is None
+                          np.zeros(0), np.ones(2)) is None
 
 
 @pytest.mark.parametrize("engine", ENGINES)

@@ -24,14 +24,14 @@ _EQUALITY, _ACTIVE_LOWER = 5, 3  # DAQP's sense flags: equality; active (1) at i
 
 
 def solve_compiled(g: np.ndarray, a: np.ndarray, e_rows: np.ndarray, e: np.ndarray, c_rows: np.ndarray,
-                   b: np.ndarray, hint: Sequence[int], tol: float,
+                   b: np.ndarray, hint: Sequence[int], tol: float, norms_e: np.ndarray,
                    norms_c: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, int] | None:
     """(d, eq_multipliers, in_multipliers, iterations) at the optimum, or None when DAQP does not
-    report one. ``hint``: inequality rows to start active; ``norms_c``: C's row lengths."""
+    report one. ``hint``: inequality rows to start active; ``norms_e``, ``norms_c``: E's and C's row
+    lengths (``solve_qp`` computes them once for all its methods)."""
     import daqp
 
     me, mi = len(e), len(b)
-    norms_e = np.sqrt(np.einsum("ij,ij->i", e_rows, e_rows))
     keep_e, keep_c = np.flatnonzero(norms_e > 0.0), np.flatnonzero(norms_c > 0.0)
     scale = np.concatenate([norms_e[keep_e], norms_c[keep_c]])
     rows = np.vstack([e_rows[keep_e], c_rows[keep_c]])

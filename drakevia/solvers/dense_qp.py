@@ -114,10 +114,13 @@ def solve_qp(g: np.ndarray, a: np.ndarray, e_rows: np.ndarray, e: np.ndarray, c_
     ``engine="numpy"`` or a ``max_iterations``) the numpy one here, which also proves rows
     inconsistent. ``polish``: DAQP's answer re-solved on its active set (below).
     """
+    if engine not in ("compiled", "numpy"):
+        raise ValueError(f"solve_qp: engine = {engine!r}, expected 'compiled' or 'numpy'")
     n = len(a)
     e_rows, c_rows = np.asarray(e_rows, float).reshape(-1, n), np.asarray(c_rows, float).reshape(-1, n)
     e, b = np.asarray(e, float), np.asarray(b, float)
-    norms = _row_norms(c_rows)  # once per QP: the guess and the dual method both scale by them
+    norms = _row_norms(c_rows)  # once per QP: the guess, DAQP and the dual method all scale by them
+    norms_e = _row_norms(e_rows)
     if len(hint):
         guessed = _guess(g, a, e_rows, e, c_rows, b, np.asarray(hint, int), tol, norms)
         if guessed is not None:
@@ -125,7 +128,7 @@ def solve_qp(g: np.ndarray, a: np.ndarray, e_rows: np.ndarray, e: np.ndarray, c_
     if engine == "compiled" and max_iterations is None:
         from drakevia.solvers.compiled_qp import solve_compiled
 
-        answer = solve_compiled(g, a, e_rows, e, c_rows, b, hint, tol, norms)
+        answer = solve_compiled(g, a, e_rows, e, c_rows, b, hint, tol, norms_e, norms)
         if answer is not None:
             d, lam, mu, iterations = answer
             active = np.flatnonzero(mu > 0.0)
@@ -137,9 +140,7 @@ def solve_qp(g: np.ndarray, a: np.ndarray, e_rows: np.ndarray, e: np.ndarray, c_
             if polished is not None:
                 return dataclasses.replace(polished, iterations=iterations)
             return QpResult(d, lam, mu, active, True, iterations)
-    elif engine not in ("compiled", "numpy"):
-        raise ValueError(f"solve_qp: engine = {engine!r}, expected 'compiled' or 'numpy'")
-    dual = _Dual(g, a, e_rows, e, c_rows, b, hint, tol, max_iterations, norms)
+    dual = _Dual(g, a, e_rows, e, c_rows, b, hint, tol, max_iterations, norms_e, norms)
     if len(hint):
         dual.warm_start(g, a, hint)
     while (p := dual.next_row()) is not None:
@@ -153,7 +154,7 @@ class _Dual:
 
     def __init__(self, g: np.ndarray, a: np.ndarray, e_rows: np.ndarray, e: np.ndarray, c_rows: np.ndarray,
                  b: np.ndarray, hint: Sequence[int], tol: float, max_iterations: int | None,
-                 norms_c: np.ndarray) -> None:
+                 norms_e: np.ndarray, norms_c: np.ndarray) -> None:
         n = len(a)
         factor = cho_factor(g, lower=True, check_finite=False)
         self.d = -cho_solve(factor, a, check_finite=False)  # the unconstrained minimum
@@ -162,7 +163,7 @@ class _Dual:
         # Every row scaled to unit length, in one array (the inequalities are a view of its tail: the
         # ~2000 x 26 rows are copied once per QP, not three times)
         self.normals = np.vstack([e_rows, c_rows])
-        norms = np.concatenate([_row_norms(e_rows), norms_c])  # norms_c: C's row lengths (solve_qp's)
+        norms = np.concatenate([norms_e, norms_c])  # E's and C's row lengths (solve_qp's)
         scale = np.where(norms > 0.0, norms, 1.0)
         self.normals /= scale[:, None]
         self.rhs = np.concatenate([e, b]) / scale
