@@ -249,6 +249,7 @@ class ViaPointProgram:
         if task.ball_objective is not None:
             prog.AddCost(plain, xv, description="impact objective")
             return
+
         def fast(z: np.ndarray) -> tuple[float, np.ndarray]:
             return self._impact_rows().cost(z)
 
@@ -327,4 +328,3 @@ class ViaPointProgram:
         return ProgramOutcome(self.full_x(result.GetSolution(xv)), converged,
                               f"{result.get_solution_result().name} (info {code})",
                               elapsed, iterations, self.counts["constraint"], self.counts["gradient"])
-
