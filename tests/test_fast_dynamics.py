@@ -13,13 +13,26 @@ from drakevia import InputError
 from drakevia.model.batch_dynamics import VALUES_PASS_MIN_SAMPLES, BatchDynamics
 from drakevia.model.config import RobotConfig
 from drakevia.model.drake_dynamics import DrakeGridDynamics
+from drakevia.model import rnea_compiled
 from drakevia.model.humanoid import GRAVITY_M_S2, HumanoidModel
+from drakevia.model.passes import numpy_passes
 
 MODEL_DIR = Path(__file__).resolve().parents[1] / "models" / "hoap3_urdf"
 
 
+@pytest.fixture(scope="module", params=["compiled", "numpy"])
+def passes(request):
+    """Every test below runs with the compiled kernel (which the test install builds) and the numpy passes."""
+    if request.param == "compiled":
+        assert rnea_compiled.available(), "drakevia.model._rnea was not built (setup.py needs a C compiler)"
+        yield request.param
+    else:
+        with numpy_passes():
+            yield request.param
+
+
 @pytest.fixture(scope="module")
-def fast(model) -> BatchDynamics:
+def fast(model, passes) -> BatchDynamics:
     return BatchDynamics(model)
 
 
@@ -139,7 +152,7 @@ def _variant(tmp_path: Path) -> HumanoidModel:
     return HumanoidModel(RobotConfig.from_dict(data, base_dir=tmp_path))
 
 
-def test_differently_shaped_model(tmp_path):
+def test_differently_shaped_model(tmp_path, passes):
     model = _variant(tmp_path)
     fast = BatchDynamics(model)
     assert model.n == 9 and np.all(fast._damping == 0.03) and np.allclose(fast._reflected, 2e-5 * 10**2)
@@ -159,3 +172,51 @@ def test_calls_of_other_sizes_leave_no_trace(model, fast):
     for other in (again, fresh):
         np.testing.assert_array_equal(other.values, first.values)
         np.testing.assert_array_equal(other.jacobians, first.jacobians)
+
+
+def _both_passes(model: HumanoidModel, q, v, vd, points, seeds):
+    fast = BatchDynamics(model)
+    got = fast.evaluate(q, v, vd, points, seeds=seeds)
+    with numpy_passes():
+        ref = fast.evaluate(q, v, vd, points, seeds=seeds)
+    return got, ref
+
+
+@pytest.mark.parametrize("k, width", [(1, 1), (9, 2), (31, 4), (1100, 3)])
+def test_compiled_kernel_equals_numpy_along_directions(model, tmp_path, k, width):
+    """The C kernel (ancestor and subtree slots only, transforms made inside) against the numpy pass
+    (every preorder slot) along random directions, on HOAP-3 and on a model with damping, rotor inertia,
+    tilted frames and a skew axis."""
+    assert rnea_compiled.available()
+    rng = np.random.default_rng(k)
+    for robot, points in ((model, _points(model)), (_variant(tmp_path), [("head", np.full((2, 3), 0.01))])):
+        q, v, vd = _states(robot, k, seed=k)
+        seeds = [rng.normal(size=(k, width)) for _ in range(3)]
+        got, ref = _both_passes(robot, q, v, vd, points, seeds)
+        assert got.jacobians.shape == ref.jacobians.shape == (k, robot.n + 6 + 3 * got.n_points, width * robot.n)
+        np.testing.assert_allclose(got.values, ref.values, rtol=0.0, atol=1e-12 * np.abs(ref.values).max())
+        np.testing.assert_allclose(got.jacobians, ref.jacobians, rtol=0.0,
+                                   atol=1e-12 * np.abs(ref.jacobians).max())
+
+
+def test_compiled_kernel_checks_its_buffers(model):
+    """The raw kernel refuses buffers of the wrong size with a ValueError that names them (no crash)."""
+    kernel = rnea_compiled._kernel()
+    assert kernel is not None
+    fast, n = BatchDynamics(model), model.n
+    arrays = rnea_compiled._tree_arrays(fast)
+    good = [np.zeros((2, n))] * 3 + [np.zeros((2, 1))] * 3
+    with pytest.raises(ValueError, match="tau"):
+        kernel.newton_euler(n, 2, 1, *arrays, *good, np.zeros((2, n, 1 + n - 1)), np.zeros((2, 6, 1 + n)))
+    with pytest.raises(ValueError, match="q"):
+        kernel.newton_euler(n, 2, 1, *arrays, np.zeros((3, n)), *good[1:], np.zeros((2, n, 1 + n)),
+                            np.zeros((2, 6, 1 + n)))
+    with pytest.raises(ValueError, match="K = 0"):
+        kernel.newton_euler(n, 0, 1, *arrays, *good, np.zeros(0), np.zeros(0))
+
+
+def test_com_of_the_tree_equals_drake(model, passes):
+    """BatchDynamics.com (the composite bodies' centres, placed by the point pass) against Drake's."""
+    q, _, _ = _states(model, 40, seed=9)
+    np.testing.assert_allclose(BatchDynamics(model).com(q), model.com(q), rtol=0.0, atol=1e-12)
+    np.testing.assert_allclose(BatchDynamics(model).com(q[0]), model.com(q[:1]), rtol=0.0, atol=1e-12)

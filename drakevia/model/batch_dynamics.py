@@ -32,13 +32,14 @@ import numpy as np
 import numpy.typing as npt
 
 from drakevia.errors import InputError, ModelError
+from drakevia.model import passes
 from drakevia.model.drake_dynamics import GridEvaluation
 from drakevia.model.eigen import eigen
 from drakevia.model.humanoid import HumanoidModel
-from drakevia.model.rnea_tangents import direction_seeds, newton_euler
-from drakevia.model.rnea_values import newton_euler_values
+from drakevia.model.passes import VALUES_PASS_MIN_SAMPLES
+from drakevia.model.rnea_tangents import direction_seeds
 from drakevia.model.spatial import Z1, ZC, ZS, crf, frame_with_z, motion_xform, shift, skew
-from drakevia.model.tree_points import point_nodes, world_points
+from drakevia.model.tree_points import point_nodes
 
 if TYPE_CHECKING:
     from pydrake.multibody.tree import RevoluteJoint
@@ -48,12 +49,6 @@ if TYPE_CHECKING:
 
 __all__ = ["BatchDynamics", "VALUES_PASS_MIN_SAMPLES"]
 
-# Values-only evaluations of at least this many samples take rnea_values' pass: the 1 ms verification
-# (1501 samples on HOAP-3: 28-35 -> 8-10 ms). Below it the tangents' layout (301: 2.9 -> 2.0 ms, ~100 even,
-# 29: 0.6 against 1.0 ms). Not from 128: the two passes' values differ at 1e-14, and the SIP loop's 5 ms
-# scans pick their points by comparing values, so on flat optima (1-a polished from its own X moved 0.016 rad
-# for a 6e-6 relative cost change) the scans' pass would change where a plan ends for 5 ms of a 1.3 s plan.
-VALUES_PASS_MIN_SAMPLES = 1000
 
 _BUILT: weakref.WeakKeyDictionary[HumanoidModel, BatchDynamics] = weakref.WeakKeyDictionary()
 
@@ -304,17 +299,10 @@ class BatchDynamics:
         n, kk = self.n, len(qb)
         cos, sin = np.cos(qb.T), np.sin(qb.T)  # (n, K)
         trig = np.stack([cos, sin, np.ones_like(cos)], axis=2)  # X_j = [c, s, 1] . basis_j
-        if gradient:
-            trig = np.concatenate([trig, np.stack([-sin, cos, np.zeros_like(cos)], axis=2)], axis=1)
-        xs = (trig @ self._xbasis).reshape(n, -1, 6, 6)  # (n, K or 2K, 6, 6) parent -> child
-        xs, dxs, trig = xs[:, :kk], xs[:, kk:], trig[:, :kk]  # X_j (K, 6, 6) = xs[j], dX_j/dq_j
         n_pts = len(nodes)
         values = np.zeros((kk, n + 6 + 3 * n_pts))
-        if w is None and kk >= VALUES_PASS_MIN_SAMPLES:  # the verification grids: no tangent layout
-            values[:, :n], values[:, n:n + 6] = newton_euler_values(self, xs, vb, ab)
-        else:
-            tau, force = newton_euler(self, xs, dxs, vb, ab, w)
-            values[:, :n], values[:, n:n + 6] = tau[:, :, 0], force[:, :, 0]
+        tau, force = passes.torques(self, qb, vb, ab, w, trig)
+        values[:, :n], values[:, n:n + 6] = tau[:, :, 0], force[:, :, 0]
         jac = None
         if w is not None:
             width = w[0].shape[1]
@@ -324,13 +312,25 @@ class BatchDynamics:
             jac[:, :n], jac[:, n:n + 6] = tau[:, :, cols], force[:, :, cols]
         if n_pts:
             jq = None if jac is None else np.zeros((kk, n + 6 + 3 * n_pts, n))
-            self._points(trig, nodes, local, values, jq)
+            passes.points(self, trig, nodes, local, values, jq)
             if jac is not None and jq is not None and w is not None:  # d/dq_j along each direction
                 rows = jq[:, n + 6:]
                 jac[:, n + 6:] = (rows[:, :, None, :] * w[0][:, None, :, None]).reshape(kk, len(rows[0]), -1)
         return GridEvaluation(values, jac, n, n_pts)
 
-    def _points(self, trig: np.ndarray, nodes: np.ndarray, local: np.ndarray,
-                values: np.ndarray, jac: np.ndarray | None) -> None:
-        """Write world point positions (m) and their q-derivatives into values / jac in place."""
-        world_points(self, trig, nodes, local, values, jac)
+    def com(self, q: npt.ArrayLike) -> np.ndarray:
+        """Whole-body centre of mass (K, 3) in m, for q (K, n) or (n,): the mass-weighted world
+        centres of the tree's composite bodies (HumanoidModel.com computes it with Drake)."""
+        qb = self._batch("q_rad", q)
+        mass = np.append(self._inertia[:, 5, 5], self._root_inertia[5, 5])  # tree bodies, then the root
+        inertia = np.concatenate([self._inertia, self._root_inertia[None]])
+        first = inertia[:, :3, 3:]  # skew(m c) (kg m)
+        moment = np.stack([first[:, 2, 1], first[:, 0, 2], first[:, 1, 0]], axis=1)
+        heavy = mass > 0.0
+        nodes = np.append(np.arange(self.n), -1)[heavy]
+        local = moment[heavy] / mass[heavy, None]
+        trig = np.stack([np.cos(qb.T), np.sin(qb.T), np.ones_like(qb.T)], axis=2)
+        values = np.zeros((len(qb), self.n + 6 + 3 * len(nodes)))
+        passes.points(self, trig, nodes, local, values, None)
+        world = values[:, self.n + 6:].reshape(len(qb), len(nodes), 3)
+        return np.einsum("p,kpc->kc", mass[heavy], world) / mass.sum()

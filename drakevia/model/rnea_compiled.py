@@ -1,0 +1,93 @@
+"""The Newton-Euler pass of BatchDynamics in compiled code, when the extension was built.
+
+``drakevia.model._rnea`` (C, built at install by setup.py; optional) runs the algorithm of
+``rnea_tangents.newton_euler`` one sample at a time: no per-body numpy calls (their overhead was
+~1.2 ms of a 3.3 ms grid Jacobian on HOAP-3) and only the slots a body's motion and force carry
+(its ancestors' and its subtree's directions). ``newton_euler`` here has the numpy pass's
+contract and output layout and returns None when the extension is absent, so that the caller
+(``passes``) falls back to numpy; tests compare the two to rounding.
+"""
+
+from __future__ import annotations
+
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+
+__all__ = ["available", "newton_euler", "world_points"]
+
+_KERNEL: list[ModuleType | None] = []
+
+
+def _kernel() -> ModuleType | None:
+    """The extension module, or None when it was not built."""
+    if not _KERNEL:
+        module: ModuleType | None
+        try:
+            from drakevia.model import _rnea as module  # type: ignore[attr-defined, no-redef]
+        except ImportError:
+            module = None
+        _KERNEL.append(module)
+    return _KERNEL[0]
+
+
+def available() -> bool:
+    """Whether the compiled Newton-Euler pass runs (False: the numpy pass serves, same values)."""
+    return _kernel() is not None
+
+
+def _tree_arrays(tree: Any) -> tuple[np.ndarray, ...]:
+    """The tree's constant inputs as contiguous int64 / float64 arrays, made once per tree."""
+    arrays = getattr(tree, "_compiled_inputs", None)
+    if arrays is None:
+        ints = [np.ascontiguousarray(a, dtype=np.int64) for a in (tree.parent, tree._order, tree._pos,
+                                                                  tree._size)]
+        floats = [np.ascontiguousarray(a, dtype=float) for a in (tree._inertia, tree._root_inertia,
+                                                                 tree._a_root, tree._damping, tree._reflected,
+                                                                 tree._xbasis)]
+        arrays = tree._compiled_inputs = (*ints, *floats)
+    return arrays
+
+
+def newton_euler(tree: Any, qb: np.ndarray, vb: np.ndarray, ab: np.ndarray,
+                 w: tuple[np.ndarray, ...] | None) -> tuple[np.ndarray, np.ndarray] | None:
+    """Torques (K, n, W) and the root's force (K, 6, W), W = 1 + S n, as ``rnea_tangents.newton_euler``
+    for joint positions, rates and accelerations (K, n) (the transforms X_j(q) are made inside);
+    None when the extension is absent."""
+    kernel = _kernel()
+    if kernel is None:
+        return None
+    n, kk = tree.n, len(vb)
+    s = 0 if w is None else w[0].shape[1]
+    slots = 1 + s * n
+    tau, root = np.empty((kk, n, slots)), np.empty((kk, 6, slots))
+    seeds = [np.ascontiguousarray(a, dtype=float) for a in w] if w is not None else [np.zeros(0)] * 3
+    kernel.newton_euler(n, kk, s, *_tree_arrays(tree), *(np.ascontiguousarray(a, dtype=float)
+                                                         for a in (qb, vb, ab)), *seeds, tau, root)
+    return tau, root
+
+
+def world_points(tree: Any, trig: np.ndarray, nodes: np.ndarray, local: np.ndarray,
+                 jacobian: bool) -> tuple[np.ndarray, np.ndarray | None] | None:
+    """World positions (K, P, 3) (m) of points fixed on the tree's bodies and, with ``jacobian``, their
+    q-derivatives (K, 3P, n), as ``tree_points.world_points``; None when the extension is absent.
+
+    trig: (n, K, 3) [cos q, sin q, 1] per joint and sample; nodes (P,) tree bodies (-1: the root),
+    local (P, 3) the points in their bodies' frames (m).
+    """
+    kernel = _kernel()
+    if kernel is None:
+        return None
+    arrays = getattr(tree, "_compiled_points", None)
+    if arrays is None:
+        ints = [np.ascontiguousarray(a, dtype=np.int64) for a in (tree.parent, tree._order)]
+        floats = [np.ascontiguousarray(a, dtype=float) for a in (tree._rbasis, tree._r)]
+        arrays = tree._compiled_points = (*ints, *floats)
+    n, kk, count = tree.n, trig.shape[1], len(nodes)
+    world = np.empty((kk, count, 3))
+    jac = np.empty((kk, 3 * count, n)) if jacobian else np.zeros(0)
+    kernel.world_points(n, kk, count, *arrays, np.ascontiguousarray(nodes, dtype=np.int64),
+                        np.ascontiguousarray(local, dtype=float), np.ascontiguousarray(trig, dtype=float),
+                        world, jac)
+    return world, jac if jacobian else None
