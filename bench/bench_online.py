@@ -15,15 +15,18 @@ the load of the machine does not change), and the largest verified violation.
 ``--new-defaults`` plans and re-plans with the swing clearance and the ball's
 rows on (``limits.foot_clearance_m: 0.005``, ``limits.ball_clearance: true``,
 ``impact.contact: surface``). ``--opt key=value`` sets an OnlineOptions field of
-the current code (to measure one lever). Target (issue 17): median <= 50 ms on
+the current code (to measure one lever). ``--baseline-numpy`` runs the baseline's re-plans with the
+numpy dynamics passes (drakevia.model.passes.numpy_passes), the code path before the C kernel. Target (issue 17): median <= 50 ms on
 this 2-core machine.
-Run: python bench/bench_online.py [--cases 1-a 2-a] [--t0 0.1 0.3 0.5] [--baseline main] [--new-defaults]
+Run: python bench/bench_online.py [--cases 1-a 2-a] [--t0 0.1 0.3 0.5] [--baseline main] [--baseline-numpy]
+[--new-defaults]
 """
 
 from __future__ import annotations
 
 import argparse
 import ast
+import contextlib
 import dataclasses
 import importlib.util
 import itertools
@@ -36,6 +39,7 @@ from pathlib import Path
 from types import ModuleType
 
 from drakevia.model.loading import load_model
+from drakevia.model.passes import numpy_passes
 from drakevia.planning.experiments import experiment_spec
 from drakevia.planning.online import OnlineOptions, replan_from_state
 from drakevia.planning.pipeline import plan
@@ -111,6 +115,8 @@ def main() -> None:
     parser.add_argument("--max-rounds", type=int, default=None, help="OnlineOptions.max_rounds")
     parser.add_argument("--new-defaults", action="store_true", help="swing clearance and ball rows on")
     parser.add_argument("--opt", nargs="*", default=[], help="OnlineOptions fields, key=value")
+    parser.add_argument("--baseline-numpy", action="store_true",
+                        help="the baseline's re-plans with the numpy dynamics passes (the release before the C kernel)")
     args = parser.parse_args()
     budget = {k: v for k, v in (("max_iterations", args.max_iterations), ("max_rounds", args.max_rounds))
               if v is not None}
@@ -130,8 +136,10 @@ def main() -> None:
                 if fn is None:
                     continue
                 extra = {"options": options} if fn is replan_from_state else {}
+                numpy = args.baseline_numpy and fn is not replan_from_state
                 start, cpu = time.perf_counter(), time.process_time()
-                result = fn(original, t0, (dx, dy), model=model, **extra)
+                with numpy_passes() if numpy else contextlib.nullcontext():
+                    result = fn(original, t0, (dx, dy), model=model, **extra)
                 runs.append((time.perf_counter() - start, time.process_time() - cpu, result))
             result = new_runs[-1][2]
             if not result.success:  # type: ignore[attr-defined]

@@ -10,10 +10,10 @@ import pytest
 import yaml
 
 from drakevia import InputError
+from drakevia.model import rnea_compiled
 from drakevia.model.batch_dynamics import VALUES_PASS_MIN_SAMPLES, BatchDynamics
 from drakevia.model.config import RobotConfig
 from drakevia.model.drake_dynamics import DrakeGridDynamics
-from drakevia.model import rnea_compiled
 from drakevia.model.humanoid import GRAVITY_M_S2, HumanoidModel
 from drakevia.model.passes import numpy_passes
 

@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from drakevia._gc import paused_gc
 from drakevia.model.batch_dynamics import BatchDynamics
 from drakevia.model.humanoid import zmp_from_wrench
 from drakevia.planning.constraints import GridValues
@@ -85,9 +86,11 @@ def _samples(problem: Problem, x: np.ndarray, checked: GridValues | None = None)
     gv = checked if same and checked is not None else cons.evaluate(x, t, gradient=False)
     samples = {"t_s": t, "q_rad": gv.q_rad, "qd_rad_s": gv.qd_rad_s, "qdd_rad_s2": gv.qdd_rad_s2,
                "tau_nm": gv.values[:, :model.n], "zmp_m": zmp_from_wrench(gv.wrench),
-               "com_m": BatchDynamics.of(model).com(gv.q_rad), "toe_position_m": gv.points_m[:, cons.n_height - 1],
+               "com_m": BatchDynamics.of(model).com(gv.q_rad),
+               "toe_position_m": gv.points_m[:, cons.n_height - 1],
                "ground_force_n": gv.wrench[:, 3:]}
-    return {k: np.round(np.asarray(v), 10).tolist() for k, v in samples.items()}
+    with paused_gc():  # some 6000 row lists: the collector's passes over the heap cost 2-3x the lists
+        return {k: np.round(np.asarray(v), 10).tolist() for k, v in samples.items()}
 
 
 def _limits_summary(problem: Problem) -> dict[str, Any]:
