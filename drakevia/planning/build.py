@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+import gc
 import json
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from drakevia._gc import paused_gc
 from drakevia.model.batch_dynamics import BatchDynamics
 from drakevia.model.humanoid import zmp_from_wrench
 from drakevia.planning.constraints import GridValues
@@ -77,6 +79,20 @@ def _impact_summary(problem: Problem, x: np.ndarray,
     return impact, float(0.5 * x @ hess @ x + lin @ x)
 
 
+@contextmanager
+def _paused_gc() -> Iterator[None]:
+    """No cyclic garbage collection within the block (restored after): thousands of fresh row lists set
+    off the collector's passes over the whole heap, the Drake plants' objects included (a plan's 1 ms
+    samples became lists in 7.8 ms with it, 2.4 ms without). Lists of floats hold no cycles."""
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
+
+
 def _samples(problem: Problem, x: np.ndarray, checked: GridValues | None = None) -> dict[str, list]:
     """The motion on the verification grid, rounded to 1e-10 for the JSON (``checked``: the loop's
     own evaluation of that grid for this X, reused when it is one)."""
@@ -89,7 +105,7 @@ def _samples(problem: Problem, x: np.ndarray, checked: GridValues | None = None)
                "com_m": BatchDynamics.of(model).com(gv.q_rad),
                "toe_position_m": gv.points_m[:, cons.n_height - 1],
                "ground_force_n": gv.wrench[:, 3:]}
-    with paused_gc():  # some 6000 row lists: the collector's passes over the heap cost 2-3x the lists
+    with _paused_gc():
         return {k: np.round(np.asarray(v), 10).tolist() for k, v in samples.items()}
 
 
