@@ -22,7 +22,7 @@ from drakevia.errors import (
     UnreachableError,
 )
 
-__version__ = "0.4.2"
+__version__ = "0.5.0"
 
 _LAZY = {
     # planning
