@@ -11,8 +11,9 @@ constant offset, q being the URDF angle. The root frame is the world (= the
 support sole frame at q = 0).
 
 ``evaluate`` then runs the recursive Newton-Euler algorithm in body
-coordinates with the K samples as a numpy axis (Python loops over bodies
-only). Derivatives are forward mode: every spatial vector carries slot 0 = its
+coordinates: in C one sample at a time (``rnea_compiled``, when the extension
+was built), else with the K samples as a numpy axis (Python loops over bodies
+only); ``passes`` chooses. Derivatives are forward mode: every spatial vector carries slot 0 = its
 value and further slots = its tangents along each joint's (q, v, vd), joints in
 depth-first order so that a body's arrays stop after its own subtree's slots.
 Linear steps act on all slots at once; the one bilinear term v x* I v is
