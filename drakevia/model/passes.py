@@ -36,7 +36,8 @@ _NUMPY_ONLY = [False]
 
 @contextmanager
 def numpy_passes() -> Iterator[None]:
-    """Within the block, the numpy passes serve even when the compiled kernel is built (tests, benches)."""
+    """Within the block, the numpy passes serve even when the compiled kernel is built (tests, benches;
+    the switch is process-wide, not per thread)."""
     before = _NUMPY_ONLY[0]
     _NUMPY_ONLY[0] = True
     try:
