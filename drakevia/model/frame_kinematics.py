@@ -65,16 +65,10 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
-def _chain(tree: DynamicsTree, node: int) -> np.ndarray:
-    """The joints from the root to tree body ``node``, root first (preorder puts ancestors first)."""
-    order = np.asarray(tree.order, int)
-    return order[tree.ancestors[node, order] > 0] if node < tree.n else order[:0]
-
-
 def frame_motion(tree: DynamicsTree, node: int, r_local: np.ndarray, p_local: np.ndarray,
                  q: np.ndarray, qd: np.ndarray) -> FrameMotion:
     """The motion of the frame at (``r_local``, ``p_local``) on tree body ``node`` (module docstring)."""
-    n, chain = tree.n, _chain(tree, node)
+    n, chain = tree.n, np.asarray(tree.path(node), dtype=int)  # the joints from the root, root first
     m = len(chain)
     cs = np.stack([np.cos(q[chain]), np.sin(q[chain]), np.ones(m)], axis=1)  # (m, 3)
     rel = (cs[:, None, :] @ tree.rotation_basis[chain].reshape(m, 3, 9))[:, 0].reshape(m, 3, 3)
