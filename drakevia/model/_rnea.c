@@ -94,33 +94,27 @@ static void run_sample(const Pass *p, long k, double *motion, double *force, lon
     double *froot = force + n * w * 6;
     memset(froot, 0, sizeof(double) * w * 6);
     mul6(p->root_inertia, p->a_root, froot);  /* the root body's own weight (a_root: gravity upward) */
+    double root_motion[12] = {0};  /* [v; a] of the root: at rest, accelerating upward by g */
+    memcpy(root_motion + 6, p->a_root, sizeof(double) * 6);
     for (long i = 0; i < n; i++) {
         const long j = p->order[i], par = p->parent[j], sj = 1 + s * p->pos[j];
         const double *x = xs + j * 36, *in = p->inertia + j * 36;
         double *mj = motion + j * w * 12, *fj = force + j * w * 6;
         const double qd = vb[j];
         double h0[6];
-        /* slot 0 and the ancestors' slots from the parent's */
-        if (par < 0) {
-            double m0[12] = {0, 0, 0, 0, 0, 0, p->a_root[0], p->a_root[1], p->a_root[2], p->a_root[3],
-                             p->a_root[4], p->a_root[5]};
-            step(x, qd, m0, mj);
-        } else {
-            const double *mp = motion + par * w * 12;
-            step(x, qd, mp, mj);
-            for (long a = 0; a < nanc[par]; a++) {
-                const long base = 1 + s * p->pos[anc[par * n + a]];
-                for (long d = 0; d < s; d++) step(x, qd, mp + (base + d) * 12, mj + (base + d) * 12);
-            }
+        /* slot 0 and the ancestors' slots from the parent's (the root: at rest, a_root, no slots) */
+        const double *mp = par < 0 ? root_motion : motion + par * w * 12;
+        const long na = par < 0 ? 0 : nanc[par], *pa = anc + (par < 0 ? 0 : par) * n;
+        step(x, qd, mp, mj);
+        for (long a = 0; a < na; a++) {
+            const long base = 1 + s * p->pos[pa[a]];
+            for (long d = 0; d < s; d++) step(x, qd, mp + (base + d) * 12, mj + (base + d) * 12);
         }
         mj[2] += qd;
         mj[8] += ab[j];
         if (s > 0) {  /* joint j's own directions */
-            const double *dx = dxs + j * 36;
-            double dm[12], m0p[12] = {0};
-            const double *mp0 = par < 0 ? m0p : motion + par * w * 12;
-            if (par < 0) memcpy(m0p + 6, p->a_root, sizeof(double) * 6);
-            step(dx, qd, mp0, dm);  /* dX v_p, dX a_p + qd (dX v_p) x e_z */
+            double dm[12];
+            step(dxs + j * 36, qd, mp, dm);  /* dX v_p, dX a_p + qd (dX v_p) x e_z */
             const double pv[2] = {mj[1], -mj[0]}, pv2[2] = {mj[4], -mj[3]};  /* (X v_p) x e_z = v_j x e_z */
             for (long d = 0; d < s; d++) {
                 const double gq = p->wq[k * s + d], gv = p->wv[k * s + d], ga = p->wvd[k * s + d];
@@ -132,8 +126,8 @@ static void run_sample(const Pass *p, long k, double *motion, double *force, lon
             }
         }
         /* ancestors of j (for its children) */
-        nanc[j] = par < 0 ? 0 : nanc[par];
-        if (par >= 0) memcpy(anc + j * n, anc + par * n, sizeof(long) * nanc[par]);
+        memcpy(anc + j * n, pa, sizeof(long) * (size_t)na);
+        nanc[j] = na;
         anc[j * n + nanc[j]++] = j;
         /* force: value, then the ancestors' slots (own included); the subtree's start at zero */
         mul6(in, mj, h0);

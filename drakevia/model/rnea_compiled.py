@@ -37,17 +37,21 @@ def available() -> bool:
     return _kernel() is not None
 
 
-def _tree_arrays(tree: Any) -> tuple[np.ndarray, ...]:
-    """The tree's constant inputs as contiguous int64 / float64 arrays, made once per tree."""
-    arrays = getattr(tree, "_compiled_inputs", None)
-    if arrays is None:
-        ints = [np.ascontiguousarray(a, dtype=np.int64) for a in (tree.parent, tree._order, tree._pos,
-                                                                  tree._size)]
-        floats = [np.ascontiguousarray(a, dtype=float) for a in (tree._inertia, tree._root_inertia,
-                                                                 tree._a_root, tree._damping, tree._reflected,
-                                                                 tree._xbasis)]
-        arrays = tree._compiled_inputs = (*ints, *floats)
-    return arrays
+_DYNAMICS = ("parent", "_order", "_pos", "_size", "_inertia", "_root_inertia", "_a_root", "_damping",
+             "_reflected", "_xbasis")  # the kernel's newton_euler inputs, in its order
+_POINTS = ("parent", "_order", "_rbasis", "_r")  # and world_points'
+
+
+def _tree_arrays(tree: Any, names: tuple[str, ...] = _DYNAMICS) -> tuple[np.ndarray, ...]:
+    """The tree's constant inputs ``names`` as contiguous int64 (the tree's integers) or float64 arrays,
+    each made once per tree."""
+    cache: dict[str, np.ndarray] | None = getattr(tree, "_compiled_inputs", None)
+    if cache is None:
+        cache = tree._compiled_inputs = {}
+        for name in set(_DYNAMICS) | set(_POINTS):
+            value = np.asarray(getattr(tree, name))
+            cache[name] = np.ascontiguousarray(value, dtype=np.int64 if value.dtype.kind in "iu" else float)
+    return tuple(cache[name] for name in names)
 
 
 def newton_euler(tree: Any, qb: np.ndarray, vb: np.ndarray, ab: np.ndarray,
@@ -79,15 +83,10 @@ def world_points(tree: Any, trig: np.ndarray, nodes: np.ndarray, local: np.ndarr
     kernel = _kernel()
     if kernel is None:
         return None
-    arrays = getattr(tree, "_compiled_points", None)
-    if arrays is None:
-        ints = [np.ascontiguousarray(a, dtype=np.int64) for a in (tree.parent, tree._order)]
-        floats = [np.ascontiguousarray(a, dtype=float) for a in (tree._rbasis, tree._r)]
-        arrays = tree._compiled_points = (*ints, *floats)
     n, kk, count = tree.n, trig.shape[1], len(nodes)
     world = np.empty((kk, count, 3))
     jac = np.empty((kk, 3 * count, n)) if jacobian else np.zeros(0)
-    kernel.world_points(n, kk, count, *arrays, np.ascontiguousarray(nodes, dtype=np.int64),
-                        np.ascontiguousarray(local, dtype=float), np.ascontiguousarray(trig, dtype=float),
-                        world, jac)
+    kernel.world_points(n, kk, count, *_tree_arrays(tree, _POINTS),
+                        np.ascontiguousarray(nodes, dtype=np.int64), np.ascontiguousarray(local, dtype=float),
+                        np.ascontiguousarray(trig, dtype=float), world, jac)
     return world, jac if jacobian else None
