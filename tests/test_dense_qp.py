@@ -93,9 +93,10 @@ def test_inconsistent_rows_are_reported_infeasible(engine):
     res = solve_qp(g, np.zeros(3), np.zeros((0, 3)), np.zeros(0), c_rows, np.array([1.0, 0.0]),  # x >= 1, x <= 0
                    engine=engine)
     assert not res.feasible and res.d is None
-    # DAQP finds them infeasible too (the numpy method then gives the proof the SQP's elastic mode reads)
-    assert solve_compiled(g, np.zeros(3), np.zeros((0, 3)), np.zeros(0), c_rows, np.array([1.0, 0.0]), [], 1e-12,
-                          np.zeros(0), np.ones(2)) is None
+    # DAQP proves them infeasible too (solve_qp takes its proof: d None, no multipliers)
+    answer = solve_compiled(g, np.zeros(3), np.zeros((0, 3)), np.zeros(0), c_rows, np.array([1.0, 0.0]), [], 1e-12,
+                            np.zeros(0), np.ones(2))
+    assert answer is not None and answer[0] is None and not answer[2].any()
 
 
 @pytest.mark.parametrize("engine", ENGINES)

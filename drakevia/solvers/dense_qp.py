@@ -13,7 +13,7 @@ Rows are normalised to unit length before use, so the tolerance ``tol`` is a
 distance in the variables' units. A ``hint`` of rows active at the last solve is
 added first (the warm start of a sequence of nearby QPs). ``solve_qp`` hands the
 method's work to DAQP, the same method in C (``solvers.compiled_qp``), and runs
-this numpy one where DAQP does not report an optimum.
+this numpy one where DAQP reports neither an optimum nor infeasibility.
 """
 
 from __future__ import annotations
@@ -129,8 +129,11 @@ def solve_qp(g: np.ndarray, a: np.ndarray, e_rows: np.ndarray, e: np.ndarray, c_
         from drakevia.solvers.compiled_qp import solve_compiled
 
         answer = solve_compiled(g, a, e_rows, e, c_rows, b, hint, tol, norms_e, norms)
+        if answer is not None and answer[0] is None:  # DAQP's proof that the rows are inconsistent
+            return QpResult(None, answer[1], answer[2], np.zeros(0, int), False, answer[3])
         if answer is not None:
             d, lam, mu, iterations = answer
+            assert d is not None
             active = np.flatnonzero(mu > 0.0)
             # DAQP's active set, re-solved here (one KKT solve): DAQP's own answer is up to ~5e-9 off
             # in d and 1e-5 in the multipliers (1-a's QPs), and the SQP's path, whose BFGS update and
