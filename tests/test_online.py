@@ -124,8 +124,8 @@ def test_unreachable_ball_names_the_blocking_constraint(original, model):
 def test_a_ball_moved_beyond_the_margin_stops_after_one_round(original, model):
     """The ball 1 cm to the left at t0 = 0.3 s: the first solve's tightened limits conflict and its
     re-solve at the true limits breaks a limit between the grid points; the loop stops there (no second
-    round), names that limit, and keeps the original. Without the rule the full loop (six rounds)
-    finds no re-plan either."""
+    round; the next solver stops after its own first solve), names that limit, and keeps the original.
+    Without the rule the full loop (six rounds) finds no re-plan either."""
     result = replan_from_state(original, T0, (0.0, 0.01), model=model)
     assert not result.success and not isinstance(result, JoinedKickPlan)
     assert "leaves less than the grid margin" in result.status
@@ -135,6 +135,8 @@ def test_a_ball_moved_beyond_the_margin_stops_after_one_round(original, model):
     assert exceeded and max(exceeded) > tol
     assert result.x().tolist() == original.x().tolist()
     assert result.replan["solvers"] == ["sqp", "snopt"]  # each solver in turn, both stopped so
+    # the second (SNOPT) stopped at its first solve: the true limits' re-solve was the SQP loop's
+    assert "so did the earlier solver's" in result.status
     full = replan_from_state(original, T0, (0.0, 0.01), model=model, options=OnlineOptions(stop_when_tight=False))
     assert not full.success and "leaves less than" not in full.status
 

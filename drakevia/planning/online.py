@@ -89,8 +89,12 @@ class OnlineOptions:
             the 35 verified re-plans; those fallbacks took 0.7-2.3 s (4-6 rounds) before.
         solvers: tried in turn until one verifies (each from the same warm start; the wall time counts
             them all): the SQP is the fast one (bench_online, 54 re-plans: median ~0.25 s against
-            SNOPT's ~0.6 s, fallbacks 0.14-0.6 s), SNOPT the robust one (it verifies 4 that the SQP
-            does not). The plan's own solver options serve the solver of its name.
+            SNOPT's ~0.6 s, fallbacks 0.14-0.6 s), SNOPT the robust one (it verifies 3 that the SQP
+            does not: each time the SQP's first solve found the tightened limits inconsistent and
+            SNOPT's did not). After a loop stopped so (``stop_when_tight``), the next solver's loop stops
+            as soon as its own first solve finds them inconsistent too: the re-solve at the true limits
+            that would follow is the one already made (fallbacks: one SNOPT solve, not three).
+            The plan's own solver options serve the solver of its name.
     """
 
     speed_scale: float = 0.9
@@ -252,10 +256,12 @@ def replan_from_state(plan: KickPlan, t0: float, ball: BallSpec | tuple[float, f
     if t0 > t_impact - options.min_lead_s:
         return _fallback(plan, info, "too late", [_too_late(t_impact, t0, options.min_lead_s)],
                          time.perf_counter() - wall)
-    result = None
+    result, tight = None, False
     for solver in options.solvers:  # the first that verifies; a fallback otherwise (the last one's)
         info["solvers"] = [*info.get("solvers", []), solver]
-        result = _attempt(plan, t0, new_spec, state, model, options, dict(info), solver, wall)
+        result, stopped_tight = _attempt(plan, t0, new_spec, state, model, options, dict(info), solver, wall,
+                                         tight)
+        tight |= stopped_tight
         if result.success:
             break
     assert result is not None  # OnlineOptions.solvers is never empty
@@ -263,8 +269,11 @@ def replan_from_state(plan: KickPlan, t0: float, ball: BallSpec | tuple[float, f
 
 
 def _attempt(plan: KickPlan, t0: float, new_spec: KickSpec, state: Any, model: HumanoidModel,
-             options: OnlineOptions, info: dict[str, Any], solver: str, wall: float) -> KickPlan:
-    """One re-plan from the state at t0 with ``solver`` on the common pipeline (replan_from_state)."""
+             options: OnlineOptions, info: dict[str, Any], solver: str, wall: float,
+             after_tight: bool) -> tuple[KickPlan, bool]:
+    """One re-plan from the state at t0 with ``solver`` on the common pipeline (replan_from_state), and
+    whether its loop stopped because round 1's tightened limits conflicted (``after_tight``: an earlier
+    solver's did: this one then stops as soon as its first solve finds them so, FastLoop)."""
     from drakevia.planning.online_scaled import scaled_program
     from drakevia.planning.pipeline import Pipeline, run_pipeline
     from drakevia.planning.program import ViaPointProgram
@@ -288,7 +297,7 @@ def _attempt(plan: KickPlan, t0: float, new_spec: KickSpec, state: Any, model: H
                               options.margin_ramp_s)
 
     def loop(prog: Any, prob: Problem) -> FastLoop:
-        loops.append(FastLoop(prog, prob, parts["x_orig"], spec.sip.grid_margin, options))
+        loops.append(FastLoop(prog, prob, parts["x_orig"], spec.sip.grid_margin, options, after_tight))
         return loops[-1]
 
     def finish(prob: Problem, result: SipResult, wall_s: float) -> KickPlan:
@@ -300,5 +309,6 @@ def _attempt(plan: KickPlan, t0: float, new_spec: KickSpec, state: Any, model: H
                              time.perf_counter() - wall)
         return _join(plan, local, t0, new_spec, parts["switch"], info, time.perf_counter() - wall)
 
-    return run_pipeline(Pipeline(new_spec, guess, program, finish, model=model, loop=loop,
-                                 raise_on_failure=False, prepare=prepare))
+    result = run_pipeline(Pipeline(new_spec, guess, program, finish, model=model, loop=loop,
+                                   raise_on_failure=False, prepare=prepare))
+    return result, bool(loops) and loops[-1].guard.stopped_tight

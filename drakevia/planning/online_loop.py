@@ -144,19 +144,27 @@ class _Guard:
     true limits that fails stops the loop unless it ended at its iteration limit (``go_on_at_limit``),
     and any failed solve does once the loop's ``budget`` of major iterations is spent; with
     ``tight_stop``, when the first solve's tightened limits conflicted, the second round does not start
-    (``OnlineOptions.stop_when_tight``; module docstring)."""
+    (``OnlineOptions.stop_when_tight``; module docstring); with ``tight_quit`` (a second solver's loop
+    after the first one's was stopped so) the loop stops at once: the true limits' re-solve is the one
+    the first loop made and found not to hold between the grid points."""
 
     def __init__(self, program: Any, cons: GridConstraints, tolerance: float,
                  margins: tuple[float, ...], go_on_at_limit: bool = False, budget: int | None = None,
-                 tight_stop: bool = False) -> None:
+                 tight_stop: bool = False, tight_quit: bool = False) -> None:
         self.program, self.cons, self.tolerance, self.margins = program, cons, tolerance, margins
         self.go_on_at_limit = go_on_at_limit  # an iteration-limit end hands its point to the next round
         self.budget = budget  # SNOPT major iterations of the whole loop: a failed solve past it stops it
-        self.tight_stop = tight_stop
+        self.tight_stop, self.tight_quit = tight_stop, tight_quit
+        self.stopped_tight = False  # the loop was stopped because round 1's tightened limits conflicted
         self.outcomes: list[Any] = []
         self.level = 0  # how many times the tightened limits conflicted
         self.tight_at_start = False  # the first solve's tightened limits conflicted
         self.checked = False  # the loop has checked a round's point between the grid points (_Sip)
+
+    def _stop_tight(self, margin: float, then: str) -> None:
+        self.stopped_tight = True
+        raise _Stop(self.outcomes[-1], f"the moved ball leaves less than the grid margin ({margin:g}) of "
+                    f"room: round 1's tightened limits conflicted and {then}")
 
     def _near_active(self, grid_t: np.ndarray, x: np.ndarray) -> np.ndarray:
         slack = self.cons.slack(self.cons.evaluate(x, grid_t, gradient=False).values)
@@ -168,9 +176,7 @@ class _Guard:
         if margin > 0.0 and self.tight_at_start and self.tight_stop and self.checked:
             # a solve after round 1's check (at the tightened limits: a new round's): round 1 re-solved at
             # the true limits and did not verify
-            raise _Stop(self.outcomes[-1], f"the moved ball leaves less than the grid margin "
-                        f"({margin:g}) of room: round 1's tightened limits conflicted and its solve "
-                        f"at the true limits does not hold between the grid points")
+            self._stop_tight(margin, "its solve at the true limits does not hold between the grid points")
         if rows is None and solver.active_set:
             # the first round's solves (SipLoop keeps every row in them, the untightened retry too: 825 rows
             # took 2.9 s of a 1-a fallback) keep only the rows near their limits at their start point
@@ -180,6 +186,9 @@ class _Guard:
         out = self.program.solve(grid_t, joint_pairs, x_init, solver, margin, rows=rows, **kwargs)
         self.tight_at_start |= not self.outcomes and margin > 0.0 and not out.success
         self.outcomes.append(out)
+        if self.tight_at_start and self.tight_quit and self.tight_stop:
+            self._stop_tight(margin, "so did the earlier solver's, whose solve at the true limits did not "
+                             "hold between the grid points")
         self.level += int(margin > 0.0 and not out.success)
         at_limit = solver_info(out.status) in ITERATION_LIMIT_INFO
         spent = sum(o.iterations for o in self.outcomes)
@@ -212,13 +221,14 @@ class FastLoop:
     """The loop stage of a re-plan from the state at t0 (module docstring).
 
     ``plan_margin``: the original plan's ``sip.grid_margin``, the tightening of the rounds after the
-    re-plan's larger one conflicted; ``options``: the OnlineOptions (the guard's budget and rules).
-    ``run(x0)`` returns the SipResult; ``why`` is "" when the loop ran to its end, else the reason it
-    stopped early.
+    re-plan's larger one conflicted; ``options``: the OnlineOptions (the guard's budget and rules);
+    ``after_tight``: an earlier solver's loop of this re-plan stopped because round 1's tightened limits
+    conflicted (this one then stops as soon as its own first solve finds them so). ``run(x0)`` returns
+    the SipResult; ``why`` is "" when the loop ran to its end, else the reason it stopped early.
     """
 
     def __init__(self, program: Any, problem: Problem, x_orig: np.ndarray, plan_margin: float,
-                 options: Any) -> None:
+                 options: Any, after_tight: bool = False) -> None:
         from drakevia.certify import problem_certifier
 
         self.problem, self.x_orig, self.why = problem, x_orig, ""
@@ -226,7 +236,7 @@ class FastLoop:
         margins = (plan_margin,) if 0.0 < plan_margin < spec.sip.grid_margin else ()
         self.guard = _Guard(program, problem.cons, spec.sip.tolerance, margins,
                             options.continue_at_iteration_limit, options.iteration_budget,
-                            options.stop_when_tight)
+                            options.stop_when_tight, after_tight)
         certifier = problem_certifier(problem)
         self.loop = _Sip(self.guard, problem.cons, spec.sip, spec.solver,  # type: ignore[arg-type]
                          certifier=certifier)
