@@ -5,7 +5,10 @@ the previous release in its own virtual environment), so that both are timed
 case by case under the same machine load. Requests on stdin, one per line:
 ``plan NAME``, ``replan NAME`` (Table 2; its source plan must have been made),
 ``via M NAME`` (NAME with M via-points, the impact at the last), ``robot NAME KIND`` (a
-shipped robot's example kick, ``drakevia.robots.example_kick``) and ``quit``.
+shipped robot's example kick, ``drakevia.robots.example_kick``), ``source NAME`` (NAME planned with
+its spec's own solver, the plan a re-plan from a state starts from, as in bench_online),
+``online NAME T0 DX DY`` (``replan_from_state`` of that plan at T0 s toward the ball moved by DX, DY m)
+and ``quit``.
 Only the planning call is timed (the model is loaded once, before the first). An argument names
 the solver of every plan (``sqp``, ``snopt``, ``ipopt``; default: the spec's); a re-plan keeps its
 source plan's.
@@ -59,6 +62,7 @@ def _robot_plan(name: str, kind: str, models: dict[str, Any]) -> Any:
 def main() -> None:
     model = load_model()
     plans: dict[str, Any] = {}
+    sources: dict[str, Any] = {}  # plans with their spec's solver, for the re-plans from a state
     models: dict[str, Any] = {}
     for line in sys.stdin:
         words = line.split()
@@ -78,6 +82,13 @@ def main() -> None:
             elif words[0] == "replan":
                 case = replan_case(words[1])
                 result = replan(plans[case.source], scale=case.scale, model=model, name=words[1])
+            elif words[0] == "source":
+                result = sources[words[1]] = plan(experiment_spec(words[1]), model)
+            elif words[0] == "online":
+                from drakevia.planning.online import replan_from_state
+
+                t0, dx, dy = (float(w) for w in words[2:5])
+                result = replan_from_state(sources[words[1]], t0, (dx, dy), model=model)
             elif words[0] == "robot":
                 result = _robot_plan(words[1], words[2], models)
             else:

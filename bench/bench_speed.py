@@ -8,9 +8,11 @@ so each ratio is measured under the same machine load. Printed: per case the
 median (and worst) wall time of each, the ratio, V and the largest verified
 violation of each; then the medians over Tables 1 and 2; then plan time against
 the number of via-points m (the impact at the last via-point), and against the robot (the
-shipped robots' example kicks).
+shipped robots' example kicks); with ``--online``, the re-plans from the state at t0 of
+bench_online (t0 = 0.1, 0.3, 0.5 s, the ball moved by -1, 0, +1 cm in x and y: 27 per case, each
+once per worker, alternating) from each case's plan made with its spec's solver.
 Run: python bench/bench_speed.py [--runs 5] [--cases 1-a,1-a'] [--via 1,2,3] [--robots g1,talos,icub]
-[--this-solver sqp] [--prev-solver sqp] [--prev-python ...] [--prev-path ...]
+[--this-solver sqp] [--prev-solver sqp] [--prev-python ...] [--prev-path ...] [--online 1-a,2-a]
 """
 
 from __future__ import annotations
@@ -99,42 +101,21 @@ def main() -> None:
                         help="the solver of this checkout's plans (default: the spec's, SNOPT)")
     parser.add_argument("--prev-solver", default=None, choices=("snopt", "sqp", "ipopt"),
                         help="the solver of the previous release's plans (default: its spec's; sqp needs 0.4.0+)")
+    parser.add_argument("--online", default="", help="cases of the re-plans from a state (e.g. 1-a,2-a)")
     args = parser.parse_args()
     sys.path.insert(0, str(HERE.parent))
-    from drakevia.planning.experiments import experiment_names, is_replan, replan_case
+    from drakevia.planning.experiments import experiment_names
 
     workers = [Worker("this", sys.executable, str(HERE.parent), args.this_solver)]
     if Path(args.prev_python).exists():
         workers.append(Worker("prev", args.prev_python, args.prev_path, args.prev_solver))
     for w in workers:
         print(f"# {w.label}: {w.ask('where')['drakevia']}")
-    names = args.cases.split(",") if args.cases else experiment_names()
-    head = " | ".join(f"{w.label} median (s) | {w.label} worst (s) | {w.label} CPU (s) | {w.label} rounds | "
-                      f"{w.label} V (m/s) | {w.label} violation" for w in workers)
-    print(f"\n| case | {head} | prev / this wall | prev / this CPU |  (median of {args.runs}, alternating)")
-    print("|---" * (3 + 6 * len(workers)) + "|")
-    medians: dict[str, list[list[float]]] = {"plan": [[] for _ in workers], "replan": [[] for _ in workers]}
-    cpus: dict[str, list[list[float]]] = {"plan": [[] for _ in workers], "replan": [[] for _ in workers]}
-    for name in names:
-        if is_replan(name) and replan_case(name).source not in names:
-            for w in workers:  # its source plan, untimed
-                w.ask(f"plan {replan_case(name).source}")
-        kind = "replan" if is_replan(name) else "plan"
-        cells = [_cell(a) for a in _measure(workers, f"{kind} {name}", args.runs)]
-        for i, (_, med, cpu) in enumerate(cells):
-            if med is not None and cpu is not None:
-                medians[kind][i].append(med)
-                cpus[kind][i].append(cpu)
-        print(f"| {name} | " + " | ".join(c for c, _, _ in cells) + f" | {_ratio(cells, 1)} | {_ratio(cells, 2)} |",
-              flush=True)
-    print("\n| over the cases | " + " | ".join(f"{w.label} median of medians (s) | {w.label} worst median (s) | "
-                                         f"{w.label} median CPU (s) | {w.label} worst CPU (s)"
-                                         for w in workers) + " |")
-    print("|---" * (1 + 4 * len(workers)) + "|")
-    for kind, per in medians.items():
-        cells = [f"{statistics.median(m):.3f} | {max(m):.3f} | {statistics.median(c):.3f} | {max(c):.3f}"
-                 if m else "- | - | - | -" for m, c in zip(per, cpus[kind])]
-        print(f"| {kind} | " + " | ".join(cells) + " |")
+    if args.online:
+        _online_table(workers, args.online.split(","))
+    names = [] if args.cases == "" else args.cases.split(",") if args.cases else experiment_names()
+    if names:
+        _case_tables(workers, names, args.runs)
     if args.via:
         print(f"\n## Scaling: plan time of {args.via_case} against via-points m (impact at the last)\n")
         print("| m | vars | " + " | ".join(f"{w.label} median (s) | {w.label} worst (s) | {w.label} CPU (s) | "
@@ -149,6 +130,68 @@ def main() -> None:
         _robot_table(workers, args.robots.split(","), args.runs)
     for w in workers:
         w.close()
+
+
+def _case_tables(workers: list[Worker], names: list[str], runs: int) -> None:
+    """Plan and re-plan times of Tables 1 and 2, per case and over the cases."""
+    from drakevia.planning.experiments import is_replan, replan_case
+
+    head = " | ".join(f"{w.label} median (s) | {w.label} worst (s) | {w.label} CPU (s) | {w.label} rounds | "
+                      f"{w.label} V (m/s) | {w.label} violation" for w in workers)
+    print(f"\n| case | {head} | prev / this wall | prev / this CPU |  (median of {runs}, alternating)")
+    print("|---" * (3 + 6 * len(workers)) + "|")
+    medians: dict[str, list[list[float]]] = {"plan": [[] for _ in workers], "replan": [[] for _ in workers]}
+    cpus: dict[str, list[list[float]]] = {"plan": [[] for _ in workers], "replan": [[] for _ in workers]}
+    for name in names:
+        if is_replan(name) and replan_case(name).source not in names:
+            for w in workers:  # its source plan, untimed
+                w.ask(f"plan {replan_case(name).source}")
+        kind = "replan" if is_replan(name) else "plan"
+        cells = [_cell(a) for a in _measure(workers, f"{kind} {name}", runs)]
+        for i, (_, med, cpu) in enumerate(cells):
+            if med is not None and cpu is not None:
+                medians[kind][i].append(med)
+                cpus[kind][i].append(cpu)
+        print(f"| {name} | " + " | ".join(c for c, _, _ in cells) + f" | {_ratio(cells, 1)} | {_ratio(cells, 2)} |",
+              flush=True)
+    print("\n| over the cases | " + " | ".join(f"{w.label} median of medians (s) | {w.label} worst median (s) | "
+                                         f"{w.label} median CPU (s) | {w.label} worst CPU (s)"
+                                         for w in workers) + " |")
+    print("|---" * (1 + 4 * len(workers)) + "|")
+    for kind, per in medians.items():
+        cells = [f"{statistics.median(m):.3f} | {max(m):.3f} | {statistics.median(c):.3f} | {max(c):.3f}"
+                 if m else "- | - | - | -" for m, c in zip(per, cpus[kind])]
+        print(f"| {kind} | " + " | ".join(cells) + " |")
+
+
+def _online_table(workers: list[Worker], cases: list[str]) -> None:
+    """replan_from_state side by side: per case the median and worst wall time of the 27, how many verified,
+    the median of the fallbacks (the original kept), and the ratio of the medians."""
+    import itertools
+
+    print("\n## Re-plans from the state at t0 (t0 0.1/0.3/0.5 s, ball -1/0/+1 cm in x and y)\n")
+    print("| case | " + " | ".join(f"{w.label} median (ms) | {w.label} worst (ms) | {w.label} verified | "
+                                   f"{w.label} fallbacks' median (ms)" for w in workers) + " | prev / this |")
+    print("|---" * (2 + 4 * len(workers)) + "|")
+    for case in cases:
+        for w in workers:
+            w.ask(f"source {case}")
+        shifts = (-0.01, 0.0, 0.01)
+        runs = [_measure(workers, f"online {case} {t0} {dx} {dy}", 1)
+                for t0, dx, dy in itertools.product((0.1, 0.3, 0.5), shifts, shifts)]
+        medians, cells = [], []
+        for i in range(len(workers)):
+            answers = [r[i][0] for r in runs]
+            ms = [1e3 * a["time_s"] for a in answers if "time_s" in a]
+            if not ms:
+                cells.append(f"error: {answers[0].get('error', '?')[:60]} | - | - | -")
+                continue
+            fallbacks = [1e3 * a["time_s"] for a in answers if "time_s" in a and not a["success"]]
+            medians.append(statistics.median(ms))
+            cells.append(f"{medians[-1]:.0f} | {max(ms):.0f} | {len(ms) - len(fallbacks)} of {len(answers)} | "
+                         + (f"{statistics.median(fallbacks):.0f}" if fallbacks else "-"))
+        ratio = f"{medians[1] / medians[0]:.2f}" if len(medians) == 2 else "-"
+        print(f"| {case} | " + " | ".join(cells) + f" | {ratio} |", flush=True)
 
 
 def _robot_table(workers: list[Worker], robots: list[str], runs: int) -> None:
