@@ -6,7 +6,8 @@ the interval's tau (drakevia.certify.taylor) and the K intervals as a numpy axis
 loops run over bodies only. Each body costs a handful of model operations: one 6 x 6
 product carries both the velocity and the acceleration of the parent, the body force
 ``I a + v x* I v`` is one linear map of [a; the 21 products v_a v_b], and the force goes
-back to the parent by one transposed product.
+back to the parent by one transposed product. ``inverse_dynamics`` runs the same operations in C
+(drakevia.certify.taylor_compiled) when that extension was built, outside ``passes.numpy_passes()``.
 """
 
 from __future__ import annotations
@@ -15,7 +16,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from drakevia.certify import taylor_compiled
 from drakevia.certify.taylor import _UP, ROUND, TM, const, lin, matmul
+from drakevia.model.passes import numpy_only
 
 if TYPE_CHECKING:
     from drakevia.model.dynamics_tree import DynamicsTree
@@ -84,6 +87,10 @@ def inverse_dynamics(tree: DynamicsTree, xform: TM, qd: TM, qdd: TM) -> tuple[TM
     f_p += X_j^T f_j, tau_j = f_j[2] plus damping and reflected inertia; the root's wrench
     starts at I_root a_root (gravity as an upward acceleration of the root).
     """
+    if not numpy_only():  # the same operations in C when the extension was built
+        compiled = taylor_compiled.inverse_dynamics(tree, _force_maps(tree), xform, qd, qdd)
+        if compiled is not None:
+            return compiled
     kk, deg = qd.c.shape[1], qd.degree
     a_root = const(np.broadcast_to(tree.root_acceleration, (kk, 6)), deg)
     motion: dict[int, tuple[TM, TM] | None] = {-1: None}

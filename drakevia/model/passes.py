@@ -21,7 +21,7 @@ from drakevia.model.rnea_tangents import newton_euler
 from drakevia.model.rnea_values import newton_euler_values
 from drakevia.model.tree_points import world_points
 
-__all__ = ["VALUES_PASS_MIN_SAMPLES", "numpy_passes", "points", "torques"]
+__all__ = ["VALUES_PASS_MIN_SAMPLES", "numpy_only", "numpy_passes", "points", "torques"]
 
 # Values-only evaluations of at least this many samples take rnea_values' pass (numpy only): the 1 ms
 # verification (1501 samples on HOAP-3: 28-35 -> 8-10 ms). Below it the tangents' layout (301: 2.9 -> 2.0 ms,
@@ -36,14 +36,20 @@ _NUMPY_ONLY = [False]
 
 @contextmanager
 def numpy_passes() -> Iterator[None]:
-    """Within the block, the numpy passes serve even when the compiled kernel is built (tests, benches;
-    the switch is process-wide, not per thread)."""
+    """Within the block, the numpy passes serve even when the compiled kernels are built (BatchDynamics'
+    and the certificate's Taylor-model pass; tests, benches; the switch is process-wide, not per thread)."""
     before = _NUMPY_ONLY[0]
     _NUMPY_ONLY[0] = True
     try:
         yield
     finally:
         _NUMPY_ONLY[0] = before
+
+
+def numpy_only() -> bool:
+    """Whether ``numpy_passes()`` is in force: then the certificate's Taylor-model pass
+    (drakevia.certify.dynamics) takes its numpy path too, so one switch governs both kernels."""
+    return _NUMPY_ONLY[0]
 
 
 def torques(tree: Any, qb: np.ndarray, vb: np.ndarray, ab: np.ndarray, w: tuple[np.ndarray, ...] | None,
