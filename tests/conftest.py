@@ -55,6 +55,21 @@ def half(ground: KickPlan, model: HumanoidModel) -> KickPlan:
     return replan(ground, scale=replan_case("1-a'").scale, model=model, name="1-a'")
 
 
+@pytest.fixture(scope="module", params=["compiled", "numpy"])
+def taylor_pass(request: pytest.FixtureRequest):
+    """The certificate's Taylor-model Newton-Euler pass in C (which the test install builds: asserted) and in
+    numpy (``passes.numpy_passes()``, which switches BatchDynamics' kernel too); modules that use it run twice."""
+    from drakevia.certify import taylor_compiled
+    from drakevia.model.passes import numpy_passes
+
+    if request.param == "compiled":
+        assert taylor_compiled.available(), "drakevia.certify._taylor_ne was not built (setup.py needs a C compiler)"
+        yield request.param
+    else:
+        with numpy_passes():
+            yield request.param
+
+
 @pytest.fixture(scope="session")
 def column_fd():
     """Central differences (step h) of one grid-row column of ``cons.evaluate`` with respect to X: (K, n_x)."""

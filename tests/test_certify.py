@@ -18,6 +18,9 @@ from drakevia.planning.experiments import experiment_spec, is_replan, replan_cas
 from drakevia.planning.pipeline import plan, prepare_problem, replan
 from drakevia.planning.results import KickPlan
 
+# every test here runs with the compiled and with the numpy Taylor-model pass (conftest.taylor_pass)
+pytestmark = pytest.mark.usefixtures("taylor_pass")
+
 FINE_S = 1e-5  # the 10 us grid of the issue
 
 
@@ -265,14 +268,18 @@ def twelve(model, ground, air, half):
 @pytest.mark.slow
 def test_all_twelve_cases_certified_sound_and_tight(twelve):
     """Regression: every plan and re-plan of Tables 1 and 2 succeeds certified (plan()/replan() attach
-    the certificate); each family's bound is >= its 10 us maximum and within 1% of its limit span."""
+    the certificate); each family's bound is >= its 10 us maximum and within 1% of its limit span; the
+    certificate is deterministic."""
     model, plans = twelve
     assert len(plans) == 12
     for name, p in plans.items():
         assert p.success and p.certificate is not None and p.certificate.proven, (name, p.notes)
         cons = prepare_problem(p.kick_spec(), model).cons
         again = certify_plan(p, cons=cons)
-        assert [f.bound for f in again.families] == [f.bound for f in p.certificate.families]  # deterministic
+        assert [f.bound for f in certify_plan(p, cons=cons).families] == [f.bound for f in again.families]
+        # plan() attached the same certificate, to rounding (it may have used the other Taylor-model pass)
+        np.testing.assert_allclose([f.bound for f in again.families], [f.bound for f in p.certificate.families],
+                                   rtol=1e-8, atol=1e-12)
         _check_sound(p.certificate, cons, p.x())
 
 

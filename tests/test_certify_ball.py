@@ -14,6 +14,9 @@ from drakevia.certify.bound import _initial, _rows
 from drakevia.certify.enclosure import enclose_rows
 from drakevia.model.batch_dynamics import BatchDynamics
 
+# every test here runs with the compiled and with the numpy Taylor-model pass (conftest.taylor_pass)
+pytestmark = pytest.mark.usefixtures("taylor_pass")
+
 
 def _ball_aware(name: str):
     from drakevia.planning.experiments import experiment_spec
