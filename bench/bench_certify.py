@@ -6,12 +6,17 @@ constraints are rebuilt once, outside the timing, as plan() has them at hand),
 intervals, passes, whether it is proven, and the cost relative to the plan's own solve
 time. The load average is printed before and after. Targets: median
 <= 50 ms per plan, <= 20 ms per re-plan, never over 0.2 s.
+With ``--numpy`` both kernels (BatchDynamics' and the certificate's Taylor-model Newton-Euler pass) are
+the numpy ones (``passes.numpy_passes()``); ``--kernel`` also prints the Taylor-model pass's time per call, C
+against numpy, at the sizes a certificate calls it with (K intervals, the options' degree).
 Run: python bench/bench_certify.py DIR [--degree 2] [--initial 64] [--batch 40] [--split 4] [--repeats 5]
+[--numpy] [--kernel]
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import statistics
 import sys
@@ -24,9 +29,32 @@ from _timing import median_time
 
 from drakevia.certify import CertifyOptions, certify
 from drakevia.model.loading import load_model
+from drakevia.model.passes import numpy_passes
 from drakevia.planning.experiments import is_replan
 from drakevia.planning.pipeline import prepare_problem
 from drakevia.planning.results import KickPlan
+
+
+def kernel_times(cons: object, x: object, degree: int) -> None:
+    """inverse_dynamics per call, C and numpy, on K = 10, 30, 40 of the plan's intervals."""
+    from drakevia.certify.bound import _initial
+    from drakevia.certify.dynamics import inverse_dynamics, trig_combo
+    from drakevia.certify.enclosure import joint_models
+    from drakevia.model.batch_dynamics import BatchDynamics
+
+    tree = BatchDynamics.of(cons.model).tree  # type: ignore[attr-defined]
+    breaks = cons.param.basis.breaks  # type: ignore[attr-defined]
+    t_lo, t_hi = _initial(breaks, 40)
+    for kk in (10, 30, 40):
+        q, qd, qdd = joint_models(cons.trajectory(x)._segment_coefficients, breaks,  # type: ignore[attr-defined]
+                                  t_lo[:kk], t_hi[:kk], degree)
+        cos, sin = q.cos_sin()
+        xform = trig_combo(cos, sin, tree.motion_basis)
+        compiled = median_time(lambda: inverse_dynamics(tree, xform, qd, qdd), budget_s=0.5)
+        with numpy_passes():
+            numpy_s = median_time(lambda: inverse_dynamics(tree, xform, qd, qdd), budget_s=0.5)
+        print(f"  inverse_dynamics D = {degree}, K = {kk:3d}: numpy {1e3 * numpy_s:6.2f} ms, "
+              f"C {1e3 * compiled:6.2f} ms ({numpy_s / compiled:4.1f}x)")
 
 
 def main() -> None:
@@ -37,7 +65,15 @@ def main() -> None:
     parser.add_argument("--batch", type=int, default=CertifyOptions.batch)
     parser.add_argument("--split", type=int, default=CertifyOptions.split)
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--numpy", action="store_true", help="both kernels numpy (passes.numpy_passes)")
+    parser.add_argument("--kernel", action="store_true", help="also time the Taylor-model pass, C vs numpy")
     args = parser.parse_args()
+    with numpy_passes() if args.numpy else contextlib.nullcontext():
+        run(args)
+
+
+def run(args: argparse.Namespace) -> None:
+    """The table (see the module docstring)."""
     model = load_model()
     rows, times, cpus = [], {"plan": [], "re-plan": []}, {"plan": [], "re-plan": []}
     print("load average (1, 5, 15 min): {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()))
@@ -56,6 +92,8 @@ def main() -> None:
             t0 = time.process_time()
             certify(cons, x, opt)
             cpu.append(time.process_time() - t0)
+        if args.kernel:
+            kernel_times(cons, x, args.degree)
         kind = "re-plan" if is_replan(kick.experiment or path.stem) else "plan"
         times[kind].append(wall)
         cpus[kind].append(statistics.median(cpu))
