@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from drakevia.certify import taylor, taylor_compiled
-from drakevia.certify.dynamics import _force_maps, inverse_dynamics, trig_combo
+from drakevia.certify.bound import _point_groups
+from drakevia.certify.dynamics import _force_maps, inverse_dynamics, trig_combo, world_points
 from drakevia.certify.enclosure import joint_models
 from drakevia.certify.taylor import TM
 from drakevia.model.batch_dynamics import BatchDynamics
@@ -41,12 +42,13 @@ def _intervals(cons, kk: int, rng: np.random.Generator) -> tuple[np.ndarray, np.
     return t_lo, np.minimum(t_lo + width, breaks[seg + 1])
 
 
-def _models(cons, x, t_lo, t_hi, degree, tree) -> tuple[TM, TM, TM]:
-    """The models enclose_rows hands the pass: X_j(q) (K, n, 6, 6), qd, qdd (K, n)."""
+def _models(cons, x, t_lo, t_hi, degree, tree, basis: str = "motion_basis") -> tuple[TM, TM, TM]:
+    """The models enclose_rows hands the passes: X_j(q) (K, n, 6, 6) (or, with basis "rotation_basis", the
+    bodies' axes (K, n, 3, 3)), qd, qdd (K, n)."""
     q, qd, qdd = joint_models(cons.trajectory(x)._segment_coefficients, cons.param.basis.breaks, t_lo, t_hi,
                               degree)
     cos, sin = q.cos_sin()
-    return trig_combo(cos, sin, tree.motion_basis), qd, qdd
+    return trig_combo(cos, sin, getattr(tree, basis)), qd, qdd
 
 
 def _same(got: TM, ref: TM) -> None:
@@ -114,7 +116,8 @@ def _raw_args(tree, degree: int = 2, kk: int = 3) -> list:
     n, c = tree.n, degree + 1
     ins = [rng.random(s) for s in ((c, kk, n, 6, 6), (kk, n, 6, 6), (c, kk, n), (kk, n), (c, kk, n), (kk, n))]
     outs = [np.empty(s) for s in ((c, kk, n), (kk, n), (c, kk, 6), (kk, 6))]
-    return [n, kk, degree, *taylor_compiled._tree_inputs(tree, _force_maps(tree)), *ins, *outs]
+    inputs = taylor_compiled._tree_inputs(tree, _force_maps(tree))
+    return [n, kk, degree, *(inputs[name] for name in taylor_compiled._DYNAMICS), *ins, *outs]
 
 
 _NAMES = ["parent", "order", "maps", "root_inertia", "root_acceleration", "damping", "reflected_inertia", "xform_c",
@@ -160,3 +163,59 @@ def test_degree_above_the_compiled_one_falls_back_to_numpy(kernel, tree):
     assert taylor_compiled.inverse_dynamics(tree, _force_maps(tree), xform, qd, qdd) is None
     tau, _ = inverse_dynamics(tree, xform, qd, qdd)
     assert tau.degree == 4
+
+
+@pytest.mark.parametrize("degree", [1, 2, 3])
+@pytest.mark.parametrize("kk", [1, 7, 40, 200])
+def test_compiled_points_equal_numpy(kernel, cons, ground, tree, model, degree, kk):
+    """The certificate's points (sole corners, toe, shanks, support foot: bodies and the root) in C and numpy."""
+    rng = np.random.default_rng(100 + 10 * degree + kk)
+    x = ground.x() + 0.01 * rng.standard_normal(len(ground.x()))
+    rel = _models(cons, x, *_intervals(cons, kk, rng), degree, tree, "rotation_basis")[0]
+    nodes, local = _point_groups(cons, BatchDynamics.of(model))
+    assert (nodes < 0).any() and (nodes >= 0).any()
+    got = world_points(tree, rel, nodes, local)
+    with numpy_passes():
+        ref = world_points(tree, rel, nodes, local)
+    assert len(got) == len(ref) == len(nodes)
+    for a, b in zip(got, ref):
+        _same(a, b)
+
+
+def test_compiled_points_hold_the_kinematics(kernel, cons, ground, tree, model):
+    """BatchDynamics' points (``cons._points``, in ``_point_groups``' order) at dense times of random intervals
+    lie inside the compiled pass's enclosures, at every degree."""
+    rng = np.random.default_rng(3)
+    traj, bd, n = cons.trajectory(ground.x()), BatchDynamics(model), model.n
+    nodes, local = _point_groups(cons, BatchDynamics.of(model))
+    for degree in (1, 2, 3):
+        t_lo, t_hi = _intervals(cons, 30, rng)
+        pts = world_points(tree, _models(cons, ground.x(), t_lo, t_hi, degree, tree, "rotation_basis")[0],
+                           nodes, local)
+        u = np.concatenate([[0.0, 1.0], rng.random(48)])
+        ts = (t_lo[:, None] + u * (t_hi - t_lo)[:, None]).ravel()
+        zeros = np.zeros((len(ts), n))
+        got = bd.evaluate(traj.value(ts), zeros, zeros, points=cons._points,
+                          gradient=False).values[:, n + 6:].reshape(len(t_lo), len(u), len(nodes), 3)
+        for i, model_ in enumerate(pts):
+            lo, hi = model_.bounds()
+            assert np.all(got[:, :, i] >= lo[:, None]) and np.all(got[:, :, i] <= hi[:, None]), i
+
+
+def test_raw_points_entry_point_checks_its_buffers(kernel, tree):
+    rng = np.random.default_rng(0)
+    n, kk, count = tree.n, 2, 3
+    inputs = taylor_compiled._tree_inputs(tree)
+    args = [n, kk, count, 1, *(inputs[name] for name in taylor_compiled._POINTS), np.array([-1, 0, n - 1]),
+            rng.random((count, 3)), rng.random((2, kk, n, 3, 3)), rng.random((kk, n, 3, 3)),
+            np.empty((2, kk, count, 3)), np.empty((kk, count, 3))]
+    assert kernel.world_points(*args) is None
+    for i, name in enumerate(["parent", "order", "offset", "nodes", "local", "rel_c", "rel_r", "out_c", "out_r"]):
+        bad = list(args)
+        bad[4 + i] = np.zeros(args[4 + i].size + 1, dtype=args[4 + i].dtype)
+        with pytest.raises(ValueError, match=rf"^{name}: .*expected"):
+            kernel.world_points(*bad)
+    bad = list(args)
+    bad[7] = np.array([0, n, 1])
+    with pytest.raises(ValueError, match="nodes: entry 1"):
+        kernel.world_points(*bad)

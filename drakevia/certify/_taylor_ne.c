@@ -1,7 +1,7 @@
-/* Compiled Newton-Euler pass on Taylor models (drakevia.certify.taylor_compiled).
+/* Compiled Newton-Euler pass and point kinematics on Taylor models (drakevia.certify.taylor_compiled).
  *
  * The same recursion and the same Taylor-model operations as drakevia/certify/dynamics.py's
- * inverse_dynamics, one interval at a time: each function below is one operation of
+ * inverse_dynamics and world_points, one interval at a time: each function below is one operation of
  * drakevia/certify/taylor.py (or of dynamics.py's helpers) and applies that operation's rounding
  * inflation term for term (ROUND = gamma(64), UP = 1 + ROUND; Higham's bound holds for any summation
  * order as long as a sum has at most 64 terms: the longest here are the 27-term rows of the force
@@ -145,23 +145,48 @@ static void lin_map(int d, int cols, const double *mm, const double *xc, const d
     }
 }
 
-/* taylor.lin "b,kab->ka": a 6 x 6 matrix model x (with its pmag xpm) times the constant vector v:
- * c = c_x v; r = (r_x @ |v|) UP + ROUND (|x| @ |v|). */
-static void lin_model_vec(int d, const double *xc, const double *xr, const double *xpm, const double *v,
+/* taylor.lin "b,kab->ka": a dim x dim matrix model x (coefficient blocks dim^2 apart; its pmag xpm) times the
+ * constant vector v: c = c_x v; r = (r_x @ |v|) UP + ROUND (|x| @ |v|). */
+static void lin_model_vec(int d, int dim, const double *xc, const double *xr, const double *xpm, const double *v,
                           double *oc, double *orr) {
     double acc[NC][6] = {{0.0}}, s1[6] = {0.0}, s2[6] = {0.0};
-    for (int b = 0; b < 6; b++) {
+    for (int b = 0; b < dim; b++) {
         const double w = fabs(v[b]);
-        for (int a = 0; a < 6; a++) {
-            s1[a] += xr[a * 6 + b] * w;
-            s2[a] += (xpm[a * 6 + b] + xr[a * 6 + b]) * w;
+        for (int a = 0; a < dim; a++) {
+            s1[a] += xr[a * dim + b] * w;
+            s2[a] += (xpm[a * dim + b] + xr[a * dim + b]) * w;
         }
         for (int z = 0; z <= d; z++)
-            for (int a = 0; a < 6; a++) acc[z][a] += xc[z * 36 + a * 6 + b] * v[b];
+            for (int a = 0; a < dim; a++) acc[z][a] += xc[z * dim * dim + a * dim + b] * v[b];
     }
-    for (int a = 0; a < 6; a++) {
-        for (int z = 0; z <= d; z++) oc[z * 6 + a] = acc[z][a];
+    for (int a = 0; a < dim; a++) {
+        for (int z = 0; z <= d; z++) oc[z * dim + a] = acc[z][a];
         orr[a] = s1[a] * UP + ROUND * s2[a];
+    }
+}
+
+/* taylor.matmul of two 3 x 3 models (coefficient blocks 9 apart; their pmags apm, bpm): full = all coefficient
+ * products summed by degree; r = (|a| @ |b|) (1 + 2 ROUND) - pmag(a) @ pmag(b) + |full[D+1..2D]|, times UP. */
+static void matmul33(int d, const double *ac, const double *ar, const double *apm, const double *bc,
+                     const double *br, const double *bpm, double *oc, double *orr) {
+    double full[NF][9] = {{0.0}}, mm[9] = {0.0}, pp[9] = {0.0};
+    for (int b = 0; b < 3; b++) {
+        for (int i = 0; i < 3; i++)
+            for (int col = 0; col < 3; col++) {
+                mm[i * 3 + col] += (apm[i * 3 + b] + ar[i * 3 + b]) * (bpm[b * 3 + col] + br[b * 3 + col]);
+                pp[i * 3 + col] += apm[i * 3 + b] * bpm[b * 3 + col];
+            }
+        for (int p = 0; p <= d; p++)
+            for (int q = 0; q <= d; q++)
+                for (int i = 0; i < 3; i++)
+                    for (int col = 0; col < 3; col++)
+                        full[p + q][i * 3 + col] += ac[p * 9 + i * 3 + b] * bc[q * 9 + b * 3 + col];
+    }
+    for (int e = 0; e < 9; e++) {
+        double tail = 0.0;
+        for (int s = d + 1; s <= 2 * d; s++) tail += fabs(full[s][e]);
+        orr[e] = (mm[e] * (1 + 2 * ROUND) - pp[e] + tail) * UP;
+        for (int z = 0; z <= d; z++) oc[z * 9 + e] = full[z][e];
     }
 }
 
@@ -182,7 +207,7 @@ static void load_x(const Pass *p, long k, long j, double *xc, double *xr, double
 }
 
 /* Per body: motion v, a and force f, each c (D+1, 6) and r (6). */
-#define SLOT (7 * NC * 6)
+#define SLOT (18 * NC + 18)  /* v, a, f: c (D+1, 6) and r (6) each */
 #define V_C(b) ((b) + 0)
 #define V_R(b) ((b) + NC * 6)
 #define A_C(b) ((b) + NC * 6 + 6)
@@ -202,7 +227,7 @@ static void forward(const Pass *p, long k, double *work) {
         const double qdr = p->qdr[k * p->n + j], qddr = p->qddr[k * p->n + j];
         load_x(p, k, j, xc, xr, xpm);
         if (par < 0) {  /* a child of the root, which is at rest: v_p = 0, a_p = a_root */
-            lin_model_vec(d, xc, xr, xpm, p->a_root, ac, ar);
+            lin_model_vec(d, 6, xc, xr, xpm, p->a_root, ac, ar);
             memset(vc, 0, sizeof(double) * NC * 6);
             memset(vr, 0, sizeof(double) * 6);
             add_at(d, vc, vr, 2, qd, (int)nk, qdr);
@@ -361,11 +386,133 @@ static PyObject *inverse_dynamics(PyObject *self, PyObject *args) {
     return result;
 }
 
+/* dynamics.world_points at interval k: rot_j = rot_p rel_j, org_j = org_p + rot_p offset_j over the bodies
+ * on the points' paths (needed), then point i = org + rot local_i (a point on the root: const(local_i)).
+ * rel c (D+1, K, n, 3, 3), r (K, n, 3, 3); out c (D+1, K, P, 3), r (K, P, 3). work: n RSLOT doubles. */
+typedef struct {
+    long n, kk, np;
+    int d;
+    const int64_t *parent, *order, *nodes;
+    const double *offset, *local, *relc, *relr;
+    double *outc, *outr;
+    const char *needed;
+} Points;
+
+#define RSLOT (12 * NC + 21)  /* rot c, r, pmag; org c, r */
+#define RO_C(b) ((b) + 0)
+#define RO_R(b) ((b) + 9 * NC)
+#define RO_P(b) ((b) + 9 * NC + 9)
+#define OR_C(b) ((b) + 9 * NC + 18)
+#define OR_R(b) ((b) + 12 * NC + 18)
+
+static void points_interval(const Points *p, long k, double *work) {
+    const int d = p->d;
+    for (long i = 0; i < p->n; i++) {
+        const long j = p->order[i], par = p->parent[j];
+        if (!p->needed[j]) continue;
+        double *body = work + j * RSLOT, relc[NC * 9], relr[9], relp[9];
+        for (int z = 0; z <= d; z++)
+            memcpy(relc + z * 9, p->relc + ((z * p->kk + k) * p->n + j) * 9, sizeof(double) * 9);
+        memcpy(relr, p->relr + (k * p->n + j) * 9, sizeof(double) * 9);
+        pmag(d, 9, relc, relp);
+        if (par < 0) {  /* rot = rel, org = const(offset_j) */
+            memcpy(RO_C(body), relc, sizeof(double) * 9 * NC);
+            memcpy(RO_R(body), relr, sizeof(double) * 9);
+            memset(OR_C(body), 0, sizeof(double) * 3 * NC);
+            memcpy(OR_C(body), p->offset + 3 * j, sizeof(double) * 3);
+            memset(OR_R(body), 0, sizeof(double) * 3);
+        } else {
+            const double *pb = work + par * RSLOT;
+            double lc[NC * 3], lr[3];
+            matmul33(d, RO_C(pb), RO_R(pb), RO_P(pb), relc, relr, relp, RO_C(body), RO_R(body));
+            lin_model_vec(d, 3, RO_C(pb), RO_R(pb), RO_P(pb), p->offset + 3 * j, lc, lr);
+            add(d, 3, OR_C(pb), OR_R(pb), lc, lr, OR_C(body), OR_R(body));
+        }
+        pmag(d, 9, RO_C(body), RO_P(body));
+    }
+    const long kp = p->kk * p->np;
+    for (long i = 0; i < p->np; i++) {
+        const long b = p->nodes[i];
+        double pc[NC * 3] = {0.0}, pr[3] = {0.0};
+        if (b < 0) {  /* on the root (the support foot): fixed in the world */
+            memcpy(pc, p->local + 3 * i, sizeof(double) * 3);
+        } else {
+            const double *body = work + b * RSLOT;
+            double lc[NC * 3], lr[3];
+            lin_model_vec(d, 3, RO_C(body), RO_R(body), RO_P(body), p->local + 3 * i, lc, lr);
+            add(d, 3, OR_C(body), OR_R(body), lc, lr, pc, pr);
+        }
+        for (int z = 0; z <= d; z++)
+            for (int e = 0; e < 3; e++) p->outc[(z * kp + k * p->np + i) * 3 + e] = pc[z * 3 + e];
+        memcpy(p->outr + (k * p->np + i) * 3, pr, sizeof(double) * 3);
+    }
+}
+
+#define NPBUF 9
+
+static PyObject *world_points(PyObject *self, PyObject *args) {
+    (void)self;
+    long n, kk, np_, d;
+    PyObject *obj[NPBUF];
+    if (!PyArg_ParseTuple(args, "llllOOOOOOOOO", &n, &kk, &np_, &d, &obj[0], &obj[1], &obj[2], &obj[3], &obj[4],
+                          &obj[5], &obj[6], &obj[7], &obj[8]))
+        return NULL;
+    if (n < 1 || kk < 1 || np_ < 0 || d < 0 || d > DMAX) {
+        PyErr_Format(PyExc_ValueError, "n = %ld, K = %ld, P = %ld, D = %ld: expected n, K >= 1, P >= 0 and "
+                     "0 <= D <= %d", n, kk, np_, d, DMAX);
+        return NULL;
+    }
+    const Py_ssize_t c = d + 1;
+    const Spec specs[NPBUF] = {
+        {"parent", 1, 0, 1, {n}}, {"order", 1, 0, 1, {n}}, {"offset", 0, 0, 2, {n, 3}}, {"nodes", 1, 0, 1, {np_}},
+        {"local", 0, 0, 2, {np_, 3}}, {"rel_c", 0, 0, 5, {c, kk, n, 3, 3}}, {"rel_r", 0, 0, 4, {kk, n, 3, 3}},
+        {"out_c", 0, 1, 4, {c, kk, np_, 3}}, {"out_r", 0, 1, 3, {kk, np_, 3}}};
+    Py_buffer view[NPBUF];
+    int got = 0;
+    for (; got < NPBUF; got++)
+        if (take(obj[got], &view[got], &specs[got]) < 0) break;
+    PyObject *result = NULL;
+    char *needed = NULL;
+    double *work = NULL;
+    if (got == NPBUF && check_tree(n, view[0].buf, view[1].buf) == 0) {
+        const int64_t *parent = view[0].buf, *nodes = view[3].buf;
+        needed = calloc((size_t)n, 1);
+        work = malloc(sizeof(double) * (size_t)(n * RSLOT));
+        int ok = needed && work;
+        for (long i = 0; ok && i < np_; i++) {
+            if (nodes[i] < -1 || nodes[i] >= n) {
+                PyErr_Format(PyExc_ValueError, "nodes: entry %ld is %lld, expected -1 (the root) .. n - 1 = %ld", i,
+                             (long long)nodes[i], n - 1);
+                ok = -1;
+                break;
+            }
+            for (int64_t j = nodes[i]; j >= 0 && !needed[j]; j = parent[j]) needed[j] = 1;
+        }
+        if (!ok) {
+            PyErr_NoMemory();
+        } else if (ok == 1) {
+            const Points p = {n, kk, np_, (int)d, parent, view[1].buf, nodes, view[2].buf, view[4].buf,
+                              view[5].buf, view[6].buf, view[7].buf, view[8].buf, needed};
+            Py_BEGIN_ALLOW_THREADS
+            for (long k = 0; k < kk; k++) points_interval(&p, k, work);
+            Py_END_ALLOW_THREADS
+            result = Py_None;
+            Py_INCREF(result);
+        }
+    }
+    free(needed), free(work);
+    for (int i = 0; i < got; i++) PyBuffer_Release(&view[i]);
+    return result;
+}
+
 static PyMethodDef methods[] = {
     {"inverse_dynamics", inverse_dynamics, METH_VARARGS,
      "inverse_dynamics(n, K, D, parent, order, maps, root_inertia, root_acceleration, damping, reflected_inertia, "
      "xform_c, xform_r, qd_c, qd_r, qdd_c, qdd_r, tau_c, tau_r, root_c, root_r): the Newton-Euler pass on Taylor "
      "models of drakevia.certify.dynamics.inverse_dynamics into tau (c, r) and the root wrench (c, r)."},
+    {"world_points", world_points, METH_VARARGS,
+     "world_points(n, K, P, D, parent, order, offset, nodes, local, rel_c, rel_r, out_c, out_r): the points' "
+     "models of drakevia.certify.dynamics.world_points into out (c (D+1, K, P, 3), r (K, P, 3))."},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_taylor_ne",

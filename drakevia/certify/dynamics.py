@@ -6,7 +6,7 @@ the interval's tau (drakevia.certify.taylor) and the K intervals as a numpy axis
 loops run over bodies only. Each body costs a handful of model operations: one 6 x 6
 product carries both the velocity and the acceleration of the parent, the body force
 ``I a + v x* I v`` is one linear map of [a; the 21 products v_a v_b], and the force goes
-back to the parent by one transposed product. ``inverse_dynamics`` runs the same operations in C
+back to the parent by one transposed product. Both functions run the same operations in C
 (drakevia.certify.taylor_compiled) when that extension was built, outside ``passes.numpy_passes()``.
 """
 
@@ -16,8 +16,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from drakevia.certify import taylor_compiled
 from drakevia.certify.taylor import _UP, ROUND, TM, const, lin, matmul
+from drakevia.certify.taylor_compiled import inverse_dynamics as compiled_inverse_dynamics
+from drakevia.certify.taylor_compiled import world_points as compiled_world_points
 from drakevia.model.passes import numpy_only
 
 if TYPE_CHECKING:
@@ -88,7 +89,7 @@ def inverse_dynamics(tree: DynamicsTree, xform: TM, qd: TM, qdd: TM) -> tuple[TM
     starts at I_root a_root (gravity as an upward acceleration of the root).
     """
     if not numpy_only():  # the same operations in C when the extension was built
-        compiled = taylor_compiled.inverse_dynamics(tree, _force_maps(tree), xform, qd, qdd)
+        compiled = compiled_inverse_dynamics(tree, _force_maps(tree), xform, qd, qdd)
         if compiled is not None:
             return compiled
     kk, deg = qd.c.shape[1], qd.degree
@@ -133,6 +134,10 @@ def world_points(tree: DynamicsTree, rel_all: TM, nodes: np.ndarray, local: np.n
 
     rel_all: (K, n, 3, 3) models of each body's axes in its parent's.
     """
+    if not numpy_only():  # the same operations in C when the extension was built
+        compiled = compiled_world_points(tree, rel_all, nodes, local)
+        if compiled is not None:
+            return compiled
     kk, deg = rel_all.c.shape[1], rel_all.degree
     needed: set[int] = set()
     for k in nodes:
