@@ -12,6 +12,7 @@ back to the parent by one transposed product. Both functions run the same operat
 
 from __future__ import annotations
 
+import weakref
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -29,7 +30,8 @@ __all__ = ["inverse_dynamics", "trig_combo", "world_points"]
 _IA, _IB = np.triu_indices(6)  # the 21 products v_a v_b, a <= b
 _CRM_PERM = np.array([1, 0, 2, 4, 3, 5])  # v x [e_z; 0] = sign * v[perm] (spatial.CRM_Z)
 _CRM_SIGN = np.array([1.0, -1.0, 0.0, 1.0, -1.0, 0.0])
-_FORCE_MAPS: dict[int, np.ndarray] = {}
+# per tree, weakly: an id() key could be reused by a later tree and hand it another tree's maps
+_FORCE_MAPS: weakref.WeakKeyDictionary[DynamicsTree, np.ndarray] = weakref.WeakKeyDictionary()
 
 
 def trig_combo(cos: TM, sin: TM, basis: np.ndarray) -> TM:
@@ -48,8 +50,7 @@ def trig_combo(cos: TM, sin: TM, basis: np.ndarray) -> TM:
 
 def _force_maps(tree: DynamicsTree) -> np.ndarray:
     """(n, 6, 27) [I_j | G_j] with f_j = I_j a + v x* I_j v = [I_j | G_j] [a; v_a v_b (a <= b)]."""
-    key = id(tree)
-    if key not in _FORCE_MAPS:
+    if tree not in _FORCE_MAPS:
         from drakevia.model.spatial import crf
 
         n = tree.n
@@ -58,8 +59,8 @@ def _force_maps(tree: DynamicsTree) -> np.ndarray:
             for a, e in enumerate(np.eye(6)):
                 g[j, :, a, :] = crf(e) @ tree.inertia[j]  # G[:, a, b] = crf(e_a) I e_b
         sym = g[:, :, _IA, _IB] + np.where(_IA != _IB, g[:, :, _IB, _IA], 0.0)  # v_a v_b = v_b v_a
-        _FORCE_MAPS[key] = np.concatenate([tree.inertia, sym], axis=2)
-    return _FORCE_MAPS[key]
+        _FORCE_MAPS[tree] = np.concatenate([tree.inertia, sym], axis=2)
+    return _FORCE_MAPS[tree]
 
 
 def _add_at(x: TM, at: int, y: TM) -> TM:
