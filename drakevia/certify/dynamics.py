@@ -6,16 +6,21 @@ the interval's tau (drakevia.certify.taylor) and the K intervals as a numpy axis
 loops run over bodies only. Each body costs a handful of model operations: one 6 x 6
 product carries both the velocity and the acceleration of the parent, the body force
 ``I a + v x* I v`` is one linear map of [a; the 21 products v_a v_b], and the force goes
-back to the parent by one transposed product.
+back to the parent by one transposed product. Both functions run the same operations in C
+(drakevia.certify.taylor_compiled) when that extension was built, outside ``passes.numpy_passes()``.
 """
 
 from __future__ import annotations
 
+import weakref
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from drakevia.certify.taylor import _UP, ROUND, TM, const, lin, matmul
+from drakevia.certify.taylor_compiled import inverse_dynamics as compiled_inverse_dynamics
+from drakevia.certify.taylor_compiled import world_points as compiled_world_points
+from drakevia.model.passes import numpy_only
 
 if TYPE_CHECKING:
     from drakevia.model.dynamics_tree import DynamicsTree
@@ -25,7 +30,8 @@ __all__ = ["inverse_dynamics", "trig_combo", "world_points"]
 _IA, _IB = np.triu_indices(6)  # the 21 products v_a v_b, a <= b
 _CRM_PERM = np.array([1, 0, 2, 4, 3, 5])  # v x [e_z; 0] = sign * v[perm] (spatial.CRM_Z)
 _CRM_SIGN = np.array([1.0, -1.0, 0.0, 1.0, -1.0, 0.0])
-_FORCE_MAPS: dict[int, np.ndarray] = {}
+# per tree, weakly: an id() key could be reused by a later tree and hand it another tree's maps
+_FORCE_MAPS: weakref.WeakKeyDictionary[DynamicsTree, np.ndarray] = weakref.WeakKeyDictionary()
 
 
 def trig_combo(cos: TM, sin: TM, basis: np.ndarray) -> TM:
@@ -44,8 +50,7 @@ def trig_combo(cos: TM, sin: TM, basis: np.ndarray) -> TM:
 
 def _force_maps(tree: DynamicsTree) -> np.ndarray:
     """(n, 6, 27) [I_j | G_j] with f_j = I_j a + v x* I_j v = [I_j | G_j] [a; v_a v_b (a <= b)]."""
-    key = id(tree)
-    if key not in _FORCE_MAPS:
+    if tree not in _FORCE_MAPS:
         from drakevia.model.spatial import crf
 
         n = tree.n
@@ -54,8 +59,8 @@ def _force_maps(tree: DynamicsTree) -> np.ndarray:
             for a, e in enumerate(np.eye(6)):
                 g[j, :, a, :] = crf(e) @ tree.inertia[j]  # G[:, a, b] = crf(e_a) I e_b
         sym = g[:, :, _IA, _IB] + np.where(_IA != _IB, g[:, :, _IB, _IA], 0.0)  # v_a v_b = v_b v_a
-        _FORCE_MAPS[key] = np.concatenate([tree.inertia, sym], axis=2)
-    return _FORCE_MAPS[key]
+        _FORCE_MAPS[tree] = np.concatenate([tree.inertia, sym], axis=2)
+    return _FORCE_MAPS[tree]
 
 
 def _add_at(x: TM, at: int, y: TM) -> TM:
@@ -84,6 +89,10 @@ def inverse_dynamics(tree: DynamicsTree, xform: TM, qd: TM, qdd: TM) -> tuple[TM
     f_p += X_j^T f_j, tau_j = f_j[2] plus damping and reflected inertia; the root's wrench
     starts at I_root a_root (gravity as an upward acceleration of the root).
     """
+    if not numpy_only():  # the same operations in C when the extension was built
+        compiled = compiled_inverse_dynamics(tree, _force_maps(tree), xform, qd, qdd)
+        if compiled is not None:
+            return compiled
     kk, deg = qd.c.shape[1], qd.degree
     a_root = const(np.broadcast_to(tree.root_acceleration, (kk, 6)), deg)
     motion: dict[int, tuple[TM, TM] | None] = {-1: None}
@@ -126,6 +135,10 @@ def world_points(tree: DynamicsTree, rel_all: TM, nodes: np.ndarray, local: np.n
 
     rel_all: (K, n, 3, 3) models of each body's axes in its parent's.
     """
+    if not numpy_only():  # the same operations in C when the extension was built
+        compiled = compiled_world_points(tree, rel_all, nodes, local)
+        if compiled is not None:
+            return compiled
     kk, deg = rel_all.c.shape[1], rel_all.degree
     needed: set[int] = set()
     for k in nodes:
