@@ -134,11 +134,23 @@ class MinJerkBasis:
         """Segment boundaries ``[0, t_1, ..., t_m, tf]`` in s, shape (m+2,)."""
         return np.array((0.0, *self.via_times, self.tf))
 
+    @cached_property
+    def _spans(self) -> np.ndarray:
+        """Segment durations h_j (m+1,) in s."""
+        return np.diff(self.breaks)
+
+    @cached_property
+    def _monomials(self) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
+        """Per derivative d: the falling factorials k!/(k-d)! (1, 6) and the powers max(k - d, 0) (1, 6)
+        of the d-th derivative of x^k (made once: a grid evaluation asks for them three times)."""
+        k = np.arange(6)[None, :]
+        return tuple((falling(k, d), np.maximum(k - d, 0)) for d in range(6))
+
     def _rows(self, j: np.ndarray, x: np.ndarray, d: int) -> np.ndarray:
         """(K, 6+2m) maps to the d-th time derivative on segment j[k] at local x[k]."""
-        k = np.arange(6)[None, :]
-        h = np.diff(self.breaks)[j][:, None]
-        basis = falling(k, d) * x[:, None] ** np.maximum(k - d, 0) / h ** d
+        fall, power = self._monomials[d]
+        h = self._spans[j][:, None]
+        basis = fall * x[:, None] ** power / h ** d
         return np.einsum("Kk,Kkc->Kc", basis, self._seg[j])
 
     def condition_to_coefficients(self) -> np.ndarray:
@@ -181,8 +193,8 @@ class MinJerkBasis:
         """
         d = check_derivative(derivative, range(6))
         arr = self._check_times(t)
-        j = self.segment_index(arr)
-        x = (arr - self.breaks[j]) / np.diff(self.breaks)[j]
+        j = np.searchsorted(np.asarray(self.via_times), arr, side="right")  # segment_index, times checked
+        x = (arr - self.breaks[j]) / self._spans[j]
         return self._rows(j, x, d)
 
     def segment_index(self, t: ArrayLike) -> np.ndarray:
