@@ -11,7 +11,6 @@ is absent or the degree is above the compiled one, so that the caller (``dynamic
 
 from __future__ import annotations
 
-import importlib
 import weakref
 from types import ModuleType
 from typing import Any
@@ -19,23 +18,16 @@ from typing import Any
 import numpy as np
 
 from drakevia.certify.taylor import TM
+from drakevia.model.extensions import extension
 
 __all__ = ["available", "inverse_dynamics", "world_points"]
 
-_KERNEL: list[ModuleType | None] = []
 _INPUTS: weakref.WeakKeyDictionary[Any, dict[str, np.ndarray]] = weakref.WeakKeyDictionary()
 
 
 def _kernel() -> ModuleType | None:
     """The extension module, or None when it was not built."""
-    if not _KERNEL:
-        module: ModuleType | None
-        try:  # by name: a ``from drakevia.certify import`` here would read as an import of the package
-            module = importlib.import_module("drakevia.certify._taylor_ne")
-        except ImportError:
-            module = None
-        _KERNEL.append(module)
-    return _KERNEL[0]
+    return extension("drakevia.certify._taylor_ne")
 
 
 def available() -> bool:

@@ -15,21 +15,13 @@ from typing import Any
 
 import numpy as np
 
+from drakevia.model.extensions import extension
+
 __all__ = ["available", "newton_euler", "world_points"]
-
-_KERNEL: list[ModuleType | None] = []
-
 
 def _kernel() -> ModuleType | None:
     """The extension module, or None when it was not built."""
-    if not _KERNEL:
-        module: ModuleType | None
-        try:
-            from drakevia.model import _rnea as module  # type: ignore[attr-defined, no-redef]
-        except ImportError:
-            module = None
-        _KERNEL.append(module)
-    return _KERNEL[0]
+    return extension("drakevia.model._rnea")
 
 
 def available() -> bool:
