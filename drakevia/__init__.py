@@ -22,7 +22,7 @@ from drakevia.errors import (
     UnreachableError,
 )
 
-__version__ = "0.5.0"
+__version__ = "0.5.1"
 
 _LAZY = {
     # planning
