@@ -298,8 +298,9 @@ class BatchDynamics:
         w = direction_seeds(seeds, len(qb)) if gradient else None
         nodes, local = self._groups(points)
         n, kk = self.n, len(qb)
-        cos, sin = np.cos(qb.T), np.sin(qb.T)  # (n, K)
-        trig = np.stack([cos, sin, np.ones_like(cos)], axis=2)  # X_j = [c, s, 1] . basis_j
+        qt = np.ascontiguousarray(qb.T)  # (n, K): a transposed view would make the table below F-ordered
+        cos, sin = np.cos(qt), np.sin(qt)  # and the compiled points pass would copy it (0.5 MB at 1501)
+        trig = np.stack([cos, sin, np.ones_like(cos)], axis=2)  # X_j = [c, s, 1] . basis_j, C-contiguous
         n_pts = len(nodes)
         values = np.zeros((kk, n + 6 + 3 * n_pts))
         tau, force = passes.torques(self, qb, vb, ab, w, trig)
