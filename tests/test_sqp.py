@@ -93,3 +93,33 @@ def test_a_model_of_the_wrong_scale_is_rescaled_by_the_first_step():
     assert rescaled.success
     np.testing.assert_allclose(rescaled.x, [1.0, 4.7429996, 3.8211499, 1.3794082], atol=1e-6)
     assert rescaled.iterations < stiff.iterations
+
+
+def test_an_elastic_qp_starts_from_the_last_ones_active_set():
+    """Inconsistent linearised rows (x >= 1 + e and x <= 0 for random e, plus consistent random rows): the
+    elastic QP warm-started from the last elastic QP's set (slack bounds included) gives the same step and
+    slacks as a cold one, in fewer active-set iterations."""
+    from drakevia.solvers.sqp_subproblem import _elastic
+
+    rng = np.random.default_rng(4)
+    n, m = 12, 300
+    a = rng.normal(size=(m, n))
+    h = np.eye(n) + 0.1 * np.diag(rng.uniform(size=n))
+    g = rng.normal(size=n)
+    e_rows, e = rng.normal(size=(2, n)), rng.normal(size=2)
+
+    def rows(shift: float) -> tuple[np.ndarray, np.ndarray]:
+        conflict = np.zeros((40, n))
+        conflict[::2, :4], conflict[1::2, :4] = np.eye(4).repeat(5, axis=0), -np.eye(4).repeat(5, axis=0)
+        b_conf = np.where(np.arange(40) % 2 == 0, 1.0 + shift + rng.uniform(0, 0.1, 40), 0.0)
+        return np.vstack([a, conflict]), np.concatenate([-1.0 - rng.uniform(size=m), b_conf])
+
+    c_rows, b = rows(0.0)
+    first = _elastic(h, g, e_rows, e, c_rows, b)
+    assert first is not None and first[1].sum() > 0.5  # the rows conflict: slack is left
+    c_rows, b = rows(0.01)
+    cold, warm = _elastic(h, g, e_rows, e, c_rows, b), _elastic(h, g, e_rows, e, c_rows, b, last=first[2])
+    assert cold is not None and warm is not None
+    np.testing.assert_allclose(warm[0].d, cold[0].d, atol=1e-8)
+    np.testing.assert_allclose(warm[1], cold[1], atol=1e-8)
+    assert warm[0].iterations < cold[0].iterations

@@ -47,6 +47,7 @@ class Subproblem:
         self.has_lo = np.isfinite(self.lower) & ~self.eq
         self.has_hi = np.isfinite(self.upper) & ~self.eq
         self._first: tuple[np.ndarray, np.ndarray, np.ndarray] | None = (x0.copy(), c, jac)
+        self._elastic_set: ElasticSet | None = None  # the last elastic QP's active set, by row
 
     def point(self, x: np.ndarray, gradient: bool) -> Point:
         """The cost and scaled rows at x (and their derivatives with ``gradient``)."""
@@ -94,10 +95,10 @@ class Subproblem:
         res = solve_qp(h, p.g, e_rows, e, c_rows, b, hint=[int(i) for i in hint])
         residual = np.zeros(len(b) + len(e))  # linearised violation left by the step: c rows, then e rows
         if res.d is None:
-            elastic = _elastic(h, p.g, e_rows, e, c_rows, b, hint)
+            elastic = _elastic(h, p.g, e_rows, e, c_rows, b, hint, self._elastic_set)
             if elastic is None:
                 return None
-            res, residual = elastic
+            res, residual, self._elastic_set = elastic
         assert res.d is not None
         lam = self._per_row(res.eq_multipliers, res.in_multipliers, -1.0)
         left = self._per_row(residual[len(b):], residual, 1.0)
@@ -126,8 +127,27 @@ class Step:
     iterations: int
 
 
+@dataclass(frozen=True)
+class ElasticSet:
+    """An elastic QP's active set by row, to start the next one of the same solve from: the active rows
+    (indices of the QP's inequality rows), the rows whose slack ended at zero (its bound active), and the
+    equalities' slacks at zero (positions 0 .. 2 me - 1)."""
+
+    rows: np.ndarray
+    slack_rows: np.ndarray
+    eq_slacks: np.ndarray
+
+    def hint(self, bad: np.ndarray, n_rows: int, me: int) -> list[int]:
+        """The hint of an elastic QP whose slacked rows are ``bad`` (its slack bounds follow its n_rows)."""
+        place = {int(i): t for t, i in enumerate(bad)}
+        slack = [n_rows + place[int(i)] for i in self.slack_rows if int(i) in place]
+        eq = [n_rows + len(bad) + int(t) for t in self.eq_slacks if t < 2 * me]
+        return [int(i) for i in self.rows if i < n_rows] + slack + eq
+
+
 def _elastic(h: np.ndarray, g: np.ndarray, e_rows: np.ndarray, e: np.ndarray, c_rows: np.ndarray,
-             b: np.ndarray, hint: np.ndarray | None = None) -> tuple[QpResult, np.ndarray] | None:
+             b: np.ndarray, hint: np.ndarray | None = None, last: ElasticSet | None = None
+             ) -> tuple[QpResult, np.ndarray, ElasticSet] | None:
     """The l1-elastic QP of inconsistent rows (SNOPT's elastic mode): every inequality row violated at
     d = 0 and every equality gets its own slack, penalised by M = 1e3 (1 + |g|) per unit (plus a small
     quadratic term, for the dual method). Warm-started from ``hint`` (the last QP's active rows: cold,
@@ -149,13 +169,18 @@ def _elastic(h: np.ndarray, g: np.ndarray, e_rows: np.ndarray, e: np.ndarray, c_
     # the re-solve's other multipliers sent re-plan 2-b' to SNOPT (one thread) where DAQP's, like the
     # numpy method's, let the loop re-solve at its looser tolerance; the numpy method here costs 3-10x
     # (hundreds of slack variables: re-plans from a state 1.5x slower)
-    res = solve_qp(h2, np.concatenate([g, np.full(extra, weight)]), e2, e, c2, b2,
-                   hint=() if hint is None else [int(i) for i in hint if i < len(b)], polish=False)
+    start = [int(i) for i in hint if i < len(b)] if hint is not None else []
+    if last is not None:  # the last elastic QP's set, slack bounds included: ~250 -> tens of iterations
+        start = list(dict.fromkeys(last.hint(bad, len(b), me) + start))
+    res = solve_qp(h2, np.concatenate([g, np.full(extra, weight)]), e2, e, c2, b2, hint=start, polish=False)
     if res.d is None:
         return None
     z = res.d
     left = np.zeros(len(b) + me)
     left[bad] = np.maximum(z[n:n + k], 0.0)
     left[len(b):] = np.abs(z[n + k:n + k + me] - z[n + k + me:])
-    return QpResult(z[:n], res.eq_multipliers, res.in_multipliers[:len(b)], res.active[res.active < len(b)],
-                    True, res.iterations), left
+    act = res.active
+    kept = ElasticSet(act[act < len(b)], bad[act[(act >= len(b)) & (act < len(b) + k)] - len(b)],
+                      act[act >= len(b) + k] - len(b) - k)
+    return QpResult(z[:n], res.eq_multipliers, res.in_multipliers[:len(b)], act[act < len(b)],
+                    True, res.iterations), left, kept
