@@ -20,7 +20,9 @@ mode) is handed to SNOPT from the same start; the outcome's status says so. Not 
 rows inconsistent with them violated by no more than the caller's ``handback`` (the SIP loop's
 tolerance): the rows then conflict at rounding level, the loop re-solves that point at a looser
 tolerance, and SNOPT from there ended infeasible too (re-plan 2-b': two fallbacks, 100 and 260 ms,
-both SNOPT info 13).
+both SNOPT info 13). Nor when its line search stalls at a point that violates the rows by no more than
+``handback``: the loop re-solves that point at its looser tolerance too (re-plans from a state of 1-a
+and 2-a: 3 of the 54 stalled so, each then handed to SNOPT for ~100 ms).
 """
 
 from __future__ import annotations
@@ -90,7 +92,8 @@ def solve_with_sqp(program: ViaPointProgram, prog: Any, xv: Any, x_init: np.ndar
         return ProgramOutcome(program.full_x(res.x), True, f"kSolutionFound (SQP: {res.status})", elapsed,
                               res.iterations, res.evaluations, grads)
     conflict = res.status.startswith("infeasible") and res.violation <= handback  # rounding-level conflict
-    if not fallback or conflict:
+    stalled = res.status == "line search failed" and res.violation <= handback  # at rounding level too
+    if not fallback or conflict or stalled:
         word = "kInfeasibleConstraints" if res.status.startswith("infeasible") else (
             "kIterationLimit" if res.status == "iteration limit" else "kSolverSpecificError")
         return ProgramOutcome(program.full_x(res.x), False, f"{word} (SQP: {res.status})", elapsed,
