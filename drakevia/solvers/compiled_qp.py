@@ -38,8 +38,10 @@ def solve_compiled(g: np.ndarray, a: np.ndarray, e_rows: np.ndarray, e: np.ndarr
     me, mi = len(e), len(b)
     keep_e, keep_c = np.flatnonzero(norms_e > 0.0), np.flatnonzero(norms_c > 0.0)
     scale = np.concatenate([norms_e[keep_e], norms_c[keep_c]])
-    rows = np.vstack([e_rows[keep_e], c_rows[keep_c]])
-    rows /= scale[:, None]
+    rows = np.empty((len(scale), len(a)))  # the unit rows, written once (~2000 x 26 in a plan's QPs)
+    ne = len(keep_e)
+    np.divide(e_rows if ne == len(e_rows) else e_rows[keep_e], scale[:ne, None], out=rows[:ne])
+    np.divide(c_rows if len(keep_c) == len(c_rows) else c_rows[keep_c], scale[ne:, None], out=rows[ne:])
     lower = np.concatenate([e[keep_e], b[keep_c]]) / scale
     upper = lower.copy()
     upper[len(keep_e):] = _INF

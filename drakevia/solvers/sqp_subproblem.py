@@ -46,6 +46,7 @@ class Subproblem:
         self.eq = np.isfinite(self.lower) & (view.lower == view.upper)
         self.has_lo = np.isfinite(self.lower) & ~self.eq
         self.has_hi = np.isfinite(self.upper) & ~self.eq
+        self._lo, self._hi = np.flatnonzero(self.has_lo), np.flatnonzero(self.has_hi)
         self._first: tuple[np.ndarray, np.ndarray, np.ndarray] | None = (x0.copy(), c, jac)
         self._elastic_set: ElasticSet | None = None  # the last elastic QP's active set, by row
 
@@ -86,8 +87,7 @@ class Subproblem:
         lower = np.where(c >= self.lower - tol, np.minimum(self.lower, c), self.lower)
         upper = np.where(c <= self.upper + tol, np.maximum(self.upper, c), self.upper)
         e_rows, e = jac[self.eq], np.where(np.abs(self.lower - c) <= tol, 0.0, self.lower - c)[self.eq]
-        eye = np.eye(n)
-        c_rows = np.vstack([jac[self.has_lo], -jac[self.has_hi], eye, -eye])
+        c_rows = self._inequality_rows(jac)
         b = np.concatenate([lower[self.has_lo] - c[self.has_lo], c[self.has_hi] - upper[self.has_hi],
                             -box, -box])
         if hint is None:  # a solve's first QP: the rows at their bounds at its start (the last active set)
@@ -103,6 +103,17 @@ class Subproblem:
         lam = self._per_row(res.eq_multipliers, res.in_multipliers, -1.0)
         left = self._per_row(residual[len(b):], residual, 1.0)
         return Step(res.d, lam, res.active, left, res.iterations)
+
+    def _inequality_rows(self, jac: np.ndarray) -> np.ndarray:
+        """[J_lo; -J_hi; I; -I] written once into one array (masked copies and a vstack copied the ~2000 x 26
+        rows three times per QP: 16 ms of a 1-a plan)."""
+        n, n_lo, n_hi = jac.shape[1], len(self._lo), len(self._hi)
+        rows = np.zeros((n_lo + n_hi + 2 * n, n))
+        np.take(jac, self._lo, axis=0, out=rows[:n_lo])
+        np.negative(jac[self._hi], out=rows[n_lo:n_lo + n_hi])
+        box = n_lo + n_hi + np.arange(n)
+        rows[box, np.arange(n)], rows[box + n, np.arange(n)] = 1.0, -1.0
+        return rows
 
     def _per_row(self, eq: np.ndarray, one_sided: np.ndarray, upper_sign: float) -> np.ndarray:
         """A quantity of the QP's rows (equalities; then the lower-bound, upper-bound, ... inequality
