@@ -18,6 +18,7 @@
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+#include <float.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -505,6 +506,336 @@ static PyObject *world_points(PyObject *self, PyObject *args) {
     return result;
 }
 
+/* ---- The models that feed the passes and the rows' ranges (enclosure.py, taylor.py, dynamics.trig_combo) ---- */
+
+/* Highest index i with breaks[i] <= x, less 1, clipped to 0 .. S - 1: np.clip(np.searchsorted(breaks, x,
+ * side="right") - 1, 0, S - 1). */
+static long segment_of(const double *breaks, long s, double x) {
+    long lo = 0, hi = s + 1;  /* searchsorted right: the first i with breaks[i] > x (not x >= breaks[i]) */
+    while (lo < hi) {
+        const long mid = lo + (hi - lo) / 2;
+        if (x >= breaks[mid]) lo = mid + 1; else hi = mid;
+    }
+    const long seg = lo - 1;
+    return seg < 0 ? 0 : (seg > s - 1 ? s - 1 : seg);
+}
+
+/* enclosure.joint_models at interval k: the models of q, qdot, qddot of every joint (out[0..2], c with
+ * coefficient stride K n, r). pd_i = p_(i+d) fall_i / h^d; b_l = sum_i (C(i, l) xm^(i-l) w^l) pd_i (the Taylor
+ * shift to xm and scale by w); c = b[:D+1]; r = sum |b[D+1..]| + 4 ROUND sum_i |pd_i| (|xm| + w)^i. */
+static void joint_interval(long n, long s, int deg, const double *coef, const double *breaks, double t_lo,
+                           double t_hi, double *const outc[3], double *const outr[3], long cs) {
+    const double mid = 0.5 * (t_lo + t_hi);
+    const long seg = segment_of(breaks, s, mid);
+    const double hs = breaks[seg + 1] - breaks[seg], xm = (mid - breaks[seg]) / hs;
+    double w = 0.5 * (t_hi - t_lo) / hs;
+    w = w * (1 + 8 * ROUND) + 8 * ROUND;
+    static const double binom[6][6] = {{1, 1, 1, 1, 1, 1}, {0, 1, 2, 3, 4, 5}, {0, 0, 1, 3, 6, 10},
+                                       {0, 0, 0, 1, 4, 10}, {0, 0, 0, 0, 1, 5}, {0, 0, 0, 0, 0, 1}};
+    for (int d = 0; d < 3; d++) {
+        const int len = 6 - d, keep = deg + 1 < len ? deg + 1 : len;
+        const double hd = d == 0 ? 1.0 : (d == 1 ? hs : hs * hs);
+        double shift[6][6], grow[6];
+        for (int l = 0; l < len; l++) {
+            const double wl = pow(w, l);
+            for (int i = 0; i < len; i++) shift[l][i] = binom[l][i] * pow(xm, i > l ? i - l : 0) * wl;
+        }
+        for (int i = 0; i < len; i++) grow[i] = pow(fabs(xm) + w, i);
+        for (long j = 0; j < n; j++) {
+            const double *p = coef + (seg * n + j) * 6;
+            double pd[6], b[6], absum = 0.0, tail = 0.0;
+            for (int i = 0; i < len; i++) {
+                double fall = 1.0;
+                for (int t = 0; t < d; t++) fall *= i + d - t;
+                pd[i] = p[i + d] * fall / hd;
+                absum += fabs(pd[i]) * grow[i];
+            }
+            for (int l = 0; l < len; l++) {
+                b[l] = 0.0;
+                for (int i = 0; i < len; i++) b[l] += shift[l][i] * pd[i];
+            }
+            for (int l = keep; l < len; l++) tail += fabs(b[l]);
+            for (int z = 0; z <= deg; z++) outc[d][z * cs + j] = z < keep ? b[z] : 0.0;
+            outr[d][j] = tail + 4 * ROUND * absum;
+        }
+    }
+}
+
+/* TM.cos_sin, one entry (q's coefficients at qc[z qs]; the outputs' at [z os]): delta = q - c_0; cos and sin
+ * by their degree-D Taylor expansion about c_0, each term's err = power.r + ROUND |power|, the Lagrange tail
+ * |delta|^(D+1) / (D+1)!, the libm allowance 4 u; r = (r + tail) UP + ROUND (D + 1). */
+static void cos_sin_entry(int d, const double *qc, long qs, double qr, double *cc, double *cr, double *sc,
+                          double *sr, long os) {
+    double dc[NC] = {0.0}, pc[NC], pr = qr, dm = 0.0;
+    for (int z = 1; z <= d; z++) dc[z] = qc[z * qs], dm += fabs(dc[z]);
+    dm += qr;  /* delta.mag() = pmag + r */
+    memcpy(pc, dc, sizeof pc);
+    const double c0 = cos(qc[0]), s0 = sin(qc[0]);
+    const double dcos[4] = {c0, -s0, -c0, s0}, dsin[4] = {s0, c0, -s0, -c0};
+    double oc[NC] = {c0}, os_[NC] = {s0}, rc = 4 * U, rs = 4 * U, fact = 1.0;
+    for (int k = 1; k <= d; k++) {
+        fact *= k;
+        const double f = 1.0 / fact;
+        double pm = 0.0;
+        for (int z = 0; z <= d; z++) {
+            oc[z] += (dcos[k % 4] * f) * pc[z];
+            os_[z] += (dsin[k % 4] * f) * pc[z];
+            pm += fabs(pc[z]);
+        }
+        const double err = pr + ROUND * (pm + pr);
+        rc = rc + fabs(dcos[k % 4]) * f * err;
+        rs = rs + fabs(dsin[k % 4]) * f * err;
+        if (k < d) {
+            double nc[NC], nr;
+            mul_entry(d, pc, 1, pr, dc, 1, qr, nc, 1, &nr);
+            memcpy(pc, nc, sizeof nc), pr = nr;
+        }
+    }
+    const double tail = pow(dm, d + 1) / (fact * (d + 1)), pad = ROUND * (d + 1);
+    for (int z = 0; z <= d; z++) cc[z * os] = oc[z], sc[z * os] = os_[z];
+    *cr = (rc + tail) * UP + pad;
+    *sr = (rs + tail) * UP + pad;
+}
+
+/* dynamics.trig_combo, one joint at one interval: the a entries cos b0 + sin b1 + b2 (basis rows b0, b1, b2 of
+ * a entries each, the cos and sin models' coefficients at [z cs]): r = (|b0| r_cos + |b1| r_sin) (1 + ROUND)
+ * + ROUND (|b0| |cos| + |b1| |sin| + |b2|). Output coefficient z of entry e at oc[z os + e]. */
+static void trig_entry(int d, int a, const double *basis, const double *cc, double cr, const double *sc, double sr,
+                       long cs, double *oc, double *orr, long os) {
+    double cm = 0.0, sm = 0.0;
+    for (int z = 0; z <= d; z++) cm += fabs(cc[z * cs]), sm += fabs(sc[z * cs]);
+    cm += cr, sm += sr;  /* TM.mag() = pmag + r */
+    const double *b0 = basis, *b1 = basis + a, *b2 = basis + 2 * a;
+    for (int e = 0; e < a; e++) {
+        for (int z = 0; z <= d; z++) oc[z * os + e] = cc[z * cs] * b0[e] + sc[z * cs] * b1[e];
+        oc[e] += b2[e];
+        const double a0 = fabs(b0[e]), a1 = fabs(b1[e]);
+        const double mag = a0 * cm + a1 * sm;
+        orr[e] = (a0 * cr + a1 * sr) * (1 + ROUND) + ROUND * (mag + fabs(b2[e]));
+    }
+}
+
+/* np.minimum / np.maximum: NaN if either is NaN. */
+static double nmin(double a, double b) { return a != a ? a : (b != b ? b : (b < a ? b : a)); }
+static double nmax(double a, double b) { return a != a ? a : (b != b ? b : (b > a ? b : a)); }
+
+/* taylor._cubic_range at one entry: the ends and the derivative's roots inside (a3 = 0: the vertex). */
+static void cubic_range(double a0, double a1, double a2, double a3, double *lo, double *hi) {
+#define AT(t) (a0 + (t) * (a1 + (t) * (a2 + (t) * a3)))
+    const double em = AT(-1.0), ep = AT(1.0);
+    double l = nmin(em, ep), h = nmax(em, ep);
+    const double disc = 4 * a2 * a2 - 12 * a1 * a3, root = sqrt(disc > 0.0 ? disc : (disc != disc ? disc : 0.0));
+    const int cubic = a3 != 0, ok_any = cubic ? disc >= 0 : a2 != 0;
+    const double den = cubic ? 6 * a3 : 1.0, quad_den = a2 != 0 ? 2 * a2 : 1.0;
+    const double cand[2] = {cubic ? (-2 * a2 + root) / den : -a1 / quad_den,
+                            cubic ? (-2 * a2 - root) / den : -a1 / quad_den};
+    for (int i = 0; i < 2; i++) {
+        const int inside = ok_any && fabs(cand[i]) < 1;
+        const double v = AT(inside ? cand[i] : 1.0);
+        if (inside) l = nmin(l, v), h = nmax(h, v);
+    }
+#undef AT
+    *lo = l, *hi = h;
+}
+
+/* TM.ranges, one entry (coefficients at c[z cs]): the exact range [lo, hi] of the polynomial part (D <= 3) and
+ * pad = r UP + ROUND pmag, as np.nan_to_num(pad, nan=inf) (NaN -> inf, +-inf -> +-the largest double). */
+static void range_entry(int d, const double *c, long cs, double r, double *lo, double *hi, double *pad) {
+    const double a0 = c[0];
+    double pm = 0.0;
+    for (int z = 0; z <= d; z++) pm += fabs(c[z * cs]);
+    if (d == 0) {
+        *lo = *hi = a0;
+    } else if (d == 1) {
+        *lo = a0 - fabs(c[cs]), *hi = a0 + fabs(c[cs]);
+    } else if (d == 2) {
+        const double a1 = c[cs], a2 = c[2 * cs], e0 = a0 - a1 + a2, e1 = a0 + a1 + a2;
+        const double safe = a2 != 0 ? a2 : 1.0, tv = a2 != 0 ? -a1 / (2 * safe) : 2.0;
+        const double vert = fabs(tv) < 1 ? a0 + tv * (a1 + a2 * tv) : e0;
+        *lo = nmin(nmin(e0, e1), vert), *hi = nmax(nmax(e0, e1), vert);
+    } else {
+        cubic_range(a0, c[cs], c[2 * cs], c[3 * cs], lo, hi);
+    }
+    const double p = r * UP + ROUND * pm;
+    *pad = p != p ? INFINITY : (p == INFINITY ? DBL_MAX : (p == -INFINITY ? -DBL_MAX : p));
+}
+
+/* TM.reciprocal, one entry (g's coefficients at gc[z gs]; the output's at oc[z os]): where min g = lo - pad > 0
+ * and c_0 > 0, 1/g = sum_k (-delta)^k / c_0^(k+1) (power * constant, then + as TM's operations) plus
+ * the tail |delta|^(D+1) / min(g)^(D+2) and 4 u / c_0 for the division; elsewhere (f0 = min = 1 in the
+ * coefficients) r = inf. */
+static void reciprocal_entry(int d, const double *gc, long gs, double gr, double *oc, long os, double *orr) {
+    double lo, hi, pad;
+    range_entry(d, gc, gs, gr, &lo, &hi, &pad);
+    lo = lo - pad;
+    const double f0 = gc[0];
+    const int ok = (lo > 0) && (f0 > 0);
+    const double f0s = ok ? f0 : 1.0, los = ok ? lo : 1.0;
+    double dc[NC] = {0.0}, pc[NC], pr = gr, dm = 0.0, out[NC] = {0.0}, outr = 4 * U / f0s;
+    for (int z = 1; z <= d; z++) dc[z] = gc[z * gs], dm += fabs(dc[z]);
+    dm += gr;
+    memcpy(pc, dc, sizeof pc);
+    out[0] = 1.0 / f0s;
+    for (int k = 1; k <= d; k++) {
+        double tc[NC], tr;
+        scale_entry(d, pc, 1, pr, (k % 2 ? -1.0 : 1.0) / pow(f0s, k + 1), tc, &tr);
+        add(d, 1, out, &outr, tc, &tr, out, &outr);
+        if (k < d) {
+            double nc[NC], nr;
+            mul_entry(d, pc, 1, pr, dc, 1, gr, nc, 1, &nr);
+            memcpy(pc, nc, sizeof nc), pr = nr;
+        }
+    }
+    const double tail = pow(dm, d + 1) / pow(los, d + 2);
+    for (int z = 0; z <= d; z++) oc[z * os] = out[z];
+    *orr = ok ? (outr + tail) * UP : INFINITY;
+}
+
+/* Take count buffers (stopping at the first bad one, its error set); returns how many were taken. */
+static int take_all(PyObject *const *obj, Py_buffer *view, const Spec *specs, int count) {
+    int got = 0;
+    for (; got < count; got++)
+        if (take(obj[got], &view[got], &specs[got]) < 0) break;
+    return got;
+}
+
+static PyObject *release_all(Py_buffer *view, int got, int ok) {
+    for (int i = 0; i < got; i++) PyBuffer_Release(&view[i]);
+    if (!ok) return NULL;
+    Py_RETURN_NONE;
+}
+
+static int check_degree(long d, long m, const char *what) {
+    if (d < 0 || d > DMAX || m < 0 || m > INT32_MAX / NC) {
+        PyErr_Format(PyExc_ValueError, "%s = %ld, D = %ld: expected %s >= 0 and 0 <= D <= %d", what, m, d, what, DMAX);
+        return -1;
+    }
+    return 0;
+}
+
+static PyObject *joint_models(PyObject *self, PyObject *args) {
+    (void)self;
+    long kk, n, s, d;
+    PyObject *obj[10];
+    if (!PyArg_ParseTuple(args, "llllOOOOOOOOOO", &kk, &n, &s, &d, &obj[0], &obj[1], &obj[2], &obj[3], &obj[4],
+                          &obj[5], &obj[6], &obj[7], &obj[8], &obj[9]))
+        return NULL;
+    if (check_degree(d, kk * n, "K n") < 0) return NULL;
+    if (s < 1 || n < 1) {
+        PyErr_Format(PyExc_ValueError, "S = %ld, n = %ld: expected S, n >= 1", s, n);
+        return NULL;
+    }
+    const Py_ssize_t c = d + 1;
+    const Spec specs[10] = {{"seg_coef", 0, 0, 3, {s, n, 6}}, {"breaks", 0, 0, 1, {s + 1}}, {"t_lo", 0, 0, 1, {kk}},
+                            {"t_hi", 0, 0, 1, {kk}}, {"q_c", 0, 1, 3, {c, kk, n}}, {"q_r", 0, 1, 2, {kk, n}},
+                            {"qd_c", 0, 1, 3, {c, kk, n}}, {"qd_r", 0, 1, 2, {kk, n}}, {"qdd_c", 0, 1, 3, {c, kk, n}},
+                            {"qdd_r", 0, 1, 2, {kk, n}}};
+    Py_buffer view[10];
+    const int got = take_all(obj, view, specs, 10);
+    if (got == 10) {
+        const double *coef = view[0].buf, *breaks = view[1].buf, *lo = view[2].buf, *hi = view[3].buf;
+        Py_BEGIN_ALLOW_THREADS
+        for (long k = 0; k < kk; k++) {
+            double *const oc[3] = {(double *)view[4].buf + k * n, (double *)view[6].buf + k * n,
+                                   (double *)view[8].buf + k * n};
+            double *const orr[3] = {(double *)view[5].buf + k * n, (double *)view[7].buf + k * n,
+                                    (double *)view[9].buf + k * n};
+            joint_interval(n, s, (int)d, coef, breaks, lo[k], hi[k], oc, orr, kk * n);
+        }
+        Py_END_ALLOW_THREADS
+    }
+    return release_all(view, got, got == 10);
+}
+
+static PyObject *cos_sin(PyObject *self, PyObject *args) {
+    (void)self;
+    long m, d;
+    PyObject *obj[6];
+    if (!PyArg_ParseTuple(args, "llOOOOOO", &m, &d, &obj[0], &obj[1], &obj[2], &obj[3], &obj[4], &obj[5]))
+        return NULL;
+    if (check_degree(d, m, "M") < 0) return NULL;
+    const Py_ssize_t c = d + 1;
+    const Spec specs[6] = {{"q_c", 0, 0, 2, {c, m}}, {"q_r", 0, 0, 1, {m}}, {"cos_c", 0, 1, 2, {c, m}},
+                           {"cos_r", 0, 1, 1, {m}}, {"sin_c", 0, 1, 2, {c, m}}, {"sin_r", 0, 1, 1, {m}}};
+    Py_buffer view[6];
+    const int got = take_all(obj, view, specs, 6);
+    if (got == 6) {
+        const double *qc = view[0].buf, *qr = view[1].buf;
+        double *cc = view[2].buf, *cr = view[3].buf, *sc = view[4].buf, *sr = view[5].buf;
+        Py_BEGIN_ALLOW_THREADS
+        for (long i = 0; i < m; i++) cos_sin_entry((int)d, qc + i, m, qr[i], cc + i, cr + i, sc + i, sr + i, m);
+        Py_END_ALLOW_THREADS
+    }
+    return release_all(view, got, got == 6);
+}
+
+static PyObject *trig_combo(PyObject *self, PyObject *args) {
+    (void)self;
+    long kk, n, a, d;
+    PyObject *obj[7];
+    if (!PyArg_ParseTuple(args, "llllOOOOOOO", &kk, &n, &a, &d, &obj[0], &obj[1], &obj[2], &obj[3], &obj[4],
+                          &obj[5], &obj[6]))
+        return NULL;
+    if (check_degree(d, kk * n * a, "K n a") < 0) return NULL;
+    const Py_ssize_t c = d + 1;
+    const Spec specs[7] = {{"basis", 0, 0, 3, {n, 3, a}}, {"cos_c", 0, 0, 3, {c, kk, n}}, {"cos_r", 0, 0, 2, {kk, n}},
+                           {"sin_c", 0, 0, 3, {c, kk, n}}, {"sin_r", 0, 0, 2, {kk, n}},
+                           {"out_c", 0, 1, 4, {c, kk, n, a}}, {"out_r", 0, 1, 3, {kk, n, a}}};
+    Py_buffer view[7];
+    const int got = take_all(obj, view, specs, 7);
+    if (got == 7) {
+        const double *basis = view[0].buf, *cc = view[1].buf, *cr = view[2].buf, *sc = view[3].buf, *sr = view[4].buf;
+        double *oc = view[5].buf, *orr = view[6].buf;
+        const long m = kk * n;
+        Py_BEGIN_ALLOW_THREADS
+        for (long i = 0; i < m; i++)
+            trig_entry((int)d, (int)a, basis + (i % n) * 3 * a, cc + i, cr[i], sc + i, sr[i], m, oc + i * a,
+                       orr + i * a, m * a);
+        Py_END_ALLOW_THREADS
+    }
+    return release_all(view, got, got == 7);
+}
+
+static PyObject *ranges(PyObject *self, PyObject *args) {
+    (void)self;
+    long m, d;
+    PyObject *obj[5];
+    if (!PyArg_ParseTuple(args, "llOOOOO", &m, &d, &obj[0], &obj[1], &obj[2], &obj[3], &obj[4])) return NULL;
+    if (check_degree(d, m, "M") < 0) return NULL;
+    const Spec specs[5] = {{"c", 0, 0, 2, {d + 1, m}}, {"r", 0, 0, 1, {m}}, {"lo", 0, 1, 1, {m}},
+                           {"hi", 0, 1, 1, {m}}, {"pad", 0, 1, 1, {m}}};
+    Py_buffer view[5];
+    const int got = take_all(obj, view, specs, 5);
+    if (got == 5) {
+        const double *c = view[0].buf, *r = view[1].buf;
+        double *lo = view[2].buf, *hi = view[3].buf, *pad = view[4].buf;
+        Py_BEGIN_ALLOW_THREADS
+        for (long i = 0; i < m; i++) range_entry((int)d, c + i, m, r[i], lo + i, hi + i, pad + i);
+        Py_END_ALLOW_THREADS
+    }
+    return release_all(view, got, got == 5);
+}
+
+static PyObject *reciprocal(PyObject *self, PyObject *args) {
+    (void)self;
+    long m, d;
+    PyObject *obj[4];
+    if (!PyArg_ParseTuple(args, "llOOOO", &m, &d, &obj[0], &obj[1], &obj[2], &obj[3])) return NULL;
+    if (check_degree(d, m, "M") < 0) return NULL;
+    const Spec specs[4] = {{"c", 0, 0, 2, {d + 1, m}}, {"r", 0, 0, 1, {m}}, {"out_c", 0, 1, 2, {d + 1, m}},
+                           {"out_r", 0, 1, 1, {m}}};
+    Py_buffer view[4];
+    const int got = take_all(obj, view, specs, 4);
+    if (got == 4) {
+        const double *c = view[0].buf, *r = view[1].buf;
+        double *oc = view[2].buf, *orr = view[3].buf;
+        Py_BEGIN_ALLOW_THREADS
+        for (long i = 0; i < m; i++) reciprocal_entry((int)d, c + i, m, r[i], oc + i, m, orr + i);
+        Py_END_ALLOW_THREADS
+    }
+    return release_all(view, got, got == 4);
+}
+
 static PyMethodDef methods[] = {
     {"inverse_dynamics", inverse_dynamics, METH_VARARGS,
      "inverse_dynamics(n, K, D, parent, order, maps, root_inertia, root_acceleration, damping, reflected_inertia, "
@@ -513,6 +844,16 @@ static PyMethodDef methods[] = {
     {"world_points", world_points, METH_VARARGS,
      "world_points(n, K, P, D, parent, order, offset, nodes, local, rel_c, rel_r, out_c, out_r): the points' "
      "models of drakevia.certify.dynamics.world_points into out (c (D+1, K, P, 3), r (K, P, 3))."},
+    {"joint_models", joint_models, METH_VARARGS,
+     "joint_models(K, n, S, D, seg_coef, breaks, t_lo, t_hi, q_c, q_r, qd_c, qd_r, qdd_c, qdd_r): the joints' "
+     "models of drakevia.certify.enclosure.joint_models."},
+    {"cos_sin", cos_sin, METH_VARARGS,
+     "cos_sin(M, D, q_c, q_r, cos_c, cos_r, sin_c, sin_r): taylor.TM.cos_sin of M entries."},
+    {"trig_combo", trig_combo, METH_VARARGS,
+     "trig_combo(K, n, A, D, basis (n, 3, A), cos_c, cos_r, sin_c, sin_r, out_c (D+1, K, n, A), out_r (K, n, A)): "
+     "drakevia.certify.dynamics.trig_combo."},
+    {"ranges", ranges, METH_VARARGS, "ranges(M, D, c, r, lo, hi, pad): taylor.TM.ranges of M entries."},
+    {"reciprocal", reciprocal, METH_VARARGS, "reciprocal(M, D, c, r, out_c, out_r): taylor.TM.reciprocal of M entries."},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_taylor_ne",

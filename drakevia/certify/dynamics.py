@@ -19,6 +19,7 @@ import numpy as np
 
 from drakevia.certify.taylor import _UP, ROUND, TM, const, lin, matmul
 from drakevia.certify.taylor_compiled import inverse_dynamics as compiled_inverse_dynamics
+from drakevia.certify.taylor_compiled import trig_combo as compiled_trig_combo
 from drakevia.certify.taylor_compiled import world_points as compiled_world_points
 from drakevia.model.passes import numpy_only
 
@@ -37,8 +38,12 @@ _FORCE_MAPS: weakref.WeakKeyDictionary[DynamicsTree, np.ndarray] = weakref.WeakK
 def trig_combo(cos: TM, sin: TM, basis: np.ndarray) -> TM:
     """The models cos * basis[:, 0] + sin * basis[:, 1] + basis[:, 2].
 
-    cos, sin: (K, n) models; basis: (n, 3, a, b); the result is (K, n, a, b).
+    cos, sin: (K, n) models; basis: (n, 3, a, b); the result is (K, n, a, b). In C when built.
     """
+    if not numpy_only():
+        compiled = compiled_trig_combo(cos, sin, basis)
+        if compiled is not None:
+            return compiled
     b0, b1, b2 = basis[:, 0], basis[:, 1], basis[:, 2]
     c = cos.c[..., None, None] * b0 + sin.c[..., None, None] * b1
     c[0] += b2

@@ -22,6 +22,11 @@ import numpy as np
 from drakevia.certify.ball import ball_enclosure
 from drakevia.certify.dynamics import inverse_dynamics, trig_combo, world_points
 from drakevia.certify.taylor import ROUND, TM
+from drakevia.certify.taylor_compiled import cos_sin as compiled_cos_sin
+from drakevia.certify.taylor_compiled import joint_models as compiled_joint_models
+from drakevia.certify.taylor_compiled import ranges as compiled_ranges
+from drakevia.certify.taylor_compiled import reciprocal as compiled_reciprocal
+from drakevia.model.passes import numpy_only
 
 if TYPE_CHECKING:
     from drakevia.model.batch_dynamics import BatchDynamics
@@ -43,13 +48,13 @@ class RowEnclosures:
         kk = q.r.shape[0]
         c = np.concatenate([m.c.reshape(m.c.shape[0], kk, -1) for m in rows], axis=-1)
         r = np.concatenate([m.r.reshape(kk, -1) for m in rows], axis=-1)
-        plo, phi, pad = TM(c, r).ranges()
+        plo, phi, pad = _ranges(TM(c, r))
         self.lo, self.hi = plo - pad, phi + pad
         self.reach_lo, self.reach_hi = plo + pad, phi - pad
         if extra is not None:
             self.lo, self.hi, self.reach_lo, self.reach_hi = (
                 np.hstack([a, b]) for a, b in zip((self.lo, self.hi, self.reach_lo, self.reach_hi), extra))
-        qlo, qhi, qpad = q.ranges()
+        qlo, qhi, qpad = _ranges(q)
         self.q_lo, self.q_hi = qlo - qpad, qhi + qpad
         self.q_reach_lo, self.q_reach_hi = qlo + qpad, qhi - qpad
 
@@ -73,8 +78,11 @@ def joint_models(seg_coef: np.ndarray, breaks: np.ndarray, t_lo: np.ndarray, t_h
 
     seg_coef: (S, n, 6) local coefficients per segment in x = (t - t_j) / h_j in [0, 1].
     The interval is widened by a few ulp so that the union of the intervals, as
-    rounded, still covers [0, tf].
+    rounded, still covers [0, tf]. In C (taylor_compiled) when built, outside ``passes.numpy_passes()``.
     """
+    found = None if numpy_only() else compiled_joint_models(seg_coef, breaks, t_lo, t_hi, degree)
+    if found is not None:
+        return found
     h = np.diff(breaks)
     mid = 0.5 * (t_lo + t_hi)
     seg = np.clip(np.searchsorted(breaks, mid, side="right") - 1, 0, len(h) - 1)
@@ -104,6 +112,24 @@ def joint_models(seg_coef: np.ndarray, breaks: np.ndarray, t_lo: np.ndarray, t_h
         r = np.abs(b[keep:]).sum(0) + 4 * ROUND * absum
         out.append(TM(c, r))
     return out
+
+
+def _ranges(m: TM) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``m.ranges()``, in C (taylor_compiled) when built, outside ``passes.numpy_passes()``."""
+    found = None if numpy_only() else compiled_ranges(m)
+    return m.ranges() if found is None else found
+
+
+def _cos_sin(q: TM) -> tuple[TM, TM]:
+    """``q.cos_sin()``, in C when built, outside ``passes.numpy_passes()``."""
+    found = None if numpy_only() else compiled_cos_sin(q)
+    return q.cos_sin() if found is None else found
+
+
+def _reciprocal(m: TM) -> TM:
+    """``m.reciprocal()``, in C when built, outside ``passes.numpy_passes()``."""
+    found = None if numpy_only() else compiled_reciprocal(m)
+    return m.reciprocal() if found is None else found
 
 
 def relief_breaks(cons: GridConstraints) -> np.ndarray:
@@ -191,12 +217,12 @@ def enclose_rows(cons: GridConstraints, bd: BatchDynamics, points: tuple[np.ndar
     """
     q, qd, qdd = joint_models(seg_coef, cons.param.basis.breaks, t_lo, t_hi, degree)  # type: ignore[attr-defined]
     tree = bd.tree
-    cos, sin = q.cos_sin()
+    cos, sin = _cos_sin(q)
     rel = trig_combo(cos, sin, tree.rotation_basis)  # (K, n, 3, 3): all bodies at once
     torsion = None
     if dynamics:
         tau, wrench = inverse_dynamics(tree, trig_combo(cos, sin, tree.motion_basis), qd, qdd)
-        inv_fz = wrench[:, 5].reciprocal()
+        inv_fz = _reciprocal(wrench[:, 5])
         zmp_x, zmp_y = -(wrench[:, 1] * inv_fz), wrench[:, 0] * inv_fz
         rows = [tau, zmp_x, zmp_y, wrench[:, 5]]
         if getattr(cons, "torsion", False):  # (n_z - (p_x f_y - p_y f_x)) / f_z, as planning.torsion_rows

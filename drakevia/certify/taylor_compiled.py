@@ -5,8 +5,10 @@
 with the rounding inflation of its numpy counterpart in ``drakevia.certify.taylor`` (the same
 formulas; only the order of the float additions differs, which Higham's bound allows), so that its
 enclosures are as sound as numpy's and agree with them to rounding; ``world_points`` likewise for
-``dynamics.world_points``. Both have the numpy functions' contracts and return None when the extension
-is absent or the degree is above the compiled one, so that the caller (``dynamics``) falls back to numpy.
+``dynamics.world_points``, and the steps that feed them and read their rows: ``joint_models``
+(``enclosure.joint_models``), ``cos_sin``, ``ranges`` and ``reciprocal`` (the ``TM`` methods) and
+``trig_combo`` (``dynamics.trig_combo``). Each has its numpy function's contract and returns None when the
+extension is absent or the degree is above the compiled one, so that the caller falls back to numpy.
 """
 
 from __future__ import annotations
@@ -20,7 +22,8 @@ import numpy as np
 from drakevia.certify.taylor import TM
 from drakevia.model.extensions import extension
 
-__all__ = ["available", "inverse_dynamics", "world_points"]
+__all__ = ["available", "cos_sin", "inverse_dynamics", "joint_models", "ranges", "reciprocal", "trig_combo",
+           "world_points"]
 
 _INPUTS: weakref.WeakKeyDictionary[Any, dict[str, np.ndarray]] = weakref.WeakKeyDictionary()
 
@@ -88,3 +91,81 @@ def world_points(tree: Any, rel_all: TM, nodes: np.ndarray, local: np.ndarray) -
                         np.ascontiguousarray(nodes, dtype=np.int64), np.ascontiguousarray(local, dtype=float),
                         *_buffers(rel_all), out_c, out_r)
     return [TM(out_c[:, :, i], out_r[:, i]) for i in range(count)]
+
+
+def _ready(degree: int) -> ModuleType | None:
+    """The extension when it runs at this degree, else None."""
+    kernel = _kernel()
+    return kernel if kernel is not None and 0 <= degree <= kernel.MAX_DEGREE else None
+
+
+def _flat(m: TM) -> tuple[np.ndarray, np.ndarray]:
+    """A model's c (D+1, M) and r (M), its leading axes flattened (a view when contiguous)."""
+    c, r = _buffers(m)
+    return c.reshape(c.shape[0], -1), r.reshape(-1)
+
+
+def joint_models(seg_coef: np.ndarray, breaks: np.ndarray, t_lo: np.ndarray, t_hi: np.ndarray,
+                 degree: int) -> list[TM] | None:
+    """The (K, n) models of q, qdot, qddot as ``enclosure.joint_models``; None without the extension."""
+    kernel = _ready(degree)
+    if kernel is None:
+        return None
+    s, n = seg_coef.shape[:2]
+    kk = len(t_lo)
+    out = [(np.empty((degree + 1, kk, n)), np.empty((kk, n))) for _ in range(3)]
+    kernel.joint_models(kk, n, s, degree, np.ascontiguousarray(seg_coef, dtype=float),
+                        np.ascontiguousarray(breaks, dtype=float), np.ascontiguousarray(t_lo, dtype=float),
+                        np.ascontiguousarray(t_hi, dtype=float), *(a for pair in out for a in pair))
+    return [TM(c, r) for c, r in out]
+
+
+def cos_sin(q: TM) -> tuple[TM, TM] | None:
+    """``q.cos_sin()`` (the same shapes); None without the extension."""
+    kernel = _ready(q.degree)
+    if kernel is None:
+        return None
+    c, r = _flat(q)
+    cc, sc = np.empty(q.c.shape), np.empty(q.c.shape)
+    cr, sr = np.empty(q.r.shape), np.empty(q.r.shape)
+    kernel.cos_sin(r.size, q.degree, c, r, cc.reshape(c.shape), cr.reshape(-1), sc.reshape(c.shape),
+                   sr.reshape(-1))
+    return TM(cc, cr), TM(sc, sr)
+
+
+def trig_combo(cos: TM, sin: TM, basis: np.ndarray) -> TM | None:
+    """``dynamics.trig_combo(cos, sin, basis)``: cos, sin (K, n), basis (n, 3, a, b) -> (K, n, a, b); None
+    without the extension."""
+    kernel = _ready(cos.degree)
+    if kernel is None or cos.c.ndim != 3:
+        return None
+    kk, n = cos.r.shape
+    shape = basis.shape[2:]
+    size = int(np.prod(shape))
+    oc, orr = np.empty((cos.degree + 1, kk, n, *shape)), np.empty((kk, n, *shape))
+    kernel.trig_combo(kk, n, size, cos.degree, np.ascontiguousarray(basis, dtype=float).reshape(n, 3, size),
+                      *_buffers(cos), *_buffers(sin), oc.reshape(cos.degree + 1, kk, n, size),
+                      orr.reshape(kk, n, size))
+    return TM(oc, orr)
+
+
+def ranges(m: TM) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """``m.ranges()``; None without the extension."""
+    kernel = _ready(m.degree)
+    if kernel is None:
+        return None
+    c, r = _flat(m)
+    lo, hi, pad = (np.empty(m.r.shape) for _ in range(3))
+    kernel.ranges(r.size, m.degree, c, r, lo.reshape(-1), hi.reshape(-1), pad.reshape(-1))
+    return lo, hi, pad
+
+
+def reciprocal(m: TM) -> TM | None:
+    """``m.reciprocal()``; None without the extension."""
+    kernel = _ready(m.degree)
+    if kernel is None:
+        return None
+    c, r = _flat(m)
+    oc, orr = np.empty(m.c.shape), np.empty(m.r.shape)
+    kernel.reciprocal(r.size, m.degree, c, r, oc.reshape(c.shape), orr.reshape(-1))
+    return TM(oc, orr)
