@@ -219,3 +219,54 @@ def test_raw_points_entry_point_checks_its_buffers(kernel, tree):
     bad[7] = np.array([0, n, 1])
     with pytest.raises(ValueError, match="nodes: entry 1"):
         kernel.world_points(*bad)
+
+
+@pytest.mark.parametrize("degree", [1, 2, 3])
+@pytest.mark.parametrize("kk", [1, 7, 40])
+def test_passes_from_cos_sin_equal_the_passes_from_matrices(kernel, cons, ground, tree, model, degree, kk):
+    """Given the joints' (cos, sin), the C passes make each transform and rotation by trig_combo inside: the same
+    floats as from trig_combo's arrays, and numpy's (which makes the arrays first) to rounding."""
+    rng = np.random.default_rng(300 + 10 * degree + kk)
+    x = ground.x() + 0.01 * rng.standard_normal(len(ground.x()))
+    q, qd, qdd = joint_models(cons.trajectory(x)._segment_coefficients, cons.param.basis.breaks,
+                              *_intervals(cons, kk, rng), degree)
+    trig = q.cos_sin()
+    nodes, local = _point_groups(cons, BatchDynamics.of(model))
+    got = inverse_dynamics(tree, trig, qd, qdd)
+    pts = world_points(tree, trig, nodes, local)
+    for a, b in zip(got, inverse_dynamics(tree, trig_combo(*trig, tree.motion_basis), qd, qdd)):
+        assert np.array_equal(a.c, b.c) and np.array_equal(a.r, b.r)
+    for a, b in zip(pts, world_points(tree, trig_combo(*trig, tree.rotation_basis), nodes, local)):
+        assert np.array_equal(a.c, b.c) and np.array_equal(a.r, b.r)
+    with numpy_passes():
+        ref, ref_pts = inverse_dynamics(tree, trig, qd, qdd), world_points(tree, trig, nodes, local)
+    for a, b in zip([*got, *pts], [*ref, *ref_pts]):
+        _same(a, b)
+
+
+def test_trig_entry_points_check_their_buffers(kernel, tree):
+    """The (cos, sin) forms name their five buffers (basis, cos_c, cos_r, sin_c, sin_r) like the others."""
+    rng = np.random.default_rng(0)
+    n, kk, c = tree.n, 3, 3
+    trig = [rng.random(s) for s in ((c, kk, n), (kk, n), (c, kk, n), (kk, n))]
+    args = _raw_args(tree, 2, kk)
+    dyn = args[:10] + [taylor_compiled._tree_inputs(tree)["motion_basis"], *trig] + args[12:]
+    assert kernel.inverse_dynamics_trig(*dyn) is None
+    names = _NAMES[:7] + ["basis", "cos_c", "cos_r", "sin_c", "sin_r"] + _NAMES[9:]
+    for i, name in enumerate(names):
+        bad = list(dyn)
+        bad[3 + i] = np.zeros(dyn[3 + i].size + 1, dtype=dyn[3 + i].dtype)
+        with pytest.raises(ValueError, match=rf"^{name}: .*expected"):
+            kernel.inverse_dynamics_trig(*bad)
+    with pytest.raises(TypeError, match="inverse_dynamics_trig takes 23 arguments"):
+        kernel.inverse_dynamics_trig(*dyn[:-1])
+    inputs = taylor_compiled._tree_inputs(tree)
+    pts = [n, kk, 2, 2, *(inputs[name] for name in taylor_compiled._POINTS), np.array([-1, n - 1]), rng.random((2, 3)),
+           inputs["rotation_basis"], *trig, np.empty((c, kk, 2, 3)), np.empty((kk, 2, 3))]
+    assert kernel.world_points_trig(*pts) is None
+    for i, name in enumerate(["parent", "order", "offset", "nodes", "local", "basis", "cos_c", "cos_r", "sin_c",
+                              "sin_r", "out_c", "out_r"]):
+        bad = list(pts)
+        bad[4 + i] = np.zeros(pts[4 + i].size + 1, dtype=pts[4 + i].dtype)
+        with pytest.raises(ValueError, match=rf"^{name}: .*expected"):
+            kernel.world_points_trig(*bad)

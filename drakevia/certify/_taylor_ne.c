@@ -191,6 +191,29 @@ static void matmul33(int d, const double *ac, const double *ar, const double *ap
     }
 }
 
+/* The joints' cos and sin models (c (D+1, K, n), r (K, n)) and a basis (n, 3, a) from which a pass makes each
+ * body's matrix model by dynamics.trig_combo (trig_entry) as it needs it, instead of reading it from a
+ * (D+1, K, n, a) array made beforehand: the same floats, without that array's memory traffic. */
+typedef struct {
+    const double *basis, *cc, *cr, *sc, *sr;
+} Trig;
+
+static void trig_entry(int d, int a, const double *basis, const double *cc, double cr, const double *sc, double sr,
+                       long cs, double *oc, double *orr, long os);
+
+/* Body j's matrix model (a entries) at interval k into (c: D+1 blocks of a, r): trig_combo of the joint's
+ * cos and sin when t.basis is set, else read from c (D+1, K, n, a), r (K, n, a). */
+static void load_matrix(int d, int a, long n, long kk, long k, long j, const Trig *t, const double *c,
+                        const double *r, double *oc, double *orr) {
+    const long e = k * n + j;
+    if (t->basis) {
+        trig_entry(d, a, t->basis + j * 3 * a, t->cc + e, t->cr[e], t->sc + e, t->sr[e], n * kk, oc, orr, a);
+        return;
+    }
+    for (int z = 0; z <= d; z++) memcpy(oc + z * a, c + ((z * kk + k) * n + j) * a, sizeof(double) * (size_t)a);
+    memcpy(orr, r + e * a, sizeof(double) * (size_t)a);
+}
+
 typedef struct {
     long n, kk;
     int d;
@@ -198,12 +221,12 @@ typedef struct {
     const double *maps, *root_inertia, *a_root, *damping, *reflected;
     const double *xc, *xr, *qdc, *qdr, *qddc, *qddr;
     double *tauc, *taur, *rootc, *rootr;
+    Trig trig;  /* basis NULL: the transforms are read from xc, xr */
 } Pass;
 
 /* Body j's transform at interval k into x (c, r, pmag: D+1 blocks of 36, 36, 36). */
 static void load_x(const Pass *p, long k, long j, double *xc, double *xr, double *xpm) {
-    for (int z = 0; z <= p->d; z++) memcpy(xc + z * 36, p->xc + ((z * p->kk + k) * p->n + j) * 36, sizeof(double) * 36);
-    memcpy(xr, p->xr + (k * p->n + j) * 36, sizeof(double) * 36);
+    load_matrix(p->d, 36, p->n, p->kk, k, j, &p->trig, p->xc, p->xr, xc, xr);
     pmag(p->d, 36, xc, xpm);
 }
 
@@ -336,38 +359,81 @@ static int check_tree(long n, const int64_t *parent, const int64_t *order) {
     return ok ? 0 : -1;
 }
 
-#define NBUF 17
+/* Take count buffers (stopping at the first bad one, its error set); returns how many were taken. */
+static int take_all(PyObject *const *obj, Py_buffer *view, const Spec *specs, int count) {
+    int got = 0;
+    for (; got < count; got++)
+        if (take(obj[got], &view[got], &specs[got]) < 0) break;
+    return got;
+}
 
-static PyObject *inverse_dynamics(PyObject *self, PyObject *args) {
-    (void)self;
-    long n, kk, d;
+static PyObject *release_all(Py_buffer *view, int got, int ok) {
+    for (int i = 0; i < got; i++) PyBuffer_Release(&view[i]);
+    if (!ok) return NULL;
+    Py_RETURN_NONE;
+}
+
+/* The positional arguments: nint C longs, then nobj objects (borrowed). */
+static int parse_args(PyObject *args, const char *name, int nint, long *ints, int nobj, PyObject **obj) {
+    if (!PyTuple_Check(args) || PyTuple_GET_SIZE(args) != nint + nobj) {
+        PyErr_Format(PyExc_TypeError, "%s takes %d arguments (%zd given)", name, nint + nobj,
+                     PyTuple_Check(args) ? PyTuple_GET_SIZE(args) : (Py_ssize_t)-1);
+        return -1;
+    }
+    for (int i = 0; i < nint; i++) {
+        ints[i] = PyLong_AsLong(PyTuple_GET_ITEM(args, i));
+        if (ints[i] == -1 && PyErr_Occurred()) return -1;
+    }
+    for (int i = 0; i < nobj; i++) obj[i] = PyTuple_GET_ITEM(args, nint + i);
+    return 0;
+}
+
+#define NBUF 20  /* with the trig form's five buffers in place of the transforms' two */
+
+/* inverse_dynamics (trig 0: the transforms xform_c, xform_r given) and inverse_dynamics_trig (trig 1: basis,
+ * cos_c, cos_r, sin_c, sin_r in their place; trig_combo of the motion basis made inside the pass). */
+static PyObject *dynamics_call(PyObject *args, int trig) {
+    const int nbuf = trig ? NBUF : NBUF - 3;
+    long ints[3];
     PyObject *obj[NBUF];
-    if (!PyArg_ParseTuple(args, "lllOOOOOOOOOOOOOOOOO", &n, &kk, &d, &obj[0], &obj[1], &obj[2], &obj[3], &obj[4],
-                          &obj[5], &obj[6], &obj[7], &obj[8], &obj[9], &obj[10], &obj[11], &obj[12], &obj[13],
-                          &obj[14], &obj[15], &obj[16]))
-        return NULL;
+    if (parse_args(args, trig ? "inverse_dynamics_trig" : "inverse_dynamics", 3, ints, nbuf, obj) < 0) return NULL;
+    const long n = ints[0], kk = ints[1], d = ints[2];
     if (n < 1 || kk < 1 || d < 0 || d > DMAX || n * kk > INT32_MAX / NC) {
         PyErr_Format(PyExc_ValueError, "n = %ld, K = %ld, D = %ld: expected n, K >= 1 and 0 <= D <= %d", n, kk, d,
                      DMAX);
         return NULL;
     }
     const Py_ssize_t c = d + 1;
-    const Spec specs[NBUF] = {
+    const Spec tree[7] = {
         {"parent", 1, 0, 1, {n}}, {"order", 1, 0, 1, {n}}, {"maps", 0, 0, 3, {n, 6, NY}},
         {"root_inertia", 0, 0, 2, {6, 6}}, {"root_acceleration", 0, 0, 1, {6}}, {"damping", 0, 0, 1, {n}},
-        {"reflected_inertia", 0, 0, 1, {n}}, {"xform_c", 0, 0, 5, {c, kk, n, 6, 6}},
-        {"xform_r", 0, 0, 4, {kk, n, 6, 6}}, {"qd_c", 0, 0, 3, {c, kk, n}}, {"qd_r", 0, 0, 2, {kk, n}},
-        {"qdd_c", 0, 0, 3, {c, kk, n}}, {"qdd_r", 0, 0, 2, {kk, n}}, {"tau_c", 0, 1, 3, {c, kk, n}},
-        {"tau_r", 0, 1, 2, {kk, n}}, {"root_c", 0, 1, 3, {c, kk, 6}}, {"root_r", 0, 1, 2, {kk, 6}}};
+        {"reflected_inertia", 0, 0, 1, {n}}};
+    const Spec given[2] = {{"xform_c", 0, 0, 5, {c, kk, n, 6, 6}}, {"xform_r", 0, 0, 4, {kk, n, 6, 6}}};
+    const Spec made[5] = {{"basis", 0, 0, 3, {n, 3, 36}}, {"cos_c", 0, 0, 3, {c, kk, n}}, {"cos_r", 0, 0, 2, {kk, n}},
+                          {"sin_c", 0, 0, 3, {c, kk, n}}, {"sin_r", 0, 0, 2, {kk, n}}};
+    const Spec rest[8] = {
+        {"qd_c", 0, 0, 3, {c, kk, n}}, {"qd_r", 0, 0, 2, {kk, n}}, {"qdd_c", 0, 0, 3, {c, kk, n}},
+        {"qdd_r", 0, 0, 2, {kk, n}}, {"tau_c", 0, 1, 3, {c, kk, n}}, {"tau_r", 0, 1, 2, {kk, n}},
+        {"root_c", 0, 1, 3, {c, kk, 6}}, {"root_r", 0, 1, 2, {kk, 6}}};
+    Spec specs[NBUF];
+    const int mid = trig ? 5 : 2;
+    memcpy(specs, tree, sizeof tree);
+    memcpy(specs + 7, trig ? made : given, sizeof(Spec) * (size_t)mid);
+    memcpy(specs + 7 + mid, rest, sizeof rest);
     Py_buffer view[NBUF];
-    int got = 0;
-    for (; got < NBUF; got++)
-        if (take(obj[got], &view[got], &specs[got]) < 0) break;
-    PyObject *result = NULL;
-    if (got == NBUF && check_tree(n, view[0].buf, view[1].buf) == 0) {
-        const Pass p = {n, kk, (int)d, view[0].buf, view[1].buf, view[2].buf, view[3].buf, view[4].buf,
-                        view[5].buf, view[6].buf, view[7].buf, view[8].buf, view[9].buf, view[10].buf,
-                        view[11].buf, view[12].buf, view[13].buf, view[14].buf, view[15].buf, view[16].buf};
+    const int got = take_all(obj, view, specs, nbuf);
+    int ok = 0;
+    if (got == nbuf && check_tree(n, view[0].buf, view[1].buf) == 0) {
+        const Py_buffer *v = view + 7 + mid;  /* qd_c .. root_r */
+        Pass p = {.n = n, .kk = kk, .d = (int)d, .parent = view[0].buf, .order = view[1].buf, .maps = view[2].buf,
+                  .root_inertia = view[3].buf, .a_root = view[4].buf, .damping = view[5].buf,
+                  .reflected = view[6].buf, .qdc = v[0].buf, .qdr = v[1].buf, .qddc = v[2].buf, .qddr = v[3].buf,
+                  .tauc = v[4].buf, .taur = v[5].buf, .rootc = v[6].buf, .rootr = v[7].buf};
+        if (trig) {
+            p.trig = (Trig){view[7].buf, view[8].buf, view[9].buf, view[10].buf, view[11].buf};
+        } else {
+            p.xc = view[7].buf, p.xr = view[8].buf;
+        }
         double *work = malloc(sizeof(double) * (size_t)(n * SLOT));
         if (!work) {
             PyErr_NoMemory();
@@ -378,13 +444,21 @@ static PyObject *inverse_dynamics(PyObject *self, PyObject *args) {
                 backward(&p, k, work);
             }
             Py_END_ALLOW_THREADS
-            result = Py_None;
-            Py_INCREF(result);
+            ok = 1;
         }
         free(work);
     }
-    for (int i = 0; i < got; i++) PyBuffer_Release(&view[i]);
-    return result;
+    return release_all(view, got, ok);
+}
+
+static PyObject *inverse_dynamics(PyObject *self, PyObject *args) {
+    (void)self;
+    return dynamics_call(args, 0);
+}
+
+static PyObject *inverse_dynamics_trig(PyObject *self, PyObject *args) {
+    (void)self;
+    return dynamics_call(args, 1);
 }
 
 /* dynamics.world_points at interval k: rot_j = rot_p rel_j, org_j = org_p + rot_p offset_j over the bodies
@@ -397,6 +471,7 @@ typedef struct {
     const double *offset, *local, *relc, *relr;
     double *outc, *outr;
     const char *needed;
+    Trig trig;  /* basis NULL: the rotations are read from relc, relr */
 } Points;
 
 #define RSLOT (12 * NC + 21)  /* rot c, r, pmag; org c, r */
@@ -412,9 +487,7 @@ static void points_interval(const Points *p, long k, double *work) {
         const long j = p->order[i], par = p->parent[j];
         if (!p->needed[j]) continue;
         double *body = work + j * RSLOT, relc[NC * 9], relr[9], relp[9];
-        for (int z = 0; z <= d; z++)
-            memcpy(relc + z * 9, p->relc + ((z * p->kk + k) * p->n + j) * 9, sizeof(double) * 9);
-        memcpy(relr, p->relr + (k * p->n + j) * 9, sizeof(double) * 9);
+        load_matrix(d, 9, p->n, p->kk, k, j, &p->trig, p->relc, p->relr, relc, relr);
         pmag(d, 9, relc, relp);
         if (par < 0) {  /* rot = rel, org = const(offset_j) */
             memcpy(RO_C(body), relc, sizeof(double) * 9 * NC);
@@ -449,61 +522,78 @@ static void points_interval(const Points *p, long k, double *work) {
     }
 }
 
-#define NPBUF 9
+#define NPBUF 12  /* with the trig form's five buffers in place of the rotations' two */
 
-static PyObject *world_points(PyObject *self, PyObject *args) {
-    (void)self;
-    long n, kk, np_, d;
+/* world_points (trig 0: rel_c, rel_r given) and world_points_trig (trig 1: basis, cos_c, cos_r, sin_c, sin_r in
+ * their place; trig_combo of the rotation basis made inside the pass). */
+static PyObject *points_call(PyObject *args, int trig) {
+    const int nbuf = trig ? NPBUF : NPBUF - 3, mid = trig ? 5 : 2;
+    long ints[4];
     PyObject *obj[NPBUF];
-    if (!PyArg_ParseTuple(args, "llllOOOOOOOOO", &n, &kk, &np_, &d, &obj[0], &obj[1], &obj[2], &obj[3], &obj[4],
-                          &obj[5], &obj[6], &obj[7], &obj[8]))
-        return NULL;
+    if (parse_args(args, trig ? "world_points_trig" : "world_points", 4, ints, nbuf, obj) < 0) return NULL;
+    const long n = ints[0], kk = ints[1], np_ = ints[2], d = ints[3];
     if (n < 1 || kk < 1 || np_ < 0 || d < 0 || d > DMAX) {
         PyErr_Format(PyExc_ValueError, "n = %ld, K = %ld, P = %ld, D = %ld: expected n, K >= 1, P >= 0 and "
                      "0 <= D <= %d", n, kk, np_, d, DMAX);
         return NULL;
     }
     const Py_ssize_t c = d + 1;
-    const Spec specs[NPBUF] = {
-        {"parent", 1, 0, 1, {n}}, {"order", 1, 0, 1, {n}}, {"offset", 0, 0, 2, {n, 3}}, {"nodes", 1, 0, 1, {np_}},
-        {"local", 0, 0, 2, {np_, 3}}, {"rel_c", 0, 0, 5, {c, kk, n, 3, 3}}, {"rel_r", 0, 0, 4, {kk, n, 3, 3}},
-        {"out_c", 0, 1, 4, {c, kk, np_, 3}}, {"out_r", 0, 1, 3, {kk, np_, 3}}};
+    const Spec head[5] = {{"parent", 1, 0, 1, {n}}, {"order", 1, 0, 1, {n}}, {"offset", 0, 0, 2, {n, 3}},
+                          {"nodes", 1, 0, 1, {np_}}, {"local", 0, 0, 2, {np_, 3}}};
+    const Spec given[2] = {{"rel_c", 0, 0, 5, {c, kk, n, 3, 3}}, {"rel_r", 0, 0, 4, {kk, n, 3, 3}}};
+    const Spec made[5] = {{"basis", 0, 0, 3, {n, 3, 9}}, {"cos_c", 0, 0, 3, {c, kk, n}}, {"cos_r", 0, 0, 2, {kk, n}},
+                          {"sin_c", 0, 0, 3, {c, kk, n}}, {"sin_r", 0, 0, 2, {kk, n}}};
+    const Spec tail[2] = {{"out_c", 0, 1, 4, {c, kk, np_, 3}}, {"out_r", 0, 1, 3, {kk, np_, 3}}};
+    Spec specs[NPBUF];
+    memcpy(specs, head, sizeof head);
+    memcpy(specs + 5, trig ? made : given, sizeof(Spec) * (size_t)mid);
+    memcpy(specs + 5 + mid, tail, sizeof tail);
     Py_buffer view[NPBUF];
-    int got = 0;
-    for (; got < NPBUF; got++)
-        if (take(obj[got], &view[got], &specs[got]) < 0) break;
-    PyObject *result = NULL;
+    const int got = take_all(obj, view, specs, nbuf);
+    int ok = 0;
     char *needed = NULL;
     double *work = NULL;
-    if (got == NPBUF && check_tree(n, view[0].buf, view[1].buf) == 0) {
+    if (got == nbuf && check_tree(n, view[0].buf, view[1].buf) == 0) {
         const int64_t *parent = view[0].buf, *nodes = view[3].buf;
         needed = calloc((size_t)n, 1);
         work = malloc(sizeof(double) * (size_t)(n * RSLOT));
-        int ok = needed && work;
+        ok = needed && work;
+        if (!ok) PyErr_NoMemory();
         for (long i = 0; ok && i < np_; i++) {
             if (nodes[i] < -1 || nodes[i] >= n) {
                 PyErr_Format(PyExc_ValueError, "nodes: entry %ld is %lld, expected -1 (the root) .. n - 1 = %ld", i,
                              (long long)nodes[i], n - 1);
-                ok = -1;
+                ok = 0;
                 break;
             }
             for (int64_t j = nodes[i]; j >= 0 && !needed[j]; j = parent[j]) needed[j] = 1;
         }
-        if (!ok) {
-            PyErr_NoMemory();
-        } else if (ok == 1) {
-            const Points p = {n, kk, np_, (int)d, parent, view[1].buf, nodes, view[2].buf, view[4].buf,
-                              view[5].buf, view[6].buf, view[7].buf, view[8].buf, needed};
+        if (ok) {
+            Points p = {.n = n, .kk = kk, .np = np_, .d = (int)d, .parent = parent, .order = view[1].buf,
+                        .nodes = nodes, .offset = view[2].buf, .local = view[4].buf,
+                        .outc = view[5 + mid].buf, .outr = view[6 + mid].buf, .needed = needed};
+            if (trig) {
+                p.trig = (Trig){view[5].buf, view[6].buf, view[7].buf, view[8].buf, view[9].buf};
+            } else {
+                p.relc = view[5].buf, p.relr = view[6].buf;
+            }
             Py_BEGIN_ALLOW_THREADS
             for (long k = 0; k < kk; k++) points_interval(&p, k, work);
             Py_END_ALLOW_THREADS
-            result = Py_None;
-            Py_INCREF(result);
         }
     }
     free(needed), free(work);
-    for (int i = 0; i < got; i++) PyBuffer_Release(&view[i]);
-    return result;
+    return release_all(view, got, ok);
+}
+
+static PyObject *world_points(PyObject *self, PyObject *args) {
+    (void)self;
+    return points_call(args, 0);
+}
+
+static PyObject *world_points_trig(PyObject *self, PyObject *args) {
+    (void)self;
+    return points_call(args, 1);
 }
 
 /* ---- The models that feed the passes and the rows' ranges (enclosure.py, taylor.py, dynamics.trig_combo) ---- */
@@ -535,12 +625,10 @@ static void joint_interval(long n, long s, int deg, const double *coef, const do
     for (int d = 0; d < 3; d++) {
         const int len = 6 - d, keep = deg + 1 < len ? deg + 1 : len;
         const double hd = d == 0 ? 1.0 : (d == 1 ? hs : hs * hs);
-        double shift[6][6], grow[6];
-        for (int l = 0; l < len; l++) {
-            const double wl = pow(w, l);
-            for (int i = 0; i < len; i++) shift[l][i] = binom[l][i] * pow(xm, i > l ? i - l : 0) * wl;
-        }
-        for (int i = 0; i < len; i++) grow[i] = pow(fabs(xm) + w, i);
+        double shift[6][6], grow[6], xp[6], wp[6];  /* numpy's powers (pow), each computed once */
+        for (int e = 0; e < len; e++) xp[e] = pow(xm, e), wp[e] = pow(w, e), grow[e] = pow(fabs(xm) + w, e);
+        for (int l = 0; l < len; l++)
+            for (int i = 0; i < len; i++) shift[l][i] = binom[l][i] * xp[i > l ? i - l : 0] * wp[l];
         for (long j = 0; j < n; j++) {
             const double *p = coef + (seg * n + j) * 6;
             double pd[6], b[6], absum = 0.0, tail = 0.0;
@@ -691,20 +779,6 @@ static void reciprocal_entry(int d, const double *gc, long gs, double gr, double
     *orr = ok ? (outr + tail) * UP : INFINITY;
 }
 
-/* Take count buffers (stopping at the first bad one, its error set); returns how many were taken. */
-static int take_all(PyObject *const *obj, Py_buffer *view, const Spec *specs, int count) {
-    int got = 0;
-    for (; got < count; got++)
-        if (take(obj[got], &view[got], &specs[got]) < 0) break;
-    return got;
-}
-
-static PyObject *release_all(Py_buffer *view, int got, int ok) {
-    for (int i = 0; i < got; i++) PyBuffer_Release(&view[i]);
-    if (!ok) return NULL;
-    Py_RETURN_NONE;
-}
-
 static int check_degree(long d, long m, const char *what) {
     if (d < 0 || d > DMAX || m < 0 || m > INT32_MAX / NC) {
         PyErr_Format(PyExc_ValueError, "%s = %ld, D = %ld: expected %s >= 0 and 0 <= D <= %d", what, m, d, what, DMAX);
@@ -844,6 +918,13 @@ static PyMethodDef methods[] = {
     {"world_points", world_points, METH_VARARGS,
      "world_points(n, K, P, D, parent, order, offset, nodes, local, rel_c, rel_r, out_c, out_r): the points' "
      "models of drakevia.certify.dynamics.world_points into out (c (D+1, K, P, 3), r (K, P, 3))."},
+    {"inverse_dynamics_trig", inverse_dynamics_trig, METH_VARARGS,
+     "inverse_dynamics_trig(n, K, D, parent, order, maps, root_inertia, root_acceleration, damping, "
+     "reflected_inertia, basis (n, 3, 36), cos_c, cos_r, sin_c, sin_r, qd_c, qd_r, qdd_c, qdd_r, tau_c, tau_r, "
+     "root_c, root_r): inverse_dynamics with each transform trig_combo(cos, sin, basis), made in the pass."},
+    {"world_points_trig", world_points_trig, METH_VARARGS,
+     "world_points_trig(n, K, P, D, parent, order, offset, nodes, local, basis (n, 3, 9), cos_c, cos_r, sin_c, "
+     "sin_r, out_c, out_r): world_points with each rotation trig_combo(cos, sin, basis), made in the pass."},
     {"joint_models", joint_models, METH_VARARGS,
      "joint_models(K, n, S, D, seg_coef, breaks, t_lo, t_hi, q_c, q_r, qd_c, qd_r, qdd_c, qdd_r): the joints' "
      "models of drakevia.certify.enclosure.joint_models."},

@@ -86,10 +86,12 @@ def _cat(*ms: TM) -> TM:
     return TM(np.concatenate([m.c for m in ms], axis=-1), np.concatenate([m.r for m in ms], axis=-1))
 
 
-def inverse_dynamics(tree: DynamicsTree, xform: TM, qd: TM, qdd: TM) -> tuple[TM, TM]:
+def inverse_dynamics(tree: DynamicsTree, xform: TM | tuple[TM, TM], qd: TM, qdd: TM) -> tuple[TM, TM]:
     """Torques (K, n) and floor wrench (K, 6) of the Newton-Euler pass on Taylor models.
 
-    xform: (K, n, 6, 6) models of each body's motion transform parent -> child (X_j).
+    xform: (K, n, 6, 6) models of each body's motion transform parent -> child (X_j), or the joints'
+    (cos, sin) models (K, n), of which they are ``trig_combo(cos, sin, tree.motion_basis)`` (made body by
+    body inside the C pass, the same floats, rather than as one (K, n, 6, 6) array first).
     v_j = X_j v_p + S qd_j, a_j = X_j a_p + qd_j (X_j v_p) x S + S qdd_j (S = e_z), f_j as above,
     f_p += X_j^T f_j, tau_j = f_j[2] plus damping and reflected inertia; the root's wrench
     starts at I_root a_root (gravity as an upward acceleration of the root).
@@ -98,6 +100,8 @@ def inverse_dynamics(tree: DynamicsTree, xform: TM, qd: TM, qdd: TM) -> tuple[TM
         compiled = compiled_inverse_dynamics(tree, _force_maps(tree), xform, qd, qdd)
         if compiled is not None:
             return compiled
+    if isinstance(xform, tuple):
+        xform = trig_combo(*xform, tree.motion_basis)
     kk, deg = qd.c.shape[1], qd.degree
     a_root = const(np.broadcast_to(tree.root_acceleration, (kk, 6)), deg)
     motion: dict[int, tuple[TM, TM] | None] = {-1: None}
@@ -135,15 +139,19 @@ def inverse_dynamics(tree: DynamicsTree, xform: TM, qd: TM, qdd: TM) -> tuple[TM
     return tau, root
 
 
-def world_points(tree: DynamicsTree, rel_all: TM, nodes: np.ndarray, local: np.ndarray) -> list[TM]:
+def world_points(tree: DynamicsTree, rel_all: TM | tuple[TM, TM], nodes: np.ndarray,
+                 local: np.ndarray) -> list[TM]:
     """World positions (K, 3) of each point (tree body ``nodes[i]``, position ``local[i]`` in its frame).
 
-    rel_all: (K, n, 3, 3) models of each body's axes in its parent's.
+    rel_all: (K, n, 3, 3) models of each body's axes in its parent's, or the joints' (cos, sin) models, of
+    which they are ``trig_combo(cos, sin, tree.rotation_basis)`` (made inside the C pass, as above).
     """
     if not numpy_only():  # the same operations in C when the extension was built
         compiled = compiled_world_points(tree, rel_all, nodes, local)
         if compiled is not None:
             return compiled
+    if isinstance(rel_all, tuple):
+        rel_all = trig_combo(*rel_all, tree.rotation_basis)
     kk, deg = rel_all.c.shape[1], rel_all.degree
     needed: set[int] = set()
     for k in nodes:

@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from drakevia.certify.ball import ball_enclosure
-from drakevia.certify.dynamics import inverse_dynamics, trig_combo, world_points
+from drakevia.certify.dynamics import inverse_dynamics, world_points
 from drakevia.certify.taylor import ROUND, TM
 from drakevia.certify.taylor_compiled import cos_sin as compiled_cos_sin
 from drakevia.certify.taylor_compiled import joint_models as compiled_joint_models
@@ -217,11 +217,10 @@ def enclose_rows(cons: GridConstraints, bd: BatchDynamics, points: tuple[np.ndar
     """
     q, qd, qdd = joint_models(seg_coef, cons.param.basis.breaks, t_lo, t_hi, degree)  # type: ignore[attr-defined]
     tree = bd.tree
-    cos, sin = _cos_sin(q)
-    rel = trig_combo(cos, sin, tree.rotation_basis)  # (K, n, 3, 3): all bodies at once
+    cos, sin = _cos_sin(q)  # the passes make the rotations and transforms trig_combo(cos, sin, basis) of them
     torsion = None
     if dynamics:
-        tau, wrench = inverse_dynamics(tree, trig_combo(cos, sin, tree.motion_basis), qd, qdd)
+        tau, wrench = inverse_dynamics(tree, (cos, sin), qd, qdd)
         inv_fz = _reciprocal(wrench[:, 5])
         zmp_x, zmp_y = -(wrench[:, 1] * inv_fz), wrench[:, 0] * inv_fz
         rows = [tau, zmp_x, zmp_y, wrench[:, 5]]
@@ -233,7 +232,7 @@ def enclose_rows(cons: GridConstraints, bd: BatchDynamics, points: tuple[np.ndar
         if getattr(cons, "torsion", False):  # unbounded, reaching nothing, like the rows above
             torsion = TM(np.zeros((degree + 1, len(t_lo))), np.full(len(t_lo), np.inf))
     nodes, local = points
-    pts = world_points(tree, rel, nodes, local)
+    pts = world_points(tree, (cos, sin), nodes, local)
     relief = relief_models(cons, t_lo, t_hi, degree)
     rows += [pts[i][:, 2] if relief is None else pts[i][:, 2] + relief for i in range(cons.n_height)]
     base = cons.n_height

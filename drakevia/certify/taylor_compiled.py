@@ -40,6 +40,7 @@ def available() -> bool:
 
 _DYNAMICS = ("parent", "order", "maps", "root_inertia", "root_acceleration", "damping", "reflected_inertia")
 _POINTS = ("parent", "order", "offset_m")
+_BASES = {"motion_basis": 36, "rotation_basis": 9}  # entries of each body's matrix
 
 
 def _tree_inputs(tree: Any, maps: np.ndarray | None = None) -> dict[str, np.ndarray]:
@@ -50,6 +51,8 @@ def _tree_inputs(tree: Any, maps: np.ndarray | None = None) -> dict[str, np.ndar
         found = _INPUTS[tree] = {"parent": np.ascontiguousarray(tree.parent, dtype=np.int64),
                                  "order": np.ascontiguousarray(tree.order, dtype=np.int64),
                                  "offset_m": np.ascontiguousarray(tree.offset_m, dtype=float)}
+        for name, size in _BASES.items():  # (n, 3, entries) for the passes' trig_combo
+            found[name] = np.ascontiguousarray(getattr(tree, name), dtype=float).reshape(tree.n, 3, size)
     if maps is not None and "maps" not in found:
         found["maps"] = np.ascontiguousarray(maps, dtype=float)
         for name in _DYNAMICS[3:]:
@@ -61,9 +64,20 @@ def _buffers(m: TM) -> tuple[np.ndarray, np.ndarray]:
     return np.ascontiguousarray(m.c, dtype=float), np.ascontiguousarray(m.r, dtype=float)
 
 
-def inverse_dynamics(tree: Any, maps: np.ndarray, xform: TM, qd: TM, qdd: TM) -> tuple[TM, TM] | None:
+def _matrices(tree: Any, given: TM | tuple[TM, TM], basis: str) -> tuple[str, list[np.ndarray]]:
+    """The kernel's entry and its matrix buffers: a model's (c, r), or for (cos, sin) the tree's ``basis`` and
+    their (c, r) (the ``_trig`` entry, which makes ``dynamics.trig_combo`` inside the pass)."""
+    if isinstance(given, tuple):
+        cos, sin = given
+        return "_trig", [_tree_inputs(tree)[basis], *_buffers(cos), *_buffers(sin)]
+    return "", list(_buffers(given))
+
+
+def inverse_dynamics(tree: Any, maps: np.ndarray, xform: TM | tuple[TM, TM], qd: TM,
+                     qdd: TM) -> tuple[TM, TM] | None:
     """Torques (K, n) and floor wrench (K, 6) models as ``dynamics.inverse_dynamics`` (maps: its
-    ``_force_maps(tree)``); None when the extension is absent or the degree is above its ``MAX_DEGREE``."""
+    ``_force_maps(tree)``; xform the transforms' models or the joints' (cos, sin)); None when the extension
+    is absent or the degree is above its ``MAX_DEGREE``."""
     kernel = _kernel()
     deg = qd.degree
     if kernel is None or deg > kernel.MAX_DEGREE:
@@ -72,24 +86,28 @@ def inverse_dynamics(tree: Any, maps: np.ndarray, xform: TM, qd: TM, qdd: TM) ->
     tau_c, tau_r = np.empty((deg + 1, kk, n)), np.empty((kk, n))
     root_c, root_r = np.empty((deg + 1, kk, 6)), np.empty((kk, 6))
     inputs = _tree_inputs(tree, maps)
-    kernel.inverse_dynamics(n, kk, deg, *(inputs[name] for name in _DYNAMICS), *_buffers(xform),
-                            *_buffers(qd), *_buffers(qdd), tau_c, tau_r, root_c, root_r)
+    entry, matrices = _matrices(tree, xform, "motion_basis")
+    getattr(kernel, "inverse_dynamics" + entry)(n, kk, deg, *(inputs[name] for name in _DYNAMICS), *matrices,
+                                                *_buffers(qd), *_buffers(qdd), tau_c, tau_r, root_c, root_r)
     return TM(tau_c, tau_r), TM(root_c, root_r)
 
 
-def world_points(tree: Any, rel_all: TM, nodes: np.ndarray, local: np.ndarray) -> list[TM] | None:
-    """World positions (K, 3) of each point as ``dynamics.world_points``; None when the extension is absent
-    or the degree is above its ``MAX_DEGREE``."""
+def world_points(tree: Any, rel_all: TM | tuple[TM, TM], nodes: np.ndarray,
+                 local: np.ndarray) -> list[TM] | None:
+    """World positions (K, 3) of each point as ``dynamics.world_points`` (rel_all the rotations' models or the
+    joints' (cos, sin)); None when the extension is absent or the degree is above its ``MAX_DEGREE``."""
     kernel = _kernel()
-    deg = rel_all.degree
+    first = rel_all[0] if isinstance(rel_all, tuple) else rel_all
+    deg = first.degree
     if kernel is None or deg > kernel.MAX_DEGREE:
         return None
-    n, kk, count = tree.n, rel_all.c.shape[1], len(nodes)
+    n, kk, count = tree.n, first.c.shape[1], len(nodes)
     inputs = _tree_inputs(tree)
     out_c, out_r = np.empty((deg + 1, kk, count, 3)), np.empty((kk, count, 3))
-    kernel.world_points(n, kk, count, deg, *(inputs[name] for name in _POINTS),
-                        np.ascontiguousarray(nodes, dtype=np.int64), np.ascontiguousarray(local, dtype=float),
-                        *_buffers(rel_all), out_c, out_r)
+    entry, matrices = _matrices(tree, rel_all, "rotation_basis")
+    getattr(kernel, "world_points" + entry)(n, kk, count, deg, *(inputs[name] for name in _POINTS),
+                                            np.ascontiguousarray(nodes, dtype=np.int64),
+                                            np.ascontiguousarray(local, dtype=float), *matrices, out_c, out_r)
     return [TM(out_c[:, :, i], out_r[:, i]) for i in range(count)]
 
 
