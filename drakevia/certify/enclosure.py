@@ -132,6 +132,11 @@ def _reciprocal(m: TM) -> TM:
     return m.reciprocal() if found is None else found
 
 
+def _coordinate(points: list[TM], axis: int) -> TM:
+    """The models (K, len(points)) of one coordinate of each point model (K, 3)."""
+    return TM(np.stack([m.c[..., axis] for m in points], -1), np.stack([m.r[..., axis] for m in points], -1))
+
+
 def relief_breaks(cons: GridConstraints) -> np.ndarray:
     """Times where the foot-height rows' relief (``GridConstraints.height_relief``) changes polynomial."""
     ramps = cons.relief_ramps()  # on the whole motion's clock, given in these rows' (a re-plan's piece)
@@ -234,10 +239,14 @@ def enclose_rows(cons: GridConstraints, bd: BatchDynamics, points: tuple[np.ndar
     nodes, local = points
     pts = world_points(tree, (cos, sin), nodes, local)
     relief = relief_models(cons, t_lo, t_hi, degree)
-    rows += [pts[i][:, 2] if relief is None else pts[i][:, 2] + relief for i in range(cons.n_height)]
-    base = cons.n_height
-    for i in range(len(cons.pairs)):
-        rows.append((pts[base + 2 * i][:, 1] - pts[base + 2 * i + 1][:, 1]) * float(cons.side))
+    base, pairs = cons.n_height, len(cons.pairs)
+    if base:  # all heights in one model (K, n_height): the same operation on every entry, one numpy call
+        heights = _coordinate(pts[:base], 2)
+        rows.append(heights if relief is None else heights + TM(relief.c[..., None], relief.r[..., None]))
+    if pairs:
+        ends = base + 2 * pairs
+        left, right = _coordinate(pts[base:ends:2], 1), _coordinate(pts[base + 1:ends:2], 1)
+        rows.append((left - right) * float(cons.side))
     if torsion is not None:
         rows.append(torsion)
     extra, ball = None, getattr(cons, "ball", None)
