@@ -7,8 +7,9 @@ intervals, passes, whether it is proven, and the cost relative to the plan's own
 time. The load average is printed before and after. Targets: median
 <= 50 ms per plan, <= 20 ms per re-plan, never over 0.2 s.
 With ``--numpy`` both kernels (BatchDynamics' and the certificate's Taylor-model Newton-Euler pass) are
-the numpy ones (``passes.numpy_passes()``); ``--kernel`` also prints the Taylor-model pass's time per call, C
-against numpy, at the sizes a certificate calls it with (K intervals, the options' degree).
+the numpy ones (``passes.numpy_passes()``); ``--kernel`` also prints the Taylor-model pass's time per call, and the
+steps around it that are compiled too, C against numpy, at the sizes a certificate calls them with (K intervals,
+the options' degree).
 Run: python bench/bench_certify.py DIR [--degree 2] [--initial 64] [--batch 40] [--split 4] [--repeats 5]
 [--numpy] [--kernel]
 """
@@ -36,25 +37,33 @@ from drakevia.planning.results import KickPlan
 
 
 def kernel_times(cons: object, x: object, degree: int) -> None:
-    """inverse_dynamics per call, C and numpy, on K = 10, 30, 40 of the plan's intervals."""
+    """Per call, C and numpy, on K = 10, 30, 40 of the plan's intervals: inverse_dynamics and the steps around
+    it that moved to C (joint_models, cos_sin, trig_combo of the transforms, ranges of the torques)."""
     from drakevia.certify.bound import _initial
     from drakevia.certify.dynamics import inverse_dynamics, trig_combo
-    from drakevia.certify.enclosure import joint_models
+    from drakevia.certify.enclosure import _cos_sin, _ranges, joint_models
     from drakevia.model.batch_dynamics import BatchDynamics
 
     tree = BatchDynamics.of(cons.model).tree  # type: ignore[attr-defined]
     breaks = cons.param.basis.breaks  # type: ignore[attr-defined]
+    seg = cons.trajectory(x)._segment_coefficients  # type: ignore[attr-defined]
     t_lo, t_hi = _initial(breaks, 40)
     for kk in (10, 30, 40):
-        q, qd, qdd = joint_models(cons.trajectory(x)._segment_coefficients, breaks,  # type: ignore[attr-defined]
-                                  t_lo[:kk], t_hi[:kk], degree)
-        cos, sin = q.cos_sin()
-        xform = trig_combo(cos, sin, tree.motion_basis)
-        compiled = median_time(lambda: inverse_dynamics(tree, xform, qd, qdd), budget_s=0.5)
-        with numpy_passes():
-            numpy_s = median_time(lambda: inverse_dynamics(tree, xform, qd, qdd), budget_s=0.5)
-        print(f"  inverse_dynamics D = {degree}, K = {kk:3d}: numpy {1e3 * numpy_s:6.2f} ms, "
-              f"C {1e3 * compiled:6.2f} ms ({numpy_s / compiled:4.1f}x)")
+        q, qd, qdd = joint_models(seg, breaks, t_lo[:kk], t_hi[:kk], degree)
+        trig = _cos_sin(q)
+        xform = trig_combo(*trig, tree.motion_basis)
+        tau = inverse_dynamics(tree, trig, qd, qdd)[0]
+        steps = {"joint_models": lambda: joint_models(seg, breaks, t_lo[:kk], t_hi[:kk], degree),
+                 "cos_sin": lambda: _cos_sin(q), "trig_combo": lambda: trig_combo(*trig, tree.motion_basis),
+                 "inverse_dynamics": lambda: inverse_dynamics(tree, xform, qd, qdd),
+                 "inverse_dynamics (cos, sin)": lambda: inverse_dynamics(tree, trig, qd, qdd),
+                 "ranges": lambda: _ranges(tau)}
+        for name, step in steps.items():
+            compiled = median_time(step, budget_s=0.3)
+            with numpy_passes():
+                numpy_s = median_time(step, budget_s=0.3)
+            print(f"  {name:27s} D = {degree}, K = {kk:3d}: numpy {1e3 * numpy_s:6.3f} ms, "
+                  f"C {1e3 * compiled:6.3f} ms ({numpy_s / compiled:5.1f}x)")
 
 
 def main() -> None:
