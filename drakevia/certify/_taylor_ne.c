@@ -18,6 +18,7 @@
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+#include <float.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -190,6 +191,29 @@ static void matmul33(int d, const double *ac, const double *ar, const double *ap
     }
 }
 
+/* The joints' cos and sin models (c (D+1, K, n), r (K, n)) and a basis (n, 3, a) from which a pass makes each
+ * body's matrix model by dynamics.trig_combo (trig_entry) as it needs it, instead of reading it from a
+ * (D+1, K, n, a) array made beforehand: the same floats, without that array's memory traffic. */
+typedef struct {
+    const double *basis, *cc, *cr, *sc, *sr;
+} Trig;
+
+static void trig_entry(int d, int a, const double *basis, const double *cc, double cr, const double *sc, double sr,
+                       long cs, double *oc, double *orr, long os);
+
+/* Body j's matrix model (a entries) at interval k into (c: D+1 blocks of a, r): trig_combo of the joint's
+ * cos and sin when t.basis is set, else read from c (D+1, K, n, a), r (K, n, a). */
+static void load_matrix(int d, int a, long n, long kk, long k, long j, const Trig *t, const double *c,
+                        const double *r, double *oc, double *orr) {
+    const long e = k * n + j;
+    if (t->basis) {
+        trig_entry(d, a, t->basis + j * 3 * a, t->cc + e, t->cr[e], t->sc + e, t->sr[e], n * kk, oc, orr, a);
+        return;
+    }
+    for (int z = 0; z <= d; z++) memcpy(oc + z * a, c + ((z * kk + k) * n + j) * a, sizeof(double) * (size_t)a);
+    memcpy(orr, r + e * a, sizeof(double) * (size_t)a);
+}
+
 typedef struct {
     long n, kk;
     int d;
@@ -197,12 +221,12 @@ typedef struct {
     const double *maps, *root_inertia, *a_root, *damping, *reflected;
     const double *xc, *xr, *qdc, *qdr, *qddc, *qddr;
     double *tauc, *taur, *rootc, *rootr;
+    Trig trig;  /* basis NULL: the transforms are read from xc, xr */
 } Pass;
 
 /* Body j's transform at interval k into x (c, r, pmag: D+1 blocks of 36, 36, 36). */
 static void load_x(const Pass *p, long k, long j, double *xc, double *xr, double *xpm) {
-    for (int z = 0; z <= p->d; z++) memcpy(xc + z * 36, p->xc + ((z * p->kk + k) * p->n + j) * 36, sizeof(double) * 36);
-    memcpy(xr, p->xr + (k * p->n + j) * 36, sizeof(double) * 36);
+    load_matrix(p->d, 36, p->n, p->kk, k, j, &p->trig, p->xc, p->xr, xc, xr);
     pmag(p->d, 36, xc, xpm);
 }
 
@@ -335,38 +359,81 @@ static int check_tree(long n, const int64_t *parent, const int64_t *order) {
     return ok ? 0 : -1;
 }
 
-#define NBUF 17
+/* Take count buffers (stopping at the first bad one, its error set); returns how many were taken. */
+static int take_all(PyObject *const *obj, Py_buffer *view, const Spec *specs, int count) {
+    int got = 0;
+    for (; got < count; got++)
+        if (take(obj[got], &view[got], &specs[got]) < 0) break;
+    return got;
+}
 
-static PyObject *inverse_dynamics(PyObject *self, PyObject *args) {
-    (void)self;
-    long n, kk, d;
+static PyObject *release_all(Py_buffer *view, int got, int ok) {
+    for (int i = 0; i < got; i++) PyBuffer_Release(&view[i]);
+    if (!ok) return NULL;
+    Py_RETURN_NONE;
+}
+
+/* The positional arguments: nint C longs, then nobj objects (borrowed). */
+static int parse_args(PyObject *args, const char *name, int nint, long *ints, int nobj, PyObject **obj) {
+    if (!PyTuple_Check(args) || PyTuple_GET_SIZE(args) != nint + nobj) {
+        PyErr_Format(PyExc_TypeError, "%s takes %d arguments (%zd given)", name, nint + nobj,
+                     PyTuple_Check(args) ? PyTuple_GET_SIZE(args) : (Py_ssize_t)-1);
+        return -1;
+    }
+    for (int i = 0; i < nint; i++) {
+        ints[i] = PyLong_AsLong(PyTuple_GET_ITEM(args, i));
+        if (ints[i] == -1 && PyErr_Occurred()) return -1;
+    }
+    for (int i = 0; i < nobj; i++) obj[i] = PyTuple_GET_ITEM(args, nint + i);
+    return 0;
+}
+
+#define NBUF 20  /* with the trig form's five buffers in place of the transforms' two */
+
+/* inverse_dynamics (trig 0: the transforms xform_c, xform_r given) and inverse_dynamics_trig (trig 1: basis,
+ * cos_c, cos_r, sin_c, sin_r in their place; trig_combo of the motion basis made inside the pass). */
+static PyObject *dynamics_call(PyObject *args, int trig) {
+    const int nbuf = trig ? NBUF : NBUF - 3;
+    long ints[3];
     PyObject *obj[NBUF];
-    if (!PyArg_ParseTuple(args, "lllOOOOOOOOOOOOOOOOO", &n, &kk, &d, &obj[0], &obj[1], &obj[2], &obj[3], &obj[4],
-                          &obj[5], &obj[6], &obj[7], &obj[8], &obj[9], &obj[10], &obj[11], &obj[12], &obj[13],
-                          &obj[14], &obj[15], &obj[16]))
-        return NULL;
+    if (parse_args(args, trig ? "inverse_dynamics_trig" : "inverse_dynamics", 3, ints, nbuf, obj) < 0) return NULL;
+    const long n = ints[0], kk = ints[1], d = ints[2];
     if (n < 1 || kk < 1 || d < 0 || d > DMAX || n * kk > INT32_MAX / NC) {
         PyErr_Format(PyExc_ValueError, "n = %ld, K = %ld, D = %ld: expected n, K >= 1 and 0 <= D <= %d", n, kk, d,
                      DMAX);
         return NULL;
     }
     const Py_ssize_t c = d + 1;
-    const Spec specs[NBUF] = {
+    const Spec tree[7] = {
         {"parent", 1, 0, 1, {n}}, {"order", 1, 0, 1, {n}}, {"maps", 0, 0, 3, {n, 6, NY}},
         {"root_inertia", 0, 0, 2, {6, 6}}, {"root_acceleration", 0, 0, 1, {6}}, {"damping", 0, 0, 1, {n}},
-        {"reflected_inertia", 0, 0, 1, {n}}, {"xform_c", 0, 0, 5, {c, kk, n, 6, 6}},
-        {"xform_r", 0, 0, 4, {kk, n, 6, 6}}, {"qd_c", 0, 0, 3, {c, kk, n}}, {"qd_r", 0, 0, 2, {kk, n}},
-        {"qdd_c", 0, 0, 3, {c, kk, n}}, {"qdd_r", 0, 0, 2, {kk, n}}, {"tau_c", 0, 1, 3, {c, kk, n}},
-        {"tau_r", 0, 1, 2, {kk, n}}, {"root_c", 0, 1, 3, {c, kk, 6}}, {"root_r", 0, 1, 2, {kk, 6}}};
+        {"reflected_inertia", 0, 0, 1, {n}}};
+    const Spec given[2] = {{"xform_c", 0, 0, 5, {c, kk, n, 6, 6}}, {"xform_r", 0, 0, 4, {kk, n, 6, 6}}};
+    const Spec made[5] = {{"basis", 0, 0, 3, {n, 3, 36}}, {"cos_c", 0, 0, 3, {c, kk, n}}, {"cos_r", 0, 0, 2, {kk, n}},
+                          {"sin_c", 0, 0, 3, {c, kk, n}}, {"sin_r", 0, 0, 2, {kk, n}}};
+    const Spec rest[8] = {
+        {"qd_c", 0, 0, 3, {c, kk, n}}, {"qd_r", 0, 0, 2, {kk, n}}, {"qdd_c", 0, 0, 3, {c, kk, n}},
+        {"qdd_r", 0, 0, 2, {kk, n}}, {"tau_c", 0, 1, 3, {c, kk, n}}, {"tau_r", 0, 1, 2, {kk, n}},
+        {"root_c", 0, 1, 3, {c, kk, 6}}, {"root_r", 0, 1, 2, {kk, 6}}};
+    Spec specs[NBUF];
+    const int mid = trig ? 5 : 2;
+    memcpy(specs, tree, sizeof tree);
+    memcpy(specs + 7, trig ? made : given, sizeof(Spec) * (size_t)mid);
+    memcpy(specs + 7 + mid, rest, sizeof rest);
     Py_buffer view[NBUF];
-    int got = 0;
-    for (; got < NBUF; got++)
-        if (take(obj[got], &view[got], &specs[got]) < 0) break;
-    PyObject *result = NULL;
-    if (got == NBUF && check_tree(n, view[0].buf, view[1].buf) == 0) {
-        const Pass p = {n, kk, (int)d, view[0].buf, view[1].buf, view[2].buf, view[3].buf, view[4].buf,
-                        view[5].buf, view[6].buf, view[7].buf, view[8].buf, view[9].buf, view[10].buf,
-                        view[11].buf, view[12].buf, view[13].buf, view[14].buf, view[15].buf, view[16].buf};
+    const int got = take_all(obj, view, specs, nbuf);
+    int ok = 0;
+    if (got == nbuf && check_tree(n, view[0].buf, view[1].buf) == 0) {
+        const Py_buffer *v = view + 7 + mid;  /* qd_c .. root_r */
+        Pass p = {.n = n, .kk = kk, .d = (int)d, .parent = view[0].buf, .order = view[1].buf, .maps = view[2].buf,
+                  .root_inertia = view[3].buf, .a_root = view[4].buf, .damping = view[5].buf,
+                  .reflected = view[6].buf, .qdc = v[0].buf, .qdr = v[1].buf, .qddc = v[2].buf, .qddr = v[3].buf,
+                  .tauc = v[4].buf, .taur = v[5].buf, .rootc = v[6].buf, .rootr = v[7].buf};
+        if (trig) {
+            p.trig = (Trig){view[7].buf, view[8].buf, view[9].buf, view[10].buf, view[11].buf};
+        } else {
+            p.xc = view[7].buf, p.xr = view[8].buf;
+        }
         double *work = malloc(sizeof(double) * (size_t)(n * SLOT));
         if (!work) {
             PyErr_NoMemory();
@@ -377,13 +444,21 @@ static PyObject *inverse_dynamics(PyObject *self, PyObject *args) {
                 backward(&p, k, work);
             }
             Py_END_ALLOW_THREADS
-            result = Py_None;
-            Py_INCREF(result);
+            ok = 1;
         }
         free(work);
     }
-    for (int i = 0; i < got; i++) PyBuffer_Release(&view[i]);
-    return result;
+    return release_all(view, got, ok);
+}
+
+static PyObject *inverse_dynamics(PyObject *self, PyObject *args) {
+    (void)self;
+    return dynamics_call(args, 0);
+}
+
+static PyObject *inverse_dynamics_trig(PyObject *self, PyObject *args) {
+    (void)self;
+    return dynamics_call(args, 1);
 }
 
 /* dynamics.world_points at interval k: rot_j = rot_p rel_j, org_j = org_p + rot_p offset_j over the bodies
@@ -396,6 +471,7 @@ typedef struct {
     const double *offset, *local, *relc, *relr;
     double *outc, *outr;
     const char *needed;
+    Trig trig;  /* basis NULL: the rotations are read from relc, relr */
 } Points;
 
 #define RSLOT (12 * NC + 21)  /* rot c, r, pmag; org c, r */
@@ -411,9 +487,7 @@ static void points_interval(const Points *p, long k, double *work) {
         const long j = p->order[i], par = p->parent[j];
         if (!p->needed[j]) continue;
         double *body = work + j * RSLOT, relc[NC * 9], relr[9], relp[9];
-        for (int z = 0; z <= d; z++)
-            memcpy(relc + z * 9, p->relc + ((z * p->kk + k) * p->n + j) * 9, sizeof(double) * 9);
-        memcpy(relr, p->relr + (k * p->n + j) * 9, sizeof(double) * 9);
+        load_matrix(d, 9, p->n, p->kk, k, j, &p->trig, p->relc, p->relr, relc, relr);
         pmag(d, 9, relc, relp);
         if (par < 0) {  /* rot = rel, org = const(offset_j) */
             memcpy(RO_C(body), relc, sizeof(double) * 9 * NC);
@@ -448,61 +522,392 @@ static void points_interval(const Points *p, long k, double *work) {
     }
 }
 
-#define NPBUF 9
+#define NPBUF 12  /* with the trig form's five buffers in place of the rotations' two */
 
-static PyObject *world_points(PyObject *self, PyObject *args) {
-    (void)self;
-    long n, kk, np_, d;
+/* world_points (trig 0: rel_c, rel_r given) and world_points_trig (trig 1: basis, cos_c, cos_r, sin_c, sin_r in
+ * their place; trig_combo of the rotation basis made inside the pass). */
+static PyObject *points_call(PyObject *args, int trig) {
+    const int nbuf = trig ? NPBUF : NPBUF - 3, mid = trig ? 5 : 2;
+    long ints[4];
     PyObject *obj[NPBUF];
-    if (!PyArg_ParseTuple(args, "llllOOOOOOOOO", &n, &kk, &np_, &d, &obj[0], &obj[1], &obj[2], &obj[3], &obj[4],
-                          &obj[5], &obj[6], &obj[7], &obj[8]))
-        return NULL;
+    if (parse_args(args, trig ? "world_points_trig" : "world_points", 4, ints, nbuf, obj) < 0) return NULL;
+    const long n = ints[0], kk = ints[1], np_ = ints[2], d = ints[3];
     if (n < 1 || kk < 1 || np_ < 0 || d < 0 || d > DMAX) {
         PyErr_Format(PyExc_ValueError, "n = %ld, K = %ld, P = %ld, D = %ld: expected n, K >= 1, P >= 0 and "
                      "0 <= D <= %d", n, kk, np_, d, DMAX);
         return NULL;
     }
     const Py_ssize_t c = d + 1;
-    const Spec specs[NPBUF] = {
-        {"parent", 1, 0, 1, {n}}, {"order", 1, 0, 1, {n}}, {"offset", 0, 0, 2, {n, 3}}, {"nodes", 1, 0, 1, {np_}},
-        {"local", 0, 0, 2, {np_, 3}}, {"rel_c", 0, 0, 5, {c, kk, n, 3, 3}}, {"rel_r", 0, 0, 4, {kk, n, 3, 3}},
-        {"out_c", 0, 1, 4, {c, kk, np_, 3}}, {"out_r", 0, 1, 3, {kk, np_, 3}}};
+    const Spec head[5] = {{"parent", 1, 0, 1, {n}}, {"order", 1, 0, 1, {n}}, {"offset", 0, 0, 2, {n, 3}},
+                          {"nodes", 1, 0, 1, {np_}}, {"local", 0, 0, 2, {np_, 3}}};
+    const Spec given[2] = {{"rel_c", 0, 0, 5, {c, kk, n, 3, 3}}, {"rel_r", 0, 0, 4, {kk, n, 3, 3}}};
+    const Spec made[5] = {{"basis", 0, 0, 3, {n, 3, 9}}, {"cos_c", 0, 0, 3, {c, kk, n}}, {"cos_r", 0, 0, 2, {kk, n}},
+                          {"sin_c", 0, 0, 3, {c, kk, n}}, {"sin_r", 0, 0, 2, {kk, n}}};
+    const Spec tail[2] = {{"out_c", 0, 1, 4, {c, kk, np_, 3}}, {"out_r", 0, 1, 3, {kk, np_, 3}}};
+    Spec specs[NPBUF];
+    memcpy(specs, head, sizeof head);
+    memcpy(specs + 5, trig ? made : given, sizeof(Spec) * (size_t)mid);
+    memcpy(specs + 5 + mid, tail, sizeof tail);
     Py_buffer view[NPBUF];
-    int got = 0;
-    for (; got < NPBUF; got++)
-        if (take(obj[got], &view[got], &specs[got]) < 0) break;
-    PyObject *result = NULL;
+    const int got = take_all(obj, view, specs, nbuf);
+    int ok = 0;
     char *needed = NULL;
     double *work = NULL;
-    if (got == NPBUF && check_tree(n, view[0].buf, view[1].buf) == 0) {
+    if (got == nbuf && check_tree(n, view[0].buf, view[1].buf) == 0) {
         const int64_t *parent = view[0].buf, *nodes = view[3].buf;
         needed = calloc((size_t)n, 1);
         work = malloc(sizeof(double) * (size_t)(n * RSLOT));
-        int ok = needed && work;
+        ok = needed && work;
+        if (!ok) PyErr_NoMemory();
         for (long i = 0; ok && i < np_; i++) {
             if (nodes[i] < -1 || nodes[i] >= n) {
                 PyErr_Format(PyExc_ValueError, "nodes: entry %ld is %lld, expected -1 (the root) .. n - 1 = %ld", i,
                              (long long)nodes[i], n - 1);
-                ok = -1;
+                ok = 0;
                 break;
             }
             for (int64_t j = nodes[i]; j >= 0 && !needed[j]; j = parent[j]) needed[j] = 1;
         }
-        if (!ok) {
-            PyErr_NoMemory();
-        } else if (ok == 1) {
-            const Points p = {n, kk, np_, (int)d, parent, view[1].buf, nodes, view[2].buf, view[4].buf,
-                              view[5].buf, view[6].buf, view[7].buf, view[8].buf, needed};
+        if (ok) {
+            Points p = {.n = n, .kk = kk, .np = np_, .d = (int)d, .parent = parent, .order = view[1].buf,
+                        .nodes = nodes, .offset = view[2].buf, .local = view[4].buf,
+                        .outc = view[5 + mid].buf, .outr = view[6 + mid].buf, .needed = needed};
+            if (trig) {
+                p.trig = (Trig){view[5].buf, view[6].buf, view[7].buf, view[8].buf, view[9].buf};
+            } else {
+                p.relc = view[5].buf, p.relr = view[6].buf;
+            }
             Py_BEGIN_ALLOW_THREADS
             for (long k = 0; k < kk; k++) points_interval(&p, k, work);
             Py_END_ALLOW_THREADS
-            result = Py_None;
-            Py_INCREF(result);
         }
     }
     free(needed), free(work);
-    for (int i = 0; i < got; i++) PyBuffer_Release(&view[i]);
-    return result;
+    return release_all(view, got, ok);
+}
+
+static PyObject *world_points(PyObject *self, PyObject *args) {
+    (void)self;
+    return points_call(args, 0);
+}
+
+static PyObject *world_points_trig(PyObject *self, PyObject *args) {
+    (void)self;
+    return points_call(args, 1);
+}
+
+/* ---- The models that feed the passes and the rows' ranges (enclosure.py, taylor.py, dynamics.trig_combo) ---- */
+
+/* Highest index i with breaks[i] <= x, less 1, clipped to 0 .. S - 1: np.clip(np.searchsorted(breaks, x,
+ * side="right") - 1, 0, S - 1). */
+static long segment_of(const double *breaks, long s, double x) {
+    long lo = 0, hi = s + 1;  /* searchsorted right: the first i with breaks[i] > x (not x >= breaks[i]) */
+    while (lo < hi) {
+        const long mid = lo + (hi - lo) / 2;
+        if (x >= breaks[mid]) lo = mid + 1; else hi = mid;
+    }
+    const long seg = lo - 1;
+    return seg < 0 ? 0 : (seg > s - 1 ? s - 1 : seg);
+}
+
+/* enclosure.joint_models at interval k: the models of q, qdot, qddot of every joint (out[0..2], c with
+ * coefficient stride K n, r). pd_i = p_(i+d) fall_i / h^d; b_l = sum_i (C(i, l) xm^(i-l) w^l) pd_i (the Taylor
+ * shift to xm and scale by w); c = b[:D+1]; r = sum |b[D+1..]| + 4 ROUND sum_i |pd_i| (|xm| + w)^i. */
+static void joint_interval(long n, long s, int deg, const double *coef, const double *breaks, double t_lo,
+                           double t_hi, double *const outc[3], double *const outr[3], long cs) {
+    const double mid = 0.5 * (t_lo + t_hi);
+    const long seg = segment_of(breaks, s, mid);
+    const double hs = breaks[seg + 1] - breaks[seg], xm = (mid - breaks[seg]) / hs;
+    double w = 0.5 * (t_hi - t_lo) / hs;
+    w = w * (1 + 8 * ROUND) + 8 * ROUND;
+    static const double binom[6][6] = {{1, 1, 1, 1, 1, 1}, {0, 1, 2, 3, 4, 5}, {0, 0, 1, 3, 6, 10},
+                                       {0, 0, 0, 1, 4, 10}, {0, 0, 0, 0, 1, 5}, {0, 0, 0, 0, 0, 1}};
+    for (int d = 0; d < 3; d++) {
+        const int len = 6 - d, keep = deg + 1 < len ? deg + 1 : len;
+        const double hd = d == 0 ? 1.0 : (d == 1 ? hs : hs * hs);
+        double shift[6][6], grow[6], xp[6], wp[6];  /* numpy's powers (pow), each computed once */
+        for (int e = 0; e < len; e++) xp[e] = pow(xm, e), wp[e] = pow(w, e), grow[e] = pow(fabs(xm) + w, e);
+        for (int l = 0; l < len; l++)
+            for (int i = 0; i < len; i++) shift[l][i] = binom[l][i] * xp[i > l ? i - l : 0] * wp[l];
+        for (long j = 0; j < n; j++) {
+            const double *p = coef + (seg * n + j) * 6;
+            double pd[6], b[6], absum = 0.0, tail = 0.0;
+            for (int i = 0; i < len; i++) {
+                double fall = 1.0;
+                for (int t = 0; t < d; t++) fall *= i + d - t;
+                pd[i] = p[i + d] * fall / hd;
+                absum += fabs(pd[i]) * grow[i];
+            }
+            for (int l = 0; l < len; l++) {
+                b[l] = 0.0;
+                for (int i = 0; i < len; i++) b[l] += shift[l][i] * pd[i];
+            }
+            for (int l = keep; l < len; l++) tail += fabs(b[l]);
+            for (int z = 0; z <= deg; z++) outc[d][z * cs + j] = z < keep ? b[z] : 0.0;
+            outr[d][j] = tail + 4 * ROUND * absum;
+        }
+    }
+}
+
+/* TM.cos_sin, one entry (q's coefficients at qc[z qs]; the outputs' at [z os]): delta = q - c_0; cos and sin
+ * by their degree-D Taylor expansion about c_0, each term's err = power.r + ROUND |power|, the Lagrange tail
+ * |delta|^(D+1) / (D+1)!, the libm allowance 4 u; r = (r + tail) UP + ROUND (D + 1). */
+static void cos_sin_entry(int d, const double *qc, long qs, double qr, double *cc, double *cr, double *sc,
+                          double *sr, long os) {
+    double dc[NC] = {0.0}, pc[NC], pr = qr, dm = 0.0;
+    for (int z = 1; z <= d; z++) dc[z] = qc[z * qs], dm += fabs(dc[z]);
+    dm += qr;  /* delta.mag() = pmag + r */
+    memcpy(pc, dc, sizeof pc);
+    const double c0 = cos(qc[0]), s0 = sin(qc[0]);
+    const double dcos[4] = {c0, -s0, -c0, s0}, dsin[4] = {s0, c0, -s0, -c0};
+    double oc[NC] = {c0}, os_[NC] = {s0}, rc = 4 * U, rs = 4 * U, fact = 1.0;
+    for (int k = 1; k <= d; k++) {
+        fact *= k;
+        const double f = 1.0 / fact;
+        double pm = 0.0;
+        for (int z = 0; z <= d; z++) {
+            oc[z] += (dcos[k % 4] * f) * pc[z];
+            os_[z] += (dsin[k % 4] * f) * pc[z];
+            pm += fabs(pc[z]);
+        }
+        const double err = pr + ROUND * (pm + pr);
+        rc = rc + fabs(dcos[k % 4]) * f * err;
+        rs = rs + fabs(dsin[k % 4]) * f * err;
+        if (k < d) {
+            double nc[NC], nr;
+            mul_entry(d, pc, 1, pr, dc, 1, qr, nc, 1, &nr);
+            memcpy(pc, nc, sizeof nc), pr = nr;
+        }
+    }
+    const double tail = pow(dm, d + 1) / (fact * (d + 1)), pad = ROUND * (d + 1);
+    for (int z = 0; z <= d; z++) cc[z * os] = oc[z], sc[z * os] = os_[z];
+    *cr = (rc + tail) * UP + pad;
+    *sr = (rs + tail) * UP + pad;
+}
+
+/* dynamics.trig_combo, one joint at one interval: the a entries cos b0 + sin b1 + b2 (basis rows b0, b1, b2 of
+ * a entries each, the cos and sin models' coefficients at [z cs]): r = (|b0| r_cos + |b1| r_sin) (1 + ROUND)
+ * + ROUND (|b0| |cos| + |b1| |sin| + |b2|). Output coefficient z of entry e at oc[z os + e]. */
+static void trig_entry(int d, int a, const double *basis, const double *cc, double cr, const double *sc, double sr,
+                       long cs, double *oc, double *orr, long os) {
+    double cm = 0.0, sm = 0.0;
+    for (int z = 0; z <= d; z++) cm += fabs(cc[z * cs]), sm += fabs(sc[z * cs]);
+    cm += cr, sm += sr;  /* TM.mag() = pmag + r */
+    const double *b0 = basis, *b1 = basis + a, *b2 = basis + 2 * a;
+    for (int e = 0; e < a; e++) {
+        for (int z = 0; z <= d; z++) oc[z * os + e] = cc[z * cs] * b0[e] + sc[z * cs] * b1[e];
+        oc[e] += b2[e];
+        const double a0 = fabs(b0[e]), a1 = fabs(b1[e]);
+        const double mag = a0 * cm + a1 * sm;
+        orr[e] = (a0 * cr + a1 * sr) * (1 + ROUND) + ROUND * (mag + fabs(b2[e]));
+    }
+}
+
+/* np.minimum / np.maximum: NaN if either is NaN. */
+static double nmin(double a, double b) { return a != a ? a : (b != b ? b : (b < a ? b : a)); }
+static double nmax(double a, double b) { return a != a ? a : (b != b ? b : (b > a ? b : a)); }
+
+/* taylor._cubic_range at one entry: the ends and the derivative's roots inside (a3 = 0: the vertex). */
+static void cubic_range(double a0, double a1, double a2, double a3, double *lo, double *hi) {
+#define AT(t) (a0 + (t) * (a1 + (t) * (a2 + (t) * a3)))
+    const double em = AT(-1.0), ep = AT(1.0);
+    double l = nmin(em, ep), h = nmax(em, ep);
+    const double disc = 4 * a2 * a2 - 12 * a1 * a3, root = sqrt(disc > 0.0 ? disc : (disc != disc ? disc : 0.0));
+    const int cubic = a3 != 0, ok_any = cubic ? disc >= 0 : a2 != 0;
+    const double den = cubic ? 6 * a3 : 1.0, quad_den = a2 != 0 ? 2 * a2 : 1.0;
+    const double cand[2] = {cubic ? (-2 * a2 + root) / den : -a1 / quad_den,
+                            cubic ? (-2 * a2 - root) / den : -a1 / quad_den};
+    for (int i = 0; i < 2; i++) {
+        const int inside = ok_any && fabs(cand[i]) < 1;
+        const double v = AT(inside ? cand[i] : 1.0);
+        if (inside) l = nmin(l, v), h = nmax(h, v);
+    }
+#undef AT
+    *lo = l, *hi = h;
+}
+
+/* TM.ranges, one entry (coefficients at c[z cs]): the exact range [lo, hi] of the polynomial part (D <= 3) and
+ * pad = r UP + ROUND pmag, as np.nan_to_num(pad, nan=inf) (NaN -> inf, +-inf -> +-the largest double). */
+static void range_entry(int d, const double *c, long cs, double r, double *lo, double *hi, double *pad) {
+    const double a0 = c[0];
+    double pm = 0.0;
+    for (int z = 0; z <= d; z++) pm += fabs(c[z * cs]);
+    if (d == 0) {
+        *lo = *hi = a0;
+    } else if (d == 1) {
+        *lo = a0 - fabs(c[cs]), *hi = a0 + fabs(c[cs]);
+    } else if (d == 2) {
+        const double a1 = c[cs], a2 = c[2 * cs], e0 = a0 - a1 + a2, e1 = a0 + a1 + a2;
+        const double safe = a2 != 0 ? a2 : 1.0, tv = a2 != 0 ? -a1 / (2 * safe) : 2.0;
+        const double vert = fabs(tv) < 1 ? a0 + tv * (a1 + a2 * tv) : e0;
+        *lo = nmin(nmin(e0, e1), vert), *hi = nmax(nmax(e0, e1), vert);
+    } else {
+        cubic_range(a0, c[cs], c[2 * cs], c[3 * cs], lo, hi);
+    }
+    const double p = r * UP + ROUND * pm;
+    *pad = p != p ? INFINITY : (p == INFINITY ? DBL_MAX : (p == -INFINITY ? -DBL_MAX : p));
+}
+
+/* TM.reciprocal, one entry (g's coefficients at gc[z gs]; the output's at oc[z os]): where min g = lo - pad > 0
+ * and c_0 > 0, 1/g = sum_k (-delta)^k / c_0^(k+1) (power * constant, then + as TM's operations) plus
+ * the tail |delta|^(D+1) / min(g)^(D+2) and 4 u / c_0 for the division; elsewhere (f0 = min = 1 in the
+ * coefficients) r = inf. */
+static void reciprocal_entry(int d, const double *gc, long gs, double gr, double *oc, long os, double *orr) {
+    double lo, hi, pad;
+    range_entry(d, gc, gs, gr, &lo, &hi, &pad);
+    lo = lo - pad;
+    const double f0 = gc[0];
+    const int ok = (lo > 0) && (f0 > 0);
+    const double f0s = ok ? f0 : 1.0, los = ok ? lo : 1.0;
+    double dc[NC] = {0.0}, pc[NC], pr = gr, dm = 0.0, out[NC] = {0.0}, outr = 4 * U / f0s;
+    for (int z = 1; z <= d; z++) dc[z] = gc[z * gs], dm += fabs(dc[z]);
+    dm += gr;
+    memcpy(pc, dc, sizeof pc);
+    out[0] = 1.0 / f0s;
+    for (int k = 1; k <= d; k++) {
+        double tc[NC], tr;
+        scale_entry(d, pc, 1, pr, (k % 2 ? -1.0 : 1.0) / pow(f0s, k + 1), tc, &tr);
+        add(d, 1, out, &outr, tc, &tr, out, &outr);
+        if (k < d) {
+            double nc[NC], nr;
+            mul_entry(d, pc, 1, pr, dc, 1, gr, nc, 1, &nr);
+            memcpy(pc, nc, sizeof nc), pr = nr;
+        }
+    }
+    const double tail = pow(dm, d + 1) / pow(los, d + 2);
+    for (int z = 0; z <= d; z++) oc[z * os] = out[z];
+    *orr = ok ? (outr + tail) * UP : INFINITY;
+}
+
+static int check_degree(long d, long m, const char *what) {
+    if (d < 0 || d > DMAX || m < 0 || m > INT32_MAX / NC) {
+        PyErr_Format(PyExc_ValueError, "%s = %ld, D = %ld: expected %s >= 0 and 0 <= D <= %d", what, m, d, what, DMAX);
+        return -1;
+    }
+    return 0;
+}
+
+static PyObject *joint_models(PyObject *self, PyObject *args) {
+    (void)self;
+    long kk, n, s, d;
+    PyObject *obj[10];
+    if (!PyArg_ParseTuple(args, "llllOOOOOOOOOO", &kk, &n, &s, &d, &obj[0], &obj[1], &obj[2], &obj[3], &obj[4],
+                          &obj[5], &obj[6], &obj[7], &obj[8], &obj[9]))
+        return NULL;
+    if (check_degree(d, kk * n, "K n") < 0) return NULL;
+    if (s < 1 || n < 1) {
+        PyErr_Format(PyExc_ValueError, "S = %ld, n = %ld: expected S, n >= 1", s, n);
+        return NULL;
+    }
+    const Py_ssize_t c = d + 1;
+    const Spec specs[10] = {{"seg_coef", 0, 0, 3, {s, n, 6}}, {"breaks", 0, 0, 1, {s + 1}}, {"t_lo", 0, 0, 1, {kk}},
+                            {"t_hi", 0, 0, 1, {kk}}, {"q_c", 0, 1, 3, {c, kk, n}}, {"q_r", 0, 1, 2, {kk, n}},
+                            {"qd_c", 0, 1, 3, {c, kk, n}}, {"qd_r", 0, 1, 2, {kk, n}}, {"qdd_c", 0, 1, 3, {c, kk, n}},
+                            {"qdd_r", 0, 1, 2, {kk, n}}};
+    Py_buffer view[10];
+    const int got = take_all(obj, view, specs, 10);
+    if (got == 10) {
+        const double *coef = view[0].buf, *breaks = view[1].buf, *lo = view[2].buf, *hi = view[3].buf;
+        Py_BEGIN_ALLOW_THREADS
+        for (long k = 0; k < kk; k++) {
+            double *const oc[3] = {(double *)view[4].buf + k * n, (double *)view[6].buf + k * n,
+                                   (double *)view[8].buf + k * n};
+            double *const orr[3] = {(double *)view[5].buf + k * n, (double *)view[7].buf + k * n,
+                                    (double *)view[9].buf + k * n};
+            joint_interval(n, s, (int)d, coef, breaks, lo[k], hi[k], oc, orr, kk * n);
+        }
+        Py_END_ALLOW_THREADS
+    }
+    return release_all(view, got, got == 10);
+}
+
+static PyObject *cos_sin(PyObject *self, PyObject *args) {
+    (void)self;
+    long m, d;
+    PyObject *obj[6];
+    if (!PyArg_ParseTuple(args, "llOOOOOO", &m, &d, &obj[0], &obj[1], &obj[2], &obj[3], &obj[4], &obj[5]))
+        return NULL;
+    if (check_degree(d, m, "M") < 0) return NULL;
+    const Py_ssize_t c = d + 1;
+    const Spec specs[6] = {{"q_c", 0, 0, 2, {c, m}}, {"q_r", 0, 0, 1, {m}}, {"cos_c", 0, 1, 2, {c, m}},
+                           {"cos_r", 0, 1, 1, {m}}, {"sin_c", 0, 1, 2, {c, m}}, {"sin_r", 0, 1, 1, {m}}};
+    Py_buffer view[6];
+    const int got = take_all(obj, view, specs, 6);
+    if (got == 6) {
+        const double *qc = view[0].buf, *qr = view[1].buf;
+        double *cc = view[2].buf, *cr = view[3].buf, *sc = view[4].buf, *sr = view[5].buf;
+        Py_BEGIN_ALLOW_THREADS
+        for (long i = 0; i < m; i++) cos_sin_entry((int)d, qc + i, m, qr[i], cc + i, cr + i, sc + i, sr + i, m);
+        Py_END_ALLOW_THREADS
+    }
+    return release_all(view, got, got == 6);
+}
+
+static PyObject *trig_combo(PyObject *self, PyObject *args) {
+    (void)self;
+    long kk, n, a, d;
+    PyObject *obj[7];
+    if (!PyArg_ParseTuple(args, "llllOOOOOOO", &kk, &n, &a, &d, &obj[0], &obj[1], &obj[2], &obj[3], &obj[4],
+                          &obj[5], &obj[6]))
+        return NULL;
+    if (check_degree(d, kk * n * a, "K n a") < 0) return NULL;
+    const Py_ssize_t c = d + 1;
+    const Spec specs[7] = {{"basis", 0, 0, 3, {n, 3, a}}, {"cos_c", 0, 0, 3, {c, kk, n}}, {"cos_r", 0, 0, 2, {kk, n}},
+                           {"sin_c", 0, 0, 3, {c, kk, n}}, {"sin_r", 0, 0, 2, {kk, n}},
+                           {"out_c", 0, 1, 4, {c, kk, n, a}}, {"out_r", 0, 1, 3, {kk, n, a}}};
+    Py_buffer view[7];
+    const int got = take_all(obj, view, specs, 7);
+    if (got == 7) {
+        const double *basis = view[0].buf, *cc = view[1].buf, *cr = view[2].buf, *sc = view[3].buf, *sr = view[4].buf;
+        double *oc = view[5].buf, *orr = view[6].buf;
+        const long m = kk * n;
+        Py_BEGIN_ALLOW_THREADS
+        for (long i = 0; i < m; i++)
+            trig_entry((int)d, (int)a, basis + (i % n) * 3 * a, cc + i, cr[i], sc + i, sr[i], m, oc + i * a,
+                       orr + i * a, m * a);
+        Py_END_ALLOW_THREADS
+    }
+    return release_all(view, got, got == 7);
+}
+
+static PyObject *ranges(PyObject *self, PyObject *args) {
+    (void)self;
+    long m, d;
+    PyObject *obj[5];
+    if (!PyArg_ParseTuple(args, "llOOOOO", &m, &d, &obj[0], &obj[1], &obj[2], &obj[3], &obj[4])) return NULL;
+    if (check_degree(d, m, "M") < 0) return NULL;
+    const Spec specs[5] = {{"c", 0, 0, 2, {d + 1, m}}, {"r", 0, 0, 1, {m}}, {"lo", 0, 1, 1, {m}},
+                           {"hi", 0, 1, 1, {m}}, {"pad", 0, 1, 1, {m}}};
+    Py_buffer view[5];
+    const int got = take_all(obj, view, specs, 5);
+    if (got == 5) {
+        const double *c = view[0].buf, *r = view[1].buf;
+        double *lo = view[2].buf, *hi = view[3].buf, *pad = view[4].buf;
+        Py_BEGIN_ALLOW_THREADS
+        for (long i = 0; i < m; i++) range_entry((int)d, c + i, m, r[i], lo + i, hi + i, pad + i);
+        Py_END_ALLOW_THREADS
+    }
+    return release_all(view, got, got == 5);
+}
+
+static PyObject *reciprocal(PyObject *self, PyObject *args) {
+    (void)self;
+    long m, d;
+    PyObject *obj[4];
+    if (!PyArg_ParseTuple(args, "llOOOO", &m, &d, &obj[0], &obj[1], &obj[2], &obj[3])) return NULL;
+    if (check_degree(d, m, "M") < 0) return NULL;
+    const Spec specs[4] = {{"c", 0, 0, 2, {d + 1, m}}, {"r", 0, 0, 1, {m}}, {"out_c", 0, 1, 2, {d + 1, m}},
+                           {"out_r", 0, 1, 1, {m}}};
+    Py_buffer view[4];
+    const int got = take_all(obj, view, specs, 4);
+    if (got == 4) {
+        const double *c = view[0].buf, *r = view[1].buf;
+        double *oc = view[2].buf, *orr = view[3].buf;
+        Py_BEGIN_ALLOW_THREADS
+        for (long i = 0; i < m; i++) reciprocal_entry((int)d, c + i, m, r[i], oc + i, m, orr + i);
+        Py_END_ALLOW_THREADS
+    }
+    return release_all(view, got, got == 4);
 }
 
 static PyMethodDef methods[] = {
@@ -513,6 +918,23 @@ static PyMethodDef methods[] = {
     {"world_points", world_points, METH_VARARGS,
      "world_points(n, K, P, D, parent, order, offset, nodes, local, rel_c, rel_r, out_c, out_r): the points' "
      "models of drakevia.certify.dynamics.world_points into out (c (D+1, K, P, 3), r (K, P, 3))."},
+    {"inverse_dynamics_trig", inverse_dynamics_trig, METH_VARARGS,
+     "inverse_dynamics_trig(n, K, D, parent, order, maps, root_inertia, root_acceleration, damping, "
+     "reflected_inertia, basis (n, 3, 36), cos_c, cos_r, sin_c, sin_r, qd_c, qd_r, qdd_c, qdd_r, tau_c, tau_r, "
+     "root_c, root_r): inverse_dynamics with each transform trig_combo(cos, sin, basis), made in the pass."},
+    {"world_points_trig", world_points_trig, METH_VARARGS,
+     "world_points_trig(n, K, P, D, parent, order, offset, nodes, local, basis (n, 3, 9), cos_c, cos_r, sin_c, "
+     "sin_r, out_c, out_r): world_points with each rotation trig_combo(cos, sin, basis), made in the pass."},
+    {"joint_models", joint_models, METH_VARARGS,
+     "joint_models(K, n, S, D, seg_coef, breaks, t_lo, t_hi, q_c, q_r, qd_c, qd_r, qdd_c, qdd_r): the joints' "
+     "models of drakevia.certify.enclosure.joint_models."},
+    {"cos_sin", cos_sin, METH_VARARGS,
+     "cos_sin(M, D, q_c, q_r, cos_c, cos_r, sin_c, sin_r): taylor.TM.cos_sin of M entries."},
+    {"trig_combo", trig_combo, METH_VARARGS,
+     "trig_combo(K, n, A, D, basis (n, 3, A), cos_c, cos_r, sin_c, sin_r, out_c (D+1, K, n, A), out_r (K, n, A)): "
+     "drakevia.certify.dynamics.trig_combo."},
+    {"ranges", ranges, METH_VARARGS, "ranges(M, D, c, r, lo, hi, pad): taylor.TM.ranges of M entries."},
+    {"reciprocal", reciprocal, METH_VARARGS, "reciprocal(M, D, c, r, out_c, out_r): taylor.TM.reciprocal of M entries."},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_taylor_ne",
