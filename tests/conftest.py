@@ -84,3 +84,44 @@ def column_fd():
         return out
 
     return fd
+
+
+@pytest.fixture(scope="session")
+def kernel():
+    """The certificate's extension (which the test install builds): a machine without a compiler fails
+    here, loudly (tests/test_certify_compiled*.py)."""
+    from drakevia.certify import taylor_compiled
+
+    assert taylor_compiled.available(), "drakevia.certify._taylor_ne was not built (setup.py needs a C compiler)"
+    return taylor_compiled._kernel()
+
+
+@pytest.fixture(scope="session")
+def cons(ground: KickPlan, model: HumanoidModel):
+    """The 1-a plan's grid constraints."""
+    from drakevia.planning.pipeline import prepare_problem
+
+    return prepare_problem(ground.kick_spec(), model).cons
+
+
+@pytest.fixture(scope="session")
+def tree(model: HumanoidModel):
+    """The model's dynamics tree view."""
+    from drakevia.model.batch_dynamics import BatchDynamics
+
+    return BatchDynamics.of(model).tree
+
+
+@pytest.fixture(scope="session")
+def intervals():
+    """kk random sub-intervals [t_lo, t_hi] of a plan's segments (a few us to a whole segment)."""
+
+    def draw(cons, kk: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        breaks = cons.param.basis.breaks
+        seg = rng.integers(0, len(breaks) - 1, kk)
+        h = np.diff(breaks)[seg]
+        width = h * np.exp(rng.uniform(np.log(1e-4), 0.0, kk))
+        t_lo = breaks[seg] + rng.random(kk) * (h - width)
+        return t_lo, np.minimum(t_lo + width, breaks[seg + 1])
+
+    return draw

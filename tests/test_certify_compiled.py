@@ -12,34 +12,6 @@ from drakevia.certify.enclosure import joint_models
 from drakevia.certify.taylor import TM
 from drakevia.model.batch_dynamics import BatchDynamics
 from drakevia.model.passes import numpy_passes
-from drakevia.planning.pipeline import prepare_problem
-
-
-@pytest.fixture(scope="module")
-def kernel():
-    """The extension (which the test install builds): a machine without a compiler fails here, loudly."""
-    assert taylor_compiled.available(), "drakevia.certify._taylor_ne was not built (setup.py needs a C compiler)"
-    return taylor_compiled._kernel()
-
-
-@pytest.fixture(scope="module")
-def cons(ground, model):
-    return prepare_problem(ground.kick_spec(), model).cons
-
-
-@pytest.fixture(scope="module")
-def tree(model):
-    return BatchDynamics.of(model).tree
-
-
-def _intervals(cons, kk: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """kk random sub-intervals [t_lo, t_hi] of the plan's segments (a few us to a whole segment)."""
-    breaks = cons.param.basis.breaks
-    seg = rng.integers(0, len(breaks) - 1, kk)
-    h = np.diff(breaks)[seg]
-    width = h * np.exp(rng.uniform(np.log(1e-4), 0.0, kk))
-    t_lo = breaks[seg] + rng.random(kk) * (h - width)
-    return t_lo, np.minimum(t_lo + width, breaks[seg + 1])
 
 
 def _models(cons, x, t_lo, t_hi, degree, tree, basis: str = "motion_basis") -> tuple[TM, TM, TM]:
@@ -64,11 +36,11 @@ def _same(got: TM, ref: TM) -> None:
 
 @pytest.mark.parametrize("degree", [1, 2, 3])
 @pytest.mark.parametrize("kk", [1, 7, 40, 200])
-def test_compiled_equals_numpy(kernel, cons, ground, tree, degree, kk):
+def test_compiled_equals_numpy(intervals, kernel, cons, ground, tree, degree, kk):
     """The same operations with the same inflation: coefficients equal to rounding, remainders closely."""
     rng = np.random.default_rng(10 * degree + kk)
     x = ground.x() + 0.01 * rng.standard_normal(len(ground.x()))  # off the optimum too
-    xform, qd, qdd = _models(cons, x, *_intervals(cons, kk, rng), degree, tree)
+    xform, qd, qdd = _models(cons, x, *intervals(cons, kk, rng), degree, tree)
     tau, root = inverse_dynamics(tree, xform, qd, qdd)
     with numpy_passes():
         tau_ref, root_ref = inverse_dynamics(tree, xform, qd, qdd)
@@ -93,13 +65,13 @@ def test_compiled_equals_numpy_on_wide_random_models(kernel, tree):
             _same(a, b)
 
 
-def test_compiled_enclosures_hold_the_dynamics(kernel, cons, ground, tree, model):
+def test_compiled_enclosures_hold_the_dynamics(intervals, kernel, cons, ground, tree, model):
     """At densely sampled times of random intervals of a real plan, BatchDynamics' torques and floor wrench
     lie inside the compiled pass's enclosures, at every degree."""
     rng = np.random.default_rng(2)
     traj, bd, n = cons.trajectory(ground.x()), BatchDynamics(model), model.n
     for degree in (1, 2, 3):
-        t_lo, t_hi = _intervals(cons, 30, rng)
+        t_lo, t_hi = intervals(cons, 30, rng)
         tau, root = inverse_dynamics(tree, *_models(cons, ground.x(), t_lo, t_hi, degree, tree))
         u = np.concatenate([[0.0, 1.0], rng.random(48)])
         ts = (t_lo[:, None] + u * (t_hi - t_lo)[:, None]).ravel()
@@ -167,11 +139,11 @@ def test_degree_above_the_compiled_one_falls_back_to_numpy(kernel, tree):
 
 @pytest.mark.parametrize("degree", [1, 2, 3])
 @pytest.mark.parametrize("kk", [1, 7, 40, 200])
-def test_compiled_points_equal_numpy(kernel, cons, ground, tree, model, degree, kk):
+def test_compiled_points_equal_numpy(intervals, kernel, cons, ground, tree, model, degree, kk):
     """The certificate's points (sole corners, toe, shanks, support foot: bodies and the root) in C and numpy."""
     rng = np.random.default_rng(100 + 10 * degree + kk)
     x = ground.x() + 0.01 * rng.standard_normal(len(ground.x()))
-    rel = _models(cons, x, *_intervals(cons, kk, rng), degree, tree, "rotation_basis")[0]
+    rel = _models(cons, x, *intervals(cons, kk, rng), degree, tree, "rotation_basis")[0]
     nodes, local = _point_groups(cons, BatchDynamics.of(model))
     assert (nodes < 0).any() and (nodes >= 0).any()
     got = world_points(tree, rel, nodes, local)
@@ -182,14 +154,14 @@ def test_compiled_points_equal_numpy(kernel, cons, ground, tree, model, degree, 
         _same(a, b)
 
 
-def test_compiled_points_hold_the_kinematics(kernel, cons, ground, tree, model):
+def test_compiled_points_hold_the_kinematics(intervals, kernel, cons, ground, tree, model):
     """BatchDynamics' points (``cons._points``, in ``_point_groups``' order) at dense times of random intervals
     lie inside the compiled pass's enclosures, at every degree."""
     rng = np.random.default_rng(3)
     traj, bd, n = cons.trajectory(ground.x()), BatchDynamics(model), model.n
     nodes, local = _point_groups(cons, BatchDynamics.of(model))
     for degree in (1, 2, 3):
-        t_lo, t_hi = _intervals(cons, 30, rng)
+        t_lo, t_hi = intervals(cons, 30, rng)
         pts = world_points(tree, _models(cons, ground.x(), t_lo, t_hi, degree, tree, "rotation_basis")[0],
                            nodes, local)
         u = np.concatenate([[0.0, 1.0], rng.random(48)])
@@ -223,13 +195,13 @@ def test_raw_points_entry_point_checks_its_buffers(kernel, tree):
 
 @pytest.mark.parametrize("degree", [1, 2, 3])
 @pytest.mark.parametrize("kk", [1, 7, 40])
-def test_passes_from_cos_sin_equal_the_passes_from_matrices(kernel, cons, ground, tree, model, degree, kk):
+def test_passes_from_cos_sin_equal_the_passes_from_matrices(intervals, kernel, cons, ground, tree, model, degree, kk):
     """Given the joints' (cos, sin), the C passes make each transform and rotation by trig_combo inside: the same
     floats as from trig_combo's arrays, and numpy's (which makes the arrays first) to rounding."""
     rng = np.random.default_rng(300 + 10 * degree + kk)
     x = ground.x() + 0.01 * rng.standard_normal(len(ground.x()))
     q, qd, qdd = joint_models(cons.trajectory(x)._segment_coefficients, cons.param.basis.breaks,
-                              *_intervals(cons, kk, rng), degree)
+                              *intervals(cons, kk, rng), degree)
     trig = q.cos_sin()
     nodes, local = _point_groups(cons, BatchDynamics.of(model))
     got = inverse_dynamics(tree, trig, qd, qdd)

@@ -10,39 +10,10 @@ from drakevia.certify import taylor_compiled
 from drakevia.certify.dynamics import trig_combo
 from drakevia.certify.enclosure import joint_models
 from drakevia.certify.taylor import ROUND, TM
-from drakevia.model.batch_dynamics import BatchDynamics
 from drakevia.model.passes import numpy_passes
-from drakevia.planning.pipeline import prepare_problem
 
 DEGREES = [0, 1, 2, 3]
 SIZES = [1, 7, 40, 200]
-
-
-@pytest.fixture(scope="module")
-def kernel():
-    """The extension (which the test install builds): a machine without a compiler fails here, loudly."""
-    assert taylor_compiled.available(), "drakevia.certify._taylor_ne was not built (setup.py needs a C compiler)"
-    return taylor_compiled._kernel()
-
-
-@pytest.fixture(scope="module")
-def cons(ground, model):
-    return prepare_problem(ground.kick_spec(), model).cons
-
-
-@pytest.fixture(scope="module")
-def tree(model):
-    return BatchDynamics.of(model).tree
-
-
-def _intervals(cons, kk: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """kk random sub-intervals [t_lo, t_hi] of the plan's segments (a few us to a whole segment)."""
-    breaks = cons.param.basis.breaks
-    seg = rng.integers(0, len(breaks) - 1, kk)
-    h = np.diff(breaks)[seg]
-    width = h * np.exp(rng.uniform(np.log(1e-4), 0.0, kk))
-    t_lo = breaks[seg] + rng.random(kk) * (h - width)
-    return t_lo, np.minimum(t_lo + width, breaks[seg + 1])
 
 
 def _joints(cons, x, t_lo, t_hi, degree: int) -> tuple[list[TM], list[TM]]:
@@ -72,13 +43,13 @@ def _same(got: TM, ref: TM, coef_rtol: float = 1e-15) -> None:
 
 @pytest.mark.parametrize("degree", DEGREES)
 @pytest.mark.parametrize("kk", SIZES)
-def test_joint_models_equal_numpy(kernel, cons, ground, degree, kk):
+def test_joint_models_equal_numpy(intervals, kernel, cons, ground, degree, kk):
     """Coefficients within 5% of numpy's rounding allowance (the Taylor shift's terms cancel: numpy's einsum
     adds them in another order, a few ulp of the terms' magnitude, which the remainder's 4 ROUND absum
     term is hundreds of times), remainders to 1e-9 relative (their truncated part holds the same few ulp)."""
     rng = np.random.default_rng(10 * degree + kk)
     x = ground.x() + 0.01 * rng.standard_normal(len(ground.x()))
-    got, ref = _joints(cons, x, *_intervals(cons, kk, rng), degree)
+    got, ref = _joints(cons, x, *intervals(cons, kk, rng), degree)
     for a, b in zip(got, ref, strict=True):
         assert a.c.shape == b.c.shape == (degree + 1, kk, cons.n)
         assert np.all(np.abs(a.c - b.c) <= 0.05 * b.r)
@@ -87,10 +58,10 @@ def test_joint_models_equal_numpy(kernel, cons, ground, degree, kk):
 
 @pytest.mark.parametrize("degree", DEGREES)
 @pytest.mark.parametrize("kk", SIZES)
-def test_trig_models_equal_numpy(kernel, cons, ground, tree, degree, kk):
+def test_trig_models_equal_numpy(intervals, kernel, cons, ground, tree, degree, kk):
     """cos_sin and both bases' trig_combo on the plan's joint models: the same floats."""
     rng = np.random.default_rng(100 + 10 * degree + kk)
-    q = _joints(cons, ground.x(), *_intervals(cons, kk, rng), degree)[1][0]
+    q = _joints(cons, ground.x(), *intervals(cons, kk, rng), degree)[1][0]
     got = taylor_compiled.cos_sin(q)
     ref = q.cos_sin()
     assert got is not None
@@ -164,11 +135,11 @@ def _holds(m: TM, values: np.ndarray) -> bool:
 
 
 @pytest.mark.parametrize("degree", DEGREES)
-def test_compiled_models_hold_the_trajectory(kernel, cons, ground, tree, degree):
+def test_compiled_models_hold_the_trajectory(intervals, kernel, cons, ground, tree, degree):
     """At 50 times in each of 60 random intervals: q, qdot, qddot inside the C joint models, cos q and sin q
     inside the C cos_sin models, and each body's rotation (cos q b0 + sin q b1 + b2) inside C trig_combo's."""
     rng = np.random.default_rng(20 + degree)
-    t_lo, t_hi = _intervals(cons, 60, rng)
+    t_lo, t_hi = intervals(cons, 60, rng)
     models = _joints(cons, ground.x(), t_lo, t_hi, degree)[0]
     _, _, vals = _samples(cons, ground.x(), t_lo, t_hi, rng)
     for m, v in zip(models, vals, strict=True):
