@@ -55,15 +55,24 @@ def half(ground: KickPlan, model: HumanoidModel) -> KickPlan:
     return replan(ground, scale=replan_case("1-a'").scale, model=model, name="1-a'")
 
 
-@pytest.fixture(scope="module", params=["compiled", "numpy"])
-def taylor_pass(request: pytest.FixtureRequest):
-    """The certificate's Taylor-model Newton-Euler pass in C (which the test install builds: asserted) and in
-    numpy (``passes.numpy_passes()``, which switches BatchDynamics' kernel too); modules that use it run twice."""
+def _assert_built() -> None:
+    """Both compiled extensions were built (the test install builds them): a machine without a C compiler
+    fails here, loudly, instead of testing the numpy passes twice."""
     from drakevia.certify import taylor_compiled
+    from drakevia.model import rnea_compiled
+
+    for name, module in (("drakevia.model._rnea", rnea_compiled), ("drakevia.certify._taylor_ne", taylor_compiled)):
+        assert module.available(), f"{name} was not built (setup.py needs a C compiler)"
+
+
+@pytest.fixture(scope="module", params=["compiled", "numpy"])
+def passes(request: pytest.FixtureRequest):
+    """The compiled kernels (BatchDynamics' Newton-Euler pass and the certificate's Taylor-model pass) and the
+    numpy passes (``passes.numpy_passes()``, which switches both); modules that use it run twice."""
     from drakevia.model.passes import numpy_passes
 
     if request.param == "compiled":
-        assert taylor_compiled.available(), "drakevia.certify._taylor_ne was not built (setup.py needs a C compiler)"
+        _assert_built()
         yield request.param
     else:
         with numpy_passes():
@@ -88,11 +97,10 @@ def column_fd():
 
 @pytest.fixture(scope="session")
 def kernel():
-    """The certificate's extension (which the test install builds): a machine without a compiler fails
-    here, loudly (tests/test_certify_compiled*.py)."""
+    """The certificate's extension module (tests/test_certify_compiled*.py; asserted built)."""
     from drakevia.certify import taylor_compiled
 
-    assert taylor_compiled.available(), "drakevia.certify._taylor_ne was not built (setup.py needs a C compiler)"
+    _assert_built()
     return taylor_compiled._kernel()
 
 

@@ -18,8 +18,8 @@ from drakevia.planning.experiments import experiment_spec, is_replan, replan_cas
 from drakevia.planning.pipeline import plan, prepare_problem, replan
 from drakevia.planning.results import KickPlan
 
-# every test here runs with the compiled and with the numpy Taylor-model pass (conftest.taylor_pass)
-pytestmark = pytest.mark.usefixtures("taylor_pass")
+# every test here runs with the compiled and with the numpy Taylor-model pass (conftest.passes)
+pytestmark = pytest.mark.usefixtures("passes")
 
 FINE_S = 1e-5  # the 10 us grid of the issue
 

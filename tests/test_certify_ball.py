@@ -14,8 +14,8 @@ from drakevia.certify.bound import _initial, _rows
 from drakevia.certify.enclosure import enclose_rows
 from drakevia.model.batch_dynamics import BatchDynamics
 
-# every test here runs with the compiled and with the numpy Taylor-model pass (conftest.taylor_pass)
-pytestmark = pytest.mark.usefixtures("taylor_pass")
+# every test here runs with the compiled and with the numpy Taylor-model pass (conftest.passes)
+pytestmark = pytest.mark.usefixtures("passes")
 
 
 def _ball_aware(name: str):

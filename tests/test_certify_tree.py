@@ -10,8 +10,8 @@ from drakevia.certify.taylor import const
 from drakevia.model.batch_dynamics import BatchDynamics
 from drakevia.model.dynamics_tree import DynamicsTree
 
-# every test here runs with the compiled and with the numpy Taylor-model pass (conftest.taylor_pass)
-pytestmark = pytest.mark.usefixtures("taylor_pass")
+# every test here runs with the compiled and with the numpy Taylor-model pass (conftest.passes)
+pytestmark = pytest.mark.usefixtures("passes")
 
 
 def test_tree_view_is_read_only_and_shared(model):

@@ -20,17 +20,6 @@ from drakevia.model.passes import numpy_passes
 MODEL_DIR = Path(__file__).resolve().parents[1] / "models" / "hoap3_urdf"
 
 
-@pytest.fixture(scope="module", params=["compiled", "numpy"])
-def passes(request):
-    """Every test below runs with the compiled kernel (which the test install builds) and the numpy passes."""
-    if request.param == "compiled":
-        assert rnea_compiled.available(), "drakevia.model._rnea was not built (setup.py needs a C compiler)"
-        yield request.param
-    else:
-        with numpy_passes():
-            yield request.param
-
-
 @pytest.fixture(scope="module")
 def fast(model, passes) -> BatchDynamics:
     return BatchDynamics(model)
