@@ -21,7 +21,6 @@ from drakevia.certify.taylor import _UP, ROUND, TM, const, lin, matmul
 from drakevia.certify.taylor_compiled import inverse_dynamics as compiled_inverse_dynamics
 from drakevia.certify.taylor_compiled import trig_combo as compiled_trig_combo
 from drakevia.certify.taylor_compiled import world_points as compiled_world_points
-from drakevia.model.passes import numpy_only
 
 if TYPE_CHECKING:
     from drakevia.model.dynamics_tree import DynamicsTree
@@ -40,10 +39,9 @@ def trig_combo(cos: TM, sin: TM, basis: np.ndarray) -> TM:
 
     cos, sin: (K, n) models; basis: (n, 3, a, b); the result is (K, n, a, b). In C when built.
     """
-    if not numpy_only():
-        compiled = compiled_trig_combo(cos, sin, basis)
-        if compiled is not None:
-            return compiled
+    compiled = compiled_trig_combo(cos, sin, basis)
+    if compiled is not None:
+        return compiled
     b0, b1, b2 = basis[:, 0], basis[:, 1], basis[:, 2]
     c = cos.c[..., None, None] * b0 + sin.c[..., None, None] * b1
     c[0] += b2
@@ -96,10 +94,9 @@ def inverse_dynamics(tree: DynamicsTree, xform: TM | tuple[TM, TM], qd: TM, qdd:
     f_p += X_j^T f_j, tau_j = f_j[2] plus damping and reflected inertia; the root's wrench
     starts at I_root a_root (gravity as an upward acceleration of the root).
     """
-    if not numpy_only():  # the same operations in C when the extension was built
-        compiled = compiled_inverse_dynamics(tree, _force_maps(tree), xform, qd, qdd)
-        if compiled is not None:
-            return compiled
+    compiled = compiled_inverse_dynamics(tree, _force_maps(tree), xform, qd, qdd)  # C, when it serves
+    if compiled is not None:
+        return compiled
     if isinstance(xform, tuple):
         xform = trig_combo(*xform, tree.motion_basis)
     kk, deg = qd.c.shape[1], qd.degree
@@ -146,10 +143,9 @@ def world_points(tree: DynamicsTree, rel_all: TM | tuple[TM, TM], nodes: np.ndar
     rel_all: (K, n, 3, 3) models of each body's axes in its parent's, or the joints' (cos, sin) models, of
     which they are ``trig_combo(cos, sin, tree.rotation_basis)`` (made inside the C pass, as above).
     """
-    if not numpy_only():  # the same operations in C when the extension was built
-        compiled = compiled_world_points(tree, rel_all, nodes, local)
-        if compiled is not None:
-            return compiled
+    compiled = compiled_world_points(tree, rel_all, nodes, local)  # C, when it serves
+    if compiled is not None:
+        return compiled
     if isinstance(rel_all, tuple):
         rel_all = trig_combo(*rel_all, tree.rotation_basis)
     kk, deg = rel_all.c.shape[1], rel_all.degree

@@ -26,7 +26,6 @@ from drakevia.certify.taylor_compiled import cos_sin as compiled_cos_sin
 from drakevia.certify.taylor_compiled import joint_models as compiled_joint_models
 from drakevia.certify.taylor_compiled import ranges as compiled_ranges
 from drakevia.certify.taylor_compiled import reciprocal as compiled_reciprocal
-from drakevia.model.passes import numpy_only
 
 if TYPE_CHECKING:
     from drakevia.model.batch_dynamics import BatchDynamics
@@ -80,7 +79,7 @@ def joint_models(seg_coef: np.ndarray, breaks: np.ndarray, t_lo: np.ndarray, t_h
     The interval is widened by a few ulp so that the union of the intervals, as
     rounded, still covers [0, tf]. In C (taylor_compiled) when built, outside ``passes.numpy_passes()``.
     """
-    found = None if numpy_only() else compiled_joint_models(seg_coef, breaks, t_lo, t_hi, degree)
+    found = compiled_joint_models(seg_coef, breaks, t_lo, t_hi, degree)
     if found is not None:
         return found
     h = np.diff(breaks)
@@ -116,19 +115,19 @@ def joint_models(seg_coef: np.ndarray, breaks: np.ndarray, t_lo: np.ndarray, t_h
 
 def _ranges(m: TM) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``m.ranges()``, in C (taylor_compiled) when built, outside ``passes.numpy_passes()``."""
-    found = None if numpy_only() else compiled_ranges(m)
+    found = compiled_ranges(m)
     return m.ranges() if found is None else found
 
 
 def _cos_sin(q: TM) -> tuple[TM, TM]:
     """``q.cos_sin()``, in C when built, outside ``passes.numpy_passes()``."""
-    found = None if numpy_only() else compiled_cos_sin(q)
+    found = compiled_cos_sin(q)
     return q.cos_sin() if found is None else found
 
 
 def _reciprocal(m: TM) -> TM:
     """``m.reciprocal()``, in C when built, outside ``passes.numpy_passes()``."""
-    found = None if numpy_only() else compiled_reciprocal(m)
+    found = compiled_reciprocal(m)
     return m.reciprocal() if found is None else found
 
 

@@ -8,7 +8,8 @@ enclosures are as sound as numpy's and agree with them to rounding; ``world_poin
 ``dynamics.world_points``, and the steps that feed them and read their rows: ``joint_models``
 (``enclosure.joint_models``), ``cos_sin``, ``ranges`` and ``reciprocal`` (the ``TM`` methods) and
 ``trig_combo`` (``dynamics.trig_combo``). Each has its numpy function's contract and returns None when the
-extension is absent or the degree is above the compiled one, so that the caller falls back to numpy.
+extension is absent, the degree is above the compiled one or ``passes.numpy_passes()`` is in force, so that
+the caller falls back to numpy (the one place that switch is read for the certificate).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ import numpy as np
 
 from drakevia.certify.taylor import TM
 from drakevia.model.extensions import extension
+from drakevia.model.passes import numpy_only
 
 __all__ = ["available", "cos_sin", "inverse_dynamics", "joint_models", "ranges", "reciprocal", "trig_combo",
            "world_points"]
@@ -76,11 +78,11 @@ def _matrices(tree: Any, given: TM | tuple[TM, TM], basis: str) -> tuple[str, li
 def inverse_dynamics(tree: Any, maps: np.ndarray, xform: TM | tuple[TM, TM], qd: TM,
                      qdd: TM) -> tuple[TM, TM] | None:
     """Torques (K, n) and floor wrench (K, 6) models as ``dynamics.inverse_dynamics`` (maps: its
-    ``_force_maps(tree)``; xform the transforms' models or the joints' (cos, sin)); None when the extension
-    is absent or the degree is above its ``MAX_DEGREE``."""
-    kernel = _kernel()
+    ``_force_maps(tree)``; xform the transforms' models or the joints' (cos, sin)); None when it does not
+    serve (``_ready``)."""
     deg = qd.degree
-    if kernel is None or deg > kernel.MAX_DEGREE:
+    kernel = _ready(deg)
+    if kernel is None:
         return None
     n, kk = tree.n, qd.c.shape[1]
     tau_c, tau_r = np.empty((deg + 1, kk, n)), np.empty((kk, n))
@@ -95,11 +97,11 @@ def inverse_dynamics(tree: Any, maps: np.ndarray, xform: TM | tuple[TM, TM], qd:
 def world_points(tree: Any, rel_all: TM | tuple[TM, TM], nodes: np.ndarray,
                  local: np.ndarray) -> list[TM] | None:
     """World positions (K, 3) of each point as ``dynamics.world_points`` (rel_all the rotations' models or the
-    joints' (cos, sin)); None when the extension is absent or the degree is above its ``MAX_DEGREE``."""
-    kernel = _kernel()
+    joints' (cos, sin)); None when it does not serve (``_ready``)."""
     first = rel_all[0] if isinstance(rel_all, tuple) else rel_all
     deg = first.degree
-    if kernel is None or deg > kernel.MAX_DEGREE:
+    kernel = _ready(deg)
+    if kernel is None:
         return None
     n, kk, count = tree.n, first.c.shape[1], len(nodes)
     inputs = _tree_inputs(tree)
@@ -112,9 +114,9 @@ def world_points(tree: Any, rel_all: TM | tuple[TM, TM], nodes: np.ndarray,
 
 
 def _ready(degree: int) -> ModuleType | None:
-    """The extension when it runs at this degree, else None."""
+    """The extension when it serves: built, compiled for this degree, not under ``passes.numpy_passes()``."""
     kernel = _kernel()
-    return kernel if kernel is not None and 0 <= degree <= kernel.MAX_DEGREE else None
+    return kernel if kernel is not None and not numpy_only() and 0 <= degree <= kernel.MAX_DEGREE else None
 
 
 def _flat(m: TM) -> tuple[np.ndarray, np.ndarray]:
