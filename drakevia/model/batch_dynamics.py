@@ -298,9 +298,7 @@ class BatchDynamics:
         w = direction_seeds(seeds, len(qb)) if gradient else None
         nodes, local = self._groups(points)
         n, kk = self.n, len(qb)
-        qt = np.ascontiguousarray(qb.T)  # (n, K): a transposed view would make the table below F-ordered
-        cos, sin = np.cos(qt), np.sin(qt)  # and the compiled points pass would copy it (0.5 MB at 1501)
-        trig = np.stack([cos, sin, np.ones_like(cos)], axis=2)  # X_j = [c, s, 1] . basis_j, C-contiguous
+        trig = passes.trig_table(qb)
         n_pts = len(nodes)
         values = np.zeros((kk, n + 6 + 3 * n_pts))
         tau, force = passes.torques(self, qb, vb, ab, w, trig)
@@ -331,8 +329,7 @@ class BatchDynamics:
         heavy = mass > 0.0
         nodes = np.append(np.arange(self.n), -1)[heavy]
         local = moment[heavy] / mass[heavy, None]
-        trig = np.stack([np.cos(qb.T), np.sin(qb.T), np.ones_like(qb.T)], axis=2)
         values = np.zeros((len(qb), self.n + 6 + 3 * len(nodes)))
-        passes.points(self, trig, nodes, local, values, None)
+        passes.points(self, passes.trig_table(qb), nodes, local, values, None)
         world = values[:, self.n + 6:].reshape(len(qb), len(nodes), 3)
         return np.einsum("p,kpc->kc", mass[heavy], world) / mass.sum()

@@ -21,7 +21,7 @@ from drakevia.model.rnea_tangents import newton_euler
 from drakevia.model.rnea_values import newton_euler_values
 from drakevia.model.tree_points import world_points
 
-__all__ = ["VALUES_PASS_MIN_SAMPLES", "numpy_only", "numpy_passes", "points", "torques"]
+__all__ = ["VALUES_PASS_MIN_SAMPLES", "numpy_only", "numpy_passes", "points", "torques", "trig_table"]
 
 # Values-only evaluations of at least this many samples take rnea_values' pass (numpy only): the 1 ms
 # verification (1501 samples on HOAP-3: 28-35 -> 8-10 ms). Below it the tangents' layout (301: 2.9 -> 2.0 ms,
@@ -50,6 +50,14 @@ def numpy_only() -> bool:
     """Whether ``numpy_passes()`` is in force: then the certificate's Taylor-model pass
     (drakevia.certify.dynamics) takes its numpy path too, so one switch governs both kernels."""
     return _NUMPY_ONLY[0]
+
+
+def trig_table(qb: np.ndarray) -> np.ndarray:
+    """(n, K, 3) [cos q, sin q, 1] of joint positions qb (K, n), the passes' input X_j = [c, s, 1] . basis_j,
+    C-contiguous (made from the transposed qb it came out F-ordered and the compiled points pass copied it:
+    0.5 MB at the 1 ms grid's 1501 samples)."""
+    qt = np.ascontiguousarray(qb.T)
+    return np.stack([np.cos(qt), np.sin(qt), np.ones_like(qt)], axis=2)
 
 
 def torques(tree: Any, qb: np.ndarray, vb: np.ndarray, ab: np.ndarray, w: tuple[np.ndarray, ...] | None,

@@ -19,6 +19,7 @@ from drakevia.model.extensions import extension
 
 __all__ = ["available", "newton_euler", "world_points"]
 
+
 def _kernel() -> ModuleType | None:
     """The extension module, or None when it was not built."""
     return extension("drakevia.model._rnea")

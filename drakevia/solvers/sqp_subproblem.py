@@ -110,7 +110,9 @@ class Subproblem:
         n, n_lo, n_hi = jac.shape[1], len(self._lo), len(self._hi)
         rows = np.zeros((n_lo + n_hi + 2 * n, n))
         np.take(jac, self._lo, axis=0, out=rows[:n_lo])
-        np.negative(jac[self._hi], out=rows[n_lo:n_lo + n_hi])
+        upper = rows[n_lo:n_lo + n_hi]
+        np.take(jac, self._hi, axis=0, out=upper)
+        np.negative(upper, out=upper)
         box = n_lo + n_hi + np.arange(n)
         rows[box, np.arange(n)], rows[box + n, np.arange(n)] = 1.0, -1.0
         return rows

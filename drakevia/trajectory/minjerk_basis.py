@@ -193,10 +193,14 @@ class MinJerkBasis:
         """
         d = check_derivative(derivative, range(6))
         arr = self._check_times(t)
-        j = np.searchsorted(np.asarray(self.via_times), arr, side="right")  # segment_index, times checked
+        j = self._segment(arr)
         x = (arr - self.breaks[j]) / self._spans[j]
         return self._rows(j, x, d)
 
     def segment_index(self, t: ArrayLike) -> np.ndarray:
         """Index j of the segment ``[t_j, t_{j+1})`` holding each time (tf in the last), (K,)."""
-        return np.searchsorted(np.asarray(self.via_times), self._check_times(t), side="right")
+        return self._segment(self._check_times(t))
+
+    def _segment(self, checked: np.ndarray) -> np.ndarray:
+        """``segment_index`` of times already checked (``_check_times``)."""
+        return np.searchsorted(np.asarray(self.via_times), checked, side="right")
