@@ -110,3 +110,39 @@ def test_the_elastic_qp_from_a_hint_has_the_cold_answer(seed):
     np.testing.assert_allclose(warm[0].d, cold[0].d, atol=1e-8)
     np.testing.assert_allclose(warm[1], cold[1], atol=1e-8)  # the same slack left on each row
     assert cold[1][len(b) - 2 * len(g) - 2:len(b) - 2 * len(g)].sum() >= 2.0 - 1e-8  # the conflict: 2 left
+
+
+@pytest.mark.parametrize(("status", "violation", "to_snopt"), [
+    ("line search failed", 5e-9, False),  # stalled at rounding level: back to the loop's looser re-solve
+    ("line search failed", 5e-4, True),  # stalled far from feasible: SNOPT takes over
+    ("infeasible (violation minimised)", 5e-9, False),  # a rounding-level conflict: back to the loop
+    ("iteration limit", 5e-9, True),
+])
+def test_which_unfinished_sqp_solves_go_to_snopt(monkeypatch, status, violation, to_snopt):
+    """solve_with_sqp hands an unfinished SQP solve to SNOPT unless it ended within the loop's tolerance
+    (``handback``) by stalling or proving a conflict; the outcome says which."""
+    from types import SimpleNamespace
+
+    from pydrake.solvers import MathematicalProgram
+
+    import drakevia.planning.sqp_solve as sqp_solve
+    from drakevia.planning.outcome import ProgramOutcome
+    from drakevia.planning.spec import SolverSpec
+    from drakevia.solvers.sqp import SqpResult, SqpState
+
+    prog = MathematicalProgram()
+    xv = prog.NewContinuousVariables(2)
+    prog.AddBoundingBoxConstraint(-1.0, 1.0, xv)
+    monkeypatch.setattr(sqp_solve, "solve_sqp", lambda *a, **k: SqpResult(
+        np.zeros(2), False, status, 7, 7, 7, violation, 1e-9))
+    engines: list[str] = []
+
+    def engine(prog, xv, x_init, solver, feasibility):
+        engines.append(solver.name)
+        return ProgramOutcome(np.ones(2), True, "kSolutionFound (info 1)", 0.01, 3, 3, 3)
+
+    program = SimpleNamespace(sqp_state=SqpState(), counts={}, fast_jacobians={}, fast_costs={},
+                              free=np.ones(2, bool), full_x=lambda x: np.asarray(x, float), run_engine=engine)
+    out = sqp_solve.solve_with_sqp(program, prog, xv, np.zeros(2), SolverSpec(name="sqp"), 1e-9, handback=1e-6)
+    assert engines == (["snopt"] if to_snopt else [])
+    assert out.success == to_snopt and ("SNOPT after the SQP" in out.status) == to_snopt
