@@ -110,6 +110,36 @@ def test_sip_loop_grid_margin_keeps_the_true_limit():
     assert 1.0 - sip.grid_margin - 1e-9 <= C @ result.x <= 1.0 + sip.tolerance
 
 
+
+class RoundingProgram(ToyProgram):
+    """Fails at the tightened limits, and at the true ones at the solver's own 1e-9 unless ``far``; its
+    failed point is the grid's optimum (within tolerance of the true limits), or 1.5 times it (``far``)."""
+
+    def __init__(self, far: bool) -> None:
+        super().__init__()
+        self.far, self.calls = far, []
+
+    def solve(self, grid_t, joint_pairs, x_init, solver, margin=0.0, rows=None, joint_grid_t=None,
+              feasibility=1e-9, handback=0.0) -> ProgramOutcome:
+        self.calls.append((margin, feasibility))
+        out = super().solve(grid_t, joint_pairs, x_init, solver, 0.0)
+        ok = margin == 0.0 and (self.far or feasibility > 1e-9)
+        x = out.x if ok or not self.far else 1.5 * out.x
+        return dataclasses.replace(out, x=x, success=ok, status="optimal" if ok else "infeasible")
+
+
+@pytest.mark.parametrize("far", [False, True])
+def test_a_tightened_failure_within_tolerance_goes_to_the_looser_solve(far):
+    """A tightened solve that failed at a point already within sip.tolerance of the true limits is
+    re-solved at the true limits with the looser feasibility at once (at 1e-9 it fails as well); one
+    that failed far from them is re-solved at the true limits first."""
+    sip = SipSpec(coarse_step_s=0.05, verify_step_s=1e-3, tolerance=1e-7, grid_margin=1e-4)
+    prog = RoundingProgram(far)
+    result = SipLoop(prog, ToyConstraints(), sip, SolverSpec(name="ipopt")).run(np.zeros(2))
+    want = [(1e-4, 1e-9), (0.0, 1e-9)] if far else [(1e-4, 1e-9), (0.0, 0.1 * sip.tolerance)]
+    assert prog.calls[:2] == want
+    assert result.outcomes[1].success and result.criterion <= sip.tolerance
+
 def test_refined_maxima_reach_the_true_maxima():
     """Every sampled local maximum of smooth rows (sums of sinusoids, peaks anywhere between samples,
     one near each end) is refined to the true maximum, found independently by Newton's method on

@@ -220,12 +220,17 @@ class SipLoop:
             if relaxed:  # an earlier round's limits conflicted at rounding level: start where it ended
                 margin, feas = 0.0, 0.1 * self.sip.tolerance
             out = self._solve(x, margin, rows, feas, outcomes)
-            if not out.success and margin > 0:
+            close = not out.success and self._grid_worst(out.x) <= self.sip.tolerance
+            if not out.success and margin > 0 and not close:
                 # The tightened limits can conflict where the true ones do not (a
                 # re-plan has few free variables): retry the round untightened.
                 outcomes.append(out)
                 out = self._solve(out.x, 0.0, rows, feas, outcomes)
-            if not out.success and self._grid_worst(out.x) <= self.sip.tolerance:
+                close = not out.success and self._grid_worst(out.x) <= self.sip.tolerance
+            # A tightened solve that failed at a point within sip.tolerance of the true limits goes straight
+            # to the looser re-solve below: the untightened one at 1e-9 failed there as well in every case
+            # measured (re-plan 2-b': 23 ms with the SQP, 18 with SNOPT, for nothing).
+            if close:
                 # Infeasible only at the solver's own 1e-9 (rounding level) but feasible well within
                 # the verified tolerance: re-solve at a tenth of sip.tolerance so that it can converge.
                 outcomes.append(out)
