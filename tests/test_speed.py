@@ -29,6 +29,16 @@ def test_memoised_maps_equal_fresh_maps_and_are_read_only(problem):
         assert again[1] is w  # the same grid is a hit
         with pytest.raises(ValueError):
             w[0, 0] = 1.0
+    # A miss on q makes qdot and qddot too (one pass of the basis): the same arrays as one at a time.
+    t3 = np.linspace(0.0, param.tf, 23)[1:-1]
+    stacked = param.maps_stack(t3, (0, 1, 2, 3))
+    for d, (fixed, w) in enumerate(stacked):
+        raw = param.basis.maps(t3, d)
+        np.testing.assert_array_equal(w, raw[:, 6:])
+        np.testing.assert_array_equal(fixed, raw[:, :6] @ param.boundary.T)
+    first = param.maps(t3, 0)
+    assert all(param.maps(t3, d)[1] is param.maps(t3, d)[1] for d in (1, 2))
+    np.testing.assert_array_equal(first[1], stacked[0][1])
     # Another grid is not confused with the first.
     t2 = t * 0.5
     np.testing.assert_array_equal(param.maps(t2, 1)[1], param.basis.maps(t2, 1)[:, 6:])

@@ -8,6 +8,8 @@ from drakevia.trajectory.parameterisation import Parameterisation
 
 __all__ = ["memoise_maps"]
 
+STACKED = (0, 1, 2)  # the derivatives a grid evaluation asks for together
+
 
 def memoise_maps(param: Parameterisation, size: int = 64) -> None:
     """Remember ``param.maps(t, d)`` for the last ``size`` (grid, derivative) pairs.
@@ -24,6 +26,12 @@ def memoise_maps(param: Parameterisation, size: int = 64) -> None:
     if maps is None or getattr(maps, "_drakevia_memo", False):
         return
     cache: dict[tuple[bytes, bytes, int], tuple[np.ndarray, np.ndarray]] = {}
+    # ``maps_stack`` (ViaPointParameterisation): several derivatives from one pass of the basis; it must
+    # not call ``maps``, which is the memo from here on
+    stacked = getattr(param, "maps_stack", None)
+
+    def stack(arr: np.ndarray, ds: tuple[int, ...]) -> list[tuple[np.ndarray, np.ndarray]]:
+        return stacked(arr, ds) if stacked is not None else [maps(arr, d) for d in ds]
 
     def state() -> bytes:
         return b"".join(v.tobytes() for v in vars(param).values()
@@ -31,15 +39,18 @@ def memoise_maps(param: Parameterisation, size: int = 64) -> None:
 
     def memo(t: np.ndarray, derivative: int) -> tuple[np.ndarray, np.ndarray]:
         arr = np.ascontiguousarray(t, dtype=float)
-        key = (arr.tobytes(), state(), int(derivative))
-        hit = cache.get(key)
+        times, now = arr.tobytes(), state()
+        hit = cache.get((times, now, int(derivative)))
         if hit is None:
-            fixed, w = maps(arr, derivative)
-            fixed, w = np.array(fixed), np.array(w)
-            fixed.flags.writeable = w.flags.writeable = False
-            if len(cache) >= size:
-                cache.pop(next(iter(cache)))
-            hit = cache[key] = (fixed, w)
+            # a grid's q is asked with its qdot and qddot: a miss makes the three at once
+            ds = STACKED if derivative in STACKED else (int(derivative),)
+            for d, (fixed, w) in zip(ds, stack(arr, ds)):
+                fixed, w = np.array(fixed), np.array(w)
+                fixed.flags.writeable = w.flags.writeable = False
+                while len(cache) >= size:
+                    cache.pop(next(iter(cache)))
+                cache[(times, now, d)] = (fixed, w)
+            hit = cache[(times, now, int(derivative))]
         return hit
 
     memo._drakevia_memo = True  # type: ignore[attr-defined]

@@ -146,12 +146,13 @@ class MinJerkBasis:
         k = np.arange(6)[None, :]
         return tuple((falling(k, d), np.maximum(k - d, 0)) for d in range(6))
 
-    def _rows(self, j: np.ndarray, x: np.ndarray, d: int) -> np.ndarray:
-        """(K, 6+2m) maps to the d-th time derivative on segment j[k] at local x[k]."""
+    def _rows(self, j: np.ndarray, x: np.ndarray, d: int, seg: np.ndarray | None = None) -> np.ndarray:
+        """(K, 6+2m) maps to the d-th time derivative on segment j[k] at local x[k] (``seg``: the
+        segments' coefficient maps ``_seg[j]``, when the caller has gathered them already)."""
         fall, power = self._monomials[d]
         h = self._spans[j][:, None]
         basis = fall * x[:, None] ** power / h ** d
-        return np.einsum("Kk,Kkc->Kc", basis, self._seg[j])
+        return np.einsum("Kk,Kkc->Kc", basis, self._seg[j] if seg is None else seg)
 
     def condition_to_coefficients(self) -> np.ndarray:
         """Matrix ``A^-1`` (6+2m, 6+2m): ``coefficients = A^-1 @ b`` (Eq. 3).
@@ -196,6 +197,16 @@ class MinJerkBasis:
         j = self._segment(arr)
         x = (arr - self.breaks[j]) / self._spans[j]
         return self._rows(j, x, d)
+
+    def maps_stack(self, t: ArrayLike, derivatives: tuple[int, ...]) -> list[np.ndarray]:
+        """``[maps(t, d) for d in derivatives]`` (the same arrays), with the times checked, placed in their
+        segments and the segments' maps gathered once: a grid evaluation needs q, qdot and qddot."""
+        ds = [check_derivative(d, range(6)) for d in derivatives]
+        arr = self._check_times(t)
+        j = self._segment(arr)
+        x = (arr - self.breaks[j]) / self._spans[j]
+        seg = self._seg[j]
+        return [self._rows(j, x, d, seg) for d in ds]
 
     def segment_index(self, t: ArrayLike) -> np.ndarray:
         """Index j of the segment ``[t_j, t_{j+1})`` holding each time (tf in the last), (K,)."""

@@ -193,6 +193,11 @@ class ViaPointParameterisation(LinearParameterisation):
         w = self.basis.maps(np.asarray(t, float), derivative)
         return w[:, :6] @ self.boundary.T, w[:, 6:]
 
+    def maps_stack(self, t: np.ndarray, derivatives: tuple[int, ...]) -> list[tuple[np.ndarray, np.ndarray]]:
+        """``[maps(t, d) for d in derivatives]`` from one pass of the basis (``MinJerkBasis.maps_stack``)."""
+        return [(w[:, :6] @ self.boundary.T, w[:, 6:])
+                for w in self.basis.maps_stack(np.asarray(t, float), derivatives)]
+
     def values(self, x: np.ndarray, t: np.ndarray, derivative: int = 0) -> np.ndarray:
         """q^(d) of every joint on times ``t``: (K, n).
 
