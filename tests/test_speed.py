@@ -88,6 +88,34 @@ def test_sip_reports_the_full_verification_grid(problem):
     assert max(fine.report.values()) <= spec.sip.tolerance
 
 
+def test_verification_takes_a_scan_of_the_same_x_and_evaluates_only_the_rest(problem):
+    """The full grid's check given the scan of the same X: the same evaluation, bit for bit, the same
+    report and maxima; only the times the scan did not have are evaluated."""
+    cons, spec = problem.cons, problem.spec
+    loop = SipLoop(None, cons, spec.sip, spec.solver)  # type: ignore[arg-type]  # its grids only
+    x = initial_guess(problem)
+    scan = cons.verify(x, loop.scan_t)
+    plain = cons.verify(x, loop.verify_t)
+    sizes: list[int] = []
+    evaluate = cons.evaluate
+
+    def counted(x, t, gradient=True, free=None):
+        sizes.append(len(t))
+        return evaluate(x, t, gradient, free)
+
+    cons.evaluate = counted
+    try:
+        reused = cons.verify(x, loop.verify_t, known=scan.evaluation)
+    finally:
+        del cons.evaluate
+    assert sizes[0] == len(loop.verify_t) - len(loop.scan_t)  # the scan's times are all on the grid
+    for name in ("t_s", "values", "q_rad", "qd_rad_s", "qdd_rad_s2", "wrench", "points_m"):
+        np.testing.assert_array_equal(getattr(reused.evaluation, name), getattr(plain.evaluation, name))
+    assert reused.report == plain.report
+    np.testing.assert_array_equal(reused.peak_t_s, plain.peak_t_s)
+    np.testing.assert_array_equal(reused.peak_slack, plain.peak_slack)
+
+
 def test_kto_maps_match_drakes_bspline(problem):
     from pydrake.planning import KinematicTrajectoryOptimization
     from pydrake.trajectories import BsplineTrajectory

@@ -30,6 +30,7 @@ from drakevia.model.drake_dynamics import GridEvaluation
 from drakevia.model.humanoid import GRAVITY_M_S2, HumanoidModel, zmp_from_wrench
 from drakevia.planning.ball_rows import BallClearance
 from drakevia.planning.clearance import relief, relief_ramps
+from drakevia.planning.grid_reuse import evaluate_reusing
 from drakevia.planning.maps_memo import memoise_maps
 from drakevia.planning.refine import refine_maxima
 from drakevia.planning.spec import LimitsSpec
@@ -290,7 +291,7 @@ class GridConstraints:
         """(K, r) signed distance outside [lb, ub] in each row's unit: > 0 violated, < 0 inside."""
         return np.maximum(self.lb - values, values - self.ub)
 
-    def verify(self, x: np.ndarray, t: np.ndarray) -> Verification:
+    def verify(self, x: np.ndarray, t: np.ndarray, known: GridValues | None = None) -> Verification:
         """Check every family between grid points, not just on them.
 
         Evaluates the rows on the grid ``t``, takes every local maximum of a
@@ -298,9 +299,10 @@ class GridConstraints:
         maximiser (``planning.refine``: two nested stencils, then a parabolic
         step; three evaluations in all). Joint limits use the
         exact extrema of the polynomials. Returns the largest violation per
-        family over the grid and the refined maxima.
+        family over the grid and the refined maxima. ``known``: an evaluation of
+        the same X on some of these times (a coarser scan's), which is not repeated.
         """
-        evaluation = self.evaluate(x, t, gradient=False)
+        evaluation = evaluate_reusing(self.evaluate, x, np.asarray(t, float), known)
         values = evaluation.values
 
         def slack_of(times: np.ndarray) -> np.ndarray:

@@ -108,6 +108,7 @@ class SipLoop:
         # verification's it converges (3 rounds, 1e-8), and its own solves dwarf the check.
         self.scan_between_rounds = solver.active_set
         self.thinning = False  # Ipopt: thin the foot-height rows (set by the first failed solve)
+        self._scan: tuple[np.ndarray, Any] | None = None  # (x, evaluation) of the last scan
 
     def _rows(self, x: np.ndarray) -> np.ndarray:
         """After the first round only rows within 25% of their scale of a limit stay in the
@@ -168,7 +169,13 @@ class SipLoop:
     def violations(self, x: np.ndarray, scan: bool = False):
         """Continuous-time check (grid + refined maxima) and the candidate times to add; on
         the coarser scan grid when ``scan`` (a search for points, not a verification)."""
-        ver = self.cons.verify(x, self.scan_t if scan else self.verify_t)
+        known = None  # the last scan of this x: its samples are part of the verification grid
+        if not scan and self._scan is not None and np.array_equal(self._scan[0], x):
+            known = self._scan[1]
+        grid = self.scan_t if scan else self.verify_t
+        ver = self.cons.verify(x, grid) if known is None else self.cons.verify(x, grid, known=known)
+        if scan and ver.evaluation is not None:
+            self._scan = (np.array(x, float), ver.evaluation)
         ext = ver.joint_extrema
         lo, hi = self.cons.model.position_limits_rad.T
         # Joint limits are cheap linear rows: around every nearly active exact
