@@ -18,6 +18,7 @@ from drakevia.model.batch_dynamics import BatchDynamics
 from drakevia.model.frame_kinematics import frame_motion, frame_on_tree
 
 
+@pytest.mark.usefixtures("passes")  # the compiled frame_motion and the numpy one
 @pytest.mark.parametrize("seed", range(3))
 def test_the_toe_motion_matches_drake_and_finite_differences(model, seed):
     rng = np.random.default_rng(seed)
@@ -46,6 +47,24 @@ def test_the_toe_motion_matches_drake_and_finite_differences(model, seed):
     np.testing.assert_allclose(m.d_angular_v, diff(lambda a, b: velocity(a, b)[0], True), atol=1e-8)
     np.testing.assert_allclose(m.d_velocity_q, diff(lambda a, b: velocity(a, b)[1], False), atol=1e-8)
     np.testing.assert_allclose(m.d_velocity_v, diff(lambda a, b: velocity(a, b)[1], True), atol=1e-8)
+
+
+def test_the_compiled_frame_motion_is_the_numpy_one_on_every_body(model):
+    """Every tree body (chains of every length, the root's included) with a random frame on it, at random
+    (q, qd): the compiled motion and derivatives equal the numpy reference to rounding."""
+    from drakevia.model.frame_kinematics import numpy_frame_motion
+    from drakevia.model.rnea_compiled import available
+
+    assert available()
+    tree, rng = BatchDynamics.of(model).tree, np.random.default_rng(5)
+    for node in [-1, *range(tree.n)]:
+        r_local = np.linalg.qr(rng.normal(size=(3, 3)))[0]
+        p_local, q, v = rng.normal(size=3) * 0.1, rng.uniform(-2, 2, tree.n), rng.uniform(-5, 5, tree.n)
+        fast, ref = frame_motion(tree, node, r_local, p_local, q, v), numpy_frame_motion(tree, node, r_local,
+                                                                                           p_local, q, v)
+        for name in ref.__dataclass_fields__:
+            np.testing.assert_allclose(getattr(fast, name), getattr(ref, name), rtol=0, atol=1e-12,
+                                       err_msg=f"body {node}: {name}")
 
 
 def _program(model, name: str, replan: bool):

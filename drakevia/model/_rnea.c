@@ -315,6 +315,8 @@ static PyObject *world_points(PyObject *self, PyObject *args) {
     return result;
 }
 
+PyObject *drakevia_frame_motion(PyObject *self, PyObject *args);  /* _frame.c */
+
 static PyMethodDef methods[] = {
     {"newton_euler", newton_euler, METH_VARARGS,
      "newton_euler(n, K, S, parent, order, pos, size, inertia, root_inertia, a_root, damping, reflected, "
@@ -323,6 +325,9 @@ static PyMethodDef methods[] = {
     {"world_points", world_points, METH_VARARGS,
      "world_points(n, K, P, parent, order, rbasis, offset, nodes, local, trig, world, jac): world positions "
      "(K, P, 3) and, when jac is not empty, their q-derivatives (K, 3P, n)."},
+    {"frame_motion", drakevia_frame_motion, METH_VARARGS,
+     "frame_motion(n, m, chain, rbasis, offset, q, qd, r_local, p_local, pose, d_pos, d_rot, d_wq, d_wv, d_vq): "
+     "a frame's pose, velocity and their derivatives (see _frame.c)."},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_rnea",

@@ -22,10 +22,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from drakevia.model.passes import numpy_only
+from drakevia.model.rnea_compiled import frame_motion as compiled_frame_motion
+
 if TYPE_CHECKING:
     from drakevia.model.dynamics_tree import DynamicsTree
 
-__all__ = ["FrameMotion", "frame_motion", "frame_on_tree"]
+__all__ = ["FrameMotion", "frame_motion", "frame_on_tree", "numpy_frame_motion"]
 
 
 @dataclass(frozen=True)
@@ -67,7 +70,20 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def frame_motion(tree: DynamicsTree, node: int, r_local: np.ndarray, p_local: np.ndarray,
                  q: np.ndarray, qd: np.ndarray) -> FrameMotion:
-    """The motion of the frame at (``r_local``, ``p_local``) on tree body ``node`` (module docstring)."""
+    """The motion of the frame at (``r_local``, ``p_local``) on tree body ``node`` (module docstring):
+    compiled (``rnea_compiled.frame_motion``, ~20x faster) unless the extension is absent or
+    ``passes.numpy_passes()`` is in force; the numpy function below is the reference."""
+    fast = None if numpy_only() else compiled_frame_motion(tree, node, r_local, p_local, q, qd)
+    if fast is None:
+        return numpy_frame_motion(tree, node, r_local, p_local, q, qd)
+    pose, d_pos, d_rot, d_wq, d_wv, d_vq = fast
+    return FrameMotion(pose[:3], pose[3:12].reshape(3, 3), pose[12:15], pose[15:], d_pos, d_rot, d_wq, d_wv,
+                       d_vq, d_pos.copy())
+
+
+def numpy_frame_motion(tree: DynamicsTree, node: int, r_local: np.ndarray, p_local: np.ndarray,
+                       q: np.ndarray, qd: np.ndarray) -> FrameMotion:
+    """``frame_motion`` in numpy (the fallback, and the reference of the compiled one)."""
     n, chain = tree.n, np.asarray(tree.path(node), dtype=int)  # the joints from the root, root first
     m = len(chain)
     cs = np.stack([np.cos(q[chain]), np.sin(q[chain]), np.ones(m)], axis=1)  # (m, 3)

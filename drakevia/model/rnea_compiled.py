@@ -10,6 +10,7 @@ contract and output layout and returns None when the extension is absent, so tha
 
 from __future__ import annotations
 
+import weakref
 from types import ModuleType
 from typing import Any
 
@@ -17,7 +18,7 @@ import numpy as np
 
 from drakevia.model.extensions import extension
 
-__all__ = ["available", "newton_euler", "world_points"]
+__all__ = ["available", "frame_motion", "newton_euler", "world_points"]
 
 
 def _kernel() -> ModuleType | None:
@@ -83,3 +84,30 @@ def world_points(tree: Any, trig: np.ndarray, nodes: np.ndarray, local: np.ndarr
                         np.ascontiguousarray(nodes, dtype=np.int64), np.ascontiguousarray(local, dtype=float),
                         np.ascontiguousarray(trig, dtype=float), world, jac)
     return world, jac if jacobian else None
+
+
+_FRAME_INPUTS: weakref.WeakKeyDictionary[Any, dict[Any, np.ndarray]] = weakref.WeakKeyDictionary()
+
+
+def frame_motion(tree: Any, node: int, r_local: np.ndarray, p_local: np.ndarray, q: np.ndarray,
+                 qd: np.ndarray) -> tuple[np.ndarray, ...] | None:
+    """``frame_kinematics.frame_motion``'s numbers for the frame at (r_local, p_local) on tree body ``node``
+    of a DynamicsTree: (pose (18,) = [p, R row-major, w, v], d_position (3, n), d_rotation (3, 3, n),
+    d_angular_q, d_angular_v, d_velocity_q (3, n)); None when the extension is absent."""
+    kernel = _kernel()
+    if kernel is None:
+        return None
+    inputs = _FRAME_INPUTS.get(tree)
+    if inputs is None:
+        inputs = _FRAME_INPUTS[tree] = {"rbasis": np.ascontiguousarray(tree.rotation_basis, dtype=float),
+                                        "offset": np.ascontiguousarray(tree.offset_m, dtype=float)}
+    chain = inputs.get(node)
+    if chain is None:
+        chain = inputs[node] = np.asarray(tree.path(node), dtype=np.int64)
+    n = tree.n
+    pose, d_pos, d_rot = np.empty(18), np.empty((3, n)), np.empty((3, 3, n))
+    d_wq, d_wv, d_vq = np.empty((3, n)), np.empty((3, n)), np.empty((3, n))
+    kernel.frame_motion(n, len(chain), chain, inputs["rbasis"], inputs["offset"],
+                        *(np.ascontiguousarray(a, dtype=float) for a in (q, qd, r_local, p_local)),
+                        pose, d_pos, d_rot, d_wq, d_wv, d_vq)
+    return pose, d_pos, d_rot, d_wq, d_wv, d_vq
