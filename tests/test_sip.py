@@ -129,16 +129,28 @@ class RoundingProgram(ToyProgram):
 
 
 @pytest.mark.parametrize("far", [False, True])
-def test_a_tightened_failure_within_tolerance_goes_to_the_looser_solve(far):
+@pytest.mark.parametrize("straight", [True, False])
+def test_a_tightened_failure_within_tolerance_goes_to_the_looser_solve(far, straight):
     """A tightened solve that failed at a point already within sip.tolerance of the true limits is
     re-solved at the true limits with the looser feasibility at once (at 1e-9 it fails as well); one
-    that failed far from them is re-solved at the true limits first."""
+    that failed far from them is re-solved at the true limits first. Without ``straight_to_loose`` (the
+    on-line loop, whose guard reads that re-solve) the untightened re-solve always comes first."""
     sip = SipSpec(coarse_step_s=0.05, verify_step_s=1e-3, tolerance=1e-7, grid_margin=1e-4)
     prog = RoundingProgram(far)
-    result = SipLoop(prog, ToyConstraints(), sip, SolverSpec(name="ipopt")).run(np.zeros(2))
-    want = [(1e-4, 1e-9), (0.0, 1e-9)] if far else [(1e-4, 1e-9), (0.0, 0.1 * sip.tolerance)]
-    assert prog.calls[:2] == want
-    assert result.outcomes[1].success and result.criterion <= sip.tolerance
+    loop = SipLoop(prog, ToyConstraints(), sip, SolverSpec(name="ipopt"))
+    loop.straight_to_loose = straight
+    result = loop.run(np.zeros(2))
+    loose = (0.0, 0.1 * sip.tolerance)
+    want = [(1e-4, 1e-9), (0.0, 1e-9)] if far else [(1e-4, 1e-9), loose] if straight else [
+        (1e-4, 1e-9), (0.0, 1e-9), loose]
+    assert prog.calls[:len(want)] == want
+    assert result.outcomes[len(want) - 1].success and result.criterion <= sip.tolerance
+
+
+def test_the_on_line_loop_keeps_the_untightened_re_solve():
+    from drakevia.planning.online_loop import _Sip
+
+    assert SipLoop.straight_to_loose and not _Sip.straight_to_loose
 
 def test_refined_maxima_reach_the_true_maxima():
     """Every sampled local maximum of smooth rows (sums of sinusoids, peaks anywhere between samples,

@@ -206,6 +206,10 @@ class _Sip(SipLoop):
     the verification grid (FastLoop) the loop's last check of a round is the scan it just made."""
 
     _last: tuple[tuple, Any] | None = None
+    # The guard stops a loop whose round 1 conflicted at the tightened limits when the next round's
+    # tightened solve starts (stop_when_tight): going straight to the looser re-solve would take every
+    # later round to the true limits, past that rule (measured: 1-a's fallbacks 223 -> 1416 ms).
+    straight_to_loose = False
 
     def violations(self, x: np.ndarray, scan: bool = False):
         grid = self.scan_t if scan else self.verify_t

@@ -78,7 +78,12 @@ class SipLoop:
     """Runs the semi-infinite loop for one program and keeps the accounting.
 
     ``run(x0)`` returns a :class:`SipResult`; ``grid`` holds the grid of the last round.
+    ``straight_to_loose``: a tightened solve that failed within sip.tolerance of the true limits is
+    re-solved at once with the looser feasibility (``run``); False keeps the untightened re-solve at the
+    solver's own tolerance in between (the on-line loop's fail-fast guard reads its outcome).
     """
+
+    straight_to_loose = True
 
     def __init__(self, prog: ViaPointProgram, cons: GridConstraints, sip: SipSpec, solver: SolverSpec,
                  certifier: Callable[[np.ndarray], Any] | None = None) -> None:
@@ -228,7 +233,7 @@ class SipLoop:
                 margin, feas = 0.0, 0.1 * self.sip.tolerance
             out = self._solve(x, margin, rows, feas, outcomes)
             close = not out.success and self._grid_worst(out.x) <= self.sip.tolerance
-            if not out.success and margin > 0 and not close:
+            if not out.success and margin > 0 and not (close and self.straight_to_loose):
                 # The tightened limits can conflict where the true ones do not (a
                 # re-plan has few free variables): retry the round untightened.
                 outcomes.append(out)
