@@ -22,7 +22,7 @@ from drakevia.errors import (
     UnreachableError,
 )
 
-__version__ = "0.5.1"
+__version__ = "0.5.2"
 
 _LAZY = {
     # planning

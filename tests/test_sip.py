@@ -115,9 +115,9 @@ class RoundingProgram(ToyProgram):
     """Fails at the tightened limits, and at the true ones at the solver's own 1e-9 unless ``far``; its
     failed point is the grid's optimum (within tolerance of the true limits), or 1.5 times it (``far``)."""
 
-    def __init__(self, far: bool) -> None:
+    def __init__(self, far: bool, failure: str = "kInfeasibleConstraints") -> None:
         super().__init__()
-        self.far, self.calls = far, []
+        self.far, self.failure, self.calls = far, failure, []
 
     def solve(self, grid_t, joint_pairs, x_init, solver, margin=0.0, rows=None, joint_grid_t=None,
               feasibility=1e-9, handback=0.0) -> ProgramOutcome:
@@ -125,23 +125,27 @@ class RoundingProgram(ToyProgram):
         out = super().solve(grid_t, joint_pairs, x_init, solver, 0.0)
         ok = margin == 0.0 and (self.far or feasibility > 1e-9)
         x = out.x if ok or not self.far else 1.5 * out.x
-        return dataclasses.replace(out, x=x, success=ok, status="optimal" if ok else "infeasible")
+        return dataclasses.replace(out, x=x, success=ok,
+                                   status="kSolutionFound" if ok else self.failure)
 
 
 @pytest.mark.parametrize("far", [False, True])
 @pytest.mark.parametrize("straight", [True, False])
-def test_a_tightened_failure_within_tolerance_goes_to_the_looser_solve(far, straight):
-    """A tightened solve that failed at a point already within sip.tolerance of the true limits is
-    re-solved at the true limits with the looser feasibility at once (at 1e-9 it fails as well); one
-    that failed far from them is re-solved at the true limits first. Without ``straight_to_loose`` (the
-    on-line loop, whose guard reads that re-solve) the untightened re-solve always comes first."""
+@pytest.mark.parametrize("failure", ["kInfeasibleConstraints", "kSolverSpecificError"])
+def test_a_tightened_failure_within_tolerance_goes_to_the_looser_solve(far, straight, failure):
+    """A tightened solve that found its rows infeasible at a point already within sip.tolerance of the
+    true limits is re-solved at the true limits with the looser feasibility at once (at 1e-9 it fails as
+    well); one that failed far from them, or failed otherwise (a line search), is re-solved at the true
+    limits first. Without ``straight_to_loose`` (the on-line loop, whose guard reads that re-solve) the
+    untightened re-solve always comes first."""
     sip = SipSpec(coarse_step_s=0.05, verify_step_s=1e-3, tolerance=1e-7, grid_margin=1e-4)
-    prog = RoundingProgram(far)
+    prog = RoundingProgram(far, failure)
     loop = SipLoop(prog, ToyConstraints(), sip, SolverSpec(name="ipopt"))
     loop.straight_to_loose = straight
     result = loop.run(np.zeros(2))
     loose = (0.0, 0.1 * sip.tolerance)
-    want = [(1e-4, 1e-9), (0.0, 1e-9)] if far else [(1e-4, 1e-9), loose] if straight else [
+    direct = straight and failure == "kInfeasibleConstraints"
+    want = [(1e-4, 1e-9), (0.0, 1e-9)] if far else [(1e-4, 1e-9), loose] if direct else [
         (1e-4, 1e-9), (0.0, 1e-9), loose]
     assert prog.calls[:len(want)] == want
     assert result.outcomes[len(want) - 1].success and result.criterion <= sip.tolerance

@@ -78,9 +78,9 @@ class SipLoop:
     """Runs the semi-infinite loop for one program and keeps the accounting.
 
     ``run(x0)`` returns a :class:`SipResult`; ``grid`` holds the grid of the last round.
-    ``straight_to_loose``: a tightened solve that failed within sip.tolerance of the true limits is
-    re-solved at once with the looser feasibility (``run``); False keeps the untightened re-solve at the
-    solver's own tolerance in between (the on-line loop's fail-fast guard reads its outcome).
+    ``straight_to_loose``: a tightened solve that found its rows infeasible within sip.tolerance of the
+    true limits is re-solved at once with the looser feasibility (``run``); False keeps the untightened
+    re-solve at the solver's own tolerance in between (the on-line loop's fail-fast guard reads its outcome).
     """
 
     straight_to_loose = True
@@ -233,15 +233,18 @@ class SipLoop:
                 margin, feas = 0.0, 0.1 * self.sip.tolerance
             out = self._solve(x, margin, rows, feas, outcomes)
             close = not out.success and self._grid_worst(out.x) <= self.sip.tolerance
-            if not out.success and margin > 0 and not (close and self.straight_to_loose):
+            conflict = close and self.straight_to_loose and out.status.startswith("kInfeasibleConstraints")
+            if not out.success and margin > 0 and not conflict:
                 # The tightened limits can conflict where the true ones do not (a
                 # re-plan has few free variables): retry the round untightened.
                 outcomes.append(out)
                 out = self._solve(out.x, 0.0, rows, feas, outcomes)
                 close = not out.success and self._grid_worst(out.x) <= self.sip.tolerance
-            # A tightened solve that failed at a point within sip.tolerance of the true limits goes straight
-            # to the looser re-solve below: the untightened one at 1e-9 failed there as well in every case
-            # measured (re-plan 2-b': 23 ms with the SQP, 18 with SNOPT, for nothing).
+            # A tightened solve that found its rows infeasible at a point within sip.tolerance of the true
+            # limits goes straight to the looser re-solve below: the untightened one at 1e-9 failed there as
+            # well (re-plan 2-b': 23 ms with the SQP, 18 with SNOPT, for nothing). Not after other failures:
+            # Talos' ground kick's round 5 ended "line search failed" there, and without the untightened
+            # solve every later round ran at the true limits (SNOPT took over one: 0.6 -> 4.6 s).
             if close:
                 # Infeasible only at the solver's own 1e-9 (rounding level) but feasible well within
                 # the verified tolerance: re-solve at a tenth of sip.tolerance so that it can converge.
