@@ -67,6 +67,19 @@ def test_the_compiled_frame_motion_is_the_numpy_one_on_every_body(model):
                                        err_msg=f"body {node}: {name}")
 
 
+def test_a_chain_longer_than_the_kernel_takes_falls_back_to_numpy(model, monkeypatch):
+    from drakevia.model import rnea_compiled
+    from drakevia.model.frame_kinematics import numpy_frame_motion
+
+    tree, rng = BatchDynamics.of(model).tree, np.random.default_rng(2)
+    node = max(range(tree.n), key=lambda j: len(tree.path(j)))
+    q, v, eye = rng.uniform(-1, 1, tree.n), rng.uniform(-2, 2, tree.n), np.eye(3)
+    monkeypatch.setattr(rnea_compiled, "FRAME_MAX_CHAIN", len(tree.path(node)) - 1)
+    assert rnea_compiled.frame_motion(tree, node, eye, np.zeros(3), q, v) is None
+    got, want = frame_motion(tree, node, eye, np.zeros(3), q, v), numpy_frame_motion(tree, node, eye, np.zeros(3), q, v)
+    np.testing.assert_array_equal(got.d_velocity_q, want.d_velocity_q)
+
+
 def _program(model, name: str, replan: bool):
     """The via-point program of ``name`` (a re-plan's when ``replan``) built once, at a point off its
     optimum."""

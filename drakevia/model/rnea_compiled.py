@@ -86,6 +86,7 @@ def world_points(tree: Any, trig: np.ndarray, nodes: np.ndarray, local: np.ndarr
     return world, jac if jacobian else None
 
 
+FRAME_MAX_CHAIN = 64  # joints between the root and a frame that _frame.c takes (its FRAME_MAX_CHAIN)
 _FRAME_INPUTS: weakref.WeakKeyDictionary[Any, dict[Any, np.ndarray]] = weakref.WeakKeyDictionary()
 
 
@@ -104,6 +105,8 @@ def frame_motion(tree: Any, node: int, r_local: np.ndarray, p_local: np.ndarray,
     chain = inputs.get(node)
     if chain is None:
         chain = inputs[node] = np.asarray(tree.path(node), dtype=np.int64)
+    if len(chain) > FRAME_MAX_CHAIN:
+        return None  # the numpy function serves chains longer than the kernel's stack arrays
     n = tree.n
     pose, d_pos, d_rot = np.empty(18), np.empty((3, n)), np.empty((3, 3, n))
     d_wq, d_wv, d_vq = np.empty((3, n)), np.empty((3, n)), np.empty((3, n))
