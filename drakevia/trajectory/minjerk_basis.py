@@ -192,11 +192,7 @@ class MinJerkBasis:
         Returns:
             (K, 6+2m); row k applied to ``b`` gives the derivative at ``t[k]``.
         """
-        d = check_derivative(derivative, range(6))
-        arr = self._check_times(t)
-        j = self._segment(arr)
-        x = (arr - self.breaks[j]) / self._spans[j]
-        return self._rows(j, x, d)
+        return self.maps_stack(t, (derivative,))[0]
 
     def maps_stack(self, t: ArrayLike, derivatives: tuple[int, ...]) -> list[np.ndarray]:
         """``[maps(t, d) for d in derivatives]`` (the same arrays), with the times checked, placed in their

@@ -190,8 +190,7 @@ class ViaPointParameterisation(LinearParameterisation):
 
     def maps(self, t: np.ndarray, derivative: int) -> tuple[np.ndarray, np.ndarray]:
         """``(fixed_d, W_d)``: the boundary conditions' part (K, n) and the via-point weights (K, 2m)."""
-        w = self.basis.maps(np.asarray(t, float), derivative)
-        return w[:, :6] @ self.boundary.T, w[:, 6:]
+        return self.maps_stack(t, (derivative,))[0]
 
     def maps_stack(self, t: np.ndarray, derivatives: tuple[int, ...]) -> list[tuple[np.ndarray, np.ndarray]]:
         """``[maps(t, d) for d in derivatives]`` from one pass of the basis (``MinJerkBasis.maps_stack``)."""
