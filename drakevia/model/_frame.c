@@ -100,15 +100,8 @@ static void frame_derivatives(const Frame *f, double (*axes)[3], double (*u)[3])
     }
 }
 
-static int frame_take(PyObject *obj, Py_buffer *view, Py_ssize_t items, int writable, const char *name) {
-    if (PyObject_GetBuffer(obj, view, (writable ? PyBUF_WRITABLE : 0) | PyBUF_C_CONTIGUOUS) < 0) return -1;
-    if (view->len != items * 8 || view->itemsize != 8) {
-        PyErr_Format(PyExc_ValueError, "%s: %zd bytes, expected %zd", name, view->len, items * 8);
-        PyBuffer_Release(view);
-        return -1;
-    }
-    return 0;
-}
+int drakevia_rnea_take(PyObject *obj, Py_buffer *view, Py_ssize_t items, Py_ssize_t itemsize, int writable,
+                       const char *name);  /* _rnea.c */
 
 /* frame_motion(n, m, chain, rbasis, offset, q, qd, r_local, p_local, pose, d_pos, d_rot, d_wq, d_wv, d_vq) */
 PyObject *drakevia_frame_motion(PyObject *self, PyObject *args) {
@@ -129,7 +122,7 @@ PyObject *drakevia_frame_motion(PyObject *self, PyObject *args) {
     Py_buffer view[13];
     int got = 0;
     for (; got < 13; got++)
-        if (frame_take(obj[got], &view[got], sizes[got], got >= 7, names[got]) < 0) break;
+        if (drakevia_rnea_take(obj[got], &view[got], sizes[got], 8, got >= 7, names[got]) < 0) break;
     PyObject *result = NULL;
     if (got == 13) {
         const int64_t *chain = view[0].buf;

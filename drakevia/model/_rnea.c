@@ -174,8 +174,10 @@ static void run_sample(const Pass *p, long k, double *motion, double *force, lon
         for (int r = 0; r < 6; r++) root[r * w + e] = froot[e * 6 + r];
 }
 
-static int take(PyObject *obj, Py_buffer *view, Py_ssize_t items, Py_ssize_t itemsize, int writable,
-                const char *name) {
+/* A C-contiguous buffer of exactly ``items`` items of ``itemsize`` bytes (writable when asked), or -1 with
+ * a ValueError naming ``name``; _frame.c uses it too. */
+int drakevia_rnea_take(PyObject *obj, Py_buffer *view, Py_ssize_t items, Py_ssize_t itemsize, int writable,
+                       const char *name) {
     if (PyObject_GetBuffer(obj, view, (writable ? PyBUF_WRITABLE : 0) | PyBUF_C_CONTIGUOUS) < 0) return -1;
     if (view->len != items * itemsize || view->itemsize != itemsize) {
         PyErr_Format(PyExc_ValueError, "%s: %zd bytes, expected %zd", name, view->len, items * itemsize);
@@ -206,7 +208,7 @@ static PyObject *newton_euler(PyObject *self, PyObject *args) {
     Py_buffer view[18];
     int got = 0;
     for (; got < 18; got++)  /* int64 and float64 alike: 8 bytes an item */
-        if (take(obj[got], &view[got], sizes[got], 8, got >= 16, names[got]) < 0) break;
+        if (drakevia_rnea_take(obj[got], &view[got], sizes[got], 8, got >= 16, names[got]) < 0) break;
     PyObject *result = NULL;
     if (got == 18) {
         Pass p = {n, kk, s, w, view[0].buf, view[1].buf, view[2].buf, view[3].buf, view[4].buf, view[5].buf,
@@ -256,7 +258,7 @@ static PyObject *world_points(PyObject *self, PyObject *args) {
     int got = 0;
     for (; got < 9; got++) {
         if (got == 8 && PyObject_Length(obj[8]) == 0) break;  /* no Jacobian asked */
-        if (take(obj[got], &view[got], sizes[got], 8, got >= 7, names[got]) < 0) break;
+        if (drakevia_rnea_take(obj[got], &view[got], sizes[got], 8, got >= 7, names[got]) < 0) break;
     }
     const int with_jac = got == 9, ok = with_jac || (got == 8 && !PyErr_Occurred());
     PyObject *result = NULL;
