@@ -22,7 +22,14 @@ import numpy as np
 from drakevia.planning.program import ProgramOutcome, ViaPointProgram
 from drakevia.planning.velocity_limits import enforced_limits
 
-__all__ = ["JerkScaledProgram", "scaled_program"]
+__all__ = ["JERK_STEP_LIMIT", "JerkScaledProgram", "scaled_program"]
+
+#: The SQP's step box in Y (x max(1, |Y|) per variable; X's box is 2). Y starts at 0 (the warm start),
+#: and the least-jerk optimum lies ~130 units away (1-a, t0 0.3 s, ball +1 cm: the cost falls by 8300):
+#: X's box of 2 let the first solve's steps grow 2, 4, 12, 22, 28 (14 iterations; 9 at 50, the first
+#: step unclipped). Re-plans from a state of 1-a and 2-a (54, bench_speed --online): the same 36 verify,
+#: the verified medians ~100 / 160 -> ~95 / 125 ms.
+JERK_STEP_LIMIT = 50.0
 
 
 class _InY:
@@ -67,6 +74,7 @@ class JerkScaledProgram(ViaPointProgram):
         self.to_x = np.linalg.solve(chol.T, np.eye(len(chol)))  # X_free = centre + L^-T Y
         self.to_y = chol.T
         self.margin_ramp_s = margin_ramp_s
+        self.step_limit = JERK_STEP_LIMIT if scaled else self.step_limit
 
     def margin_factor(self, t: np.ndarray) -> np.ndarray:
         """(K,) the share of the grid margin that applies at times t of the piece: it rises linearly from 0

@@ -91,6 +91,7 @@ class ViaPointProgram:
         self.fast_costs: dict[int, Any] = {}  # generic-cost index -> float (value, gradient)
         self._floats: ImpactRows | None = None
         self.sqp_state: Any = None  # drakevia's SQP: its quasi-Newton model, carried from solve to solve
+        self.step_limit = 2.0  # the SQP's step box, x max(1, |x|) per variable (solver.options may set it)
 
     # ---------------------------------------------------------------- helpers
     def full_x(self, x_free: np.ndarray) -> np.ndarray:

@@ -49,6 +49,7 @@ class ViaPointProgram(Protocol):
     counts: dict[str, int]
     fast_jacobians: dict[int, Any]
     fast_costs: dict[int, Any]
+    step_limit: float
 
     def full_x(self, x_free: np.ndarray) -> np.ndarray: ...
 
@@ -85,7 +86,8 @@ def solve_with_sqp(program: ViaPointProgram, prog: Any, xv: Any, x_init: np.ndar
     start = time.perf_counter()
     res = solve_sqp(view, np.asarray(x_init, float)[program.free], program.sqp_state, feasibility=feasibility,
                     optimality=float(options.get("optimality_tolerance", 1e-7)),
-                    max_iterations=solver.max_iterations, step_limit=float(options.get("step_limit", 2.0)))
+                    max_iterations=solver.max_iterations,
+                    step_limit=float(options.get("step_limit", program.step_limit)))
     elapsed = time.perf_counter() - start
     grads = res.gradient_evaluations
     if res.success:
