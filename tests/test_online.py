@@ -7,6 +7,7 @@ re-planning) follow. No timed asserts: bench/bench_online.py prints the times.
 
 from __future__ import annotations
 
+import dataclasses
 import subprocess
 import sys
 
@@ -124,7 +125,7 @@ def test_unreachable_ball_names_the_blocking_constraint(original, model):
 def test_a_ball_moved_beyond_the_margin_stops_after_one_round(original, model):
     """The ball 1 cm to the left at t0 = 0.3 s: the first solve's tightened limits conflict and its
     re-solve at the true limits breaks a limit between the grid points; the loop stops there (no second
-    round; the next solver stops after its own first solve), names that limit, and keeps the original.
+    round, and no other solver: the SQP found them inconsistent), names that limit, and keeps the original.
     Without the rule the full loop (six rounds) finds no re-plan either."""
     result = replan_from_state(original, T0, (0.0, 0.01), model=model)
     assert not result.success and not isinstance(result, JoinedKickPlan)
@@ -134,11 +135,29 @@ def test_a_ball_moved_beyond_the_margin_stops_after_one_round(original, model):
                 if "exceeded by" in line]
     assert exceeded and max(exceeded) > tol
     assert result.x().tolist() == original.x().tolist()
-    assert result.replan["solvers"] == ["sqp", "snopt"]  # each solver in turn, both stopped so
-    # the second (SNOPT) stopped at its first solve: the true limits' re-solve was the SQP loop's
-    assert "so did the earlier solver's" in result.status
+    # the SQP found the tightened limits inconsistent: a proven conflict, SNOPT is not tried
+    assert result.replan["solvers"] == ["sqp"]
     full = replan_from_state(original, T0, (0.0, 0.01), model=model, options=OnlineOptions(stop_when_tight=False))
     assert not full.success and "leaves less than" not in full.status
+
+
+@pytest.mark.parametrize("stop", ["infeasible", "failed", None])
+def test_which_solvers_a_failed_re_plan_tries(original, model, monkeypatch, stop):
+    """A loop stopped because its solver found round 1's tightened limits inconsistent ends the re-plan;
+    one stopped by another failure of that solve (or not stopped so) hands on to the next solver, which
+    is told whether the earlier loop stopped so (it then stops at its own first solve's conflict)."""
+    import drakevia.planning.online as online
+
+    calls = []
+
+    def attempt(plan, t0, new_spec, state, model, options, info, solver, wall, after_tight):
+        calls.append((solver, after_tight))
+        return dataclasses.replace(plan, success=False), stop
+
+    monkeypatch.setattr(online, "_attempt", attempt)
+    replan_from_state(original, T0, (0.0, 0.01), model=model)
+    want = [("sqp", False)] if stop == "infeasible" else [("sqp", False), ("snopt", stop is not None)]
+    assert calls == want
 
 
 def test_the_first_solver_that_verifies_serves(joined):

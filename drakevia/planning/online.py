@@ -88,12 +88,15 @@ class OnlineOptions:
             (bench_online, 54 re-plans of 1-a and 2-a): 18 of the 19 fallbacks started so, and none of
             the 35 verified re-plans; those fallbacks took 0.7-2.3 s (4-6 rounds) before.
         solvers: tried in turn until one verifies (each from the same warm start; the wall time counts
-            them all): the SQP is the fast one (bench_online, 54 re-plans: median ~0.25 s against
-            SNOPT's ~0.6 s, fallbacks 0.14-0.6 s), SNOPT the robust one (it verifies 3 that the SQP
-            does not: each time the SQP's first solve found the tightened limits inconsistent and
-            SNOPT's did not). After a loop stopped so (``stop_when_tight``), the next solver's loop stops
-            as soon as its own first solve finds them inconsistent too: the re-solve at the true limits
-            that would follow is the one already made (fallbacks: one SNOPT solve, not three).
+            them all): the SQP is the fast one, SNOPT the robust one. Of 162 re-plans of 1-a ... 2-c (t0
+            0.1, 0.3, 0.5 s; the ball moved 0 or +-1 cm) SNOPT verified 8 that the SQP's loop did not: 6
+            whose first SQP solve converged (the loop did not verify later), 2 whose first solve ended in
+            a line search or at its iteration limit. When a loop stopped because round 1's tightened
+            limits conflicted (``stop_when_tight``) and its solver found them inconsistent (its
+            infeasibility verdict), no other solver is tried: SNOPT's loop found them so as well in each
+            of the 51 such re-plans (60-260 ms a fallback for nothing). After a loop stopped so for
+            another reason, the next solver's loop stops as soon as its own first solve finds them
+            inconsistent: the re-solve at the true limits that would follow is the one already made.
             The plan's own solver options serve the solver of its name.
     """
 
@@ -259,10 +262,9 @@ def replan_from_state(plan: KickPlan, t0: float, ball: BallSpec | tuple[float, f
     result, tight = None, False
     for solver in options.solvers:  # the first that verifies; a fallback otherwise (the last one's)
         info["solvers"] = [*info.get("solvers", []), solver]
-        result, stopped_tight = _attempt(plan, t0, new_spec, state, model, options, dict(info), solver, wall,
-                                         tight)
-        tight |= stopped_tight
-        if result.success:
+        result, stopped = _attempt(plan, t0, new_spec, state, model, options, dict(info), solver, wall, tight)
+        tight |= stopped is not None
+        if result.success or stopped == "infeasible":  # a proven conflict: no other solver (OnlineOptions)
             break
     assert result is not None  # OnlineOptions.solvers is never empty
     return result
@@ -270,10 +272,11 @@ def replan_from_state(plan: KickPlan, t0: float, ball: BallSpec | tuple[float, f
 
 def _attempt(plan: KickPlan, t0: float, new_spec: KickSpec, state: Any, model: HumanoidModel,
              options: OnlineOptions, info: dict[str, Any], solver: str, wall: float,
-             after_tight: bool) -> tuple[KickPlan, bool]:
+             after_tight: bool) -> tuple[KickPlan, str | None]:
     """One re-plan from the state at t0 with ``solver`` on the common pipeline (replan_from_state), and
-    whether its loop stopped because round 1's tightened limits conflicted (``after_tight``: an earlier
-    solver's did: this one then stops as soon as its first solve finds them so, FastLoop)."""
+    why its loop stopped because round 1's tightened limits conflicted (None: it did not; "infeasible" or
+    "failed": its first solve's end, ``_Guard.stopped_tight``). ``after_tight``: an earlier solver's loop
+    stopped so; this one then stops as soon as its first solve finds them so (FastLoop)."""
     from drakevia.planning.online_scaled import scaled_program
     from drakevia.planning.pipeline import Pipeline, run_pipeline
     from drakevia.planning.program import ViaPointProgram
@@ -311,4 +314,4 @@ def _attempt(plan: KickPlan, t0: float, new_spec: KickSpec, state: Any, model: H
 
     result = run_pipeline(Pipeline(new_spec, guess, program, finish, model=model, loop=loop,
                                    raise_on_failure=False, prepare=prepare))
-    return result, bool(loops) and loops[-1].guard.stopped_tight
+    return result, loops[-1].guard.stopped_tight if loops else None

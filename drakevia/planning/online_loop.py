@@ -155,14 +155,17 @@ class _Guard:
         self.go_on_at_limit = go_on_at_limit  # an iteration-limit end hands its point to the next round
         self.budget = budget  # SNOPT major iterations of the whole loop: a failed solve past it stops it
         self.tight_stop, self.tight_quit = tight_stop, tight_quit
-        self.stopped_tight = False  # the loop was stopped because round 1's tightened limits conflicted
+        # why round 1's tightened limits stopped the loop: None (they did not), "infeasible" (its solver
+        # found them inconsistent), "failed" (it ended otherwise: line search, iteration limit)
+        self.stopped_tight: str | None = None
         self.outcomes: list[Any] = []
         self.level = 0  # how many times the tightened limits conflicted
         self.tight_at_start = False  # the first solve's tightened limits conflicted
         self.checked = False  # the loop has checked a round's point between the grid points (_Sip)
 
     def _stop_tight(self, margin: float, then: str) -> None:
-        self.stopped_tight = True
+        proof = self.outcomes[0].status.startswith("kInfeasibleConstraints")
+        self.stopped_tight = "infeasible" if proof else "failed"
         raise _Stop(self.outcomes[-1], f"the moved ball leaves less than the grid margin ({margin:g}) of "
                     f"room: round 1's tightened limits conflicted and {then}")
 
