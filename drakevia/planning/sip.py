@@ -84,6 +84,7 @@ class SipLoop:
     """
 
     straight_to_loose = True
+    round_feasibility = 1e-9  # each round's solver tolerance, well inside the verified sip.tolerance
 
     def __init__(self, prog: ViaPointProgram, cons: GridConstraints, sip: SipSpec, solver: SolverSpec,
                  certifier: Callable[[np.ndarray], Any] | None = None) -> None:
@@ -228,7 +229,7 @@ class SipLoop:
             # Active-set pruning suits SNOPT, whose iterates stay near the warm start; an
             # interior-point solver (Ipopt) roams and needs every row.
             rows = self._rows(x) if rounds and self.solver.active_set else None
-            feas = 1e-9  # the solver's own tolerance, well inside the verified sip.tolerance
+            feas = self.round_feasibility
             if relaxed:  # an earlier round's limits conflicted at rounding level: start where it ended
                 margin, feas = 0.0, 0.1 * self.sip.tolerance
             out = self._solve(x, margin, rows, feas, outcomes)
