@@ -156,6 +156,21 @@ def test_the_on_line_loop_keeps_the_untightened_re_solve():
 
     assert SipLoop.straight_to_loose and not _Sip.straight_to_loose
 
+
+def test_each_round_solves_at_the_loops_round_feasibility():
+    """Every solve of a round asks the loop's ``round_feasibility`` (the on-line loop sets a tenth of
+    sip.tolerance) until a conflict at rounding level sends it to the looser 0.1 sip.tolerance."""
+    sip = SipSpec(coarse_step_s=0.05, verify_step_s=1e-3, tolerance=1e-7, grid_margin=1e-4)
+    prog = ToyProgram()
+    asked = []
+    solve = prog.solve
+    prog.solve = lambda *a, feasibility=1e-9, **k: asked.append(feasibility) or solve(*a, **k)
+    loop = SipLoop(prog, ToyConstraints(), sip, SolverSpec(name="ipopt"))
+    assert loop.round_feasibility == 1e-9  # a plan's rounds
+    loop.round_feasibility = 3e-9
+    assert loop.run(np.zeros(2)).criterion <= sip.tolerance
+    assert asked and set(asked) == {3e-9}
+
 def test_refined_maxima_reach_the_true_maxima():
     """Every sampled local maximum of smooth rows (sums of sinusoids, peaks anywhere between samples,
     one near each end) is refined to the true maximum, found independently by Newton's method on
