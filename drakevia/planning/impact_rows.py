@@ -28,10 +28,20 @@ if TYPE_CHECKING:
     from drakevia.model.humanoid import HumanoidModel
     from drakevia.planning.task import KickTask
 
-__all__ = ["ImpactRows", "as_autodiff", "linear_map"]
+__all__ = ["ImpactRows", "as_autodiff", "linear_map", "pose_error"]
 
 Rows = tuple[np.ndarray, np.ndarray]  # values (m,), Jacobian (m, n_free)
 State = tuple[np.ndarray, np.ndarray]  # (q, qdot)
+
+
+def pose_error(m: FrameMotion, task: KickTask) -> tuple[np.ndarray, np.ndarray]:
+    """The toe's position error (3, m) and posture error (3, ``task.rotation_error``) in the motion ``m``,
+    and their derivative (6, n) in the joint angles."""
+    d_rot = np.einsum("ab,bcj->acj", task.toe_rotation.T, m.d_rotation)  # d(R_d' R)/dq
+    skew = 0.5 * np.stack([d_rot[2, 1] - d_rot[1, 2], d_rot[0, 2] - d_rot[2, 0], d_rot[1, 0] - d_rot[0, 1]])
+    values = np.concatenate([m.position_m - task.toe_position_m,
+                             rotation_error(m.rotation, task.toe_rotation)])
+    return values, np.vstack([m.d_position, skew])
 
 
 class ImpactRows:
@@ -66,13 +76,8 @@ class ImpactRows:
 
     def pose(self, x: np.ndarray) -> Rows:
         """Position error (3, m) and posture error (3, ``task.rotation_error``)."""
-        m, task = self._motion(x), self.task
-        d_rot = np.einsum("ab,bcj->acj", task.toe_rotation.T, m.d_rotation)  # d(R_d' R)/dq
-        skew = 0.5 * np.stack([d_rot[2, 1] - d_rot[1, 2], d_rot[0, 2] - d_rot[2, 0],
-                               d_rot[1, 0] - d_rot[0, 1]])
-        values = np.concatenate([m.position_m - task.toe_position_m,
-                                 rotation_error(m.rotation, task.toe_rotation)])
-        return values, np.vstack([m.d_position, skew]) @ self.dq
+        values, d_q = pose_error(self._motion(x), self.task)
+        return values, d_q @ self.dq
 
     def residual(self, x: np.ndarray) -> Rows:
         """``KickTask.residual``: the pose, then the held velocity components (heading axes)."""

@@ -31,13 +31,16 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from drakevia.errors import InputError
+from drakevia.model.batch_dynamics import BatchDynamics
+from drakevia.model.frame_kinematics import frame_motion, frame_on_tree
 from drakevia.planning.ball_rows import ball_clearance
 from drakevia.planning.constraints import GridConstraints
 from drakevia.planning.diagnosis import solver_info
+from drakevia.planning.impact_rows import pose_error
 from drakevia.planning.problem import Problem
 from drakevia.planning.results import EQUALITY_TOLERANCE, KickPlan
 from drakevia.planning.sip import SipLoop, SipResult
-from drakevia.planning.task import KickTask, rotation_error
+from drakevia.planning.task import KickTask
 from drakevia.trajectory.minjerk_basis import MinJerkBasis
 from drakevia.trajectory.parameterisation import ViaPointParameterisation
 
@@ -106,26 +109,22 @@ def remainder_problem(plan: KickPlan, t0: float, new_spec: KickSpec, state: Any,
 
 def warm_start(problem: Problem, x: np.ndarray, target_v: np.ndarray, newton_steps: int = 3) -> np.ndarray:
     """Damped least-norm Newton steps of the impact angles onto the moved contact point (posture kept),
-    then one of the impact velocities onto the asked toe velocity."""
+    then one of the impact velocities onto the asked toe velocity (the toe's exact derivatives:
+    ``model.frame_kinematics``)."""
     model, task, param = problem.model, problem.task, problem.param
     assert isinstance(param, ViaPointParameterisation)
     x = x.copy()
     sa, sv = param.angle_slice(param.impact_index), param.velocity_slice(param.impact_index)
-
-    def pose_residual(qk: np.ndarray) -> np.ndarray:
-        p, rot = model.frame_pose(task.toe_frame, qk)
-        return np.r_[p - task.toe_position_m, rotation_error(rot, task.toe_rotation)]
-
+    tree = BatchDynamics.of(model).tree
+    toe = frame_on_tree(tree, task.toe_frame)
     for _ in range(newton_steps):
-        q = x[sa]
-        r0, h = pose_residual(q), 1e-6
+        r0, jac = pose_error(frame_motion(tree, *toe, x[sa], x[sv]), task)
         if np.abs(r0).max() < 1e-10:
             break
-        jac = np.stack([(pose_residual(q + h * e) - r0) / h for e in np.eye(len(q))], axis=1)
-        x[sa] = q - jac.T @ np.linalg.solve(jac @ jac.T + 1e-8 * np.eye(6), r0)
-    jv = model.translational_jacobian(task.toe_frame, x[sa])
-    _, v_now = model.frame_velocity(task.toe_frame, x[sa], x[sv])
-    x[sv] = x[sv] + jv.T @ np.linalg.solve(jv @ jv.T + 1e-8 * np.eye(3), target_v - v_now)
+        x[sa] = x[sa] - jac.T @ np.linalg.solve(jac @ jac.T + 1e-8 * np.eye(6), r0)
+    motion = frame_motion(tree, *toe, x[sa], x[sv])
+    jv = motion.d_velocity_v  # d(toe velocity)/d(qdot): the translational Jacobian
+    x[sv] = x[sv] + jv.T @ np.linalg.solve(jv @ jv.T + 1e-8 * np.eye(3), target_v - motion.velocity_m_s)
     return x
 
 
