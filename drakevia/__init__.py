@@ -22,7 +22,7 @@ from drakevia.errors import (
     UnreachableError,
 )
 
-__version__ = "0.5.2"
+__version__ = "0.5.3"
 
 _LAZY = {
     # planning
