@@ -141,7 +141,7 @@ def test_which_unfinished_sqp_solves_go_to_snopt(monkeypatch, status, violation,
         engines.append(solver.name)
         return ProgramOutcome(np.ones(2), True, "kSolutionFound (info 1)", 0.01, 3, 3, 3)
 
-    program = SimpleNamespace(sqp_state=SqpState(), counts={}, fast_jacobians={}, fast_costs={},
+    program = SimpleNamespace(sqp_state=SqpState(), counts={}, fast_jacobians={}, fast_costs={}, step_limit=2.0,
                               free=np.ones(2, bool), full_x=lambda x: np.asarray(x, float), run_engine=engine)
     out = sqp_solve.solve_with_sqp(program, prog, xv, np.zeros(2), SolverSpec(name="sqp"), 1e-9, handback=1e-6)
     assert engines == (["snopt"] if to_snopt else [])
