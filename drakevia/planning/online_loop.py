@@ -250,7 +250,7 @@ class FastLoop:
         # Each round solves to a tenth of sip.tolerance (the plan's rounds to 1e-9): the verified tolerance
         # and the impact equalities' (1e-6) still hold with room, and the last digits cost iterations
         # (1-a at t0 0.3 s, ball +1 cm: 7 + 4 SQP iterations instead of 9 + 5).
-        self.loop.round_feasibility = 0.1 * spec.sip.tolerance
+        self.loop.round_feasibility = self.loop.loose_feasibility
         from drakevia.certify.bound import SAMPLED_ONLY_FAMILIES
 
         if certifier is not None and not set(SAMPLED_ONLY_FAMILIES) & set(problem.cons.row_family):

@@ -116,6 +116,12 @@ class SipLoop:
         self.thinning = False  # Ipopt: thin the foot-height rows (set by the first failed solve)
         self._scan: tuple[np.ndarray, Any] | None = None  # (x, evaluation) of the last scan
 
+    @property
+    def loose_feasibility(self) -> float:
+        """The looser solver tolerance, a tenth of sip.tolerance (the re-solve after a conflict at rounding
+        level; every round of the on-line loop)."""
+        return 0.1 * self.sip.tolerance
+
     def _rows(self, x: np.ndarray) -> np.ndarray:
         """After the first round only rows within 25% of their scale of a limit stay in the
         program (an exchange / active-set step); verification covers the rest.
@@ -231,7 +237,7 @@ class SipLoop:
             rows = self._rows(x) if rounds and self.solver.active_set else None
             feas = self.round_feasibility
             if relaxed:  # an earlier round's limits conflicted at rounding level: start where it ended
-                margin, feas = 0.0, 0.1 * self.sip.tolerance
+                margin, feas = 0.0, self.loose_feasibility
             out = self._solve(x, margin, rows, feas, outcomes)
             close = not out.success and self._grid_worst(out.x) <= self.sip.tolerance
             conflict = close and self.straight_to_loose and out.status.startswith("kInfeasibleConstraints")
@@ -250,7 +256,7 @@ class SipLoop:
                 # Infeasible only at the solver's own 1e-9 (rounding level) but feasible well within
                 # the verified tolerance: re-solve at a tenth of sip.tolerance so that it can converge.
                 outcomes.append(out)
-                out = self._solve(out.x, 0.0, rows, 0.1 * self.sip.tolerance, outcomes)
+                out = self._solve(out.x, 0.0, rows, self.loose_feasibility, outcomes)
                 # the next rounds' rows are this round's and a few more: they conflict the same way
                 # (re-plan 2-b', SQP: rounds 3 and 4 each failed tightened and untightened, 80-120 ms
                 # a solve, before the looser solve converged in 8 ms)
