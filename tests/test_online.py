@@ -160,6 +160,25 @@ def test_which_solvers_a_failed_re_plan_tries(original, model, monkeypatch, stop
     assert calls == want
 
 
+def test_the_re_plans_sqp_steps_in_the_jerk_coordinates_to_the_loose_tolerance(original, model, monkeypatch):
+    """Every SQP solve of a re-plan from a state gets the step box of the jerk coordinates (X's is 2) and a
+    tenth of sip.tolerance as its feasibility (a plan's rounds ask 1e-9); the re-plan still verifies."""
+    import drakevia.planning.sqp_solve as sqp_solve
+    from drakevia.planning.online_scaled import JERK_STEP_LIMIT
+
+    asked, solve = [], sqp_solve.solve_sqp
+
+    def recording(view, x0, state=None, **kw):
+        asked.append((kw["step_limit"], kw["feasibility"]))
+        return solve(view, x0, state, **kw)
+
+    monkeypatch.setattr(sqp_solve, "solve_sqp", recording)
+    result = replan_from_state(original, T0, (DX, 0.0), model=model)
+    assert result.success and asked
+    assert set(asked) == {(JERK_STEP_LIMIT, 0.1 * original.kick_spec().sip.tolerance)}
+    assert JERK_STEP_LIMIT > 2.0
+
+
 def test_the_first_solver_that_verifies_serves(joined):
     """The SQP is tried first (the fast one) and its re-plan is the one returned when it verifies."""
     assert joined.replan["solvers"] == ["sqp"] and "SQP" in joined.status
